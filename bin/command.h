@@ -1,0 +1,32 @@
+// The `depthgrasp` command table: each subcommand parses flags into an Options
+// struct and calls one library function.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace depthgrasp::cli {
+
+struct Command {
+  std::string name;
+  std::string help;
+  // Adds the subcommand's flags to `app` and returns the action to run after parsing.
+  std::function<std::function<int()>(CLI::App* app)> setup;
+};
+
+Command ConvertCommand();
+Command SynthCommand();
+Command InfoCommand();
+
+// Flags shared by commands that read recordings.
+struct RecordingFlags {
+  std::string byte_order = "auto";
+  std::string raw_layout = "auto";
+  double fps = 30.0;
+};
+void AddRecordingFlags(CLI::App* app, RecordingFlags* flags);
+
+}  // namespace depthgrasp::cli

@@ -1,0 +1,44 @@
+// depthgrasp: one binary, many subcommands. Exit codes: 0 success, 1 bad input
+// or failure, 2 bad usage, 130 interrupted.
+#include <cstdio>
+#include <iostream>
+
+#include "bin/command.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "core/version.h"
+
+int main(int argc, char** argv) {
+  using namespace depthgrasp;
+  CLI::App app{"depthgrasp: Kinect v1 depth recordings to calibrated clouds, hand tracks and grasp forces"};
+  app.set_version_flag("--version", std::string("depthgrasp ") + kVersion);
+  app.require_subcommand(1);
+  std::function<int()> action;
+  for (const cli::Command& c : {cli::ConvertCommand(), cli::SynthCommand(), cli::InfoCommand()}) {
+    CLI::App* sub = app.add_subcommand(c.name, c.help);
+    auto run = c.setup(sub);
+    sub->callback([&action, run] { action = run; });
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  InstallInterruptHandlers();
+  try {
+    return action ? action() : 2;
+  } catch (const Interrupted&) {
+    std::fprintf(stderr, "depthgrasp: interrupted; no partial output was kept\n");
+    return 130;
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "depthgrasp: error: %s\n", e.what());
+    return 2;
+  } catch (const DataError& e) {
+    std::fprintf(stderr, "depthgrasp: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "depthgrasp: error: %s\n", e.what());
+    return 1;
+  }
+}

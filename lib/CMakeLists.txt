@@ -1,0 +1,32 @@
+# One target per module; layers, lowest first: core -> io, camera -> pipeline, synth.
+function(depthgrasp_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(dg_${name} STATIC ${M_SOURCES})
+  target_include_directories(dg_${name} PUBLIC ${PROJECT_SOURCE_DIR}/lib ${CMAKE_BINARY_DIR}/generated)
+  target_link_libraries(dg_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  depthgrasp_target_defaults(dg_${name})
+endfunction()
+
+depthgrasp_module(core
+  SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc
+  PUBLIC_DEPS opencv_core nlohmann_json::nlohmann_json Threads::Threads)
+
+depthgrasp_module(io
+  SOURCES io/pnm.cc io/fakenect.cc io/pgm_source.cc io/raw_stream.cc io/png_source.cc
+          io/open_recording.cc io/cloud_writers.cc io/frame_source.cc
+  PUBLIC_DEPS dg_core
+  PRIVATE_DEPS opencv_imgcodecs ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} OpenEXR::OpenEXR)
+target_include_directories(dg_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+
+depthgrasp_module(camera
+  SOURCES camera/depth_model.cc camera/pinhole.cc camera/back_projector.cc camera/registration.cc
+          camera/calibration.cc
+  PUBLIC_DEPS dg_core opencv_calib3d opencv_imgproc)
+
+depthgrasp_module(pipeline
+  SOURCES pipeline/convert.cc
+  PUBLIC_DEPS dg_io dg_camera)
+
+depthgrasp_module(synth
+  SOURCES synth/scene.cc synth/recording.cc
+  PUBLIC_DEPS dg_io dg_camera)

@@ -1,0 +1,95 @@
+#include "camera/back_projector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+
+#include "core/error.h"
+
+namespace depthgrasp {
+
+BackProjector::BackProjector(const PinholeCamera& camera) : camera_(camera) {
+  rays_.create(camera.height, camera.width);
+  if (!camera.HasDistortion()) {
+    for (int v = 0; v < camera.height; ++v)
+      for (int u = 0; u < camera.width; ++u)
+        rays_(v, u) = cv::Vec2f(static_cast<float>((u - camera.cx) / camera.fx),
+                                static_cast<float>((v - camera.cy) / camera.fy));
+    return;
+  }
+  std::vector<cv::Point2d> pixels;
+  pixels.reserve(static_cast<size_t>(camera.width) * camera.height);
+  for (int v = 0; v < camera.height; ++v)
+    for (int u = 0; u < camera.width; ++u) pixels.emplace_back(u, v);
+  std::vector<cv::Point2d> normalised;
+  cv::undistortPoints(pixels, normalised, cv::Mat(camera.K()), camera.DistortionMat(), cv::noArray(),
+                      cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
+  for (size_t i = 0; i < normalised.size(); ++i)
+    rays_(static_cast<int>(i) / camera.width, static_cast<int>(i) % camera.width) =
+        cv::Vec2f(static_cast<float>(normalised[i].x), static_cast<float>(normalised[i].y));
+}
+
+void BackProjector::RawToXyz(const cv::Mat1w& raw, const DepthTable& table, cv::Mat3f* xyz) const {
+  DG_CHECK(raw.rows == camera_.height && raw.cols == camera_.width);
+  xyz->create(raw.rows, raw.cols);
+  const float* lut = table.data();
+  for (int v = 0; v < raw.rows; ++v) {
+    const uint16_t* in = raw.ptr<uint16_t>(v);
+    const float* ray = rays_.ptr<float>(v);
+    float* out = xyz->ptr<float>(v);
+    for (int u = 0; u < raw.cols; ++u) {
+      // Codes above 2047 cannot come from a reader; clamp so they read as no depth.
+      const float z = lut[std::min<uint16_t>(in[u], kRawNoDepth)];
+      out[3 * u + 0] = ray[2 * u + 0] * z;
+      out[3 * u + 1] = ray[2 * u + 1] * z;
+      out[3 * u + 2] = z;
+    }
+  }
+}
+
+void BackProjector::DepthToXyz(const cv::Mat1f& z_m, cv::Mat3f* xyz) const {
+  DG_CHECK(z_m.rows == camera_.height && z_m.cols == camera_.width);
+  xyz->create(z_m.rows, z_m.cols);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < z_m.rows; ++v) {
+    const float* in = z_m.ptr<float>(v);
+    const float* ray = rays_.ptr<float>(v);
+    float* out = xyz->ptr<float>(v);
+    for (int u = 0; u < z_m.cols; ++u) {
+      const float z = in[u] > 0.0f ? in[u] : nan;
+      out[3 * u + 0] = ray[2 * u + 0] * z;
+      out[3 * u + 1] = ray[2 * u + 1] * z;
+      out[3 * u + 2] = z;
+    }
+  }
+}
+
+void BackProjector::RawToDepth(const cv::Mat1w& raw, const DepthTable& table, cv::Mat1f* z_m) {
+  z_m->create(raw.rows, raw.cols);
+  const float* lut = table.data();
+  for (int v = 0; v < raw.rows; ++v) {
+    const uint16_t* in = raw.ptr<uint16_t>(v);
+    float* out = z_m->ptr<float>(v);
+    for (int u = 0; u < raw.cols; ++u) out[u] = lut[std::min<uint16_t>(in[u], kRawNoDepth)];
+  }
+}
+
+void BackProjector::FrameToDepth(const RawFrame& frame, const DepthTable& table, cv::Mat1f* z_m) {
+  if (frame.encoding == DepthEncoding::kRaw11) {
+    RawToDepth(frame.depth, table, z_m);
+    return;
+  }
+  z_m->create(frame.depth.rows, frame.depth.cols);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < frame.depth.rows; ++v) {
+    const uint16_t* in = frame.depth.ptr<uint16_t>(v);
+    float* out = z_m->ptr<float>(v);
+    for (int u = 0; u < frame.depth.cols; ++u) out[u] = in[u] == 0 ? nan : in[u] * 1e-3f;
+  }
+}
+
+}  // namespace depthgrasp

@@ -1,0 +1,204 @@
+#include "camera/calibration.h"
+
+#include <cmath>
+
+#include "core/error.h"
+#include "core/output.h"
+#include "core/version.h"
+
+namespace depthgrasp {
+namespace {
+
+void WriteCamera(cv::FileStorage& fs, const char* key, const PinholeCamera& c) {
+  fs << key << "{";
+  fs << "image_width" << c.width << "image_height" << c.height;
+  fs << "camera_matrix" << cv::Mat(c.K());
+  fs << "distortion_coefficients" << c.DistortionMat();
+  fs << "}";
+}
+
+cv::Mat ReadMatrix(const cv::FileNode& node, const std::string& field, int rows, int cols,
+                   const std::string& file) {
+  if (node.empty()) throw DataError({file}, field + ": missing");
+  cv::Mat m;
+  try {
+    node >> m;
+  } catch (const cv::Exception&) {
+    throw DataError({file}, field + ": not a matrix");
+  }
+  if (m.empty()) throw DataError({file}, field + ": not a matrix");
+  if (m.total() != static_cast<size_t>(rows * cols))
+    throw DataError({file}, field + ": has " + std::to_string(m.rows) + "x" + std::to_string(m.cols) +
+                                " entries, expected " + std::to_string(rows) + "x" + std::to_string(cols));
+  m.convertTo(m, CV_64F);
+  m = m.reshape(1, rows);
+  for (int i = 0; i < rows * cols; ++i)
+    if (!std::isfinite(m.at<double>(i)))
+      throw DataError({file}, field + ": entry " + std::to_string(i) + " is not finite");
+  return m;
+}
+
+int ReadInt(const cv::FileNode& node, const std::string& field, const std::string& file) {
+  if (node.empty()) throw DataError({file}, field + ": missing");
+  if (!node.isInt()) throw DataError({file}, field + ": not an integer");
+  return static_cast<int>(node);
+}
+
+PinholeCamera ReadCamera(const cv::FileNode& node, const std::string& prefix, const std::string& file) {
+  if (node.empty() || !node.isMap()) throw DataError({file}, prefix + ": missing");
+  PinholeCamera c;
+  c.width = ReadInt(node["image_width"], prefix + ".image_width", file);
+  c.height = ReadInt(node["image_height"], prefix + ".image_height", file);
+  const cv::Mat K = ReadMatrix(node["camera_matrix"], prefix + ".camera_matrix", 3, 3, file);
+  if (K.at<double>(0, 1) != 0 || K.at<double>(1, 0) != 0 || K.at<double>(2, 0) != 0 ||
+      K.at<double>(2, 1) != 0 || K.at<double>(2, 2) != 1)
+    throw DataError({file}, prefix + ".camera_matrix: expected [fx 0 cx; 0 fy cy; 0 0 1]");
+  c.fx = K.at<double>(0, 0);
+  c.fy = K.at<double>(1, 1);
+  c.cx = K.at<double>(0, 2);
+  c.cy = K.at<double>(1, 2);
+  const cv::Mat D = ReadMatrix(node["distortion_coefficients"], prefix + ".distortion_coefficients", 1, 5, file);
+  for (int i = 0; i < 5; ++i) c.distortion[i] = D.at<double>(i);
+  std::string why;
+  if (!c.Check(prefix, &why)) throw DataError({file}, why);
+  return c;
+}
+
+}  // namespace
+
+bool Calibration::Check(std::string* error) const {
+  if (!depth_camera.Check("depth_camera", error)) return false;
+  if (rgb_camera && !rgb_camera->Check("rgb_camera", error)) return false;
+  const cv::Matx33d RtR = depth_from_rgb_R.t() * depth_from_rgb_R;
+  const double dev = cv::norm(RtR - cv::Matx33d::eye(), cv::NORM_INF);
+  const double det = cv::determinant(depth_from_rgb_R);
+  if (!(dev < 1e-5) || !(std::abs(det - 1.0) < 1e-5)) {
+    if (error)
+      *error = "depth_from_rgb.rotation: not a rotation matrix (|R^T R - I| = " + std::to_string(dev) +
+               ", det = " + std::to_string(det) + ")";
+    return false;
+  }
+  for (int i = 0; i < 3; ++i)
+    if (!std::isfinite(depth_from_rgb_t[i])) {
+      if (error) *error = "depth_from_rgb.translation_m: not finite";
+      return false;
+    }
+  if (!depth_model) {
+    if (error) *error = "depth_model: missing";
+    return false;
+  }
+  return depth_model->Check(error);
+}
+
+Calibration ReadCalibration(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  if (!std::filesystem::exists(path)) throw DataError({file}, "calibration file not found");
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(file, cv::FileStorage::READ)) throw DataError({file}, "cannot open calibration file");
+  } catch (const cv::Exception& e) {
+    throw DataError({file}, std::string("not a readable FileStorage YAML file: ") + e.err);
+  }
+  Calibration c;
+  c.depth_camera = ReadCamera(fs["depth_camera"], "depth_camera", file);
+  if (!fs["rgb_camera"].empty()) {
+    c.rgb_camera = ReadCamera(fs["rgb_camera"], "rgb_camera", file);
+    const cv::FileNode ext = fs["depth_from_rgb"];
+    if (ext.empty()) throw DataError({file}, "depth_from_rgb: missing (required with rgb_camera)");
+    const cv::Mat R = ReadMatrix(ext["rotation"], "depth_from_rgb.rotation", 3, 3, file);
+    const cv::Mat t = ReadMatrix(ext["translation_m"], "depth_from_rgb.translation_m", 3, 1, file);
+    c.depth_from_rgb_R = cv::Matx33d(R.ptr<double>());
+    c.depth_from_rgb_t = cv::Vec3d(t.ptr<double>());
+  }
+  c.depth_model = ReadDepthModel(fs["depth_model"], file);
+  const cv::FileNode prov = fs["provenance"];
+  if (prov.isMap())
+    for (const auto& n : prov)
+      if (n.isString()) c.provenance[n.name()] = n.string();
+  std::string why;
+  if (!c.Check(&why)) throw DataError({file}, why);
+  return c;
+}
+
+void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
+  std::string why;
+  if (!c.Check(&why)) throw UsageError("refusing to write an invalid calibration: " + why);
+  // FileStorage writes in place; write to a temporary name and rename.
+  std::filesystem::path tmp = path;
+  tmp += ".tmp.yaml";
+  {
+    cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
+    if (!fs.isOpened()) throw IoError(path.string() + ": cannot open for writing");
+    fs << "format" << "depthgrasp-calibration" << "format_version" << 1;
+    WriteCamera(fs, "depth_camera", c.depth_camera);
+    if (c.rgb_camera) {
+      WriteCamera(fs, "rgb_camera", *c.rgb_camera);
+      fs << "depth_from_rgb" << "{";
+      fs << "rotation" << cv::Mat(c.depth_from_rgb_R);
+      fs << "translation_m" << cv::Mat(c.depth_from_rgb_t);
+      fs << "}";
+    }
+    fs << "depth_model";
+    WriteDepthModel(fs, *c.depth_model);
+    fs << "provenance" << "{";
+    auto prov = c.provenance;
+    if (!prov.count("software")) prov["software"] = std::string("depthgrasp ") + kVersion;
+    for (const auto& [k, v] : prov) fs << k << v;
+    fs << "}";
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw IoError(path.string() + ": cannot rename into place: " + ec.message());
+}
+
+Calibration PresetCalibration(const std::string& name) {
+  Calibration c;
+  // Depth intrinsics shared by both presets: RGBDemo's, which the source paper prints.
+  c.depth_camera.fx = 594.21434211923247;
+  c.depth_camera.fy = 591.04053696870778;
+  c.depth_camera.cx = 339.30780975300314;
+  c.depth_camera.cy = 242.73913761751615;
+  if (name == "paper") {
+    c.depth_model = std::make_shared<TangentDepthModel>(0.1236, 3.5e-4, 1.18, 0.037);
+    c.provenance["source"] =
+        "source paper: depth intrinsics fx, fy, cx, cy and tangent model K = 12.36 cm, H = 3.5e-4 rad, "
+        "L = 1.18 rad, O = 3.7 cm; no distortion, no RGB camera";
+    return c;
+  }
+  if (name == "rgbdemo") {
+    c.depth_camera.distortion = {-2.6386489753128833e-01, 9.9966832163729757e-01, -7.6275862143610667e-04,
+                                 5.0350940090814270e-03, -1.3053628089976321e+00};
+    PinholeCamera rgb;
+    rgb.fx = 5.2921508098293293e+02;
+    rgb.fy = 5.2556393630057437e+02;
+    rgb.cx = 3.2894272028759258e+02;
+    rgb.cy = 2.6748068171871557e+02;
+    rgb.distortion = {2.6451622333009589e-01, -8.3990749424620825e-01, -1.9922302173693159e-03,
+                      1.4371995932897616e-03, 9.1192465078713847e-01};
+    c.rgb_camera = rgb;
+    // RGBDemo publishes rgb_from_depth (P_rgb = R P_depth + T); store its inverse.
+    const cv::Matx33d R(9.9984628826577793e-01, 1.2635359098409581e-03, -1.7487233004436643e-02,
+                        -1.4779096108364480e-03, 9.9992385683542895e-01, -1.2251380107679535e-02,
+                        1.7470421412464927e-02, 1.2275341476520762e-02, 9.9977202419716948e-01);
+    const cv::Vec3d T(1.9985242312092553e-02, -7.4423738761617583e-04, -1.0916736334336222e-02);
+    // Re-orthonormalise (the published matrix is rounded) before inverting.
+    cv::SVD svd(cv::Mat(R), cv::SVD::FULL_UV);
+    const cv::Matx33d Rn(cv::Mat(svd.u * svd.vt));
+    c.depth_from_rgb_R = Rn.t();
+    c.depth_from_rgb_t = -(Rn.t() * T);
+    c.depth_model = std::make_shared<InverseDisparityDepthModel>(3.3309495161, -0.0030711016);
+    c.provenance["source"] =
+        "RGBDemo (Nicolas Burrus) Kinect v1 calibration: intrinsics, distortion, R and T, "
+        "depth = 1 / (-0.0030711016 raw + 3.3309495161)";
+    return c;
+  }
+  throw UsageError("calibration preset '" + name + "': expected paper or rgbdemo");
+}
+
+Calibration LoadCalibration(const std::string& spec) {
+  const std::string prefix = "preset:";
+  if (spec.rfind(prefix, 0) == 0) return PresetCalibration(spec.substr(prefix.size()));
+  return ReadCalibration(spec);
+}
+
+}  // namespace depthgrasp

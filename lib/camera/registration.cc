@@ -1,0 +1,73 @@
+#include "camera/registration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace depthgrasp {
+
+ColorizeResult ColorizeCloud(const cv::Mat3f& xyz, const cv::Mat3b& image, const PinholeCamera& rgb_cam_in,
+                             const PinholeCamera& depth_cam, const cv::Matx33d& R, const cv::Vec3d& t,
+                             const ColorizeOptions& options) {
+  const PinholeCamera cam = (rgb_cam_in.width == image.cols && rgb_cam_in.height == image.rows)
+                                ? rgb_cam_in
+                                : ScaledTo(rgb_cam_in, image.cols, image.rows);
+  ColorizeResult result;
+  result.rgb = cv::Mat3b(xyz.size(), cv::Vec3b(0, 0, 0));
+  result.has_color = cv::Mat1b(xyz.size(), uchar(0));
+  int radius = options.splat_radius_px;
+  if (radius <= 0) radius = std::max(1, static_cast<int>(std::ceil(0.5 * cam.fx / depth_cam.fx)));
+
+  // Pass 1: project every point, splat its depth into the z-buffer.
+  cv::Mat1f zbuf(image.size(), std::numeric_limits<float>::infinity());
+  cv::Mat2i pixel(xyz.size(), cv::Vec2i(-1, -1));
+  cv::Mat1f zrgb(xyz.size(), 0.0f);
+  for (int v = 0; v < xyz.rows; ++v) {
+    for (int u = 0; u < xyz.cols; ++u) {
+      const cv::Vec3f& p = xyz(v, u);
+      if (!std::isfinite(p[2])) continue;
+      const cv::Vec3d q = R * cv::Vec3d(p[0], p[1], p[2]) + t;
+      if (q[2] <= 0) {
+        ++result.outside;
+        continue;
+      }
+      const cv::Point2d px = cam.Project({q[0], q[1], q[2]});
+      const int iu = static_cast<int>(std::lround(px.x)), iv = static_cast<int>(std::lround(px.y));
+      if (iu < 0 || iv < 0 || iu >= image.cols || iv >= image.rows) {
+        ++result.outside;
+        continue;
+      }
+      pixel(v, u) = cv::Vec2i(iu, iv);
+      zrgb(v, u) = static_cast<float>(q[2]);
+      for (int dv = -radius; dv <= radius; ++dv) {
+        const int y = iv + dv;
+        if (y < 0 || y >= image.rows) continue;
+        float* row = zbuf.ptr<float>(y);
+        for (int du = -radius; du <= radius; ++du) {
+          const int x = iu + du;
+          if (x < 0 || x >= image.cols) continue;
+          row[x] = std::min(row[x], static_cast<float>(q[2]));
+        }
+      }
+    }
+  }
+  // Pass 2: a point takes the colour only if nothing nearer covers its RGB pixel.
+  for (int v = 0; v < xyz.rows; ++v) {
+    for (int u = 0; u < xyz.cols; ++u) {
+      const cv::Vec2i px = pixel(v, u);
+      if (px[0] < 0) continue;
+      const float z = zrgb(v, u);
+      const float front = zbuf(px[1], px[0]);
+      if (z > front + options.occlusion_abs_m + options.occlusion_rel * z) {
+        ++result.occluded;
+        continue;
+      }
+      result.rgb(v, u) = image(px[1], px[0]);
+      result.has_color(v, u) = 255;
+      ++result.colored;
+    }
+  }
+  return result;
+}
+
+}  // namespace depthgrasp

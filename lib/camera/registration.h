@@ -1,0 +1,36 @@
+// Depth-to-RGB registration: colours each point of a depth-frame cloud from the
+// RGB image. Points are projected into the RGB camera; a z-buffer keeps, for each
+// RGB pixel, the nearest point that lands on or near it, and points hidden behind
+// it in the RGB view get no colour.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "camera/pinhole.h"
+
+namespace depthgrasp {
+
+struct ColorizeOptions {
+  // A point is visible if it is within this of the z-buffer's depth: tol = abs_m + rel * z.
+  double occlusion_abs_m = 0.01;
+  double occlusion_rel = 0.02;
+  // Half-size of the square each point covers in the z-buffer, in RGB pixels;
+  // <= 0 picks it from the two cameras' focal lengths.
+  int splat_radius_px = 0;
+};
+
+struct ColorizeResult {
+  cv::Mat3b rgb;        // colour per depth pixel (RGB order), black where none
+  cv::Mat1b has_color;  // 255 where a colour was found
+  int64_t colored = 0, occluded = 0, outside = 0;
+};
+
+// `xyz_in_depth` is organized, metres, NaN = no point. `rgb_from_depth` maps depth-frame
+// points into the RGB frame: p_rgb = R p_depth + t. `rgb_camera` is scaled to the image
+// size if they differ.
+ColorizeResult ColorizeCloud(const cv::Mat3f& xyz_in_depth, const cv::Mat3b& rgb_image,
+                             const PinholeCamera& rgb_camera, const PinholeCamera& depth_camera,
+                             const cv::Matx33d& rgb_from_depth_R, const cv::Vec3d& rgb_from_depth_t,
+                             const ColorizeOptions& options = {});
+
+}  // namespace depthgrasp

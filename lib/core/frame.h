@@ -1,0 +1,43 @@
+// RawFrame: one depth frame as a FrameSource delivers it, before any calibration.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+namespace depthgrasp {
+
+inline constexpr int kDepthWidth = 640;
+inline constexpr int kDepthHeight = 480;
+inline constexpr uint16_t kRawNoDepth = 2047;  // Kinect v1 11-bit code for "no depth"
+inline constexpr uint16_t kRawMax = 2047;
+
+// What the numbers in RawFrame::depth mean.
+enum class DepthEncoding {
+  kRaw11,        // Kinect v1 11-bit disparity code, 0..2046, 2047 = no depth
+  kMillimetres,  // metric z in millimetres, 0 = no depth (16-bit PNG folders)
+};
+
+// One accelerometer reading as libfreenect's freenect_raw_tilt_state stores it.
+struct AccelSample {
+  int16_t x = 0, y = 0, z = 0;  // 819 counts per g
+  int8_t tilt_angle = 0;        // half degrees
+  int32_t tilt_status = 0;
+  double host_s = 0.0;
+  static constexpr double kCountsPerG = 819.0;
+};
+
+struct RawFrame {
+  int64_t index = 0;            // position in the source, 0-based
+  uint32_t device_ts = 0;       // 32-bit device clock (~60 MHz on Kinect v1)
+  double host_s = 0.0;          // host clock when recorded, seconds
+  DepthEncoding encoding = DepthEncoding::kRaw11;
+  cv::Mat1w depth;              // 640x480 uint16
+  cv::Mat3b rgb;                // RGB byte order; empty when the frame has none
+  std::optional<AccelSample> accel;
+  std::string depth_file;       // where the depth came from (for messages); may be empty
+};
+
+}  // namespace depthgrasp

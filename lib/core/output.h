@@ -1,0 +1,46 @@
+// Outputs are staged in a sibling temporary folder and renamed into place when
+// complete, so a failure or Ctrl-C never leaves a half-written result, and an
+// existing result is replaced only with overwrite = true.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace depthgrasp {
+
+class StagedOutputDir {
+ public:
+  // Throws UsageError if `final_dir` exists and is not empty while overwrite is false.
+  StagedOutputDir(std::filesystem::path final_dir, bool overwrite);
+  // Removes the staging folder unless Commit() ran.
+  ~StagedOutputDir();
+  StagedOutputDir(const StagedOutputDir&) = delete;
+  StagedOutputDir& operator=(const StagedOutputDir&) = delete;
+
+  // Folder to write into until Commit().
+  const std::filesystem::path& staging() const { return staging_; }
+  const std::filesystem::path& final_dir() const { return final_; }
+  // Moves the staged folder to its final name (replacing an older one).
+  void Commit();
+
+ private:
+  std::filesystem::path final_, staging_;
+  bool overwrite_;
+  bool committed_ = false;
+};
+
+// Refuses an existing non-empty output without overwrite (UsageError).
+void CheckOutputFree(const std::filesystem::path& path, bool overwrite);
+
+// Writes `text` to `path` through a temporary file and rename.
+void WriteFileAtomic(const std::filesystem::path& path, const std::string& text);
+void WriteJsonAtomic(const std::filesystem::path& path, const nlohmann::json& value);
+
+// Host clock in seconds since the epoch, with microseconds.
+double HostNowSeconds();
+// ISO 8601 UTC time stamp for summaries.
+std::string IsoTimestampUtc();
+
+}  // namespace depthgrasp

@@ -1,0 +1,26 @@
+// Opens any supported recording by looking at the path: a folder with INDEX.txt
+// (fakenect), a folder or file of .pgm, a folder or file of .png (millimetres),
+// or another file (raw stream).
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include "io/frame_source.h"
+#include "io/pnm.h"
+#include "io/raw_stream.h"
+
+namespace depthgrasp {
+
+struct RecordingOptions {
+  ByteOrderMode byte_order = ByteOrderMode::kAuto;  // PGM sample order (auto-detected)
+  std::optional<RawLayout> raw_layout;              // raw streams only
+  double fps = 30.0;                                 // timestamps for formats without them
+  bool load_rgb = true;                              // fakenect RGB images
+};
+
+std::unique_ptr<FrameSource> OpenRecording(const std::filesystem::path& path,
+                                           const RecordingOptions& options = {});
+
+}  // namespace depthgrasp

@@ -1,0 +1,202 @@
+#include "io/pnm.h"
+
+#include <cctype>
+#include <cstring>
+#include <fstream>
+
+#include "core/error.h"
+#include "core/frame.h"
+
+namespace depthgrasp {
+namespace {
+
+DataLocation Loc(const std::string& file, int64_t frame,
+                 std::optional<int64_t> offset = std::nullopt) {
+  DataLocation where{file, std::nullopt, offset};
+  if (frame >= 0) where.frame = frame;
+  return where;
+}
+
+// Counts samples above kRawMax when read in `order`; returns the byte offset of
+// the first one in *first (or -1).
+int64_t CountAbove2047(const unsigned char* data, int64_t n, ByteOrder order, int64_t* first) {
+  int64_t count = 0;
+  *first = -1;
+  for (int64_t i = 0; i < n; ++i) {
+    const unsigned char a = data[2 * i], b = data[2 * i + 1];
+    const unsigned v = order == ByteOrder::kBig ? (a << 8 | b) : (b << 8 | a);
+    if (v > kRawMax) {
+      if (*first < 0) *first = 2 * i;
+      ++count;
+    }
+  }
+  return count;
+}
+
+void WriteBytes(const std::filesystem::path& path, const std::string& header, const void* data,
+                size_t size) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw IoError(path.string() + ": cannot open for writing");
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+  if (!out) throw IoError(path.string() + ": write failed");
+}
+
+}  // namespace
+
+const char* ToString(ByteOrder order) { return order == ByteOrder::kBig ? "big" : "little"; }
+
+ByteOrderMode ParseByteOrderMode(const std::string& text) {
+  if (text == "auto") return ByteOrderMode::kAuto;
+  if (text == "big") return ByteOrderMode::kBig;
+  if (text == "little") return ByteOrderMode::kLittle;
+  throw UsageError("byte order '" + text + "': expected auto, big or little");
+}
+
+std::string ReadFileBytes(const std::filesystem::path& path, int64_t frame) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(Loc(path.string(), frame), "cannot open file (missing or unreadable)");
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw DataError(Loc(path.string(), frame), "read error");
+  return bytes;
+}
+
+PnmHeader ParsePnmHeader(const std::string& bytes, const std::string& file, int64_t frame) {
+  PnmHeader h;
+  if (bytes.size() < 2 || bytes[0] != 'P' || (bytes[1] != '5' && bytes[1] != '6'))
+    throw DataError(Loc(file, frame, 0), "not a binary PGM/PPM file (expected 'P5' or 'P6' magic)");
+  h.kind = bytes[1];
+  size_t pos = 2;
+  int values[3];
+  for (int k = 0; k < 3; ++k) {
+    // Whitespace and '#' comments between fields.
+    for (;;) {
+      while (pos < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[pos]))) ++pos;
+      if (pos < bytes.size() && bytes[pos] == '#') {
+        while (pos < bytes.size() && bytes[pos] != '\n') ++pos;
+        continue;
+      }
+      break;
+    }
+    if (pos >= bytes.size() || !std::isdigit(static_cast<unsigned char>(bytes[pos])))
+      throw DataError(Loc(file, frame, static_cast<int64_t>(pos)),
+                      std::string("malformed header: expected ") +
+                          (k == 0 ? "width" : k == 1 ? "height" : "maxval"));
+    long v = 0;
+    while (pos < bytes.size() && std::isdigit(static_cast<unsigned char>(bytes[pos]))) {
+      v = v * 10 + (bytes[pos] - '0');
+      if (v > 1000000) throw DataError(Loc(file, frame, static_cast<int64_t>(pos)), "malformed header: number too large");
+      ++pos;
+    }
+    values[k] = static_cast<int>(v);
+  }
+  if (pos >= bytes.size() || !std::isspace(static_cast<unsigned char>(bytes[pos])))
+    throw DataError(Loc(file, frame, static_cast<int64_t>(pos)),
+                    "malformed header: expected one whitespace byte after maxval");
+  h.width = values[0];
+  h.height = values[1];
+  h.maxval = values[2];
+  h.data_offset = static_cast<int64_t>(pos + 1);
+  return h;
+}
+
+DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOrderMode mode,
+                       int64_t frame, bool expect_kinect_size) {
+  const PnmHeader h = ParsePnmHeader(bytes, file, frame);
+  if (h.kind != '5') throw DataError(Loc(file, frame, 0), "expected a PGM depth image (P5), found P6");
+  if (expect_kinect_size && (h.width != kDepthWidth || h.height != kDepthHeight))
+    throw DataError(Loc(file, frame), "image is " + std::to_string(h.width) + "x" +
+                                          std::to_string(h.height) + ", expected 640x480");
+  if (h.width <= 0 || h.height <= 0) throw DataError(Loc(file, frame), "empty image in header");
+  if (h.maxval < kRawMax || h.maxval > 65535)
+    throw DataError(Loc(file, frame), "maxval " + std::to_string(h.maxval) +
+                                          " cannot hold 11-bit raw depth (expected 2047..65535)");
+  const int64_t n = static_cast<int64_t>(h.width) * h.height;
+  const int64_t need = h.data_offset + 2 * n;
+  if (static_cast<int64_t>(bytes.size()) < need)
+    throw DataError(Loc(file, frame, static_cast<int64_t>(bytes.size())),
+                    "truncated: " + std::to_string(bytes.size()) + " bytes, expected " +
+                        std::to_string(need));
+  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data() + h.data_offset);
+
+  ByteOrder order;
+  int64_t first_bad = -1;
+  if (mode == ByteOrderMode::kBig || mode == ByteOrderMode::kLittle) {
+    order = mode == ByteOrderMode::kBig ? ByteOrder::kBig : ByteOrder::kLittle;
+    CountAbove2047(data, n, order, &first_bad);
+  } else {
+    int64_t first_big = -1, first_little = -1;
+    const int64_t bad_big = CountAbove2047(data, n, ByteOrder::kBig, &first_big);
+    const int64_t bad_little = CountAbove2047(data, n, ByteOrder::kLittle, &first_little);
+    // Samples valid in both orders are rare (both bytes <= 7); ties keep the PGM standard.
+    order = bad_little < bad_big ? ByteOrder::kLittle : ByteOrder::kBig;
+    first_bad = order == ByteOrder::kBig ? first_big : first_little;
+  }
+  if (first_bad >= 0) {
+    const auto* s = data + first_bad;
+    const unsigned v = order == ByteOrder::kBig ? (s[0] << 8 | s[1]) : (s[1] << 8 | s[0]);
+    throw DataError(Loc(file, frame, h.data_offset + first_bad),
+                    "sample value " + std::to_string(v) + " above 2047 (" + ToString(order) +
+                        "-endian); not 11-bit raw depth");
+  }
+  DepthPgm out;
+  out.order = order;
+  out.maxval = h.maxval;
+  out.depth.create(h.height, h.width);
+  uint16_t* dst = out.depth.ptr<uint16_t>();
+  if (order == ByteOrder::kBig) {
+    for (int64_t i = 0; i < n; ++i) dst[i] = static_cast<uint16_t>(data[2 * i] << 8 | data[2 * i + 1]);
+  } else {
+    for (int64_t i = 0; i < n; ++i) dst[i] = static_cast<uint16_t>(data[2 * i + 1] << 8 | data[2 * i]);
+  }
+  return out;
+}
+
+DepthPgm ReadDepthPgm(const std::filesystem::path& path, ByteOrderMode mode, int64_t frame,
+                      bool expect_kinect_size) {
+  return ParseDepthPgm(ReadFileBytes(path, frame), path.string(), mode, frame, expect_kinect_size);
+}
+
+void WriteDepthPgm(const std::filesystem::path& path, const cv::Mat1w& depth, ByteOrder order,
+                   int maxval) {
+  DG_CHECK(depth.isContinuous());
+  const std::string header = "P5 " + std::to_string(depth.cols) + " " + std::to_string(depth.rows) +
+                             " " + std::to_string(maxval) + "\n";
+  const size_t n = depth.total();
+  std::string data(2 * n, '\0');
+  const uint16_t* src = depth.ptr<uint16_t>();
+  for (size_t i = 0; i < n; ++i) {
+    const uint16_t v = src[i];
+    const char hi = static_cast<char>(v >> 8), lo = static_cast<char>(v & 0xff);
+    data[2 * i] = order == ByteOrder::kBig ? hi : lo;
+    data[2 * i + 1] = order == ByteOrder::kBig ? lo : hi;
+  }
+  WriteBytes(path, header, data.data(), data.size());
+}
+
+cv::Mat3b ReadPpm(const std::filesystem::path& path, int64_t frame) {
+  const std::string bytes = ReadFileBytes(path, frame);
+  const std::string file = path.string();
+  const PnmHeader h = ParsePnmHeader(bytes, file, frame);
+  if (h.kind != '6') throw DataError(Loc(file, frame, 0), "expected a PPM colour image (P6)");
+  if (h.maxval != 255)
+    throw DataError(Loc(file, frame), "maxval " + std::to_string(h.maxval) + ", expected 255");
+  if (h.width <= 0 || h.height <= 0) throw DataError(Loc(file, frame), "empty image in header");
+  const int64_t need = h.data_offset + 3LL * h.width * h.height;
+  if (static_cast<int64_t>(bytes.size()) < need)
+    throw DataError(Loc(file, frame, static_cast<int64_t>(bytes.size())),
+                    "truncated: " + std::to_string(bytes.size()) + " bytes, expected " +
+                        std::to_string(need));
+  cv::Mat3b rgb(h.height, h.width);
+  std::memcpy(rgb.data, bytes.data() + h.data_offset, 3ULL * h.width * h.height);
+  return rgb;
+}
+
+void WritePpm(const std::filesystem::path& path, const cv::Mat3b& rgb) {
+  DG_CHECK(rgb.isContinuous());
+  const std::string header =
+      "P6 " + std::to_string(rgb.cols) + " " + std::to_string(rgb.rows) + " 255\n";
+  WriteBytes(path, header, rgb.data, rgb.total() * 3);
+}
+
+}  // namespace depthgrasp
