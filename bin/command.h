@@ -20,6 +20,7 @@ struct Command {
 Command ConvertCommand();
 Command SynthCommand();
 Command InfoCommand();
+Command PresetCommand();
 
 // Flags shared by commands that read recordings.
 struct RecordingFlags {

@@ -27,8 +27,8 @@ bool SynthOptions::Check(std::string* error) const {
 }
 
 nlohmann::json SynthOptions::ToJson() const {
-  return {{"scene", scene}, {"seed", seed}, {"frames", frames}, {"calibration", calibration},
-          {"output", output.string()}, {"overwrite", overwrite}, {"noise", noise}};
+  // The output folder is left out: it is the folder itself, and copies must compare equal.
+  return {{"scene", scene}, {"seed", seed}, {"frames", frames}, {"calibration", calibration}, {"noise", noise}};
 }
 
 std::string SynthSummary::BriefReport() const {

@@ -1,0 +1,30 @@
+#include <cstdio>
+#include <memory>
+
+#include "bin/command.h"
+#include "camera/calibration.h"
+#include "core/output.h"
+
+namespace depthgrasp::cli {
+
+Command PresetCommand() {
+  return {"preset", "Write a built-in calibration preset (paper, rgbdemo) as a calibration YAML file",
+          [](CLI::App* app) -> std::function<int()> {
+            struct Flags {
+              std::string name, output;
+              bool overwrite = false;
+            };
+            auto f = std::make_shared<Flags>();
+            app->add_option("name", f->name, "preset name")->required()->check(CLI::IsMember({"paper", "rgbdemo"}));
+            app->add_option("--output,-o", f->output, "calibration YAML to write")->required();
+            app->add_flag("--overwrite", f->overwrite, "replace an existing file");
+            return [f] {
+              CheckOutputFree(f->output, f->overwrite);
+              WriteCalibration(f->output, PresetCalibration(f->name));
+              std::printf("wrote %s\n", f->output.c_str());
+              return 0;
+            };
+          }};
+}
+
+}  // namespace depthgrasp::cli

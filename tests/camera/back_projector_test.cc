@@ -1,0 +1,78 @@
+#include "camera/back_projector.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/rgbd.hpp>
+
+#include "camera/calibration.h"
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+TEST(BackProjector, MatchesOpenCvDepthTo3d) {
+  const Calibration calib = PresetCalibration("paper");
+  const BackProjector bp(calib.depth_camera);
+  const DepthTable table(*calib.depth_model);
+  const cv::Mat1w raw = test::RandomRaw(9, 400, 1100, 0.15);
+  cv::Mat3f ours;
+  bp.RawToXyz(raw, table, &ours);
+
+  cv::Mat1f z;
+  BackProjector::RawToDepth(raw, table, &z);
+  cv::Mat theirs;
+  cv::rgbd::depthTo3d(z, cv::Mat(calib.depth_camera.K()), theirs);
+  ASSERT_EQ(theirs.type(), CV_32FC3);
+  test::ExpectPointsNear(ours, theirs, 1e-6);
+  // The pinhole formula itself at one pixel.
+  const int u = 123, v = 321;
+  const double zz = table[raw(v, u)];
+  if (std::isfinite(zz)) {
+    EXPECT_NEAR(ours(v, u)[0], (u - calib.depth_camera.cx) * zz / calib.depth_camera.fx, 1e-6);
+    EXPECT_NEAR(ours(v, u)[1], (v - calib.depth_camera.cy) * zz / calib.depth_camera.fy, 1e-6);
+  }
+}
+
+TEST(BackProjector, DistortedRaysUnprojectAndReproject) {
+  const Calibration calib = PresetCalibration("rgbdemo");
+  const PinholeCamera& cam = calib.depth_camera;
+  ASSERT_TRUE(cam.HasDistortion());
+  const BackProjector bp(cam);
+  cv::Mat1f z(480, 640, 1.5f);
+  cv::Mat3f xyz;
+  bp.DepthToXyz(z, &xyz);
+  // Project every 17th pixel's point back with OpenCV's projectPoints.
+  std::vector<cv::Point3f> pts;
+  std::vector<cv::Point2f> pix;
+  for (int v = 20; v < 460; v += 17)
+    for (int u = 20; u < 620; u += 17) {
+      pts.emplace_back(xyz(v, u)[0], xyz(v, u)[1], xyz(v, u)[2]);
+      pix.emplace_back(static_cast<float>(u), static_cast<float>(v));
+    }
+  std::vector<cv::Point2f> back;
+  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(cam.K()), cam.DistortionMat(), back);
+  double worst = 0;
+  for (size_t i = 0; i < back.size(); ++i) {
+    worst = std::max(worst, cv::norm(back[i] - pix[i]));
+    const cv::Point2d ours = cam.Project({pts[i].x, pts[i].y, pts[i].z});
+    EXPECT_NEAR(ours.x, back[i].x, 1e-3);
+    EXPECT_NEAR(ours.y, back[i].y, 1e-3);
+  }
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST(BackProjector, MillimetreFramesUseZeroAsNoDepth) {
+  const Calibration calib = PresetCalibration("paper");
+  const BackProjector bp(calib.depth_camera);
+  const DepthTable table(*calib.depth_model);
+  RawFrame f;
+  f.encoding = DepthEncoding::kMillimetres;
+  f.depth = cv::Mat1w(480, 640, uint16_t(1234));
+  f.depth(0, 0) = 0;
+  cv::Mat1f z;
+  BackProjector::FrameToDepth(f, table, &z);
+  EXPECT_TRUE(std::isnan(z(0, 0)));
+  EXPECT_FLOAT_EQ(z(1, 1), 1.234f);
+}
+
+}  // namespace
+}  // namespace depthgrasp

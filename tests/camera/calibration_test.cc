@@ -1,0 +1,116 @@
+#include "camera/calibration.h"
+
+#include <fstream>
+#include <regex>
+
+#include "core/error.h"
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+using test::ExpectThrowWith;
+using test::TempDir;
+
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(Calibration, WriteReadRoundTripBothPresets) {
+  TempDir dir;
+  for (const char* name : {"paper", "rgbdemo"}) {
+    const Calibration c = PresetCalibration(name);
+    const auto path = dir / (std::string(name) + ".yaml");
+    WriteCalibration(path, c);
+    const Calibration r = ReadCalibration(path);
+    EXPECT_DOUBLE_EQ(r.depth_camera.fx, c.depth_camera.fx);
+    EXPECT_DOUBLE_EQ(r.depth_camera.cy, c.depth_camera.cy);
+    for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(r.depth_camera.distortion[i], c.depth_camera.distortion[i]);
+    EXPECT_EQ(r.rgb_camera.has_value(), c.rgb_camera.has_value());
+    EXPECT_LT(cv::norm(r.depth_from_rgb_R - c.depth_from_rgb_R), 1e-15);
+    EXPECT_LT(cv::norm(r.depth_from_rgb_t - c.depth_from_rgb_t), 1e-15);
+    EXPECT_EQ(r.depth_model->Type(), c.depth_model->Type());
+    for (int raw = 0; raw < 2048; raw += 13) {
+      const double a = r.depth_model->RawToMetres(static_cast<uint16_t>(raw)), b = c.depth_model->RawToMetres(static_cast<uint16_t>(raw));
+      EXPECT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << raw;
+    }
+    EXPECT_FALSE(r.provenance.at("source").empty());
+  }
+}
+
+TEST(Calibration, PaperPresetHoldsThePrintedConstants) {
+  const Calibration c = PresetCalibration("paper");
+  EXPECT_NEAR(c.depth_camera.fx, 594.21434, 1e-5);
+  EXPECT_NEAR(c.depth_camera.fy, 591.04054, 1e-5);
+  EXPECT_NEAR(c.depth_camera.cx, 339.30781, 1e-5);
+  EXPECT_NEAR(c.depth_camera.cy, 242.73914, 1e-5);
+  EXPECT_EQ(c.depth_model->Type(), "tangent");
+}
+
+TEST(Calibration, RgbdemoExtrinsicsInvertRgbFromDepth) {
+  const Calibration c = PresetCalibration("rgbdemo");
+  // RGBDemo's T = (1.9985e-2, -7.4424e-4, -1.0917e-2) is rgb_from_depth.
+  EXPECT_NEAR(c.rgb_from_depth_t()[0], 1.9985242312092553e-02, 1e-6);
+  EXPECT_NEAR(c.rgb_from_depth_t()[2], -1.0916736334336222e-02, 1e-6);
+  EXPECT_NEAR(c.rgb_from_depth_R()(0, 2), -1.7487233004436643e-02, 1e-6);
+}
+
+TEST(Calibration, ShippedFilesMatchPresets) {
+  for (const char* name : {"paper", "rgbdemo"}) {
+    const auto path = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "calibration" / (std::string(name) + ".yaml");
+    const Calibration file = ReadCalibration(path);
+    const Calibration preset = PresetCalibration(name);
+    EXPECT_DOUBLE_EQ(file.depth_camera.fx, preset.depth_camera.fx) << name;
+    EXPECT_LT(cv::norm(file.depth_from_rgb_t - preset.depth_from_rgb_t), 1e-12) << name;
+    // Readable by plain cv::FileStorage, as any OpenCV user would.
+    cv::FileStorage fs(path.string(), cv::FileStorage::READ);
+    cv::Mat K;
+    fs["depth_camera"]["camera_matrix"] >> K;
+    EXPECT_DOUBLE_EQ(K.at<double>(0, 0), preset.depth_camera.fx) << name;
+  }
+}
+
+TEST(Calibration, RefusesBadFilesNamingTheField) {
+  TempDir dir;
+  WriteCalibration(dir / "good.yaml", PresetCalibration("rgbdemo"));
+  const std::string good = Slurp(dir / "good.yaml");
+  auto variant = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  // A missing field.
+  const std::string no_model = std::regex_replace(good, std::regex("depth_model:[\\s\\S]*?provenance:"), "provenance:");
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("a.yaml", no_model)); }, {"a.yaml", "depth_model: missing"});
+  const std::string no_c1 = std::regex_replace(good, std::regex("\\n +c1_per_m:[^\\n]*"), "");
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("b.yaml", no_c1)); }, {"b.yaml", "depth_model.c1_per_m: missing"});
+  // A NaN.
+  const std::string nan_k = std::regex_replace(good, std::regex("(camera_matrix: !!opencv-matrix\\n +rows: 3\\n +cols: 3\\n +dt: d\\n +data: \\[ )[^,]+"), "$1.Nan");
+  ASSERT_NE(nan_k, good);
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("c.yaml", nan_k)); }, {"c.yaml", "depth_camera.camera_matrix", "not finite"});
+  // A matrix that is not a rotation.
+  Calibration bad = PresetCalibration("rgbdemo");
+  const std::string rot_line = "rotation: !!opencv-matrix";
+  std::string scaled = good;
+  const size_t at = scaled.find(rot_line);
+  ASSERT_NE(at, std::string::npos);
+  const size_t data = scaled.find("data: [ ", at) + 8;
+  scaled.insert(data, "2.");  // first entry 2.0.99...
+  const size_t comma = scaled.find(',', data);
+  scaled.replace(data, comma - data, "2.0");
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("d.yaml", scaled)); }, {"d.yaml", "depth_from_rgb.rotation", "not a rotation"});
+  // Not a calibration at all, and absent.
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("e.yaml", "%YAML:1.0\n---\nfoo: 1\n")); }, {"e.yaml", "depth_camera: missing"});
+  ExpectThrowWith<DataError>([&] { ReadCalibration(dir / "none.yaml"); }, {"none.yaml", "not found"});
+}
+
+TEST(Calibration, WriterRefusesInvalidCalibration) {
+  TempDir dir;
+  Calibration c = PresetCalibration("paper");
+  c.depth_camera.fx = -3;
+  EXPECT_THROW(WriteCalibration(dir / "x.yaml", c), UsageError);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.yaml"));
+}
+
+}  // namespace
+}  // namespace depthgrasp

@@ -1,0 +1,93 @@
+// End-to-end tests of the `depthgrasp` command line: exit codes and messages.
+#include <array>
+#include <cstdio>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+using test::TempDir;
+
+struct Result {
+  int code;
+  std::string out;
+};
+
+Result RunCli(const std::string& args) {
+  const std::string cmd = std::string("'") + DEPTHGRASP_BIN + "' " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+TEST(Cli, EveryCommandHasHelp) {
+  for (const char* c : {"", "convert", "synth", "info", "preset"}) {
+    const Result r = RunCli(std::string(c) + " --help");
+    EXPECT_EQ(r.code, 0) << c;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << c;
+  }
+}
+
+TEST(Cli, BadUsageExitsTwo) {
+  EXPECT_EQ(RunCli("").code, 2);
+  EXPECT_EQ(RunCli("frobnicate").code, 2);
+  EXPECT_EQ(RunCli("convert --input x").code, 2);                                        // missing flags
+  EXPECT_EQ(RunCli("convert -i x -c preset:paper -o y --format obj").code, 2);           // bad value
+  EXPECT_EQ(RunCli("convert -i x -c preset:paper -o y --frames 5:2").code, 2);
+}
+
+TEST(Cli, SynthConvertAndErrors) {
+  TempDir dir;
+  const std::string rec = (dir / "rec").string(), out = (dir / "out").string();
+  Result r = RunCli("synth --frames 2 -o '" + rec + "'");
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = RunCli("convert -i '" + rec + "' -c '" + rec + "/calibration.yaml' -o '" + out + "' --format ply");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("2 frames written"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "summary.json"));
+  // Existing results: refused, untouched.
+  r = RunCli("convert -i '" + rec + "' -c '" + rec + "/calibration.yaml' -o '" + out + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("--overwrite"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "frame_000000.ply"));
+  // Bad data: one line naming the file, exit 1.
+  std::ofstream(dir / "bad.pgm") << "P5 640 480 2048\nshort";
+  r = RunCli("convert -i '" + (dir / "bad.pgm").string() + "' -c preset:paper -o '" + (dir / "o2").string() + "'");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("bad.pgm: frame 0: byte 21: truncated"), std::string::npos) << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "o2"));
+  // Missing calibration field.
+  std::ofstream(dir / "c.yaml") << "%YAML:1.0\n---\nformat: x\n";
+  r = RunCli("convert -i '" + rec + "' -c '" + (dir / "c.yaml").string() + "' -o '" + (dir / "o3").string() + "'");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("c.yaml: depth_camera: missing"), std::string::npos) << r.out;
+}
+
+TEST(Cli, QuietInPipes) {
+  TempDir dir;
+  const Result r = RunCli("synth --frames 3 -o '" + (dir / "rec").string() + "'");
+  ASSERT_EQ(r.code, 0);
+  EXPECT_EQ(r.out.find('\r'), std::string::npos) << "progress line drawn into a pipe";
+}
+
+TEST(Cli, InfoOnSharedDataset) {
+  DG_REQUIRE_DATASET(path, "fakenect-table-hands");
+  const Result r = RunCli("info --json -i '" + path.string() + "'");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], 96);
+  EXPECT_EQ(j["frames_with_accel"], 95);
+}
+
+}  // namespace
+}  // namespace depthgrasp

@@ -1,0 +1,127 @@
+#include "io/cloud_writers.h"
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/point_types.h>
+
+#include "core/error.h"
+#include "io/png_source.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+using test::TempDir;
+
+cv::Mat3f RandomCloud(uint32_t seed) {
+  cv::Mat3f xyz(480, 640);
+  cv::RNG rng(seed);
+  for (int i = 0; i < xyz.rows * xyz.cols; ++i) {
+    if (rng.uniform(0.0, 1.0) < 0.2) {
+      xyz(i) = cv::Vec3f(NAN, NAN, NAN);
+    } else {
+      const float z = static_cast<float>(rng.uniform(0.5, 4.0));
+      xyz(i) = cv::Vec3f(static_cast<float>(rng.uniform(-1.0, 1.0)) * z, static_cast<float>(rng.uniform(-1.0, 1.0)) * z, z);
+    }
+  }
+  return xyz;
+}
+
+template <typename PointT>
+void ExpectCloudEquals(const pcl::PointCloud<PointT>& cloud, const cv::Mat3f& xyz, const cv::Mat3b& rgb, bool organized) {
+  if (organized) {
+    ASSERT_EQ(cloud.width, 640u);
+    ASSERT_EQ(cloud.height, 480u);
+  } else {
+    ASSERT_EQ(cloud.height, 1u);
+  }
+  size_t k = 0;
+  for (int i = 0; i < xyz.rows * xyz.cols; ++i) {
+    const cv::Vec3f& p = xyz(i);
+    if (!organized && std::isnan(p[2])) continue;
+    ASSERT_LT(k, cloud.size());
+    const PointT& q = cloud.points[k++];
+    if (std::isnan(p[2])) {
+      EXPECT_TRUE(std::isnan(q.z));
+      continue;
+    }
+    ASSERT_EQ(q.x, p[0]);
+    ASSERT_EQ(q.y, p[1]);
+    ASSERT_EQ(q.z, p[2]);
+    if constexpr (std::is_same_v<PointT, pcl::PointXYZRGB>) {
+      ASSERT_EQ(q.r, rgb(i)[0]);
+      ASSERT_EQ(q.g, rgb(i)[1]);
+      ASSERT_EQ(q.b, rgb(i)[2]);
+    }
+  }
+  EXPECT_EQ(k, cloud.size());
+}
+
+TEST(CloudWriters, PclReadsBackPcdAndPlyPointForPoint) {
+  TempDir dir;
+  const cv::Mat3f xyz = RandomCloud(3);
+  cv::Mat3b rgb(480, 640);
+  cv::randu(rgb, 0, 255);
+  for (bool organized : {false, true}) {
+    for (CloudFormat format : {CloudFormat::kPcd, CloudFormat::kPly}) {
+      if (format == CloudFormat::kPly && organized) continue;  // PLY has no organized layout in PCL's reader
+      const auto path = dir / (std::string("c") + (organized ? "o" : "u") + Extension(format));
+      WriteCloud(path, format, xyz, cv::Mat3b(), {organized, true});
+      pcl::PointCloud<pcl::PointXYZ> cloud;
+      ASSERT_EQ(format == CloudFormat::kPcd ? pcl::io::loadPCDFile(path.string(), cloud) : pcl::io::loadPLYFile(path.string(), cloud), 0);
+      ExpectCloudEquals(cloud, xyz, rgb, organized);
+
+      const auto cpath = dir / (std::string("rgb") + (organized ? "o" : "u") + Extension(format));
+      WriteCloud(cpath, format, xyz, rgb, {organized, true});
+      pcl::PointCloud<pcl::PointXYZRGB> ccloud;
+      ASSERT_EQ(format == CloudFormat::kPcd ? pcl::io::loadPCDFile(cpath.string(), ccloud) : pcl::io::loadPLYFile(cpath.string(), ccloud), 0);
+      ExpectCloudEquals(ccloud, xyz, rgb, organized);
+    }
+  }
+}
+
+TEST(CloudWriters, ExrChannelsReadBack) {
+  TempDir dir;
+  const cv::Mat3f xyz = RandomCloud(4);
+  WriteCloud(dir / "d.exr", CloudFormat::kExr, xyz, cv::Mat3b(), {});
+  const cv::Mat1f depth = ReadExrChannel(dir / "d.exr", "depth");
+  const cv::Mat1f X = ReadExrChannel(dir / "d.exr", "X");
+  const cv::Mat1f Y = ReadExrChannel(dir / "d.exr", "Y");
+  const cv::Mat1f Z = ReadExrChannel(dir / "d.exr", "Z");
+  for (int i = 0; i < xyz.rows * xyz.cols; ++i) {
+    const cv::Vec3f p = xyz(i);
+    if (std::isnan(p[2])) {
+      ASSERT_TRUE(std::isnan(depth(i)));
+      continue;
+    }
+    ASSERT_EQ(depth(i), p[2]);
+    ASSERT_EQ(X(i), p[0]);
+    ASSERT_EQ(Y(i), p[1]);
+    ASSERT_EQ(Z(i), p[2]);
+  }
+  EXPECT_THROW(ReadExrChannel(dir / "d.exr", "R"), DataError);
+}
+
+TEST(PngDepth, RoundTripAndErrors) {
+  TempDir dir;
+  cv::Mat1w mm(480, 640);
+  cv::randu(mm, 0, 8000);
+  std::filesystem::create_directories(dir / "png");
+  WriteDepthPngMm(dir / "png" / "0001.png", mm);
+  WriteDepthPngMm(dir / "png" / "0000.png", mm / 2);
+  PngDepthSource src(dir / "png", {});
+  ASSERT_EQ(src.FrameCount(), 2);
+  const RawFrame f0 = src.Read(0), f1 = src.Read(1);
+  EXPECT_EQ(f0.encoding, DepthEncoding::kMillimetres);
+  EXPECT_TRUE(test::SameMat(f0.depth, cv::Mat1w(mm / 2)));
+  EXPECT_TRUE(test::SameMat(f1.depth, mm));
+  cv::Mat3b colour(480, 640, cv::Vec3b(1, 2, 3));
+  std::filesystem::create_directories(dir / "bad");
+  cv::imwrite((dir / "bad" / "a.png").string(), colour);
+  test::ExpectThrowWith<DataError>([&] { PngDepthSource(dir / "bad", {}).Read(0); }, {"a.png", "frame 0", "16-bit"});
+}
+
+}  // namespace
+}  // namespace depthgrasp

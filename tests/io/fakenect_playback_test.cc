@@ -1,0 +1,79 @@
+// Recordings written by FakenectWriter replay through libfreenect's own API:
+// Debian's fakenect library stands in for libfreenect and streams the folder.
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+
+#include "io/fakenect.h"
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+using test::TempDir;
+
+constexpr const char* kFakenectLib = "/usr/lib/x86_64-linux-gnu/fakenect";
+
+// Runs the dump tool on `recording`; returns device timestamp -> frame.
+std::map<uint32_t, cv::Mat1w> Replay(const std::filesystem::path& recording, int frames, const TempDir& dir) {
+  const auto out = dir / "dump.bin";
+  const std::string cmd = std::string("LD_LIBRARY_PATH=") + kFakenectLib + " FAKENECT_PATH='" + recording.string() +
+                          "' timeout 60 '" + FAKENECT_DUMP_TOOL + "' " + std::to_string(frames) + " '" + out.string() +
+                          "' > '" + (dir / "log.txt").string() + "' 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::map<uint32_t, cv::Mat1w> got;
+  std::ifstream in(out, std::ios::binary);
+  for (int i = 0; i < frames; ++i) {
+    std::string line;
+    if (!std::getline(in, line)) break;
+    cv::Mat1w m(480, 640);
+    in.read(reinterpret_cast<char*>(m.data), 640 * 480 * 2);
+    got[static_cast<uint32_t>(std::stoul(line))] = m;
+  }
+  return got;
+}
+
+TEST(FakenectPlayback, WrittenFolderReplaysBitExact) {
+  if (!std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5")) GTEST_SKIP() << "fakenect library absent";
+  TempDir dir;
+  std::map<uint32_t, cv::Mat1w> written;
+  {
+    FakenectWriter w(dir / "rec");
+    for (int i = 0; i < 4; ++i) {
+      RawFrame f;
+      f.depth = test::RandomRaw(40 + i);
+      f.host_s = 100.0 + i / 30.0;
+      f.device_ts = 1000u + 2002155u * i;
+      AccelSample a;
+      a.y = 819;
+      f.accel = a;
+      w.AddFrame(f);
+      written[f.device_ts] = f.depth;
+    }
+  }
+  const auto got = Replay(dir / "rec", 3, dir);
+  ASSERT_GE(got.size(), 2u);
+  for (const auto& [ts, frame] : got) {
+    ASSERT_TRUE(written.count(ts)) << "unexpected timestamp " << ts;
+    EXPECT_TRUE(test::SameMat(frame, written[ts])) << ts;
+  }
+}
+
+TEST(FakenectPlayback, SharedRecordingReadsAsLibfreenectDeliversIt) {
+  if (!std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5")) GTEST_SKIP() << "fakenect library absent";
+  DG_REQUIRE_DATASET(path, "fakenect-table-hands");
+  TempDir dir;
+  const auto got = Replay(path, 2, dir);
+  ASSERT_GE(got.size(), 1u);
+  FakenectSource src(path);
+  std::map<uint32_t, int64_t> by_ts;
+  for (int64_t i = 0; i < 5; ++i) by_ts[src.Read(i).device_ts] = i;
+  for (const auto& [ts, frame] : got) {
+    ASSERT_TRUE(by_ts.count(ts)) << ts;
+    EXPECT_TRUE(test::SameMat(frame, src.Read(by_ts[ts]).depth)) << ts;
+  }
+}
+
+}  // namespace
+}  // namespace depthgrasp

@@ -1,0 +1,199 @@
+#include "pipeline/convert.h"
+
+#include <fstream>
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/point_types.h>
+#include <opencv2/rgbd.hpp>
+
+#include "camera/back_projector.h"
+#include "camera/calibration.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "io/fakenect.h"
+#include "synth/recording.h"
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+using test::ExpectThrowWith;
+using test::TempDir;
+
+// A small synthetic recording rendered through the paper preset.
+std::filesystem::path MakeRecording(const TempDir& dir, int frames = 3) {
+  synth::SynthOptions o;
+  o.output = dir / "rec";
+  o.frames = frames;
+  o.seed = 7;
+  synth::RunSynth(o);
+  return o.output;
+}
+
+ConvertOptions Options(const std::filesystem::path& in, const std::filesystem::path& out, CloudFormat format) {
+  ConvertOptions o;
+  o.input = in;
+  o.calibration = (in / "calibration.yaml").string();
+  o.output = out;
+  o.format = format;
+  return o;
+}
+
+TEST(Convert, PcdPointsEqualBackProjectionOfTheRecording) {
+  TempDir dir;
+  const auto rec = MakeRecording(dir);
+  ConvertOptions o = Options(rec, dir / "pcd", CloudFormat::kPcd);
+  o.organized = true;
+  o.jobs = 2;
+  const ConvertSummary s = RunConvert(o);
+  EXPECT_EQ(s.frames_written, 3);
+  // Independent path: read the frame, back-project with OpenCV's rgbd module.
+  const Calibration calib = ReadCalibration(rec / "calibration.yaml");
+  FakenectSource src(rec);
+  const RawFrame f = src.Read(1);
+  const DepthTable table(*calib.depth_model);
+  cv::Mat1f z;
+  BackProjector::RawToDepth(f.depth, table, &z);
+  cv::Mat expect;
+  cv::rgbd::depthTo3d(z, cv::Mat(calib.depth_camera.K()), expect);
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  ASSERT_EQ(pcl::io::loadPCDFile((dir / "pcd" / "frame_000001.pcd").string(), cloud), 0);
+  ASSERT_EQ(cloud.width, 640u);
+  ASSERT_EQ(cloud.height, 480u);
+  cv::Mat3f got(480, 640);
+  for (int i = 0; i < 640 * 480; ++i) got(i) = cv::Vec3f(cloud.points[i].x, cloud.points[i].y, cloud.points[i].z);
+  test::ExpectPointsNear(got, expect, 1e-6);
+  // Summary next to the outputs, with options and version.
+  std::ifstream in(dir / "pcd" / "summary.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["summary"]["frames_written"], 3);
+  EXPECT_EQ(j["options"]["organized"], true);
+  EXPECT_FALSE(j["version"].get<std::string>().empty());
+  EXPECT_GT(j["summary"]["depth_max_m"].get<double>(), 2.0);
+}
+
+TEST(Convert, PlyAndExrReadBack) {
+  TempDir dir;
+  const auto rec = MakeRecording(dir, 2);
+  ConvertOptions o = Options(rec, dir / "ply", CloudFormat::kPly);
+  o.first_frame = 1;
+  o.end_frame = 2;
+  EXPECT_EQ(RunConvert(o).frames_written, 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "ply" / "frame_000000.ply"));
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  ASSERT_EQ(pcl::io::loadPLYFile((dir / "ply" / "frame_000001.ply").string(), cloud), 0);
+  EXPECT_GT(cloud.size(), 200000u);
+
+  ConvertOptions e = Options(rec, dir / "exr", CloudFormat::kExr);
+  RunConvert(e);
+  const cv::Mat1f depth = ReadExrChannel(dir / "exr" / "frame_000000.exr", "depth");
+  const Calibration calib = ReadCalibration(rec / "calibration.yaml");
+  const DepthTable table(*calib.depth_model);
+  const RawFrame f = FakenectSource(rec).Read(0);
+  for (int i = 0; i < 640 * 480; i += 101) {
+    const float want = table[f.depth(i)];
+    if (std::isnan(want)) EXPECT_TRUE(std::isnan(depth(i)));
+    else EXPECT_EQ(depth(i), want);
+  }
+}
+
+TEST(Convert, RefusesExistingOutputWithoutOverwrite) {
+  TempDir dir;
+  const auto rec = MakeRecording(dir, 1);
+  ConvertOptions o = Options(rec, dir / "out", CloudFormat::kPcd);
+  RunConvert(o);
+  const auto stamp = std::filesystem::last_write_time(dir / "out" / "frame_000000.pcd");
+  ExpectThrowWith<UsageError>([&] { RunConvert(o); }, {"out", "--overwrite"});
+  EXPECT_EQ(std::filesystem::last_write_time(dir / "out" / "frame_000000.pcd"), stamp);
+  o.overwrite = true;
+  EXPECT_EQ(RunConvert(o).frames_written, 1);
+}
+
+TEST(Convert, BadFrameFailsCleanlyOrIsSkipped) {
+  TempDir dir;
+  const auto rec = MakeRecording(dir, 3);
+  // Corrupt frame 1: truncate its depth file.
+  std::ifstream index(rec / "INDEX.txt");
+  std::string line, victim;
+  int depth_seen = 0;
+  while (std::getline(index, line))
+    if (line[0] == 'd' && depth_seen++ == 1) victim = line;
+  std::filesystem::resize_file(rec / victim, 5000);
+  ConvertOptions o = Options(rec, dir / "out", CloudFormat::kPcd);
+  ExpectThrowWith<DataError>([&] { RunConvert(o); }, {victim, "frame 1", "truncated"});
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  // Nothing half-written beside it either.
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    EXPECT_EQ(e.path().filename().string().find(".out.partial"), std::string::npos) << e.path();
+
+  o.skip_bad_frames = true;
+  const ConvertSummary s = RunConvert(o);
+  EXPECT_EQ(s.frames_written, 2);
+  ASSERT_EQ(s.skipped.size(), 1u);
+  EXPECT_EQ(s.skipped[0].frame, 1);
+  std::ifstream in(dir / "out" / "summary.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["summary"]["skipped"][0]["frame"], 1);
+}
+
+TEST(Convert, InterruptLeavesNoOutput) {
+  TempDir dir;
+  const auto rec = MakeRecording(dir, 2);
+  ConvertOptions o = Options(rec, dir / "out", CloudFormat::kPcd);
+  RequestInterruptForTesting(true);
+  EXPECT_THROW(RunConvert(o), Interrupted);
+  RequestInterruptForTesting(false);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+TEST(Convert, OptionChecksNameTheField) {
+  ConvertOptions o;
+  o.input = "x";
+  o.calibration = "preset:paper";
+  o.output = "y";
+  o.jobs = -2;
+  std::string why;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("jobs = -2"), std::string::npos) << why;
+  int64_t a = 0, b = 0;
+  ParseFrameRange("3:10", &a, &b);
+  EXPECT_EQ(a, 3);
+  EXPECT_EQ(b, 10);
+  ParseFrameRange("5:", &a, &b);
+  EXPECT_EQ(b, -1);
+  EXPECT_THROW(ParseFrameRange("9:2", &a, &b), UsageError);
+  EXPECT_THROW(ParseFrameRange("x:2", &a, &b), UsageError);
+}
+
+TEST(Convert, ColorRequiresAnRgbCamera) {
+  TempDir dir;
+  const auto rec = MakeRecording(dir, 1);
+  ConvertOptions o = Options(rec, dir / "out", CloudFormat::kPcd);
+  o.color = true;
+  ExpectThrowWith<UsageError>([&] { RunConvert(o); }, {"color", "rgb_camera"});
+}
+
+TEST(Convert, RealRecordingWithColor) {
+  DG_REQUIRE_DATASET(path, "fakenect-office-short");
+  TempDir dir;
+  ConvertOptions o;
+  o.input = path;
+  o.calibration = "preset:rgbdemo";
+  o.output = dir / "out";
+  o.color = true;
+  const ConvertSummary s = RunConvert(o);
+  EXPECT_EQ(s.frames_written, 4);
+  EXPECT_EQ(s.frames_without_color, 1);  // frame 0 precedes every RGB image
+  pcl::PointCloud<pcl::PointXYZRGB> cloud;
+  ASSERT_EQ(pcl::io::loadPCDFile((dir / "out" / "frame_000001.pcd").string(), cloud), 0);
+  int64_t coloured = 0;
+  for (const auto& p : cloud.points) coloured += (p.r | p.g | p.b) != 0;
+  EXPECT_GT(coloured, static_cast<int64_t>(cloud.size() / 2));
+  // Office walls at 1-3 m.
+  EXPECT_GT(s.depth_min_m, 0.5);
+  EXPECT_LT(s.depth_max_m, 10.0);
+}
+
+}  // namespace
+}  // namespace depthgrasp

@@ -1,0 +1,86 @@
+// Shared test helpers: temporary folders, the shared real datasets, tolerances.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+namespace depthgrasp::test {
+
+// A fresh folder removed at the end of the test.
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() /
+            ("depthgrasp-test-" + std::to_string(rd()) + "-" + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// ../shared/datasets beside the project (or $DEPTHGRASP_DATASETS).
+inline std::filesystem::path DatasetsRoot() {
+  if (const char* env = std::getenv("DEPTHGRASP_DATASETS")) return env;
+  return std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / ".." / "shared" / "datasets";
+}
+
+// Skips the test with a message when the dataset is absent.
+#define DG_REQUIRE_DATASET(var, name)                                                   \
+  const std::filesystem::path var = ::depthgrasp::test::DatasetsRoot() / (name);        \
+  if (!std::filesystem::exists(var)) GTEST_SKIP() << "dataset " << var << " is absent (see ../shared/datasets)"
+
+// A random 640x480 raw frame with codes in [lo, hi] and some no-depth pixels.
+inline cv::Mat1w RandomRaw(uint32_t seed, int lo = 300, int hi = 1100, double hole_share = 0.1) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> code(lo, hi);
+  std::uniform_real_distribution<double> u(0, 1);
+  cv::Mat1w m(480, 640);
+  for (int i = 0; i < m.rows * m.cols; ++i) m(i) = u(rng) < hole_share ? 2047 : static_cast<uint16_t>(code(rng));
+  return m;
+}
+
+inline bool SameMat(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;
+}
+
+// Expects |a - b| <= tol for every component, NaN matching NaN.
+inline void ExpectPointsNear(const cv::Mat3f& a, const cv::Mat3f& b, double tol) {
+  ASSERT_EQ(a.size(), b.size());
+  int64_t bad = 0;
+  for (int i = 0; i < a.rows * a.cols; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const float x = a(i)[k], y = b(i)[k];
+      const bool ok = (std::isnan(x) && std::isnan(y)) || std::abs(x - y) <= tol;
+      if (!ok && bad++ < 5) ADD_FAILURE() << "pixel " << i << " component " << k << ": " << x << " vs " << y;
+    }
+  EXPECT_EQ(bad, 0);
+}
+
+// Expects `fn` to throw an exception of type E whose message contains every `parts` entry.
+template <typename E, typename Fn>
+void ExpectThrowWith(Fn&& fn, std::initializer_list<std::string> parts) {
+  try {
+    fn();
+    ADD_FAILURE() << "no exception thrown";
+  } catch (const E& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\n'), std::string::npos) << "message is not one line: " << what;
+    for (const auto& p : parts) EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' missing from: " << what;
+  }
+}
+
+}  // namespace depthgrasp::test
