@@ -7,9 +7,21 @@
 
 #include <opencv2/calib3d.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "core/error.h"
 
 namespace depthgrasp {
+
+namespace {
+cv::Mat3f WithUnitZ(const cv::Mat2f& rays) {
+  cv::Mat3f out(rays.size());
+  for (int i = 0; i < rays.rows * rays.cols; ++i) out(i) = cv::Vec3f(rays(i)[0], rays(i)[1], 1.0f);
+  return out;
+}
+}  // namespace
 
 BackProjector::BackProjector(const PinholeCamera& camera) : camera_(camera) {
   rays_.create(camera.height, camera.width);
@@ -18,6 +30,7 @@ BackProjector::BackProjector(const PinholeCamera& camera) : camera_(camera) {
       for (int u = 0; u < camera.width; ++u)
         rays_(v, u) = cv::Vec2f(static_cast<float>((u - camera.cx) / camera.fx),
                                 static_cast<float>((v - camera.cy) / camera.fy));
+    rays3_ = WithUnitZ(rays_);
     return;
   }
   std::vector<cv::Point2d> pixels;
@@ -31,6 +44,7 @@ BackProjector::BackProjector(const PinholeCamera& camera) : camera_(camera) {
   for (size_t i = 0; i < normalised.size(); ++i)
     rays_(static_cast<int>(i) / camera.width, static_cast<int>(i) % camera.width) =
         cv::Vec2f(static_cast<float>(normalised[i].x), static_cast<float>(normalised[i].y));
+  rays3_ = WithUnitZ(rays_);
 }
 
 void BackProjector::RawToXyz(const cv::Mat1w& raw, const DepthTable& table, cv::Mat3f* xyz) const {
@@ -39,13 +53,29 @@ void BackProjector::RawToXyz(const cv::Mat1w& raw, const DepthTable& table, cv::
   const float* lut = table.data();
   for (int v = 0; v < raw.rows; ++v) {
     const uint16_t* in = raw.ptr<uint16_t>(v);
-    const float* ray = rays_.ptr<float>(v);
+    const float* ray = rays3_.ptr<float>(v);
     float* out = xyz->ptr<float>(v);
-    for (int u = 0; u < raw.cols; ++u) {
+    int u = 0;
+#if defined(__SSE2__)
+    // Four pixels: z = [z0 z1 z2 z3] spread to [z0 z0 z0 z1] [z1 z1 z2 z2] [z2 z3 z3 z3]
+    // times the interleaved rays gives x y z of each pixel in three stores.
+    for (; u + 4 <= raw.cols; u += 4) {
       // Codes above 2047 cannot come from a reader; clamp so they read as no depth.
+      const __m128 z = _mm_set_ps(lut[std::min<uint16_t>(in[u + 3], kRawNoDepth)],
+                                  lut[std::min<uint16_t>(in[u + 2], kRawNoDepth)],
+                                  lut[std::min<uint16_t>(in[u + 1], kRawNoDepth)],
+                                  lut[std::min<uint16_t>(in[u + 0], kRawNoDepth)]);
+      const float* r = ray + 3 * u;
+      float* o = out + 3 * u;
+      _mm_storeu_ps(o + 0, _mm_mul_ps(_mm_loadu_ps(r + 0), _mm_shuffle_ps(z, z, _MM_SHUFFLE(1, 0, 0, 0))));
+      _mm_storeu_ps(o + 4, _mm_mul_ps(_mm_loadu_ps(r + 4), _mm_shuffle_ps(z, z, _MM_SHUFFLE(2, 2, 1, 1))));
+      _mm_storeu_ps(o + 8, _mm_mul_ps(_mm_loadu_ps(r + 8), _mm_shuffle_ps(z, z, _MM_SHUFFLE(3, 3, 3, 2))));
+    }
+#endif
+    for (; u < raw.cols; ++u) {
       const float z = lut[std::min<uint16_t>(in[u], kRawNoDepth)];
-      out[3 * u + 0] = ray[2 * u + 0] * z;
-      out[3 * u + 1] = ray[2 * u + 1] * z;
+      out[3 * u + 0] = ray[3 * u + 0] * z;
+      out[3 * u + 1] = ray[3 * u + 1] * z;
       out[3 * u + 2] = z;
     }
   }

@@ -32,6 +32,9 @@ class BackProjector {
  private:
   PinholeCamera camera_;
   cv::Mat2f rays_;
+  // (xn, yn, 1) per pixel, so that a point is its ray scaled by z: the hot loop is
+  // then one table load and three multiplies per pixel with plain SIMD stores.
+  cv::Mat3f rays3_;
 };
 
 }  // namespace depthgrasp

@@ -1,0 +1,126 @@
+// Raw Kinect frame -> metric XYZ, one frame per iteration, on one core, against:
+// a naive per-pixel std::tan loop, OpenCV's cv::rgbd::depthTo3d on millimetre
+// input (its own work only: the input is prepared outside the timed loop), and a
+// memcpy of the same input and output bytes (the memory floor).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/rgbd.hpp>
+
+#include "camera/back_projector.h"
+#include "camera/calibration.h"
+#include "io/fakenect.h"
+#include "synth/recording.h"
+
+namespace {
+
+using namespace depthgrasp;
+
+struct Fixture {
+  Calibration calib = PresetCalibration("paper");
+  cv::Mat1w raw;
+  std::string source;
+  Fixture() {
+    const std::filesystem::path rec = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / ".." / "shared" / "datasets" / "fakenect-office-planes";
+    if (std::filesystem::exists(rec)) {
+      raw = FakenectSource(rec).Read(0).depth;
+      source = "fakenect-office-planes frame 0";
+    } else {
+      synth::Scene s = synth::MakeScene("planes", 0, 1);
+      raw = synth::RenderRaw(s, BackProjector(calib.depth_camera), DepthTable(*calib.depth_model), {});
+      source = "synthetic planes scene";
+    }
+  }
+};
+
+const Fixture& Data() {
+  static const Fixture f;
+  return f;
+}
+
+void SetBytes(benchmark::State& state) {
+  state.SetItemsProcessed(state.iterations() * 640 * 480);
+  state.SetBytesProcessed(state.iterations() * (640 * 480 * (2 + 12)));
+}
+
+void BM_Depthgrasp_RawToXyz(benchmark::State& state) {
+  const Fixture& d = Data();
+  const BackProjector bp(d.calib.depth_camera);
+  const DepthTable table(*d.calib.depth_model);
+  cv::Mat3f xyz;
+  for (auto _ : state) {
+    bp.RawToXyz(d.raw, table, &xyz);
+    benchmark::DoNotOptimize(xyz.data);
+    benchmark::ClobberMemory();
+  }
+  SetBytes(state);
+  state.SetLabel(d.source);
+}
+BENCHMARK(BM_Depthgrasp_RawToXyz);
+
+void BM_NaiveTanLoop(benchmark::State& state) {
+  const Fixture& d = Data();
+  const auto& c = d.calib.depth_camera;
+  const auto& m = static_cast<const TangentDepthModel&>(*d.calib.depth_model);
+  cv::Mat3f xyz(480, 640);
+  for (auto _ : state) {
+    for (int v = 0; v < 480; ++v)
+      for (int u = 0; u < 640; ++u) {
+        const uint16_t r = d.raw(v, u);
+        float z = NAN;
+        if (r < 2047) {
+          const double a = m.h_rad * r + m.l_rad;
+          if (a < M_PI_2) z = static_cast<float>(m.k_m * std::tan(a) - m.o_m);
+        }
+        xyz(v, u) = cv::Vec3f(static_cast<float>((u - c.cx) * z / c.fx), static_cast<float>((v - c.cy) * z / c.fy), z);
+      }
+    benchmark::DoNotOptimize(xyz.data);
+    benchmark::ClobberMemory();
+  }
+  SetBytes(state);
+}
+BENCHMARK(BM_NaiveTanLoop);
+
+void BM_OpenCv_DepthTo3d_Millimetres(benchmark::State& state) {
+  const Fixture& d = Data();
+  cv::setNumThreads(1);
+  const DepthTable table(*d.calib.depth_model);
+  cv::Mat1w mm(480, 640);
+  for (int i = 0; i < 640 * 480; ++i) {
+    const float z = table[d.raw(i)];
+    mm(i) = std::isfinite(z) ? static_cast<uint16_t>(std::lround(z * 1000)) : 0;
+  }
+  const cv::Mat K(d.calib.depth_camera.K());
+  cv::Mat xyz;
+  for (auto _ : state) {
+    cv::rgbd::depthTo3d(mm, K, xyz);
+    benchmark::DoNotOptimize(xyz.data);
+    benchmark::ClobberMemory();
+  }
+  SetBytes(state);
+}
+BENCHMARK(BM_OpenCv_DepthTo3d_Millimetres);
+
+void BM_MemcpyFloor(benchmark::State& state) {
+  const Fixture& d = Data();
+  std::vector<uint16_t> in_copy(640 * 480);
+  std::vector<float> out_src(640 * 480 * 3, 1.0f), out(640 * 480 * 3);
+  for (auto _ : state) {
+    std::memcpy(in_copy.data(), d.raw.data, in_copy.size() * sizeof(uint16_t));
+    std::memcpy(out.data(), out_src.data(), out.size() * sizeof(float));
+    benchmark::DoNotOptimize(in_copy.data());
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  SetBytes(state);
+}
+BENCHMARK(BM_MemcpyFloor);
+
+}  // namespace
+
+BENCHMARK_MAIN();

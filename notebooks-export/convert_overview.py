@@ -1,0 +1,90 @@
+#!/usr/bin/python3
+"""Overview figure of a `depthgrasp convert` output folder of organized PCD files.
+
+Draws the depth image (z in metres) of the first and last frame, and the share of
+pixels without depth per frame, from the binary PCD files and summary.json.
+
+    /usr/bin/python3 notebooks-export/convert_overview.py out/quickstart/clouds --output overview.png
+"""
+import argparse
+import json
+import pathlib
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def read_pcd(path):
+    """Returns (width, height, structured array) of a PCL PCD file (ascii or binary)."""
+    data = path.read_bytes()
+    header, offset = {}, 0
+    while True:
+        end = data.index(b"\n", offset)
+        line = data[offset:end].decode("ascii").strip()
+        offset = end + 1
+        if not line or line.startswith("#"):
+            continue
+        key, *values = line.split()
+        header[key] = values
+        if key == "DATA":
+            break
+    fields, sizes, types = header["FIELDS"], [int(s) for s in header["SIZE"]], header["TYPE"]
+    counts = [int(c) for c in header.get("COUNT", ["1"] * len(fields))]
+    kinds = {("F", 4): "<f4", ("F", 8): "<f8", ("U", 1): "u1", ("U", 4): "<u4", ("I", 4): "<i4"}
+    dtype = np.dtype([(f if f != "_" else f"pad{i}", kinds[(t, s)], (c,)) for i, (f, s, t, c) in
+                      enumerate(zip(fields, sizes, types, counts))])
+    width, height = int(header["WIDTH"][0]), int(header["HEIGHT"][0])
+    if header["DATA"][0] == "binary":
+        points = np.frombuffer(data, dtype=dtype, count=width * height, offset=offset)
+    elif header["DATA"][0] == "ascii":
+        points = np.loadtxt(data[offset:].decode().splitlines(), dtype=np.float64)
+        return width, height, points[:, fields.index("z")]
+    else:
+        sys.exit(f"{path}: compressed PCD is not supported by this script")
+    return width, height, points["z"][:, 0]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("folder", type=pathlib.Path, help="convert output folder (organized PCD)")
+    parser.add_argument("--output", type=pathlib.Path, required=True, help="PNG to write")
+    args = parser.parse_args()
+
+    files = sorted(args.folder.glob("frame_*.pcd"))
+    if not files:
+        sys.exit(f"{args.folder}: no frame_*.pcd files (run depthgrasp convert --format pcd --organized)")
+    summary = json.loads((args.folder / "summary.json").read_text())
+    invalid = []
+    images = {}
+    for i, f in enumerate(files):
+        w, h, z = read_pcd(f)
+        if h == 1:
+            sys.exit(f"{f}: not an organized cloud (convert with --organized)")
+        invalid.append(float(np.mean(~np.isfinite(z))))
+        if i in (0, len(files) - 1):
+            images[f.stem] = z.reshape(h, w)
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4), gridspec_kw={"width_ratios": [1, 1, 0.8]})
+    lo, hi = summary["summary"]["depth_min_m"], summary["summary"]["depth_max_m"]
+    for ax, (name, img) in zip(axes[:2], images.items()):
+        im = ax.imshow(img, cmap="turbo", vmin=lo, vmax=hi)
+        ax.set_title(f"{name}: z (m)")
+        ax.set_xlabel("u (px)")
+        ax.set_ylabel("v (px)")
+        fig.colorbar(im, ax=ax, fraction=0.035)
+    axes[2].plot(range(len(invalid)), [100 * s for s in invalid], marker="o", ms=3)
+    axes[2].set_xlabel("frame")
+    axes[2].set_ylabel("pixels without depth (%)")
+    axes[2].set_title(f"{summary['summary']['frames_written']} frames, depthgrasp {summary['version']}")
+    axes[2].grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(args.output, dpi=110)
+    print(f"wrote {args.output}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages depthgrasp needs (only those missing) and builds
+# it into BUILD_DIR (default: build). Pass --sanitize for an AddressSanitizer +
+# UBSan build (default folder: build-asan).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+sanitize=OFF
+build_dir=build
+for arg in "$@"; do
+  case "$arg" in
+    --sanitize) sanitize=ON; build_dir=build-asan ;;
+    *) echo "bootstrap.sh: unknown argument '$arg' (expected --sanitize)" >&2; exit 2 ;;
+  esac
+done
+build_dir=${BUILD_DIR:-$build_dir}
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  libopencv-dev libopencv-contrib-dev opencv-doc
+  libpcl-dev libceres-dev libeigen3-dev libopenexr-dev libode-dev
+  libfreenect-dev libfreenect-bin
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libcli11-dev nlohmann-json3-dev libfmt-dev
+  python3-matplotlib python3-numpy
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "bootstrap: installing ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo=sudo
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DDEPTHGRASP_SANITIZE="$sanitize" >/dev/null
+cmake --build "$build_dir" --parallel "$(nproc)"
