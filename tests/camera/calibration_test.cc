@@ -1,7 +1,6 @@
 #include "camera/calibration.h"
 
 #include <fstream>
-#include <regex>
 
 #include "core/error.h"
 #include "test_util.h"
@@ -80,24 +79,24 @@ TEST(Calibration, RefusesBadFilesNamingTheField) {
     return dir / name;
   };
   // A missing field.
-  const std::string no_model = std::regex_replace(good, std::regex("depth_model:[\\s\\S]*?provenance:"), "provenance:");
+  const size_t model_at = good.find("depth_model:"), prov_at = good.find("provenance:");
+  ASSERT_LT(model_at, prov_at);
+  const std::string no_model = good.substr(0, model_at) + good.substr(prov_at);
   ExpectThrowWith<DataError>([&] { ReadCalibration(variant("a.yaml", no_model)); }, {"a.yaml", "depth_model: missing"});
-  const std::string no_c1 = std::regex_replace(good, std::regex("\\n +c1_per_m:[^\\n]*"), "");
+  std::string no_c1 = good;
+  const size_t c1_at = no_c1.find("   c1_per_m:");
+  ASSERT_NE(c1_at, std::string::npos);
+  no_c1.erase(c1_at, no_c1.find('\n', c1_at) + 1 - c1_at);
   ExpectThrowWith<DataError>([&] { ReadCalibration(variant("b.yaml", no_c1)); }, {"b.yaml", "depth_model.c1_per_m: missing"});
   // A NaN.
-  const std::string nan_k = std::regex_replace(good, std::regex("(camera_matrix: !!opencv-matrix\\n +rows: 3\\n +cols: 3\\n +dt: d\\n +data: \\[ )[^,]+"), "$1.Nan");
-  ASSERT_NE(nan_k, good);
+  std::string nan_k = good;
+  const size_t k_at = nan_k.find("data: [ ", nan_k.find("camera_matrix")) + 8;
+  nan_k.replace(k_at, nan_k.find(',', k_at) - k_at, ".Nan");
   ExpectThrowWith<DataError>([&] { ReadCalibration(variant("c.yaml", nan_k)); }, {"c.yaml", "depth_camera.camera_matrix", "not finite"});
-  // A matrix that is not a rotation.
-  Calibration bad = PresetCalibration("rgbdemo");
-  const std::string rot_line = "rotation: !!opencv-matrix";
+  // A matrix that is not a rotation: its first entry doubled.
   std::string scaled = good;
-  const size_t at = scaled.find(rot_line);
-  ASSERT_NE(at, std::string::npos);
-  const size_t data = scaled.find("data: [ ", at) + 8;
-  scaled.insert(data, "2.");  // first entry 2.0.99...
-  const size_t comma = scaled.find(',', data);
-  scaled.replace(data, comma - data, "2.0");
+  const size_t r_at = scaled.find("data: [ ", scaled.find("rotation: !!opencv-matrix")) + 8;
+  scaled.replace(r_at, scaled.find(',', r_at) - r_at, "2.0");
   ExpectThrowWith<DataError>([&] { ReadCalibration(variant("d.yaml", scaled)); }, {"d.yaml", "depth_from_rgb.rotation", "not a rotation"});
   // Not a calibration at all, and absent.
   ExpectThrowWith<DataError>([&] { ReadCalibration(variant("e.yaml", "%YAML:1.0\n---\nfoo: 1\n")); }, {"e.yaml", "depth_camera: missing"});
