@@ -31,8 +31,8 @@ struct Fixture {
       raw = FakenectSource(rec).Read(0).depth;
       source = "fakenect-office-planes frame 0";
     } else {
-      synth::Scene s = synth::MakeScene("planes", 0, 1);
-      raw = synth::RenderRaw(s, BackProjector(calib.depth_camera), DepthTable(*calib.depth_model), {});
+      const synth::KinectSensor sensor(calib, {});
+      raw = sensor.RenderDepth(synth::MakeSequence("planes")->Frame(0, 1).scene, 1).raw;
       source = "synthetic planes scene";
     }
   }

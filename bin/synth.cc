@@ -2,28 +2,48 @@
 #include <memory>
 
 #include "bin/command.h"
+#include "core/error.h"
 #include "synth/recording.h"
 
 namespace depthgrasp::cli {
 
 Command SynthCommand() {
-  return {"synth", "Write a seeded synthetic Kinect v1 recording (fakenect folder) with its calibration",
+  return {"synth", "Write a seeded synthetic Kinect v1 recording with ground truth, or a chessboard capture set",
           [](CLI::App* app) -> std::function<int()> {
-            auto o = std::make_shared<synth::SynthOptions>();
-            bool no_noise = false;
-            auto nn = std::make_shared<bool>(no_noise);
-            app->add_option("--scene", o->scene, "scene: planes")->capture_default_str();
-            app->add_option("--seed", o->seed, "random seed; the same seed gives byte-identical output")->capture_default_str();
-            app->add_option("--frames,-n", o->frames, "number of depth frames (30 fps)")->capture_default_str();
-            app->add_option("--calibration,-c", o->calibration, "calibration YAML or preset:NAME to render through")
+            struct Flags {
+              synth::SynthOptions o;
+              std::string board = "8x6";
+              double square_mm = 40;
+              bool no_noise = false;
+            };
+            auto f = std::make_shared<Flags>();
+            std::string scenes;
+            for (const auto& n : synth::SequenceNames()) scenes += n + ", ";
+            app->add_option("--scene", f->o.scene, "scene: " + scenes + "chessboard")->capture_default_str();
+            app->add_option("--seed", f->o.seed, "random seed; the same seed gives byte-identical output")->capture_default_str();
+            app->add_option("--frames,-n", f->o.frames, "depth frames at 30 fps (chessboard: views); 0 = the scene's own length")
                 ->capture_default_str();
-            app->add_option("--output,-o", o->output, "fakenect folder to write")->required();
-            app->add_flag("--overwrite", o->overwrite, "replace an existing output folder");
-            app->add_flag("--no-noise", *nn, "render without sensor noise");
-            return [o, nn] {
-              o->noise = !*nn;
-              const synth::SynthSummary s = synth::RunSynth(*o);
-              std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), o->output.string().c_str());
+            app->add_option("--calibration,-c", f->o.calibration, "calibration YAML or preset:NAME to render through")
+                ->capture_default_str();
+            app->add_option("--output,-o", f->o.output, "folder to write")->required();
+            app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
+            app->add_flag("--rgb", f->o.rgb, "also render RGB frames (sequences)");
+            app->add_flag("--no-noise", f->no_noise, "render without sensor noise and random dropouts");
+            app->add_option("--jobs,-j", f->o.jobs, "rendering threads (0 = all cores)")->capture_default_str();
+            app->add_option("--board", f->board, "chessboard inner corners COLSxROWS")->capture_default_str();
+            app->add_option("--square-mm", f->square_mm, "chessboard square size")->capture_default_str();
+            app->add_option("--baseline-m", f->o.sensor.baseline_m, "projector baseline along +x")->capture_default_str();
+            return [f] {
+              f->o.sensor.noise = !f->no_noise;
+              int cols = 0, rows = 0;
+              char x = 0;
+              if (std::sscanf(f->board.c_str(), "%d%c%d", &cols, &x, &rows) != 3 || (x != 'x' && x != 'X'))
+                throw UsageError("board = '" + f->board + "': expected COLSxROWS, e.g. 8x6");
+              f->o.board.cols = cols;
+              f->o.board.rows = rows;
+              f->o.board.square_m = f->square_mm * 1e-3;
+              const synth::SynthSummary s = synth::RunSynth(f->o);
+              std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), f->o.output.string().c_str());
               return 0;
             };
           }};

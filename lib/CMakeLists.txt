@@ -28,5 +28,7 @@ depthgrasp_module(pipeline
   PUBLIC_DEPS dg_io dg_camera)
 
 depthgrasp_module(synth
-  SOURCES synth/scene.cc synth/recording.cc
-  PUBLIC_DEPS dg_io dg_camera)
+  SOURCES synth/geometry.cc synth/render.cc synth/sensor.cc synth/hand.cc synth/sequences.cc
+          synth/chessboard.cc synth/recording.cc
+  PUBLIC_DEPS dg_io dg_camera
+  PRIVATE_DEPS opencv_imgcodecs)

@@ -7,7 +7,7 @@ target_link_libraries(fakenect_dump PRIVATE freenect_sync)
 set(DEPTHGRASP_TESTS
   io/pnm_test.cc io/fakenect_test.cc io/raw_stream_test.cc io/cloud_writers_test.cc io/fakenect_playback_test.cc
   camera/depth_model_test.cc camera/back_projector_test.cc camera/registration_test.cc camera/calibration_test.cc
-  pipeline/convert_test.cc synth/scene_test.cc cli/cli_test.cc)
+  pipeline/convert_test.cc synth/sensor_test.cc cli/cli_test.cc)
 
 add_executable(depthgrasp_tests ${DEPTHGRASP_TESTS})
 target_include_directories(depthgrasp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

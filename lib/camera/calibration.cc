@@ -192,7 +192,18 @@ Calibration PresetCalibration(const std::string& name) {
         "depth = 1 / (-0.0030711016 raw + 3.3309495161)";
     return c;
   }
-  throw UsageError("calibration preset '" + name + "': expected paper or rgbdemo");
+  if (name == "kinect-synth") {
+    c = PresetCalibration("rgbdemo");
+    const double baseline_m = 0.075;
+    const double c1 = -1.0 / (8.0 * c.depth_camera.fx * baseline_m);
+    const double c0 = 1.0 - c1 * 759.0;  // raw 759 at 1 m, as RGBDemo's fit of a real Kinect
+    c.depth_model = std::make_shared<InverseDisparityDepthModel>(c0, c1);
+    c.provenance["source"] =
+        "kinect-synth: RGBDemo intrinsics, distortion and extrinsics; inverse-disparity depth whose raw code "
+        "is 1/8 px of disparity over a 7.5 cm baseline (c1 = -1 / (8 fx b)), raw 759 at 1 m";
+    return c;
+  }
+  throw UsageError("calibration preset '" + name + "': expected paper, rgbdemo or kinect-synth");
 }
 
 Calibration LoadCalibration(const std::string& spec) {

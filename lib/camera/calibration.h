@@ -40,8 +40,10 @@ Calibration ReadCalibration(const std::filesystem::path& path);
 void WriteCalibration(const std::filesystem::path& path, const Calibration& calibration);
 
 // Built-in presets, also shipped as files in calibration/:
-// "paper" (the source paper's depth intrinsics and tangent model) and
-// "rgbdemo" (Nicolas Burrus' RGBDemo Kinect v1 calibration).
+// "paper" (the source paper's depth intrinsics and tangent model),
+// "rgbdemo" (Nicolas Burrus' RGBDemo Kinect v1 calibration) and "kinect-synth"
+// (RGBDemo's cameras with an inverse-disparity model whose raw code is exactly
+// 1/8 px of disparity over a 7.5 cm baseline: the synthetic sensor's default).
 Calibration PresetCalibration(const std::string& name);
 // A calibration file path, or "preset:NAME".
 Calibration LoadCalibration(const std::string& spec);

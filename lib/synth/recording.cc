@@ -2,53 +2,270 @@
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <mutex>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/output.h"
+#include "core/parallel.h"
 #include "core/progress.h"
 #include "core/version.h"
 #include "io/fakenect.h"
 #include "io/pgm_source.h"
+#include "io/pnm.h"
+
+namespace fs = std::filesystem;
 
 namespace depthgrasp::synth {
+namespace {
+
+// A fixed epoch keeps file names, and so the output, identical for one seed.
+constexpr double kEpochS = 1700000000.0;
+
+uint64_t FrameSeed(uint64_t seed, int64_t frame) {
+  // SplitMix64 of (seed, frame): neighbouring seeds give unrelated streams.
+  uint64_t z = seed * 0x9E3779B97F4A7C15ULL + static_cast<uint64_t>(frame) + 0x632BE59BD9B4E019ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+std::string ViewStem(int64_t i) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%04lld", static_cast<long long>(i));
+  return buf;
+}
+
+std::string Fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6f", v);
+  return buf;
+}
+
+int PartAt(const DepthRender& r, const Scene& scene, int u, int v) {
+  const int s = r.shape(v, u);
+  return s < 0 ? -1 : scene.shapes[static_cast<size_t>(s)].part;
+}
+
+}  // namespace
 
 bool SynthOptions::Check(std::string* error) const {
   auto fail = [&](const std::string& m) {
     if (error) *error = m;
     return false;
   };
-  bool known = false;
-  for (const auto& n : SceneNames()) known |= n == scene;
-  if (!known) return fail("scene = '" + scene + "': unknown (known: planes)");
-  if (frames <= 0) return fail("frames = " + std::to_string(frames) + ": must be > 0");
+  bool known = scene == "chessboard";
+  for (const auto& n : SequenceNames()) known |= n == scene;
+  if (!known) {
+    std::string names;
+    for (const auto& n : SequenceNames()) names += n + ", ";
+    return fail("scene = '" + scene + "': unknown (known: " + names + "chessboard)");
+  }
+  if (frames < 0) return fail("frames = " + std::to_string(frames) + ": must be >= 0 (0 = the scene's own length)");
   if (output.empty()) return fail("output: required");
+  if (jobs < 0) return fail("jobs = " + std::to_string(jobs) + ": must be >= 0");
+  if (!sensor.Check(error)) return false;
+  if (scene == "chessboard" && !board.Check(error)) return false;
   return true;
 }
 
 nlohmann::json SynthOptions::ToJson() const {
   // The output folder is left out: it is the folder itself, and copies must compare equal.
-  return {{"scene", scene}, {"seed", seed}, {"frames", frames}, {"calibration", calibration}, {"noise", noise}};
+  nlohmann::json j = {{"scene", scene}, {"seed", seed}, {"frames", frames}, {"calibration", calibration}, {"rgb", rgb}};
+  j["sensor"] = {{"baseline_m", sensor.baseline_m},
+                 {"noise", sensor.noise},
+                 {"min_range_m", sensor.min_range_m},
+                 {"max_range_m", sensor.max_range_m},
+                 {"far_dropout_span_m", sensor.far_dropout_span_m},
+                 {"grazing_start_deg", sensor.grazing_start_deg},
+                 {"grazing_end_deg", sensor.grazing_end_deg},
+                 {"lateral_sigma_px", sensor.lateral_sigma_px},
+                 {"image_supersampling", sensor.image_supersampling}};
+  if (scene == "chessboard")
+    j["board"] = {{"cols", board.cols}, {"rows", board.rows}, {"square_m", board.square_m}, {"views", board.views},
+                  {"min_distance_m", board.min_distance_m}, {"max_distance_m", board.max_distance_m}};
+  return j;
 }
 
 std::string SynthSummary::BriefReport() const {
-  char buf[128];
-  std::snprintf(buf, sizeof buf, "synth: %lld frames in %.2f s", static_cast<long long>(frames), seconds);
+  char buf[192];
+  std::snprintf(buf, sizeof buf, "synth %s: %lld frames in %.2f s (%.1f frames/s), no depth %.1f %% of pixels",
+                scene.c_str(), static_cast<long long>(frames), seconds, seconds > 0 ? frames / seconds : 0.0,
+                100.0 * invalid_pixel_share);
   return buf;
 }
 
-std::vector<std::string> SceneNames() { return {"planes"}; }
-
-Scene MakeScene(const std::string& name, int64_t index, int64_t frames) {
-  DG_CHECK(name == "planes");
-  Scene s;
-  s.planes.push_back({{0, 0, 2.5}, {0, 0, -1}});     // back wall
-  s.planes.push_back({{0, 0.6, 0}, {0, -1, 0}});     // floor, 0.6 m below the camera
-  const double phase = frames > 1 ? static_cast<double>(index) / (frames - 1) : 0.0;
-  s.boxes.push_back({{-0.4 + 0.8 * phase, 0.3, 1.2}, {0.15, 0.3, 0.15}});  // box standing on the floor
-  s.spheres.push_back({{0.35, -0.1, 0.9}, 0.12});
-  return s;
+bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene, const DepthRender& r,
+                  const PinholeCamera& cam) {
+  const cv::Vec3d p = hand.points.at(name);
+  int finger = -1;
+  const char* tips[5] = {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"};
+  for (int f = 0; f < 5; ++f)
+    if (name == tips[f]) finger = f;
+  // The surface point the camera would see: one radius towards the camera for a tip.
+  const cv::Vec3d s = finger >= 0 ? p - hand.tip_radius_m[finger] * cv::normalize(p) : p;
+  if (s[2] <= 0) return false;
+  const cv::Point2d px = cam.Project({s[0], s[1], s[2]});
+  const int u = static_cast<int>(std::lround(px.x)), v = static_cast<int>(std::lround(px.y));
+  if (u < 0 || v < 0 || u >= cam.width || v >= cam.height) return false;
+  if (r.raw(v, u) == kRawNoDepth) return false;  // shadowed or dropped out
+  const int part = PartAt(r, scene, u, v);
+  const float z = r.ideal_z(v, u);
+  if (finger >= 0)  // this finger's distal segment, about where its skin should be
+    return part == FingerPart(finger, 2) && std::abs(z - s[2]) < hand.tip_radius_m[finger] + 0.004;
+  if (name == "palm_center") return part == kPalmPart;
+  return (part == kForearmPart || part == kPalmPart) && std::abs(z - s[2]) < 0.012;  // wrist surface points
 }
+
+std::string GroundTruthHeader(bool with_object) {
+  std::string h = "frame,device_ts,host_s";
+  for (const auto& n : HandPointNames()) h += "," + n + "_x," + n + "_y," + n + "_z," + n + "_visible";
+  if (with_object) h += ",object_x,object_y,object_z";
+  return h + "\n";
+}
+
+std::string GroundTruthRow(int64_t frame, uint32_t device_ts, double host_s, const SequenceFrame& f,
+                           const DepthRender& r, const Calibration& calib, bool with_object) {
+  std::string row = std::to_string(frame) + "," + std::to_string(device_ts) + "," + Fmt(host_s);
+  for (const auto& n : HandPointNames()) {
+    if (!f.hand) {
+      row += ",,,,0";
+      continue;
+    }
+    const cv::Vec3d p = f.hand->points.at(n);
+    row += "," + Fmt(p[0]) + "," + Fmt(p[1]) + "," + Fmt(p[2]) + "," +
+           (PointVisible(n, *f.hand, f.scene, r, calib.depth_camera) ? "1" : "0");
+  }
+  if (with_object) {
+    if (f.object_centre_m) {
+      const cv::Vec3d o = *f.object_centre_m;
+      row += "," + Fmt(o[0]) + "," + Fmt(o[1]) + "," + Fmt(o[2]);
+    } else {
+      row += ",,,";
+    }
+  }
+  return row + "\n";
+}
+
+namespace {
+
+struct RenderedFrame {
+  RawFrame frame;
+  std::string gt_row;
+  double invalid_share = 0;
+};
+
+SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, const fs::path& dir) {
+  const auto seq = MakeSequence(o.scene);
+  const int64_t n = o.frames > 0 ? o.frames : seq->NaturalFrames();
+  const KinectSensor sensor(calib, o.sensor);
+  FakenectWriter writer(dir);
+  std::ofstream gt;
+  if (o.scene != "planes") {
+    gt.open(dir / "groundtruth.csv");
+    gt << GroundTruthHeader(seq->HasObject());
+  }
+  SynthSummary summary;
+  summary.scene = o.scene;
+  Progress progress("synth " + o.scene, n);
+  double invalid = 0;
+  const int64_t chunk = 16;
+  for (int64_t start = 0; start < n; start += chunk) {
+    const int64_t count = std::min(chunk, n - start);
+    std::vector<RenderedFrame> out(static_cast<size_t>(count));
+    ParallelFor(count, o.jobs, [&](int64_t k) {
+      ThrowIfInterrupted();
+      const int64_t i = start + k;
+      const SequenceFrame sf = seq->Frame(i, n);
+      const uint64_t fs = FrameSeed(o.seed, i);
+      DepthRender dr = sensor.RenderDepth(sf.scene, fs);
+      RenderedFrame& rf = out[static_cast<size_t>(k)];
+      rf.frame.index = i;
+      SynthesiseTimestamps(i, 30.0, &rf.frame);
+      rf.frame.host_s += kEpochS;
+      rf.frame.depth = dr.raw;
+      if (o.rgb && calib.rgb_camera) rf.frame.rgb = sensor.RenderRgb(sf.scene, fs ^ 0x5bd1e995ULL);
+      AccelSample a;
+      a.y = 819;  // level sensor: 1 g along +y
+      a.host_s = rf.frame.host_s - 0.002;
+      rf.frame.accel = a;
+      rf.invalid_share = static_cast<double>(cv::countNonZero(dr.raw == kRawNoDepth)) / static_cast<double>(dr.raw.total());
+      if (gt.is_open()) rf.gt_row = GroundTruthRow(i, rf.frame.device_ts, rf.frame.host_s, sf, dr, calib, seq->HasObject());
+      progress.Advance();
+    });
+    for (const RenderedFrame& rf : out) {
+      writer.AddFrame(rf.frame);
+      if (gt.is_open()) gt << rf.gt_row;
+      invalid += rf.invalid_share;
+    }
+  }
+  progress.Finish();
+  writer.Close();
+  if (gt.is_open()) {
+    gt.close();
+    if (!gt) throw IoError((dir / "groundtruth.csv").string() + ": write failed");
+  }
+  summary.frames = n;
+  summary.invalid_pixel_share = invalid / static_cast<double>(n);
+  return summary;
+}
+
+SynthSummary WriteChessboards(const SynthOptions& o, const Calibration& calib, const fs::path& dir) {
+  ChessboardOptions board = o.board;
+  if (o.frames > 0) board.views = static_cast<int>(o.frames);
+  const KinectSensor sensor(calib, o.sensor);
+  const std::vector<BoardPose> poses = ChessboardPoses(board, calib, o.seed);
+  if (static_cast<int>(poses.size()) < board.views)
+    throw UsageError("chessboard: only " + std::to_string(poses.size()) + " of " + std::to_string(board.views) +
+                     " board poses fit in both cameras; use a smaller board or a shorter distance range");
+  Progress progress("synth chessboard", board.views);
+  std::vector<double> invalid(static_cast<size_t>(board.views), 0.0);
+  ParallelFor(board.views, o.jobs, [&](int64_t i) {
+    ThrowIfInterrupted();
+    const Scene scene = ChessboardScene(board, poses[static_cast<size_t>(i)]);
+    const uint64_t fs = FrameSeed(o.seed, i);
+    const std::string stem = ViewStem(i);
+    const DepthRender dr = sensor.RenderDepth(scene, fs);
+    WriteDepthPgm(dir / (stem + "-d.pgm"), dr.raw, ByteOrder::kBig, 2048);
+    const cv::Mat1b ir = sensor.RenderIr(scene, fs ^ 0x9e3779b9ULL);
+    if (!cv::imwrite((dir / (stem + "-ir.png")).string(), ir)) throw IoError("cannot write IR image");
+    if (calib.rgb_camera) {
+      cv::Mat3b rgb = sensor.RenderRgb(scene, fs ^ 0x5bd1e995ULL), bgr;
+      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+      if (!cv::imwrite((dir / (stem + "-c1.png")).string(), bgr)) throw IoError("cannot write RGB image");
+    }
+    invalid[static_cast<size_t>(i)] = static_cast<double>(cv::countNonZero(dr.raw == kRawNoDepth)) / static_cast<double>(dr.raw.total());
+    progress.Advance();
+  });
+  progress.Finish();
+  // Truth: the board and every view's pose (depth_from_board).
+  {
+    const fs::path tmp = dir / "truth.yaml.tmp.yaml";
+    cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
+    fs << "board" << "{" << "cols" << board.cols << "rows" << board.rows << "square_m" << board.square_m << "}";
+    fs << "views" << "[";
+    for (size_t i = 0; i < poses.size(); ++i) {
+      fs << "{" << "name" << ViewStem(static_cast<int64_t>(i)) << "depth_from_board_R" << cv::Mat(poses[i].R) << "depth_from_board_t_m"
+         << cv::Mat(poses[i].t) << "}";
+    }
+    fs << "]";
+    fs.release();
+    fs::rename(tmp, dir / "truth.yaml");
+  }
+  SynthSummary summary;
+  summary.scene = "chessboard";
+  summary.frames = board.views;
+  double sum = 0;
+  for (double v : invalid) sum += v;
+  summary.invalid_pixel_share = sum / board.views;
+  return summary;
+}
+
+}  // namespace
 
 SynthSummary RunSynth(const SynthOptions& options) {
   std::string why;
@@ -56,40 +273,19 @@ SynthSummary RunSynth(const SynthOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const Calibration calib = LoadCalibration(options.calibration);
   StagedOutputDir out(options.output, options.overwrite);
-  const BackProjector projector(calib.depth_camera);
-  const DepthTable table(*calib.depth_model);
-
-  FakenectWriter writer(out.staging());
-  Progress progress("synth", options.frames);
-  // A fixed epoch keeps file names, and so the output, identical for one seed.
-  const double epoch_s = 1700000000.0;
-  for (int64_t i = 0; i < options.frames; ++i) {
-    ThrowIfInterrupted();
-    RawFrame f;
-    f.index = i;
-    SynthesiseTimestamps(i, 30.0, &f);
-    f.host_s += epoch_s;
-    RenderOptions ro;
-    ro.noise = options.noise;
-    ro.seed = options.seed * 1000003ULL + static_cast<uint64_t>(i);
-    f.depth = RenderRaw(MakeScene(options.scene, i, options.frames), projector, table, ro);
-    AccelSample a;
-    a.y = 819;  // level sensor: 1 g along +y
-    a.host_s = f.host_s - 0.001;
-    f.accel = a;
-    writer.AddFrame(f);
-    progress.Advance();
-  }
-  progress.Finish();
-  writer.Close();
+  SynthSummary summary = options.scene == "chessboard" ? WriteChessboards(options, calib, out.staging())
+                                                       : WriteSequence(options, calib, out.staging());
   WriteCalibration(out.staging() / "calibration.yaml", calib);
-  SynthSummary summary;
-  summary.frames = options.frames;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::string description = "chessboard capture set";
+  if (options.scene != "chessboard") description = MakeSequence(options.scene)->Description();
   // No wall-clock fields: the same seed must give byte-identical folders.
-  WriteJsonAtomic(out.staging() / "synth.json",
-                  {{"tool", "depthgrasp synth"}, {"version", kVersion}, {"options", options.ToJson()},
-                   {"frames", summary.frames}});
+  WriteJsonAtomic(out.staging() / "synth.json", {{"tool", "depthgrasp synth"},
+                                                  {"version", kVersion},
+                                                  {"description", description},
+                                                  {"options", options.ToJson()},
+                                                  {"frames", summary.frames},
+                                                  {"invalid_pixel_share", summary.invalid_pixel_share}});
   out.Commit();
   return summary;
 }

@@ -1,5 +1,7 @@
-// Seeded synthetic recordings written as fakenect folders, with the calibration
-// they were rendered through (calibration.yaml) and a summary (synth.json).
+// `depthgrasp synth`: seeded synthetic recordings with ground truth. Sequences
+// are written as fakenect folders with groundtruth.csv, the calibration used
+// (calibration.yaml) and synth.json; "chessboard" writes a calibration capture
+// set (NNNN-ir.png, NNNN-d.pgm, NNNN-c1.png) with truth.yaml.
 #pragma once
 
 #include <filesystem>
@@ -7,35 +9,45 @@
 
 #include <nlohmann/json.hpp>
 
-#include "synth/scene.h"
+#include "synth/chessboard.h"
+#include "synth/sensor.h"
+#include "synth/sequences.h"
 
 namespace depthgrasp::synth {
 
 struct SynthOptions {
-  std::string scene = "planes";              // scene name (see SceneNames())
-  uint64_t seed = 1;                         // same seed -> byte-identical output
-  int64_t frames = 30;                       // depth frames at 30 fps
-  std::string calibration = "preset:paper";  // calibration YAML or preset:NAME
-  std::filesystem::path output;              // fakenect folder to create
-  bool overwrite = false;                    // replace an existing output
-  bool noise = true;                         // axial sensor noise
+  std::string scene = "planes";                   // a SequenceNames() entry or "chessboard"
+  uint64_t seed = 1;                              // same seed -> byte-identical output
+  int64_t frames = 0;                             // depth frames (chessboard: views); 0 = the script's own length
+  std::string calibration = "preset:kinect-synth";  // calibration YAML or preset:NAME to render through
+  std::filesystem::path output;                   // folder to create
+  bool overwrite = false;                         // replace an existing output
+  bool rgb = false;                               // also write RGB frames (sequences)
+  int jobs = 0;                                   // rendering threads, 0 = all cores
+  SensorOptions sensor;                           // the sensor model
+  ChessboardOptions board;                        // chessboard capture sets
 
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
 };
 
 struct SynthSummary {
+  std::string scene;
   int64_t frames = 0;
   double seconds = 0.0;
+  double invalid_pixel_share = 0.0;
   std::string BriefReport() const;
 };
 
-// "planes": a wall, the floor, a box sliding across at about 1.2 m and a ball.
-std::vector<std::string> SceneNames();
-// The scene of frame `index` of a sequence of `frames`.
-Scene MakeScene(const std::string& name, int64_t index, int64_t frames);
+// One groundtruth.csv row's fields for a rendered frame (see datasets/README.md).
+std::string GroundTruthHeader(bool with_object);
+std::string GroundTruthRow(int64_t frame, uint32_t device_ts, double host_s, const SequenceFrame& f,
+                           const DepthRender& render, const Calibration& calibration, bool with_object);
+// Whether a hand point is visible in the rendered frame (not occluded, not shadowed).
+bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene, const DepthRender& render,
+                  const PinholeCamera& camera);
 
-// Throws UsageError for bad options or an occupied output.
+// Throws UsageError for bad options or an occupied output, Interrupted on Ctrl-C.
 SynthSummary RunSynth(const SynthOptions& options);
 
 }  // namespace depthgrasp::synth

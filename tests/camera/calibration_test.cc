@@ -18,7 +18,7 @@ std::string Slurp(const std::filesystem::path& p) {
 
 TEST(Calibration, WriteReadRoundTripBothPresets) {
   TempDir dir;
-  for (const char* name : {"paper", "rgbdemo"}) {
+  for (const char* name : {"paper", "rgbdemo", "kinect-synth"}) {
     const Calibration c = PresetCalibration(name);
     const auto path = dir / (std::string(name) + ".yaml");
     WriteCalibration(path, c);
@@ -56,7 +56,7 @@ TEST(Calibration, RgbdemoExtrinsicsInvertRgbFromDepth) {
 }
 
 TEST(Calibration, ShippedFilesMatchPresets) {
-  for (const char* name : {"paper", "rgbdemo"}) {
+  for (const char* name : {"paper", "rgbdemo", "kinect-synth"}) {
     const auto path = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "calibration" / (std::string(name) + ".yaml");
     const Calibration file = ReadCalibration(path);
     const Calibration preset = PresetCalibration(name);

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "io/fakenect.h"
+#include "synth/recording.h"
 #include "test_util.h"
 
 namespace depthgrasp {
@@ -69,6 +70,25 @@ TEST(FakenectPlayback, SharedRecordingReadsAsLibfreenectDeliversIt) {
   FakenectSource src(path);
   std::map<uint32_t, int64_t> by_ts;
   for (int64_t i = 0; i < 5; ++i) by_ts[src.Read(i).device_ts] = i;
+  for (const auto& [ts, frame] : got) {
+    ASSERT_TRUE(by_ts.count(ts)) << ts;
+    EXPECT_TRUE(test::SameMat(frame, src.Read(by_ts[ts]).depth)) << ts;
+  }
+}
+
+TEST(FakenectPlayback, SyntheticRecordingReplays) {
+  if (!std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5")) GTEST_SKIP() << "fakenect library absent";
+  TempDir dir;
+  synth::SynthOptions o;
+  o.scene = "open-hand";
+  o.frames = 4;
+  o.output = dir / "rec";
+  synth::RunSynth(o);
+  const auto got = Replay(dir / "rec", 3, dir);
+  ASSERT_GE(got.size(), 2u);
+  FakenectSource src(dir / "rec");
+  std::map<uint32_t, int64_t> by_ts;
+  for (int64_t i = 0; i < 4; ++i) by_ts[src.Read(i).device_ts] = i;
   for (const auto& [ts, frame] : got) {
     ASSERT_TRUE(by_ts.count(ts)) << ts;
     EXPECT_TRUE(test::SameMat(frame, src.Read(by_ts[ts]).depth)) << ts;

@@ -21,9 +21,11 @@ namespace {
 using test::ExpectThrowWith;
 using test::TempDir;
 
-// A small synthetic recording rendered through the paper preset.
+// A small synthetic recording rendered through the paper preset (no distortion,
+// so OpenCV's depthTo3d is an independent reference).
 std::filesystem::path MakeRecording(const TempDir& dir, int frames = 3) {
   synth::SynthOptions o;
+  o.calibration = "preset:paper";
   o.output = dir / "rec";
   o.frames = frames;
   o.seed = 7;

@@ -1,0 +1,262 @@
+#include "synth/sequences.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace depthgrasp::synth {
+namespace {
+
+// Scene labels of the non-hand shapes.
+constexpr int kWallPart = 100, kTablePart = 101, kBodyPart = 103, kOccluderPart = 104;
+
+double Smooth(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3 - 2 * x);
+}
+// 0 before a, 1 after b, smooth in between.
+double Ramp(double t, double a, double b) { return Smooth((t - a) / (b - a)); }
+
+Shape Labeled(Shape s, int part, cv::Vec3b rgb, float albedo) {
+  s.part = part;
+  s.material.rgb = rgb;
+  s.material.albedo = albedo;
+  return s;
+}
+
+void AddRoom(Scene* scene, double back_wall_z, double floor_y) {
+  scene->shapes.push_back(Labeled(Shape::Plane({0, 0, back_wall_z}, {0, 0, -1}), kWallPart, {200, 200, 190}, 0.7f));
+  scene->shapes.push_back(Labeled(Shape::Plane({0, floor_y, 0}, {0, -1, 0}), kWallPart, {120, 110, 100}, 0.5f));
+}
+
+void AddHand(SequenceFrame* f, const HandPose& pose) {
+  HandModel hand = BuildHand(pose);
+  for (const Shape& s : hand.shapes) f->scene.shapes.push_back(s);
+  f->hand = std::move(hand);
+}
+
+HandPose OpenHand(const cv::Vec3d& wrist, const cv::Matx33d& R, double curl, double spread) {
+  HandPose p;
+  p.wrist_m = wrist;
+  p.camera_from_hand = R;
+  for (int f = kIndex; f <= kPinky; ++f) {
+    p.fingers[f].flex = {0.25 * curl, 0.5 * curl, 0.35 * curl};
+    p.fingers[f].abduction = spread * (f == kIndex ? 1.0 : f == kMiddle ? 0.3 : f == kRing ? -0.4 : -1.0);
+  }
+  p.fingers[kThumb].flex = {0.15 * curl, 0.2 * curl, 0.2 * curl};
+  p.fingers[kThumb].abduction = 0.1 + spread;
+  return p;
+}
+
+// Palm towards the camera, fingers up: hand x = camera +x, y = camera -y, z = camera -z.
+cv::Matx33d PalmFacing(double roll, double yaw, double pitch) {
+  const cv::Matx33d base(1, 0, 0, 0, -1, 0, 0, 0, -1);
+  return RotY(yaw) * RotX(pitch) * RotZ(roll) * base;
+}
+
+// --- planes -------------------------------------------------------------------
+
+class PlanesSequence : public Sequence {
+ public:
+  std::string Name() const override { return "planes"; }
+  std::string Description() const override { return "a wall, the floor, a box sliding across at 1.2 m and a ball"; }
+  int64_t NaturalFrames() const override { return 30; }
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    SequenceFrame f;
+    AddRoom(&f.scene, 2.5, 0.6);
+    const double phase = n > 1 ? static_cast<double>(i) / (n - 1) : 0.0;
+    f.scene.shapes.push_back(Labeled(Shape::Box({-0.4 + 0.8 * phase, 0.3, 1.2}, cv::Matx33d::eye(), {0.15, 0.3, 0.15}),
+                                     kOccluderPart, {60, 90, 160}, 0.6f));
+    f.scene.shapes.push_back(Labeled(Shape::Sphere({0.35, -0.1, 0.9}, 0.12), kOccluderPart, {160, 60, 60}, 0.6f));
+    return f;
+  }
+};
+
+// --- pinch ----------------------------------------------------------------------
+
+// The source paper's experiment: the user faces the sensor and pinches a
+// virtual 10 cm cube (simulated, not seen by the sensor, as in the paper)
+// between thumb and index, lifts it ~12 cm, carries it ~20 cm along +x, puts it
+// down, releases and withdraws. The hand works at about 70 cm in front of the
+// body. 7 s.
+class PinchSequence : public Sequence {
+ public:
+  PinchSequence() {
+    // Thumb flexion that leaves a gap of one cube edge between the two pads.
+    auto gap = [&](double s) {
+      const HandModel m = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), s));
+      return cv::norm(m.points.at("thumb_tip") - m.points.at("index_tip")) - m.tip_radius_m[kThumb] -
+             m.tip_radius_m[kIndex];
+    };
+    // Negative scales extend the thumb beyond its rest pose to open the hand wider.
+    double lo = -2.0, hi = 2.0;
+    DG_CHECK(gap(lo) > kCubeEdgeM && gap(hi) < kCubeEdgeM);
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (gap(mid) > kCubeEdgeM ? lo : hi) = mid;
+    }
+    grasp_scale_ = 0.5 * (lo + hi);
+    open_scale_ = grasp_scale_ - 0.6;
+    // Pinch axis along the camera's -x (index to thumb), fingers up and leaning
+    // towards the sensor, palm to the camera: the C of thumb and index faces the sensor.
+    const HandModel m0 = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), grasp_scale_));
+    const cv::Vec3d axis = m0.points.at("index_tip") - m0.points.at("thumb_tip");
+    R_ = AlignTwoVectors(axis, cv::Vec3d(0, 1, 0), cv::Vec3d(-1, 0, 0), cv::Vec3d(0, -0.94, -0.34));
+    const HandModel m1 = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), R_, grasp_scale_));
+    const cv::Vec3d mid = 0.5 * (m1.points.at("index_tip") + m1.points.at("thumb_tip"));
+    wrist_at_grasp_ = cube_rest_ - mid;
+  }
+  std::string Name() const override { return "pinch"; }
+  std::string Description() const override {
+    return "pinch a virtual 10 cm cube between thumb and index at ~70 cm, lift 12 cm, carry 20 cm along +x, put it "
+           "down, release";
+  }
+  int64_t NaturalFrames() const override { return 210; }
+  bool HasObject() const override { return true; }
+
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? 7.0 * static_cast<double>(i) / (n - 1) : 0.0;
+    SequenceFrame f;
+    AddRoom(&f.scene, 2.8, 1.1);
+    f.scene.shapes.push_back(Labeled(Shape::Box({0.05, 0.25, 1.30}, cv::Matx33d::eye(), {0.22, 0.45, 0.12}), kBodyPart,
+                                     {70, 80, 120}, 0.5f));
+    // Hand translation: approach, lift, carry, lower, withdraw.
+    const cv::Vec3d start(0.12, 0.06, 0.10), lift(0, -0.12, 0), carry(0.20, 0, 0), away(0.04, 0.04, 0.12);
+    const cv::Vec3d offset = start * (1.0 - Ramp(t, 0.0, 1.5)) + lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) +
+                             carry * Ramp(t, 2.8, 4.3) + away * Ramp(t, 5.9, 7.0);
+    const double aperture = Ramp(t, 1.0, 1.8) - Ramp(t, 5.3, 5.9);  // 0 open, 1 grasp
+    AddHand(&f, GraspPose(wrist_at_grasp_ + offset, R_, open_scale_ + (grasp_scale_ - open_scale_) * aperture));
+    // The cube moves with the hand while grasped and rests where it was put down.
+    cv::Vec3d cube = cube_rest_;
+    if (t >= 1.8) cube = cube_rest_ + lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) + carry * Ramp(t, 2.8, 4.3);
+    f.object_centre_m = cube;
+    f.object_rotation = cv::Matx33d::eye();
+    return f;
+  }
+
+ private:
+  static HandPose GraspPose(const cv::Vec3d& wrist, const cv::Matx33d& R, double thumb_scale) {
+    HandPose p;
+    p.wrist_m = wrist;
+    p.camera_from_hand = R;
+    p.fingers[kIndex].flex = {0.30, 0.35, 0.20};
+    for (int f = kMiddle; f <= kPinky; ++f) p.fingers[f].flex = {1.2, 1.4, 0.8};  // curled out of the way
+    p.fingers[kThumb].flex = {0.30 * thumb_scale, 0.25 * thumb_scale, 0.20 * thumb_scale};
+    return p;
+  }
+  // Where the virtual cube rests (its centre), camera frame.
+  cv::Vec3d cube_rest_{-0.08, 0.10, 0.70};
+  cv::Matx33d R_;
+  cv::Vec3d wrist_at_grasp_;
+  double grasp_scale_ = 1.0, open_scale_ = 0.0;
+};
+
+// --- open hand --------------------------------------------------------------------
+
+class OpenHandSequence : public Sequence {
+ public:
+  std::string Name() const override { return "open-hand"; }
+  std::string Description() const override {
+    return "an open right hand, palm to the camera, moving freely at 0.55-1.2 m in front of a body";
+  }
+  int64_t NaturalFrames() const override { return 300; }
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? 10.0 * static_cast<double>(i) / (n - 1) : 0.0;
+    SequenceFrame f;
+    AddRoom(&f.scene, 3.0, 1.1);
+    const cv::Vec3d wrist(0.16 * std::sin(2 * M_PI * t / 7.0), 0.10 + 0.08 * std::sin(2 * M_PI * t / 5.0),
+                          0.875 - 0.325 * std::cos(2 * M_PI * t / 10.0));
+    const cv::Matx33d R = PalmFacing(0.35 * std::sin(2 * M_PI * t / 6.0), 0.3 * std::sin(2 * M_PI * t / 8.0),
+                                     0.2 * std::sin(2 * M_PI * t / 9.0));
+    AddHand(&f, OpenHand(wrist, R, 0.35 * (1 - std::cos(2 * M_PI * t / 4.0)), 0.12 + 0.06 * std::sin(2 * M_PI * t / 3.0)));
+    f.scene.shapes.push_back(Labeled(Shape::Box({0.0, 0.35, 1.75}, cv::Matx33d::eye(), {0.22, 0.40, 0.12}), kBodyPart,
+                                     {70, 80, 120}, 0.5f));
+    return f;
+  }
+};
+
+// --- hard cases ---------------------------------------------------------------------
+
+// Four 2.5 s segments: fingers pointing at the camera, a moving occluder, the
+// palm close to the body, the hand just above a table.
+class HardCasesSequence : public Sequence {
+ public:
+  std::string Name() const override { return "hard-cases"; }
+  std::string Description() const override {
+    return "fingers pointing at the camera; partial occlusion; hand near the body; hand near the table";
+  }
+  int64_t NaturalFrames() const override { return 300; }
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? 10.0 * static_cast<double>(i) / (n - 1) : 0.0;
+    const int segment = std::min(3, static_cast<int>(t / 2.5));
+    const double u = (t - 2.5 * segment) / 2.5;  // 0..1 within the segment
+    SequenceFrame f;
+    AddRoom(&f.scene, 3.0, 1.1);
+    switch (segment) {
+      case 0: {  // fingers at the camera: hand y = -camera z, palm down
+        const cv::Matx33d base(1, 0, 0, 0, 0, 1, 0, -1, 0);
+        const cv::Matx33d R = RotY(0.35 * std::sin(2 * M_PI * u)) * RotX(0.25 * std::sin(4 * M_PI * u)) * base;
+        AddHand(&f, OpenHand({0.02, 0.02, 0.88}, R, 0.3 + 0.3 * std::sin(2 * M_PI * u), 0.15));
+        break;
+      }
+      case 1: {  // an occluder crosses in front of the hand
+        AddHand(&f, OpenHand({0.0, 0.10, 0.90}, PalmFacing(0.1, 0.0, 0.0), 0.2, 0.15));
+        f.scene.shapes.push_back(Labeled(Shape::Box({-0.30 + 0.60 * u, 0.02, 0.62}, cv::Matx33d::eye(), {0.035, 0.12, 0.02}),
+                                         kOccluderPart, {200, 200, 60}, 0.6f));
+        break;
+      }
+      case 2: {  // palm 8-12 cm in front of the body
+        const double z = 0.80 + 0.05 * std::sin(2 * M_PI * u);
+        AddHand(&f, OpenHand({0.05 * std::sin(2 * M_PI * u), 0.12, z}, PalmFacing(0.15, 0, 0), 0.25, 0.12));
+        f.scene.shapes.push_back(Labeled(Shape::Box({0.0, 0.30, z + 0.10 + 0.12}, cv::Matx33d::eye(), {0.25, 0.45, 0.12}),
+                                         kBodyPart, {70, 80, 120}, 0.5f));
+        break;
+      }
+      default: {  // palm down 1.5-4 cm above a table top
+        // Fingers forward (+z), palm down (+y): hand x = camera -x, y = +z, z = +y; pitched up so
+        // the back of the hand is not seen edge-on.
+        const cv::Matx33d R = RotY(0.3 * std::sin(2 * M_PI * u)) * RotX(0.55) * cv::Matx33d(-1, 0, 0, 0, 0, 1, 0, 1, 0);
+        const double table_top = 0.22;
+        const double lift = 0.015 + 0.012 * (1 + std::sin(2 * M_PI * u));
+        AddHand(&f, OpenHand({-0.02, table_top - 0.017 - lift, 0.72}, R, 0.15, 0.12));
+        f.scene.shapes.push_back(Labeled(Shape::Box({0.0, table_top + 0.02, 1.10}, cv::Matx33d::eye(), {0.6, 0.02, 0.50}),
+                                         kTablePart, {150, 110, 70}, 0.5f));
+        break;
+      }
+    }
+    return f;
+  }
+};
+
+// --- distance sweep -------------------------------------------------------------------
+
+class DistanceSweepSequence : public Sequence {
+ public:
+  std::string Name() const override { return "distance-sweep"; }
+  std::string Description() const override { return "an open hand, palm to the camera, from 0.45 m to 2.0 m and back"; }
+  int64_t NaturalFrames() const override { return 300; }
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? static_cast<double>(i) / (n - 1) : 0.0;
+    SequenceFrame f;
+    AddRoom(&f.scene, 3.5, 1.2);
+    const double z = 0.45 + 1.55 * 0.5 * (1 - std::cos(2 * M_PI * t));
+    AddHand(&f, OpenHand({0.0, 0.09, z}, PalmFacing(0.05, 0.0, 0.0), 0.15, 0.15));
+    return f;
+  }
+};
+
+}  // namespace
+
+std::vector<std::string> SequenceNames() { return {"planes", "pinch", "open-hand", "hard-cases", "distance-sweep"}; }
+
+std::unique_ptr<Sequence> MakeSequence(const std::string& name) {
+  if (name == "planes") return std::make_unique<PlanesSequence>();
+  if (name == "pinch") return std::make_unique<PinchSequence>();
+  if (name == "open-hand") return std::make_unique<OpenHandSequence>();
+  if (name == "hard-cases") return std::make_unique<HardCasesSequence>();
+  if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>();
+  throw UsageError("scene '" + name + "': expected planes, pinch, open-hand, hard-cases, distance-sweep or chessboard");
+}
+
+}  // namespace depthgrasp::synth

@@ -1,0 +1,43 @@
+// Scripted scenes at 30 fps with ground truth: the source paper's pinch-and-lift
+// experiment, an open hand moving freely, the hard cases, a distance sweep, and
+// a plain static scene. Each frame is a Scene plus the hand's ground-truth
+// points and the cube's centre (camera frame, metres).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "synth/hand.h"
+
+namespace depthgrasp::synth {
+
+struct SequenceFrame {
+  Scene scene;
+  std::optional<HandModel> hand;
+  std::optional<cv::Vec3d> object_centre_m;
+  std::optional<cv::Matx33d> object_rotation;  // cube axes in the camera frame
+};
+
+class Sequence {
+ public:
+  virtual ~Sequence() = default;
+  virtual std::string Name() const = 0;
+  virtual std::string Description() const = 0;
+  // Length of the script at 30 fps; other lengths stretch it in time.
+  virtual int64_t NaturalFrames() const = 0;
+  virtual bool HasObject() const { return false; }
+  // Frame i of a rendering of n frames (the script's time i / (n - 1) of the way through).
+  virtual SequenceFrame Frame(int64_t i, int64_t n) const = 0;
+};
+
+// "planes", "pinch", "open-hand", "hard-cases", "distance-sweep".
+std::vector<std::string> SequenceNames();
+// Throws UsageError for an unknown name.
+std::unique_ptr<Sequence> MakeSequence(const std::string& name);
+
+// The pinch experiment's cube: 10 cm edge, resting on the table.
+inline constexpr double kCubeEdgeM = 0.10;
+
+}  // namespace depthgrasp::synth

@@ -1,0 +1,312 @@
+#include "synth/sensor.h"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "io/fakenect.h"
+#include "io/pnm.h"
+#include "synth/recording.h"
+#include "test_util.h"
+
+namespace depthgrasp::synth {
+namespace {
+
+using test::TempDir;
+
+Scene Wall(double z) {
+  Scene s;
+  s.shapes.push_back(Shape::Plane({0, 0, z}, {0, 0, -1}));
+  return s;
+}
+
+// Maximum-likelihood (mu, sigma) of a Gaussian seen through the sensor's
+// quantiser: code k holds the depths nearer to its value than to its neighbours'.
+void FitQuantisedGaussian(const std::map<uint16_t, int>& counts, const DepthTable& table, double* mu, double* sigma) {
+  auto loglik = [&](double m, double s) {
+    double ll = 0;
+    for (const auto& [code, n] : counts) {
+      const double z = table[code];
+      const double lo = 0.5 * (z + table[static_cast<uint16_t>(code - 1)]);
+      const double hi = 0.5 * (z + table[static_cast<uint16_t>(code + 1)]);
+      const double p = 0.5 * (std::erf((hi - m) / (s * M_SQRT2)) - std::erf((lo - m) / (s * M_SQRT2)));
+      ll += n * std::log(std::max(p, 1e-300));
+    }
+    return ll;
+  };
+  double m = 0, total = 0;
+  for (const auto& [code, n] : counts) m += n * table[code], total += n;
+  m /= total;
+  double s = 0.005;
+  // Coordinate ascent on a shrinking grid.
+  for (double step_s = 0.004, step_m = 0.004; step_s > 1e-7; step_s *= 0.5, step_m *= 0.5) {
+    for (int it = 0; it < 4; ++it) {
+      double best = loglik(m, s), bm = m, bs = s;
+      for (int dm = -2; dm <= 2; ++dm)
+        for (int ds = -2; ds <= 2; ++ds) {
+          const double cm = m + dm * step_m, cs = s + ds * step_s;
+          if (cs <= 1e-5) continue;
+          const double l = loglik(cm, cs);
+          if (l > best) best = l, bm = cm, bs = cs;
+        }
+      m = bm;
+      s = bs;
+    }
+  }
+  *mu = m;
+  *sigma = s;
+}
+
+TEST(Sensor, FlatWallNoiseQuantisationAndMeanMatchTheModel) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const KinectSensor sensor(calib, {});
+  const double fb = calib.depth_camera.fx * 0.075;
+  for (double z : {0.7, 1.0, 2.0, 3.0}) {
+    const DepthRender r = sensor.RenderDepth(Wall(z), 17);
+    // Central pixels: near-normal incidence.
+    std::map<uint16_t, int> counts;
+    double sum = 0;
+    int n = 0;
+    for (int v = 180; v < 300; ++v)
+      for (int u = 260; u < 380; ++u) {
+        const uint16_t code = r.raw(v, u);
+        ASSERT_NE(code, kRawNoDepth) << z;
+        ++counts[code];
+        sum += sensor.table()[code];
+        ++n;
+      }
+    // Quantisation: one raw code is 1/8 px of disparity, dz = z^2 / (8 f b).
+    const double step_model = z * z / (8 * fb);
+    EXPECT_NEAR(sensor.QuantisationStep(z), step_model, 0.10 * step_model) << z;
+    // The steps between the depth levels actually seen.
+    std::vector<double> levels;
+    for (const auto& [code, count] : counts)
+      if (count > n / 200) levels.push_back(sensor.table()[code]);
+    ASSERT_GE(levels.size(), 2u) << z;
+    for (size_t i = 1; i < levels.size(); ++i) EXPECT_NEAR(levels[i] - levels[i - 1], step_model, 0.10 * step_model) << z;
+    // Noise: Nguyen's sigma, seen through the quantiser.
+    double mu, sigma;
+    FitQuantisedGaussian(counts, sensor.table(), &mu, &sigma);
+    EXPECT_NEAR(sigma, AxialNoiseSigma(z), 0.10 * AxialNoiseSigma(z)) << z;
+    EXPECT_NEAR(sum / n, z, step_model) << z;
+  }
+}
+
+TEST(Sensor, ShadowLiesAwayFromTheProjectorWithTheGeometricWidth) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const double z_box = 1.0, z_wall = 2.0, b = 0.075;
+  Scene s = Wall(z_wall);
+  s.shapes.push_back(Shape::Box({0.0, 0.0, z_box + 0.1}, cv::Matx33d::eye(), {0.15, 0.15, 0.1}));
+  const double expected_px = calib.depth_camera.fx * b * (1 / z_box - 1 / z_wall);  // 22.3 px
+  for (bool noise : {false, true}) {
+    SensorOptions o;
+    o.noise = noise;
+    const KinectSensor sensor(calib, o);
+    const DepthRender r = sensor.RenderDepth(s, 5);
+    std::vector<int> left_widths, right_widths;
+    for (int v = 200; v < 280; v += 4) {
+      // The box's image columns on this row.
+      int first = -1, last = -1;
+      for (int u = 0; u < 640; ++u)
+        if (std::abs(r.ideal_z(v, u) - z_box) < 0.01) {
+          if (first < 0) first = u;
+          last = u;
+        }
+      ASSERT_GT(first, 0);
+      int left = 0, right = 0;
+      for (int u = first - 1; u >= 0 && r.raw(v, u) == kRawNoDepth; --u) ++left;
+      for (int u = last + 1; u < 640 && r.raw(v, u) == kRawNoDepth; ++u) ++right;
+      left_widths.push_back(left);
+      right_widths.push_back(right);
+    }
+    std::sort(left_widths.begin(), left_widths.end());
+    std::sort(right_widths.begin(), right_widths.end());
+    // Projector at +x: the band is on the left (-u) side only.
+    EXPECT_NEAR(left_widths[left_widths.size() / 2], expected_px, 2.0) << "noise " << noise;
+    EXPECT_LE(right_widths[right_widths.size() / 2], 1) << "noise " << noise;
+  }
+}
+
+TEST(Sensor, RangeAndGrazingDropouts) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const KinectSensor sensor(calib, {});
+  EXPECT_EQ(cv::countNonZero(sensor.RenderDepth(Wall(0.45), 1).raw != kRawNoDepth), 0);  // too near
+  const int far = cv::countNonZero(sensor.RenderDepth(Wall(5.5), 1).raw != kRawNoDepth);
+  EXPECT_EQ(far, 0);
+  const double mid = cv::countNonZero(sensor.RenderDepth(Wall(4.5), 1).raw != kRawNoDepth) / (640.0 * 480.0);
+  EXPECT_NEAR(mid, 0.5, 0.1);  // halfway along the 4-5 m ramp
+  // A floor seen at ever flatter angles: measured near, lost at grazing incidence.
+  Scene floor;
+  floor.shapes.push_back(Shape::Plane({0, 0.3, 0}, {0, -1, 0}));
+  const DepthRender r = sensor.RenderDepth(floor, 2);
+  int near_valid = 0, far_valid = 0;
+  for (int u = 200; u < 440; ++u) {
+    near_valid += r.raw(470, u) != kRawNoDepth;  // ~60 deg incidence
+    far_valid += r.raw(262, u) != kRawNoDepth;   // ~88 deg
+  }
+  EXPECT_GT(near_valid, 230);
+  EXPECT_LT(far_valid, 10);
+}
+
+TEST(Sensor, GroundTruthFingertipsSitOnTheRenderedHand) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const KinectSensor sensor(calib, {});
+  for (const char* name : {"open-hand", "pinch", "distance-sweep"}) {
+    const auto seq = MakeSequence(name);
+    const int64_t n = seq->NaturalFrames();
+    int visible = 0, total = 0;
+    for (int64_t i = 0; i < n; i += 10) {
+      const SequenceFrame f = seq->Frame(i, n);
+      ASSERT_TRUE(f.hand.has_value());
+      const DepthRender r = sensor.RenderDepth(f.scene, static_cast<uint64_t>(i));
+      int f_index = 0;
+      for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"}) {
+        const int finger = f_index++;
+        ++total;
+        if (!PointVisible(tip, *f.hand, f.scene, r, calib.depth_camera)) continue;
+        ++visible;
+        const cv::Vec3d p = f.hand->points.at(tip);
+        const double radius = f.hand->tip_radius_m[finger];
+        const cv::Vec3d s = p - radius * cv::normalize(p);
+        const cv::Point2d px = calib.depth_camera.Project({s[0], s[1], s[2]});
+        const int u = static_cast<int>(std::lround(px.x)), v = static_cast<int>(std::lround(px.y));
+        const int part = f.scene.shapes[static_cast<size_t>(r.shape(v, u))].part;
+        EXPECT_EQ(part, FingerPart(finger, 2)) << name << " frame " << i << " " << tip;
+        const double z_raw = sensor.table()[r.raw(v, u)];
+        const double z_surface = r.ideal_z(v, u);
+        EXPECT_NEAR(z_raw, z_surface, 4 * AxialNoiseSigma(z_surface, 1.2) + sensor.QuantisationStep(z_surface))
+            << name << " frame " << i << " " << tip;
+        EXPECT_NEAR(z_surface, p[2], radius + 0.004) << name << " frame " << i << " " << tip;
+      }
+    }
+    EXPECT_GT(visible, total / 3) << name << ": too few visible tips for the check to mean anything";
+  }
+}
+
+TEST(Sensor, PinchScriptLiftsAndCarriesTheCube) {
+  const auto seq = MakeSequence("pinch");
+  const int64_t n = seq->NaturalFrames();
+  const SequenceFrame rest = seq->Frame(0, n), lifted = seq->Frame(n * 2 / 5, n), carried = seq->Frame(n * 3 / 5, n),
+                      end = seq->Frame(n - 1, n);
+  ASSERT_TRUE(rest.object_centre_m && lifted.object_centre_m && end.object_centre_m);
+  EXPECT_NEAR((*rest.object_centre_m - *lifted.object_centre_m)[1], 0.12, 0.01);  // up is -y
+  EXPECT_NEAR((*end.object_centre_m - *rest.object_centre_m)[0], 0.20, 0.01);
+  EXPECT_NEAR((*end.object_centre_m - *rest.object_centre_m)[1], 0.0, 1e-9);
+  // While grasped, the pads are one cube edge apart around the cube centre.
+  const HandModel& h = *carried.hand;
+  const double gap = cv::norm(h.points.at("thumb_tip") - h.points.at("index_tip")) - h.tip_radius_m[kThumb] - h.tip_radius_m[kIndex];
+  EXPECT_NEAR(gap, kCubeEdgeM, 1e-3);
+  const cv::Vec3d mid = 0.5 * (h.points.at("thumb_tip") + h.points.at("index_tip"));
+  EXPECT_LT(cv::norm(mid - *carried.object_centre_m), 1e-6);
+  EXPECT_NEAR(rest.object_centre_m->val[2], 0.70, 0.05);  // the paper works at about 70 cm
+}
+
+TEST(Sensor, ChessboardCornersFoundWhereTheTruthProjectsThem) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  ChessboardOptions o;
+  o.views = 4;
+  const auto poses = ChessboardPoses(o, calib, 3);
+  ASSERT_EQ(poses.size(), 4u);
+  SensorOptions so;
+  const KinectSensor sensor(calib, so);
+  const auto object = BoardCorners(o);
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const Scene scene = ChessboardScene(o, poses[i]);
+    const cv::Mat1b ir = sensor.RenderIr(scene, i);
+    std::vector<cv::Point2f> found;
+    ASSERT_TRUE(cv::findChessboardCornersSB(ir, {o.cols, o.rows}, found, cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY))
+        << "view " << i;
+    std::vector<cv::Point2f> truth;
+    for (const auto& p : object) {
+      const cv::Vec3d c = poses[i].t + poses[i].R * cv::Vec3d(p.x, p.y, p.z);
+      const cv::Point2d px = calib.depth_camera.Project({c[0], c[1], c[2]});
+      truth.emplace_back(static_cast<float>(px.x), static_cast<float>(px.y));
+    }
+    // OpenCV may start from either end of the board.
+    double err_fwd = 0, err_rev = 0;
+    for (size_t k = 0; k < truth.size(); ++k) {
+      err_fwd = std::max(err_fwd, static_cast<double>(cv::norm(found[k] - truth[k])));
+      err_rev = std::max(err_rev, static_cast<double>(cv::norm(found[truth.size() - 1 - k] - truth[k])));
+    }
+    EXPECT_LT(std::min(err_fwd, err_rev), 0.35) << "view " << i;
+  }
+}
+
+std::string ReadAll(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(Synth, SameSeedIsByteIdenticalDifferentSeedDiffers) {
+  TempDir dir;
+  SynthOptions o;
+  o.scene = "open-hand";
+  o.frames = 3;
+  o.seed = 11;
+  o.output = dir / "a";
+  RunSynth(o);
+  o.output = dir / "b";
+  o.jobs = 1;  // a different thread count must not change a byte
+  RunSynth(o);
+  o.seed = 12;
+  o.output = dir / "c";
+  RunSynth(o);
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "a")) names.push_back(e.path().filename().string());
+  ASSERT_GE(names.size(), 9u);
+  bool any_diff = false;
+  for (const auto& n : names) {
+    EXPECT_EQ(ReadAll(dir / "a" / n), ReadAll(dir / "b" / n)) << n;
+    if (n[0] == 'd') any_diff |= ReadAll(dir / "a" / n) != ReadAll(dir / "c" / n);
+  }
+  EXPECT_TRUE(any_diff);
+  EXPECT_EQ(FakenectSource(dir / "a").FrameCount(), 3);
+}
+
+TEST(Synth, GroundTruthCsvHasTheDocumentedColumns) {
+  TempDir dir;
+  SynthOptions o;
+  o.scene = "pinch";
+  o.frames = 5;
+  o.output = dir / "p";
+  RunSynth(o);
+  std::ifstream in(dir / "p" / "groundtruth.csv");
+  std::string header, row;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("frame,device_ts,host_s,thumb_tip_x,thumb_tip_y,thumb_tip_z,thumb_tip_visible,index_tip_x", 0), 0u);
+  EXPECT_NE(header.find("wrist_ulnar_visible,object_x,object_y,object_z"), std::string::npos);
+  int rows = 0;
+  while (std::getline(in, row)) {
+    ++rows;
+    EXPECT_EQ(std::count(row.begin(), row.end(), ','), std::count(header.begin(), header.end(), ','));
+  }
+  EXPECT_EQ(rows, 5);
+  // Frames and times agree with the recording.
+  FakenectSource src(dir / "p");
+  EXPECT_EQ(src.FrameCount(), 5);
+}
+
+TEST(Synth, ChessboardCaptureSetHasImagesDepthAndTruth) {
+  TempDir dir;
+  SynthOptions o;
+  o.scene = "chessboard";
+  o.frames = 2;
+  o.output = dir / "cb";
+  RunSynth(o);
+  for (const char* f : {"0000-d.pgm", "0000-ir.png", "0000-c1.png", "0001-d.pgm", "truth.yaml", "calibration.yaml", "synth.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "cb" / f)) << f;
+  const DepthPgm d = ReadDepthPgm(dir / "cb" / "0000-d.pgm", ByteOrderMode::kAuto, 0);
+  EXPECT_EQ(d.order, ByteOrder::kBig);  // as in the Herrera captures
+  cv::FileStorage fs((dir / "cb" / "truth.yaml").string(), cv::FileStorage::READ);
+  EXPECT_EQ(static_cast<int>(fs["board"]["cols"]), 8);
+  EXPECT_EQ(fs["views"].size(), 2u);
+  const cv::Mat rgb = cv::imread((dir / "cb" / "0000-c1.png").string());
+  EXPECT_EQ(rgb.size(), cv::Size(640, 480));
+}
+
+}  // namespace
+}  // namespace depthgrasp::synth
