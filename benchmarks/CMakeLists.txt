@@ -4,3 +4,7 @@ add_executable(depth_to_xyz_benchmark depth_to_xyz_benchmark.cc)
 target_compile_definitions(depth_to_xyz_benchmark PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(depth_to_xyz_benchmark PRIVATE dg_camera dg_io dg_synth opencv_rgbd benchmark::benchmark)
 depthgrasp_target_defaults(depth_to_xyz_benchmark)
+
+add_executable(synth_benchmark synth_benchmark.cc)
+target_link_libraries(synth_benchmark PRIVATE dg_synth benchmark::benchmark)
+depthgrasp_target_defaults(synth_benchmark)

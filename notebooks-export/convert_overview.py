@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Overview figure of a `depthgrasp convert` output folder of organized PCD files.
 
-Draws the depth image (z in metres) of the first and last frame, and the share of
+Draws the depth image (z in metres) of the first, middle and last frame, and the share of
 pixels without depth per frame, from the binary PCD files and summary.json.
 
     /usr/bin/python3 notebooks-export/convert_overview.py out/quickstart/clouds --output overview.png
@@ -65,22 +65,22 @@ def main():
         if h == 1:
             sys.exit(f"{f}: not an organized cloud (convert with --organized)")
         invalid.append(float(np.mean(~np.isfinite(z))))
-        if i in (0, len(files) - 1):
+        if i in (0, len(files) // 2, len(files) - 1):
             images[f.stem] = z.reshape(h, w)
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4), gridspec_kw={"width_ratios": [1, 1, 0.8]})
+    fig, axes = plt.subplots(1, 4, figsize=(20, 4), gridspec_kw={"width_ratios": [1, 1, 1, 0.8]})
     lo, hi = summary["summary"]["depth_min_m"], summary["summary"]["depth_max_m"]
-    for ax, (name, img) in zip(axes[:2], images.items()):
+    for ax, (name, img) in zip(axes[:3], images.items()):
         im = ax.imshow(img, cmap="turbo", vmin=lo, vmax=hi)
         ax.set_title(f"{name}: z (m)")
         ax.set_xlabel("u (px)")
         ax.set_ylabel("v (px)")
         fig.colorbar(im, ax=ax, fraction=0.035)
-    axes[2].plot(range(len(invalid)), [100 * s for s in invalid], marker="o", ms=3)
-    axes[2].set_xlabel("frame")
-    axes[2].set_ylabel("pixels without depth (%)")
-    axes[2].set_title(f"{summary['summary']['frames_written']} frames, depthgrasp {summary['version']}")
-    axes[2].grid(alpha=0.3)
+    axes[3].plot(range(len(invalid)), [100 * s for s in invalid], marker="o", ms=3)
+    axes[3].set_xlabel("frame")
+    axes[3].set_ylabel("pixels without depth (%)")
+    axes[3].set_title(f"{summary['summary']['frames_written']} frames, depthgrasp {summary['version']}")
+    axes[3].grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(args.output, dpi=110)
     print(f"wrote {args.output}")

@@ -46,7 +46,9 @@ bool SensorOptions::Check(std::string* error) const {
 }
 
 double AxialNoiseSigma(double z, double theta) {
-  const double t = std::min(theta, M_PI_2 - 1e-3);
+  // Nguyen et al. measured up to about 80 degrees; the angle term is held there
+  // beyond, where it would otherwise diverge (surfaces that steep mostly drop out).
+  const double t = std::min(theta, 80.0 * M_PI / 180.0);
   return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) + 0.0001 / std::sqrt(z) * t * t / ((M_PI_2 - t) * (M_PI_2 - t));
 }
 

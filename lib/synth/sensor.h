@@ -36,7 +36,8 @@ struct SensorOptions {
   bool Check(std::string* error) const;
 };
 
-// Axial noise standard deviation (metres) at depth z and incidence angle theta (radians).
+// Axial noise standard deviation (metres) at depth z and incidence angle theta
+// (radians; the angle term is held at its 80-degree value beyond).
 double AxialNoiseSigma(double z_m, double theta_rad = 0.0);
 
 struct DepthRender {
