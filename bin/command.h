@@ -21,6 +21,8 @@ Command ConvertCommand();
 Command SynthCommand();
 Command InfoCommand();
 Command PresetCommand();
+Command TrackCommand();
+Command EvaluateCommand();
 
 // Flags shared by commands that read recordings.
 struct RecordingFlags {

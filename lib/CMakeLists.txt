@@ -1,4 +1,4 @@
-# One target per module; layers, lowest first: core -> io, camera -> pipeline, synth.
+# One target per module; layers, lowest first: core -> io, camera -> tracking, synth -> pipeline.
 function(depthgrasp_module name)
   cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(dg_${name} STATIC ${M_SOURCES})
@@ -8,7 +8,7 @@ function(depthgrasp_module name)
 endfunction()
 
 depthgrasp_module(core
-  SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc
+  SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc core/csv.cc
   PUBLIC_DEPS opencv_core nlohmann_json::nlohmann_json Threads::Threads)
 
 depthgrasp_module(io
@@ -23,9 +23,14 @@ depthgrasp_module(camera
           camera/calibration.cc
   PUBLIC_DEPS dg_core opencv_calib3d opencv_imgproc)
 
+depthgrasp_module(tracking
+  SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
+  PUBLIC_DEPS dg_camera opencv_video opencv_imgproc)
+
 depthgrasp_module(pipeline
-  SOURCES pipeline/convert.cc
-  PUBLIC_DEPS dg_io dg_camera)
+  SOURCES pipeline/convert.cc pipeline/track.cc
+  PUBLIC_DEPS dg_io dg_camera dg_tracking
+  PRIVATE_DEPS opencv_videoio opencv_imgcodecs)
 
 depthgrasp_module(synth
   SOURCES synth/geometry.cc synth/render.cc synth/sensor.cc synth/hand.cc synth/sequences.cc

@@ -1,0 +1,62 @@
+#include "core/csv.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace depthgrasp {
+namespace {
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::stringstream ss(line);
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+}  // namespace
+
+CsvTable CsvTable::Read(const std::filesystem::path& path) {
+  CsvTable t;
+  t.path_ = path.string();
+  std::ifstream in(path);
+  if (!in) throw DataError({path.string()}, "cannot open CSV file");
+  std::string line;
+  if (!std::getline(in, line)) throw DataError({path.string()}, "empty CSV file (no header)");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  t.header_ = Split(line);
+  for (size_t i = 0; i < t.header_.size(); ++i) t.index_[t.header_[i]] = static_cast<int>(i);
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    auto cells = Split(line);
+    if (cells.size() != t.header_.size())
+      throw DataError({path.string()}, "line " + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
+                                           " cells, the header has " + std::to_string(t.header_.size()));
+    t.cells_.push_back(std::move(cells));
+  }
+  return t;
+}
+
+int CsvTable::Column(const std::string& column) const {
+  const auto it = index_.find(column);
+  if (it == index_.end()) throw DataError({path_}, "no column '" + column + "'");
+  return it->second;
+}
+
+double CsvTable::Number(size_t row, int column) const {
+  const std::string& s = cells_[row][static_cast<size_t>(column)];
+  if (s.empty()) return NAN;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end == s.c_str() || *end != '\0')
+    throw DataError({path_}, "line " + std::to_string(row + 2) + ", column " + header_[static_cast<size_t>(column)] +
+                                 ": '" + s + "' is not a number");
+  return v;
+}
+
+}  // namespace depthgrasp

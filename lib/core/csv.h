@@ -1,0 +1,32 @@
+// Small CSV tables with a header row: numeric cells by column name, empty cells as NaN.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace depthgrasp {
+
+class CsvTable {
+ public:
+  // Throws DataError naming the file and line for a missing file or a ragged row.
+  static CsvTable Read(const std::filesystem::path& path);
+  const std::vector<std::string>& header() const { return header_; }
+  size_t rows() const { return cells_.size(); }
+  bool Has(const std::string& column) const { return index_.count(column) > 0; }
+  // Throws DataError if the column is absent.
+  int Column(const std::string& column) const;
+  // NaN for an empty cell; DataError for text that is not a number.
+  double Number(size_t row, int column) const;
+  const std::string& Text(size_t row, int column) const { return cells_[row][static_cast<size_t>(column)]; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::vector<std::string> header_;
+  std::map<std::string, int> index_;
+  std::vector<std::vector<std::string>> cells_;
+};
+
+}  // namespace depthgrasp

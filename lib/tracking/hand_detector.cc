@@ -1,0 +1,347 @@
+#include "tracking/hand_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <opencv2/imgproc.hpp>
+
+namespace depthgrasp {
+
+const char* ToString(TrackStatus s) {
+  switch (s) {
+    case TrackStatus::kTracked: return "tracked";
+    case TrackStatus::kCoasting: return "coasting";
+    case TrackStatus::kLost: return "lost";
+    case TrackStatus::kNoHand: return "no_hand";
+  }
+  return "?";
+}
+
+bool HandDetectorOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!(near_m > 0)) return fail("tracking.near_m = " + std::to_string(near_m) + ": must be > 0");
+  if (!(far_m > near_m)) return fail("tracking.far_m = " + std::to_string(far_m) + ": must be > near_m");
+  if (!(band_m > 0)) return fail("tracking.band_m = " + std::to_string(band_m) + ": must be > 0");
+  if (min_blob_px < 1) return fail("tracking.min_blob_px = " + std::to_string(min_blob_px) + ": must be >= 1");
+  if (morphology_px < 0) return fail("tracking.morphology_px = " + std::to_string(morphology_px) + ": must be >= 0");
+  if (!(min_defect_depth_m > 0)) return fail("tracking.min_defect_depth_m: must be > 0");
+  if (!(finger_radius_m >= 0)) return fail("tracking.finger_radius_m: must be >= 0");
+  if (!(depth_window_m > 0)) return fail("tracking.depth_window_m: must be > 0");
+  return true;
+}
+
+HandDetector::HandDetector(const PinholeCamera& camera, const HandDetectorOptions& options)
+    : camera_(camera), projector_(camera), options_(options) {}
+
+cv::Vec3d HandDetector::BackProject(cv::Point2f pixel, double z) const {
+  const cv::Point2d n = camera_.Unproject({pixel.x, pixel.y});
+  return {n.x * z, n.y * z, z};
+}
+
+double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p, int half) {
+  for (int grow = 0; grow < 3; ++grow, half *= 2) {
+    std::vector<float> values;
+    const int u0 = std::max(0, static_cast<int>(p.x) - half), u1 = std::min(z.cols - 1, static_cast<int>(p.x) + half);
+    const int v0 = std::max(0, static_cast<int>(p.y) - half), v1 = std::min(z.rows - 1, static_cast<int>(p.y) + half);
+    for (int v = v0; v <= v1; ++v)
+      for (int u = u0; u <= u1; ++u)
+        if (mask(v, u) && std::isfinite(z(v, u))) values.push_back(z(v, u));
+    if (values.size() >= 3) {
+      auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+      std::nth_element(values.begin(), mid, values.end());
+      return *mid;
+    }
+  }
+  return NAN;
+}
+
+namespace {
+
+double Dist(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+}  // namespace
+
+HandObservation HandDetector::Detect(const cv::Mat1f& z, const std::optional<IdentityHint>& hint) const {
+  HandObservation obs;
+  const HandDetectorOptions& o = options_;
+  // 1. Valid depth within the limits, speckle removed.
+  cv::Mat1b valid = (z >= o.near_m) & (z <= o.far_m);  // NaN compares false
+  if (o.morphology_px > 0) {
+    const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * o.morphology_px + 1, 2 * o.morphology_px + 1});
+    cv::morphologyEx(valid, valid, cv::MORPH_OPEN, k);
+  }
+  std::vector<float> depths;
+  depths.reserve(static_cast<size_t>(cv::countNonZero(valid)));
+  for (int v = 0; v < z.rows; ++v)
+    for (int u = 0; u < z.cols; ++u)
+      if (valid(v, u)) depths.push_back(z(v, u));
+  if (static_cast<int>(depths.size()) < o.min_blob_px) return obs;
+  // The front of the nearest significant blob: a small quantile, not the single nearest pixel.
+  const size_t k = std::min(depths.size() - 1, static_cast<size_t>(o.min_blob_px / 4));
+  std::nth_element(depths.begin(), depths.begin() + static_cast<std::ptrdiff_t>(k), depths.end());
+  const double front = depths[k];
+  obs.features.band_near_m = front;
+  obs.features.band_far_m = front + o.band_m;
+  cv::Mat1b band = valid & (z <= front + o.band_m);
+  // 2. The component holding the most of the nearest surface.
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(band, labels, stats, centroids, 8, CV_32S);
+  std::vector<int> near_count(static_cast<size_t>(n), 0);
+  for (int v = 0; v < z.rows; ++v)
+    for (int u = 0; u < z.cols; ++u) {
+      const int l = labels.at<int>(v, u);
+      if (l > 0 && z(v, u) <= front + 0.03) ++near_count[static_cast<size_t>(l)];
+    }
+  int best = -1;
+  for (int l = 1; l < n; ++l)
+    if (stats.at<int>(l, cv::CC_STAT_AREA) >= o.min_blob_px && (best < 0 || near_count[l] > near_count[best])) best = l;
+  if (best < 0) return obs;
+  cv::Mat1b mask = labels == best;
+  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5});
+  cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, k3);
+  // The hand's 3D bounding box (every second pixel is plenty).
+  {
+    cv::Vec3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+    const cv::Mat2f& rays = projector_.rays();
+    for (int v = 0; v < z.rows; v += 2)
+      for (int u = 0; u < z.cols; u += 2) {
+        if (!mask(v, u) || !std::isfinite(z(v, u))) continue;
+        const cv::Vec3d p(rays(v, u)[0] * z(v, u), rays(v, u)[1] * z(v, u), z(v, u));
+        for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], p[c]), hi[c] = std::max(hi[c], p[c]);
+      }
+    obs.features.box_min_m = lo;
+    obs.features.box_max_m = hi;
+  }
+
+  // 3. Contour, hull, defects, enclosing shapes.
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.empty()) return obs;
+  const auto largest = std::max_element(contours.begin(), contours.end(), [](const auto& a, const auto& b) {
+    return cv::contourArea(a) < cv::contourArea(b);
+  });
+  HandFeatures& f = obs.features;
+  cv::approxPolyDP(*largest, f.contour, 1.5, true);
+  if (f.contour.size() < 5) return obs;
+  obs.hand_found = true;
+  f.bounding_box = cv::boundingRect(f.contour);
+  cv::minEnclosingCircle(f.contour, f.circle_centre, f.circle_radius);
+  f.oriented_box = cv::minAreaRect(f.contour);
+  std::vector<int> hull_idx;
+  cv::convexHull(f.contour, hull_idx, false, false);
+  for (int i : hull_idx) f.hull.push_back(f.contour[static_cast<size_t>(i)]);
+  if (hull_idx.size() >= 3) {
+    try {
+      cv::convexityDefects(f.contour, hull_idx, f.defects);
+    } catch (const cv::Exception&) {
+      f.defects.clear();  // self-intersecting contour: no defects this frame
+    }
+  }
+
+  // 4. Palm: the centre of the largest inscribed circle.
+  cv::Mat1f dist;
+  cv::distanceTransform(mask, dist, cv::DIST_L2, 5);
+  double max_dist;
+  cv::Point max_loc;
+  cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &max_loc);
+  f.palm_pixel = max_loc;
+  f.palm_radius_px = static_cast<float>(max_dist);
+  const double palm_z = SampleDepth(z, mask, f.palm_pixel, 3);
+  if (!std::isfinite(palm_z)) return obs;
+  const double px_per_m = camera_.fx / palm_z;
+  const double palm_radius_m = f.palm_radius_px / px_per_m;
+  if (palm_radius_m < o.min_palm_radius_m || palm_radius_m > o.max_palm_radius_m) {
+    obs.hand_found = false;  // something in the band, but not shaped like a hand
+    return obs;
+  }
+  const int window = std::max(1, static_cast<int>(0.5 * o.depth_window_m * px_per_m));
+  const cv::Vec3d palm_skin = BackProject(f.palm_pixel, palm_z);
+  obs.points["palm_center"] = {f.palm_pixel, palm_skin + o.palm_half_thickness_m * cv::normalize(palm_skin)};
+
+  // 5. Fingertip candidates: ends of the valleys between fingers.
+  struct Candidate {
+    cv::Point2f p;
+    double valley = 0;  // deepest adjacent valley, metres
+  };
+  std::vector<Candidate> cands;
+  const float R = f.palm_radius_px;
+  auto add_candidate = [&](cv::Point2f p, double valley) {
+    if (Dist(p, f.palm_pixel) < 1.3 * R) return -1;  // not beyond the palm: no finger
+    // Where the blob is cut by the image border it is not a fingertip.
+    if (p.x <= 2 || p.y <= 2 || p.x >= z.cols - 3 || p.y >= z.rows - 3) return -1;
+    // Out of a finger's reach of the palm (the forearm's end, a second person's hand).
+    const double zp = SampleDepth(z, mask, p, window);
+    if (!std::isfinite(zp) || cv::norm(BackProject(p, zp) - palm_skin) > o.max_finger_reach_m) return -1;
+    // A finger: 2 cm in from the tip, the mask is at most a finger wide.
+    {
+      cv::Point2f in = f.palm_pixel - p;
+      in *= 1.0f / std::max(1e-3f, std::hypot(in.x, in.y));
+      const cv::Point2f q = p + in * static_cast<float>(0.02 * px_per_m), across(-in.y, in.x);
+      float width = 0;
+      for (float sign : {1.0f, -1.0f})
+        for (float t = 0; t < 0.1 * px_per_m; t += 1.0f) {
+          const cv::Point2f r = q + across * (sign * t);
+          const int u = static_cast<int>(std::lround(r.x)), v = static_cast<int>(std::lround(r.y));
+          if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) break;
+          width += 1.0f;
+        }
+      if (width / px_per_m > o.max_finger_width_m) return -1;
+    }
+    for (size_t i = 0; i < cands.size(); ++i)
+      if (Dist(cands[i].p, p) < o.tip_merge_m * px_per_m) {
+        cands[i].valley = std::max(cands[i].valley, valley);
+        return static_cast<int>(i);
+      }
+    cands.push_back({p, valley});
+    return static_cast<int>(cands.size() - 1);
+  };
+  struct Valley {
+    int a, b;
+    double depth_m;
+    cv::Point2f bottom;
+  };
+  std::vector<Valley> valleys;
+  for (const cv::Vec4i& d : f.defects) {
+    const double depth_m = d[3] / 256.0 / px_per_m;
+    const cv::Point2f far = f.contour[static_cast<size_t>(d[2])];
+    if (depth_m < o.min_defect_depth_m) continue;
+    if (Dist(far, f.palm_pixel) > 2.5 * R) continue;  // a valley far from the palm is not between fingers
+    const int a = add_candidate(f.contour[static_cast<size_t>(d[0])], depth_m);
+    const int b = add_candidate(f.contour[static_cast<size_t>(d[1])], depth_m);
+    if (a >= 0 && b >= 0 && a != b) valleys.push_back({a, b, depth_m, far});
+  }
+  if (valleys.empty()) return obs;
+  // Thumb and index bound the largest valley, deep and wide (the web between them;
+  // gaps between spread fingers are deep but narrow), unless last frame's thumb
+  // and index sit at the ends of another valley: when the thumb closes in a
+  // pinch, its valley shrinks below the one beside the curled fingers.
+  auto valley_size = [&](const Valley& v) {
+    return v.depth_m * Dist(cands[static_cast<size_t>(v.a)].p, cands[static_cast<size_t>(v.b)].p);
+  };
+  size_t chosen = 0;
+  for (size_t i = 1; i < valleys.size(); ++i)
+    if (valley_size(valleys[i]) > valley_size(valleys[chosen])) chosen = i;
+  std::optional<bool> hinted_a_is_thumb;
+  if (hint) {
+    double best_cost = 4 * o.tip_merge_m * px_per_m;
+    for (size_t i = 0; i < valleys.size(); ++i) {
+      const cv::Point2f va = cands[static_cast<size_t>(valleys[i].a)].p, vb = cands[static_cast<size_t>(valleys[i].b)].p;
+      const double keep = Dist(va, hint->thumb) + Dist(vb, hint->index), swap = Dist(vb, hint->thumb) + Dist(va, hint->index);
+      if (std::min(keep, swap) < best_cost) {
+        best_cost = std::min(keep, swap);
+        chosen = i;
+        hinted_a_is_thumb = keep <= swap;
+      }
+    }
+  }
+  const std::pair<int, int> deepest_pair{valleys[chosen].a, valleys[chosen].b};
+  const cv::Point2f web = valleys[chosen].bottom;
+
+  // 6. Thumb and index: the two tips around the deepest valley.
+  auto tip3d = [&](cv::Point2f tip, cv::Point2f* sphere_px) -> std::optional<cv::Vec3d> {
+    // The end sphere's centre lies one radius inside the silhouette and one radius behind the skin.
+    const cv::Point2f inward = f.palm_pixel - tip;
+    const float len = std::max(1e-3f, std::hypot(inward.x, inward.y));
+    const double zs0 = SampleDepth(z, mask, tip, window);
+    if (!std::isfinite(zs0)) return std::nullopt;
+    const float shift = static_cast<float>(o.finger_radius_m * camera_.fx / zs0);
+    const cv::Point2f c = tip + inward * (shift / len);
+    const double zs = SampleDepth(z, mask, c, window);
+    if (!std::isfinite(zs)) return std::nullopt;
+    *sphere_px = c;
+    const cv::Vec3d skin = BackProject(c, zs);
+    return skin + o.finger_radius_m * cv::normalize(skin);
+  };
+  const Candidate a = cands[static_cast<size_t>(deepest_pair.first)], b = cands[static_cast<size_t>(deepest_pair.second)];
+  cv::Point2f pa, pb;
+  const auto a3 = tip3d(a.p, &pa), b3 = tip3d(b.p, &pb);
+  if (!a3 || !b3) return obs;
+  // The thumb rises from the web between thumb and index, the index from a knuckle
+  // 4-5 cm beyond it: the thumb's tip is the nearer one to the web.
+  const double zw = SampleDepth(z, mask, web, window);
+  bool a_is_thumb = true;
+  if (std::isfinite(zw)) {
+    const cv::Vec3d web3 = BackProject(web, zw);
+    a_is_thumb = cv::norm(*a3 - web3) < cv::norm(*b3 - web3);
+  }
+  if (hinted_a_is_thumb) a_is_thumb = *hinted_a_is_thumb;  // identities kept from the last frame
+  obs.points["thumb_tip"] = a_is_thumb ? PointObservation{pa, *a3} : PointObservation{pb, *b3};
+  obs.points["index_tip"] = a_is_thumb ? PointObservation{pb, *b3} : PointObservation{pa, *a3};
+  const cv::Point2f thumb_px = obs.points["thumb_tip"].pixel, index_px = obs.points["index_tip"].pixel;
+
+  // 7. The other fingers, in order around the palm away from the index.
+  const auto angle = [&](cv::Point2f p) { return std::atan2(p.y - f.palm_pixel.y, p.x - f.palm_pixel.x); };
+  const double a_thumb = angle(thumb_px), a_index = angle(index_px);
+  const double dir = std::remainder(a_index - a_thumb, 2 * M_PI) > 0 ? 1.0 : -1.0;
+  std::vector<std::pair<double, cv::Point2f>> rest;
+  for (size_t i = 0; i < cands.size(); ++i) {
+    if (static_cast<int>(i) == deepest_pair.first || static_cast<int>(i) == deepest_pair.second) continue;
+    double rel = dir * std::remainder(angle(cands[i].p) - a_index, 2 * M_PI);
+    if (rel <= 0) continue;  // on the thumb's side of the index: not a finger we can name
+    rest.emplace_back(rel, cands[i].p);
+  }
+  std::sort(rest.begin(), rest.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  const char* others[3] = {"middle_tip", "ring_tip", "pinky_tip"};
+  for (size_t i = 0; i < rest.size() && i < 3; ++i) {
+    cv::Point2f c;
+    if (const auto p = tip3d(rest[i].second, &c)) obs.points[others[i]] = {c, *p};
+  }
+
+  // 8. Wrist: across the arm, 1.25 palm radii from the palm centre towards the
+  // forearm (the mask's mass beyond the palm, opposite the fingers).
+  cv::Point2f tips_mean(0, 0);
+  int tips_n = 0;
+  for (const char* name : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
+    if (const auto it = obs.points.find(name); it != obs.points.end()) tips_mean += it->second.pixel, ++tips_n;
+  tips_mean *= 1.0f / static_cast<float>(tips_n);
+  cv::Point2f away = f.palm_pixel - tips_mean;
+  const float al = std::hypot(away.x, away.y);
+  cv::Point2f arm_sum(0, 0);
+  int arm_n = 0;
+  if (al > 1e-3f) {
+    away *= 1.0f / al;
+    for (int v = 0; v < mask.rows; v += 2)
+      for (int u = 0; u < mask.cols; u += 2) {
+        if (!mask(v, u)) continue;
+        const cv::Point2f q(static_cast<float>(u) - f.palm_pixel.x, static_cast<float>(v) - f.palm_pixel.y);
+        if (q.dot(away) > 1.2f * R) arm_sum += q, ++arm_n;
+      }
+  }
+  if (arm_n > 0) {
+    cv::Point2f arm = arm_sum * (1.0f / static_cast<float>(arm_n));
+    arm *= 1.0f / std::max(1e-3f, std::hypot(arm.x, arm.y));
+    const cv::Point2f w = f.palm_pixel + arm * (1.25f * R);
+    const cv::Point2f across(-arm.y, arm.x);
+    auto edge = [&](float sign) -> std::optional<cv::Point2f> {
+      cv::Point2f last(-1, -1);
+      for (float s = 0; s < 4 * R; s += 1.0f) {
+        const cv::Point2f q = w + across * (sign * s);
+        const int u = static_cast<int>(std::lround(q.x)), v = static_cast<int>(std::lround(q.y));
+        if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) break;
+        last = q;
+      }
+      if (last.x < 0) return std::nullopt;
+      return last;
+    };
+    const auto e1 = edge(1.0f), e2 = edge(-1.0f);
+    if (e1 && e2) {
+      // The radial point is on the thumb's side.
+      const bool first_radial = (*e1 - w).dot(thumb_px - f.palm_pixel) > (*e2 - w).dot(thumb_px - f.palm_pixel);
+      for (int i = 0; i < 2; ++i) {
+        const cv::Point2f e = i == 0 ? *e1 : *e2;
+        const double ze = SampleDepth(z, mask, e, window);
+        if (!std::isfinite(ze)) continue;
+        const bool radial = (i == 0) == first_radial;
+        obs.points[radial ? "wrist_radial" : "wrist_ulnar"] = {e, BackProject(e, ze)};
+      }
+    }
+  }
+  return obs;
+}
+
+}  // namespace depthgrasp
+

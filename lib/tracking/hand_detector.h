@@ -1,0 +1,60 @@
+// The source paper's heuristic hand detector, per frame, without memory: the
+// hand is the nearest significant blob; its band of depth is segmented and
+// cleaned, then contour, convex hull and convexity defects give the fingertips,
+// the distance transform the palm centre, and the wrist line the wrist points.
+// 3D points follow the ground truth's definitions (datasets/README.md).
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "camera/back_projector.h"
+#include "tracking/observation.h"
+
+namespace depthgrasp {
+
+struct HandDetectorOptions {
+  double near_m = 0.45;               // nothing nearer is considered
+  double far_m = 1.6;                 // nothing further is considered
+  double band_m = 0.15;               // depth kept behind the nearest blob's front
+  int min_blob_px = 300;              // smaller blobs are noise, not a hand
+  int morphology_px = 2;              // opening radius that removes speckle
+  double min_defect_depth_m = 0.018;  // valleys between fingers at least this deep
+  double tip_merge_m = 0.015;         // candidate tips closer than this are one
+  double max_finger_reach_m = 0.17;   // fingertips lie within this of the palm centre (3D)
+  double max_finger_width_m = 0.08;   // a tip candidate must be a protrusion at most four fingers wide
+  double min_palm_radius_m = 0.02;    // the blob's largest inscribed circle must fit a palm:
+  double max_palm_radius_m = 0.07;    // a table, a body or a wall is wider
+  double finger_radius_m = 0.009;     // skin to the finger's axis (tips are reported there)
+  double palm_half_thickness_m = 0.015;  // skin to the palm's mid-plane
+  double depth_window_m = 0.012;      // side of the window depth is sampled in
+
+  bool Check(std::string* error) const;
+};
+
+// Thumb and index as the tracker last saw them (pixel positions), to keep
+// identities over time.
+struct IdentityHint {
+  cv::Point2f thumb, index;
+};
+
+class HandDetector {
+ public:
+  HandDetector(const PinholeCamera& camera, const HandDetectorOptions& options);
+  // `z_m`: metric depth (NaN = none).
+  HandObservation Detect(const cv::Mat1f& z_m, const std::optional<IdentityHint>& hint = std::nullopt) const;
+  // Robust depth near `pixel`: the median of the mask's depths in a window (NaN if none).
+  static double SampleDepth(const cv::Mat1f& z_m, const cv::Mat1b& mask, cv::Point2f pixel, int half_window);
+  const HandDetectorOptions& options() const { return options_; }
+
+ private:
+  cv::Vec3d BackProject(cv::Point2f pixel, double z) const;
+  PinholeCamera camera_;
+  BackProjector projector_;
+  HandDetectorOptions options_;
+};
+
+}  // namespace depthgrasp

@@ -1,0 +1,65 @@
+// What a tracker reports for one frame. Points are named as in groundtruth.csv
+// (thumb_tip, index_tip, middle_tip, ring_tip, pinky_tip, palm_center,
+// wrist_radial, wrist_ulnar; the closest-point tracker reports "closest"), in
+// metres in the depth camera frame, with the definitions of datasets/README.md.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace depthgrasp {
+
+enum class TrackStatus {
+  kTracked,   // measured this frame
+  kCoasting,  // not measured this frame; filtered points are predictions
+  kLost,      // a tracked hand is still in the band but its fingertips are gone for too long
+  kNoHand,    // nothing hand-like (a palm with fingertips) in the depth band
+};
+const char* ToString(TrackStatus status);
+
+struct PointObservation {
+  cv::Point2f pixel;     // where it was found in the depth image
+  cv::Vec3d position_m;  // unfiltered 3D position
+};
+
+// The 2D features behind an observation, for overlays and debugging.
+struct HandFeatures {
+  cv::Rect bounding_box;
+  std::vector<cv::Point> contour, hull;
+  std::vector<cv::Vec4i> defects;  // start, end, farthest index into contour, depth * 256
+  cv::Point2f circle_centre;
+  float circle_radius = 0;
+  cv::RotatedRect oriented_box;
+  cv::Point2f palm_pixel;
+  float palm_radius_px = 0;
+  double band_near_m = 0, band_far_m = 0;
+  cv::Vec3d box_min_m{0, 0, 0}, box_max_m{0, 0, 0};  // the hand's 3D bounding box (camera frame)
+};
+
+struct HandObservation {
+  bool hand_found = false;
+  std::map<std::string, PointObservation> points;  // only points that were found
+  HandFeatures features;
+};
+
+// A filtered frame: status and, per point, the filtered and raw estimates.
+struct TrackedPoint {
+  std::optional<cv::Vec3d> filtered_m;
+  std::optional<cv::Vec3d> raw_m;
+  std::optional<cv::Point2f> pixel;
+};
+
+struct TrackFrame {
+  int64_t frame = 0;
+  uint32_t device_ts = 0;
+  double host_s = 0;
+  TrackStatus status = TrackStatus::kNoHand;
+  std::map<std::string, TrackedPoint> points;
+  double cpu_ms = 0;
+};
+
+}  // namespace depthgrasp

@@ -1,0 +1,44 @@
+// Trackers behind one interface: frames in, filtered points with a status out.
+// HandTracker is the source paper's pipeline (HandDetector + Kalman); the
+// ClosestPointTracker follows the nearest surface, as the second source paper does.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "camera/calibration.h"
+#include "core/frame.h"
+#include "tracking/hand_detector.h"
+#include "tracking/kalman.h"
+
+namespace depthgrasp {
+
+class Tracker {
+ public:
+  virtual ~Tracker() = default;
+  virtual std::string Name() const = 0;
+  // Points this tracker reports, in CSV column order.
+  virtual std::vector<std::string> PointNames() const = 0;
+  virtual TrackFrame Process(const RawFrame& frame) = 0;
+  // Features of the last frame (for overlays); may be empty.
+  virtual const HandObservation& last_observation() const = 0;
+  // Filtered state extrapolated to time t_s (for the 1 kHz haptic loop between frames).
+  virtual std::optional<cv::Vec3d> Predict(const std::string& point, double t_s) const = 0;
+};
+
+struct TrackerOptions {
+  std::string kind = "hand";        // hand | closest
+  HandDetectorOptions detector;
+  KalmanOptions kalman;
+  int closest_pixels = 60;          // closest tracker: nearest pixels averaged
+
+  bool Check(std::string* error) const;
+};
+
+std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration, const TrackerOptions& options);
+
+// Metric depth of a frame of either encoding.
+cv::Mat1f FrameDepth(const RawFrame& frame, const DepthTable& table);
+
+}  // namespace depthgrasp

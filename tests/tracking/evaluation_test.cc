@@ -1,0 +1,80 @@
+#include "tracking/evaluation.h"
+
+#include <fstream>
+
+#include "core/error.h"
+#include "pipeline/track.h"
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+using test::TempDir;
+
+// Writes a ground truth with thumb and index moving along x, and a track that is
+// the truth plus a fixed offset (optionally with thumb and index exchanged).
+void WriteTables(const TempDir& dir, double offset_m, bool swap, int frames, int track_frames) {
+  std::ofstream gt(dir / "gt.csv");
+  gt << "frame,device_ts,host_s,thumb_tip_x,thumb_tip_y,thumb_tip_z,thumb_tip_visible,index_tip_x,index_tip_y,index_tip_z,"
+        "index_tip_visible\n";
+  std::vector<TrackFrame> track;
+  for (int i = 0; i < frames; ++i) {
+    const cv::Vec3d t(0.01 * i, 0, 0.7), x(0.01 * i, -0.05, 0.7);
+    gt << i << ",0," << i / 30.0 << "," << t[0] << "," << t[1] << "," << t[2] << ",1," << x[0] << "," << x[1] << "," << x[2] << ",1\n";
+    TrackFrame f;
+    f.frame = i;
+    f.status = TrackStatus::kTracked;
+    const cv::Vec3d o(offset_m, 0, 0);
+    f.points["thumb_tip"].filtered_m = (swap ? x : t) + o;
+    f.points["thumb_tip"].raw_m = (swap ? x : t) + o;
+    f.points["index_tip"].filtered_m = (swap ? t : x) + o;
+    f.points["index_tip"].raw_m = (swap ? t : x) + o;
+    if (i < track_frames) track.push_back(f);
+  }
+  std::ofstream tr(dir / "track.csv");
+  const std::vector<std::string> names = {"thumb_tip", "index_tip"};
+  tr << TrackCsvHeader(names);
+  for (const auto& f : track) tr << TrackCsvRow(f, names);
+}
+
+PinholeCamera Cam() {
+  PinholeCamera c;
+  c.fx = c.fy = 580;
+  c.cx = 319.5;
+  c.cy = 239.5;
+  return c;
+}
+
+TEST(Evaluation, KnownOffsetGivesThatError) {
+  TempDir dir;
+  WriteTables(dir, 0.003, false, 40, 40);
+  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"), CsvTable::Read(dir / "gt.csv"), Cam(), nullptr);
+  EXPECT_NEAR(ev.tips_3d_mm.median, 3.0, 1e-6);
+  EXPECT_NEAR(ev.tips_3d_mm.p95, 3.0, 1e-6);
+  EXPECT_EQ(ev.frames_both_tips_visible, 40);
+  EXPECT_EQ(ev.frames_both_tips_detected, 40);
+  EXPECT_EQ(ev.identity_swaps, 0);
+  // 3 mm at 0.7 m is 580 * 0.003 / 0.7 = 2.49 px.
+  EXPECT_NEAR(ev.points.at("thumb_tip").error_2d_px.median, 2.486, 0.01);
+  EXPECT_NEAR(ev.points.at("thumb_tip").jitter_raw_mm, 0.0, 1e-6);  // straight line, constant speed
+  EXPECT_EQ(ev.points.at("thumb_tip").lag_frames, 0);
+}
+
+TEST(Evaluation, CountsIdentitySwaps) {
+  TempDir dir;
+  WriteTables(dir, 0.0, true, 30, 30);
+  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"), CsvTable::Read(dir / "gt.csv"), Cam(), nullptr);
+  EXPECT_EQ(ev.identity_swaps, 30);
+  EXPECT_NEAR(ev.tips_3d_mm.median, 50.0, 1e-6);
+}
+
+TEST(Evaluation, RefusesMismatchedFrames) {
+  TempDir dir;
+  WriteTables(dir, 0.0, false, 30, 29);
+  test::ExpectThrowWith<DataError>(
+      [&] { EvaluateTrack(CsvTable::Read(dir / "track.csv"), CsvTable::Read(dir / "gt.csv"), Cam(), nullptr); },
+      {"track.csv", "29 frames", "30"});
+}
+
+}  // namespace
+}  // namespace depthgrasp

@@ -1,0 +1,121 @@
+#include "tracking/hand_detector.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+PinholeCamera Camera() {
+  PinholeCamera c;
+  c.fx = c.fy = 580;
+  c.cx = 319.5;
+  c.cy = 239.5;
+  return c;
+}
+
+// A flat cut-out adult hand at 0.7 m in front of a wall at 2 m (1 px = 1.2 mm):
+// a palm disc, four fingers pointing up and a thumb pointing right, with known
+// tip pixels.
+struct FlatHand {
+  cv::Mat1f z;
+  cv::Point2f palm{320, 300}, thumb_tip, index_tip;
+  double depth = 0.7;
+};
+
+FlatHand MakeFlatHand() {
+  FlatHand h;
+  cv::Mat1b mask(480, 640, uchar(0));
+  cv::circle(mask, h.palm, 36, 255, -1);
+  // Fingers 16 px wide (a 9 mm radius at 0.7 m is ~7.5 px), rounded ends.
+  const int xs[4] = {335, 312, 289, 266};  // index next to the thumb (right), then middle, ring, pinky
+  const int tops[4] = {195, 182, 190, 210};
+  for (int k = 0; k < 4; ++k) {
+    cv::line(mask, {xs[k], 290}, {xs[k], tops[k]}, 255, 16);
+    cv::circle(mask, {xs[k], tops[k]}, 8, 255, -1);
+  }
+  cv::line(mask, {335, 315}, {415, 285}, 255, 18);
+  cv::circle(mask, {415, 285}, 9, 255, -1);
+  // The forearm leaves through the bottom of the image.
+  cv::rectangle(mask, {298, 325}, {342, 479}, 255, -1);
+  h.z = cv::Mat1f(480, 640, 2.0f);
+  h.z.setTo(static_cast<float>(h.depth), mask);
+  h.index_tip = {335, 195 - 8};
+  h.thumb_tip = {415 + 8.5f, 285 - 3};
+  return h;
+}
+
+TEST(HandDetector, FindsThumbIndexAndPalmOfAFlatHand) {
+  const FlatHand h = MakeFlatHand();
+  HandDetectorOptions o;
+  const HandDetector det(Camera(), o);
+  const HandObservation obs = det.Detect(h.z);
+  ASSERT_TRUE(obs.hand_found);
+  ASSERT_TRUE(obs.points.count("thumb_tip"));
+  ASSERT_TRUE(obs.points.count("index_tip"));
+  // Tip pixels: the end sphere's centre, one finger radius inside the silhouette.
+  const double r_px = o.finger_radius_m * 580 / h.depth;
+  EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - h.index_tip), r_px + 4);
+  EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), r_px + 4);
+  EXPECT_LT(cv::norm(obs.features.palm_pixel - h.palm), 4);
+  // Depths: the skin is at 0.7 m; tips are reported one radius behind it, the palm centre half a palm behind.
+  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], h.depth + o.finger_radius_m, 0.001);
+  EXPECT_NEAR(obs.points.at("palm_center").position_m[2], h.depth + o.palm_half_thickness_m, 0.001);
+  // Other fingers found in order away from the index.
+  ASSERT_TRUE(obs.points.count("middle_tip"));
+  EXPECT_NEAR(obs.points.at("middle_tip").pixel.x, 312, 6);
+  // Wrist points on both sides of the hand, the radial one on the thumb's side.
+  ASSERT_TRUE(obs.points.count("wrist_radial") && obs.points.count("wrist_ulnar"));
+  EXPECT_GT(obs.points.at("wrist_radial").pixel.x, obs.points.at("wrist_ulnar").pixel.x);
+  // Band and boxes.
+  EXPECT_NEAR(obs.features.band_near_m, h.depth, 1e-6);
+  EXPECT_GT(obs.features.circle_radius, 100);
+  EXPECT_NEAR(obs.features.box_min_m[2], h.depth, 1e-6);
+}
+
+TEST(HandDetector, IgnoresSpeckleAndReportsNoHand) {
+  HandDetectorOptions o;
+  const HandDetector det(Camera(), o);
+  cv::Mat1f z(480, 640, 2.0f);  // only a wall beyond the far limit
+  z.setTo(NAN, z > 1.9f);
+  EXPECT_FALSE(det.Detect(z).hand_found);
+  // A few noisy near pixels in front of a hand are not the hand.
+  FlatHand h = MakeFlatHand();
+  for (int i = 0; i < 12; ++i) h.z(40 + 3 * i, 60) = 0.5f;
+  const HandObservation obs = det.Detect(h.z);
+  ASSERT_TRUE(obs.hand_found);
+  EXPECT_NEAR(obs.features.band_near_m, h.depth, 1e-6);
+  EXPECT_TRUE(obs.points.count("thumb_tip"));
+}
+
+TEST(HandDetector, ATableEdgeIsNotAHand) {
+  // The nearest thing is a 60 cm wide slab: far wider than any palm.
+  cv::Mat1f z(480, 640, 2.0f);
+  z(cv::Rect(100, 300, 450, 180)).setTo(0.8f);
+  const HandDetector det(Camera(), {});
+  const HandObservation obs = det.Detect(z);
+  EXPECT_FALSE(obs.hand_found);
+  EXPECT_TRUE(obs.points.empty());
+}
+
+TEST(HandDetector, HintKeepsIdentities) {
+  const FlatHand h = MakeFlatHand();
+  const HandDetector det(Camera(), {});
+  // A hint that says the thumb was at the index tip and vice versa is followed.
+  const HandObservation obs = det.Detect(h.z, IdentityHint{h.index_tip, h.thumb_tip});
+  ASSERT_TRUE(obs.points.count("thumb_tip"));
+  EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.index_tip), 15);
+}
+
+TEST(HandDetector, SampleDepthUsesTheMedianInsideTheMask) {
+  cv::Mat1f z(10, 10, 1.0f);
+  cv::Mat1b mask(10, 10, uchar(255));
+  z(5, 5) = 9.0f;  // an outlier
+  mask(4, 4) = 0;
+  z(4, 4) = 0.1f;  // outside the mask: ignored
+  EXPECT_FLOAT_EQ(static_cast<float>(HandDetector::SampleDepth(z, mask, {5, 5}, 2)), 1.0f);
+}
+
+}  // namespace
+}  // namespace depthgrasp
