@@ -8,3 +8,7 @@ depthgrasp_target_defaults(depth_to_xyz_benchmark)
 add_executable(synth_benchmark synth_benchmark.cc)
 target_link_libraries(synth_benchmark PRIVATE dg_synth benchmark::benchmark)
 depthgrasp_target_defaults(synth_benchmark)
+
+add_executable(tracker_benchmark tracker_benchmark.cc)
+target_link_libraries(tracker_benchmark PRIVATE dg_tracking dg_synth benchmark::benchmark)
+depthgrasp_target_defaults(tracker_benchmark)

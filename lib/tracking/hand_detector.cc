@@ -68,47 +68,110 @@ double Dist(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b
 HandObservation HandDetector::Detect(const cv::Mat1f& z, const std::optional<IdentityHint>& hint) const {
   HandObservation obs;
   const HandDetectorOptions& o = options_;
-  // 1. Valid depth within the limits, speckle removed.
-  cv::Mat1b valid = (z >= o.near_m) & (z <= o.far_m);  // NaN compares false
-  if (o.morphology_px > 0) {
-    const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * o.morphology_px + 1, 2 * o.morphology_px + 1});
-    cv::morphologyEx(valid, valid, cv::MORPH_OPEN, k);
+  // 1-2 run at half resolution (a hand is still hundreds of pixels there): valid
+  // depth within the limits, speckle removed, the front of the nearest significant
+  // blob, its band and the component holding most of the nearest surface.
+  cv::Mat1f zh(z.rows / 2, z.cols / 2);
+  cv::Mat1b valid(zh.size());
+  constexpr double kBin = 0.002;  // depth histogram bin
+  std::vector<int> hist(static_cast<size_t>((o.far_m - o.near_m) / kBin) + 2, 0);
+  for (int v = 0; v < zh.rows; ++v) {
+    const float* zr = z.ptr<float>(2 * v);
+    float* h = zh.ptr<float>(v);
+    uchar* m = valid.ptr<uchar>(v);
+    for (int u = 0; u < zh.cols; ++u) {
+      h[u] = zr[2 * u];
+      m[u] = (h[u] >= o.near_m && h[u] <= o.far_m) ? 255 : 0;  // NaN fails both
+    }
   }
-  std::vector<float> depths;
-  depths.reserve(static_cast<size_t>(cv::countNonZero(valid)));
-  for (int v = 0; v < z.rows; ++v)
-    for (int u = 0; u < z.cols; ++u)
-      if (valid(v, u)) depths.push_back(z(v, u));
-  if (static_cast<int>(depths.size()) < o.min_blob_px) return obs;
-  // The front of the nearest significant blob: a small quantile, not the single nearest pixel.
-  const size_t k = std::min(depths.size() - 1, static_cast<size_t>(o.min_blob_px / 4));
-  std::nth_element(depths.begin(), depths.begin() + static_cast<std::ptrdiff_t>(k), depths.end());
-  const double front = depths[k];
+  const int min_blob_half = std::max(1, o.min_blob_px / 4);
+  if (o.morphology_px > 0) {
+    const int r = std::max(1, o.morphology_px / 2);
+    cv::morphologyEx(valid, valid, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
+  }
+  int64_t total = 0;
+  for (int v = 0; v < zh.rows; ++v) {
+    const float* h = zh.ptr<float>(v);
+    const uchar* m = valid.ptr<uchar>(v);
+    for (int u = 0; u < zh.cols; ++u)
+      if (m[u]) ++hist[static_cast<size_t>((h[u] - o.near_m) / kBin)], ++total;
+  }
+  if (total < min_blob_half) return obs;
+  // A small quantile of the depths, not the single nearest pixel.
+  const int64_t k = std::max(1, min_blob_half / 4);
+  int64_t cum = 0;
+  size_t bin = 0;
+  while (bin + 1 < hist.size() && cum + hist[bin] <= k) cum += hist[bin++];
+  const double front = o.near_m + (bin + 0.5) * kBin;
+  const double back = front + o.band_m;
   obs.features.band_near_m = front;
-  obs.features.band_far_m = front + o.band_m;
-  cv::Mat1b band = valid & (z <= front + o.band_m);
-  // 2. The component holding the most of the nearest surface.
+  obs.features.band_far_m = back;
+  cv::Mat1b band(zh.size());
+  for (int v = 0; v < zh.rows; ++v) {
+    const float* h = zh.ptr<float>(v);
+    const uchar* m = valid.ptr<uchar>(v);
+    uchar* b = band.ptr<uchar>(v);
+    for (int u = 0; u < zh.cols; ++u) b[u] = (m[u] && h[u] <= back) ? 255 : 0;
+  }
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(band, labels, stats, centroids, 8, CV_32S);
   std::vector<int> near_count(static_cast<size_t>(n), 0);
-  for (int v = 0; v < z.rows; ++v)
-    for (int u = 0; u < z.cols; ++u) {
-      const int l = labels.at<int>(v, u);
-      if (l > 0 && z(v, u) <= front + 0.03) ++near_count[static_cast<size_t>(l)];
-    }
+  for (int v = 0; v < zh.rows; ++v) {
+    const int* l = labels.ptr<int>(v);
+    const float* h = zh.ptr<float>(v);
+    for (int u = 0; u < zh.cols; ++u)
+      if (l[u] > 0 && h[u] <= front + 0.03) ++near_count[static_cast<size_t>(l[u])];
+  }
   int best = -1;
   for (int l = 1; l < n; ++l)
-    if (stats.at<int>(l, cv::CC_STAT_AREA) >= o.min_blob_px && (best < 0 || near_count[l] > near_count[best])) best = l;
+    if (stats.at<int>(l, cv::CC_STAT_AREA) >= min_blob_half && (best < 0 || near_count[l] > near_count[best])) best = l;
   if (best < 0) return obs;
-  cv::Mat1b mask = labels == best;
-  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5});
-  cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, k3);
+  // Full resolution from here, inside the blob's bounding box (with a margin): the
+  // band's pixels connected to the half-resolution blob.
+  const cv::Rect roi = cv::Rect(2 * stats.at<int>(best, cv::CC_STAT_LEFT) - 6, 2 * stats.at<int>(best, cv::CC_STAT_TOP) - 6,
+                                2 * stats.at<int>(best, cv::CC_STAT_WIDTH) + 12, 2 * stats.at<int>(best, cv::CC_STAT_HEIGHT) + 12) &
+                       cv::Rect(0, 0, z.cols, z.rows);
+  cv::Mat1b mask(z.size(), uchar(0));
+  {
+    cv::Mat1b sub(roi.size());
+    for (int v = 0; v < roi.height; ++v) {
+      const float* zr = z.ptr<float>(roi.y + v) + roi.x;
+      uchar* m = sub.ptr<uchar>(v);
+      for (int u = 0; u < roi.width; ++u) m[u] = (zr[u] >= o.near_m && zr[u] <= back) ? 255 : 0;
+    }
+    if (o.morphology_px > 0)
+      cv::morphologyEx(sub, sub, cv::MORPH_OPEN,
+                       cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * o.morphology_px + 1, 2 * o.morphology_px + 1}));
+    // Keep the full-resolution component that overlaps the chosen blob most.
+    cv::Mat sub_labels;
+    const int sn = cv::connectedComponents(sub, sub_labels, 8, CV_32S);
+    std::vector<int> overlap(static_cast<size_t>(sn), 0);
+    for (int v = 0; v < roi.height; ++v) {
+      const int* sl = sub_labels.ptr<int>(v);
+      const int hv = (roi.y + v) / 2;
+      if (hv >= labels.rows) continue;
+      const int* hl = labels.ptr<int>(hv);
+      for (int u = 0; u < roi.width; ++u) {
+        const int hu = (roi.x + u) / 2;
+        if (sl[u] > 0 && hu < labels.cols && hl[hu] == best) ++overlap[static_cast<size_t>(sl[u])];
+      }
+    }
+    const int keep = static_cast<int>(std::max_element(overlap.begin(), overlap.end()) - overlap.begin());
+    if (keep <= 0) return obs;
+    cv::Mat1b dst = mask(roi);
+    for (int v = 0; v < roi.height; ++v) {
+      const int* sl = sub_labels.ptr<int>(v);
+      uchar* m = dst.ptr<uchar>(v);
+      for (int u = 0; u < roi.width; ++u) m[u] = sl[u] == keep ? 255 : 0;
+    }
+    cv::morphologyEx(dst, dst, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  }
   // The hand's 3D bounding box (every second pixel is plenty).
   {
     cv::Vec3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
     const cv::Mat2f& rays = projector_.rays();
-    for (int v = 0; v < z.rows; v += 2)
-      for (int u = 0; u < z.cols; u += 2) {
+    for (int v = roi.y; v < roi.y + roi.height; v += 2)
+      for (int u = roi.x; u < roi.x + roi.width; u += 2) {
         if (!mask(v, u) || !std::isfinite(z(v, u))) continue;
         const cv::Vec3d p(rays(v, u)[0] * z(v, u), rays(v, u)[1] * z(v, u), z(v, u));
         for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], p[c]), hi[c] = std::max(hi[c], p[c]);
@@ -119,7 +182,7 @@ HandObservation HandDetector::Detect(const cv::Mat1f& z, const std::optional<Ide
 
   // 3. Contour, hull, defects, enclosing shapes.
   std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  cv::findContours(mask(roi).clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
   if (contours.empty()) return obs;
   const auto largest = std::max_element(contours.begin(), contours.end(), [](const auto& a, const auto& b) {
     return cv::contourArea(a) < cv::contourArea(b);
@@ -144,11 +207,11 @@ HandObservation HandDetector::Detect(const cv::Mat1f& z, const std::optional<Ide
 
   // 4. Palm: the centre of the largest inscribed circle.
   cv::Mat1f dist;
-  cv::distanceTransform(mask, dist, cv::DIST_L2, 5);
+  cv::distanceTransform(mask(roi), dist, cv::DIST_L2, 5);
   double max_dist;
   cv::Point max_loc;
   cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &max_loc);
-  f.palm_pixel = max_loc;
+  f.palm_pixel = max_loc + roi.tl();
   f.palm_radius_px = static_cast<float>(max_dist);
   const double palm_z = SampleDepth(z, mask, f.palm_pixel, 3);
   if (!std::isfinite(palm_z)) return obs;
@@ -304,8 +367,8 @@ HandObservation HandDetector::Detect(const cv::Mat1f& z, const std::optional<Ide
   int arm_n = 0;
   if (al > 1e-3f) {
     away *= 1.0f / al;
-    for (int v = 0; v < mask.rows; v += 2)
-      for (int u = 0; u < mask.cols; u += 2) {
+    for (int v = roi.y; v < roi.y + roi.height; v += 2)
+      for (int u = roi.x; u < roi.x + roi.width; u += 2) {
         if (!mask(v, u)) continue;
         const cv::Point2f q(static_cast<float>(u) - f.palm_pixel.x, static_cast<float>(v) - f.palm_pixel.y);
         if (q.dot(away) > 1.2f * R) arm_sum += q, ++arm_n;

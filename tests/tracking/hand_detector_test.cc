@@ -69,7 +69,7 @@ TEST(HandDetector, FindsThumbIndexAndPalmOfAFlatHand) {
   ASSERT_TRUE(obs.points.count("wrist_radial") && obs.points.count("wrist_ulnar"));
   EXPECT_GT(obs.points.at("wrist_radial").pixel.x, obs.points.at("wrist_ulnar").pixel.x);
   // Band and boxes.
-  EXPECT_NEAR(obs.features.band_near_m, h.depth, 1e-6);
+  EXPECT_NEAR(obs.features.band_near_m, h.depth, 0.002);  // the 2 mm depth histogram
   EXPECT_GT(obs.features.circle_radius, 100);
   EXPECT_NEAR(obs.features.box_min_m[2], h.depth, 1e-6);
 }
@@ -85,7 +85,7 @@ TEST(HandDetector, IgnoresSpeckleAndReportsNoHand) {
   for (int i = 0; i < 12; ++i) h.z(40 + 3 * i, 60) = 0.5f;
   const HandObservation obs = det.Detect(h.z);
   ASSERT_TRUE(obs.hand_found);
-  EXPECT_NEAR(obs.features.band_near_m, h.depth, 1e-6);
+  EXPECT_NEAR(obs.features.band_near_m, h.depth, 0.002);  // the 2 mm depth histogram
   EXPECT_TRUE(obs.points.count("thumb_tip"));
 }
 

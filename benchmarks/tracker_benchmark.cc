@@ -1,0 +1,56 @@
+// Whole hand-tracker CPU time per 640x480 frame on one core (raw frame in, filtered
+// thumb/index/palm/wrist out), over the synthetic pinch and open-hand sequences:
+// median and 99th percentile, against the source paper's 30 ms per frame.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "io/pgm_source.h"
+#include "synth/sensor.h"
+#include "synth/sequences.h"
+#include "tracking/tracker.h"
+
+namespace {
+
+using namespace depthgrasp;
+
+std::vector<RawFrame> Render(const std::string& scene, const Calibration& calib) {
+  const auto seq = synth::MakeSequence(scene);
+  const synth::KinectSensor sensor(calib, {});
+  std::vector<RawFrame> frames;
+  for (int64_t i = 0; i < seq->NaturalFrames(); ++i) {
+    RawFrame f;
+    f.index = i;
+    SynthesiseTimestamps(i, 30.0, &f);
+    f.depth = sensor.RenderDepth(seq->Frame(i, seq->NaturalFrames()).scene, static_cast<uint64_t>(i)).raw;
+    frames.push_back(f);
+  }
+  return frames;
+}
+
+void BM_HandTracker(benchmark::State& state, const std::string& scene) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const std::vector<RawFrame> frames = Render(scene, calib);
+  std::vector<double> cpu_ms;
+  for (auto _ : state) {
+    auto tracker = MakeTracker(calib, {});
+    for (const RawFrame& f : frames) {
+      const TrackFrame t = tracker->Process(f);
+      cpu_ms.push_back(t.cpu_ms);
+      benchmark::DoNotOptimize(t.points.size());
+    }
+  }
+  std::sort(cpu_ms.begin(), cpu_ms.end());
+  const double median = cpu_ms[cpu_ms.size() / 2], p99 = cpu_ms[static_cast<size_t>(0.99 * (cpu_ms.size() - 1))];
+  state.counters["frame_ms_median"] = median;
+  state.counters["frame_ms_p99"] = p99;
+  state.counters["paper_30ms_over_median"] = 30.0 / median;
+  state.counters["frames"] = static_cast<double>(frames.size());
+}
+BENCHMARK_CAPTURE(BM_HandTracker, pinch, std::string("pinch"))->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(BM_HandTracker, open_hand, std::string("open-hand"))->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+
+BENCHMARK_MAIN();
