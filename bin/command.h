@@ -23,6 +23,7 @@ Command InfoCommand();
 Command PresetCommand();
 Command TrackCommand();
 Command EvaluateCommand();
+Command SimulateCommand();
 
 // Flags shared by commands that read recordings.
 struct RecordingFlags {

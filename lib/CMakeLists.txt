@@ -1,4 +1,4 @@
-# One target per module; layers, lowest first: core -> io, camera -> tracking, synth -> pipeline.
+# One target per module; layers, lowest first: core -> io, camera -> tracking, synth -> haptics -> pipeline.
 function(depthgrasp_module name)
   cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(dg_${name} STATIC ${M_SOURCES})
@@ -27,9 +27,15 @@ depthgrasp_module(tracking
   SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
   PUBLIC_DEPS dg_camera opencv_video opencv_imgproc)
 
+depthgrasp_module(haptics
+  SOURCES haptics/proxy.cc haptics/simulation.cc haptics/sinks.cc
+  PUBLIC_DEPS dg_core
+  PRIVATE_DEPS ${ODE_LIBRARIES})
+target_include_directories(dg_haptics SYSTEM PRIVATE ${ODE_INCLUDE_DIRS})
+
 depthgrasp_module(pipeline
-  SOURCES pipeline/convert.cc pipeline/track.cc
-  PUBLIC_DEPS dg_io dg_camera dg_tracking
+  SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc
+  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics
   PRIVATE_DEPS opencv_videoio opencv_imgcodecs)
 
 depthgrasp_module(synth

@@ -83,26 +83,27 @@ class PlanesSequence : public Sequence {
 class PinchSequence : public Sequence {
  public:
   PinchSequence() {
-    // Thumb flexion that leaves a gap of one cube edge between the two pads.
+    // Thumb flexion that closes the pads to a cube edge less two squeezes: users
+    // press into the virtual cube so the 60 N/m springs hold it.
     auto gap = [&](double s) {
       const HandModel m = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), s));
       return cv::norm(m.points.at("thumb_tip") - m.points.at("index_tip")) - m.tip_radius_m[kThumb] -
              m.tip_radius_m[kIndex];
     };
     // Negative scales extend the thumb beyond its rest pose to open the hand wider.
-    double lo = -2.0, hi = 2.0;
-    DG_CHECK(gap(lo) > kCubeEdgeM && gap(hi) < kCubeEdgeM);
+    double lo = -2.0, hi = 1.0;
+    DG_CHECK(gap(lo) > kCubeEdgeM && gap(hi) < kCubeEdgeM - 2 * kPinchSqueezeM);
     for (int it = 0; it < 60; ++it) {
       const double mid = 0.5 * (lo + hi);
-      (gap(mid) > kCubeEdgeM ? lo : hi) = mid;
+      (gap(mid) > kCubeEdgeM - 2 * kPinchSqueezeM ? lo : hi) = mid;
     }
     grasp_scale_ = 0.5 * (lo + hi);
-    open_scale_ = grasp_scale_ - 0.6;
+    open_scale_ = -1.0;  // with the thumb swung out (below): pads well over a cube edge apart
     // Pinch axis along the camera's -x (index to thumb), fingers up and leaning
     // towards the sensor, palm to the camera: the C of thumb and index faces the sensor.
     const HandModel m0 = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), grasp_scale_));
     const cv::Vec3d axis = m0.points.at("index_tip") - m0.points.at("thumb_tip");
-    R_ = AlignTwoVectors(axis, cv::Vec3d(0, 1, 0), cv::Vec3d(-1, 0, 0), cv::Vec3d(0, -0.94, -0.34));
+    R_ = AlignTwoVectors(axis, cv::Vec3d(0, 1, 0), cv::Vec3d(-1, 0, 0), cv::Vec3d(0, -1, 0));
     const HandModel m1 = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), R_, grasp_scale_));
     const cv::Vec3d mid = 0.5 * (m1.points.at("index_tip") + m1.points.at("thumb_tip"));
     wrist_at_grasp_ = cube_rest_ - mid;
@@ -122,11 +123,19 @@ class PinchSequence : public Sequence {
     f.scene.shapes.push_back(Labeled(Shape::Box({0.05, 0.25, 1.30}, cv::Matx33d::eye(), {0.22, 0.45, 0.12}), kBodyPart,
                                      {70, 80, 120}, 0.5f));
     // Hand translation: approach, lift, carry, lower, withdraw.
-    const cv::Vec3d start(0.12, 0.06, 0.10), lift(0, -0.12, 0), carry(0.20, 0, 0), away(0.04, 0.04, 0.12);
-    const cv::Vec3d offset = start * (1.0 - Ramp(t, 0.0, 1.5)) + lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) +
-                             carry * Ramp(t, 2.8, 4.3) + away * Ramp(t, 5.9, 7.0);
+    // Down onto the cube from above and in front with the hand open and shifted so
+    // the index passes outside the cube's face; in to the grasp while the thumb
+    // closes; out the same way after the release, and back up.
+    const cv::Vec3d start(0.0, -0.16, -0.06), lift(0, -0.12, 0), carry(0.20, 0, 0), away(0.0, -0.12, -0.08);
+    const cv::Vec3d aside(-(kPinchSqueezeM + 0.013), 0, 0);
+    const cv::Vec3d offset = start * (1.0 - Ramp(t, 0.0, 1.3)) + aside * (1.0 - Ramp(t, 1.3, 1.8) + Ramp(t, 5.3, 5.8)) +
+                             lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) + carry * Ramp(t, 2.8, 4.3) +
+                             away * Ramp(t, 5.9, 7.0);
     const double aperture = Ramp(t, 1.0, 1.8) - Ramp(t, 5.3, 5.9);  // 0 open, 1 grasp
-    AddHand(&f, GraspPose(wrist_at_grasp_ + offset, R_, open_scale_ + (grasp_scale_ - open_scale_) * aperture));
+    HandPose pose = GraspPose(wrist_at_grasp_ + offset, R_, open_scale_ + (grasp_scale_ - open_scale_) * aperture);
+    // Open, the thumb also swings out radially: the pads are then 13 cm apart along the pinch axis.
+    pose.fingers[kThumb].abduction = 0.75 * (1.0 - aperture);
+    AddHand(&f, pose);
     // The cube moves with the hand while grasped and rests where it was put down.
     cv::Vec3d cube = cube_rest_;
     if (t >= 1.8) cube = cube_rest_ + lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) + carry * Ramp(t, 2.8, 4.3);
@@ -140,7 +149,7 @@ class PinchSequence : public Sequence {
     HandPose p;
     p.wrist_m = wrist;
     p.camera_from_hand = R;
-    p.fingers[kIndex].flex = {0.30, 0.35, 0.20};
+    p.fingers[kIndex].flex = {0.55, 0.65, 0.35};
     for (int f = kMiddle; f <= kPinky; ++f) p.fingers[f].flex = {1.2, 1.4, 0.8};  // curled out of the way
     p.fingers[kThumb].flex = {0.30 * thumb_scale, 0.25 * thumb_scale, 0.20 * thumb_scale};
     return p;

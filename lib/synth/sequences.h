@@ -37,7 +37,10 @@ std::vector<std::string> SequenceNames();
 // Throws UsageError for an unknown name.
 std::unique_ptr<Sequence> MakeSequence(const std::string& name);
 
-// The pinch experiment's cube: 10 cm edge, resting on the table.
+// The pinch experiment's virtual cube: 10 cm edge.
 inline constexpr double kCubeEdgeM = 0.10;
+// How far each pad presses into it while held: with K = 60 N/m a 0.1 kg cube
+// needs mu K s >= m g / 2, s >= 1.6 cm at mu = 0.5; 2.8 cm holds it through tracking errors.
+inline constexpr double kPinchSqueezeM = 0.028;
 
 }  // namespace depthgrasp::synth

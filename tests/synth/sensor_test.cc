@@ -196,10 +196,10 @@ TEST(Sensor, PinchScriptLiftsAndCarriesTheCube) {
   EXPECT_NEAR((*rest.object_centre_m - *lifted.object_centre_m)[1], 0.12, 0.01);  // up is -y
   EXPECT_NEAR((*end.object_centre_m - *rest.object_centre_m)[0], 0.20, 0.01);
   EXPECT_NEAR((*end.object_centre_m - *rest.object_centre_m)[1], 0.0, 1e-9);
-  // While grasped, the pads are one cube edge apart around the cube centre.
+  // While grasped, the pads press the squeeze depth into the cube on both sides.
   const HandModel& h = *carried.hand;
   const double gap = cv::norm(h.points.at("thumb_tip") - h.points.at("index_tip")) - h.tip_radius_m[kThumb] - h.tip_radius_m[kIndex];
-  EXPECT_NEAR(gap, kCubeEdgeM, 1e-3);
+  EXPECT_NEAR(gap, kCubeEdgeM - 2 * kPinchSqueezeM, 1e-3);
   const cv::Vec3d mid = 0.5 * (h.points.at("thumb_tip") + h.points.at("index_tip"));
   EXPECT_LT(cv::norm(mid - *carried.object_centre_m), 1e-6);
   EXPECT_NEAR(rest.object_centre_m->val[2], 0.70, 0.05);  // the paper works at about 70 cm

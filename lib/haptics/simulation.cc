@@ -1,0 +1,213 @@
+#include "haptics/simulation.h"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+
+#include <ode/ode.h>
+
+#include "core/error.h"
+
+namespace depthgrasp::haptics {
+namespace {
+
+std::once_flag g_ode_init;
+
+constexpr int kMaxContacts = 8;
+
+}  // namespace
+
+bool SimulationOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!(step_s > 0 && step_s <= 0.1)) return fail("haptics.step_s = " + std::to_string(step_s) + ": must be in (0, 0.1]");
+  if (!(stiffness_n_per_m > 0)) return fail("haptics.stiffness_n_per_m = " + std::to_string(stiffness_n_per_m) + ": must be > 0");
+  if (!(friction >= 0)) return fail("haptics.friction = " + std::to_string(friction) + ": must be >= 0");
+  if (!(cube_edge_m > 0)) return fail("cube.edge_m = " + std::to_string(cube_edge_m) + ": must be > 0");
+  if (!(cube_mass_kg > 0)) return fail("cube.mass_kg = " + std::to_string(cube_mass_kg) + ": must be > 0");
+  if (!(finger_radius_m >= 0)) return fail("haptics.finger_radius_m: must be >= 0");
+  if (!(cv::norm(floor_normal) > 0)) return fail("floor.normal: must not be zero");
+  return true;
+}
+
+nlohmann::json SimulationOptions::ToJson() const {
+  auto v = [](const cv::Vec3d& x) { return nlohmann::json::array({x[0], x[1], x[2]}); };
+  return {{"haptics", {{"step_s", step_s}, {"stiffness_n_per_m", stiffness_n_per_m}, {"friction", friction},
+                       {"finger_radius_m", finger_radius_m}}},
+          {"cube", {{"edge_m", cube_edge_m}, {"mass_kg", cube_mass_kg}, {"start_m", v(cube_start_m)},
+                    {"linear_damping", linear_damping}, {"angular_damping", angular_damping}}},
+          {"floor", {{"point_m", v(floor_point_m)}, {"normal", v(floor_normal)}, {"friction", floor_friction}}},
+          {"gravity_m_s2", v(gravity_m_s2)}};
+}
+
+SimulationOptions ReadScenario(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw DataError({path}, "cannot open scenario file");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw DataError({path}, std::string("not valid JSON: ") + e.what());
+  }
+  SimulationOptions o;
+  auto num = [&](const nlohmann::json& obj, const char* section, const char* key, double* out) {
+    if (!obj.contains(key)) return;
+    if (!obj[key].is_number()) throw DataError({path}, std::string(section) + "." + key + ": not a number");
+    *out = obj[key].get<double>();
+  };
+  auto vec = [&](const nlohmann::json& obj, const char* section, const char* key, cv::Vec3d* out) {
+    if (!obj.contains(key)) return;
+    const auto& a = obj[key];
+    if (!a.is_array() || a.size() != 3 || !a[0].is_number() || !a[1].is_number() || !a[2].is_number())
+      throw DataError({path}, std::string(section) + "." + key + ": expected [x, y, z]");
+    *out = {a[0].get<double>(), a[1].get<double>(), a[2].get<double>()};
+  };
+  const nlohmann::json empty = nlohmann::json::object();
+  const auto& h = j.contains("haptics") ? j["haptics"] : empty;
+  num(h, "haptics", "step_s", &o.step_s);
+  num(h, "haptics", "stiffness_n_per_m", &o.stiffness_n_per_m);
+  num(h, "haptics", "friction", &o.friction);
+  num(h, "haptics", "finger_radius_m", &o.finger_radius_m);
+  const auto& c = j.contains("cube") ? j["cube"] : empty;
+  num(c, "cube", "edge_m", &o.cube_edge_m);
+  num(c, "cube", "mass_kg", &o.cube_mass_kg);
+  num(c, "cube", "linear_damping", &o.linear_damping);
+  num(c, "cube", "angular_damping", &o.angular_damping);
+  vec(c, "cube", "start_m", &o.cube_start_m);
+  const auto& f = j.contains("floor") ? j["floor"] : empty;
+  vec(f, "floor", "point_m", &o.floor_point_m);
+  vec(f, "floor", "normal", &o.floor_normal);
+  num(f, "floor", "friction", &o.floor_friction);
+  vec(j, "scenario", "gravity_m_s2", &o.gravity_m_s2);
+  std::string why;
+  if (!o.Check(&why)) throw DataError({path}, why);
+  return o;
+}
+
+struct GraspSimulation::Ode {
+  dWorldID world = nullptr;
+  dSpaceID space = nullptr;
+  dJointGroupID contacts = nullptr;
+  dBodyID cube = nullptr;
+  dGeomID cube_geom = nullptr, floor = nullptr;
+  double floor_mu = 0.8;
+
+  static void Near(void* data, dGeomID a, dGeomID b) {
+    auto* self = static_cast<Ode*>(data);
+    dContact c[kMaxContacts];
+    const int n = dCollide(a, b, kMaxContacts, &c[0].geom, sizeof(dContact));
+    for (int i = 0; i < n; ++i) {
+      c[i].surface.mode = dContactSoftERP | dContactSoftCFM;
+      c[i].surface.mu = self->floor_mu;
+      c[i].surface.soft_erp = 0.2;
+      c[i].surface.soft_cfm = 1e-5;
+      const dJointID j = dJointCreateContact(self->world, self->contacts, &c[i]);
+      dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
+    }
+  }
+};
+
+GraspSimulation::GraspSimulation(const SimulationOptions& o)
+    : options_(o),
+      ode_(std::make_unique<Ode>()),
+      proxies_{GodObject(o.stiffness_n_per_m, o.friction, o.finger_radius_m),
+               GodObject(o.stiffness_n_per_m, o.friction, o.finger_radius_m)} {
+  std::string why;
+  if (!o.Check(&why)) throw UsageError(why);
+  std::call_once(g_ode_init, [] { dInitODE2(0); });
+  Ode& e = *ode_;
+  e.floor_mu = o.floor_friction;
+  e.world = dWorldCreate();
+  dWorldSetGravity(e.world, o.gravity_m_s2[0], o.gravity_m_s2[1], o.gravity_m_s2[2]);
+  dWorldSetERP(e.world, 0.2);
+  dWorldSetCFM(e.world, 1e-6);
+  e.space = dSimpleSpaceCreate(nullptr);
+  e.contacts = dJointGroupCreate(0);
+  const cv::Vec3d n = cv::normalize(o.floor_normal);
+  e.floor = dCreatePlane(e.space, n[0], n[1], n[2], n.dot(o.floor_point_m));
+  e.cube = dBodyCreate(e.world);
+  dMass m;
+  dMassSetBoxTotal(&m, o.cube_mass_kg, o.cube_edge_m, o.cube_edge_m, o.cube_edge_m);
+  dBodySetMass(e.cube, &m);
+  dBodySetPosition(e.cube, o.cube_start_m[0], o.cube_start_m[1], o.cube_start_m[2]);
+  dBodySetLinearDamping(e.cube, o.linear_damping);
+  dBodySetAngularDamping(e.cube, o.angular_damping);
+  dBodySetLinearDampingThreshold(e.cube, 0);  // damp small motions too (ODE skips them by default)
+  dBodySetAngularDampingThreshold(e.cube, 0);
+  dBodySetAutoDisableFlag(e.cube, 0);
+  e.cube_geom = dCreateBox(e.space, o.cube_edge_m, o.cube_edge_m, o.cube_edge_m);
+  dGeomSetBody(e.cube_geom, e.cube);
+}
+
+GraspSimulation::~GraspSimulation() {
+  if (!ode_) return;
+  dJointGroupDestroy(ode_->contacts);
+  dSpaceDestroy(ode_->space);
+  dWorldDestroy(ode_->world);
+}
+
+BoxPose GraspSimulation::CubePose() const {
+  const dReal* p = dBodyGetPosition(ode_->cube);
+  const dReal* r = dBodyGetRotation(ode_->cube);  // 3x4, row-major
+  BoxPose b;
+  b.centre_m = {p[0], p[1], p[2]};
+  b.R = cv::Matx33d(r[0], r[1], r[2], r[4], r[5], r[6], r[8], r[9], r[10]);
+  b.half_m = cv::Vec3d::all(0.5 * options_.cube_edge_m);
+  return b;
+}
+
+cv::Vec3d GraspSimulation::CubeVelocity() const {
+  const dReal* v = dBodyGetLinearVel(ode_->cube);
+  return {v[0], v[1], v[2]};
+}
+
+double GraspSimulation::KineticEnergy() const {
+  const dReal* v = dBodyGetLinearVel(ode_->cube);
+  const dReal* w = dBodyGetAngularVel(ode_->cube);
+  const double inertia = options_.cube_mass_kg * options_.cube_edge_m * options_.cube_edge_m / 6.0;
+  return 0.5 * options_.cube_mass_kg * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) +
+         0.5 * inertia * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+}
+
+ForceSample GraspSimulation::Step(const std::optional<cv::Vec3d>& thumb, const std::optional<cv::Vec3d>& index) {
+  const auto start = std::chrono::steady_clock::now();
+  ForceSample s;
+  const BoxPose box = CubePose();
+  const std::optional<cv::Vec3d> devices[2] = {thumb, index};
+  for (int f = 0; f < 2; ++f) {
+    FingerSample& out = s.fingers[static_cast<size_t>(f)];
+    if (!devices[f]) {
+      proxies_[static_cast<size_t>(f)].Reset();
+      continue;
+    }
+    const ProxyState& p = proxies_[static_cast<size_t>(f)].Update(*devices[f], box);
+    out.device_m = *devices[f];
+    out.proxy_m = p.proxy_m;
+    out.contact = p.contact;
+    out.force_n = p.force_n;
+    out.normal_n = p.normal_n;
+    out.tangent1_n = p.tangent1_n;
+    out.tangent2_n = p.tangent2_n;
+    // The cube feels the reaction at the contact point.
+    if (p.contact)
+      dBodyAddForceAtPos(ode_->cube, -p.force_n[0], -p.force_n[1], -p.force_n[2], p.contact_point_m[0],
+                         p.contact_point_m[1], p.contact_point_m[2]);
+  }
+  dSpaceCollide(ode_->space, ode_.get(), &Ode::Near);
+  dWorldStep(ode_->world, options_.step_s);
+  dJointGroupEmpty(ode_->contacts);
+  t_ += options_.step_s;
+  s.step = step_++;
+  s.t_s = t_;
+  const BoxPose after = CubePose();
+  s.cube_m = after.centre_m;
+  const dReal* q = dBodyGetQuaternion(ode_->cube);
+  s.cube_q = {q[0], q[1], q[2], q[3]};
+  s.compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+  return s;
+}
+
+}  // namespace depthgrasp::haptics

@@ -1,0 +1,198 @@
+#include "pipeline/simulate.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include "core/csv.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "core/output.h"
+#include "core/version.h"
+#include "haptics/sinks.h"
+#include "io/open_recording.h"
+#include "tracking/kalman.h"
+
+namespace fs = std::filesystem;
+
+namespace depthgrasp {
+
+bool SimulateOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (track.empty() == groundtruth.empty()) return fail("give one of track or groundtruth");
+  if (scenario.empty()) return fail("scenario: required");
+  if (output.empty()) return fail("output: required");
+  if (decimation < 1) return fail("decimation = " + std::to_string(decimation) + ": must be >= 1");
+  return true;
+}
+
+nlohmann::json SimulateOptions::ToJson() const {
+  return {{"track", track.string()},   {"groundtruth", groundtruth.string()}, {"scenario", scenario.string()},
+          {"output", output.string()}, {"decimation", decimation},           {"udp", udp},
+          {"stiffness_override_n_per_m", stiffness_n_per_m}, {"friction_override", friction}};
+}
+
+std::string SimulateSummary::BriefReport() const {
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "simulate: %.2f s simulated in %.2f s (%.0fx real time), grasp %.2f s, max force thumb %.2f N index %.2f N, "
+                "cube lifted %.1f cm, moved (%.1f, %.1f, %.1f) cm",
+                simulated_s, wall_s, wall_s > 0 ? simulated_s / wall_s : 0.0, grasp_s, max_force_n[0], max_force_n[1],
+                100 * max_lift_m, 100 * displacement_m[0], 100 * displacement_m[1], 100 * displacement_m[2]);
+  std::string s = buf;
+  if (follow_error_max_m) {
+    std::snprintf(buf, sizeof buf, ", follows the hand within %.1f mm", 1e3 * *follow_error_max_m);
+    s += buf;
+  }
+  return s;
+}
+
+nlohmann::json SimulateSummary::ToJson() const {
+  nlohmann::json j = {{"simulated_s", simulated_s},
+                      {"wall_s", wall_s},
+                      {"real_time_factor", wall_s > 0 ? simulated_s / wall_s : 0.0},
+                      {"steps", steps},
+                      {"max_force_thumb_n", max_force_n[0]},
+                      {"max_force_index_n", max_force_n[1]},
+                      {"grasp_s", grasp_s},
+                      {"max_lift_m", max_lift_m},
+                      {"displacement_m", {displacement_m[0], displacement_m[1], displacement_m[2]}},
+                      {"gravity_source", gravity_source},
+                      {"udp_datagrams_sent", udp_sent}};
+  if (follow_error_max_m) j["follow_error_max_m"] = *follow_error_max_m;
+  return j;
+}
+
+namespace {
+
+struct Sample {
+  double t_s;
+  std::optional<cv::Vec3d> thumb, index, object;
+};
+
+std::optional<cv::Vec3d> Read3(const CsvTable& t, size_t r, const std::string& p) {
+  if (!t.Has(p + "_x")) return std::nullopt;
+  const double x = t.Number(r, t.Column(p + "_x")), y = t.Number(r, t.Column(p + "_y")), z = t.Number(r, t.Column(p + "_z"));
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return std::nullopt;
+  return cv::Vec3d(x, y, z);
+}
+
+}  // namespace
+
+SimulateSummary RunSimulate(const SimulateOptions& o) {
+  std::string why;
+  if (!o.Check(&why)) throw UsageError(why);
+  CheckOutputFree(o.output, o.overwrite);
+  haptics::SimulationOptions sim = haptics::ReadScenario(o.scenario.string());
+  if (o.stiffness_n_per_m > 0) sim.stiffness_n_per_m = o.stiffness_n_per_m;
+  if (o.friction >= 0) sim.friction = o.friction;
+
+  // Fingertip samples: the track's measurements (raw, so the filter here is the
+  // only one), or the ground truth; and the recording they came from.
+  std::vector<Sample> samples;
+  fs::path recording;
+  if (!o.track.empty()) {
+    const CsvTable t = CsvTable::Read(o.track / "track.csv");
+    for (size_t r = 0; r < t.rows(); ++r)
+      samples.push_back({t.Number(r, t.Column("host_s")), Read3(t, r, "raw_thumb_tip"), Read3(t, r, "raw_index_tip"), std::nullopt});
+    std::ifstream in(o.track / "summary.json");
+    if (in) {
+      const auto j = nlohmann::json::parse(in, nullptr, false);
+      if (j.is_object() && j.contains("options") && j["options"].contains("input")) recording = j["options"]["input"].get<std::string>();
+    }
+  } else {
+    const CsvTable g = CsvTable::Read(o.groundtruth);
+    for (size_t r = 0; r < g.rows(); ++r)
+      samples.push_back({g.Number(r, g.Column("host_s")), Read3(g, r, "thumb_tip"), Read3(g, r, "index_tip"), Read3(g, r, "object")});
+    recording = o.groundtruth.parent_path();
+  }
+  if (samples.size() < 2) throw DataError({(o.track.empty() ? o.groundtruth : o.track / "track.csv").string()}, "fewer than 2 frames");
+
+  SimulateSummary summary;
+  summary.gravity_source = "scenario";
+  // Gravity from the recording's accelerometer where it has one (a level Kinect
+  // reads +1 g along +y: gravity points along the reading, in the camera frame).
+  if (!recording.empty() && fs::exists(recording / "INDEX.txt")) {
+    try {
+      auto src = OpenRecording(recording);
+      RawFrame f;
+      for (int i = 0; i < 5 && src->Next(&f); ++i)
+        if (f.accel) {
+          const cv::Vec3d a(f.accel->x, f.accel->y, f.accel->z);
+          if (cv::norm(a) > 0.5 * AccelSample::kCountsPerG) {
+            sim.gravity_m_s2 = 9.81 * cv::normalize(a);
+            summary.gravity_source = "accelerometer of " + recording.string();
+          }
+          break;
+        }
+    } catch (const DataError&) {
+      // A recording that cannot be read gives no gravity: the scenario's stands.
+    }
+  }
+
+  haptics::GraspSimulation simulation(sim);
+  StagedOutputDir out(o.output, o.overwrite);
+  haptics::CsvForceSink csv(out.staging().string(), o.decimation);
+  std::unique_ptr<haptics::UdpForceSink> udp;
+  if (!o.udp.empty()) {
+    const size_t colon = o.udp.rfind(':');
+    if (colon == std::string::npos) throw UsageError("udp = '" + o.udp + "': expected HOST:PORT");
+    udp = std::make_unique<haptics::UdpForceSink>(o.udp.substr(0, colon), std::atoi(o.udp.c_str() + colon + 1));
+  }
+  // Between tracker samples the fingertips come from the Kalman prediction.
+  KalmanOptions ko;
+  if (o.track.empty()) ko.measurement_sigma_m = 0.001;  // ground truth is exact
+  PointKalman kf[2] = {PointKalman(ko), PointKalman(ko)};
+  const double t0 = samples.front().t_s, t_end = samples.back().t_s - t0;
+  const cv::Vec3d up = -cv::normalize(sim.gravity_m_s2);
+  const cv::Vec3d start = sim.cube_start_m;
+  size_t next = 0;
+  double grasp_start = -1;  // when both fingers last came into contact
+  std::optional<double> follow;
+  const auto wall0 = std::chrono::steady_clock::now();
+  while (simulation.time_s() < t_end - 1e-9) {
+    const double t = simulation.time_s();
+    std::optional<cv::Vec3d> truth_object;
+    while (next < samples.size() && samples[next].t_s - t0 <= t + 1e-9) {
+      kf[0].Update(samples[next].t_s - t0, samples[next].thumb);
+      kf[1].Update(samples[next].t_s - t0, samples[next].index);
+      ++next;
+    }
+    if (next > 0) truth_object = samples[next - 1].object;
+    if (summary.steps % 1000 == 0) ThrowIfInterrupted();
+    const haptics::ForceSample s = simulation.Step(kf[0].PredictAt(t), kf[1].PredictAt(t));
+    csv.Write(s);
+    if (udp) udp->Write(s);
+    for (int f = 0; f < 2; ++f) summary.max_force_n[f] = std::max(summary.max_force_n[f], cv::norm(s.fingers[static_cast<size_t>(f)].force_n));
+    const bool grasped = s.fingers[0].contact && s.fingers[1].contact;
+    if (grasped) summary.grasp_s += sim.step_s;
+    summary.max_lift_m = std::max(summary.max_lift_m, (s.cube_m - start).dot(up));
+    if (!grasped) grasp_start = -1;
+    else if (grasp_start < 0) grasp_start = s.t_s;
+    // While held (after 0.3 s for the cube to settle into the fingers' hold), how far
+    // the cube is from where the ground truth carries it.
+    if (grasped && truth_object && s.t_s - grasp_start > 0.3)
+      follow = std::max(follow.value_or(0.0), cv::norm(s.cube_m - *truth_object));
+    ++summary.steps;
+  }
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  summary.simulated_s = simulation.time_s();
+  summary.displacement_m = simulation.CubePose().centre_m - start;
+  csv.Close();
+  if (udp) summary.udp_sent = udp->sent();
+  summary.follow_error_max_m = follow;
+  WriteJsonAtomic(out.staging() / "summary.json", {{"tool", "depthgrasp simulate"},
+                                                    {"version", kVersion},
+                                                    {"created", IsoTimestampUtc()},
+                                                    {"options", o.ToJson()},
+                                                    {"simulation", sim.ToJson()},
+                                                    {"summary", summary.ToJson()}});
+  out.Commit();
+  return summary;
+}
+
+}  // namespace depthgrasp
