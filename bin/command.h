@@ -24,6 +24,7 @@ Command PresetCommand();
 Command TrackCommand();
 Command EvaluateCommand();
 Command SimulateCommand();
+Command DemoCommand();
 
 // Flags shared by commands that read recordings.
 struct RecordingFlags {

@@ -30,7 +30,7 @@ Result RunCli(const std::string& args) {
 }
 
 TEST(Cli, EveryCommandHasHelp) {
-  for (const char* c : {"", "convert", "synth", "info", "preset"}) {
+  for (const char* c : {"", "convert", "synth", "info", "preset", "track", "evaluate", "simulate", "demo"}) {
     const Result r = RunCli(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << c;
