@@ -12,3 +12,7 @@ depthgrasp_target_defaults(synth_benchmark)
 add_executable(tracker_benchmark tracker_benchmark.cc)
 target_link_libraries(tracker_benchmark PRIVATE dg_tracking dg_synth benchmark::benchmark)
 depthgrasp_target_defaults(tracker_benchmark)
+
+add_executable(haptics_benchmark haptics_benchmark.cc)
+target_link_libraries(haptics_benchmark PRIVATE dg_haptics benchmark::benchmark)
+depthgrasp_target_defaults(haptics_benchmark)
