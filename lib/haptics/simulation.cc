@@ -29,6 +29,8 @@ bool SimulationOptions::Check(std::string* error) const {
   if (!(cube_edge_m > 0)) return fail("cube.edge_m = " + std::to_string(cube_edge_m) + ": must be > 0");
   if (!(cube_mass_kg > 0)) return fail("cube.mass_kg = " + std::to_string(cube_mass_kg) + ": must be > 0");
   if (!(finger_radius_m >= 0)) return fail("haptics.finger_radius_m: must be >= 0");
+  if (!(pad_radius_m >= 0)) return fail("haptics.pad_radius_m: must be >= 0");
+  if (!(torsion_damping_nms >= 0)) return fail("haptics.torsion_damping_nms: must be >= 0");
   if (!(cv::norm(floor_normal) > 0)) return fail("floor.normal: must not be zero");
   return true;
 }
@@ -36,7 +38,8 @@ bool SimulationOptions::Check(std::string* error) const {
 nlohmann::json SimulationOptions::ToJson() const {
   auto v = [](const cv::Vec3d& x) { return nlohmann::json::array({x[0], x[1], x[2]}); };
   return {{"haptics", {{"step_s", step_s}, {"stiffness_n_per_m", stiffness_n_per_m}, {"friction", friction},
-                       {"finger_radius_m", finger_radius_m}}},
+                       {"finger_radius_m", finger_radius_m}, {"pad_radius_m", pad_radius_m},
+                       {"torsion_damping_nms", torsion_damping_nms}}},
           {"cube", {{"edge_m", cube_edge_m}, {"mass_kg", cube_mass_kg}, {"start_m", v(cube_start_m)},
                     {"linear_damping", linear_damping}, {"angular_damping", angular_damping}}},
           {"floor", {{"point_m", v(floor_point_m)}, {"normal", v(floor_normal)}, {"friction", floor_friction}}},
@@ -71,6 +74,8 @@ SimulationOptions ReadScenario(const std::string& path) {
   num(h, "haptics", "stiffness_n_per_m", &o.stiffness_n_per_m);
   num(h, "haptics", "friction", &o.friction);
   num(h, "haptics", "finger_radius_m", &o.finger_radius_m);
+  num(h, "haptics", "pad_radius_m", &o.pad_radius_m);
+  num(h, "haptics", "torsion_damping_nms", &o.torsion_damping_nms);
   const auto& c = j.contains("cube") ? j["cube"] : empty;
   num(c, "cube", "edge_m", &o.cube_edge_m);
   num(c, "cube", "mass_kg", &o.cube_mass_kg);
@@ -191,10 +196,16 @@ ForceSample GraspSimulation::Step(const std::optional<cv::Vec3d>& thumb, const s
     out.normal_n = p.normal_n;
     out.tangent1_n = p.tangent1_n;
     out.tangent2_n = p.tangent2_n;
-    // The cube feels the reaction at the contact point.
-    if (p.contact)
+    // The cube feels the reaction at the contact point, and the pad's torsional friction.
+    if (p.contact) {
       dBodyAddForceAtPos(ode_->cube, -p.force_n[0], -p.force_n[1], -p.force_n[2], p.contact_point_m[0],
                          p.contact_point_m[1], p.contact_point_m[2]);
+      const dReal* w = dBodyGetAngularVel(ode_->cube);
+      const double spin = cv::Vec3d(w[0], w[1], w[2]).dot(p.normal);
+      const double limit = options_.friction * options_.pad_radius_m * std::max(0.0, p.normal_n);
+      const double torque = -std::max(-limit, std::min(limit, options_.torsion_damping_nms * spin));
+      dBodyAddTorque(ode_->cube, torque * p.normal[0], torque * p.normal[1], torque * p.normal[2]);
+    }
   }
   dSpaceCollide(ode_->space, ode_.get(), &Ode::Near);
   dWorldStep(ode_->world, options_.step_s);

@@ -25,6 +25,11 @@ struct SimulationOptions {
   double cube_mass_kg = 0.1;
   double floor_friction = 0.8;
   double finger_radius_m = 0.009;        // device point to pad surface
+  // Soft-finger contact: a pad resists the cube spinning about the contact normal
+  // with torsional friction up to mu * pad_radius * F_n (two point contacts alone
+  // leave the cube free to turn about the line between them).
+  double pad_radius_m = 0.01;
+  double torsion_damping_nms = 0.05;     // torque per angular speed about the normal, below the limit
   double linear_damping = 0.02;          // ODE body damping (fraction per step scaled by ODE)
   double angular_damping = 0.05;
   cv::Vec3d gravity_m_s2{0, 9.81, 0};    // camera frame (y down)
