@@ -25,6 +25,7 @@ Command TrackCommand();
 Command EvaluateCommand();
 Command SimulateCommand();
 Command DemoCommand();
+Command CalibrateCommand();
 
 // Flags shared by commands that read recordings.
 struct RecordingFlags {

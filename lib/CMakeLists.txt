@@ -1,4 +1,4 @@
-# One target per module; layers, lowest first: core -> io, camera -> tracking, synth -> haptics -> pipeline.
+# One target per module; layers, lowest first: core -> io, camera -> calibration, tracking, synth -> haptics -> pipeline.
 function(depthgrasp_module name)
   cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(dg_${name} STATIC ${M_SOURCES})
@@ -23,6 +23,11 @@ depthgrasp_module(camera
           camera/calibration.cc
   PUBLIC_DEPS dg_core opencv_calib3d opencv_imgproc)
 
+depthgrasp_module(calibration
+  SOURCES calibration/intrinsics.cc calibration/depth_fit.cc
+  PUBLIC_DEPS dg_camera
+  PRIVATE_DEPS Ceres::ceres opencv_calib3d opencv_imgproc)
+
 depthgrasp_module(tracking
   SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
   PUBLIC_DEPS dg_camera opencv_video opencv_imgproc)
@@ -34,8 +39,8 @@ depthgrasp_module(haptics
 target_include_directories(dg_haptics SYSTEM PRIVATE ${ODE_INCLUDE_DIRS})
 
 depthgrasp_module(pipeline
-  SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc
-  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics
+  SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc pipeline/calibrate.cc
+  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration
   PRIVATE_DEPS opencv_videoio opencv_imgcodecs)
 
 depthgrasp_module(synth

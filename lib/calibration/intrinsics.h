@@ -1,0 +1,69 @@
+// Camera intrinsics and Brown-Conrady distortion from chessboard views, fitted
+// with Ceres (automatic derivatives): one problem over the intrinsics and every
+// view's board pose, an optional robust loss, and automatic rejection of views
+// whose reprojection error is an outlier. Standard deviations of the
+// intrinsics come from ceres::Covariance.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "camera/pinhole.h"
+
+namespace depthgrasp::calibration {
+
+struct BoardSpec {
+  int cols = 8, rows = 6;   // inner corners
+  double square_m = 0.04;
+  std::vector<cv::Point3f> ObjectPoints() const;  // row-major, z = 0
+  bool Check(std::string* error) const;
+};
+
+// Corners of a board in one image (row-major as the board's object points).
+// Empty if no board is found. Uses OpenCV's sector-based detector.
+std::vector<cv::Point2f> DetectChessboard(const cv::Mat& image, const BoardSpec& board);
+
+struct View {
+  std::string name;
+  std::vector<cv::Point2f> corners;
+};
+
+struct IntrinsicsOptions {
+  bool robust_loss = false;        // Huber loss (1 px) on the corner residuals
+  bool fix_k3 = false;             // keep k3 at 0 (OpenCV's CALIB_FIX_K3)
+  double outlier_mad = 4.0;        // reject views whose RMS exceeds median + this many MADs ...
+  double outlier_min_px = 0.5;     // ... and this absolute floor
+  double min_board_area = 0.01;    // a board under this share of the image is too small to use
+  int max_iterations = 200;
+};
+
+struct ViewResult {
+  std::string name;
+  cv::Vec3d rvec, tvec;  // cam_from_board (Rodrigues, metres)
+  double rms_px = 0;
+  bool used = true;
+  std::string rejected_because;
+};
+
+struct IntrinsicsResult {
+  PinholeCamera camera;
+  // Standard deviations of fx, fy, cx, cy, k1, k2, p1, p2, k3.
+  std::array<double, 9> stddev{};
+  double rms_px = 0;             // over the used views
+  std::vector<ViewResult> views;
+  std::string termination;       // Ceres' termination report
+  int iterations = 0;
+  nlohmann::json ToJson() const;
+};
+
+// Throws UsageError when the views cannot constrain a calibration (fewer than 3
+// usable views, all views parallel), saying what to capture next.
+IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& views, const BoardSpec& board, cv::Size image_size,
+                                     const IntrinsicsOptions& options = {});
+
+}  // namespace depthgrasp::calibration

@@ -1,0 +1,185 @@
+#include "pipeline/calibrate.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "camera/calibration.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "core/output.h"
+#include "core/version.h"
+#include "io/pgm_source.h"
+#include "io/pnm.h"
+
+namespace fs = std::filesystem;
+
+namespace depthgrasp {
+
+bool CalibrateOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (captures.empty()) return fail("captures: required");
+  if (output.empty()) return fail("output: required");
+  if (layout != "ir" && layout != "images")
+    return fail("layout = '" + layout + "': expected ir or images (rgb is not implemented yet)");
+  if (depth_model != "inverse_disparity" && depth_model != "tangent")
+    return fail("depth-model = '" + depth_model + "': expected inverse_disparity or tangent");
+  return board.Check(error);
+}
+
+nlohmann::json CalibrateOptions::ToJson() const {
+  return {{"captures", captures.string()}, {"layout", layout},
+          {"board", {{"cols", board.cols}, {"rows", board.rows}, {"square_m", board.square_m}}},
+          {"output", output.string()}, {"depth_model", depth_model}, {"robust_loss", intrinsics.robust_loss},
+          {"fix_k3", intrinsics.fix_k3}};
+}
+
+nlohmann::json CalibrateReport::ToJson() const {
+  nlohmann::json j = {{"intrinsics", intrinsics.ToJson()}, {"views_without_board", no_board}};
+  if (depth) j["depth_model"] = *depth;
+  return j;
+}
+
+std::string CalibrateReport::BriefReport() const {
+  char buf[400];
+  const auto& c = intrinsics.camera;
+  int used = 0;
+  for (const auto& v : intrinsics.views) used += v.used ? 1 : 0;
+  std::snprintf(buf, sizeof buf, "calibrate: %d of %zu views used, reprojection RMS %.3f px, fx %.2f fy %.2f cx %.2f cy %.2f",
+                used, intrinsics.views.size(), intrinsics.rms_px, c.fx, c.fy, c.cx, c.cy);
+  std::string s = buf;
+  if (depth) {
+    std::snprintf(buf, sizeof buf, "; depth model %s, residual RMS %.2f mm over %lld pixels",
+                  (*depth)["type"].get<std::string>().c_str(), 1e3 * (*depth)["rms_m"].get<double>(),
+                  static_cast<long long>((*depth)["samples"].get<int64_t>()));
+    s += buf;
+  }
+  return s;
+}
+
+namespace {
+
+// Per-view RMS bars and, for the ir layout, depth residuals against distance.
+cv::Mat3b DrawReport(const CalibrateReport& r) {
+  const int w = 900, h = 360;
+  cv::Mat3b img(h, w, cv::Vec3b(255, 255, 255));
+  const auto& views = r.intrinsics.views;
+  double max_rms = 0.05;
+  for (const auto& v : views) max_rms = std::max(max_rms, v.rms_px);
+  const int x0 = 50, y0 = 300, bw = std::max(4, (w / 2 - 80) / std::max<int>(1, static_cast<int>(views.size())));
+  cv::putText(img, "per-view reprojection RMS (px)", {x0, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+  for (size_t i = 0; i < views.size(); ++i) {
+    const int bh = static_cast<int>(250 * views[i].rms_px / max_rms);
+    const cv::Scalar colour = views[i].used ? cv::Scalar(200, 120, 40) : cv::Scalar(40, 40, 220);
+    cv::rectangle(img, {x0 + static_cast<int>(i) * bw, y0 - bh}, {x0 + static_cast<int>(i + 1) * bw - 2, y0}, colour, -1);
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "max %.3f px (red: rejected)", max_rms);
+  cv::putText(img, buf, {x0, y0 + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
+  if (r.depth) {
+    const auto& bins = (*r.depth)["rms_by_distance"];
+    double max_res = 1e-3;
+    for (const auto& b : bins) max_res = std::max(max_res, b["rms_m"].get<double>());
+    const int x1 = w / 2 + 30;
+    cv::putText(img, "depth residual RMS (mm) against distance (m)", {x1, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+    cv::line(img, {x1, y0}, {w - 20, y0}, {0, 0, 0});
+    for (const auto& b : bins) {
+      const double z = b["z_m"].get<double>(), res = b["rms_m"].get<double>();
+      const cv::Point p(x1 + static_cast<int>((z / 2.5) * (w / 2 - 60)), y0 - static_cast<int>(250 * res / max_res));
+      cv::circle(img, p, 5, {40, 150, 40}, -1);
+      std::snprintf(buf, sizeof buf, "%.1f", 1e3 * res);
+      cv::putText(img, buf, p + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1, cv::LINE_AA);
+      std::snprintf(buf, sizeof buf, "%.2f", z);
+      cv::putText(img, buf, {p.x - 12, y0 + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1, cv::LINE_AA);
+    }
+  }
+  return img;
+}
+
+std::vector<fs::path> Images(const fs::path& dir, const std::string& suffix) {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    const std::string ext = e.path().extension().string();
+    if (!e.is_regular_file()) continue;
+    if (!suffix.empty() ? n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0
+                        : (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".pgm"))
+      out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+CalibrateReport RunCalibrate(const CalibrateOptions& o) {
+  std::string why;
+  if (!o.Check(&why)) throw UsageError(why);
+  CheckOutputFree(o.output, o.overwrite);
+  if (!fs::is_directory(o.captures)) throw DataError({o.captures.string()}, "not a folder of captures");
+  const std::vector<fs::path> files = Images(o.captures, o.layout == "ir" ? "-ir.png" : "");
+  if (files.empty())
+    throw DataError({o.captures.string()}, o.layout == "ir" ? "no NNNN-ir.png images (layout ir)" : "no images (layout images)");
+  CalibrateReport report;
+  std::vector<calibration::View> views;
+  cv::Size size;
+  for (const fs::path& f : files) {
+    ThrowIfInterrupted();
+    const cv::Mat img = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
+    if (img.empty()) throw DataError({f.string()}, "cannot decode image");
+    if (size.area() == 0) size = img.size();
+    if (img.size() != size)
+      throw DataError({f.string()}, "image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", the others " +
+                                        std::to_string(size.width) + "x" + std::to_string(size.height));
+    views.push_back({f.filename().string(), calibration::DetectChessboard(img, o.board)});
+    if (views.back().corners.empty()) report.no_board.push_back(f.filename().string());
+  }
+  report.intrinsics = calibration::CalibrateIntrinsics(views, o.board, size, o.intrinsics);
+  const PinholeCamera cam = report.intrinsics.camera;
+
+  const fs::path out_dir = fs::absolute(o.output).parent_path();
+  fs::create_directories(out_dir);
+  if (o.layout == "ir") {
+    const BackProjector projector(cam);
+    std::vector<calibration::DepthSample> samples;
+    for (size_t i = 0; i < files.size(); ++i) {
+      const auto& vr = report.intrinsics.views[i];
+      if (!vr.used) continue;
+      std::string stem = files[i].filename().string();
+      stem = stem.substr(0, stem.size() - std::string("-ir.png").size());
+      const fs::path d = o.captures / (stem + "-d.pgm");
+      if (!fs::exists(d)) continue;
+      const cv::Mat1w raw = ReadDepthPgm(d, ByteOrderMode::kAuto, static_cast<int64_t>(i)).depth;
+      const auto s = calibration::BoardDepthSamples(raw, projector, o.board, vr.rvec, vr.tvec);
+      samples.insert(samples.end(), s.begin(), s.end());
+    }
+    const calibration::DepthFit fit = calibration::FitDepthModel(samples, o.depth_model);
+    report.depth = fit.ToJson();
+    Calibration c;
+    c.depth_camera = cam;
+    c.depth_model = std::shared_ptr<DepthModel>(fit.model->Clone());
+    c.provenance["source"] = "depthgrasp calibrate --layout ir on " + o.captures.string();
+    c.provenance["created"] = IsoTimestampUtc();
+    WriteCalibration(o.output, c);
+  } else {
+    const fs::path tmp = o.output.string() + ".tmp.yaml";
+    {
+      cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
+      fs << "image_width" << cam.width << "image_height" << cam.height << "camera_matrix" << cv::Mat(cam.K())
+         << "distortion_coefficients" << cam.DistortionMat() << "rms_px" << report.intrinsics.rms_px;
+    }
+    fs::rename(tmp, o.output);
+  }
+  const std::string stem = (out_dir / o.output.stem()).string();
+  WriteJsonAtomic(stem + "_report.json", {{"tool", "depthgrasp calibrate"}, {"version", kVersion}, {"created", IsoTimestampUtc()},
+                                           {"options", o.ToJson()}, {"report", report.ToJson()}});
+  cv::imwrite(stem + "_report.png", DrawReport(report));
+  return report;
+}
+
+}  // namespace depthgrasp

@@ -1,0 +1,44 @@
+// `depthgrasp calibrate`: a sensor calibration from chessboard captures.
+//   layout ir:     NNNN-ir.png (projector blocked) + NNNN-d.pgm per view: the depth
+//                  camera's intrinsics and distortion from the IR corners, then the
+//                  depth model from the board planes against the raw depth.
+//   layout images: a folder of images of one camera: its intrinsics only.
+// The RGB layout (depth intrinsics, extrinsics and depth model jointly from the
+// planes, Herrera et al. 2012) is not implemented yet.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "calibration/depth_fit.h"
+#include "calibration/intrinsics.h"
+
+namespace depthgrasp {
+
+struct CalibrateOptions {
+  std::filesystem::path captures;  // folder of views
+  std::string layout = "ir";       // ir | images
+  calibration::BoardSpec board;
+  std::filesystem::path output;    // calibration YAML (ir) or camera YAML (images)
+  std::string depth_model = "inverse_disparity";  // inverse_disparity | tangent
+  calibration::IntrinsicsOptions intrinsics;
+  bool overwrite = false;
+
+  bool Check(std::string* error) const;
+  nlohmann::json ToJson() const;
+};
+
+struct CalibrateReport {
+  calibration::IntrinsicsResult intrinsics;
+  std::optional<nlohmann::json> depth;  // the depth model fit, ir layout
+  std::vector<std::string> no_board;    // views where no board was found
+  nlohmann::json ToJson() const;
+  std::string BriefReport() const;
+};
+
+// Writes `output` and, beside it, <output stem>_report.json and _report.png.
+CalibrateReport RunCalibrate(const CalibrateOptions& options);
+
+}  // namespace depthgrasp
