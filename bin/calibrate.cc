@@ -28,12 +28,7 @@ Command CalibrateCommand() {
             app->add_option("--output,-o", f->o.output, "calibration YAML to write")->required();
             app->add_flag("--overwrite", f->o.overwrite, "replace an existing file");
             return [f] {
-              int cols = 0, rows = 0;
-              char x = 0;
-              if (std::sscanf(f->board.c_str(), "%d%c%d", &cols, &x, &rows) != 3 || (x != 'x' && x != 'X'))
-                throw UsageError("board = '" + f->board + "': expected COLSxROWS, e.g. 8x6");
-              f->o.board.cols = cols;
-              f->o.board.rows = rows;
+              ParseBoardSize(f->board, &f->o.board.cols, &f->o.board.rows);
               f->o.board.square_m = f->square_mm * 1e-3;
               const CalibrateReport r = RunCalibrate(f->o);
               std::printf("%s\n", r.BriefReport().c_str());

@@ -35,4 +35,7 @@ struct RecordingFlags {
 };
 void AddRecordingFlags(CLI::App* app, RecordingFlags* flags);
 
+// "8x6" -> cols 8, rows 6; throws UsageError naming the flag otherwise.
+void ParseBoardSize(const std::string& text, int* cols, int* rows);
+
 }  // namespace depthgrasp::cli

@@ -1,5 +1,9 @@
 #include "bin/command.h"
 
+#include <cstdio>
+
+#include "core/error.h"
+
 namespace depthgrasp::cli {
 
 void AddRecordingFlags(CLI::App* app, RecordingFlags* f) {
@@ -11,6 +15,12 @@ void AddRecordingFlags(CLI::App* app, RecordingFlags* f) {
       ->check(CLI::IsMember({"auto", "unpacked11", "packed11", "packed10"}))
       ->capture_default_str();
   app->add_option("--fps", f->fps, "frame rate for formats without timestamps")->capture_default_str();
+}
+
+void ParseBoardSize(const std::string& text, int* cols, int* rows) {
+  char x = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d", cols, &x, rows) != 3 || (x != 'x' && x != 'X'))
+    throw UsageError("board = '" + text + "': expected COLSxROWS inner corners, e.g. 8x6");
 }
 
 }  // namespace depthgrasp::cli

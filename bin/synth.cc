@@ -35,12 +35,7 @@ Command SynthCommand() {
             app->add_option("--baseline-m", f->o.sensor.baseline_m, "projector baseline along +x")->capture_default_str();
             return [f] {
               f->o.sensor.noise = !f->no_noise;
-              int cols = 0, rows = 0;
-              char x = 0;
-              if (std::sscanf(f->board.c_str(), "%d%c%d", &cols, &x, &rows) != 3 || (x != 'x' && x != 'X'))
-                throw UsageError("board = '" + f->board + "': expected COLSxROWS, e.g. 8x6");
-              f->o.board.cols = cols;
-              f->o.board.rows = rows;
+              ParseBoardSize(f->board, &f->o.board.cols, &f->o.board.rows);
               f->o.board.square_m = f->square_mm * 1e-3;
               const synth::SynthSummary s = synth::RunSynth(f->o);
               std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), f->o.output.string().c_str());

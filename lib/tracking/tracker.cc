@@ -18,6 +18,15 @@ double ThreadCpuMs() {
   return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
+// A TrackFrame stamped with the frame's identity and times.
+TrackFrame StartFrame(const RawFrame& frame) {
+  TrackFrame out;
+  out.frame = frame.index;
+  out.device_ts = frame.device_ts;
+  out.host_s = frame.host_s;
+  return out;
+}
+
 const std::vector<std::string>& HandNames() {
   static const std::vector<std::string> n = {"thumb_tip",  "index_tip", "middle_tip",   "ring_tip",
                                              "pinky_tip",  "palm_center", "wrist_radial", "wrist_ulnar"};
@@ -35,10 +44,7 @@ class HandTrackerImpl : public Tracker {
 
   TrackFrame Process(const RawFrame& frame) override {
     const double t0 = ThreadCpuMs();
-    TrackFrame out;
-    out.frame = frame.index;
-    out.device_ts = frame.device_ts;
-    out.host_s = frame.host_s;
+    TrackFrame out = StartFrame(frame);
     const cv::Mat1f z = FrameDepth(frame, table_);
     obs_ = detector_.Detect(z, hint_);
     std::map<std::string, cv::Vec3d> measured;
@@ -92,10 +98,7 @@ class ClosestPointTracker : public Tracker {
 
   TrackFrame Process(const RawFrame& frame) override {
     const double t0 = ThreadCpuMs();
-    TrackFrame out;
-    out.frame = frame.index;
-    out.device_ts = frame.device_ts;
-    out.host_s = frame.host_s;
+    TrackFrame out = StartFrame(frame);
     const cv::Mat1f z = FrameDepth(frame, table_);
     const auto& d = options_.detector;
     cv::Mat1b valid = (z >= d.near_m) & (z <= d.far_m);
