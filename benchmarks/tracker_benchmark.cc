@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <chrono>
 
+#include <opencv2/core.hpp>
+
 #include "io/pgm_source.h"
 #include "synth/sensor.h"
 #include "synth/sequences.h"
@@ -30,6 +32,7 @@ std::vector<RawFrame> Render(const std::string& scene, const Calibration& calib)
 }
 
 void BM_HandTracker(benchmark::State& state, const std::string& scene) {
+  cv::setNumThreads(1);  // one core: no OpenCV worker threads to hand work to or wait for
   const Calibration calib = PresetCalibration("kinect-synth");
   const std::vector<RawFrame> frames = Render(scene, calib);
   std::vector<double> cpu_ms;

@@ -38,8 +38,16 @@ HandDetector::HandDetector(const PinholeCamera& camera, const HandDetectorOption
     : camera_(camera), projector_(camera), options_(options) {}
 
 cv::Vec3d HandDetector::BackProject(cv::Point2f pixel, double z) const {
-  const cv::Point2d n = camera_.Unproject({pixel.x, pixel.y});
-  return {n.x * z, n.y * z, z};
+  // The precomputed undistorted rays, interpolated: iterating the distortion
+  // model per point would cost more than the rest of the frame.
+  const cv::Mat2f& rays = projector_.rays();
+  const float x = std::clamp(pixel.x, 0.0f, static_cast<float>(rays.cols - 1));
+  const float y = std::clamp(pixel.y, 0.0f, static_cast<float>(rays.rows - 1));
+  const int u0 = std::min(static_cast<int>(x), rays.cols - 2), v0 = std::min(static_cast<int>(y), rays.rows - 2);
+  const float a = x - u0, b = y - v0;
+  const cv::Vec2f r = (1 - a) * (1 - b) * rays(v0, u0) + a * (1 - b) * rays(v0, u0 + 1) + (1 - a) * b * rays(v0 + 1, u0) +
+                      a * b * rays(v0 + 1, u0 + 1);
+  return {r[0] * z, r[1] * z, z};
 }
 
 double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p, int half) {
@@ -207,7 +215,7 @@ HandObservation HandDetector::Detect(const cv::Mat1f& z, const std::optional<Ide
 
   // 4. Palm: the centre of the largest inscribed circle.
   cv::Mat1f dist;
-  cv::distanceTransform(mask(roi), dist, cv::DIST_L2, 5);
+  cv::distanceTransform(mask(roi), dist, cv::DIST_L2, 3);  // 3x3 mask: ample for a palm centre
   double max_dist;
   cv::Point max_loc;
   cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &max_loc);

@@ -90,7 +90,7 @@ class HandTrackerImpl : public Tracker {
 class ClosestPointTracker : public Tracker {
  public:
   ClosestPointTracker(const Calibration& c, const TrackerOptions& o)
-      : calib_(c), table_(*c.depth_model), options_(o), smoother_(o.kalman) {}
+      : calib_(c), table_(*c.depth_model), projector_(c.depth_camera), options_(o), smoother_(o.kalman) {}
   std::string Name() const override { return "closest"; }
   std::vector<std::string> PointNames() const override { return {"closest"}; }
   const HandObservation& last_observation() const override { return obs_; }
@@ -118,8 +118,8 @@ class ClosestPointTracker : public Tracker {
       cv::Vec3d sum(0, 0, 0);
       cv::Point2f pix(0, 0);
       for (auto it = px.begin(); it != k; ++it) {
-        const cv::Point2d n = calib_.depth_camera.Unproject({static_cast<double>(it->second.x), static_cast<double>(it->second.y)});
-        sum += cv::Vec3d(n.x * it->first, n.y * it->first, it->first);
+        const cv::Vec2f n = projector_.rays()(it->second.y, it->second.x);
+        sum += cv::Vec3d(n[0] * it->first, n[1] * it->first, it->first);
         pix += cv::Point2f(static_cast<float>(it->second.x), static_cast<float>(it->second.y));
       }
       const double nk = options_.closest_pixels;
@@ -143,6 +143,7 @@ class ClosestPointTracker : public Tracker {
  private:
   Calibration calib_;
   DepthTable table_;
+  BackProjector projector_;
   TrackerOptions options_;
   KalmanSmoother smoother_;
   HandObservation obs_;
