@@ -59,4 +59,12 @@ double CsvTable::Number(size_t row, int column) const {
   return v;
 }
 
+std::optional<cv::Vec3d> CsvTable::Point3(size_t row, const std::string& prefix) const {
+  if (!Has(prefix + "_x") || !Has(prefix + "_y") || !Has(prefix + "_z")) return std::nullopt;
+  const double x = Number(row, Column(prefix + "_x")), y = Number(row, Column(prefix + "_y")),
+               z = Number(row, Column(prefix + "_z"));
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return std::nullopt;
+  return cv::Vec3d(x, y, z);
+}
+
 }  // namespace depthgrasp

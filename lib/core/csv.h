@@ -3,8 +3,11 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <opencv2/core.hpp>
 
 namespace depthgrasp {
 
@@ -20,6 +23,8 @@ class CsvTable {
   // NaN for an empty cell; DataError for text that is not a number.
   double Number(size_t row, int column) const;
   const std::string& Text(size_t row, int column) const { return cells_[row][static_cast<size_t>(column)]; }
+  // The point in columns <prefix>_x, _y, _z; nothing if a column is absent or a cell empty.
+  std::optional<cv::Vec3d> Point3(size_t row, const std::string& prefix) const;
   const std::string& path() const { return path_; }
 
  private:

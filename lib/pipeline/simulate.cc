@@ -74,13 +74,6 @@ struct Sample {
   std::optional<cv::Vec3d> thumb, index, object;
 };
 
-std::optional<cv::Vec3d> Read3(const CsvTable& t, size_t r, const std::string& p) {
-  if (!t.Has(p + "_x")) return std::nullopt;
-  const double x = t.Number(r, t.Column(p + "_x")), y = t.Number(r, t.Column(p + "_y")), z = t.Number(r, t.Column(p + "_z"));
-  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return std::nullopt;
-  return cv::Vec3d(x, y, z);
-}
-
 }  // namespace
 
 SimulateSummary RunSimulate(const SimulateOptions& o) {
@@ -98,7 +91,7 @@ SimulateSummary RunSimulate(const SimulateOptions& o) {
   if (!o.track.empty()) {
     const CsvTable t = CsvTable::Read(o.track / "track.csv");
     for (size_t r = 0; r < t.rows(); ++r)
-      samples.push_back({t.Number(r, t.Column("host_s")), Read3(t, r, "raw_thumb_tip"), Read3(t, r, "raw_index_tip"), std::nullopt});
+      samples.push_back({t.Number(r, t.Column("host_s")), t.Point3(r, "raw_thumb_tip"), t.Point3(r, "raw_index_tip"), std::nullopt});
     std::ifstream in(o.track / "summary.json");
     if (in) {
       const auto j = nlohmann::json::parse(in, nullptr, false);
@@ -107,7 +100,7 @@ SimulateSummary RunSimulate(const SimulateOptions& o) {
   } else {
     const CsvTable g = CsvTable::Read(o.groundtruth);
     for (size_t r = 0; r < g.rows(); ++r)
-      samples.push_back({g.Number(r, g.Column("host_s")), Read3(g, r, "thumb_tip"), Read3(g, r, "index_tip"), Read3(g, r, "object")});
+      samples.push_back({g.Number(r, g.Column("host_s")), g.Point3(r, "thumb_tip"), g.Point3(r, "index_tip"), g.Point3(r, "object")});
     recording = o.groundtruth.parent_path();
   }
   if (samples.size() < 2) throw DataError({(o.track.empty() ? o.groundtruth : o.track / "track.csv").string()}, "fewer than 2 frames");

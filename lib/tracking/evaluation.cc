@@ -35,14 +35,6 @@ nlohmann::json ErrorStats::ToJson() const {
 
 namespace {
 
-std::optional<cv::Vec3d> Point3(const CsvTable& t, size_t row, const std::string& prefix) {
-  if (!t.Has(prefix + "_x")) return std::nullopt;
-  const double x = t.Number(row, t.Column(prefix + "_x")), y = t.Number(row, t.Column(prefix + "_y")),
-               z = t.Number(row, t.Column(prefix + "_z"));
-  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return std::nullopt;
-  return cv::Vec3d(x, y, z);
-}
-
 // Frame-to-frame acceleration magnitudes (mm per frame^2).
 ErrorStats JitterMm(const std::vector<std::optional<cv::Vec3d>>& p) {
   std::vector<double> a;
@@ -76,9 +68,9 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
     std::vector<std::optional<cv::Vec3d>> filt, raw, truth;
     const int vis_col = gt.Column(name + "_visible");
     for (size_t r = 0; r < track.rows(); ++r) {
-      const auto g = Point3(gt, r, name);
-      const auto f = Point3(track, r, name);
-      const auto w = Point3(track, r, "raw_" + name);
+      const auto g = gt.Point3(r, name);
+      const auto f = track.Point3(r, name);
+      const auto w = track.Point3(r, "raw_" + name);
       const bool visible = gt.Number(r, vis_col) == 1.0;
       filt.push_back(f);
       raw.push_back(w);
@@ -98,7 +90,7 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
         tips_err.push_back(err);
         tips_by_z.emplace_back((*g)[2], err);
       }
-      if (rows) rows->push_back({static_cast<int64_t>(track.Number(r, tf)), name, (*g)[2], err, err2, visible});
+      if (rows) rows->push_back({static_cast<int64_t>(track.Number(r, tf)), name, (*g)[2], err, err2});
     }
     pe.error_3d_mm = ErrorStats::Of(e3);
     pe.error_2d_px = ErrorStats::Of(e2);
@@ -126,11 +118,11 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
   ev.tips_3d_mm = ErrorStats::Of(tips_err);
   // Detection and identity over frames where both tips are visible.
   for (size_t r = 0; r < track.rows(); ++r) {
-    const auto gt_t = Point3(gt, r, "thumb_tip"), gt_i = Point3(gt, r, "index_tip");
+    const auto gt_t = gt.Point3(r, "thumb_tip"), gt_i = gt.Point3(r, "index_tip");
     if (!gt_t || !gt_i) continue;
     if (gt.Number(r, gt.Column("thumb_tip_visible")) != 1.0 || gt.Number(r, gt.Column("index_tip_visible")) != 1.0) continue;
     ++ev.frames_both_tips_visible;
-    const auto t = Point3(track, r, "raw_thumb_tip"), i = Point3(track, r, "raw_index_tip");
+    const auto t = track.Point3(r, "raw_thumb_tip"), i = track.Point3(r, "raw_index_tip");
     if (!t || !i || track.Text(r, status_col) != "tracked") continue;
     ++ev.frames_both_tips_detected;
     const double keep = cv::norm(*t - *gt_t) + cv::norm(*i - *gt_i), swap = cv::norm(*t - *gt_i) + cv::norm(*i - *gt_t);

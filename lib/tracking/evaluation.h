@@ -40,11 +40,11 @@ struct Evaluation {
   std::string BriefReport() const;
 };
 
+// One scored point of one frame (only frames where the point is visible are scored).
 struct ErrorRow {
   int64_t frame;
   std::string point;
   double gt_z_m, error_3d_mm, error_2d_px;
-  bool visible;
 };
 
 // Throws DataError if the tables do not match frame for frame.
