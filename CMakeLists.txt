@@ -12,6 +12,7 @@ endif()
 option(DEPTHGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DEPTHGRASP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DEPTHGRASP_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(DEPTHGRASP_LIVE "Build live mode (a Kinect through libfreenect: live and record)" ON)
 
 if(DEPTHGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

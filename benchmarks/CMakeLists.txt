@@ -18,7 +18,7 @@ target_link_libraries(haptics_benchmark PRIVATE dg_haptics benchmark::benchmark)
 depthgrasp_target_defaults(haptics_benchmark)
 
 add_executable(haptic_loop_benchmark haptic_loop_benchmark.cc)
-target_link_libraries(haptic_loop_benchmark PRIVATE dg_live benchmark::benchmark)
+target_link_libraries(haptic_loop_benchmark PRIVATE dg_haptics benchmark::benchmark)
 depthgrasp_target_defaults(haptic_loop_benchmark)
 
 add_executable(calibration_benchmark calibration_benchmark.cc)

@@ -11,7 +11,8 @@
 #include <cmath>
 #include <thread>
 
-#include "live/live.h"
+#include "core/stats.h"
+#include "haptics/driver.h"
 
 namespace {
 
@@ -28,18 +29,17 @@ Stats Summarise(std::vector<double> p) {
   for (double v : p) sq += (v - mean) * (v - mean);
   int64_t late = 0;
   for (double v : p) late += v > 1.1e-3;
-  std::sort(p.begin(), p.end());
-  return {1e6 * mean, 1e6 * std::sqrt(sq / p.size()), 1e6 * p[static_cast<size_t>(0.99 * (p.size() - 1))], 1e6 * p.back(),
+  return {1e6 * mean, 1e6 * std::sqrt(sq / p.size()), 1e6 * Percentile(p, 0.99), 1e6 * *std::max_element(p.begin(), p.end()),
           static_cast<double>(late) / p.size()};
 }
 
-std::unique_ptr<HapticDriver> HoldingDriver() {
+std::unique_ptr<haptics::HapticDriver> HoldingDriver() {
   haptics::SimulationOptions o;
   o.cube_start_m = {0, 0, 0.7};
   o.floor_point_m = {0, 1.0, 0.7};
-  auto d = std::make_unique<HapticDriver>(o, KalmanOptions{}, std::vector<haptics::ForceSink*>{});
+  auto d = std::make_unique<haptics::HapticDriver>(o, haptics::HapticOutputs{});
   const double x = 0.05 + o.finger_radius_m - 0.03;
-  d->Measure(0.0, cv::Vec3d(x, 0, 0.7), cv::Vec3d(-x, 0, 0.7));
+  d->Measure(haptics::FingertipState{0.0, {x, 0, 0.7}, {0, 0, 0}}, haptics::FingertipState{0.0, {-x, 0, 0.7}, {0, 0, 0}});
   return d;
 }
 
@@ -63,7 +63,7 @@ void BM_PeriodicLoopDeadlines(benchmark::State& state) {
       std::this_thread::sleep_for(std::chrono::duration<double>(kSeconds));
       stop = true;
     });
-    const std::vector<double> periods = RunPeriodicLoop(0.001, stop, [&] { driver->Step(); });
+    const std::vector<double> periods = haptics::RunPeriodicLoop(0.001, stop, [&] { driver->Step(); });
     timer.join();
     Report(state, periods);
   }

@@ -38,7 +38,7 @@ BENCHMARK_CAPTURE(BM_SensorFrame, open_hand, std::string("open-hand"))->Unit(ben
 BENCHMARK_CAPTURE(BM_SensorFrame, pinch, std::string("pinch"))->Unit(benchmark::kMillisecond);
 
 void BM_BruteForceDepth(benchmark::State& state, const std::string& scene) {
-  const View view(Calib().depth_camera, cv::Matx33d::eye(), cv::Vec3d(0, 0, 0));
+  const View view(Calib().depth_camera, Rigid3d());
   const SequenceFrame f = SceneFor(scene);
   cv::Mat1f z(480, 640);
   for (auto _ : state) {

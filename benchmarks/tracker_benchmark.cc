@@ -8,6 +8,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/stats.h"
 #include "io/pgm_source.h"
 #include "synth/sensor.h"
 #include "synth/sequences.h"
@@ -44,8 +45,8 @@ void BM_HandTracker(benchmark::State& state, const std::string& scene) {
       benchmark::DoNotOptimize(t.points.size());
     }
   }
-  std::sort(cpu_ms.begin(), cpu_ms.end());
-  const double median = cpu_ms[cpu_ms.size() / 2], p99 = cpu_ms[static_cast<size_t>(0.99 * (cpu_ms.size() - 1))];
+  const std::vector<double> q = Percentiles(cpu_ms, {0.5, 0.99});
+  const double median = q[0], p99 = q[1];
   state.counters["frame_ms_median"] = median;
   state.counters["frame_ms_p99"] = p99;
   state.counters["paper_30ms_over_median"] = 30.0 / median;

@@ -83,8 +83,8 @@ int RunDemo(const DemoOptions& o) {
   to.input = rec;
   to.calibration = co.calibration;
   to.output = o.output / "track";
-  to.overlay = true;
-  to.overlay_png_every = 30;
+  to.outputs.overlay = true;
+  to.outputs.overlay_png_every = 30;
   to.overwrite = true;
   const TrackSummary ts = RunTrack(to);
 
@@ -100,11 +100,11 @@ int RunDemo(const DemoOptions& o) {
   mo.track = to.output;
   mo.output = o.output / "simulate-track";
   mo.overwrite = true;
-  const SimulateSummary mt = RunSimulate(mo);
+  const haptics::GraspSummary mt = RunSimulate(mo);
   mo.track.clear();
   mo.groundtruth = eo.groundtruth;
   mo.output = o.output / "simulate-groundtruth";
-  const SimulateSummary mg = RunSimulate(mo);
+  const haptics::GraspSummary mg = RunSimulate(mo);
 
   std::string figures = "skipped";
   if (o.figures) {
@@ -144,8 +144,8 @@ int RunDemo(const DemoOptions& o) {
               kr.intrinsics.rms_px, fit.fx, truth.depth_camera.fx, fit.fy, truth.depth_camera.fy, fit.cx, truth.depth_camera.cx,
               fit.cy, truth.depth_camera.cy);
   if (kr.stereo && truth.rgb_camera) {
-    const PinholeCamera& rc = kr.stereo->second.camera;
-    const cv::Vec3d t = kr.stereo->first_from_second_t(), tt = truth.depth_from_rgb_t;
+    const PinholeCamera& rc = kr.stereo->rgb.camera;
+    const cv::Vec3d t = kr.stereo->rgb_from_depth.Inverse().t, tt = truth.depth_from_rgb.t;
     std::printf("               RGB camera fx %.2f (%.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f); depth_from_rgb "
                 "(%.2f, %.2f, %.2f) mm (%.2f, %.2f, %.2f)\n",
                 rc.fx, truth.rgb_camera->fx, rc.fy, truth.rgb_camera->fy, rc.cx, truth.rgb_camera->cx, rc.cy, truth.rgb_camera->cy,

@@ -2,6 +2,7 @@
 // or failure, 2 bad usage, 130 interrupted.
 #include <cstdio>
 #include <iostream>
+#include <vector>
 
 #include "bin/command.h"
 #include "core/error.h"
@@ -14,7 +15,14 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("depthgrasp ") + kVersion);
   app.require_subcommand(1);
   std::function<int()> action;
-  for (const cli::Command& c : {cli::ConvertCommand(), cli::SynthCommand(), cli::InfoCommand(), cli::PresetCommand(), cli::TrackCommand(), cli::EvaluateCommand(), cli::SimulateCommand(), cli::DemoCommand(), cli::CalibrateCommand(), cli::LiveCommand(), cli::RecordCommand()}) {
+  std::vector<cli::Command> commands = {cli::ConvertCommand(),  cli::SynthCommand(),    cli::InfoCommand(),
+                                        cli::PresetCommand(),   cli::TrackCommand(),    cli::EvaluateCommand(),
+                                        cli::SimulateCommand(), cli::DemoCommand(),     cli::CalibrateCommand()};
+#ifdef DEPTHGRASP_LIVE
+  commands.push_back(cli::LiveCommand());
+  commands.push_back(cli::RecordCommand());
+#endif
+  for (const cli::Command& c : commands) {
     CLI::App* sub = app.add_subcommand(c.name, c.help);
     auto run = c.setup(sub);
     sub->callback([&action, run] { action = run; });

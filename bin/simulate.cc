@@ -22,7 +22,7 @@ Command SimulateCommand() {
             app->add_option("--friction", o->friction, "override mu");
             app->add_flag("--overwrite", o->overwrite, "replace an existing output folder");
             return [o] {
-              const SimulateSummary s = RunSimulate(*o);
+              const haptics::GraspSummary s = RunSimulate(*o);
               std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), o->output.string().c_str());
               return 0;
             };

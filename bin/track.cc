@@ -23,8 +23,10 @@ Command TrackCommand() {
             app->add_option("--tracker", f->o.tracker.kind, "hand or closest")
                 ->check(CLI::IsMember({"hand", "closest"}))
                 ->capture_default_str();
-            app->add_flag("--overlay", f->o.overlay, "write overlay.avi with the tracking window");
-            app->add_option("--overlay-png-every", f->o.overlay_png_every, "also write every N-th overlay frame as PNG");
+            app->add_option("--closest-pixels", f->o.tracker.closest_pixels, "closest tracker: nearest pixels averaged")
+                ->capture_default_str();
+            app->add_flag("--overlay", f->o.outputs.overlay, "write overlay.avi with the tracking window");
+            app->add_option("--overlay-png-every", f->o.outputs.overlay_png_every, "also write every N-th overlay frame as PNG");
             app->add_option("--near-m", d.near_m, "nearest depth considered")->capture_default_str();
             app->add_option("--far-m", d.far_m, "farthest depth considered")->capture_default_str();
             app->add_option("--band-m", d.band_m, "depth band kept behind the nearest blob")->capture_default_str();

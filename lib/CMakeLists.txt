@@ -1,4 +1,4 @@
-# One target per module; layers, lowest first: core -> io, camera -> calibration, tracking, synth -> haptics -> pipeline.
+# One target per module; layers, lowest first: core -> io, camera -> calibration, tracking, synth -> haptics -> live -> pipeline.
 function(depthgrasp_module name)
   cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(dg_${name} STATIC ${M_SOURCES})
@@ -8,7 +8,7 @@ function(depthgrasp_module name)
 endfunction()
 
 depthgrasp_module(core
-  SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc core/csv.cc
+  SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc core/csv.cc core/stats.cc
   PUBLIC_DEPS opencv_core nlohmann_json::nlohmann_json Threads::Threads)
 
 depthgrasp_module(io
@@ -30,10 +30,12 @@ depthgrasp_module(calibration
 
 depthgrasp_module(tracking
   SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
-  PUBLIC_DEPS dg_camera opencv_video opencv_imgproc)
+          tracking/session.cc
+  PUBLIC_DEPS dg_camera opencv_video opencv_imgproc opencv_videoio
+  PRIVATE_DEPS opencv_imgcodecs)
 
 depthgrasp_module(haptics
-  SOURCES haptics/proxy.cc haptics/simulation.cc haptics/sinks.cc
+  SOURCES haptics/proxy.cc haptics/simulation.cc haptics/sinks.cc haptics/driver.cc
   PUBLIC_DEPS dg_core
   PRIVATE_DEPS ${ODE_LIBRARIES})
 target_include_directories(dg_haptics SYSTEM PRIVATE ${ODE_INCLUDE_DIRS})
@@ -49,10 +51,13 @@ depthgrasp_module(synth
   PUBLIC_DEPS dg_io dg_camera
   PRIVATE_DEPS opencv_imgcodecs)
 
-# Live mode: the pipeline's objects fed by a Kinect through libfreenect.
+# Live mode: the offline objects fed by a Kinect through libfreenect.
+if(NOT DEPTHGRASP_LIVE)
+  return()
+endif()
 pkg_check_modules(FREENECT REQUIRED libfreenect)
 depthgrasp_module(live
   SOURCES live/freenect_source.cc live/live.cc
-  PUBLIC_DEPS dg_pipeline dg_io
+  PUBLIC_DEPS dg_tracking dg_haptics dg_io
   PRIVATE_DEPS ${FREENECT_LIBRARIES} opencv_highgui opencv_imgcodecs opencv_imgproc)
 target_include_directories(dg_live SYSTEM PRIVATE ${FREENECT_INCLUDE_DIRS})

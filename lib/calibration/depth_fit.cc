@@ -1,5 +1,7 @@
 #include "calibration/depth_fit.h"
 
+#include "core/stats.h"
+
 #include <cmath>
 #include <map>
 
@@ -13,18 +15,17 @@
 namespace depthgrasp::calibration {
 
 std::vector<DepthSample> BoardDepthSamples(const cv::Mat1w& raw, const BackProjector& projector, const BoardSpec& board,
-                                           const cv::Vec3d& rvec, const cv::Vec3d& tvec) {
-  cv::Matx33d R;
-  cv::Rodrigues(rvec, R);
+                                           const Rigid3d& cam_from_board) {
+  const cv::Matx33d& R = cam_from_board.R;
   const cv::Vec3d n(R(0, 2), R(1, 2), R(2, 2));
-  const double d = n.dot(tvec);
+  const double d = n.dot(cam_from_board.t);
   // The board's inner-corner quad, in the depth image.
   const PinholeCamera& cam = projector.camera();
   std::vector<cv::Point> quad;
   for (const auto& c : {cv::Vec3d(0, 0, 0), cv::Vec3d((board.cols - 1) * board.square_m, 0, 0),
                         cv::Vec3d((board.cols - 1) * board.square_m, (board.rows - 1) * board.square_m, 0),
                         cv::Vec3d(0, (board.rows - 1) * board.square_m, 0)}) {
-    const cv::Vec3d p = R * c + tvec;
+    const cv::Vec3d p = cam_from_board * c;
     const cv::Point2d px = cam.Project({p[0], p[1], p[2]});
     quad.emplace_back(static_cast<int>(std::lround(px.x)), static_cast<int>(std::lround(px.y)));
   }
@@ -95,10 +96,8 @@ nlohmann::json DepthFit::ToJson() const {
     params[ps[i].first] = ps[i].second;
     if (i < stddev.size()) sd[ps[i].first] = stddev[i];
   }
-  nlohmann::json bins = nlohmann::json::array();
-  for (const auto& [z, r] : rms_by_distance) bins.push_back({{"z_m", z}, {"rms_m", r}});
   return {{"type", model->Type()}, {"parameters", params}, {"stddev", sd}, {"rms_m", rms_m}, {"samples", samples},
-          {"rms_by_distance", bins}};
+          {"rms_by_distance", RmsByDistanceJson(rms_by_distance)}};
 }
 
 DepthFit FitDepthModel(const std::vector<DepthSample>& samples, const std::string& type) {
@@ -157,18 +156,16 @@ DepthFit FitDepthModel(const std::vector<DepthSample>& samples, const std::strin
   if (type == "tangent") fit.model = std::make_unique<TangentDepthModel>(tan_p[0], tan_p[1], tan_p[2], tan_p[3]);
   else fit.model = std::make_unique<InverseDisparityDepthModel>(c[0], c[1]);
   fit.samples = static_cast<int64_t>(samples.size());
-  std::map<int, std::pair<double, int64_t>> bins;
+  DistanceBins bins(kRmsBinWidthM);
   double sum = 0;
   for (const auto& s : samples) {
     const double r = fit.model->RawToMetres(s.raw) - s.z_m;
     if (!std::isfinite(r)) continue;
     sum += r * r;
-    auto& b = bins[static_cast<int>(std::floor(s.z_m / 0.25))];
-    b.first += r * r;
-    ++b.second;
+    bins.Add(s.z_m, r);
   }
   fit.rms_m = std::sqrt(sum / samples.size());
-  for (const auto& [k, b] : bins) fit.rms_by_distance.emplace_back((k + 0.5) * 0.25, std::sqrt(b.first / b.second));
+  fit.rms_by_distance = bins.Rms();
   ceres::Covariance cov({});
   const std::vector<std::pair<const double*, const double*>> blocks = {{params, params}};
   if (cov.Compute(blocks, &problem)) {

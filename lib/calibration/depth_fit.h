@@ -16,6 +16,9 @@
 
 namespace depthgrasp::calibration {
 
+// Width of the distance bins the depth fits report their residuals in.
+inline constexpr double kRmsBinWidthM = 0.25;
+
 struct DepthSample {
   uint16_t raw;
   double z_m;  // the board plane's depth along this pixel's ray
@@ -24,13 +27,13 @@ struct DepthSample {
 // Samples from one view: pixels inside the board (one square in from its outer
 // corners), with a depth reading. `cam_from_board` from the intrinsics fit.
 std::vector<DepthSample> BoardDepthSamples(const cv::Mat1w& raw, const BackProjector& projector, const BoardSpec& board,
-                                           const cv::Vec3d& rvec, const cv::Vec3d& tvec);
+                                           const Rigid3d& cam_from_board);
 
 struct DepthFit {
   std::unique_ptr<DepthModel> model;
   double rms_m = 0;
   int64_t samples = 0;
-  std::vector<std::pair<double, double>> rms_by_distance;  // bin centre (m), RMS residual (m); 0.25 m bins
+  std::vector<std::pair<double, double>> rms_by_distance;  // bin centre (m), RMS residual (m); kRmsBinWidthM bins
   std::vector<double> stddev;                                // per parameter, in Parameters() order
   nlohmann::json ToJson() const;
 };

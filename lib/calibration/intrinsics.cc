@@ -101,16 +101,16 @@ struct ReprojectionError {
   cv::Point2f x_;
 };
 
-// A corner seen by the second camera of a pair: the board's pose in the first
-// camera, then the second camera's pose relative to the first.
-struct SecondCameraError {
-  SecondCameraError(const cv::Point3f& X, const cv::Point2f& x) : X_(X), x_(x) {}
+// A corner seen by the RGB camera of the pair: the board's pose in the depth
+// camera, then the RGB camera's pose relative to it.
+struct RgbCameraError {
+  RgbCameraError(const cv::Point3f& X, const cv::Point2f& x) : X_(X), x_(x) {}
   template <typename T>
-  bool operator()(const T* intr, const T* pose, const T* second_from_first, T* residual) const {
+  bool operator()(const T* intr, const T* depth_from_board, const T* rgb_from_depth, T* residual) const {
     const T Xw[3] = {T(X_.x), T(X_.y), T(X_.z)};
     T X1[3], X2[3];
-    MovePoint(pose, Xw, X1);
-    MovePoint(second_from_first, X1, X2);
+    MovePoint(depth_from_board, Xw, X1);
+    MovePoint(rgb_from_depth, X1, X2);
     ProjectionResidual(intr, X2, x_, residual);
     return true;
   }
@@ -128,10 +128,6 @@ void SetIntrinsics(const double* intr, PinholeCamera* c) {
   c->cx = intr[2];
   c->cy = intr[3];
   c->distortion = {intr[4], intr[5], intr[6], intr[7], intr[8]};
-}
-
-std::array<double, 6> PoseArray(const cv::Vec3d& rvec, const cv::Vec3d& tvec) {
-  return {rvec[0], rvec[1], rvec[2], tvec[0], tvec[1], tvec[2]};
 }
 
 cv::Matx33d RotationOf(const cv::Vec3d& rvec) {
@@ -175,12 +171,11 @@ ceres::Solver::Options SolverOptions(const IntrinsicsOptions& o) {
 // `from_current`), with its reprojection RMS. False when PnP fails.
 bool SolveViewPose(const PinholeCamera& camera, const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& corners,
                    bool from_current, ViewResult* vr) {
-  cv::Vec3d rvec = vr->rvec, tvec = vr->tvec;
+  cv::Vec3d rvec = vr->cam_from_board.AngleAxis(), tvec = vr->cam_from_board.t;
   if (!cv::solvePnP(obj, corners, cv::Mat(camera.K()), camera.DistortionMat(), rvec, tvec, from_current)) return false;
   const std::array<double, 9> intr = IntrinsicsArray(camera);
-  const std::array<double, 6> pose = PoseArray(rvec, tvec);
-  vr->rvec = rvec;
-  vr->tvec = tvec;
+  vr->cam_from_board = Rigid3d::FromAngleAxis(rvec, tvec);
+  const std::array<double, 6> pose = vr->cam_from_board.ToArray();
   vr->rms_px = ViewRms(intr.data(), pose.data(), obj, corners);
   return true;
 }
@@ -319,8 +314,7 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
   for (size_t i = 0; i < all.size(); ++i) {
     ViewResult& vr = res.views[i];
     if (std::find(usable.begin(), usable.end(), i) == usable.end()) continue;
-    vr.rvec = {poses[i][0], poses[i][1], poses[i][2]};
-    vr.tvec = {poses[i][3], poses[i][4], poses[i][5]};
+    vr.cam_from_board = Rigid3d::FromArray(poses[i].data());
     vr.rms_px = ViewRms(intr, poses[i].data(), obj, all[i].corners);
     if (vr.used) sum += vr.rms_px * vr.rms_px * obj.size(), n += obj.size();
   }
@@ -350,13 +344,13 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
 }
 
 nlohmann::json StereoResult::ToJson() const {
-  cv::Vec3d r;
-  cv::Rodrigues(second_from_first_R, r);
-  return {{"first", first.ToJson()},
-          {"second", second.ToJson()},
-          {"second_from_first",
+  const cv::Vec3d r = rgb_from_depth.AngleAxis();
+  const cv::Vec3d& t = rgb_from_depth.t;
+  return {{"depth", depth.ToJson()},
+          {"rgb", rgb.ToJson()},
+          {"rgb_from_depth",
            {{"rotation_rodrigues", {r[0], r[1], r[2]}},
-            {"translation_m", {second_from_first_t[0], second_from_first_t[1], second_from_first_t[2]}},
+            {"translation_m", {t[0], t[1], t[2]}},
             {"stddev",
              {{"rx", extrinsic_stddev[0]}, {"ry", extrinsic_stddev[1]}, {"rz", extrinsic_stddev[2]}, {"tx_m", extrinsic_stddev[3]},
               {"ty_m", extrinsic_stddev[4]}, {"tz_m", extrinsic_stddev[5]}}}}},
@@ -365,194 +359,244 @@ nlohmann::json StereoResult::ToJson() const {
           {"rms_px", rms_px}};
 }
 
-StereoResult CalibrateStereo(const std::vector<View>& first, cv::Size first_size, const std::vector<View>& second,
-                             cv::Size second_size, const BoardSpec& board, const IntrinsicsOptions& o,
-                             const std::string& first_name, const std::string& second_name) {
-  if (first.size() != second.size())
-    throw UsageError("stereo calibration: " + std::to_string(first.size()) + " views of the " + first_name + " but " +
-                     std::to_string(second.size()) + " of the " + second_name + "; they must be the same views");
-  auto intrinsics_of = [&](const std::vector<View>& views, cv::Size size, const std::string& name) {
-    try {
-      return CalibrateIntrinsics(views, board, size, o);
-    } catch (const UsageError& e) {
-      throw UsageError(name + ": " + e.what());
-    }
-  };
-  StereoResult res;
-  res.first = intrinsics_of(first, first_size, first_name);
-  res.second = intrinsics_of(second, second_size, second_name);
-  const std::vector<cv::Point3f> obj = board.ObjectPoints();
+namespace {
 
-  // Each view both cameras used gives the relative pose twice: with the second
-  // camera's corners as found and reversed (a board that looks the same after a
-  // half turn may be numbered from either end). The candidate most views agree
-  // with (within 3 cm and 3 degrees; the other numbering is a half turn away)
-  // fixes the numbering of every view.
-  struct Candidate {
-    size_t view;
-    bool reversed;
-    cv::Matx33d R;
-    cv::Vec3d t;
-  };
-  std::vector<Candidate> candidates;
-  for (size_t i = 0; i < first.size(); ++i) {
-    if (!res.first.views[i].used || !res.second.views[i].used) continue;
-    const cv::Matx33d R1 = RotationOf(res.first.views[i].rvec);
-    const cv::Vec3d t1 = res.first.views[i].tvec;
+IntrinsicsResult IntrinsicsOf(const std::vector<View>& views, cv::Size size, const BoardSpec& board,
+                              const IntrinsicsOptions& o, const std::string& name) {
+  try {
+    return CalibrateIntrinsics(views, board, size, o);
+  } catch (const UsageError& e) {
+    throw UsageError(name + ": " + e.what());
+  }
+}
+
+// One view's estimate of the RGB camera's pose, from the RGB corners as found
+// or reversed.
+struct PoseCandidate {
+  size_t view;
+  bool reversed;
+  Rigid3d rgb_from_depth;
+};
+
+// Within 3 cm and 3 degrees of each other is <= 1.
+double CandidateDistance(const PoseCandidate& a, const PoseCandidate& b) {
+  return std::max(cv::norm(a.rgb_from_depth.t - b.rgb_from_depth.t) / 0.03,
+                  RotationAngle(a.rgb_from_depth.R * b.rgb_from_depth.R.t()) / (3 * M_PI / 180));
+}
+
+// Each view both cameras used gives the relative pose twice: with the RGB
+// corners as found and reversed (a board that looks the same after a half turn
+// may be numbered from either end).
+std::vector<PoseCandidate> RelativePoseCandidates(const StereoResult& res, const std::vector<View>& rgb_views,
+                                                  const std::vector<cv::Point3f>& obj) {
+  std::vector<PoseCandidate> candidates;
+  for (size_t i = 0; i < rgb_views.size(); ++i) {
+    if (!res.depth.views[i].used || !res.rgb.views[i].used) continue;
+    const Rigid3d board_from_depth = res.depth.views[i].cam_from_board.Inverse();
     for (bool reversed : {false, true}) {
-      cv::Vec3d rvec = res.second.views[i].rvec, tvec = res.second.views[i].tvec;
+      Rigid3d rgb_from_board = res.rgb.views[i].cam_from_board;
       if (reversed) {
-        std::vector<cv::Point2f> c(second[i].corners.rbegin(), second[i].corners.rend());
-        if (!cv::solvePnP(obj, c, cv::Mat(res.second.camera.K()), res.second.camera.DistortionMat(), rvec, tvec)) continue;
+        const std::vector<cv::Point2f> c(rgb_views[i].corners.rbegin(), rgb_views[i].corners.rend());
+        cv::Vec3d rvec = rgb_from_board.AngleAxis(), tvec = rgb_from_board.t;
+        if (!cv::solvePnP(obj, c, cv::Mat(res.rgb.camera.K()), res.rgb.camera.DistortionMat(), rvec, tvec)) continue;
+        rgb_from_board = Rigid3d::FromAngleAxis(rvec, tvec);
       }
-      const cv::Matx33d R = RotationOf(rvec) * R1.t();
-      candidates.push_back({i, reversed, R, tvec - R * t1});
+      candidates.push_back({i, reversed, rgb_from_board * board_from_depth});
     }
   }
-  auto distance = [](const Candidate& a, const Candidate& b) {
-    return std::max(cv::norm(a.t - b.t) / 0.03, RotationAngle(a.R * b.R.t()) / (3 * M_PI / 180));  // <= 1: agree
-  };
+  return candidates;
+}
+
+// The candidate most views agree with (the other numbering is a half turn away)
+// fixes the numbering of every view; per view, the agreeing candidate nearest
+// it. Views seen by both cameras with no agreeing candidate are `inconsistent`.
+std::vector<PoseCandidate> ConsensusCandidates(const std::vector<PoseCandidate>& candidates, const StereoResult& res,
+                                               const std::vector<View>& depth_views, std::vector<std::string>* inconsistent) {
   size_t best = 0, best_support = 0;
   for (size_t a = 0; a < candidates.size(); ++a) {
     std::vector<size_t> views;
-    for (const Candidate& b : candidates)
-      if (distance(candidates[a], b) <= 1) views.push_back(b.view);
+    for (const PoseCandidate& b : candidates)
+      if (CandidateDistance(candidates[a], b) <= 1) views.push_back(b.view);
     std::sort(views.begin(), views.end());
     const size_t support = static_cast<size_t>(std::unique(views.begin(), views.end()) - views.begin());
     if (support > best_support) best = a, best_support = support;
   }
-  std::vector<Candidate> shared;
-  for (size_t i = 0; i < first.size(); ++i) {
-    const Candidate* pick = nullptr;
-    for (const Candidate& c : candidates)
-      if (c.view == i && distance(c, candidates[best]) <= 1 && (!pick || distance(c, candidates[best]) < distance(*pick, candidates[best])))
+  std::vector<PoseCandidate> shared;
+  for (size_t i = 0; i < depth_views.size(); ++i) {
+    const PoseCandidate* pick = nullptr;
+    for (const PoseCandidate& c : candidates)
+      if (c.view == i && CandidateDistance(c, candidates[best]) <= 1 &&
+          (!pick || CandidateDistance(c, candidates[best]) < CandidateDistance(*pick, candidates[best])))
         pick = &c;
     if (pick) shared.push_back(*pick);
-    else if (res.first.views[i].used && res.second.views[i].used) res.inconsistent.push_back(first[i].name);
+    else if (res.depth.views[i].used && res.rgb.views[i].used) inconsistent->push_back(depth_views[i].name);
   }
+  return shared;
+}
+
+// The mean of the agreeing relative poses (rotations averaged as small
+// rotation vectors about the first one).
+Rigid3d MeanPose(const std::vector<PoseCandidate>& shared) {
+  const double n = static_cast<double>(shared.size());
+  const Rigid3d& first = shared.front().rgb_from_depth;
+  cv::Vec3d mean_r(0, 0, 0), mean_t(0, 0, 0);
+  for (const PoseCandidate& c : shared) {
+    mean_r += Rigid3d{c.rgb_from_depth.R * first.R.t(), {0, 0, 0}}.AngleAxis() / n;
+    mean_t += c.rgb_from_depth.t / n;
+  }
+  return {RotationOf(mean_r) * first.R, mean_t};
+}
+
+// One Ceres problem over both cameras: both intrinsics, the depth camera's
+// board poses (and the RGB camera's own pose for boards only it saw) and the
+// RGB camera's pose relative to the depth camera.
+class JointStereoProblem {
+ public:
+  JointStereoProblem(const StereoResult& res, const std::vector<View>& depth_views, const std::vector<View>& rgb_views,
+                     const std::vector<PoseCandidate>& shared, const std::vector<cv::Point3f>& obj, const IntrinsicsOptions& o)
+      : depth_views_(depth_views), rgb_views_(rgb_views), obj_(obj), shared_(shared),
+        intr_depth_(IntrinsicsArray(res.depth.camera)), intr_rgb_(IntrinsicsArray(res.rgb.camera)),
+        rel_(MeanPose(shared).ToArray()), pose_depth_(depth_views.size()), pose_rgb_(depth_views.size()),
+        shared_of_(depth_views.size(), -1) {
+    for (size_t k = 0; k < shared.size(); ++k) shared_of_[shared[k].view] = static_cast<int>(k);
+    // Each camera's corners weighted by its own noise (the RMS of its fit alone):
+    // the cameras' images differ in resolution and sharpness, and one pooled
+    // variance would overstate one camera's precision and understate the other's.
+    w_depth_ = 1.0 / std::max(1e-3, res.depth.rms_px), w_rgb_ = 1.0 / std::max(1e-3, res.rgb.rms_px);
+    SetUpProblem(res, o);
+  }
+
+  void Solve(const IntrinsicsOptions& o) { ceres::Solve(SolverOptions(o), &problem_, &summary_); }
+
+  // Both cameras, the relative pose, every used view's pose and RMS in its own
+  // camera; RGB views numbered inconsistently are rejected.
+  void WriteBack(StereoResult* res) {
+    SetIntrinsics(intr_depth_.data(), &res->depth.camera);
+    SetIntrinsics(intr_rgb_.data(), &res->rgb.camera);
+    res->rgb_from_depth = Rigid3d::FromArray(rel_.data());
+    for (size_t i = 0; i < depth_views_.size(); ++i) {
+      if (res->depth.views[i].used) {
+        ViewResult& vr = res->depth.views[i];
+        vr.cam_from_board = Rigid3d::FromArray(pose_depth_[i].data());
+        vr.rms_px = ViewRms(intr_depth_.data(), pose_depth_[i].data(), obj_, depth_views_[i].corners);
+        sum_sq_depth_ += vr.rms_px * vr.rms_px * obj_.size(), n_depth_ += obj_.size();
+      }
+      ViewResult& vr = res->rgb.views[i];
+      if (vr.used && (shared_of_[i] >= 0 || !res->depth.views[i].used)) {
+        vr.cam_from_board = shared_of_[i] >= 0 ? res->rgb_from_depth * res->depth.views[i].cam_from_board
+                                               : Rigid3d::FromArray(pose_rgb_[i].data());
+        const std::array<double, 6> p = vr.cam_from_board.ToArray();
+        vr.rms_px = ViewRms(intr_rgb_.data(), p.data(), obj_, RgbCorners(i));
+        sum_sq_rgb_ += vr.rms_px * vr.rms_px * obj_.size(), n_rgb_ += obj_.size();
+      } else if (vr.used) {
+        vr.used = false;
+        vr.rejected_because = "its board pose disagrees with the depth camera's by more than 3 cm or 3 degrees";
+      }
+    }
+    res->depth.rms_px = std::sqrt(sum_sq_depth_ / std::max<int64_t>(1, n_depth_));
+    res->rgb.rms_px = std::sqrt(sum_sq_rgb_ / std::max<int64_t>(1, n_rgb_));
+    res->rms_px = std::sqrt((sum_sq_depth_ + sum_sq_rgb_) / std::max<int64_t>(1, n_depth_ + n_rgb_));
+    res->depth.termination = res->rgb.termination = summary_.BriefReport();
+    res->depth.iterations = res->rgb.iterations = static_cast<int>(summary_.iterations.size());
+  }
+
+  // Standard deviations of both intrinsics and the relative pose (after WriteBack).
+  void SetCovariances(StereoResult* res) {
+    ceres::Covariance cov({});
+    const std::vector<std::pair<const double*, const double*>> blocks = {
+        {intr_depth_.data(), intr_depth_.data()}, {intr_rgb_.data(), intr_rgb_.data()}, {rel_.data(), rel_.data()}};
+    if (!cov.Compute(blocks, &problem_)) return;
+    const double dof = std::max<double>(1.0, 2.0 * corners_ - problem_.NumParameters());
+    // The weighted residuals' variance (about 1 when each camera's noise is its RMS).
+    const double s2 = (sum_sq_depth_ * w_depth_ * w_depth_ + sum_sq_rgb_ * w_rgb_ * w_rgb_) / dof;
+    double c9[81], c6[36];
+    cov.GetCovarianceBlock(intr_depth_.data(), intr_depth_.data(), c9);
+    SetCovariance(c9, s2, &res->depth);
+    cov.GetCovarianceBlock(intr_rgb_.data(), intr_rgb_.data(), c9);
+    SetCovariance(c9, s2, &res->rgb);
+    cov.GetCovarianceBlock(rel_.data(), rel_.data(), c6);
+    for (int k = 0; k < 6; ++k) res->extrinsic_stddev[static_cast<size_t>(k)] = std::sqrt(std::max(0.0, c6[k * 6 + k] * s2));
+  }
+
+ private:
+  std::vector<cv::Point2f> RgbCorners(size_t i) const {
+    std::vector<cv::Point2f> c = rgb_views_[i].corners;
+    if (shared_of_[i] >= 0 && shared_[static_cast<size_t>(shared_of_[i])].reversed) std::reverse(c.begin(), c.end());
+    return c;
+  }
+  ceres::LossFunction* Loss(double w, const IntrinsicsOptions& o) const {
+    return new ceres::ScaledLoss(o.robust_loss ? new ceres::HuberLoss(1.0) : nullptr, w * w, ceres::TAKE_OWNERSHIP);
+  }
+  void SetUpProblem(const StereoResult& res, const IntrinsicsOptions& o) {
+    for (size_t i = 0; i < depth_views_.size(); ++i) {
+      if (res.depth.views[i].used) {
+        pose_depth_[i] = res.depth.views[i].cam_from_board.ToArray();
+        for (size_t k = 0; k < obj_.size(); ++k, ++corners_)
+          problem_.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(new ReprojectionError(obj_[k], depth_views_[i].corners[k])),
+              Loss(w_depth_, o), intr_depth_.data(), pose_depth_[i].data());
+      }
+      if (!res.rgb.views[i].used) continue;
+      const std::vector<cv::Point2f> c = RgbCorners(i);
+      if (shared_of_[i] >= 0) {
+        for (size_t k = 0; k < obj_.size(); ++k, ++corners_)
+          problem_.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<RgbCameraError, 2, 9, 6, 6>(new RgbCameraError(obj_[k], c[k])),
+              Loss(w_rgb_, o), intr_rgb_.data(), pose_depth_[i].data(), rel_.data());
+      } else if (!res.depth.views[i].used) {
+        pose_rgb_[i] = res.rgb.views[i].cam_from_board.ToArray();
+        for (size_t k = 0; k < obj_.size(); ++k, ++corners_)
+          problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(new ReprojectionError(obj_[k], c[k])),
+                                    Loss(w_rgb_, o), intr_rgb_.data(), pose_rgb_[i].data());
+      }
+    }
+    if (o.fix_k3) {
+      problem_.SetManifold(intr_depth_.data(), new ceres::SubsetManifold(9, {8}));
+      problem_.SetManifold(intr_rgb_.data(), new ceres::SubsetManifold(9, {8}));
+    }
+  }
+
+  const std::vector<View>& depth_views_;
+  const std::vector<View>& rgb_views_;
+  const std::vector<cv::Point3f>& obj_;
+  const std::vector<PoseCandidate>& shared_;
+  std::array<double, 9> intr_depth_, intr_rgb_;
+  std::array<double, 6> rel_;  // rgb_from_depth
+  std::vector<std::array<double, 6>> pose_depth_, pose_rgb_;
+  std::vector<int> shared_of_;
+  double w_depth_ = 1, w_rgb_ = 1;
+  ceres::Problem problem_;
+  ceres::Solver::Summary summary_;
+  int64_t corners_ = 0;
+  double sum_sq_depth_ = 0, sum_sq_rgb_ = 0;
+  int64_t n_depth_ = 0, n_rgb_ = 0;
+};
+
+}  // namespace
+
+StereoResult CalibrateStereo(const std::vector<View>& depth_views, cv::Size depth_size, const std::vector<View>& rgb_views,
+                             cv::Size rgb_size, const BoardSpec& board, const IntrinsicsOptions& o,
+                             const std::string& depth_name, const std::string& rgb_name) {
+  if (depth_views.size() != rgb_views.size())
+    throw UsageError("stereo calibration: " + std::to_string(depth_views.size()) + " views of the " + depth_name + " but " +
+                     std::to_string(rgb_views.size()) + " of the " + rgb_name + "; they must be the same views");
+  StereoResult res;
+  res.depth = IntrinsicsOf(depth_views, depth_size, board, o, depth_name);
+  res.rgb = IntrinsicsOf(rgb_views, rgb_size, board, o, rgb_name);
+  const std::vector<cv::Point3f> obj = board.ObjectPoints();
+  const std::vector<PoseCandidate> shared =
+      ConsensusCandidates(RelativePoseCandidates(res, rgb_views, obj), res, depth_views, &res.inconsistent);
   res.shared_views = static_cast<int>(shared.size());
   if (shared.size() < 3)
-    throw UsageError("only " + std::to_string(shared.size()) + " views show the board to both the " + first_name + " and the " +
-                     second_name + " consistently: capture at least " + std::to_string(3 - shared.size() + 5) +
+    throw UsageError("only " + std::to_string(shared.size()) + " views show the board to both the " + depth_name + " and the " +
+                     rgb_name + " consistently: capture at least " + std::to_string(3 - shared.size() + 5) +
                      " more with the whole board in both images");
-
-  // Start: the mean of the agreeing relative poses (rotations averaged as small
-  // rotation vectors about the first one).
-  cv::Vec3d mean_r(0, 0, 0), mean_t(0, 0, 0);
-  for (const Candidate& c : shared) {
-    cv::Vec3d d;
-    cv::Rodrigues(c.R * shared.front().R.t(), d);
-    mean_r += d / static_cast<double>(shared.size());
-    mean_t += c.t / static_cast<double>(shared.size());
-  }
-  cv::Vec3d rel_r;
-  cv::Rodrigues(RotationOf(mean_r) * shared.front().R, rel_r);
-  std::array<double, 6> rel = PoseArray(rel_r, mean_t);
-
-  // One problem: both intrinsics, the first camera's board poses (and the second
-  // camera's own pose for boards only it saw), the relative pose.
-  std::array<double, 9> intr1 = IntrinsicsArray(res.first.camera), intr2 = IntrinsicsArray(res.second.camera);
-  std::vector<std::array<double, 6>> pose1(first.size()), pose2(first.size());
-  std::vector<int> shared_of(first.size(), -1);
-  for (size_t k = 0; k < shared.size(); ++k) shared_of[shared[k].view] = static_cast<int>(k);
-  auto second_corners = [&](size_t i) {
-    std::vector<cv::Point2f> c = second[i].corners;
-    if (shared_of[i] >= 0 && shared[static_cast<size_t>(shared_of[i])].reversed) std::reverse(c.begin(), c.end());
-    return c;
-  };
-  // Each camera's corners weighted by its own noise (the RMS of its fit alone):
-  // the cameras' images differ in resolution and sharpness, and one pooled
-  // variance would overstate one camera's precision and understate the other's.
-  const double w1 = 1.0 / std::max(1e-3, res.first.rms_px), w2 = 1.0 / std::max(1e-3, res.second.rms_px);
-  auto loss = [&](double w) -> ceres::LossFunction* {
-    return new ceres::ScaledLoss(o.robust_loss ? new ceres::HuberLoss(1.0) : nullptr, w * w, ceres::TAKE_OWNERSHIP);
-  };
-  ceres::Problem problem;
-  int64_t corners = 0;
-  for (size_t i = 0; i < first.size(); ++i) {
-    if (res.first.views[i].used) {
-      pose1[i] = PoseArray(res.first.views[i].rvec, res.first.views[i].tvec);
-      for (size_t k = 0; k < obj.size(); ++k, ++corners)
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(new ReprojectionError(obj[k], first[i].corners[k])),
-                                 loss(w1), intr1.data(), pose1[i].data());
-    }
-    if (!res.second.views[i].used) continue;
-    const std::vector<cv::Point2f> c = second_corners(i);
-    if (shared_of[i] >= 0) {
-      for (size_t k = 0; k < obj.size(); ++k, ++corners)
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SecondCameraError, 2, 9, 6, 6>(new SecondCameraError(obj[k], c[k])),
-                                 loss(w2), intr2.data(), pose1[i].data(), rel.data());
-    } else if (!res.first.views[i].used) {
-      pose2[i] = PoseArray(res.second.views[i].rvec, res.second.views[i].tvec);
-      for (size_t k = 0; k < obj.size(); ++k, ++corners)
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(new ReprojectionError(obj[k], c[k])),
-                                 loss(w2), intr2.data(), pose2[i].data());
-    }
-  }
-  if (o.fix_k3) {
-    problem.SetManifold(intr1.data(), new ceres::SubsetManifold(9, {8}));
-    problem.SetManifold(intr2.data(), new ceres::SubsetManifold(9, {8}));
-  }
-  ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(o), &problem, &summary);
-
-  // Results: both cameras, every used view's pose and RMS in its own camera.
-  SetIntrinsics(intr1.data(), &res.first.camera);
-  SetIntrinsics(intr2.data(), &res.second.camera);
-  res.second_from_first_R = RotationOf({rel[0], rel[1], rel[2]});
-  res.second_from_first_t = {rel[3], rel[4], rel[5]};
-  double sum = 0, sum1 = 0, sum2 = 0;
-  int64_t n1 = 0, n2 = 0;
-  for (size_t i = 0; i < first.size(); ++i) {
-    if (res.first.views[i].used) {
-      ViewResult& vr = res.first.views[i];
-      vr.rvec = {pose1[i][0], pose1[i][1], pose1[i][2]};
-      vr.tvec = {pose1[i][3], pose1[i][4], pose1[i][5]};
-      vr.rms_px = ViewRms(intr1.data(), pose1[i].data(), obj, first[i].corners);
-      sum1 += vr.rms_px * vr.rms_px * obj.size(), n1 += obj.size();
-    }
-    if (res.second.views[i].used && (shared_of[i] >= 0 || !res.first.views[i].used)) {
-      ViewResult& vr = res.second.views[i];
-      std::array<double, 6> p = pose2[i];
-      if (shared_of[i] >= 0) {
-        const cv::Matx33d R = res.second_from_first_R * RotationOf(res.first.views[i].rvec);
-        cv::Vec3d r;
-        cv::Rodrigues(R, r);
-        p = PoseArray(r, res.second_from_first_R * res.first.views[i].tvec + res.second_from_first_t);
-      }
-      vr.rvec = {p[0], p[1], p[2]};
-      vr.tvec = {p[3], p[4], p[5]};
-      vr.rms_px = ViewRms(intr2.data(), p.data(), obj, second_corners(i));
-      sum2 += vr.rms_px * vr.rms_px * obj.size(), n2 += obj.size();
-    } else if (res.second.views[i].used) {
-      // Seen by both but numbered inconsistently: left out of the joint fit.
-      res.second.views[i].used = false;
-      res.second.views[i].rejected_because = "its board pose disagrees with the first camera's by more than 3 cm or 3 degrees";
-    }
-  }
-  sum = sum1 + sum2;
-  res.first.rms_px = std::sqrt(sum1 / std::max<int64_t>(1, n1));
-  res.second.rms_px = std::sqrt(sum2 / std::max<int64_t>(1, n2));
-  res.rms_px = std::sqrt(sum / std::max<int64_t>(1, n1 + n2));
-  RefinePoseOnlyViews(first, obj, &res.first);
-  RefinePoseOnlyViews(second, obj, &res.second);
-  res.first.termination = res.second.termination = summary.BriefReport();
-  res.first.iterations = res.second.iterations = static_cast<int>(summary.iterations.size());
-  ceres::Covariance cov({});
-  const std::vector<std::pair<const double*, const double*>> blocks = {
-      {intr1.data(), intr1.data()}, {intr2.data(), intr2.data()}, {rel.data(), rel.data()}};
-  if (cov.Compute(blocks, &problem)) {
-    const double dof = std::max<double>(1.0, 2.0 * corners - problem.NumParameters());
-    // The weighted residuals' variance (about 1 when each camera's noise is its RMS).
-    const double s2 = (sum1 * w1 * w1 + sum2 * w2 * w2) / dof;
-    double c9[81], c6[36];
-    cov.GetCovarianceBlock(intr1.data(), intr1.data(), c9);
-    SetCovariance(c9, s2, &res.first);
-    cov.GetCovarianceBlock(intr2.data(), intr2.data(), c9);
-    SetCovariance(c9, s2, &res.second);
-    cov.GetCovarianceBlock(rel.data(), rel.data(), c6);
-    for (int k = 0; k < 6; ++k) res.extrinsic_stddev[static_cast<size_t>(k)] = std::sqrt(std::max(0.0, c6[k * 6 + k] * s2));
-  }
+  JointStereoProblem problem(res, depth_views, rgb_views, shared, obj, o);
+  problem.Solve(o);
+  problem.WriteBack(&res);
+  RefinePoseOnlyViews(depth_views, obj, &res.depth);
+  RefinePoseOnlyViews(rgb_views, obj, &res.rgb);
+  problem.SetCovariances(&res);
   return res;
 }
 

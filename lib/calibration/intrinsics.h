@@ -14,6 +14,7 @@
 #include <opencv2/core.hpp>
 
 #include "camera/pinhole.h"
+#include "camera/rigid3.h"
 
 namespace depthgrasp::calibration {
 
@@ -45,7 +46,7 @@ struct IntrinsicsOptions {
 
 struct ViewResult {
   std::string name;
-  cv::Vec3d rvec, tvec;  // cam_from_board (Rodrigues, metres)
+  Rigid3d cam_from_board;
   double rms_px = 0;
   bool used = true;
   std::string rejected_because;
@@ -73,17 +74,13 @@ struct IntrinsicsResult {
 IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& views, const BoardSpec& board, cv::Size image_size,
                                      const IntrinsicsOptions& options = {});
 
-// Two cameras that see the same boards (the Kinect's IR camera, projector
-// blocked, and its RGB camera): each camera's intrinsics from its own corners,
-// then one Ceres problem over both cameras' intrinsics, the board poses in the
-// first camera and the second camera's pose relative to the first.
+// The Kinect's two cameras seeing the same boards (the IR camera, projector
+// blocked, which is the depth camera; and the RGB camera): each camera's
+// intrinsics from its own corners, then one Ceres problem over both cameras'
+// intrinsics, the board poses in the depth camera and the RGB camera's pose.
 struct StereoResult {
-  IntrinsicsResult first, second;  // after the joint fit; poses in each camera's frame
-  cv::Matx33d second_from_first_R = cv::Matx33d::eye();
-  cv::Vec3d second_from_first_t{0, 0, 0};  // metres
-  // The inverse pose: for the Kinect, depth_from_rgb.
-  cv::Matx33d first_from_second_R() const { return second_from_first_R.t(); }
-  cv::Vec3d first_from_second_t() const { return -(second_from_first_R.t() * second_from_first_t); }
+  IntrinsicsResult depth, rgb;  // after the joint fit; board poses in each camera's frame
+  Rigid3d rgb_from_depth;
   std::array<double, 6> extrinsic_stddev{};  // rotation (rad, angle-axis), translation (m)
   int shared_views = 0;                      // views in both cameras that tie them together
   std::vector<std::string> inconsistent;     // views whose two boards disagree with the others' relative pose
@@ -91,11 +88,11 @@ struct StereoResult {
   nlohmann::json ToJson() const;
 };
 
-// `first` and `second` hold the same views in the same order (empty corners where
-// a camera found no board). Throws UsageError with fewer than 3 views seen by both.
-// Errors name the cameras `first_name` and `second_name`.
-StereoResult CalibrateStereo(const std::vector<View>& first, cv::Size first_size, const std::vector<View>& second,
-                             cv::Size second_size, const BoardSpec& board, const IntrinsicsOptions& options = {},
-                             const std::string& first_name = "first camera", const std::string& second_name = "second camera");
+// `depth_views` and `rgb_views` hold the same views in the same order (empty
+// corners where a camera found no board). Throws UsageError with fewer than 3
+// views seen by both. Errors name the cameras `depth_name` and `rgb_name`.
+StereoResult CalibrateStereo(const std::vector<View>& depth_views, cv::Size depth_size, const std::vector<View>& rgb_views,
+                             cv::Size rgb_size, const BoardSpec& board, const IntrinsicsOptions& options = {},
+                             const std::string& depth_name = "depth camera", const std::string& rgb_name = "RGB camera");
 
 }  // namespace depthgrasp::calibration

@@ -1,5 +1,7 @@
 #include "calibration/plane_fit.h"
 
+#include "core/stats.h"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -40,6 +42,13 @@ struct PlaneResidual {
   Sample s_;
 };
 
+// Robust loss scale on the plane distances: about three times the Kinect's
+// axial noise at 2 m, so that the panel's edges and mixed pixels weigh less.
+constexpr double kHuberM = 0.01;
+// Pixels sampled per view: the fit's cost grows with them, its precision
+// barely past a few hundred (neighbouring pixels share their noise).
+constexpr int kSamplesPerView = 600;
+
 struct State {
   double intr[4];
   double pose[6];   // rgb_from_depth: angle-axis, translation
@@ -51,22 +60,18 @@ struct State {
 // estimate's error, with a depth reading; every n-th to keep about `want`.
 std::vector<Sample> ViewSamples(const PlaneView& view, size_t index, const BoardSpec& board, const State& st, double shrink,
                                 int want, const BackProjector& undistort) {
-  cv::Matx33d Rb;
-  cv::Rodrigues(view.rvec, Rb);
-  const cv::Vec3d n(Rb(0, 2), Rb(1, 2), Rb(2, 2));
-  const double d = n.dot(view.tvec);
-  // rgb_from_depth -> depth_from_rgb to project the board into the depth camera.
-  cv::Matx33d Rcd;
-  cv::Rodrigues(cv::Vec3d(st.pose[0], st.pose[1], st.pose[2]), Rcd);
-  const cv::Vec3d tcd(st.pose[3], st.pose[4], st.pose[5]);
+  const Rigid3d& rgb_from_board = view.rgb_from_board;
+  const cv::Vec3d n(rgb_from_board.R(0, 2), rgb_from_board.R(1, 2), rgb_from_board.R(2, 2));
+  const double d = n.dot(rgb_from_board.t);
+  // The board through the current estimate into the depth camera.
+  const Rigid3d depth_from_board = Rigid3d::FromArray(st.pose).Inverse() * rgb_from_board;
   const double w = (board.cols - 1) * board.square_m, h = (board.rows - 1) * board.square_m;
   std::vector<cv::Point> quad;
   for (const auto& c : {cv::Vec3d(-board.square_m, -board.square_m, 0), cv::Vec3d(w + board.square_m, -board.square_m, 0),
                         cv::Vec3d(w + board.square_m, h + board.square_m, 0), cv::Vec3d(-board.square_m, h + board.square_m, 0)}) {
     const cv::Vec3d centre(0.5 * w, 0.5 * h, 0);
     const cv::Vec3d b = centre + (1.0 - shrink) * (c - centre);
-    const cv::Vec3d pc = Rb * b + view.tvec;
-    const cv::Vec3d pd = Rcd.t() * (pc - tcd);
+    const cv::Vec3d pd = depth_from_board * b;
     if (pd[2] <= 0.05) return {};
     quad.emplace_back(static_cast<int>(std::lround(st.intr[0] * pd[0] / pd[2] + st.intr[2])),
                       static_cast<int>(std::lround(st.intr[1] * pd[1] / pd[2] + st.intr[3])));
@@ -100,28 +105,22 @@ double Residual(const Sample& s, const State& st) {
 }  // namespace
 
 nlohmann::json PlaneFit::ToJson() const {
-  const cv::Vec3d rv = [&] {
-    cv::Vec3d r;
-    cv::Rodrigues(depth_from_rgb_R, r);
-    return r;
-  }();
+  const cv::Vec3d rv = depth_from_rgb.AngleAxis();
   nlohmann::json views = nlohmann::json::array();
   for (const auto& [n, r] : view_rms_m) views.push_back({{"name", n}, {"rms_m", r}});
-  nlohmann::json bins = nlohmann::json::array();
-  for (const auto& [z, r] : rms_by_distance) bins.push_back({{"z_m", z}, {"rms_m", r}});
   static const char* names[] = {"fx", "fy", "cx", "cy", "rx", "ry", "rz", "tx_m", "ty_m", "tz_m", "c0_per_m", "c1_per_m"};
   nlohmann::json sd = nlohmann::json::object();
   for (size_t i = 0; i < stddev.size() && i < 12; ++i) sd[names[i]] = stddev[i];
   return {{"depth_camera", {{"fx", depth_camera.fx}, {"fy", depth_camera.fy}, {"cx", depth_camera.cx}, {"cy", depth_camera.cy}}},
           {"depth_from_rgb", {{"rotation_rodrigues", {rv[0], rv[1], rv[2]}},
-                              {"translation_m", {depth_from_rgb_t[0], depth_from_rgb_t[1], depth_from_rgb_t[2]}}}},
+                              {"translation_m", {depth_from_rgb.t[0], depth_from_rgb.t[1], depth_from_rgb.t[2]}}}},
           {"depth_model", {{"type", "inverse_disparity"}, {"c0_per_m", c0_per_m}, {"c1_per_m", c1_per_m}}},
           {"stddev", sd},
           {"type", "inverse_disparity"},
           {"rms_m", rms_m},
           {"samples", samples},
           {"views", views},
-          {"rms_by_distance", bins}};
+          {"rms_by_distance", RmsByDistanceJson(rms_by_distance)}};
 }
 
 PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board, const PlaneFitOptions& o) {
@@ -136,10 +135,8 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   const PinholeCamera& d0 = init.depth_camera;
   const double sx = static_cast<double>(views[0].raw.cols) / d0.width, sy = static_cast<double>(views[0].raw.rows) / d0.height;
   st.intr[0] = d0.fx * sx, st.intr[1] = d0.fy * sy, st.intr[2] = d0.cx * sx, st.intr[3] = d0.cy * sy;
-  cv::Vec3d r0;
-  cv::Rodrigues(init.rgb_from_depth_R(), r0);
-  const cv::Vec3d t0 = init.rgb_from_depth_t();
-  for (int k = 0; k < 3; ++k) st.pose[k] = r0[k], st.pose[3 + k] = t0[k];
+  const std::array<double, 6> rgb_from_depth = init.depth_from_rgb.Inverse().ToArray();
+  std::copy(rgb_from_depth.begin(), rgb_from_depth.end(), st.pose);
   st.model[0] = idm->c0_per_m, st.model[1] = idm->c1_per_m;
   PinholeCamera start = d0;
   start.width = views[0].raw.cols, start.height = views[0].raw.rows;
@@ -154,7 +151,7 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   for (int round = 0; round < 3; ++round) {
     samples.clear();
     for (size_t i = 0; i < views.size(); ++i) {
-      std::vector<Sample> s = ViewSamples(views[i], i, board, st, shrinks[round], o.samples_per_view, undistort);
+      std::vector<Sample> s = ViewSamples(views[i], i, board, st, shrinks[round], kSamplesPerView, undistort);
       if (round > 0) {
         std::vector<double> a;
         for (const Sample& x : s) a.push_back(std::abs(Residual(x, st)));
@@ -175,7 +172,7 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
     problem = std::make_unique<ceres::Problem>();
     for (const Sample& s : samples)
       problem->AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneResidual, 1, 4, 6, 2>(new PlaneResidual(s)),
-                               new ceres::HuberLoss(o.huber_m), st.intr, st.pose, st.model);
+                               new ceres::HuberLoss(kHuberM), st.intr, st.pose, st.model);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = 100;
@@ -190,26 +187,22 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   fit.depth_camera.width = views[0].raw.cols, fit.depth_camera.height = views[0].raw.rows;
   fit.depth_camera.fx = st.intr[0], fit.depth_camera.fy = st.intr[1], fit.depth_camera.cx = st.intr[2],
   fit.depth_camera.cy = st.intr[3];
-  cv::Matx33d Rcd;
-  cv::Rodrigues(cv::Vec3d(st.pose[0], st.pose[1], st.pose[2]), Rcd);
-  fit.depth_from_rgb_R = Rcd.t();
-  fit.depth_from_rgb_t = -(Rcd.t() * cv::Vec3d(st.pose[3], st.pose[4], st.pose[5]));
+  fit.depth_from_rgb = Rigid3d::FromArray(st.pose).Inverse();
   fit.c0_per_m = st.model[0], fit.c1_per_m = st.model[1];
   fit.samples = static_cast<int64_t>(samples.size());
   double sum = 0;
   std::map<size_t, std::pair<double, int64_t>> per_view;
-  std::map<int, std::pair<double, int64_t>> bins;
+  DistanceBins bins(kRmsBinWidthM);
   for (const Sample& s : samples) {
     const double r = Residual(s, st);
     sum += r * r;
     per_view[s.view].first += r * r, ++per_view[s.view].second;
     const double z = 1.0 / (st.model[1] * s.raw + st.model[0]);
-    auto& b = bins[static_cast<int>(std::floor(z / 0.25))];
-    b.first += r * r, ++b.second;
+    bins.Add(z, r);
   }
   fit.rms_m = std::sqrt(sum / samples.size());
   for (const auto& [v, b] : per_view) fit.view_rms_m.emplace_back(views[v].name, std::sqrt(b.first / b.second));
-  for (const auto& [k, b] : bins) fit.rms_by_distance.emplace_back((k + 0.5) * 0.25, std::sqrt(b.first / b.second));
+  fit.rms_by_distance = bins.Rms();
   ceres::Covariance cov({});
   const std::vector<std::pair<const double*, const double*>> blocks = {
       {st.intr, st.intr}, {st.pose, st.pose}, {st.model, st.model}};

@@ -18,13 +18,14 @@
 
 #include "camera/calibration.h"
 #include "calibration/intrinsics.h"
+#include "calibration/depth_fit.h"
 
 namespace depthgrasp::calibration {
 
 struct PlaneView {
   std::string name;
   cv::Mat1w raw;              // the depth image's raw codes
-  cv::Vec3d rvec, tvec;       // rgb_from_board, from the RGB intrinsics fit
+  Rigid3d rgb_from_board;     // from the RGB intrinsics fit
 };
 
 struct PlaneFitOptions {
@@ -32,21 +33,18 @@ struct PlaneFitOptions {
   // images'). The depth camera's lens distortion is taken from it and kept: planes
   // constrain the focal lengths and principal point, not a radial profile.
   Calibration initial;
-  double huber_m = 0.01;      // robust loss on the plane distances
-  int samples_per_view = 600;
 };
 
 struct PlaneFit {
   PinholeCamera depth_camera;
-  cv::Matx33d depth_from_rgb_R = cv::Matx33d::eye();
-  cv::Vec3d depth_from_rgb_t{0, 0, 0};
+  Rigid3d depth_from_rgb;
   double c0_per_m = 0, c1_per_m = 0;
   // Standard deviations: fx fy cx cy (px), rotation (rad, angle-axis), translation (m), c0 c1.
   std::vector<double> stddev;
   double rms_m = 0;           // plane distances of the used samples
   int64_t samples = 0;
   std::vector<std::pair<std::string, double>> view_rms_m;  // per view
-  std::vector<std::pair<double, double>> rms_by_distance;  // bin centre (m), RMS (m); 0.25 m bins
+  std::vector<std::pair<double, double>> rms_by_distance;  // bin centre (m), RMS (m); kRmsBinWidthM bins
   nlohmann::json ToJson() const;
 };
 

@@ -69,9 +69,9 @@ PinholeCamera ReadCamera(const cv::FileNode& node, const std::string& prefix, co
 bool Calibration::Check(std::string* error) const {
   if (!depth_camera.Check("depth_camera", error)) return false;
   if (rgb_camera && !rgb_camera->Check("rgb_camera", error)) return false;
-  const cv::Matx33d RtR = depth_from_rgb_R.t() * depth_from_rgb_R;
+  const cv::Matx33d RtR = depth_from_rgb.R.t() * depth_from_rgb.R;
   const double dev = cv::norm(RtR - cv::Matx33d::eye(), cv::NORM_INF);
-  const double det = cv::determinant(depth_from_rgb_R);
+  const double det = cv::determinant(depth_from_rgb.R);
   if (!(dev < 1e-5) || !(std::abs(det - 1.0) < 1e-5)) {
     if (error)
       *error = "depth_from_rgb.rotation: not a rotation matrix (|R^T R - I| = " + std::to_string(dev) +
@@ -79,7 +79,7 @@ bool Calibration::Check(std::string* error) const {
     return false;
   }
   for (int i = 0; i < 3; ++i)
-    if (!std::isfinite(depth_from_rgb_t[i])) {
+    if (!std::isfinite(depth_from_rgb.t[i])) {
       if (error) *error = "depth_from_rgb.translation_m: not finite";
       return false;
     }
@@ -107,8 +107,8 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     if (ext.empty()) throw DataError({file}, "depth_from_rgb: missing (required with rgb_camera)");
     const cv::Mat R = ReadMatrix(ext["rotation"], "depth_from_rgb.rotation", 3, 3, file);
     const cv::Mat t = ReadMatrix(ext["translation_m"], "depth_from_rgb.translation_m", 3, 1, file);
-    c.depth_from_rgb_R = cv::Matx33d(R.ptr<double>());
-    c.depth_from_rgb_t = cv::Vec3d(t.ptr<double>());
+    c.depth_from_rgb.R = cv::Matx33d(R.ptr<double>());
+    c.depth_from_rgb.t = cv::Vec3d(t.ptr<double>());
   }
   c.depth_model = ReadDepthModel(fs["depth_model"], file);
   const cv::FileNode prov = fs["provenance"];
@@ -134,8 +134,8 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
     if (c.rgb_camera) {
       WriteCamera(fs, "rgb_camera", *c.rgb_camera);
       fs << "depth_from_rgb" << "{";
-      fs << "rotation" << cv::Mat(c.depth_from_rgb_R);
-      fs << "translation_m" << cv::Mat(c.depth_from_rgb_t);
+      fs << "rotation" << cv::Mat(c.depth_from_rgb.R);
+      fs << "translation_m" << cv::Mat(c.depth_from_rgb.t);
       fs << "}";
     }
     fs << "depth_model";
@@ -184,8 +184,7 @@ Calibration PresetCalibration(const std::string& name) {
     // Re-orthonormalise (the published matrix is rounded) before inverting.
     cv::SVD svd(cv::Mat(R), cv::SVD::FULL_UV);
     const cv::Matx33d Rn(cv::Mat(svd.u * svd.vt));
-    c.depth_from_rgb_R = Rn.t();
-    c.depth_from_rgb_t = -(Rn.t() * T);
+    c.depth_from_rgb = Rigid3d{Rn, T}.Inverse();
     c.depth_model = std::make_shared<InverseDisparityDepthModel>(3.3309495161, -0.0030711016);
     c.provenance["source"] =
         "RGBDemo (Nicolas Burrus) Kinect v1 calibration: intrinsics, distortion, R and T, "

@@ -13,22 +13,17 @@
 
 #include "camera/depth_model.h"
 #include "camera/pinhole.h"
+#include "camera/rigid3.h"
 
 namespace depthgrasp {
 
 struct Calibration {
   PinholeCamera depth_camera;
   std::optional<PinholeCamera> rgb_camera;
-  // p_in_depth = depth_from_rgb_R * p_in_rgb + depth_from_rgb_t (metres).
-  cv::Matx33d depth_from_rgb_R = cv::Matx33d::eye();
-  cv::Vec3d depth_from_rgb_t{0, 0, 0};
+  Rigid3d depth_from_rgb;  // x_in_depth = depth_from_rgb * x_in_rgb (metres)
   std::shared_ptr<const DepthModel> depth_model;
   // Free-form provenance: source, created, software, notes.
   std::map<std::string, std::string> provenance;
-
-  // The inverse transform, for projecting depth points into the RGB camera.
-  cv::Matx33d rgb_from_depth_R() const { return depth_from_rgb_R.t(); }
-  cv::Vec3d rgb_from_depth_t() const { return -(depth_from_rgb_R.t() * depth_from_rgb_t); }
 
   // False with a message naming the field.
   bool Check(std::string* error) const;

@@ -5,6 +5,8 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "core/check.h"
+
 namespace depthgrasp {
 
 cv::Mat PinholeCamera::DistortionMat() const {
@@ -39,21 +41,12 @@ cv::Point2d PinholeCamera::Unproject(const cv::Point2d& pixel) const {
 }
 
 bool PinholeCamera::Check(const std::string& prefix, std::string* error) const {
-  auto fail = [&](const std::string& field, double value, const char* rule) {
-    if (error) *error = prefix + "." + field + " = " + std::to_string(value) + ": " + rule;
-    return false;
-  };
-  if (width <= 0) return fail("image_width", width, "must be > 0");
-  if (height <= 0) return fail("image_height", height, "must be > 0");
-  const std::pair<const char*, double> fields[] = {{"fx", fx}, {"fy", fy}, {"cx", cx}, {"cy", cy}};
-  for (const auto& [name, v] : fields)
-    if (!std::isfinite(v)) return fail(name, v, "must be finite");
-  if (!(fx > 0)) return fail("fx", fx, "must be > 0");
-  if (!(fy > 0)) return fail("fy", fy, "must be > 0");
-  static const char* kNames[] = {"k1", "k2", "p1", "p2", "k3"};
-  for (int i = 0; i < 5; ++i)
-    if (!std::isfinite(distortion[i])) return fail(std::string("distortion.") + kNames[i], distortion[i], "must be finite");
-  return true;
+  OptionCheck c(prefix, error);
+  c.Gt("image_width", width, 0).Gt("image_height", height, 0);
+  c.Finite("fx", fx).Finite("fy", fy).Finite("cx", cx).Finite("cy", cy).Gt("fx", fx, 0.0).Gt("fy", fy, 0.0);
+  static const char* kNames[] = {"distortion.k1", "distortion.k2", "distortion.p1", "distortion.p2", "distortion.k3"};
+  for (int i = 0; i < 5; ++i) c.Finite(kNames[i], distortion[i]);
+  return c.ok();
 }
 
 PinholeCamera ScaledTo(const PinholeCamera& c, int width, int height) {

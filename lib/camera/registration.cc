@@ -7,7 +7,7 @@
 namespace depthgrasp {
 
 ColorizeResult ColorizeCloud(const cv::Mat3f& xyz, const cv::Mat3b& image, const PinholeCamera& rgb_cam_in,
-                             const PinholeCamera& depth_cam, const cv::Matx33d& R, const cv::Vec3d& t,
+                             const PinholeCamera& depth_cam, const Rigid3d& rgb_from_depth,
                              const ColorizeOptions& options) {
   const PinholeCamera cam = (rgb_cam_in.width == image.cols && rgb_cam_in.height == image.rows)
                                 ? rgb_cam_in
@@ -26,7 +26,7 @@ ColorizeResult ColorizeCloud(const cv::Mat3f& xyz, const cv::Mat3b& image, const
     for (int u = 0; u < xyz.cols; ++u) {
       const cv::Vec3f& p = xyz(v, u);
       if (!std::isfinite(p[2])) continue;
-      const cv::Vec3d q = R * cv::Vec3d(p[0], p[1], p[2]) + t;
+      const cv::Vec3d q = rgb_from_depth * cv::Vec3d(p[0], p[1], p[2]);
       if (q[2] <= 0) {
         ++result.outside;
         continue;

@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 
 #include "camera/pinhole.h"
+#include "camera/rigid3.h"
 
 namespace depthgrasp {
 
@@ -25,12 +26,11 @@ struct ColorizeResult {
   int64_t colored = 0, occluded = 0, outside = 0;
 };
 
-// `xyz_in_depth` is organized, metres, NaN = no point. `rgb_from_depth` maps depth-frame
-// points into the RGB frame: p_rgb = R p_depth + t. `rgb_camera` is scaled to the image
-// size if they differ.
+// `xyz_in_depth` is organized, metres, NaN = no point. `rgb_camera` is scaled to the
+// image size if they differ.
 ColorizeResult ColorizeCloud(const cv::Mat3f& xyz_in_depth, const cv::Mat3b& rgb_image,
                              const PinholeCamera& rgb_camera, const PinholeCamera& depth_camera,
-                             const cv::Matx33d& rgb_from_depth_R, const cv::Vec3d& rgb_from_depth_t,
+                             const Rigid3d& rgb_from_depth,
                              const ColorizeOptions& options = {});
 
 }  // namespace depthgrasp

@@ -13,9 +13,7 @@ std::string FormatLocation(const DataLocation& where) {
 }
 
 DataError::DataError(DataLocation where, const std::string& problem)
-    : std::runtime_error(FormatLocation(where) + ": " + problem),
-      where_(std::move(where)),
-      problem_(problem) {}
+    : std::runtime_error(FormatLocation(where) + ": " + problem) {}
 
 void CheckFailed(const char* expr, const char* file, int line) {
   std::fprintf(stderr, "internal error: check '%s' failed at %s:%d\n", expr, file, line);

@@ -25,12 +25,6 @@ struct DataLocation {
 class DataError : public std::runtime_error {
  public:
   DataError(DataLocation where, const std::string& problem);
-  const DataLocation& where() const { return where_; }
-  const std::string& problem() const { return problem_; }
-
- private:
-  DataLocation where_;
-  std::string problem_;
 };
 
 // The user asked for something impossible (bad flag values, existing output, ...).

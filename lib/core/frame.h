@@ -41,7 +41,8 @@ struct RawFrame {
 };
 
 // A Kinect v1 stamps depth frames with a ~60 MHz clock: 2002155 ticks per 1/30 s.
-inline constexpr double kDeviceTicksPerSecond = 2002155.0 * 30.0;
+inline constexpr uint32_t kDeviceTicksPerFrame = 2002155;
+inline constexpr double kDeviceTicksPerSecond = kDeviceTicksPerFrame * 30.0;
 
 // Time of frames in seconds on the device's clock, unwrapped across its 32-bit
 // wrap (every 71 s), so that a live device and its recording give the same

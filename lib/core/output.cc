@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "core/version.h"
 
 namespace fs = std::filesystem;
 
@@ -72,9 +73,8 @@ void WriteJsonAtomic(const fs::path& path, const nlohmann::json& value) {
   WriteFileAtomic(path, value.dump(2) + "\n");
 }
 
-double HostNowSeconds() {
-  using namespace std::chrono;
-  return duration_cast<microseconds>(system_clock::now().time_since_epoch()).count() * 1e-6;
+nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options) {
+  return {{"tool", "depthgrasp " + command}, {"version", kVersion}, {"created", IsoTimestampUtc()}, {"options", std::move(options)}};
 }
 
 std::string IsoTimestampUtc() {

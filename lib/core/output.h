@@ -21,7 +21,6 @@ class StagedOutputDir {
 
   // Folder to write into until Commit().
   const std::filesystem::path& staging() const { return staging_; }
-  const std::filesystem::path& final_dir() const { return final_; }
   // Moves the staged folder to its final name (replacing an older one).
   void Commit();
 
@@ -38,8 +37,9 @@ void CheckOutputFree(const std::filesystem::path& path, bool overwrite);
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& text);
 void WriteJsonAtomic(const std::filesystem::path& path, const nlohmann::json& value);
 
-// Host clock in seconds since the epoch, with microseconds.
-double HostNowSeconds();
+// The header every summary JSON starts with: {"tool": "depthgrasp <command>",
+// "version", "created" (UTC), "options"}; callers add their own sections.
+nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options);
 // ISO 8601 UTC time stamp for summaries.
 std::string IsoTimestampUtc();
 

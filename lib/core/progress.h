@@ -18,7 +18,6 @@ class Progress {
   // Thread-safe; call once per finished unit.
   void Advance(int64_t n = 1);
   void Finish();
-  bool enabled() const { return enabled_; }
   // True when progress lines should be drawn on this process's stderr.
   static bool TerminalWanted();
 

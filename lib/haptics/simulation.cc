@@ -7,6 +7,7 @@
 
 #include <ode/ode.h>
 
+#include "core/check.h"
 #include "core/error.h"
 
 namespace depthgrasp::haptics {
@@ -19,23 +20,21 @@ constexpr int kMaxContacts = 8;
 }  // namespace
 
 bool SimulationOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (!(step_s > 0 && step_s <= 0.1)) return fail("haptics.step_s = " + std::to_string(step_s) + ": must be in (0, 0.1]");
-  if (!(stiffness_n_per_m > 0)) return fail("haptics.stiffness_n_per_m = " + std::to_string(stiffness_n_per_m) + ": must be > 0");
-  if (!(friction >= 0)) return fail("haptics.friction = " + std::to_string(friction) + ": must be >= 0");
-  if (!(cube_edge_m > 0)) return fail("cube.edge_m = " + std::to_string(cube_edge_m) + ": must be > 0");
-  if (!(cube_mass_kg > 0)) return fail("cube.mass_kg = " + std::to_string(cube_mass_kg) + ": must be > 0");
-  if (!(finger_radius_m >= 0)) return fail("haptics.finger_radius_m: must be >= 0");
-  if (!(pad_radius_m >= 0)) return fail("haptics.pad_radius_m: must be >= 0");
-  if (!(torsion_damping_nms >= 0)) return fail("haptics.torsion_damping_nms: must be >= 0");
-  if (!(pad_damping_n_s_per_m >= 0)) return fail("haptics.pad_damping_n_s_per_m: must be >= 0");
-  if (!(linear_damping_per_s >= 0)) return fail("cube.linear_damping_per_s: must be >= 0");
-  if (!(angular_damping_per_s >= 0)) return fail("cube.angular_damping_per_s: must be >= 0");
-  if (!(cv::norm(floor_normal) > 0)) return fail("floor.normal: must not be zero");
-  return true;
+  OptionCheck haptics("haptics", error), cube("cube", error), floor("floor", error);
+  haptics.That(step_s > 0 && step_s <= 0.1, "step_s", step_s, "must be in (0, 0.1]")
+      .Gt("stiffness_n_per_m", stiffness_n_per_m, 0.0)
+      .Ge("friction", friction, 0.0)
+      .Ge("finger_radius_m", finger_radius_m, 0.0)
+      .Ge("pad_radius_m", pad_radius_m, 0.0)
+      .Ge("torsion_damping_nms", torsion_damping_nms, 0.0)
+      .Ge("pad_damping_n_s_per_m", pad_damping_n_s_per_m, 0.0);
+  if (!haptics.ok()) return false;
+  cube.Gt("edge_m", cube_edge_m, 0.0)
+      .Gt("mass_kg", cube_mass_kg, 0.0)
+      .Ge("linear_damping_per_s", linear_damping_per_s, 0.0)
+      .Ge("angular_damping_per_s", angular_damping_per_s, 0.0);
+  if (!cube.ok()) return false;
+  return floor.That(cv::norm(floor_normal) > 0, "normal", 0.0, "must not be zero").ok();
 }
 
 nlohmann::json SimulationOptions::ToJson() const {

@@ -53,7 +53,6 @@ class UdpForceSink : public ForceSink {
 
  private:
   int fd_ = -1;
-  char addr_[16] = {};
   int64_t sent_ = 0;
 };
 

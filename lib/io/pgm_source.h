@@ -11,9 +11,6 @@
 
 namespace depthgrasp {
 
-// Device clock ticks between Kinect v1 depth frames at 30 Hz (~60 MHz clock).
-inline constexpr uint32_t kDeviceTicksPerFrame = 2002155;
-
 // Timestamps for sources that have none: frame i at i / fps seconds.
 void SynthesiseTimestamps(int64_t index, double fps, RawFrame* frame);
 

@@ -11,6 +11,9 @@
 namespace depthgrasp {
 namespace {
 
+// Frames held for a slow consumer; older ones are dropped (and counted).
+constexpr size_t kQueueFrames = 4;
+
 double HostSeconds() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -133,7 +136,7 @@ void FreenectSource::OnDepth(const uint16_t* depth, uint32_t timestamp) {
   f.index = next_index_++;
   ++received_;
   queue_.push_back(std::move(f));
-  while (queue_.size() > options_.queue_frames) {
+  while (queue_.size() > kQueueFrames) {
     queue_.pop_front();
     ++dropped_queue_;
   }

@@ -24,7 +24,6 @@ struct FreenectOptions {
   int device_index = 0;
   bool rgb = true;                // also stream RGB (attached to the depth frame that follows it)
   double stall_timeout_s = 3.0;   // no depth frame for this long: the device stopped streaming
-  size_t queue_frames = 4;        // frames held for a slow consumer; older ones are dropped (and counted)
 };
 
 class FreenectSource : public FrameSource {

@@ -12,11 +12,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/output.h"
 #include "core/progress.h"
-#include "core/version.h"
+#include "core/stats.h"
 #include "io/fakenect.h"
 
 namespace fs = std::filesystem;
@@ -24,22 +25,22 @@ namespace fs = std::filesystem;
 namespace depthgrasp {
 
 bool LiveOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (calibration.empty()) return fail("calibration: required");
-  if (output.empty()) return fail("output: required");
-  if (frames < 0) return fail("frames = " + std::to_string(frames) + ": must be >= 0");
-  if (!(duration_s >= 0)) return fail("duration: must be >= 0");
-  if (!record.empty() && fs::absolute(record) == fs::absolute(output)) return fail("record: must differ from output");
-  return tracker.Check(error);
+  OptionCheck c("live", error);
+  c.Required("calibration", calibration)
+      .Required("output", output.string())
+      .Ge("frames", frames, static_cast<int64_t>(0))
+      .Ge("duration_s", duration_s, 0.0)
+      .Ge("decimation", decimation, 1)
+      .Gt("stall_timeout_s", device.stall_timeout_s, 0.0)
+      .That(record.empty() || fs::absolute(record) != fs::absolute(output), "record", record.string(), "must differ from output")
+      .Nested(c.ok() && tracker.Check(error));
+  return c.ok();
 }
 
 nlohmann::json LiveOptions::ToJson() const {
   return {{"calibration", calibration}, {"output", output.string()}, {"scenario", scenario.string()},
           {"record", record.string()},  {"udp", udp},                 {"headless", headless},
-          {"frames", frames},           {"duration_s", duration_s},   {"tracker", tracker.kind},
+          {"frames", frames},           {"duration_s", duration_s},   {"decimation", decimation},   {"tracker", tracker.ToJson()},
           {"device_index", device.device_index}};
 }
 
@@ -70,26 +71,6 @@ std::string LiveSummary::BriefReport() const {
   return s;
 }
 
-std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop, const std::function<void()>& step) {
-  using clock = std::chrono::steady_clock;
-  const auto period = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(period_s));
-  std::vector<double> periods;
-  periods.reserve(1 << 16);
-  auto deadline = clock::now();
-  auto last = deadline;
-  while (!stop) {
-    step();
-    deadline += period;
-    const auto now = clock::now();
-    // Fallen more than a period behind: start afresh instead of bursting to catch up.
-    if (now > deadline + period) deadline = now;
-    std::this_thread::sleep_until(deadline);
-    const auto woke = clock::now();
-    periods.push_back(std::chrono::duration<double>(woke - last).count());
-    last = woke;
-  }
-  return periods;
-}
 
 namespace {
 
@@ -127,22 +108,148 @@ cv::Mat3b DrawSceneView(const PinholeCamera& cam, const haptics::BoxPose& box, c
   return img;
 }
 
-void PeriodStats(std::vector<double> p, LiveSummary* s) {
+void PeriodStats(const std::vector<double>& p, LiveSummary* s) {
   if (p.empty()) return;
   double sum = 0, sq = 0;
   for (double v : p) sum += v;
-  const double mean = sum / p.size();
+  const double mean = sum / static_cast<double>(p.size());
   for (double v : p) sq += (v - mean) * (v - mean);
-  std::sort(p.begin(), p.end());
   s->period_mean_us = 1e6 * mean;
-  s->period_std_us = 1e6 * std::sqrt(sq / p.size());
-  s->period_p99_us = 1e6 * p[std::min(p.size() - 1, static_cast<size_t>(0.99 * p.size()))];
-  s->period_max_us = 1e6 * p.back();
+  s->period_std_us = 1e6 * std::sqrt(sq / static_cast<double>(p.size()));
+  s->period_p99_us = 1e6 * Percentile(p, 0.99);
+  s->period_max_us = 1e6 * *std::max_element(p.begin(), p.end());
 }
 
-std::optional<cv::Vec3d> Raw(const TrackFrame& f, const char* name) {
+// A fingertip's filter state as track.csv records it, on the simulation's
+// clock (from t0_s): the driver sees what an offline replay of the file sees.
+std::optional<haptics::FingertipState> Fingertip(const TrackFrame& f, const char* name, double t0_s) {
   const auto it = f.points.find(name);
-  return it == f.points.end() ? std::nullopt : it->second.raw_m;
+  if (it == f.points.end() || !it->second.filtered_m || !it->second.velocity_m_s) return std::nullopt;
+  auto rounded = [](const cv::Vec3d& v) { return cv::Vec3d(AsInTrackCsv(v[0]), AsInTrackCsv(v[1]), AsInTrackCsv(v[2])); };
+  return haptics::FingertipState{AsInTrackCsv(f.t_s) - t0_s, rounded(*it->second.filtered_m), rounded(*it->second.velocity_m_s)};
+}
+
+// The haptic side of a live run: a HapticDriver stepped every step_s on its own
+// thread, fed from the tracking loop.
+class HapticThread {
+ public:
+  HapticThread(const haptics::SimulationOptions& sim, const haptics::HapticOutputs& outputs, double t0_s)
+      : driver_(sim, outputs), t0_s_(AsInTrackCsv(t0_s)) {
+    thread_ = std::thread([this, step_s = sim.step_s] {
+      try {
+        periods_ = haptics::RunPeriodicLoop(step_s, stop_, [this] {
+          std::lock_guard<std::mutex> lock(mutex_);
+          driver_.Step();
+        });
+      } catch (...) {  // a sink that cannot write: reported to the tracking loop
+        std::lock_guard<std::mutex> lock(mutex_);
+        failure_ = std::current_exception();
+      }
+    });
+  }
+  ~HapticThread() { Stop(); }
+
+  // Takes up a tracked frame's fingertips and stamps the frame with the
+  // simulation time from which they act; rethrows a failure of the loop.
+  void Measure(TrackFrame* f) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (failure_) std::rethrow_exception(failure_);
+    driver_.Measure(Fingertip(*f, "thumb_tip", t0_s_), Fingertip(*f, "index_tip", t0_s_));
+    f->haptic_s = driver_.time_s();
+  }
+  cv::Mat3b DrawScene(const PinholeCamera& camera) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return DrawSceneView(camera, driver_.simulation().CubePose(), driver_.last());
+  }
+  void Stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  // After Stop(): the summary, with the loop's wall time.
+  haptics::GraspSummary Finish() {
+    haptics::GraspSummary s = driver_.Finish();
+    s.wall_s = 0;
+    for (double p : periods_) s.wall_s += p;
+    return s;
+  }
+  const std::vector<double>& periods() const { return periods_; }
+
+ private:
+  haptics::HapticDriver driver_;
+  double t0_s_;
+  std::mutex mutex_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::exception_ptr failure_;
+  std::vector<double> periods_;
+};
+
+// What a live run writes: its output folder and, with --record, a recording.
+struct LiveOutputs {
+  LiveOutputs(const LiveOptions& o) : out(o.output, o.overwrite) {
+    if (o.record.empty()) return;
+    rec_dir = std::make_unique<StagedOutputDir>(o.record, o.overwrite);
+    recorder = std::make_unique<FakenectWriter>(rec_dir->staging());
+  }
+  StagedOutputDir out;
+  std::unique_ptr<StagedOutputDir> rec_dir;
+  std::unique_ptr<FakenectWriter> recorder;
+};
+
+const char kWindow[] = "depthgrasp live";
+
+// The window's image: the tracking overlay beside the simulated scene.
+cv::Mat3b WindowImage(const TrackSession& session, HapticThread* haptics, const PinholeCamera& camera) {
+  const cv::Mat3b scene = haptics ? haptics->DrawScene(camera)
+                                  : DrawSceneView(camera, haptics::BoxPose{{0, 0, -1}, cv::Matx33d::eye(), {0, 0, 0}}, {});
+  cv::Mat3b both;
+  cv::hconcat(session.overlay(), scene, both);
+  return both;
+}
+
+// Why the loop should stop before the next frame, or nothing.
+std::optional<std::string> LimitReached(const LiveOptions& o, int64_t frames, std::chrono::steady_clock::time_point wall0) {
+  if (o.frames > 0 && frames >= o.frames) return "frames";
+  if (o.duration_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() >= o.duration_s)
+    return "duration";
+  return std::nullopt;
+}
+
+// Writes what the run received, whatever ended it.
+void WriteLiveOutputs(const LiveOptions& o, const Calibration& calib, const std::optional<haptics::SimulationOptions>& sim,
+                      const nlohmann::json& source, const LiveSummary& summary, const std::vector<double>& periods,
+                      LiveOutputs* outputs) {
+  const fs::path dir = outputs->out.staging();
+  if (summary.simulate) {
+    std::ofstream loop(dir / "loop_timing.csv");
+    loop << "step,period_us\n";
+    for (size_t i = 0; i < periods.size(); ++i) loop << i << "," << 1e6 * periods[i] << "\n";
+    if (!loop) throw IoError((dir / "loop_timing.csv").string() + ": write failed");
+  }
+  WriteCalibration(dir / "calibration.yaml", calib);
+  nlohmann::json j = SummaryHeader("live", o.ToJson());
+  j["source"] = source;
+  j["summary"] = summary.ToJson();
+  if (sim) j["simulation"] = sim->ToJson();
+  WriteJsonAtomic(dir / "summary.json", j);
+  outputs->out.Commit();
+  if (outputs->recorder) {
+    outputs->recorder->Close();
+    WriteCalibration(outputs->rec_dir->staging() / "calibration.yaml", calib);
+    outputs->rec_dir->Commit();
+  }
+}
+
+// Ends the run as its failure asks: a device that stopped or a failing sink
+// is reported with the frames written; Ctrl-C as Interrupted.
+void RethrowFailure(const std::exception_ptr& failure, const LiveOptions& o, int64_t frames) {
+  if (!failure) return;
+  if (frames == 0) std::rethrow_exception(failure);
+  try {
+    std::rethrow_exception(failure);
+  } catch (const IoError& e) {
+    throw IoError(std::string(e.what()) + " (" + std::to_string(frames) + " frames written to " + o.output.string() + ")");
+  }
 }
 
 }  // namespace
@@ -155,55 +262,29 @@ LiveSummary RunLive(const LiveOptions& o) {
   const Calibration calib = LoadCalibration(o.calibration);
   std::optional<haptics::SimulationOptions> sim;
   if (!o.scenario.empty()) sim = haptics::ReadScenario(o.scenario.string());
-  std::unique_ptr<haptics::UdpForceSink> udp = MakeUdpSink(o.udp);
+  if (!o.udp.empty()) haptics::MakeUdpSink(o.udp);  // a bad address is a usage error before the device opens
 
-  StagedOutputDir out(o.output, o.overwrite);
-  std::unique_ptr<StagedOutputDir> rec_dir;
-  std::unique_ptr<FakenectWriter> recorder;
-  if (!o.record.empty()) {
-    rec_dir = std::make_unique<StagedOutputDir>(o.record, o.overwrite);
-    recorder = std::make_unique<FakenectWriter>(rec_dir->staging());
-  }
-  TrackOptions to;
-  to.input = "libfreenect";
-  to.calibration = o.calibration;
-  to.output = o.output;
-  to.tracker = o.tracker;
-  TrackSession session(to, calib, out.staging());
-  const bool window = !o.headless;
-  if (window) {  // opened before the stream starts, so its set-up costs no frames
-    cv::namedWindow("depthgrasp live", cv::WINDOW_AUTOSIZE);
-    cv::imshow("depthgrasp live", cv::Mat3b(calib.depth_camera.height, 2 * calib.depth_camera.width, cv::Vec3b(0, 0, 0)));
+  LiveOutputs outputs(o);
+  TrackSession session(o.tracker, {}, calib, outputs.out.staging());
+  const bool show = !o.headless, draw = show || !o.window_png.empty();
+  if (show) {  // opened before the stream starts, so its set-up costs no frames
+    cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE);
+    cv::imshow(kWindow, cv::Mat3b(calib.depth_camera.height, 2 * calib.depth_camera.width, cv::Vec3b(0, 0, 0)));
     cv::waitKey(1);
   }
   // The stream starts once everything downstream is ready for its first frame.
   FreenectSource source(o.device);
   const auto wall0 = std::chrono::steady_clock::now();
-
-  // The haptic loop starts with the first frame (its accelerometer gives gravity).
-  std::unique_ptr<haptics::CsvForceSink> csv;
-  std::unique_ptr<HapticDriver> driver;
-  std::mutex driver_mutex;
-  std::atomic<bool> stop_haptics{false};
-  std::thread haptics;
-  std::exception_ptr haptics_failure;
-  std::vector<double> periods;
-  double t0_host = 0;
+  std::unique_ptr<HapticThread> haptics;
   std::string gravity_source = "scenario";
-
   LiveSummary summary;
   Progress progress("live", o.frames);
   std::exception_ptr failure;
   RawFrame frame;
-  FrameClock clock;
   try {
     while (true) {
-      if (o.frames > 0 && summary.frames >= o.frames) {
-        summary.stopped_because = "frames";
-        break;
-      }
-      if (o.duration_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() >= o.duration_s) {
-        summary.stopped_because = "duration";
+      if (const auto limit = LimitReached(o, summary.frames, wall0)) {
+        summary.stopped_because = *limit;
         break;
       }
       ThrowIfInterrupted();
@@ -211,60 +292,29 @@ LiveSummary RunLive(const LiveOptions& o) {
         summary.stopped_because = "device closed";
         break;
       }
-      const double t_frame = clock.Seconds(frame);
       // The haptic loop starts with the first frame that has an accelerometer
-      // reading (for gravity), or the fifth frame without one.
-      if (sim && !driver && (frame.accel || summary.frames >= 4)) {
-        if (frame.accel) {
-          if (const auto g = GravityFromAccelerometer(*frame.accel)) {
-            sim->gravity_m_s2 = *g;
-            gravity_source = "accelerometer";
-          }
+      // reading (for gravity), or the last frame searched for one.
+      const bool start_haptics = sim && !haptics && (frame.accel || summary.frames + 1 >= kGravityFrames);
+      session.Process(frame, draw, [&](TrackFrame* tf) {
+        if (start_haptics) {
+          gravity_source = haptics::SetGravityFromAccelerometer(frame.accel, &*sim);
+          haptics = std::make_unique<HapticThread>(*sim, haptics::HapticOutputs{outputs.out.staging(), o.decimation, o.udp},
+                                                   tf->t_s);
         }
-        csv = std::make_unique<haptics::CsvForceSink>(out.staging().string(), 10);
-        std::vector<haptics::ForceSink*> sinks{csv.get()};
-        if (udp) sinks.push_back(udp.get());
-        driver = std::make_unique<HapticDriver>(*sim, o.tracker.kalman, sinks);
-        t0_host = t_frame;
-        haptics = std::thread([&] {
-          try {
-            periods = RunPeriodicLoop(sim->step_s, stop_haptics, [&] {
-              std::lock_guard<std::mutex> lock(driver_mutex);
-              driver->Step();
-            });
-          } catch (...) {  // a sink that cannot write: reported by the tracking loop
-            std::lock_guard<std::mutex> lock(driver_mutex);
-            haptics_failure = std::current_exception();
-          }
-        });
-      }
-      const TrackFrame& tf = session.Process(frame, window || !o.window_png.empty());
-      if (driver) {
-        std::lock_guard<std::mutex> lock(driver_mutex);
-        if (haptics_failure) std::rethrow_exception(haptics_failure);
-        driver->Measure(t_frame - t0_host, Raw(tf, "thumb_tip"), Raw(tf, "index_tip"));
-      }
-      if (recorder) recorder->AddFrame(frame);
+        if (haptics) haptics->Measure(tf);
+      });
+      if (outputs.recorder) outputs.recorder->AddFrame(frame);
       ++summary.frames;
       progress.Advance();
-      if (window || !o.window_png.empty()) {
-        cv::Mat3b scene;
-        if (driver) {
-          std::lock_guard<std::mutex> lock(driver_mutex);
-          scene = DrawSceneView(calib.depth_camera, driver->simulation().CubePose(), driver->last());
-        } else {
-          scene = DrawSceneView(calib.depth_camera, haptics::BoxPose{{0, 0, -1}, cv::Matx33d::eye(), {0, 0, 0}}, {});
-        }
-        cv::Mat3b both;
-        cv::hconcat(session.overlay(), scene, both);
-        if (!o.window_png.empty()) cv::imwrite(o.window_png.string(), both);
-        if (window) {
-          cv::imshow("depthgrasp live", both);
-          const int key = cv::waitKey(1);
-          if (key == 'q' || key == 27) {
-            summary.stopped_because = "window closed";
-            break;
-          }
+      if (!draw) continue;
+      const cv::Mat3b image = WindowImage(session, haptics.get(), calib.depth_camera);
+      if (!o.window_png.empty()) cv::imwrite(o.window_png.string(), image);
+      if (show) {
+        cv::imshow(kWindow, image);
+        const int key = cv::waitKey(1);
+        if (key == 'q' || key == 27) {
+          summary.stopped_because = "window closed";
+          break;
         }
       }
     }
@@ -277,52 +327,30 @@ LiveSummary RunLive(const LiveOptions& o) {
   }
   progress.Finish();
   // Flush everything received so far, then report how the run ended.
-  stop_haptics = true;
-  if (haptics.joinable()) haptics.join();
+  if (haptics) haptics->Stop();
   source.Stop();
-  if (window) cv::destroyAllWindows();
+  if (show) cv::destroyAllWindows();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   summary.dropped_by_device = source.dropped_by_device();
   summary.dropped_by_consumer = source.dropped_by_consumer();
   summary.track = session.Finish();
   summary.track.seconds = summary.seconds;
-  if (driver) {
-    summary.simulate = driver->Finish();
-    summary.simulate->wall_s = 0;
-    for (double p : periods) summary.simulate->wall_s += p;
+  std::vector<double> periods;
+  if (haptics) {
+    summary.simulate = haptics->Finish();
     summary.simulate->gravity_source = gravity_source;
-    if (udp) summary.simulate->udp_sent = udp->sent();
+    periods = haptics->periods();
     PeriodStats(periods, &summary);
-    std::ofstream loop(out.staging() / "loop_timing.csv");
-    loop << "step,period_us\n";
-    for (size_t i = 0; i < periods.size(); ++i) loop << i << "," << 1e6 * periods[i] << "\n";
   }
-  WriteCalibration(out.staging() / "calibration.yaml", calib);
-  nlohmann::json j = {{"tool", "depthgrasp live"},   {"version", kVersion}, {"created", IsoTimestampUtc()},
-                      {"source", source.Describe()}, {"options", o.ToJson()}, {"summary", summary.ToJson()}};
-  if (sim) j["simulation"] = sim->ToJson();
-  WriteJsonAtomic(out.staging() / "summary.json", j);
-  out.Commit();
-  if (recorder) {
-    recorder->Close();
-    WriteCalibration(rec_dir->staging() / "calibration.yaml", calib);
-    rec_dir->Commit();
-  }
-  if (failure && summary.frames == 0) std::rethrow_exception(failure);
-  if (failure) {
-    try {
-      std::rethrow_exception(failure);
-    } catch (const Interrupted&) {
-      throw;
-    } catch (const IoError& e) {
-      throw IoError(std::string(e.what()) + " (" + std::to_string(summary.frames) + " frames written to " + o.output.string() + ")");
-    }
-  }
+  WriteLiveOutputs(o, calib, sim, source.Describe(), summary, periods, &outputs);
+  RethrowFailure(failure, o, summary.frames);
   return summary;
 }
 
 int64_t RunRecord(const RecordOptions& o) {
-  if (o.output.empty()) throw UsageError("output: required");
+  std::string why;
+  if (!OptionCheck("record", &why).Required("output", o.output.string()).Gt("stall_timeout_s", o.device.stall_timeout_s, 0.0).ok())
+    throw UsageError(why);
   CheckOutputFree(o.output, o.overwrite);
   std::optional<Calibration> calib;
   if (!o.calibration.empty()) calib = LoadCalibration(o.calibration);
@@ -352,12 +380,12 @@ int64_t RunRecord(const RecordOptions& o) {
   source.Stop();
   writer.Close();
   if (calib) WriteCalibration(out.staging() / "calibration.yaml", *calib);
-  WriteJsonAtomic(out.staging() / "record.json", {{"tool", "depthgrasp record"},
-                                                   {"version", kVersion},
-                                                   {"created", IsoTimestampUtc()},
-                                                   {"source", source.Describe()},
-                                                   {"frames", n},
-                                                   {"device", source.Metadata()}});
+  nlohmann::json j = SummaryHeader("record", {{"output", o.output.string()}, {"calibration", o.calibration},
+                                               {"frames", o.frames}, {"duration_s", o.duration_s}});
+  j["source"] = source.Describe();
+  j["frames"] = n;
+  j["device"] = source.Metadata();
+  WriteJsonAtomic(out.staging() / "record.json", j);
   if (n > 0) out.Commit();
   if (failure) std::rethrow_exception(failure);
   return n;

@@ -1,7 +1,8 @@
 // `depthgrasp live` and `depthgrasp record`: a Kinect through libfreenect.
 // Live mode runs the offline objects unchanged: FreenectSource (a FrameSource)
-// feeds a TrackSession, whose raw fingertips feed a HapticDriver stepped at
-// 1 kHz on its own thread; outputs are the offline commands' files.
+// feeds a TrackSession, whose filter state feeds a HapticDriver stepped at
+// 1 kHz on its own thread; outputs are the offline commands' files, and
+// `simulate` on the run's track.csv replays its forces step for step.
 #pragma once
 
 #include <filesystem>
@@ -9,9 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "haptics/driver.h"
 #include "live/freenect_source.h"
-#include "pipeline/simulate.h"
-#include "pipeline/track.h"
+#include "tracking/session.h"
 
 namespace depthgrasp {
 
@@ -21,6 +22,7 @@ struct LiveOptions {
   std::filesystem::path scenario;      // grasp scenario; empty = tracking only
   std::filesystem::path record;        // also write a fakenect recording here
   std::string udp;                     // HOST:PORT for force datagrams
+  int decimation = 10;                 // object/forces rows every N-th haptic step
   bool headless = false;               // no window
   int64_t frames = 0;                  // stop after N depth frames (0 = no limit)
   double duration_s = 0;               // stop after S seconds (0 = no limit)
@@ -39,7 +41,7 @@ struct LiveSummary {
   std::string stopped_because;         // "frames", "duration", "window closed", or the error
   int64_t dropped_by_device = 0, dropped_by_consumer = 0;
   TrackSummary track;
-  std::optional<SimulateSummary> simulate;
+  std::optional<haptics::GraspSummary> simulate;
   // The haptic loop's period (1 ms nominal): mean, standard deviation, 99th
   // percentile and maximum, in microseconds.
   double period_mean_us = 0, period_std_us = 0, period_p99_us = 0, period_max_us = 0;
@@ -64,9 +66,5 @@ struct RecordOptions {
 // A fakenect recording from the device (depth, RGB, accelerometer); returns frames written.
 int64_t RunRecord(const RecordOptions& options);
 
-// The 1 kHz loop's timer: calls `step` every `period_s` on the calling thread
-// until `stop` is set, sleeping to absolute deadlines (no drift); returns each
-// iteration's measured period in seconds.
-std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop, const std::function<void()>& step);
 
 }  // namespace depthgrasp

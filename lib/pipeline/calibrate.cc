@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "camera/calibration.h"
+#include "core/check.h"
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/output.h"
@@ -26,19 +27,16 @@ namespace fs = std::filesystem;
 namespace depthgrasp {
 
 bool CalibrateOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (captures.empty()) return fail("captures: required");
-  if (output.empty()) return fail("output: required");
-  if (layout != "ir" && layout != "rgb" && layout != "images")
-    return fail("layout = '" + layout + "': expected ir, rgb or images");
-  if (layout == "rgb" && depth_model != "inverse_disparity")
-    return fail("depth-model = '" + depth_model + "': the rgb layout fits inverse_disparity");
-  if (depth_model != "inverse_disparity" && depth_model != "tangent")
-    return fail("depth-model = '" + depth_model + "': expected inverse_disparity or tangent");
-  return board.Check(error);
+  OptionCheck c("calibrate", error);
+  c.Required("captures", captures.string())
+      .Required("output", output.string())
+      .That(layout == "ir" || layout == "rgb" || layout == "images", "layout", layout, "expected ir, rgb or images")
+      .That(layout != "rgb" || depth_model == "inverse_disparity", "depth_model", depth_model,
+            "the rgb layout fits inverse_disparity")
+      .That(depth_model == "inverse_disparity" || depth_model == "tangent", "depth_model", depth_model,
+            "expected inverse_disparity or tangent")
+      .Nested(c.ok() && board.Check(error));
+  return c.ok();
 }
 
 nlohmann::json CalibrateOptions::ToJson() const {
@@ -65,8 +63,8 @@ std::string CalibrateReport::BriefReport() const {
                 used, intrinsics.views.size(), intrinsics.rms_px, layout == "rgb" ? "RGB camera " : "", c.fx, c.fy, c.cx, c.cy);
   std::string s = buf;
   if (stereo) {
-    const auto& rc = stereo->second.camera;
-    const cv::Vec3d t = stereo->first_from_second_t();
+    const auto& rc = stereo->rgb.camera;
+    const cv::Vec3d t = stereo->rgb_from_depth.Inverse().t;
     std::snprintf(buf, sizeof buf,
                   "; RGB camera from %d shared views, fx %.2f fy %.2f cx %.2f cy %.2f, depth_from_rgb translation (%.1f, %.1f, %.1f) mm",
                   stereo->shared_views, rc.fx, rc.fy, rc.cx, rc.cy, 1e3 * t[0], 1e3 * t[1], 1e3 * t[2]);
@@ -118,10 +116,10 @@ cv::Mat3b DrawReport(const CalibrateReport& r) {
   const std::string first = r.layout == "rgb" ? "RGB camera: " : r.stereo ? "depth camera: " : "";
   std::vector<std::string> lines = camera_lines(first, r.intrinsics.camera, r.intrinsics.stddev, true);
   if (r.stereo) {
-    const auto more = camera_lines("RGB camera: ", r.stereo->second.camera, r.stereo->second.stddev, false);
+    const auto more = camera_lines("RGB camera: ", r.stereo->rgb.camera, r.stereo->rgb.stddev, false);
     lines.insert(lines.end(), more.begin(), more.end());
     const auto& es = r.stereo->extrinsic_stddev;
-    const cv::Vec3d t = r.stereo->first_from_second_t();
+    const cv::Vec3d t = r.stereo->rgb_from_depth.Inverse().t;
     lines.push_back(translation_line(t[0], t[1], t[2], es[3], es[4], es[5]));
   }
   if (r.layout == "rgb" && r.depth) {  // the depth camera from the panel planes
@@ -295,7 +293,7 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     const std::vector<calibration::View> rgb_views = FindBoards(rgb_files, o.board, "calibrate: finding boards (RGB)", &rgb_size);
     report.stereo = calibration::CalibrateStereo(views, size, rgb_views, rgb_size, o.board, o.intrinsics, "IR camera (NNNN-ir.png)",
                                                  "RGB camera (NNNN-c1 images)");
-    report.intrinsics = report.stereo->first;
+    report.intrinsics = report.stereo->depth;
   } else {
     report.intrinsics = calibration::CalibrateIntrinsics(views, o.board, size, o.intrinsics);
   }
@@ -311,7 +309,7 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
       if (!vr.used && !vr.pose_only) continue;  // pose-only views: far boards for the depth fit
       const auto view = DepthBeside(files[i], static_cast<int64_t>(i));
       if (!view) continue;
-      const auto s = calibration::BoardDepthSamples(view->second, projector, o.board, vr.rvec, vr.tvec);
+      const auto s = calibration::BoardDepthSamples(view->second, projector, o.board, vr.cam_from_board);
       samples.insert(samples.end(), s.begin(), s.end());
     }
     const calibration::DepthFit fit = calibration::FitDepthModel(samples, o.depth_model);
@@ -319,9 +317,8 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     Calibration c;
     c.depth_camera = cam;
     if (report.stereo) {
-      c.rgb_camera = report.stereo->second.camera;
-      c.depth_from_rgb_R = report.stereo->first_from_second_R();
-      c.depth_from_rgb_t = report.stereo->first_from_second_t();
+      c.rgb_camera = report.stereo->rgb.camera;
+      c.depth_from_rgb = report.stereo->rgb_from_depth.Inverse();
     }
     c.depth_model = std::shared_ptr<DepthModel>(fit.model->Clone());
     c.provenance["source"] = "depthgrasp calibrate --layout ir on " + o.captures.string();
@@ -335,7 +332,7 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
       if (!vr.used && !vr.pose_only) continue;  // pose-only views: far boards for the depth fit
       auto view = DepthBeside(files[i], static_cast<int64_t>(i));
       if (!view) continue;
-      planes.push_back({view->first, std::move(view->second), vr.rvec, vr.tvec});
+      planes.push_back({view->first, std::move(view->second), vr.cam_from_board});
     }
     calibration::PlaneFitOptions po;
     po.initial = LoadCalibration(o.initial);
@@ -344,8 +341,7 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     Calibration c;
     c.depth_camera = fit.depth_camera;
     c.rgb_camera = cam;
-    c.depth_from_rgb_R = fit.depth_from_rgb_R;
-    c.depth_from_rgb_t = fit.depth_from_rgb_t;
+    c.depth_from_rgb = fit.depth_from_rgb;
     c.depth_model = std::make_shared<InverseDisparityDepthModel>(fit.c0_per_m, fit.c1_per_m);
     c.provenance["source"] = "depthgrasp calibrate --layout rgb on " + o.captures.string();
     c.provenance["created"] = IsoTimestampUtc();

@@ -10,6 +10,7 @@
 #include "camera/back_projector.h"
 #include "camera/calibration.h"
 #include "camera/registration.h"
+#include "core/check.h"
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/output.h"
@@ -22,20 +23,17 @@ namespace fs = std::filesystem;
 namespace depthgrasp {
 
 bool ConvertOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (input.empty()) return fail("input: required");
-  if (calibration.empty()) return fail("calibration: required");
-  if (output.empty()) return fail("output: required");
-  if (first_frame < 0) return fail("frames: first frame " + std::to_string(first_frame) + ": must be >= 0");
-  if (end_frame >= 0 && end_frame <= first_frame)
-    return fail("frames = " + std::to_string(first_frame) + ":" + std::to_string(end_frame) + ": range is empty");
-  if (jobs < 0) return fail("jobs = " + std::to_string(jobs) + ": must be >= 0 (0 = all cores)");
-  if (!(recording.fps > 0)) return fail("fps = " + std::to_string(recording.fps) + ": must be > 0");
-  if (color && format == CloudFormat::kExr) return fail("color: EXR output holds depth and XYZ only; use pcd or ply");
-  return true;
+  OptionCheck c("convert", error);
+  c.Required("input", input.string())
+      .Required("calibration", calibration)
+      .Required("output", output.string())
+      .Ge("first_frame", first_frame, static_cast<decltype(first_frame)>(0))
+      .That(end_frame < 0 || end_frame > first_frame, "frames", std::to_string(first_frame) + ":" + std::to_string(end_frame),
+            "range is empty")
+      .Ge("jobs", jobs, 0)
+      .Gt("fps", recording.fps, 0.0)
+      .That(!(color && format == CloudFormat::kExr), "color", color, "EXR output holds depth and XYZ only; use pcd or ply");
+  return c.ok();
 }
 
 nlohmann::json ConvertOptions::ToJson() const {
@@ -145,7 +143,7 @@ FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib, const Bac
   cv::Mat3b colors;
   if (options.color && !frame.rgb.empty()) {
     const ColorizeResult c = ColorizeCloud(xyz, frame.rgb, *calib.rgb_camera, calib.depth_camera,
-                                           calib.rgb_from_depth_R(), calib.rgb_from_depth_t());
+                                           calib.depth_from_rgb.Inverse());
     colors = c.rgb;
     st.colored = true;
   }

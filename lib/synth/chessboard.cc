@@ -3,19 +3,19 @@
 #include <cmath>
 #include <random>
 
+#include "core/check.h"
+
 namespace depthgrasp::synth {
 
 bool ChessboardOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (cols < 2 || rows < 2) return fail("board = " + std::to_string(cols) + "x" + std::to_string(rows) + ": needs at least 2x2 inner corners");
-  if (!(square_m > 0)) return fail("square = " + std::to_string(square_m) + ": must be > 0");
-  if (views < 1) return fail("views = " + std::to_string(views) + ": must be >= 1");
-  if (!(min_distance_m > 0 && max_distance_m > min_distance_m)) return fail("distance range: must satisfy 0 < min < max");
-  if (!(max_tilt_deg >= 0 && max_tilt_deg < 70)) return fail("tilt = " + std::to_string(max_tilt_deg) + " degrees: must be in [0, 70)");
-  return true;
+  return OptionCheck("board", error)
+      .That(cols >= 2 && rows >= 2, "size", std::to_string(cols) + "x" + std::to_string(rows), "needs at least 2x2 inner corners")
+      .Gt("square_m", square_m, 0.0)
+      .Ge("views", views, 1)
+      .Gt("min_distance_m", min_distance_m, 0.0)
+      .That(max_distance_m > min_distance_m, "max_distance_m", max_distance_m, "must be > min_distance_m")
+      .That(max_tilt_deg >= 0 && max_tilt_deg < 70, "max_tilt_deg", max_tilt_deg, "must be in [0, 70)")
+      .ok();
 }
 
 std::vector<cv::Point3f> BoardCorners(const ChessboardOptions& o) {
@@ -77,7 +77,7 @@ std::vector<BoardPose> ChessboardPoses(const ChessboardOptions& o, const Calibra
         const cv::Point2d d = calib.depth_camera.Project({p[0], p[1], p[2]});
         inside &= d.x > 15 && d.y > 15 && d.x < calib.depth_camera.width - 15 && d.y < calib.depth_camera.height - 15;
         if (calib.rgb_camera) {
-          const cv::Vec3d q = calib.rgb_from_depth_R() * p + calib.rgb_from_depth_t();
+          const cv::Vec3d q = calib.depth_from_rgb.Inverse() * p;
           const cv::Point2d c = calib.rgb_camera->Project({q[0], q[1], q[2]});
           inside &= c.x > 15 && c.y > 15 && c.x < calib.rgb_camera->width - 15 && c.y < calib.rgb_camera->height - 15;
         }

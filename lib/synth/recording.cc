@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/output.h"
@@ -54,23 +55,17 @@ int PartAt(const DepthRender& r, const Scene& scene, int u, int v) {
 }  // namespace
 
 bool SynthOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
   bool known = scene == "chessboard";
-  for (const auto& n : SequenceNames()) known |= n == scene;
-  if (!known) {
-    std::string names;
-    for (const auto& n : SequenceNames()) names += n + ", ";
-    return fail("scene = '" + scene + "': unknown (known: " + names + "chessboard)");
-  }
-  if (frames < 0) return fail("frames = " + std::to_string(frames) + ": must be >= 0 (0 = the scene's own length)");
-  if (output.empty()) return fail("output: required");
-  if (jobs < 0) return fail("jobs = " + std::to_string(jobs) + ": must be >= 0");
-  if (!sensor.Check(error)) return false;
-  if (scene == "chessboard" && !board.Check(error)) return false;
-  return true;
+  std::string names;
+  for (const auto& n : SequenceNames()) known |= n == scene, names += n + ", ";
+  OptionCheck c("synth", error);
+  c.That(known, "scene", scene, "unknown (known: " + names + "chessboard)")
+      .Ge("frames", frames, static_cast<decltype(frames)>(0))
+      .Required("output", output.string())
+      .Ge("jobs", jobs, 0)
+      .Nested(c.ok() && sensor.Check(error))
+      .Nested(c.ok() && (scene != "chessboard" || board.Check(error)));
+  return c.ok();
 }
 
 nlohmann::json SynthOptions::ToJson() const {

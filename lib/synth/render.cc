@@ -8,8 +8,8 @@
 
 namespace depthgrasp::synth {
 
-View::View(const PinholeCamera& camera, const cv::Matx33d& R, const cv::Vec3d& t)
-    : camera_(camera), R_(R), t_(t), rays_(BackProjector(camera).rays()) {
+View::View(const PinholeCamera& camera, const Rigid3d& world_from_cam)
+    : camera_(camera), R_(world_from_cam.R), t_(world_from_cam.t), rays_(BackProjector(camera).rays()) {
   const int ts = 16;
   tile_cols_ = (camera.width + ts - 1) / ts;
   tile_rows_ = (camera.height + ts - 1) / ts;

@@ -8,14 +8,15 @@
 #include <opencv2/core.hpp>
 
 #include "camera/pinhole.h"
+#include "camera/rigid3.h"
 #include "synth/geometry.h"
 
 namespace depthgrasp::synth {
 
-// A camera placed in the world: p_world = R p_cam + t.
+// A camera placed in the world: x_in_world = world_from_cam * x_in_cam.
 class View {
  public:
-  View(const PinholeCamera& camera, const cv::Matx33d& world_from_cam_R, const cv::Vec3d& world_from_cam_t);
+  View(const PinholeCamera& camera, const Rigid3d& world_from_cam);
 
   const PinholeCamera& camera() const { return camera_; }
   const cv::Vec3d& origin() const { return t_; }

@@ -7,6 +7,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/frame.h"
 
@@ -33,16 +34,13 @@ double Clamp01(double x) { return std::min(1.0, std::max(0.0, x)); }
 }  // namespace
 
 bool SensorOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (!(min_range_m > 0)) return fail("sensor.min_range_m = " + std::to_string(min_range_m) + ": must be > 0");
-  if (!(max_range_m > min_range_m)) return fail("sensor.max_range_m = " + std::to_string(max_range_m) + ": must be > min_range_m");
-  if (!(far_dropout_span_m > 0)) return fail("sensor.far_dropout_span_m: must be > 0");
-  if (!(grazing_end_deg > grazing_start_deg)) return fail("sensor.grazing_end_deg: must be > grazing_start_deg");
-  if (image_supersampling < 1) return fail("sensor.image_supersampling: must be >= 1");
-  return true;
+  return OptionCheck("sensor", error)
+      .Gt("min_range_m", min_range_m, 0.0)
+      .That(max_range_m > min_range_m, "max_range_m", max_range_m, "must be > min_range_m")
+      .Gt("far_dropout_span_m", far_dropout_span_m, 0.0)
+      .That(grazing_end_deg > grazing_start_deg, "grazing_end_deg", grazing_end_deg, "must be > grazing_start_deg")
+      .Ge("image_supersampling", image_supersampling, 1)
+      .ok();
 }
 
 double AxialNoiseSigma(double z, double theta) {
@@ -56,9 +54,8 @@ KinectSensor::KinectSensor(const Calibration& calibration, const SensorOptions& 
     : calib_(calibration),
       options_(options),
       table_(*calibration.depth_model),
-      depth_view_(calibration.depth_camera, cv::Matx33d::eye(), cv::Vec3d(0, 0, 0)),
-      projector_view_(ProjectorCamera(calibration.depth_camera), cv::Matx33d::eye(),
-                      cv::Vec3d(options.baseline_m, 0, 0)) {
+      depth_view_(calibration.depth_camera, Rigid3d()),
+      projector_view_(ProjectorCamera(calibration.depth_camera), Rigid3d{cv::Matx33d::eye(), {options.baseline_m, 0, 0}}) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
 }
@@ -165,7 +162,7 @@ const View& KinectSensor::IrView() const {
   std::call_once(ir_once_, [&] {
     const int s = options_.image_supersampling;
     const PinholeCamera& c = calib_.depth_camera;
-    ir_view_ = std::make_unique<View>(ScaledTo(c, c.width * s, c.height * s), cv::Matx33d::eye(), cv::Vec3d(0, 0, 0));
+    ir_view_ = std::make_unique<View>(ScaledTo(c, c.width * s, c.height * s), Rigid3d());
   });
   return *ir_view_;
 }
@@ -174,8 +171,7 @@ const View& KinectSensor::RgbView() const {
   std::call_once(rgb_once_, [&] {
     const int s = options_.image_supersampling;
     const PinholeCamera& c = *calib_.rgb_camera;
-    rgb_view_ = std::make_unique<View>(ScaledTo(c, c.width * s, c.height * s), calib_.depth_from_rgb_R,
-                                       calib_.depth_from_rgb_t);
+    rgb_view_ = std::make_unique<View>(ScaledTo(c, c.width * s, c.height * s), calib_.depth_from_rgb);
   });
   return *rgb_view_;
 }

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "core/error.h"
+#include "core/stats.h"
 
 namespace depthgrasp {
 
@@ -14,18 +15,13 @@ ErrorStats ErrorStats::Of(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
   s.count = static_cast<int64_t>(v.size());
   if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
   double sum = 0;
   for (double x : v) sum += x;
   s.mean = sum / v.size();
-  auto q = [&](double p) {
-    const double idx = p * (v.size() - 1);
-    const size_t i = static_cast<size_t>(idx);
-    return i + 1 < v.size() ? v[i] + (idx - i) * (v[i + 1] - v[i]) : v.back();
-  };
-  s.median = q(0.5);
-  s.p95 = q(0.95);
-  s.max = v.back();
+  const std::vector<double> q = Percentiles(v, {0.5, 0.95, 1.0});
+  s.median = q[0];
+  s.p95 = q[1];
+  s.max = q[2];
   return s;
 }
 
@@ -129,9 +125,10 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
     if (swap < keep) ++ev.identity_swaps;
   }
   // Error against distance, 10 cm bins.
+  const DistanceBins by_z(0.1);
   std::map<int, std::vector<double>> bins;
-  for (const auto& [z, e] : tips_by_z) bins[static_cast<int>(std::floor(z / 0.1))].push_back(e);
-  for (auto& [b, v] : bins) ev.tips_error_by_distance.emplace_back((b + 0.5) * 0.1, ErrorStats::Of(v));
+  for (const auto& [z, e] : tips_by_z) bins[by_z.Index(z)].push_back(e);
+  for (auto& [b, v] : bins) ev.tips_error_by_distance.emplace_back(by_z.Centre(b), ErrorStats::Of(v));
   return ev;
 }
 

@@ -7,6 +7,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/check.h"
+
 namespace depthgrasp {
 
 const char* ToString(TrackStatus s) {
@@ -20,19 +22,16 @@ const char* ToString(TrackStatus s) {
 }
 
 bool HandDetectorOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (!(near_m > 0)) return fail("tracking.near_m = " + std::to_string(near_m) + ": must be > 0");
-  if (!(far_m > near_m)) return fail("tracking.far_m = " + std::to_string(far_m) + ": must be > near_m");
-  if (!(band_m > 0)) return fail("tracking.band_m = " + std::to_string(band_m) + ": must be > 0");
-  if (min_blob_px < 1) return fail("tracking.min_blob_px = " + std::to_string(min_blob_px) + ": must be >= 1");
-  if (morphology_px < 0) return fail("tracking.morphology_px = " + std::to_string(morphology_px) + ": must be >= 0");
-  if (!(min_defect_depth_m > 0)) return fail("tracking.min_defect_depth_m: must be > 0");
-  if (!(finger_radius_m >= 0)) return fail("tracking.finger_radius_m: must be >= 0");
-  if (!(depth_window_m > 0)) return fail("tracking.depth_window_m: must be > 0");
-  return true;
+  return OptionCheck("tracking", error)
+      .Gt("near_m", near_m, 0.0)
+      .That(far_m > near_m, "far_m", far_m, "must be > near_m")
+      .Gt("band_m", band_m, 0.0)
+      .Ge("min_blob_px", min_blob_px, 1)
+      .Ge("morphology_px", morphology_px, 0)
+      .Gt("min_defect_depth_m", min_defect_depth_m, 0.0)
+      .Ge("finger_radius_m", finger_radius_m, 0.0)
+      .Gt("depth_window_m", depth_window_m, 0.0)
+      .ok();
 }
 
 HandDetector::HandDetector(const PinholeCamera& camera, const HandDetectorOptions& options)

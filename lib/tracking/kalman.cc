@@ -2,18 +2,17 @@
 
 #include <cmath>
 
+#include "core/check.h"
+
 namespace depthgrasp {
 
 bool KalmanOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (!(accel_noise > 0)) return fail("kalman.accel_noise = " + std::to_string(accel_noise) + ": must be > 0");
-  if (!(measurement_sigma_m > 0)) return fail("kalman.measurement_sigma_m = " + std::to_string(measurement_sigma_m) + ": must be > 0");
-  if (!(max_coast_s >= 0)) return fail("kalman.max_coast_s = " + std::to_string(max_coast_s) + ": must be >= 0");
-  if (!(gate_m > 0)) return fail("kalman.gate_m = " + std::to_string(gate_m) + ": must be > 0");
-  return true;
+  return OptionCheck("kalman", error)
+      .Gt("accel_noise", accel_noise, 0.0)
+      .Gt("measurement_sigma_m", measurement_sigma_m, 0.0)
+      .Ge("max_coast_s", max_coast_s, 0.0)
+      .Gt("gate_m", gate_m, 0.0)
+      .ok();
 }
 
 PointKalman::PointKalman(const KalmanOptions& options) : options_(options), kf_(6, 3, 0, CV_64F) {
@@ -94,15 +93,15 @@ std::optional<cv::Vec3d> PointKalman::PredictAt(double t_s) const {
                    s.at<double>(2) + dt * s.at<double>(5));
 }
 
-std::map<std::string, cv::Vec3d> KalmanSmoother::Update(double t_s, const std::map<std::string, cv::Vec3d>& z,
-                                                        const std::vector<std::string>& names) {
-  std::map<std::string, cv::Vec3d> out;
+std::map<std::string, PointState> KalmanSmoother::Update(double t_s, const std::map<std::string, cv::Vec3d>& z,
+                                                         const std::vector<std::string>& names) {
+  std::map<std::string, PointState> out;
   for (const auto& name : names) {
     auto it = filters_.find(name);
     if (it == filters_.end()) it = filters_.emplace(name, PointKalman(options_)).first;
     const auto m = z.find(name);
     const auto p = it->second.Update(t_s, m == z.end() ? std::nullopt : std::optional<cv::Vec3d>(m->second));
-    if (p) out[name] = *p;
+    if (p) out[name] = {*p, *it->second.velocity()};
   }
   return out;
 }

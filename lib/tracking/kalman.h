@@ -6,6 +6,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <opencv2/video/tracking.hpp>
 
@@ -41,13 +42,19 @@ class PointKalman {
   double t_ = 0, last_measured_t_ = 0;
 };
 
+// A filter's state after a frame: position and velocity (camera frame).
+struct PointState {
+  cv::Vec3d position_m;
+  cv::Vec3d velocity_m_s;
+};
+
 // One filter per named point.
 class KalmanSmoother {
  public:
   explicit KalmanSmoother(const KalmanOptions& options) : options_(options) {}
-  // Filtered positions of every point that has state at t_s.
-  std::map<std::string, cv::Vec3d> Update(double t_s, const std::map<std::string, cv::Vec3d>& measurements,
-                                          const std::vector<std::string>& names);
+  // State of every point that has one at t_s.
+  std::map<std::string, PointState> Update(double t_s, const std::map<std::string, cv::Vec3d>& measurements,
+                                           const std::vector<std::string>& names);
   void Reset() { filters_.clear(); }
 
  private:

@@ -49,6 +49,7 @@ struct HandObservation {
 // A filtered frame: status and, per point, the filtered and raw estimates.
 struct TrackedPoint {
   std::optional<cv::Vec3d> filtered_m;
+  std::optional<cv::Vec3d> velocity_m_s;  // the filter's velocity, with filtered_m
   std::optional<cv::Vec3d> raw_m;
   std::optional<cv::Point2f> pixel;
 };
@@ -57,9 +58,11 @@ struct TrackFrame {
   int64_t frame = 0;
   uint32_t device_ts = 0;
   double host_s = 0;
+  double t_s = 0;  // the filter's clock: device clock unwrapped, seconds since the run's first frame
   TrackStatus status = TrackStatus::kNoHand;
   std::map<std::string, TrackedPoint> points;
   double cpu_ms = 0;
+  std::optional<double> haptic_s;  // live: the simulation time at which the haptic loop took this frame up
 };
 
 }  // namespace depthgrasp

@@ -7,6 +7,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/check.h"
 #include "core/error.h"
 
 namespace depthgrasp {
@@ -19,12 +20,18 @@ double ThreadCpuMs() {
 }
 
 // A TrackFrame stamped with the frame's identity and times.
-TrackFrame StartFrame(const RawFrame& frame) {
+TrackFrame StartFrame(const RawFrame& frame, FrameClock* clock) {
   TrackFrame out;
   out.frame = frame.index;
   out.device_ts = frame.device_ts;
   out.host_s = frame.host_s;
+  out.t_s = clock->Seconds(frame);
   return out;
+}
+
+void SetFiltered(const PointState& s, TrackedPoint* p) {
+  p->filtered_m = s.position_m;
+  p->velocity_m_s = s.velocity_m_s;
 }
 
 const std::vector<std::string>& HandNames() {
@@ -36,23 +43,22 @@ const std::vector<std::string>& HandNames() {
 class HandTrackerImpl : public Tracker {
  public:
   HandTrackerImpl(const Calibration& c, const TrackerOptions& o)
-      : calib_(c), table_(*c.depth_model), detector_(c.depth_camera, o.detector), smoother_(o.kalman) {}
-  std::string Name() const override { return "hand"; }
+      : table_(*c.depth_model), detector_(c.depth_camera, o.detector), smoother_(o.kalman) {}
   std::vector<std::string> PointNames() const override { return HandNames(); }
   const HandObservation& last_observation() const override { return obs_; }
 
   TrackFrame Process(const RawFrame& frame) override {
     const double t0 = ThreadCpuMs();
-    TrackFrame out = StartFrame(frame);
+    TrackFrame out = StartFrame(frame, &clock_);
     obs_ = frame.encoding == DepthEncoding::kRaw11 ? detector_.Detect(frame.depth, table_, hint_)
                                                    : detector_.Detect(FrameDepth(frame, table_), hint_);
     std::map<std::string, cv::Vec3d> measured;
     for (const auto& [name, p] : obs_.points) measured[name] = p.position_m;
     const bool tips = obs_.points.count("thumb_tip") && obs_.points.count("index_tip");
-    const auto filtered = smoother_.Update(clock_.Seconds(frame), measured, HandNames());
+    const auto filtered = smoother_.Update(out.t_s, measured, HandNames());
     for (const auto& name : HandNames()) {
       TrackedPoint tp;
-      if (const auto it = filtered.find(name); it != filtered.end()) tp.filtered_m = it->second;
+      if (const auto it = filtered.find(name); it != filtered.end()) SetFiltered(it->second, &tp);
       if (const auto it = obs_.points.find(name); it != obs_.points.end()) {
         tp.raw_m = it->second.position_m;
         tp.pixel = it->second.pixel;
@@ -77,7 +83,6 @@ class HandTrackerImpl : public Tracker {
   }
 
  private:
-  Calibration calib_;
   DepthTable table_;
   HandDetector detector_;
   KalmanSmoother smoother_;
@@ -90,14 +95,13 @@ class HandTrackerImpl : public Tracker {
 class ClosestPointTracker : public Tracker {
  public:
   ClosestPointTracker(const Calibration& c, const TrackerOptions& o)
-      : calib_(c), table_(*c.depth_model), projector_(c.depth_camera), options_(o), smoother_(o.kalman) {}
-  std::string Name() const override { return "closest"; }
+      : table_(*c.depth_model), projector_(c.depth_camera), options_(o), smoother_(o.kalman) {}
   std::vector<std::string> PointNames() const override { return {"closest"}; }
   const HandObservation& last_observation() const override { return obs_; }
 
   TrackFrame Process(const RawFrame& frame) override {
     const double t0 = ThreadCpuMs();
-    TrackFrame out = StartFrame(frame);
+    TrackFrame out = StartFrame(frame, &clock_);
     const cv::Mat1f z = FrameDepth(frame, table_);
     const auto& d = options_.detector;
     cv::Mat1b valid = (z >= d.near_m) & (z <= d.far_m);
@@ -126,9 +130,9 @@ class ClosestPointTracker : public Tracker {
       obs_.points["closest"] = {pix * static_cast<float>(1.0 / nk), sum / nk};
       measured["closest"] = sum / nk;
     }
-    const auto filtered = smoother_.Update(clock_.Seconds(frame), measured, {"closest"});
+    const auto filtered = smoother_.Update(out.t_s, measured, {"closest"});
     TrackedPoint tp;
-    if (filtered.count("closest")) tp.filtered_m = filtered.at("closest");
+    if (filtered.count("closest")) SetFiltered(filtered.at("closest"), &tp);
     if (obs_.hand_found) {
       tp.raw_m = obs_.points["closest"].position_m;
       tp.pixel = obs_.points["closest"].pixel;
@@ -140,7 +144,6 @@ class ClosestPointTracker : public Tracker {
   }
 
  private:
-  Calibration calib_;
   DepthTable table_;
   BackProjector projector_;
   TrackerOptions options_;
@@ -152,15 +155,27 @@ class ClosestPointTracker : public Tracker {
 }  // namespace
 
 bool TrackerOptions::Check(std::string* error) const {
-  if (kind != "hand" && kind != "closest") {
-    if (error) *error = "tracker = '" + kind + "': expected hand or closest";
-    return false;
-  }
-  if (closest_pixels < 1) {
-    if (error) *error = "tracking.closest_pixels: must be >= 1";
-    return false;
-  }
-  return detector.Check(error) && kalman.Check(error);
+  OptionCheck c("tracker", error);
+  c.That(kind == "hand" || kind == "closest", "kind", kind, "expected hand or closest")
+      .Ge("closest_pixels", closest_pixels, 1)
+      .Nested(c.ok() && detector.Check(error))
+      .Nested(c.ok() && kalman.Check(error));
+  return c.ok();
+}
+
+nlohmann::json TrackerOptions::ToJson() const {
+  const auto& d = detector;
+  const auto& k = kalman;
+  return {{"kind", kind},
+          {"closest_pixels", closest_pixels},
+          {"detector", {{"near_m", d.near_m}, {"far_m", d.far_m}, {"band_m", d.band_m}, {"min_blob_px", d.min_blob_px},
+                        {"morphology_px", d.morphology_px}, {"min_defect_depth_m", d.min_defect_depth_m},
+                        {"finger_radius_m", d.finger_radius_m}, {"palm_half_thickness_m", d.palm_half_thickness_m},
+                        {"depth_window_m", d.depth_window_m}}},
+          {"kalman", {{"accel_noise", k.accel_noise}, {"measurement_sigma_m", k.measurement_sigma_m},
+                      {"max_coast_s", k.max_coast_s}, {"gate_m", k.gate_m}}},
+          {"clock", "device_ts unwrapped, in seconds from the first frame (t_s); host_s where the device clock stalls or "
+                    "jumps by more than 1 s"}};
 }
 
 std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration, const TrackerOptions& options) {

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "camera/calibration.h"
 #include "core/frame.h"
 #include "tracking/hand_detector.h"
@@ -17,7 +19,6 @@ namespace depthgrasp {
 class Tracker {
  public:
   virtual ~Tracker() = default;
-  virtual std::string Name() const = 0;
   // Points this tracker reports, in CSV column order.
   virtual std::vector<std::string> PointNames() const = 0;
   virtual TrackFrame Process(const RawFrame& frame) = 0;
@@ -32,6 +33,8 @@ struct TrackerOptions {
   int closest_pixels = 60;          // closest tracker: nearest pixels averaged
 
   bool Check(std::string* error) const;
+  // Every setting, with the filter's clock.
+  nlohmann::json ToJson() const;
 };
 
 std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration, const TrackerOptions& options);

@@ -34,7 +34,7 @@ double RotationAngleBetween(const cv::Matx33d& a, const cv::Matx33d& b) {
 double RegistrationErrorPx(const Calibration& fit, const Calibration& truth) {
   auto rgb_pixel = [](const Calibration& c, double u, double v, double z) {
     const cv::Point2d n = c.depth_camera.Unproject({u, v});
-    const cv::Vec3d p = c.rgb_from_depth_R() * cv::Vec3d(n.x * z, n.y * z, z) + c.rgb_from_depth_t();
+    const cv::Vec3d p = c.depth_from_rgb.Inverse() * cv::Vec3d(n.x * z, n.y * z, z);
     return c.rgb_camera->Project({p[0], p[1], p[2]});
   };
   double worst = 0;
@@ -53,7 +53,7 @@ std::pair<View, View> CornersInBothCameras(const Calibration& calib, const synth
   for (const auto& p : board.ObjectPoints()) {
     const cv::Vec3d q = pose.R * cv::Vec3d(p.x, p.y, p.z) + pose.t;
     const cv::Point2d d = calib.depth_camera.Project({q[0], q[1], q[2]});
-    const cv::Vec3d qc = calib.rgb_from_depth_R() * q + calib.rgb_from_depth_t();
+    const cv::Vec3d qc = calib.depth_from_rgb.Inverse() * q;
     const cv::Point2d c = calib.rgb_camera->Project({qc[0], qc[1], qc[2]});
     const double ax = noise_px[0] * gauss(rng), ay = noise_px[0] * gauss(rng);
     const double bx = noise_px[1] * gauss(rng), by = noise_px[1] * gauss(rng);
@@ -164,11 +164,8 @@ TEST(Intrinsics, SmallBoardsGivePosesWithoutMovingTheIntrinsics) {
     EXPECT_NE(vr.rejected_because.find("too small"), std::string::npos) << vr.rejected_because;
     ASSERT_TRUE(vr.pose_only) << "view " << k;
     // A 0.28 m board at 3.4 m: its distance within 1 %, its tilt within 1 degree.
-    EXPECT_LT(cv::norm(vr.tvec - far_poses[k].t), 0.01 * cv::norm(far_poses[k].t)) << "view " << k;
-    cv::Matx33d R;
-    cv::Rodrigues(vr.rvec, R);
-    cv::Vec3d dr;
-    cv::Rodrigues(R * far_poses[k].R.t(), dr);
+    EXPECT_LT(cv::norm(vr.cam_from_board.t - far_poses[k].t), 0.01 * cv::norm(far_poses[k].t)) << "view " << k;
+    const cv::Vec3d dr = (vr.cam_from_board * Rigid3d{far_poses[k].R, far_poses[k].t}.Inverse()).AngleAxis();
     EXPECT_LT(cv::norm(dr), M_PI / 180) << "view " << k;
   }
   EXPECT_FALSE(all.views[0].pose_only);
@@ -270,19 +267,19 @@ TEST(Intrinsics, AcceptanceSetWithinTwoTenthsOfAPixel) {
     }
     return out;
   };
-  check_camera(r.stereo->first, corners_of("-ir.png"), truth.depth_camera, "depth camera");
-  check_camera(r.stereo->second, corners_of("-c1.png"), *truth.rgb_camera, "RGB camera");
+  check_camera(r.stereo->depth, corners_of("-ir.png"), truth.depth_camera, "depth camera");
+  check_camera(r.stereo->rgb, corners_of("-c1.png"), *truth.rgb_camera, "RGB camera");
   // The calibration written: both cameras and the depth-from-RGB pose.
   const Calibration fit = ReadCalibration(o.output);
   EXPECT_DOUBLE_EQ(fit.depth_camera.fx, r.intrinsics.camera.fx);
   ASSERT_TRUE(fit.rgb_camera);
-  EXPECT_DOUBLE_EQ(fit.rgb_camera->fx, r.stereo->second.camera.fx);
+  EXPECT_DOUBLE_EQ(fit.rgb_camera->fx, r.stereo->rgb.camera.fx);
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR(fit.depth_from_rgb_t[k], truth.depth_from_rgb_t[k], 0.002) << "axis " << k;
-    EXPECT_NEAR(fit.depth_from_rgb_t[k], truth.depth_from_rgb_t[k], 4 * r.stereo->extrinsic_stddev[static_cast<size_t>(3 + k)] + 1e-5)
+    EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 0.002) << "axis " << k;
+    EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 4 * r.stereo->extrinsic_stddev[static_cast<size_t>(3 + k)] + 1e-5)
         << "axis " << k;
   }
-  EXPECT_LT(RotationAngleBetween(fit.depth_from_rgb_R, truth.depth_from_rgb_R), 1e-3);
+  EXPECT_LT(RotationAngleBetween(fit.depth_from_rgb.R, truth.depth_from_rgb.R), 1e-3);
   const double registration = RegistrationErrorPx(fit, truth);
   EXPECT_LT(registration, 0.4);
   std::printf("depth-to-RGB registration: within %.2f px of the truth's\n", registration);
@@ -312,8 +309,8 @@ TEST(Intrinsics, IrLayoutWithRgbImagesCalibratesBothCameras) {
   ASSERT_TRUE(fit.rgb_camera);
   EXPECT_NEAR(fit.rgb_camera->fx, truth.rgb_camera->fx, 1.5);
   EXPECT_NEAR(fit.rgb_camera->cy, truth.rgb_camera->cy, 1.5);
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(fit.depth_from_rgb_t[k], truth.depth_from_rgb_t[k], 0.002) << "axis " << k;
-  EXPECT_LT(RotationAngleBetween(fit.depth_from_rgb_R, truth.depth_from_rgb_R), 3e-3);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 0.002) << "axis " << k;
+  EXPECT_LT(RotationAngleBetween(fit.depth_from_rgb.R, truth.depth_from_rgb.R), 3e-3);
   EXPECT_NE(r.BriefReport().find("RGB camera from"), std::string::npos);
   EXPECT_TRUE(r.ToJson().contains("stereo"));
   // What the calibration is for: depth pixels registered to the RGB image.
@@ -351,17 +348,17 @@ TEST(Intrinsics, StereoPairsBoardsNumberedFromEitherEnd) {
   EXPECT_EQ(r.shared_views, 11);
   ASSERT_EQ(r.inconsistent.size(), 1u);
   EXPECT_EQ(r.inconsistent[0], "v5");
-  EXPECT_FALSE(r.second.views[5].used);
-  const cv::Vec3d t = -(r.second_from_first_R.t() * r.second_from_first_t);
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(t[k], calib.depth_from_rgb_t[k], 0.0005) << "axis " << k;
+  EXPECT_FALSE(r.rgb.views[5].used);
+  const cv::Vec3d t = r.rgb_from_depth.Inverse().t;
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(t[k], calib.depth_from_rgb.t[k], 0.0005) << "axis " << k;
   // The rotation is as uncertain as the RGB principal point (0.3 px / 529 px, ~0.6 mrad): within 3 sigma.
   const double sigma_r = std::hypot(r.extrinsic_stddev[0], r.extrinsic_stddev[1], r.extrinsic_stddev[2]);
   EXPECT_GT(sigma_r, 0.0);
-  EXPECT_LT(RotationAngleBetween(r.second_from_first_R.t(), calib.depth_from_rgb_R), 3 * sigma_r);
+  EXPECT_LT(RotationAngleBetween(r.rgb_from_depth.Inverse().R, calib.depth_from_rgb.R), 3 * sigma_r);
   // Twelve boards at 0.6-1.4 m fix the focal length to about 0.5 px (sigma).
-  EXPECT_GT(r.second.stddev[0], 0.0);
-  EXPECT_LT(r.second.stddev[0], 1.0);
-  EXPECT_NEAR(r.second.camera.fx, calib.rgb_camera->fx, 3 * r.second.stddev[0]);
+  EXPECT_GT(r.rgb.stddev[0], 0.0);
+  EXPECT_LT(r.rgb.stddev[0], 1.0);
+  EXPECT_NEAR(r.rgb.camera.fx, calib.rgb_camera->fx, 3 * r.rgb.stddev[0]);
   EXPECT_LT(r.rms_px, 0.1);
   // A camera that saw too few boards is named in the error.
   for (size_t i = 2; i < rgb.size(); ++i) rgb[i].corners.clear();
@@ -401,7 +398,7 @@ TEST(Intrinsics, StandardDeviationsAreTheScatterOfRepeatedFits) {
     }
     const StereoResult r = CalibrateStereo(views[0], {640, 480}, views[1], {640, 480}, board);
     ASSERT_EQ(r.shared_views, 15);
-    const IntrinsicsResult* got[2] = {&r.first, &r.second};
+    const IntrinsicsResult* got[2] = {&r.depth, &r.rgb};
     for (int cam = 0; cam < 2; ++cam) {
       const PinholeCamera& f = got[cam]->camera;
       const PinholeCamera& t = *truth[cam];
@@ -487,7 +484,7 @@ TEST(Intrinsics, SyntheticIrCapturesAndDepthModel) {
     char name[32];
     std::snprintf(name, sizeof name, "%04zu-d.pgm", i);
     const cv::Mat1w raw = ReadDepthPgm(dir / "cb" / name, ByteOrderMode::kAuto, 0).depth;
-    const auto part = BoardDepthSamples(raw, bp, board, r.views[i].rvec, r.views[i].tvec);
+    const auto part = BoardDepthSamples(raw, bp, board, r.views[i].cam_from_board);
     samples.insert(samples.end(), part.begin(), part.end());
   }
   const DepthFit fit = FitDepthModel(samples, "tangent");

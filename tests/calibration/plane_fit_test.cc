@@ -44,9 +44,9 @@ TEST(PlaneFit, RgbLayoutRecoversDepthCameraExtrinsicsAndDepthModel) {
   EXPECT_NEAR(fit.depth_camera.cx, truth.depth_camera.cx, 1.5);
   EXPECT_NEAR(fit.depth_camera.cy, truth.depth_camera.cy, 1.5);
   // The depth-from-RGB translation within 2 mm on every axis, the rotation within 3 mrad.
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(fit.depth_from_rgb_t[k], truth.depth_from_rgb_t[k], 0.002) << "axis " << k;
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 0.002) << "axis " << k;
   cv::Vec3d dr;
-  cv::Rodrigues(fit.depth_from_rgb_R * truth.depth_from_rgb_R.t(), dr);
+  cv::Rodrigues(fit.depth_from_rgb.R * truth.depth_from_rgb.R.t(), dr);
   EXPECT_LT(cv::norm(dr), 0.003);
   // The depth model within 0.5 % of the truth over the working range (0.58-1.8 m).
   for (int raw = 500; raw <= 950; raw += 50) {
@@ -91,9 +91,9 @@ TEST(PlaneFit, HerreraCapturesMatchTheKinectsGeometry) {
   ASSERT_NE(model, nullptr);
   const double baseline_m = -1.0 / (8.0 * model->c1_per_m * fit.depth_camera.fx);
   EXPECT_NEAR(baseline_m, 0.075, 0.003);
-  EXPECT_NEAR(fit.depth_from_rgb_t[0], 0.025, 0.004);
-  EXPECT_LT(std::abs(fit.depth_from_rgb_t[1]), 0.01);
-  EXPECT_LT(std::abs(fit.depth_from_rgb_t[2]), 0.01);
+  EXPECT_NEAR(fit.depth_from_rgb.t[0], 0.025, 0.004);
+  EXPECT_LT(std::abs(fit.depth_from_rgb.t[1]), 0.01);
+  EXPECT_LT(std::abs(fit.depth_from_rgb.t[2]), 0.01);
   // Near the sensor the panel is flat to within a few millimetres.
   EXPECT_LT((*r.depth)["rms_by_distance"].front()["rms_m"].get<double>(), 0.006);
   // From 1.5 m on, the residual is the Kinect's own axial noise (Nguyen, Izadi

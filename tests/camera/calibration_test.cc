@@ -27,8 +27,8 @@ TEST(Calibration, WriteReadRoundTripBothPresets) {
     EXPECT_DOUBLE_EQ(r.depth_camera.cy, c.depth_camera.cy);
     for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(r.depth_camera.distortion[i], c.depth_camera.distortion[i]);
     EXPECT_EQ(r.rgb_camera.has_value(), c.rgb_camera.has_value());
-    EXPECT_LT(cv::norm(r.depth_from_rgb_R - c.depth_from_rgb_R), 1e-15);
-    EXPECT_LT(cv::norm(r.depth_from_rgb_t - c.depth_from_rgb_t), 1e-15);
+    EXPECT_LT(cv::norm(r.depth_from_rgb.R - c.depth_from_rgb.R), 1e-15);
+    EXPECT_LT(cv::norm(r.depth_from_rgb.t - c.depth_from_rgb.t), 1e-15);
     EXPECT_EQ(r.depth_model->Type(), c.depth_model->Type());
     for (int raw = 0; raw < 2048; raw += 13) {
       const double a = r.depth_model->RawToMetres(static_cast<uint16_t>(raw)), b = c.depth_model->RawToMetres(static_cast<uint16_t>(raw));
@@ -50,9 +50,9 @@ TEST(Calibration, PaperPresetHoldsThePrintedConstants) {
 TEST(Calibration, RgbdemoExtrinsicsInvertRgbFromDepth) {
   const Calibration c = PresetCalibration("rgbdemo");
   // RGBDemo's T = (1.9985e-2, -7.4424e-4, -1.0917e-2) is rgb_from_depth.
-  EXPECT_NEAR(c.rgb_from_depth_t()[0], 1.9985242312092553e-02, 1e-6);
-  EXPECT_NEAR(c.rgb_from_depth_t()[2], -1.0916736334336222e-02, 1e-6);
-  EXPECT_NEAR(c.rgb_from_depth_R()(0, 2), -1.7487233004436643e-02, 1e-6);
+  EXPECT_NEAR(c.depth_from_rgb.Inverse().t[0], 1.9985242312092553e-02, 1e-6);
+  EXPECT_NEAR(c.depth_from_rgb.Inverse().t[2], -1.0916736334336222e-02, 1e-6);
+  EXPECT_NEAR(c.depth_from_rgb.Inverse().R(0, 2), -1.7487233004436643e-02, 1e-6);
 }
 
 TEST(Calibration, ShippedFilesMatchPresets) {
@@ -61,7 +61,7 @@ TEST(Calibration, ShippedFilesMatchPresets) {
     const Calibration file = ReadCalibration(path);
     const Calibration preset = PresetCalibration(name);
     EXPECT_DOUBLE_EQ(file.depth_camera.fx, preset.depth_camera.fx) << name;
-    EXPECT_LT(cv::norm(file.depth_from_rgb_t - preset.depth_from_rgb_t), 1e-12) << name;
+    EXPECT_LT(cv::norm(file.depth_from_rgb.t - preset.depth_from_rgb.t), 1e-12) << name;
     // Readable by plain cv::FileStorage, as any OpenCV user would.
     cv::FileStorage fs(path.string(), cv::FileStorage::READ);
     cv::Mat K;

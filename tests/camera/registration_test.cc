@@ -28,7 +28,7 @@ TEST(Registration, ZBufferHidesOccludedPointsAndColoursVisibleOnes) {
   cv::Mat3b image(480, 640, cv::Vec3b(255, 0, 0));
   image.colRange(320, 640).setTo(cv::Vec3b(0, 0, 255));
   // RGB camera at x = +0.1 m in the depth frame: p_rgb = p_depth - (0.1, 0, 0).
-  const ColorizeResult r = ColorizeCloud(xyz, image, rgb, depth, cv::Matx33d::eye(), cv::Vec3d(-0.1, 0, 0));
+  const ColorizeResult r = ColorizeCloud(xyz, image, rgb, depth, Rigid3d{cv::Matx33d::eye(), cv::Vec3d(-0.1, 0, 0)});
 
   // Independent check by geometry: a wall point is hidden iff the ray from the RGB
   // centre to it crosses the square's plane z = 1 m inside the square.

@@ -74,7 +74,7 @@ TEST(Cli, ChessboardDistanceAndTilt) {
   EXPECT_DOUBLE_EQ(j["options"]["board"]["max_tilt_deg"].get<double>(), 10.0);
   r = RunCli("synth --scene chessboard --frames 3 --tilt-deg 80 -o '" + (dir / "cb2").string() + "'");
   EXPECT_NE(r.code, 0);
-  EXPECT_NE(r.out.find("tilt = 80"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("board.max_tilt_deg = 80"), std::string::npos) << r.out;
   EXPECT_FALSE(std::filesystem::exists(dir / "cb2"));
 }
 

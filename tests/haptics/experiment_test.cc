@@ -24,7 +24,7 @@ TEST(PaperExperiment, GroundTruthAndTrackerBothCarryTheCube) {
   o.groundtruth = s.output / "groundtruth.csv";
   o.scenario = scenario;
   o.output = dir / "sim-gt";
-  const SimulateSummary gt = RunSimulate(o);
+  const haptics::GraspSummary gt = RunSimulate(o);
   // Up about 12 cm (less the springs' sag), along +x about 20 cm, and down again.
   EXPECT_NEAR(gt.max_lift_m, 0.12, 0.02);
   EXPECT_NEAR(gt.displacement_m[0], 0.20, 0.02);
@@ -53,7 +53,7 @@ TEST(PaperExperiment, GroundTruthAndTrackerBothCarryTheCube) {
   ot.groundtruth.clear();
   ot.track = t.output;
   ot.output = dir / "sim-track";
-  const SimulateSummary tr = RunSimulate(ot);
+  const haptics::GraspSummary tr = RunSimulate(ot);
   EXPECT_GT(tr.grasp_s, 3.0);
   EXPECT_NEAR(tr.max_lift_m, 0.12, 0.03);
   EXPECT_NEAR(tr.displacement_m[0], 0.20, 0.03);

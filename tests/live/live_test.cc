@@ -8,6 +8,7 @@
 
 #include "core/csv.h"
 #include "io/fakenect.h"
+#include "pipeline/simulate.h"
 #include "pipeline/track.h"
 #include "test_util.h"
 
@@ -28,7 +29,8 @@ nlohmann::json ReadJson(const std::filesystem::path& p) {
 }
 
 // Rows of two track.csv files agree in every column but the frame number, the
-// host clock and the CPU time; rows are matched by the device clock.
+// host clock, the CPU time and when a haptic loop took the row up; rows are
+// matched by the device clock.
 size_t ExpectSameTracks(const CsvTable& live, const CsvTable& offline) {
   EXPECT_EQ(live.header(), offline.header());
   std::map<std::string, size_t> by_ts;
@@ -42,7 +44,7 @@ size_t ExpectSameTracks(const CsvTable& live, const CsvTable& offline) {
     }
     for (size_t c = 0; c < live.header().size(); ++c) {
       const std::string& name = live.header()[c];
-      if (name == "frame" || name == "host_s" || name == "cpu_ms") continue;
+      if (name == "frame" || name == "host_s" || name == "cpu_ms" || name == "haptic_s") continue;
       if (live.Text(i, static_cast<int>(c)) != offline.Text(it->second, static_cast<int>(c))) {
         ADD_FAILURE() << name << " differs at device_ts " << it->first;
         return compared;
@@ -89,6 +91,28 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   EXPECT_GT(summary["simulate"]["steps"].get<int64_t>(), 100);
   EXPECT_EQ(CsvTable::Read(dir / "live" / "loop_timing.csv").rows(), summary["simulate"]["steps"].get<size_t>());
   EXPECT_EQ(summary["simulate"]["gravity_source"], "accelerometer");
+
+  // Offline `simulate` on the session's own track.csv replays the forces live
+  // wrote, sample for sample: one filter state, one clock, the same steps.
+  SimulateOptions so;
+  so.track = dir / "live";
+  so.scenario = scenario;
+  so.output = dir / "replay";
+  const haptics::GraspSummary replay = RunSimulate(so);
+  EXPECT_EQ(replay.gravity_source.rfind("accelerometer", 0), 0u) << replay.gravity_source;
+  const CsvTable replayed_forces = CsvTable::Read(dir / "replay" / "forces.csv");
+  const size_t common = std::min(forces.rows(), replayed_forces.rows());
+  // The replay ends at the last frame the haptic loop took up; live ran on until it stopped.
+  EXPECT_GT(common, forces.rows() * 8 / 10) << forces.rows() << " live rows, " << replayed_forces.rows() << " replayed";
+  ASSERT_EQ(forces.header(), replayed_forces.header());
+  double max_force_n = 0;
+  for (size_t r = 0; r < common; ++r)
+    for (int c = 0; c < static_cast<int>(forces.header().size()); ++c) {
+      ASSERT_NEAR(forces.Number(r, c), replayed_forces.Number(r, c), 1e-6) << forces.header()[static_cast<size_t>(c)] << " row " << r;
+      max_force_n = std::max(max_force_n, std::abs(forces.Number(r, c)));
+    }
+  // Not a replay of nothing: the hands of table-hands touch the cube.
+  EXPECT_GT(max_force_n, 0.01);
 
   // The session's recording reads back as the frames that were received:
   // through the project's reader and through libfreenect (fakenect) alike.
@@ -140,7 +164,8 @@ TEST(Live, DeviceThatStopsStreamingEndsWithCompleteOutputs) {
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
   // Debian's fakenect stops at the end of the 96-frame recording.
-  const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo --frames 500 -o '" + (dir / "live").string() + "'");
+  const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo --frames 500 --stall-timeout 1.5 -o '" +
+                                        (dir / "live").string() + "'");
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("stopped streaming"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("frames written"), std::string::npos) << r.out;
@@ -149,6 +174,15 @@ TEST(Live, DeviceThatStopsStreamingEndsWithCompleteOutputs) {
   const size_t rows = CsvTable::Read(dir / "live" / "track.csv").rows();
   EXPECT_EQ(summary["frames"].get<size_t>(), rows);
   EXPECT_EQ(rows + summary["dropped_by_consumer"].get<size_t>(), 96u);
+}
+
+TEST(Live, StallTimeoutMustBePositive) {
+  TempDir dir;
+  const auto r = test::RunCommand(std::string("'") + DEPTHGRASP_BIN + "' live --headless -c preset:rgbdemo --stall-timeout 0 -o '" +
+                                  (dir / "live").string() + "'");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("live.stall_timeout_s = 0: must be > 0"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "live"));
 }
 
 TEST(Live, CtrlCFlushesAndExits130) {

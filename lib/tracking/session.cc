@@ -1,0 +1,144 @@
+#include "tracking/session.h"
+
+#include <cstdio>
+#include <cstdlib>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "core/stats.h"
+#include "tracking/overlay.h"
+
+namespace fs = std::filesystem;
+
+namespace depthgrasp {
+
+std::string TrackSummary::BriefReport() const {
+  std::string counts;
+  for (const auto& [k, v] : status_counts) counts += " " + k + " " + std::to_string(v);
+  char buf[300];
+  std::snprintf(buf, sizeof buf, "track: %lld frames (%s ), tracker CPU %.2f ms median, %.2f ms p99, %.2f s",
+                static_cast<long long>(frames), counts.c_str() + (counts.empty() ? 0 : 1), cpu_ms_median, cpu_ms_p99, seconds);
+  return buf;
+}
+
+nlohmann::json TrackSummary::ToJson() const {
+  nlohmann::json sk = nlohmann::json::array();
+  for (const auto& [f, e] : skipped) sk.push_back({{"frame", f}, {"error", e}});
+  nlohmann::json j = {{"frames", frames}, {"status_counts", status_counts}, {"cpu_ms_median", cpu_ms_median},
+                      {"cpu_ms_p99", cpu_ms_p99}, {"seconds", seconds}, {"skipped", sk}};
+  if (accelerometer)
+    j["accelerometer"] = {{"x", accelerometer->x}, {"y", accelerometer->y}, {"z", accelerometer->z}};
+  return j;
+}
+
+std::optional<AccelSample> TrackSummary::AccelerometerFromJson(const nlohmann::json& summary) {
+  if (!summary.is_object() || !summary.contains("accelerometer")) return std::nullopt;
+  const nlohmann::json& a = summary["accelerometer"];
+  if (!a.is_object() || !a["x"].is_number() || !a["y"].is_number() || !a["z"].is_number()) return std::nullopt;
+  AccelSample s;
+  s.x = a["x"].get<int16_t>(), s.y = a["y"].get<int16_t>(), s.z = a["z"].get<int16_t>();
+  return s;
+}
+
+namespace {
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6f", v);
+  return buf;
+}
+
+void AppendVec(const std::optional<cv::Vec3d>& p, std::string* r) {
+  if (p) *r += "," + Num((*p)[0]) + "," + Num((*p)[1]) + "," + Num((*p)[2]);
+  else *r += ",,,";
+}
+
+}  // namespace
+
+double AsInTrackCsv(double value) { return std::strtod(Num(value).c_str(), nullptr); }
+
+std::string TrackCsvHeader(const std::vector<std::string>& points) {
+  std::string h = "frame,device_ts,host_s,t_s,status";
+  for (const auto& p : points)
+    h += "," + p + "_x," + p + "_y," + p + "_z," + p + "_vx," + p + "_vy," + p + "_vz," + p + "_u," + p + "_v";
+  for (const auto& p : points) h += ",raw_" + p + "_x,raw_" + p + "_y,raw_" + p + "_z";
+  return h + ",cpu_ms,haptic_s\n";
+}
+
+std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& points) {
+  std::string r = std::to_string(f.frame) + "," + std::to_string(f.device_ts) + "," + Num(f.host_s) + "," + Num(f.t_s) + "," +
+                  ToString(f.status);
+  static const TrackedPoint kNone;
+  auto point = [&](const std::string& name) -> const TrackedPoint& {
+    const auto it = f.points.find(name);
+    return it == f.points.end() ? kNone : it->second;
+  };
+  for (const auto& name : points) {
+    const TrackedPoint& tp = point(name);
+    AppendVec(tp.filtered_m, &r);
+    AppendVec(tp.filtered_m ? tp.velocity_m_s : std::nullopt, &r);
+    if (tp.pixel) r += "," + Num(tp.pixel->x) + "," + Num(tp.pixel->y);
+    else r += ",,";
+  }
+  for (const auto& name : points) AppendVec(point(name).raw_m, &r);
+  char cpu[32];
+  std::snprintf(cpu, sizeof cpu, ",%.4f,", f.cpu_ms);
+  r += cpu;
+  if (f.haptic_s) r += Num(*f.haptic_s);
+  return r + "\n";
+}
+
+TrackSession::TrackSession(const TrackerOptions& tracker, const TrackOutputOptions& outputs, const Calibration& calib,
+                           const fs::path& folder)
+    : outputs_(outputs), folder_(folder), table_(*calib.depth_model), tracker_(MakeTracker(calib, tracker)) {
+  names_ = tracker_->PointNames();
+  csv_.open(folder / "track.csv");
+  if (!csv_) throw IoError((folder / "track.csv").string() + ": cannot open for writing");
+  csv_ << TrackCsvHeader(names_);
+  if (outputs.overlay) {
+    video_.open((folder / "overlay.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0,
+                cv::Size(calib.depth_camera.width, calib.depth_camera.height));
+    if (!video_.isOpened()) throw IoError((folder / "overlay.avi").string() + ": OpenCV cannot write MJPEG video");
+  }
+  if (outputs.overlay_png_every > 0) fs::create_directories(folder / "overlay");
+}
+
+TrackSession::~TrackSession() = default;
+
+const TrackFrame& TrackSession::Process(const RawFrame& frame, bool want_overlay,
+                                        const std::function<void(TrackFrame*)>& before_row) {
+  last_ = tracker_->Process(frame);
+  if (before_row) before_row(&last_);
+  csv_ << TrackCsvRow(last_, names_);
+  cpu_.push_back(last_.cpu_ms);
+  ++summary_.status_counts[ToString(last_.status)];
+  const int64_t index = summary_.frames++;
+  if (index < kGravityFrames && frame.accel && !summary_.accelerometer) summary_.accelerometer = frame.accel;
+  const bool png = outputs_.overlay_png_every > 0 && index % outputs_.overlay_png_every == 0;
+  if (outputs_.overlay || png || want_overlay) {
+    overlay_ = DrawTrackingOverlay(FrameDepth(frame, table_), tracker_->last_observation(), last_);
+    if (outputs_.overlay) video_.write(overlay_);
+    if (png) {
+      char name[48];
+      std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(frame.index));
+      cv::imwrite((folder_ / "overlay" / name).string(), overlay_);
+    }
+  }
+  return last_;
+}
+
+void TrackSession::Skip(int64_t index, const std::string& error) { summary_.skipped.emplace_back(index, error); }
+
+TrackSummary TrackSession::Finish() {
+  csv_.close();
+  if (!csv_) throw IoError((folder_ / "track.csv").string() + ": write failed");
+  video_.release();
+  if (!cpu_.empty()) {
+    const std::vector<double> q = Percentiles(cpu_, {0.5, 0.99});
+    summary_.cpu_ms_median = q[0], summary_.cpu_ms_p99 = q[1];
+  }
+  return summary_;
+}
+
+}  // namespace depthgrasp

@@ -1,0 +1,88 @@
+// One tracking run's outputs, fed frame by frame: track.csv, the overlay video
+// and PNGs, and the summary's figures. `track` feeds it from a recording, live
+// mode from a device: the same tracker, the same files.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "camera/calibration.h"
+#include "camera/depth_model.h"
+#include "core/frame.h"
+#include "tracking/tracker.h"
+
+namespace depthgrasp {
+
+struct TrackOutputOptions {
+  bool overlay = false;       // overlay.avi (MJPEG) of the tracking window
+  int overlay_png_every = 0;  // also PNG frames, every N-th frame (0 = none)
+};
+
+struct TrackSummary {
+  int64_t frames = 0;
+  std::map<std::string, int64_t> status_counts;
+  double cpu_ms_median = 0, cpu_ms_p99 = 0;
+  double seconds = 0;
+  std::vector<std::pair<int64_t, std::string>> skipped;
+  // The first accelerometer reading among the run's first kGravityFrames
+  // frames: the gravity a grasp simulation of this run uses.
+  std::optional<AccelSample> accelerometer;
+  std::string BriefReport() const;
+  nlohmann::json ToJson() const;
+  // The accelerometer reading of a summary.json's "summary" section, if it has one.
+  static std::optional<AccelSample> AccelerometerFromJson(const nlohmann::json& summary);
+};
+
+// Frames searched from the start of a run for the accelerometer reading that
+// sets gravity.
+inline constexpr int kGravityFrames = 5;
+
+class TrackSession {
+ public:
+  TrackSession(const TrackerOptions& tracker, const TrackOutputOptions& outputs, const Calibration& calibration,
+               const std::filesystem::path& folder);
+  ~TrackSession();
+  // Tracks the frame and writes its row (and overlay). `before_row` sees the
+  // tracked frame before its row is written (live mode stamps when the haptic
+  // loop took it up). `want_overlay` draws the overlay image even when no file
+  // needs it (for a window).
+  const TrackFrame& Process(const RawFrame& frame, bool want_overlay = false,
+                            const std::function<void(TrackFrame*)>& before_row = {});
+  void Skip(int64_t index, const std::string& error);
+  const cv::Mat3b& overlay() const { return overlay_; }
+  const TrackFrame& last() const { return last_; }
+  // Closes the files; the summary's figures (seconds are the caller's).
+  TrackSummary Finish();
+
+ private:
+  TrackOutputOptions outputs_;
+  std::filesystem::path folder_;
+  DepthTable table_;
+  std::unique_ptr<Tracker> tracker_;
+  std::vector<std::string> names_;
+  std::ofstream csv_;
+  cv::VideoWriter video_;
+  cv::Mat3b overlay_;
+  TrackFrame last_;
+  std::vector<double> cpu_;
+  TrackSummary summary_;
+};
+
+// Header and one row of track.csv: frame, device_ts, host_s, t_s (the filter's
+// clock), status; per point the filtered position, velocity and pixel; per point
+// the raw position; cpu_ms; haptic_s (when a haptic loop took the row up).
+std::string TrackCsvHeader(const std::vector<std::string>& points);
+std::string TrackCsvRow(const TrackFrame& frame, const std::vector<std::string>& points);
+// A number as track.csv stores it, read back: what a replay of the file sees.
+double AsInTrackCsv(double value);
+
+}  // namespace depthgrasp
