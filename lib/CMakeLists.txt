@@ -41,9 +41,10 @@ depthgrasp_module(haptics
 target_include_directories(dg_haptics SYSTEM PRIVATE ${ODE_INCLUDE_DIRS})
 
 depthgrasp_module(pipeline
-  SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc pipeline/calibrate.cc
-  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration
+  SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc pipeline/calibrate.cc pipeline/demo.cc
+  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth
   PRIVATE_DEPS opencv_videoio opencv_imgcodecs)
+target_compile_definitions(dg_pipeline PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 depthgrasp_module(synth
   SOURCES synth/geometry.cc synth/render.cc synth/sensor.cc synth/hand.cc synth/sequences.cc

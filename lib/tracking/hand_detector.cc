@@ -73,25 +73,30 @@ double Dist(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b
 
 }  // namespace
 
+// The depth image the detector reads: metric `z`, or 11-bit `raw` codes
+// converted through `table` where they are read (then `z` is the buffer they
+// are converted into).
+struct HandDetector::DepthInput {
+  const cv::Mat1f& z;
+  const cv::Mat1w* raw;
+  const DepthTable* table;
+};
+
 HandObservation HandDetector::Detect(const cv::Mat1f& z, const std::optional<IdentityHint>& hint) const {
-  return DetectImpl(z, nullptr, nullptr, hint);
+  return DetectImpl({z, nullptr, nullptr}, hint);
 }
 
 HandObservation HandDetector::Detect(const cv::Mat1w& raw, const DepthTable& table,
                                      const std::optional<IdentityHint>& hint) const {
   buffers_.z.create(raw.size());
-  return DetectImpl(buffers_.z, &raw, &table, hint);
+  return DetectImpl({buffers_.z, &raw, &table}, hint);
 }
 
-// With `raw`, `z` is a buffer filled here: every second pixel is read straight
-// from the raw codes, and `z` is converted inside the hand's region only; no
-// pixel outside it is read (the mask is zero there).
-HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* raw, const DepthTable* table,
-                                         const std::optional<IdentityHint>& hint) const {
-  HandObservation obs;
+std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const DepthInput& in, HandFeatures* f) const {
   const HandDetectorOptions& o = options_;
-  // 1-2 run at half resolution (a hand is still hundreds of pixels there): valid
-  // depth within the limits, speckle removed, the front of the nearest significant
+  const cv::Mat1f& z = in.z;
+  // Half resolution (a hand is still hundreds of pixels there): valid depth
+  // within the limits, speckle removed, the front of the nearest significant
   // blob, its band and the component holding most of the nearest surface.
   // Working images live in the detector (allocated once: fresh 300 KB buffers
   // every frame cost page faults).
@@ -105,9 +110,9 @@ HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* ra
   for (int v = 0; v < zh.rows; ++v) {
     float* h = zh.ptr<float>(v);
     uchar* m = valid.ptr<uchar>(v);
-    if (raw) {
-      const uint16_t* rr = raw->ptr<uint16_t>(2 * v);
-      for (int u = 0; u < zh.cols; ++u) h[u] = (*table)[rr[2 * u]];  // operator[] maps codes >= 2047 to no depth
+    if (in.raw) {
+      const uint16_t* rr = in.raw->ptr<uint16_t>(2 * v);
+      for (int u = 0; u < zh.cols; ++u) h[u] = (*in.table)[rr[2 * u]];  // operator[] maps codes >= 2047 to no depth
     } else {
       const float* zr = z.ptr<float>(2 * v);
       for (int u = 0; u < zh.cols; ++u) h[u] = zr[2 * u];
@@ -126,7 +131,7 @@ HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* ra
     for (int u = 0; u < zh.cols; ++u)
       if (m[u]) ++hist[static_cast<size_t>((h[u] - o.near_m) / kBin)], ++total;
   }
-  if (total < min_blob_half) return obs;
+  if (total < min_blob_half) return std::nullopt;
   // A small quantile of the depths, not the single nearest pixel.
   const int64_t k = std::max(1, min_blob_half / 4);
   int64_t cum = 0;
@@ -134,8 +139,8 @@ HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* ra
   while (bin + 1 < hist.size() && cum + hist[bin] <= k) cum += hist[bin++];
   const double front = o.near_m + (bin + 0.5) * kBin;
   const double back = front + o.band_m;
-  obs.features.band_near_m = front;
-  obs.features.band_far_m = back;
+  f->band_near_m = front;
+  f->band_far_m = back;
   w.band.create(zh.size());
   cv::Mat1b& band = w.band;
   for (int v = 0; v < zh.rows; ++v) {
@@ -170,17 +175,26 @@ HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* ra
     if (blobs[static_cast<size_t>(l)].area >= min_blob_half &&
         (best < 0 || blobs[static_cast<size_t>(l)].near > blobs[static_cast<size_t>(best)].near))
       best = l;
-  if (best < 0) return obs;
-  // Full resolution from here, inside the blob's bounding box (with a margin): the
-  // band's pixels connected to the half-resolution blob.
+  if (best < 0) return std::nullopt;
+  // The blob's bounding box at full resolution, with a margin.
   const Blob& blob = blobs[static_cast<size_t>(best)];
   const cv::Rect roi = cv::Rect(2 * blob.u0 - 6, 2 * blob.v0 - 6, 2 * (blob.u1 - blob.u0 + 1) + 12, 2 * (blob.v1 - blob.v0 + 1) + 12) &
                        cv::Rect(0, 0, z.cols, z.rows);
-  if (raw) {
+  return NearestBlob{best, back, roi};
+}
+
+bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob) const {
+  const HandDetectorOptions& o = options_;
+  const cv::Mat1f& z = in.z;
+  const cv::Rect& roi = blob.roi;
+  Buffers& w = buffers_;
+  // Full resolution from here, inside the blob's bounding box: the band's
+  // pixels connected to the half-resolution blob.
+  if (in.raw) {
     for (int v = roi.y; v < roi.y + roi.height; ++v) {
-      const uint16_t* rr = raw->ptr<uint16_t>(v);
+      const uint16_t* rr = in.raw->ptr<uint16_t>(v);
       float* zr = w.z.ptr<float>(v);  // `z` is w.z on this path
-      for (int u = roi.x; u < roi.x + roi.width; ++u) zr[u] = (*table)[rr[u]];
+      for (int u = roi.x; u < roi.x + roi.width; ++u) zr[u] = (*in.table)[rr[u]];
     }
   }
   // Zero where the last frame's hand was (the rest of the mask is still zero).
@@ -192,127 +206,134 @@ HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* ra
   }
   w.mask_roi = roi;
   cv::Mat1b& mask = w.mask;
-  {
-    cv::Mat1b sub(roi.size());
-    for (int v = 0; v < roi.height; ++v) {
-      const float* zr = z.ptr<float>(roi.y + v) + roi.x;
-      uchar* m = sub.ptr<uchar>(v);
-      for (int u = 0; u < roi.width; ++u) m[u] = (zr[u] >= o.near_m && zr[u] <= back) ? 255 : 0;
-    }
-    if (o.morphology_px > 0)
-      cv::morphologyEx(sub, sub, cv::MORPH_OPEN,
-                       cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * o.morphology_px + 1, 2 * o.morphology_px + 1}));
-    // Keep the full-resolution component that overlaps the chosen blob most.
-    cv::Mat& sub_labels = w.sub_labels;
-    const int sn = cv::connectedComponents(sub, sub_labels, 8, CV_32S);
-    std::vector<int> overlap(static_cast<size_t>(sn), 0);
-    for (int v = 0; v < roi.height; ++v) {
-      const int* sl = sub_labels.ptr<int>(v);
-      const int hv = (roi.y + v) / 2;
-      if (hv >= labels.rows) continue;
-      const int* hl = labels.ptr<int>(hv);
-      for (int u = 0; u < roi.width; ++u) {
-        const int hu = (roi.x + u) / 2;
-        if (sl[u] > 0 && hu < labels.cols && hl[hu] == best) ++overlap[static_cast<size_t>(sl[u])];
-      }
-    }
-    const int keep = static_cast<int>(std::max_element(overlap.begin(), overlap.end()) - overlap.begin());
-    if (keep <= 0) return obs;
-    cv::Mat1b dst = mask(roi);
-    for (int v = 0; v < roi.height; ++v) {
-      const int* sl = sub_labels.ptr<int>(v);
-      uchar* m = dst.ptr<uchar>(v);
-      for (int u = 0; u < roi.width; ++u) m[u] = sl[u] == keep ? 255 : 0;
-    }
-    cv::morphologyEx(dst, dst, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  cv::Mat1b sub(roi.size());
+  for (int v = 0; v < roi.height; ++v) {
+    const float* zr = z.ptr<float>(roi.y + v) + roi.x;
+    uchar* m = sub.ptr<uchar>(v);
+    for (int u = 0; u < roi.width; ++u) m[u] = (zr[u] >= o.near_m && zr[u] <= blob.back_m) ? 255 : 0;
   }
-  // The hand's 3D bounding box (every second pixel is plenty).
-  {
-    cv::Vec3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
-    const cv::Mat2f& rays = projector_.rays();
-    for (int v = roi.y; v < roi.y + roi.height; v += 2)
-      for (int u = roi.x; u < roi.x + roi.width; u += 2) {
-        if (!mask(v, u) || !std::isfinite(z(v, u))) continue;
-        const cv::Vec3d p(rays(v, u)[0] * z(v, u), rays(v, u)[1] * z(v, u), z(v, u));
-        for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], p[c]), hi[c] = std::max(hi[c], p[c]);
-      }
-    obs.features.box_min_m = lo;
-    obs.features.box_max_m = hi;
+  if (o.morphology_px > 0)
+    cv::morphologyEx(sub, sub, cv::MORPH_OPEN,
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * o.morphology_px + 1, 2 * o.morphology_px + 1}));
+  // Keep the full-resolution component that overlaps the chosen blob most.
+  const cv::Mat& labels = w.labels;
+  cv::Mat& sub_labels = w.sub_labels;
+  const int sn = cv::connectedComponents(sub, sub_labels, 8, CV_32S);
+  std::vector<int> overlap(static_cast<size_t>(sn), 0);
+  for (int v = 0; v < roi.height; ++v) {
+    const int* sl = sub_labels.ptr<int>(v);
+    const int hv = (roi.y + v) / 2;
+    if (hv >= labels.rows) continue;
+    const int* hl = labels.ptr<int>(hv);
+    for (int u = 0; u < roi.width; ++u) {
+      const int hu = (roi.x + u) / 2;
+      if (sl[u] > 0 && hu < labels.cols && hl[hu] == blob.label) ++overlap[static_cast<size_t>(sl[u])];
+    }
   }
+  const int keep = static_cast<int>(std::max_element(overlap.begin(), overlap.end()) - overlap.begin());
+  if (keep <= 0) return false;
+  cv::Mat1b dst = mask(roi);
+  for (int v = 0; v < roi.height; ++v) {
+    const int* sl = sub_labels.ptr<int>(v);
+    uchar* m = dst.ptr<uchar>(v);
+    for (int u = 0; u < roi.width; ++u) m[u] = sl[u] == keep ? 255 : 0;
+  }
+  cv::morphologyEx(dst, dst, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  return true;
+}
 
-  // 3. Contour, hull, defects, enclosing shapes.
+void HandDetector::HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f) const {
+  // Every second pixel is plenty.
+  cv::Vec3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+  const cv::Mat2f& rays = projector_.rays();
+  for (int v = roi.y; v < roi.y + roi.height; v += 2)
+    for (int u = roi.x; u < roi.x + roi.width; u += 2) {
+      if (!mask(v, u) || !std::isfinite(z(v, u))) continue;
+      const cv::Vec3d p(rays(v, u)[0] * z(v, u), rays(v, u)[1] * z(v, u), z(v, u));
+      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], p[c]), hi[c] = std::max(hi[c], p[c]);
+    }
+  f->box_min_m = lo;
+  f->box_max_m = hi;
+}
+
+bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f) {
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask(roi).clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
-  if (contours.empty()) return obs;
+  if (contours.empty()) return false;
   const auto largest = std::max_element(contours.begin(), contours.end(), [](const auto& a, const auto& b) {
     return cv::contourArea(a) < cv::contourArea(b);
   });
-  HandFeatures& f = obs.features;
-  cv::approxPolyDP(*largest, f.contour, 1.5, true);
-  if (f.contour.size() < 5) return obs;
-  obs.hand_found = true;
-  f.bounding_box = cv::boundingRect(f.contour);
-  cv::minEnclosingCircle(f.contour, f.circle_centre, f.circle_radius);
-  f.oriented_box = cv::minAreaRect(f.contour);
+  cv::approxPolyDP(*largest, f->contour, 1.5, true);
+  if (f->contour.size() < 5) return false;
+  f->bounding_box = cv::boundingRect(f->contour);
+  cv::minEnclosingCircle(f->contour, f->circle_centre, f->circle_radius);
+  f->oriented_box = cv::minAreaRect(f->contour);
   std::vector<int> hull_idx;
-  cv::convexHull(f.contour, hull_idx, false, false);
-  for (int i : hull_idx) f.hull.push_back(f.contour[static_cast<size_t>(i)]);
+  cv::convexHull(f->contour, hull_idx, false, false);
+  for (int i : hull_idx) f->hull.push_back(f->contour[static_cast<size_t>(i)]);
   if (hull_idx.size() >= 3) {
     try {
-      cv::convexityDefects(f.contour, hull_idx, f.defects);
+      cv::convexityDefects(f->contour, hull_idx, f->defects);
     } catch (const cv::Exception&) {
-      f.defects.clear();  // self-intersecting contour: no defects this frame
+      f->defects.clear();  // self-intersecting contour: no defects this frame
     }
   }
+  return true;
+}
 
-  // 4. Palm: the centre of the largest inscribed circle, from the distance
-  // transform of the mask at half resolution (a palm is ~60 px across there),
-  // refined at full resolution around its maximum.
-  {
-    cv::Mat1b half;
-    cv::resize(mask(roi), half, cv::Size((roi.width + 1) / 2, (roi.height + 1) / 2), 0, 0, cv::INTER_NEAREST);
-    cv::Mat1f dist;
-    cv::distanceTransform(half, dist, cv::DIST_L2, 3);  // 3x3 mask: ample for a palm centre
-    double max_dist;
-    cv::Point max_loc;
-    cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &max_loc);
-    const cv::Rect around = cv::Rect(roi.x + 2 * max_loc.x - 6, roi.y + 2 * max_loc.y - 6, 13, 13) & roi;
-    const int r = static_cast<int>(2 * max_dist) + 8;
-    const cv::Rect support = cv::Rect(around.x - r, around.y - r, around.width + 2 * r, around.height + 2 * r) & roi;
-    cv::Mat1f fine;
-    cv::distanceTransform(mask(support), fine, cv::DIST_L2, 3);
-    double fine_max = -1;
-    cv::Point fine_loc;
-    cv::minMaxLoc(fine(around - support.tl()), nullptr, &fine_max, nullptr, &fine_loc);
-    f.palm_pixel = fine_loc + around.tl();
-    f.palm_radius_px = static_cast<float>(fine_max);
-  }
+void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f) {
+  // The distance transform of the mask at half resolution (a palm is ~60 px
+  // across there), refined at full resolution around its maximum.
+  cv::Mat1b half;
+  cv::resize(mask(roi), half, cv::Size((roi.width + 1) / 2, (roi.height + 1) / 2), 0, 0, cv::INTER_NEAREST);
+  cv::Mat1f dist;
+  cv::distanceTransform(half, dist, cv::DIST_L2, 3);  // 3x3 mask: ample for a palm centre
+  double max_dist;
+  cv::Point max_loc;
+  cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &max_loc);
+  const cv::Rect around = cv::Rect(roi.x + 2 * max_loc.x - 6, roi.y + 2 * max_loc.y - 6, 13, 13) & roi;
+  const int r = static_cast<int>(2 * max_dist) + 8;
+  const cv::Rect support = cv::Rect(around.x - r, around.y - r, around.width + 2 * r, around.height + 2 * r) & roi;
+  cv::Mat1f fine;
+  cv::distanceTransform(mask(support), fine, cv::DIST_L2, 3);
+  double fine_max = -1;
+  cv::Point fine_loc;
+  cv::minMaxLoc(fine(around - support.tl()), nullptr, &fine_max, nullptr, &fine_loc);
+  f->palm_pixel = fine_loc + around.tl();
+  f->palm_radius_px = static_cast<float>(fine_max);
+}
+
+std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+                                                            bool* hand_shaped) const {
+  const HandDetectorOptions& o = options_;
   const double palm_z = SampleDepth(z, mask, f.palm_pixel, 3);
-  if (!std::isfinite(palm_z)) return obs;
-  const double px_per_m = camera_.fx / palm_z;
-  const double palm_radius_m = f.palm_radius_px / px_per_m;
+  if (!std::isfinite(palm_z)) return std::nullopt;
+  Palm palm;
+  palm.px_per_m = camera_.fx / palm_z;
+  const double palm_radius_m = f.palm_radius_px / palm.px_per_m;
   if (palm_radius_m < o.min_palm_radius_m || palm_radius_m > o.max_palm_radius_m) {
-    obs.hand_found = false;  // something in the band, but not shaped like a hand
-    return obs;
+    *hand_shaped = false;  // something in the band, but not shaped like a hand
+    return std::nullopt;
   }
-  const int window = std::max(1, static_cast<int>(0.5 * o.depth_window_m * px_per_m));
-  const cv::Vec3d palm_skin = BackProject(f.palm_pixel, palm_z);
-  obs.points["palm_center"] = {f.palm_pixel, palm_skin + o.palm_half_thickness_m * cv::normalize(palm_skin)};
+  palm.window = std::max(1, static_cast<int>(0.5 * o.depth_window_m * palm.px_per_m));
+  palm.skin_m = BackProject(f.palm_pixel, palm_z);
+  return palm;
+}
 
-  // 5. Fingertip candidates: ends of the valleys between fingers.
-  struct Candidate {
-    cv::Point2f p;
-    double valley = 0;  // deepest adjacent valley, metres
-  };
-  std::vector<Candidate> cands;
+HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+                                                           const Palm& palm) const {
+  const HandDetectorOptions& o = options_;
+  const double px_per_m = palm.px_per_m;
+  Fingertips out;
+  std::vector<TipCandidate>& cands = out.candidates;
   const float R = f.palm_radius_px;
   auto add_candidate = [&](cv::Point2f p, double valley) {
     if (Dist(p, f.palm_pixel) < 1.3 * R) return -1;  // not beyond the palm: no finger
     // Where the blob is cut by the image border it is not a fingertip.
     if (p.x <= 2 || p.y <= 2 || p.x >= z.cols - 3 || p.y >= z.rows - 3) return -1;
     // Out of a finger's reach of the palm (the forearm's end, a second person's hand).
-    const double zp = SampleDepth(z, mask, p, window);
-    if (!std::isfinite(zp) || cv::norm(BackProject(p, zp) - palm_skin) > o.max_finger_reach_m) return -1;
+    const double zp = SampleDepth(z, mask, p, palm.window);
+    if (!std::isfinite(zp) || cv::norm(BackProject(p, zp) - palm.skin_m) > o.max_finger_reach_m) return -1;
     // A finger: 2 cm in from the tip, the mask is at most a finger wide.
     {
       cv::Point2f in = f.palm_pixel - p;
@@ -336,12 +357,6 @@ HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* ra
     cands.push_back({p, valley});
     return static_cast<int>(cands.size() - 1);
   };
-  struct Valley {
-    int a, b;
-    double depth_m;
-    cv::Point2f bottom;
-  };
-  std::vector<Valley> valleys;
   for (const cv::Vec4i& d : f.defects) {
     const double depth_m = d[3] / 256.0 / px_per_m;
     const cv::Point2f far = f.contour[static_cast<size_t>(d[2])];
@@ -349,94 +364,106 @@ HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* ra
     if (Dist(far, f.palm_pixel) > 2.5 * R) continue;  // a valley far from the palm is not between fingers
     const int a = add_candidate(f.contour[static_cast<size_t>(d[0])], depth_m);
     const int b = add_candidate(f.contour[static_cast<size_t>(d[1])], depth_m);
-    if (a >= 0 && b >= 0 && a != b) valleys.push_back({a, b, depth_m, far});
+    if (a >= 0 && b >= 0 && a != b) out.valleys.push_back({a, b, depth_m, far});
   }
-  if (valleys.empty()) return obs;
-  // Thumb and index bound the largest valley, deep and wide (the web between them;
-  // gaps between spread fingers are deep but narrow), unless last frame's thumb
-  // and index sit at the ends of another valley: when the thumb closes in a
-  // pinch, its valley shrinks below the one beside the curled fingers.
+  return out;
+}
+
+HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips, const std::optional<IdentityHint>& hint,
+                                                double px_per_m) const {
+  const std::vector<TipCandidate>& cands = tips.candidates;
+  const std::vector<Valley>& valleys = tips.valleys;
   auto valley_size = [&](const Valley& v) {
     return v.depth_m * Dist(cands[static_cast<size_t>(v.a)].p, cands[static_cast<size_t>(v.b)].p);
   };
-  size_t chosen = 0;
+  WebChoice c;
   for (size_t i = 1; i < valleys.size(); ++i)
-    if (valley_size(valleys[i]) > valley_size(valleys[chosen])) chosen = i;
-  std::optional<bool> hinted_a_is_thumb;
+    if (valley_size(valleys[i]) > valley_size(valleys[c.valley])) c.valley = i;
   if (hint) {
-    double best_cost = 4 * o.tip_merge_m * px_per_m;
+    double best_cost = 4 * options_.tip_merge_m * px_per_m;
     for (size_t i = 0; i < valleys.size(); ++i) {
       const cv::Point2f va = cands[static_cast<size_t>(valleys[i].a)].p, vb = cands[static_cast<size_t>(valleys[i].b)].p;
       const double keep = Dist(va, hint->thumb) + Dist(vb, hint->index), swap = Dist(vb, hint->thumb) + Dist(va, hint->index);
       if (std::min(keep, swap) < best_cost) {
         best_cost = std::min(keep, swap);
-        chosen = i;
-        hinted_a_is_thumb = keep <= swap;
+        c.valley = i;
+        c.hinted_a_is_thumb = keep <= swap;
       }
     }
   }
-  const std::pair<int, int> deepest_pair{valleys[chosen].a, valleys[chosen].b};
-  const cv::Point2f web = valleys[chosen].bottom;
+  return c;
+}
 
-  // 6. Thumb and index: the two tips around the deepest valley. A tip's window
-  // may also hold the finger's middle segment or the palm behind it (a finger
-  // bent towards the camera): its depth is the front surface, a low quantile.
+std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+                                                        cv::Point2f tip, int window) const {
+  // A tip's window may also hold the finger's middle segment or the palm behind
+  // it (a finger bent towards the camera): its depth is the front surface, a
+  // low quantile. The end sphere's centre lies one radius inside the silhouette
+  // and one radius behind the skin.
   constexpr double kTipQuantile = 0.2;
-  auto tip3d = [&](cv::Point2f tip, cv::Point2f* sphere_px) -> std::optional<cv::Vec3d> {
-    // The end sphere's centre lies one radius inside the silhouette and one radius behind the skin.
-    const cv::Point2f inward = f.palm_pixel - tip;
-    const float len = std::max(1e-3f, std::hypot(inward.x, inward.y));
-    const double zs0 = SampleDepth(z, mask, tip, window, kTipQuantile);
-    if (!std::isfinite(zs0)) return std::nullopt;
-    const float shift = static_cast<float>(o.finger_radius_m * camera_.fx / zs0);
-    const cv::Point2f c = tip + inward * (shift / len);
-    const double zs = SampleDepth(z, mask, c, window, kTipQuantile);
-    if (!std::isfinite(zs)) return std::nullopt;
-    *sphere_px = c;
-    const cv::Vec3d skin = BackProject(c, zs);
-    return skin + o.finger_radius_m * cv::normalize(skin);
-  };
-  const Candidate a = cands[static_cast<size_t>(deepest_pair.first)], b = cands[static_cast<size_t>(deepest_pair.second)];
-  cv::Point2f pa, pb;
-  const auto a3 = tip3d(a.p, &pa), b3 = tip3d(b.p, &pb);
-  if (!a3 || !b3) return obs;
+  const cv::Point2f inward = f.palm_pixel - tip;
+  const float len = std::max(1e-3f, std::hypot(inward.x, inward.y));
+  const double zs0 = SampleDepth(z, mask, tip, window, kTipQuantile);
+  if (!std::isfinite(zs0)) return std::nullopt;
+  const float shift = static_cast<float>(options_.finger_radius_m * camera_.fx / zs0);
+  const cv::Point2f c = tip + inward * (shift / len);
+  const double zs = SampleDepth(z, mask, c, window, kTipQuantile);
+  if (!std::isfinite(zs)) return std::nullopt;
+  const cv::Vec3d skin = BackProject(c, zs);
+  return PointObservation{c, skin + options_.finger_radius_m * cv::normalize(skin)};
+}
+
+bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
+                                       const WebChoice& web, int window, HandObservation* obs) const {
+  const Valley& valley = tips.valleys[web.valley];
+  const auto a3 = LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.a)].p, window);
+  const auto b3 = LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.b)].p, window);
+  if (!a3 || !b3) return false;
   // The thumb rises from the web between thumb and index, the index from a knuckle
   // 4-5 cm beyond it: the thumb's tip is the nearer one to the web.
-  const double zw = SampleDepth(z, mask, web, window);
+  const double zw = SampleDepth(z, mask, valley.bottom, window);
   bool a_is_thumb = true;
   if (std::isfinite(zw)) {
-    const cv::Vec3d web3 = BackProject(web, zw);
-    a_is_thumb = cv::norm(*a3 - web3) < cv::norm(*b3 - web3);
+    const cv::Vec3d web3 = BackProject(valley.bottom, zw);
+    a_is_thumb = cv::norm(a3->position_m - web3) < cv::norm(b3->position_m - web3);
   }
-  if (hinted_a_is_thumb) a_is_thumb = *hinted_a_is_thumb;  // identities kept from the last frame
-  obs.points["thumb_tip"] = a_is_thumb ? PointObservation{pa, *a3} : PointObservation{pb, *b3};
-  obs.points["index_tip"] = a_is_thumb ? PointObservation{pb, *b3} : PointObservation{pa, *a3};
-  const cv::Point2f thumb_px = obs.points["thumb_tip"].pixel, index_px = obs.points["index_tip"].pixel;
+  if (web.hinted_a_is_thumb) a_is_thumb = *web.hinted_a_is_thumb;  // identities kept from the last frame
+  obs->points["thumb_tip"] = a_is_thumb ? *a3 : *b3;
+  obs->points["index_tip"] = a_is_thumb ? *b3 : *a3;
+  return true;
+}
 
-  // 7. The other fingers, in order around the palm away from the index.
+void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
+                                    const WebChoice& web, int window, HandObservation* obs) const {
+  // In order around the palm away from the index.
+  const cv::Point2f thumb_px = obs->points["thumb_tip"].pixel, index_px = obs->points["index_tip"].pixel;
+  const Valley& valley = tips.valleys[web.valley];
   const auto angle = [&](cv::Point2f p) { return std::atan2(p.y - f.palm_pixel.y, p.x - f.palm_pixel.x); };
   const double a_thumb = angle(thumb_px), a_index = angle(index_px);
   const double dir = std::remainder(a_index - a_thumb, 2 * M_PI) > 0 ? 1.0 : -1.0;
   std::vector<std::pair<double, cv::Point2f>> rest;
-  for (size_t i = 0; i < cands.size(); ++i) {
-    if (static_cast<int>(i) == deepest_pair.first || static_cast<int>(i) == deepest_pair.second) continue;
-    double rel = dir * std::remainder(angle(cands[i].p) - a_index, 2 * M_PI);
+  for (size_t i = 0; i < tips.candidates.size(); ++i) {
+    if (static_cast<int>(i) == valley.a || static_cast<int>(i) == valley.b) continue;
+    double rel = dir * std::remainder(angle(tips.candidates[i].p) - a_index, 2 * M_PI);
     if (rel <= 0) continue;  // on the thumb's side of the index: not a finger we can name
-    rest.emplace_back(rel, cands[i].p);
+    rest.emplace_back(rel, tips.candidates[i].p);
   }
   std::sort(rest.begin(), rest.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
   const char* others[3] = {"middle_tip", "ring_tip", "pinky_tip"};
-  for (size_t i = 0; i < rest.size() && i < 3; ++i) {
-    cv::Point2f c;
-    if (const auto p = tip3d(rest[i].second, &c)) obs.points[others[i]] = {c, *p};
-  }
+  for (size_t i = 0; i < rest.size() && i < 3; ++i)
+    if (const auto p = LocateTip(z, mask, f, rest[i].second, window)) obs->points[others[i]] = *p;
+}
 
-  // 8. Wrist: across the arm, 1.25 palm radii from the palm centre towards the
-  // forearm (the mask's mass beyond the palm, opposite the fingers).
+void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, const HandFeatures& f, int window,
+                             HandObservation* obs) const {
+  // Across the arm, 1.25 palm radii from the palm centre towards the forearm
+  // (the mask's mass beyond the palm, opposite the fingers).
+  const float R = f.palm_radius_px;
+  const cv::Point2f thumb_px = obs->points["thumb_tip"].pixel;
   cv::Point2f tips_mean(0, 0);
   int tips_n = 0;
   for (const char* name : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
-    if (const auto it = obs.points.find(name); it != obs.points.end()) tips_mean += it->second.pixel, ++tips_n;
+    if (const auto it = obs->points.find(name); it != obs->points.end()) tips_mean += it->second.pixel, ++tips_n;
   tips_mean *= 1.0f / static_cast<float>(tips_n);
   cv::Point2f away = f.palm_pixel - tips_mean;
   const float al = std::hypot(away.x, away.y);
@@ -451,37 +478,59 @@ HandObservation HandDetector::DetectImpl(const cv::Mat1f& z, const cv::Mat1w* ra
         if (q.dot(away) > 1.2f * R) arm_sum += q, ++arm_n;
       }
   }
-  if (arm_n > 0) {
-    cv::Point2f arm = arm_sum * (1.0f / static_cast<float>(arm_n));
-    arm *= 1.0f / std::max(1e-3f, std::hypot(arm.x, arm.y));
-    const cv::Point2f w = f.palm_pixel + arm * (1.25f * R);
-    const cv::Point2f across(-arm.y, arm.x);
-    auto edge = [&](float sign) -> std::optional<cv::Point2f> {
-      cv::Point2f last(-1, -1);
-      for (float s = 0; s < 4 * R; s += 1.0f) {
-        const cv::Point2f q = w + across * (sign * s);
-        const int u = static_cast<int>(std::lround(q.x)), v = static_cast<int>(std::lround(q.y));
-        if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) break;
-        last = q;
-      }
-      if (last.x < 0) return std::nullopt;
-      return last;
-    };
-    const auto e1 = edge(1.0f), e2 = edge(-1.0f);
-    if (e1 && e2) {
-      // The radial point is on the thumb's side.
-      const bool first_radial = (*e1 - w).dot(thumb_px - f.palm_pixel) > (*e2 - w).dot(thumb_px - f.palm_pixel);
-      for (int i = 0; i < 2; ++i) {
-        const cv::Point2f e = i == 0 ? *e1 : *e2;
-        const double ze = SampleDepth(z, mask, e, window);
-        if (!std::isfinite(ze)) continue;
-        const bool radial = (i == 0) == first_radial;
-        obs.points[radial ? "wrist_radial" : "wrist_ulnar"] = {e, BackProject(e, ze)};
-      }
+  if (arm_n == 0) return;
+  cv::Point2f arm = arm_sum * (1.0f / static_cast<float>(arm_n));
+  arm *= 1.0f / std::max(1e-3f, std::hypot(arm.x, arm.y));
+  const cv::Point2f w = f.palm_pixel + arm * (1.25f * R);
+  const cv::Point2f across(-arm.y, arm.x);
+  auto edge = [&](float sign) -> std::optional<cv::Point2f> {
+    cv::Point2f last(-1, -1);
+    for (float s = 0; s < 4 * R; s += 1.0f) {
+      const cv::Point2f q = w + across * (sign * s);
+      const int u = static_cast<int>(std::lround(q.x)), v = static_cast<int>(std::lround(q.y));
+      if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) break;
+      last = q;
     }
+    if (last.x < 0) return std::nullopt;
+    return last;
+  };
+  const auto e1 = edge(1.0f), e2 = edge(-1.0f);
+  if (!e1 || !e2) return;
+  // The radial point is on the thumb's side.
+  const bool first_radial = (*e1 - w).dot(thumb_px - f.palm_pixel) > (*e2 - w).dot(thumb_px - f.palm_pixel);
+  for (int i = 0; i < 2; ++i) {
+    const cv::Point2f e = i == 0 ? *e1 : *e2;
+    const double ze = SampleDepth(z, mask, e, window);
+    if (!std::isfinite(ze)) continue;
+    const bool radial = (i == 0) == first_radial;
+    obs->points[radial ? "wrist_radial" : "wrist_ulnar"] = {e, BackProject(e, ze)};
   }
+}
+
+// The source paper's pipeline, step by step: the nearest blob and its depth
+// band, the hand's mask, contour features, the palm, fingertip candidates at
+// the valleys, thumb and index around the web, the other fingers, the wrist.
+HandObservation HandDetector::DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const {
+  HandObservation obs;
+  HandFeatures& f = obs.features;
+  const std::optional<NearestBlob> blob = FindNearestBlob(in, &f);
+  if (!blob || !ExtractHandMask(in, *blob)) return obs;
+  const cv::Mat1f& z = in.z;
+  const cv::Mat1b& mask = buffers_.mask;
+  HandBox(z, mask, blob->roi, &f);
+  if (!ContourFeatures(mask, blob->roi, &f)) return obs;
+  obs.hand_found = true;
+  FindPalm(mask, blob->roi, &f);
+  const std::optional<Palm> palm = MeasurePalm(z, mask, f, &obs.hand_found);
+  if (!palm) return obs;
+  obs.points["palm_center"] = {f.palm_pixel, palm->skin_m + options_.palm_half_thickness_m * cv::normalize(palm->skin_m)};
+  const Fingertips tips = FingertipCandidates(z, mask, f, *palm);
+  if (tips.valleys.empty()) return obs;
+  const WebChoice web = ChooseWeb(tips, hint, palm->px_per_m);
+  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs)) return obs;
+  NameOtherFingers(z, mask, f, tips, web, palm->window, &obs);
+  FindWrist(z, mask, blob->roi, f, palm->window, &obs);
   return obs;
 }
 
 }  // namespace depthgrasp
-

@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -58,8 +59,66 @@ class HandDetector {
   const HandDetectorOptions& options() const { return options_; }
 
  private:
-  HandObservation DetectImpl(const cv::Mat1f& z, const cv::Mat1w* raw, const DepthTable* table,
-                             const std::optional<IdentityHint>& hint) const;
+  // The detector's steps, in order; each reads the working images it is given.
+  struct DepthInput;
+  struct NearestBlob {
+    int label;      // in the half-resolution labels
+    double back_m;  // far end of the depth band
+    cv::Rect roi;   // the blob's box at full resolution, with a margin
+  };
+  struct Palm {
+    double px_per_m = 0;  // image scale at the palm's depth
+    int window = 1;       // half side of depth sampling windows, pixels
+    cv::Vec3d skin_m;     // the palm's front surface
+  };
+  struct TipCandidate {
+    cv::Point2f p;
+    double valley = 0;  // deepest adjacent valley, metres
+  };
+  struct Valley {
+    int a, b;  // the candidates at its two ends
+    double depth_m;
+    cv::Point2f bottom;
+  };
+  struct Fingertips {
+    std::vector<TipCandidate> candidates;
+    std::vector<Valley> valleys;
+  };
+  // The valley between thumb and index, and which of its ends is the thumb if
+  // the last frame's identities say so.
+  struct WebChoice {
+    size_t valley = 0;
+    std::optional<bool> hinted_a_is_thumb;
+  };
+  HandObservation DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const;
+  // The nearest significant blob at half resolution and its depth band.
+  std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, HandFeatures* f) const;
+  // The hand's full-resolution mask (buffers_.mask) inside the blob's box.
+  bool ExtractHandMask(const DepthInput& in, const NearestBlob& blob) const;
+  void HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f) const;
+  // Contour, hull, convexity defects and enclosing shapes; false for no usable contour.
+  static bool ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f);
+  // The centre and radius of the largest inscribed circle.
+  static void FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f);
+  // The palm's depth and scale; none without depth there, and `hand_shaped`
+  // false when its size is not a palm's.
+  std::optional<Palm> MeasurePalm(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, bool* hand_shaped) const;
+  // Fingertip candidates: the ends of the valleys between fingers.
+  Fingertips FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Palm& palm) const;
+  // Thumb and index bound the largest valley, deep and wide (the web between
+  // them; gaps between spread fingers are deep but narrow), unless last frame's
+  // thumb and index sit at the ends of another valley: when the thumb closes in
+  // a pinch, its valley shrinks below the one beside the curled fingers.
+  WebChoice ChooseWeb(const Fingertips& tips, const std::optional<IdentityHint>& hint, double px_per_m) const;
+  // A tip's 3D point (one finger radius behind the skin) and the pixel it is sampled at.
+  std::optional<PointObservation> LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, cv::Point2f tip,
+                                            int window) const;
+  bool AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
+                           const WebChoice& web, int window, HandObservation* obs) const;
+  void NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
+                        const WebChoice& web, int window, HandObservation* obs) const;
+  void FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, const HandFeatures& f, int window,
+                 HandObservation* obs) const;
   cv::Vec3d BackProject(cv::Point2f pixel, double z) const;
   struct Buffers {
     cv::Mat1f z;   // metric depth of the raw path, valid in the hand's region only
