@@ -32,7 +32,8 @@ const Views& TwentyViews() {
     calibration::BoardSpec board;
     for (const synth::BoardPose& pose : synth::ChessboardPoses(o, calib, 7)) {
       const cv::Mat1b ir = sensor.RenderIr(synth::ChessboardScene(o, pose), 11);
-      calibration::View view{"v" + std::to_string(out.views.size()), calibration::DetectChessboard(ir, board)};
+      calibration::View view{"v" + std::to_string(out.views.size()),
+                             calibration::DetectChessboard(ir, board)};
       if (view.corners.empty() || out.views.size() == 20) continue;
       out.views.push_back(view);
       out.objects.push_back(board.ObjectPoints());
@@ -72,14 +73,16 @@ void BM_OpenCvCalibrateCamera(benchmark::State& state) {
 }
 BENCHMARK(BM_OpenCvCalibrateCamera)->Unit(benchmark::kMillisecond);
 
-// OpenCV with its standard deviations (calibrateCamera with stdDeviations), like the Ceres fit's covariance.
+// OpenCV with its standard deviations (calibrateCamera with stdDeviations), like the Ceres fit's
+// covariance.
 void BM_OpenCvCalibrateCameraExtended(benchmark::State& state) {
   cv::setNumThreads(1);
   const Views& v = TwentyViews();
   for (auto _ : state) {
     cv::Mat K, D, sdi, sde, per_view;
     std::vector<cv::Mat> rv, tv;
-    benchmark::DoNotOptimize(cv::calibrateCamera(v.objects, v.images, {640, 480}, K, D, rv, tv, sdi, sde, per_view));
+    benchmark::DoNotOptimize(
+        cv::calibrateCamera(v.objects, v.images, {640, 480}, K, D, rv, tv, sdi, sde, per_view));
   }
 }
 BENCHMARK(BM_OpenCvCalibrateCameraExtended)->Unit(benchmark::kMillisecond);

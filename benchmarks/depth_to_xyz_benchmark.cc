@@ -27,7 +27,8 @@ struct Fixture {
   cv::Mat1w raw;
   std::string source;
   Fixture() {
-    const std::filesystem::path rec = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / ".." / "shared" / "datasets" / "fakenect-office-planes";
+    const std::filesystem::path rec = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / ".." /
+                                      "shared" / "datasets" / "fakenect-office-planes";
     if (std::filesystem::exists(rec)) {
       raw = FakenectSource(rec).Read(0).depth;
       source = "fakenect-office-planes frame 0";
@@ -78,7 +79,8 @@ void BM_NaiveTanLoop(benchmark::State& state) {
           const double a = m.h_rad * r + m.l_rad;
           if (a < M_PI_2) z = static_cast<float>(m.k_m * std::tan(a) - m.o_m);
         }
-        xyz(v, u) = cv::Vec3f(static_cast<float>((u - c.cx) * z / c.fx), static_cast<float>((v - c.cy) * z / c.fy), z);
+        xyz(v, u) = cv::Vec3f(static_cast<float>((u - c.cx) * z / c.fx),
+                              static_cast<float>((v - c.cy) * z / c.fy), z);
       }
     benchmark::DoNotOptimize(xyz.data);
     benchmark::ClobberMemory();
@@ -144,8 +146,9 @@ void BM_OpenCv_UndistortPoints(benchmark::State& state) {
     for (int u = 0; u < cam.width; ++u) pixels.emplace_back(u, v);
   const cv::Mat K(cam.K()), D = cam.DistortionMat();
   for (auto _ : state) {
-    cv::undistortPoints(pixels, out, K, D, cv::noArray(), cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
+    cv::undistortPoints(
+        pixels, out, K, D, cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
     benchmark::DoNotOptimize(out.data());
   }
   state.SetItemsProcessed(state.iterations() * cam.width * cam.height);

@@ -29,8 +29,8 @@ Stats Summarise(std::vector<double> p) {
   for (double v : p) sq += (v - mean) * (v - mean);
   int64_t late = 0;
   for (double v : p) late += v > 1.1e-3;
-  return {1e6 * mean, 1e6 * std::sqrt(sq / p.size()), 1e6 * Percentile(p, 0.99), 1e6 * *std::max_element(p.begin(), p.end()),
-          static_cast<double>(late) / p.size()};
+  return {1e6 * mean, 1e6 * std::sqrt(sq / p.size()), 1e6 * Percentile(p, 0.99),
+          1e6 * *std::max_element(p.begin(), p.end()), static_cast<double>(late) / p.size()};
 }
 
 std::unique_ptr<haptics::HapticDriver> HoldingDriver() {
@@ -39,7 +39,8 @@ std::unique_ptr<haptics::HapticDriver> HoldingDriver() {
   o.floor_point_m = {0, 1.0, 0.7};
   auto d = std::make_unique<haptics::HapticDriver>(o, haptics::HapticOutputs{});
   const double x = 0.05 + o.finger_radius_m - 0.03;
-  d->Measure(haptics::FingertipState{0.0, {x, 0, 0.7}, {0, 0, 0}}, haptics::FingertipState{0.0, {-x, 0, 0.7}, {0, 0, 0}});
+  d->Measure(haptics::FingertipState{0.0, {x, 0, 0.7}, {0, 0, 0}},
+             haptics::FingertipState{0.0, {-x, 0, 0.7}, {0, 0, 0}});
   return d;
 }
 
@@ -63,7 +64,8 @@ void BM_PeriodicLoopDeadlines(benchmark::State& state) {
       std::this_thread::sleep_for(std::chrono::duration<double>(kSeconds));
       stop = true;
     });
-    const std::vector<double> periods = haptics::RunPeriodicLoop(0.001, stop, [&] { driver->Step(); });
+    const std::vector<double> periods =
+        haptics::RunPeriodicLoop(0.001, stop, [&] { driver->Step(); });
     timer.join();
     Report(state, periods);
   }
@@ -76,7 +78,8 @@ void BM_NaiveSleepForLoop(benchmark::State& state) {
     std::vector<double> periods;
     const auto start = std::chrono::steady_clock::now();
     auto last = start;
-    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < kSeconds) {
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() <
+           kSeconds) {
       driver->Step();
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
       const auto now = std::chrono::steady_clock::now();

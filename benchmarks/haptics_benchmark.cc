@@ -22,7 +22,8 @@ void BM_GraspStepTwoContacts(benchmark::State& state) {
     ++steps;
   }
   // Simulated time per wall time = items per second * step.
-  state.counters["real_time_factor"] = benchmark::Counter(static_cast<double>(steps) * o.step_s, benchmark::Counter::kIsRate);
+  state.counters["real_time_factor"] =
+      benchmark::Counter(static_cast<double>(steps) * o.step_s, benchmark::Counter::kIsRate);
   state.SetItemsProcessed(steps);
 }
 BENCHMARK(BM_GraspStepTwoContacts);

@@ -31,10 +31,12 @@ void BM_SensorFrame(benchmark::State& state, const std::string& scene) {
     DepthRender r = sensor.RenderDepth(f.scene, ++seed);
     benchmark::DoNotOptimize(r.raw.data);
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["shapes"] = static_cast<double>(f.scene.shapes.size());
 }
-BENCHMARK_CAPTURE(BM_SensorFrame, open_hand, std::string("open-hand"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SensorFrame, open_hand, std::string("open-hand"))
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SensorFrame, pinch, std::string("pinch"))->Unit(benchmark::kMillisecond);
 
 void BM_BruteForceDepth(benchmark::State& state, const std::string& scene) {
@@ -45,13 +47,17 @@ void BM_BruteForceDepth(benchmark::State& state, const std::string& scene) {
     for (int v = 0; v < 480; ++v)
       for (int u = 0; u < 640; ++u) {
         Hit hit;
-        z(v, u) = f.scene.IntersectAll(view.origin(), view.Ray(u, v), 1e-6, 1e9, &hit) ? static_cast<float>(hit.t) : NAN;
+        z(v, u) = f.scene.IntersectAll(view.origin(), view.Ray(u, v), 1e-6, 1e9, &hit)
+                      ? static_cast<float>(hit.t)
+                      : NAN;
       }
     benchmark::DoNotOptimize(z.data);
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK_CAPTURE(BM_BruteForceDepth, open_hand, std::string("open-hand"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BruteForceDepth, open_hand, std::string("open-hand"))
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BruteForceDepth, pinch, std::string("pinch"))->Unit(benchmark::kMillisecond);
 
 }  // namespace

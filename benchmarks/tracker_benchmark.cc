@@ -26,7 +26,8 @@ std::vector<RawFrame> Render(const std::string& scene, const Calibration& calib)
     RawFrame f;
     f.index = i;
     SynthesiseTimestamps(i, 30.0, &f);
-    f.depth = sensor.RenderDepth(seq->Frame(i, seq->NaturalFrames()).scene, static_cast<uint64_t>(i)).raw;
+    f.depth =
+        sensor.RenderDepth(seq->Frame(i, seq->NaturalFrames()).scene, static_cast<uint64_t>(i)).raw;
     frames.push_back(f);
   }
   return frames;
@@ -52,8 +53,12 @@ void BM_HandTracker(benchmark::State& state, const std::string& scene) {
   state.counters["paper_30ms_over_median"] = 30.0 / median;
   state.counters["frames"] = static_cast<double>(frames.size());
 }
-BENCHMARK_CAPTURE(BM_HandTracker, pinch, std::string("pinch"))->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK_CAPTURE(BM_HandTracker, open_hand, std::string("open-hand"))->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(BM_HandTracker, pinch, std::string("pinch"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_HandTracker, open_hand, std::string("open-hand"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 }  // namespace
 

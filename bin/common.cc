@@ -7,14 +7,16 @@
 namespace depthgrasp::cli {
 
 void AddRecordingFlags(CLI::App* app, RecordingFlags* f) {
-  app->add_option("--byte-order", f->byte_order, "PGM sample byte order: auto (detected), big or little")
+  app->add_option("--byte-order", f->byte_order,
+                  "PGM sample byte order: auto (detected), big or little")
       ->check(CLI::IsMember({"auto", "big", "little"}))
       ->capture_default_str();
   app->add_option("--raw-layout", f->raw_layout,
                   "raw stream layout: auto (from extension/size), unpacked11, packed11, packed10")
       ->check(CLI::IsMember({"auto", "unpacked11", "packed11", "packed10"}))
       ->capture_default_str();
-  app->add_option("--fps", f->fps, "frame rate for formats without timestamps")->capture_default_str();
+  app->add_option("--fps", f->fps, "frame rate for formats without timestamps")
+      ->capture_default_str();
 }
 
 void ParseBoardSize(const std::string& text, int* cols, int* rows) {

@@ -17,30 +17,43 @@ Command ConvertCommand() {
               RecordingFlags rec;
             };
             auto f = std::make_shared<Flags>();
-            app->add_option("--input,-i", f->o.input, "recording: fakenect folder, .pgm file/folder, 16-bit PNG folder or raw stream")
+            app->add_option(
+                   "--input,-i", f->o.input,
+                   "recording: fakenect folder, .pgm file/folder, 16-bit PNG folder or raw stream")
                 ->required();
-            app->add_option("--calibration,-c", f->o.calibration, "calibration YAML, or preset:paper / preset:rgbdemo")
+            app->add_option("--calibration,-c", f->o.calibration,
+                            "calibration YAML, or preset:paper / preset:rgbdemo")
                 ->required();
-            app->add_option("--output,-o", f->o.output, "output folder (must not hold results unless --overwrite)")->required();
+            app->add_option("--output,-o", f->o.output,
+                            "output folder (must not hold results unless --overwrite)")
+                ->required();
             app->add_option("--format", f->format, "pcd, ply or exr")
                 ->check(CLI::IsMember({"pcd", "ply", "exr"}))
                 ->capture_default_str();
-            app->add_option("--frames", f->frames, "frame range A:B (0-based, B exclusive), A: or a single frame");
-            app->add_flag("--organized", f->o.organized, "keep the 640x480 layout with NaN where there is no depth");
-            app->add_flag("--color", f->o.color, "XYZRGB coloured from the RGB image (calibration needs rgb_camera)");
+            app->add_option("--frames", f->frames,
+                            "frame range A:B (0-based, B exclusive), A: or a single frame");
+            app->add_flag("--organized", f->o.organized,
+                          "keep the 640x480 layout with NaN where there is no depth");
+            app->add_flag("--color", f->o.color,
+                          "XYZRGB coloured from the RGB image (calibration needs rgb_camera)");
             app->add_flag("--ascii", f->ascii, "ASCII PCD/PLY instead of binary");
-            app->add_option("--jobs,-j", f->o.jobs, "worker threads (0 = all cores)")->capture_default_str();
+            app->add_option("--jobs,-j", f->o.jobs, "worker threads (0 = all cores)")
+                ->capture_default_str();
             app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
-            app->add_flag("--skip-bad-frames", f->o.skip_bad_frames, "record bad frames in the summary and go on");
+            app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
+                          "record bad frames in the summary and go on");
             AddRecordingFlags(app, &f->rec);
             return [f] {
               f->o.format = ParseCloudFormat(f->format);
               f->o.binary = !f->ascii;
               f->o.recording = ToRecordingOptions(f->rec);
-              if (!f->frames.empty()) ParseFrameRange(f->frames, &f->o.first_frame, &f->o.end_frame);
+              if (!f->frames.empty())
+                ParseFrameRange(f->frames, &f->o.first_frame, &f->o.end_frame);
               const ConvertSummary s = RunConvert(f->o);
               std::printf("%s\n", s.BriefReport().c_str());
-              for (const auto& k : s.skipped) std::printf("  skipped frame %lld: %s\n", static_cast<long long>(k.frame), k.error.c_str());
+              for (const auto& k : s.skipped)
+                std::printf("  skipped frame %lld: %s\n", static_cast<long long>(k.frame),
+                            k.error.c_str());
               std::printf("wrote %s (summary.json)\n", f->o.output.string().c_str());
               return 0;
             };

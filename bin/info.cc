@@ -10,57 +10,65 @@
 namespace depthgrasp::cli {
 
 Command InfoCommand() {
-  return {"info", "Describe a recording: format, frames, timestamps and raw value range",
-          [](CLI::App* app) -> std::function<int()> {
-            struct Flags {
-              std::string input;
-              RecordingFlags rec;
-              bool json = false;
-            };
-            auto f = std::make_shared<Flags>();
-            app->add_option("--input,-i", f->input, "recording (any supported format)")->required();
-            app->add_flag("--json", f->json, "print the facts as JSON");
-            AddRecordingFlags(app, &f->rec);
-            return [f] {
-              auto source = OpenRecording(f->input, ToRecordingOptions(f->rec));
-              int64_t frames = 0, valid = 0, pixels = 0, with_rgb = 0, with_accel = 0;
-              int lo = 65535, hi = -1;
-              double t0 = 0, t1 = 0;
-              RawFrame frame;
-              while (source->Next(&frame)) {
-                if (frames == 0) t0 = frame.host_s;
-                t1 = frame.host_s;
-                ++frames;
-                with_rgb += frame.rgb.empty() ? 0 : 1;
-                with_accel += frame.accel ? 1 : 0;
-                const uint16_t none = frame.encoding == DepthEncoding::kRaw11 ? kRawNoDepth : 0;
-                for (size_t i = 0; i < frame.depth.total(); ++i) {
-                  const uint16_t v = frame.depth(static_cast<int>(i));
-                  ++pixels;
-                  if (v == none) continue;
-                  ++valid;
-                  lo = std::min<int>(lo, v);
-                  hi = std::max<int>(hi, v);
-                }
-              }
-              nlohmann::json j{{"source", source->Describe()},  {"format", source->Format()},
-                               {"frames", frames},              {"frames_with_rgb", with_rgb},
-                               {"frames_with_accel", with_accel}, {"duration_s", t1 - t0},
-                               {"value_min", valid ? lo : 0},   {"value_max", valid ? hi : 0},
-                               {"no_depth_share", pixels ? 1.0 - static_cast<double>(valid) / pixels : 1.0},
-                               {"metadata", source->Metadata()}};
-              if (f->json) {
-                std::printf("%s\n", j.dump(2).c_str());
-              } else {
-                std::printf("%s\n  format %s, %lld frames over %.2f s, %lld with RGB, %lld with accelerometer\n"
-                            "  values %d..%d, no depth %.1f %% of pixels\n",
-                            source->Describe().c_str(), source->Format().c_str(), static_cast<long long>(frames),
-                            t1 - t0, static_cast<long long>(with_rgb), static_cast<long long>(with_accel),
-                            valid ? lo : 0, valid ? hi : 0, 100.0 * j["no_depth_share"].get<double>());
-              }
-              return 0;
-            };
-          }};
+  return {
+      "info", "Describe a recording: format, frames, timestamps and raw value range",
+      [](CLI::App* app) -> std::function<int()> {
+        struct Flags {
+          std::string input;
+          RecordingFlags rec;
+          bool json = false;
+        };
+        auto f = std::make_shared<Flags>();
+        app->add_option("--input,-i", f->input, "recording (any supported format)")->required();
+        app->add_flag("--json", f->json, "print the facts as JSON");
+        AddRecordingFlags(app, &f->rec);
+        return [f] {
+          auto source = OpenRecording(f->input, ToRecordingOptions(f->rec));
+          int64_t frames = 0, valid = 0, pixels = 0, with_rgb = 0, with_accel = 0;
+          int lo = 65535, hi = -1;
+          double t0 = 0, t1 = 0;
+          RawFrame frame;
+          while (source->Next(&frame)) {
+            if (frames == 0) t0 = frame.host_s;
+            t1 = frame.host_s;
+            ++frames;
+            with_rgb += frame.rgb.empty() ? 0 : 1;
+            with_accel += frame.accel ? 1 : 0;
+            const uint16_t none = frame.encoding == DepthEncoding::kRaw11 ? kRawNoDepth : 0;
+            for (size_t i = 0; i < frame.depth.total(); ++i) {
+              const uint16_t v = frame.depth(static_cast<int>(i));
+              ++pixels;
+              if (v == none) continue;
+              ++valid;
+              lo = std::min<int>(lo, v);
+              hi = std::max<int>(hi, v);
+            }
+          }
+          nlohmann::json j{
+              {"source", source->Describe()},
+              {"format", source->Format()},
+              {"frames", frames},
+              {"frames_with_rgb", with_rgb},
+              {"frames_with_accel", with_accel},
+              {"duration_s", t1 - t0},
+              {"value_min", valid ? lo : 0},
+              {"value_max", valid ? hi : 0},
+              {"no_depth_share", pixels ? 1.0 - static_cast<double>(valid) / pixels : 1.0},
+              {"metadata", source->Metadata()}};
+          if (f->json) {
+            std::printf("%s\n", j.dump(2).c_str());
+          } else {
+            std::printf(
+                "%s\n  format %s, %lld frames over %.2f s, %lld with RGB, %lld with accelerometer\n"
+                "  values %d..%d, no depth %.1f %% of pixels\n",
+                source->Describe().c_str(), source->Format().c_str(),
+                static_cast<long long>(frames), t1 - t0, static_cast<long long>(with_rgb),
+                static_cast<long long>(with_accel), valid ? lo : 0, valid ? hi : 0,
+                100.0 * j["no_depth_share"].get<double>());
+          }
+          return 0;
+        };
+      }};
 }
 
 }  // namespace depthgrasp::cli

@@ -11,13 +11,15 @@
 
 int main(int argc, char** argv) {
   using namespace depthgrasp;
-  CLI::App app{"depthgrasp: Kinect v1 depth recordings to calibrated clouds, hand tracks and grasp forces"};
+  CLI::App app{
+      "depthgrasp: Kinect v1 depth recordings to calibrated clouds, hand tracks and grasp forces"};
   app.set_version_flag("--version", std::string("depthgrasp ") + kVersion);
   app.require_subcommand(1);
   std::function<int()> action;
-  std::vector<cli::Command> commands = {cli::ConvertCommand(),  cli::SynthCommand(),    cli::InfoCommand(),
-                                        cli::PresetCommand(),   cli::TrackCommand(),    cli::EvaluateCommand(),
-                                        cli::SimulateCommand(), cli::DemoCommand(),     cli::CalibrateCommand()};
+  std::vector<cli::Command> commands = {
+      cli::ConvertCommand(),  cli::SynthCommand(), cli::InfoCommand(),
+      cli::PresetCommand(),   cli::TrackCommand(), cli::EvaluateCommand(),
+      cli::SimulateCommand(), cli::DemoCommand(),  cli::CalibrateCommand()};
 #ifdef DEPTHGRASP_LIVE
   commands.push_back(cli::LiveCommand());
   commands.push_back(cli::RecordCommand());

@@ -8,14 +8,18 @@
 namespace depthgrasp::cli {
 
 Command PresetCommand() {
-  return {"preset", "Write a built-in calibration preset (paper, rgbdemo, kinect-synth) as a calibration YAML file",
+  return {"preset",
+          "Write a built-in calibration preset (paper, rgbdemo, kinect-synth) as a calibration "
+          "YAML file",
           [](CLI::App* app) -> std::function<int()> {
             struct Flags {
               std::string name, output;
               bool overwrite = false;
             };
             auto f = std::make_shared<Flags>();
-            app->add_option("name", f->name, "preset name")->required()->check(CLI::IsMember({"paper", "rgbdemo", "kinect-synth"}));
+            app->add_option("name", f->name, "preset name")
+                ->required()
+                ->check(CLI::IsMember({"paper", "rgbdemo", "kinect-synth"}));
             app->add_option("--output,-o", f->output, "calibration YAML to write")->required();
             app->add_flag("--overwrite", f->overwrite, "replace an existing file");
             return [f] {

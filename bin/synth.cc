@@ -8,49 +8,62 @@
 namespace depthgrasp::cli {
 
 Command SynthCommand() {
-  return {"synth", "Write a seeded synthetic Kinect v1 recording with ground truth, or a chessboard capture set",
-          [](CLI::App* app) -> std::function<int()> {
-            struct Flags {
-              synth::SynthOptions o;
-              std::string board = "8x6";
-              double square_mm = 40;
-              std::vector<double> distance_m;
-              bool no_noise = false;
-            };
-            auto f = std::make_shared<Flags>();
-            std::string scenes;
-            for (const auto& n : synth::SequenceNames()) scenes += n + ", ";
-            app->add_option("--scene", f->o.scene, "scene: " + scenes + "chessboard")->capture_default_str();
-            app->add_option("--seed", f->o.seed, "random seed; the same seed gives byte-identical output")->capture_default_str();
-            app->add_option("--frames,-n", f->o.frames, "depth frames at 30 fps (chessboard: views); 0 = the scene's own length")
-                ->capture_default_str();
-            app->add_option("--calibration,-c", f->o.calibration, "calibration YAML or preset:NAME to render through")
-                ->capture_default_str();
-            app->add_option("--output,-o", f->o.output, "folder to write")->required();
-            app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
-            app->add_flag("--rgb", f->o.rgb, "also render RGB frames (sequences)");
-            app->add_flag("--no-noise", f->no_noise, "render without sensor noise and random dropouts");
-            app->add_option("--jobs,-j", f->o.jobs, "rendering threads (0 = all cores)")->capture_default_str();
-            app->add_option("--board", f->board, "chessboard inner corners COLSxROWS")->capture_default_str();
-            app->add_option("--square-mm", f->square_mm, "chessboard square size")->capture_default_str();
-            app->add_option("--distance-m", f->distance_m, "chessboard: board distances MIN MAX (default 0.5 2.0)")
-                ->expected(2);
-            app->add_option("--tilt-deg", f->o.board.max_tilt_deg, "chessboard: largest tilt about the board's x and y axes")
-                ->capture_default_str();
-            app->add_option("--baseline-m", f->o.sensor.baseline_m, "projector baseline along +x")->capture_default_str();
-            return [f] {
-              f->o.sensor.noise = !f->no_noise;
-              ParseBoardSize(f->board, &f->o.board.cols, &f->o.board.rows);
-              f->o.board.square_m = f->square_mm * 1e-3;
-              if (!f->distance_m.empty()) {
-                f->o.board.min_distance_m = f->distance_m[0];
-                f->o.board.max_distance_m = f->distance_m[1];
-              }
-              const synth::SynthSummary s = synth::RunSynth(f->o);
-              std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), f->o.output.string().c_str());
-              return 0;
-            };
-          }};
+  return {
+      "synth",
+      "Write a seeded synthetic Kinect v1 recording with ground truth, or a chessboard capture set",
+      [](CLI::App* app) -> std::function<int()> {
+        struct Flags {
+          synth::SynthOptions o;
+          std::string board = "8x6";
+          double square_mm = 40;
+          std::vector<double> distance_m;
+          bool no_noise = false;
+        };
+        auto f = std::make_shared<Flags>();
+        std::string scenes;
+        for (const auto& n : synth::SequenceNames()) scenes += n + ", ";
+        app->add_option("--scene", f->o.scene, "scene: " + scenes + "chessboard")
+            ->capture_default_str();
+        app->add_option("--seed", f->o.seed,
+                        "random seed; the same seed gives byte-identical output")
+            ->capture_default_str();
+        app->add_option("--frames,-n", f->o.frames,
+                        "depth frames at 30 fps (chessboard: views); 0 = the scene's own length")
+            ->capture_default_str();
+        app->add_option("--calibration,-c", f->o.calibration,
+                        "calibration YAML or preset:NAME to render through")
+            ->capture_default_str();
+        app->add_option("--output,-o", f->o.output, "folder to write")->required();
+        app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
+        app->add_flag("--rgb", f->o.rgb, "also render RGB frames (sequences)");
+        app->add_flag("--no-noise", f->no_noise, "render without sensor noise and random dropouts");
+        app->add_option("--jobs,-j", f->o.jobs, "rendering threads (0 = all cores)")
+            ->capture_default_str();
+        app->add_option("--board", f->board, "chessboard inner corners COLSxROWS")
+            ->capture_default_str();
+        app->add_option("--square-mm", f->square_mm, "chessboard square size")
+            ->capture_default_str();
+        app->add_option("--distance-m", f->distance_m,
+                        "chessboard: board distances MIN MAX (default 0.5 2.0)")
+            ->expected(2);
+        app->add_option("--tilt-deg", f->o.board.max_tilt_deg,
+                        "chessboard: largest tilt about the board's x and y axes")
+            ->capture_default_str();
+        app->add_option("--baseline-m", f->o.sensor.baseline_m, "projector baseline along +x")
+            ->capture_default_str();
+        return [f] {
+          f->o.sensor.noise = !f->no_noise;
+          ParseBoardSize(f->board, &f->o.board.cols, &f->o.board.rows);
+          f->o.board.square_m = f->square_mm * 1e-3;
+          if (!f->distance_m.empty()) {
+            f->o.board.min_distance_m = f->distance_m[0];
+            f->o.board.max_distance_m = f->distance_m[1];
+          }
+          const synth::SynthSummary s = synth::RunSynth(f->o);
+          std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), f->o.output.string().c_str());
+          return 0;
+        };
+      }};
 }
 
 }  // namespace depthgrasp::cli

@@ -16,7 +16,7 @@ done
 build_dir=${BUILD_DIR:-$build_dir}
 
 packages=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git clang-format
   libopencv-dev libopencv-contrib-dev opencv-doc
   libpcl-dev libceres-dev libeigen3-dev libopenexr-dev libode-dev
   libfreenect-dev libfreenect-bin

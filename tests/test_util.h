@@ -11,8 +11,8 @@
 #include <random>
 #include <string>
 
-#include <opencv2/core.hpp>
 #include <sys/wait.h>
+#include <opencv2/core.hpp>
 
 namespace depthgrasp::test {
 
@@ -43,9 +43,10 @@ inline std::filesystem::path DatasetsRoot() {
 }
 
 // Skips the test with a message when the dataset is absent.
-#define DG_REQUIRE_DATASET(var, name)                                                   \
-  const std::filesystem::path var = ::depthgrasp::test::DatasetsRoot() / (name);        \
-  if (!std::filesystem::exists(var)) GTEST_SKIP() << "dataset " << var << " is absent (see ../shared/datasets)"
+#define DG_REQUIRE_DATASET(var, name)                                            \
+  const std::filesystem::path var = ::depthgrasp::test::DatasetsRoot() / (name); \
+  if (!std::filesystem::exists(var))                                             \
+  GTEST_SKIP() << "dataset " << var << " is absent (see ../shared/datasets)"
 
 // Accuracy acceptance tests over large renderings or real capture sets run in the
 // Release suite only: under the sanitizers they take minutes, and lighter tests
@@ -62,7 +63,8 @@ inline cv::Mat1w RandomRaw(uint32_t seed, int lo = 300, int hi = 1100, double ho
   std::uniform_int_distribution<int> code(lo, hi);
   std::uniform_real_distribution<double> u(0, 1);
   cv::Mat1w m(480, 640);
-  for (int i = 0; i < m.rows * m.cols; ++i) m(i) = u(rng) < hole_share ? 2047 : static_cast<uint16_t>(code(rng));
+  for (int i = 0; i < m.rows * m.cols; ++i)
+    m(i) = u(rng) < hole_share ? 2047 : static_cast<uint16_t>(code(rng));
   return m;
 }
 
@@ -78,7 +80,8 @@ inline void ExpectPointsNear(const cv::Mat3f& a, const cv::Mat3f& b, double tol)
     for (int k = 0; k < 3; ++k) {
       const float x = a(i)[k], y = b(i)[k];
       const bool ok = (std::isnan(x) && std::isnan(y)) || std::abs(x - y) <= tol;
-      if (!ok && bad++ < 5) ADD_FAILURE() << "pixel " << i << " component " << k << ": " << x << " vs " << y;
+      if (!ok && bad++ < 5)
+        ADD_FAILURE() << "pixel " << i << " component " << k << ": " << x << " vs " << y;
     }
   EXPECT_EQ(bad, 0);
 }
@@ -92,21 +95,26 @@ void ExpectThrowWith(Fn&& fn, std::initializer_list<std::string> parts) {
   } catch (const E& e) {
     const std::string what = e.what();
     EXPECT_EQ(what.find('\n'), std::string::npos) << "message is not one line: " << what;
-    for (const auto& p : parts) EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' missing from: " << what;
+    for (const auto& p : parts)
+      EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' missing from: " << what;
   }
 }
 
 // Debian's fakenect library: a libfreenect.so that plays a fakenect folder.
 inline constexpr const char* kFakenectLib = "/usr/lib/x86_64-linux-gnu/fakenect";
-inline bool HaveFakenect() { return std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5"); }
+inline bool HaveFakenect() {
+  return std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5");
+}
 
 // Plays `recording` through fakenect's libfreenect_sync into the dump tool;
 // returns device timestamp -> frame for the first `frames` frames.
-inline std::map<uint32_t, cv::Mat1w> Replay(const std::filesystem::path& recording, int frames, const TempDir& dir) {
+inline std::map<uint32_t, cv::Mat1w> Replay(const std::filesystem::path& recording, int frames,
+                                            const TempDir& dir) {
   const auto out = dir / "dump.bin";
-  const std::string cmd = std::string("LD_LIBRARY_PATH=") + kFakenectLib + " FAKENECT_PATH='" + recording.string() +
-                          "' timeout 60 '" + FAKENECT_DUMP_TOOL + "' " + std::to_string(frames) + " '" + out.string() +
-                          "' > '" + (dir / "log.txt").string() + "' 2>&1";
+  const std::string cmd = std::string("LD_LIBRARY_PATH=") + kFakenectLib + " FAKENECT_PATH='" +
+                          recording.string() + "' timeout 60 '" + FAKENECT_DUMP_TOOL + "' " +
+                          std::to_string(frames) + " '" + out.string() + "' > '" +
+                          (dir / "log.txt").string() + "' 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::map<uint32_t, cv::Mat1w> got;
   std::ifstream in(out, std::ios::binary);

@@ -14,17 +14,18 @@
 
 namespace depthgrasp::calibration {
 
-std::vector<DepthSample> BoardDepthSamples(const cv::Mat1w& raw, const BackProjector& projector, const BoardSpec& board,
-                                           const Rigid3d& cam_from_board) {
+std::vector<DepthSample> BoardDepthSamples(const cv::Mat1w& raw, const BackProjector& projector,
+                                           const BoardSpec& board, const Rigid3d& cam_from_board) {
   const cv::Matx33d& R = cam_from_board.R;
   const cv::Vec3d n(R(0, 2), R(1, 2), R(2, 2));
   const double d = n.dot(cam_from_board.t);
   // The board's inner-corner quad, in the depth image.
   const PinholeCamera& cam = projector.camera();
   std::vector<cv::Point> quad;
-  for (const auto& c : {cv::Vec3d(0, 0, 0), cv::Vec3d((board.cols - 1) * board.square_m, 0, 0),
-                        cv::Vec3d((board.cols - 1) * board.square_m, (board.rows - 1) * board.square_m, 0),
-                        cv::Vec3d(0, (board.rows - 1) * board.square_m, 0)}) {
+  for (const auto& c :
+       {cv::Vec3d(0, 0, 0), cv::Vec3d((board.cols - 1) * board.square_m, 0, 0),
+        cv::Vec3d((board.cols - 1) * board.square_m, (board.rows - 1) * board.square_m, 0),
+        cv::Vec3d(0, (board.rows - 1) * board.square_m, 0)}) {
     const cv::Vec3d p = cam_from_board * c;
     const cv::Point2d px = cam.Project({p[0], p[1], p[2]});
     quad.emplace_back(static_cast<int>(std::lround(px.x)), static_cast<int>(std::lround(px.y)));
@@ -83,7 +84,8 @@ std::vector<CodeGroup> GroupByCode(const std::vector<DepthSample>& samples) {
   }
   std::vector<CodeGroup> groups;
   for (const auto& [raw, g] : sums)
-    groups.push_back({static_cast<double>(raw), g.first / static_cast<double>(g.second), std::sqrt(static_cast<double>(g.second))});
+    groups.push_back({static_cast<double>(raw), g.first / static_cast<double>(g.second),
+                      std::sqrt(static_cast<double>(g.second))});
   return groups;
 }
 
@@ -96,14 +98,16 @@ nlohmann::json DepthFit::ToJson() const {
     params[ps[i].first] = ps[i].second;
     if (i < stddev.size()) sd[ps[i].first] = stddev[i];
   }
-  return {{"type", model->Type()}, {"parameters", params}, {"stddev", sd}, {"rms_m", rms_m}, {"samples", samples},
-          {"rms_by_distance", RmsByDistanceJson(rms_by_distance)}};
+  return {{"type", model->Type()}, {"parameters", params},
+          {"stddev", sd},          {"rms_m", rms_m},
+          {"samples", samples},    {"rms_by_distance", RmsByDistanceJson(rms_by_distance)}};
 }
 
 DepthFit FitDepthModel(const std::vector<DepthSample>& samples, const std::string& type) {
   if (samples.size() < 100)
-    throw UsageError("depth model: only " + std::to_string(samples.size()) +
-                     " board pixels with depth: capture the board at several distances between 0.5 and 2 m");
+    throw UsageError(
+        "depth model: only " + std::to_string(samples.size()) +
+        " board pixels with depth: capture the board at several distances between 0.5 and 2 m");
   // Inverse disparity first: linear in 1/z, a closed-form start.
   double sxx = 0, sx = 0, sy = 0, sxy = 0, n = 0;
   for (const auto& s : samples) {
@@ -120,13 +124,15 @@ DepthFit FitDepthModel(const std::vector<DepthSample>& samples, const std::strin
   int np = 2;
   if (type == "inverse_disparity") {
     for (const auto& g : groups)
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<InverseDisparityResidual, 1, 2>(new InverseDisparityResidual(g)),
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<InverseDisparityResidual, 1, 2>(
+                                   new InverseDisparityResidual(g)),
                                nullptr, c);
   } else if (type == "tangent") {
     // Start from the inverse-disparity fit: match its depth and slope at the median code.
     std::vector<double> raws;
     for (const auto& s : samples) raws.push_back(s.raw);
-    std::nth_element(raws.begin(), raws.begin() + static_cast<std::ptrdiff_t>(raws.size() / 2), raws.end());
+    std::nth_element(raws.begin(), raws.begin() + static_cast<std::ptrdiff_t>(raws.size() / 2),
+                     raws.end());
     const double r0 = raws[raws.size() / 2];
     const double z0 = 1.0 / (c[1] * r0 + c[0]), dz = -c[1] * z0 * z0;  // dz/draw
     // With O fixed at the paper's 3.7 cm and H at its 3.5e-4, pick K and L to match z and slope.
@@ -138,7 +144,9 @@ DepthFit FitDepthModel(const std::vector<DepthSample>& samples, const std::strin
     tan_p[0] = (z0 + tan_p[3]) / std::tan(a);
     tan_p[2] = a - tan_p[1] * r0;
     for (const auto& g : groups)
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TangentResidual, 1, 4>(new TangentResidual(g)), nullptr, tan_p);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<TangentResidual, 1, 4>(new TangentResidual(g)), nullptr,
+          tan_p);
     params = tan_p;
     np = 4;
   } else {
@@ -153,8 +161,10 @@ DepthFit FitDepthModel(const std::vector<DepthSample>& samples, const std::strin
   ceres::Solve(so, &problem, &summary);
 
   DepthFit fit;
-  if (type == "tangent") fit.model = std::make_unique<TangentDepthModel>(tan_p[0], tan_p[1], tan_p[2], tan_p[3]);
-  else fit.model = std::make_unique<InverseDisparityDepthModel>(c[0], c[1]);
+  if (type == "tangent")
+    fit.model = std::make_unique<TangentDepthModel>(tan_p[0], tan_p[1], tan_p[2], tan_p[3]);
+  else
+    fit.model = std::make_unique<InverseDisparityDepthModel>(c[0], c[1]);
   fit.samples = static_cast<int64_t>(samples.size());
   DistanceBins bins(kRmsBinWidthM);
   double sum = 0;
@@ -172,7 +182,8 @@ DepthFit FitDepthModel(const std::vector<DepthSample>& samples, const std::strin
     std::vector<double> m(static_cast<size_t>(np * np));
     cov.GetCovarianceBlock(params, params, m.data());
     const double s2 = sum / std::max<double>(1.0, static_cast<double>(samples.size()) - np);
-    for (int k = 0; k < np; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, m[static_cast<size_t>(k * np + k)] * s2)));
+    for (int k = 0; k < np; ++k)
+      fit.stddev.push_back(std::sqrt(std::max(0.0, m[static_cast<size_t>(k * np + k)] * s2)));
   }
   return fit;
 }

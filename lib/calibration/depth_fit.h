@@ -10,9 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "calibration/intrinsics.h"
 #include "camera/back_projector.h"
 #include "camera/depth_model.h"
-#include "calibration/intrinsics.h"
 
 namespace depthgrasp::calibration {
 
@@ -26,15 +26,16 @@ struct DepthSample {
 
 // Samples from one view: pixels inside the board (one square in from its outer
 // corners), with a depth reading. `cam_from_board` from the intrinsics fit.
-std::vector<DepthSample> BoardDepthSamples(const cv::Mat1w& raw, const BackProjector& projector, const BoardSpec& board,
-                                           const Rigid3d& cam_from_board);
+std::vector<DepthSample> BoardDepthSamples(const cv::Mat1w& raw, const BackProjector& projector,
+                                           const BoardSpec& board, const Rigid3d& cam_from_board);
 
 struct DepthFit {
   std::unique_ptr<DepthModel> model;
   double rms_m = 0;
   int64_t samples = 0;
-  std::vector<std::pair<double, double>> rms_by_distance;  // bin centre (m), RMS residual (m); kRmsBinWidthM bins
-  std::vector<double> stddev;                                // per parameter, in Parameters() order
+  std::vector<std::pair<double, double>>
+      rms_by_distance;         // bin centre (m), RMS residual (m); kRmsBinWidthM bins
+  std::vector<double> stddev;  // per parameter, in Parameters() order
   nlohmann::json ToJson() const;
 };
 

@@ -15,13 +15,16 @@ namespace depthgrasp::calibration {
 std::vector<cv::Point3f> BoardSpec::ObjectPoints() const {
   std::vector<cv::Point3f> p;
   for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) p.emplace_back(static_cast<float>(c * square_m), static_cast<float>(r * square_m), 0.f);
+    for (int c = 0; c < cols; ++c)
+      p.emplace_back(static_cast<float>(c * square_m), static_cast<float>(r * square_m), 0.f);
   return p;
 }
 
 bool BoardSpec::Check(std::string* error) const {
   if (cols < 3 || rows < 3) {
-    if (error) *error = "board = " + std::to_string(cols) + "x" + std::to_string(rows) + ": needs at least 3x3 inner corners";
+    if (error)
+      *error = "board = " + std::to_string(cols) + "x" + std::to_string(rows) +
+               ": needs at least 3x3 inner corners";
     return false;
   }
   if (!(square_m > 0)) {
@@ -33,8 +36,10 @@ bool BoardSpec::Check(std::string* error) const {
 
 std::vector<cv::Point2f> DetectChessboard(const cv::Mat& image, const BoardSpec& board) {
   cv::Mat gray;
-  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  else gray = image;
+  if (image.channels() == 3)
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else
+    gray = image;
   std::vector<cv::Point2f> corners;
   // Found by the sector-based detector (robust to blur and perspective), else by
   // the classic one; then refined on the image gradients by cornerSubPix, which
@@ -43,10 +48,11 @@ std::vector<cv::Point2f> DetectChessboard(const cv::Mat& image, const BoardSpec&
   // The sector detector's own upsampled refinement (CALIB_CB_ACCURACY) is left
   // out: cornerSubPix replaces it, and without it the detector is 4-7x faster
   // and finds more of the steeply tilted boards (57 of 60 against 54).
-  const bool found = cv::findChessboardCornersSB(gray, {board.cols, board.rows}, corners,
-                                                 cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE) ||
-                     cv::findChessboardCorners(gray, {board.cols, board.rows}, corners,
-                                               cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+  const bool found =
+      cv::findChessboardCornersSB(gray, {board.cols, board.rows}, corners,
+                                  cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE) ||
+      cv::findChessboardCorners(gray, {board.cols, board.rows}, corners,
+                                cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
   if (!found) return {};
   // The refinement window must stay inside the squares around a corner, or it
   // converges on the neighbouring corners' edges: less than half the spacing.
@@ -54,11 +60,16 @@ std::vector<cv::Point2f> DetectChessboard(const cv::Mat& image, const BoardSpec&
   for (int r = 0; r < board.rows; ++r)
     for (int c = 0; c < board.cols; ++c) {
       const cv::Point2f& p = corners[static_cast<size_t>(r * board.cols + c)];
-      if (c + 1 < board.cols) spacing = std::min(spacing, cv::norm(corners[static_cast<size_t>(r * board.cols + c + 1)] - p));
-      if (r + 1 < board.rows) spacing = std::min(spacing, cv::norm(corners[static_cast<size_t>((r + 1) * board.cols + c)] - p));
+      if (c + 1 < board.cols)
+        spacing =
+            std::min(spacing, cv::norm(corners[static_cast<size_t>(r * board.cols + c + 1)] - p));
+      if (r + 1 < board.rows)
+        spacing =
+            std::min(spacing, cv::norm(corners[static_cast<size_t>((r + 1) * board.cols + c)] - p));
     }
   const int half = std::clamp(static_cast<int>(0.4 * spacing), 2, 11);
-  cv::cornerSubPix(gray, corners, {half, half}, {-1, -1}, {cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-6});
+  cv::cornerSubPix(gray, corners, {half, half}, {-1, -1},
+                   {cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-6});
   return corners;
 }
 
@@ -106,7 +117,8 @@ struct ReprojectionError {
 struct RgbCameraError {
   RgbCameraError(const cv::Point3f& X, const cv::Point2f& x) : X_(X), x_(x) {}
   template <typename T>
-  bool operator()(const T* intr, const T* depth_from_board, const T* rgb_from_depth, T* residual) const {
+  bool operator()(const T* intr, const T* depth_from_board, const T* rgb_from_depth,
+                  T* residual) const {
     const T Xw[3] = {T(X_.x), T(X_.y), T(X_.z)};
     T X1[3], X2[3];
     MovePoint(depth_from_board, Xw, X1);
@@ -119,7 +131,15 @@ struct RgbCameraError {
 };
 
 std::array<double, 9> IntrinsicsArray(const PinholeCamera& c) {
-  return {c.fx, c.fy, c.cx, c.cy, c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3], c.distortion[4]};
+  return {c.fx,
+          c.fy,
+          c.cx,
+          c.cy,
+          c.distortion[0],
+          c.distortion[1],
+          c.distortion[2],
+          c.distortion[3],
+          c.distortion[4]};
 }
 
 void SetIntrinsics(const double* intr, PinholeCamera* c) {
@@ -142,7 +162,8 @@ double RotationAngle(const cv::Matx33d& R) {
   return cv::norm(r);
 }
 
-double ViewRms(const double* intr, const double* pose, const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img) {
+double ViewRms(const double* intr, const double* pose, const std::vector<cv::Point3f>& obj,
+               const std::vector<cv::Point2f>& img) {
   double sum = 0;
   for (size_t i = 0; i < obj.size(); ++i) {
     double r[2];
@@ -169,10 +190,12 @@ ceres::Solver::Options SolverOptions(const IntrinsicsOptions& o) {
 // again through the result's camera, from their current poses.
 // A board's pose through a fitted camera (from the view's current pose when
 // `from_current`), with its reprojection RMS. False when PnP fails.
-bool SolveViewPose(const PinholeCamera& camera, const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& corners,
-                   bool from_current, ViewResult* vr) {
+bool SolveViewPose(const PinholeCamera& camera, const std::vector<cv::Point3f>& obj,
+                   const std::vector<cv::Point2f>& corners, bool from_current, ViewResult* vr) {
   cv::Vec3d rvec = vr->cam_from_board.AngleAxis(), tvec = vr->cam_from_board.t;
-  if (!cv::solvePnP(obj, corners, cv::Mat(camera.K()), camera.DistortionMat(), rvec, tvec, from_current)) return false;
+  if (!cv::solvePnP(obj, corners, cv::Mat(camera.K()), camera.DistortionMat(), rvec, tvec,
+                    from_current))
+    return false;
   const std::array<double, 9> intr = IntrinsicsArray(camera);
   vr->cam_from_board = Rigid3d::FromAngleAxis(rvec, tvec);
   const std::array<double, 6> pose = vr->cam_from_board.ToArray();
@@ -180,9 +203,11 @@ bool SolveViewPose(const PinholeCamera& camera, const std::vector<cv::Point3f>& 
   return true;
 }
 
-void RefinePoseOnlyViews(const std::vector<View>& views, const std::vector<cv::Point3f>& obj, IntrinsicsResult* res) {
+void RefinePoseOnlyViews(const std::vector<View>& views, const std::vector<cv::Point3f>& obj,
+                         IntrinsicsResult* res) {
   for (size_t i = 0; i < views.size(); ++i)
-    if (res->views[i].pose_only) SolveViewPose(res->camera, obj, views[i].corners, true, &res->views[i]);
+    if (res->views[i].pose_only)
+      SolveViewPose(res->camera, obj, views[i].corners, true, &res->views[i]);
 }
 
 // Ceres' covariance block of the nine intrinsics scaled by the residual variance.
@@ -196,24 +221,45 @@ void SetCovariance(const double* c, double s2, IntrinsicsResult* r) {
 nlohmann::json IntrinsicsResult::ToJson() const {
   nlohmann::json v = nlohmann::json::array();
   for (const ViewResult& r : views)
-    v.push_back({{"name", r.name}, {"rms_px", r.rms_px}, {"used", r.used}, {"rejected_because", r.rejected_because},
+    v.push_back({{"name", r.name},
+                 {"rms_px", r.rms_px},
+                 {"used", r.used},
+                 {"rejected_because", r.rejected_because},
                  {"pose_only", r.pose_only}});
   nlohmann::json cov = nlohmann::json::array();
-  for (size_t i = 0; i < 9; ++i) cov.push_back(std::vector<double>(covariance.begin() + 9 * i, covariance.begin() + 9 * (i + 1)));
+  for (size_t i = 0; i < 9; ++i)
+    cov.push_back(
+        std::vector<double>(covariance.begin() + 9 * i, covariance.begin() + 9 * (i + 1)));
   const auto& c = camera;
   return {{"rms_px", rms_px},
           {"iterations", iterations},
           {"termination", termination},
-          {"values", {{"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}, {"k1", c.distortion[0]}, {"k2", c.distortion[1]},
-                      {"p1", c.distortion[2]}, {"p2", c.distortion[3]}, {"k3", c.distortion[4]}}},
-          {"stddev", {{"fx", stddev[0]}, {"fy", stddev[1]}, {"cx", stddev[2]}, {"cy", stddev[3]}, {"k1", stddev[4]},
-                      {"k2", stddev[5]}, {"p1", stddev[6]}, {"p2", stddev[7]}, {"k3", stddev[8]}}},
+          {"values",
+           {{"fx", c.fx},
+            {"fy", c.fy},
+            {"cx", c.cx},
+            {"cy", c.cy},
+            {"k1", c.distortion[0]},
+            {"k2", c.distortion[1]},
+            {"p1", c.distortion[2]},
+            {"p2", c.distortion[3]},
+            {"k3", c.distortion[4]}}},
+          {"stddev",
+           {{"fx", stddev[0]},
+            {"fy", stddev[1]},
+            {"cx", stddev[2]},
+            {"cy", stddev[3]},
+            {"k1", stddev[4]},
+            {"k2", stddev[5]},
+            {"p1", stddev[6]},
+            {"p2", stddev[7]},
+            {"k3", stddev[8]}}},
           {"covariance", cov},
           {"views", v}};
 }
 
-IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSpec& board, cv::Size size,
-                                     const IntrinsicsOptions& o) {
+IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSpec& board,
+                                     cv::Size size, const IntrinsicsOptions& o) {
   std::string why;
   if (!board.Check(&why)) throw UsageError(why);
   const std::vector<cv::Point3f> obj = board.ObjectPoints();
@@ -226,11 +272,13 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
       vr.used = false;
       vr.rejected_because = "no board found";
     } else {
-      const double area = cv::contourArea(std::vector<cv::Point2f>{all[i].corners.front(), all[i].corners[board.cols - 1],
-                                                                   all[i].corners.back(), all[i].corners[obj.size() - board.cols]});
+      const double area = cv::contourArea(
+          std::vector<cv::Point2f>{all[i].corners.front(), all[i].corners[board.cols - 1],
+                                   all[i].corners.back(), all[i].corners[obj.size() - board.cols]});
       if (area < o.min_board_area * size.area()) {
         vr.used = false;
-        vr.rejected_because = "board too small in the image (" + std::to_string(100.0 * area / size.area()) + " % of it)";
+        vr.rejected_because = "board too small in the image (" +
+                              std::to_string(100.0 * area / size.area()) + " % of it)";
       } else {
         usable.push_back(i);
       }
@@ -239,15 +287,25 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
   }
   if (usable.size() < 3)
     throw UsageError("only " + std::to_string(usable.size()) +
-                     " views with a usable board: capture at least " + std::to_string(3 - usable.size() + 5) +
-                     " more, the board filling a quarter of the image and tilted 20-40 degrees in different directions");
+                     " views with a usable board: capture at least " +
+                     std::to_string(3 - usable.size() + 5) +
+                     " more, the board filling a quarter of the image and tilted 20-40 degrees in "
+                     "different directions");
 
   // Initial guess: OpenCV's closed form for K, poses by PnP without distortion.
   std::vector<std::vector<cv::Point3f>> objs;
   std::vector<std::vector<cv::Point2f>> imgs;
   for (size_t i : usable) objs.push_back(obj), imgs.push_back(all[i].corners);
   const cv::Mat K0 = cv::initCameraMatrix2D(objs, imgs, size, 0);
-  double intr[9] = {K0.at<double>(0, 0), K0.at<double>(1, 1), K0.at<double>(0, 2), K0.at<double>(1, 2), 0, 0, 0, 0, 0};
+  double intr[9] = {K0.at<double>(0, 0),
+                    K0.at<double>(1, 1),
+                    K0.at<double>(0, 2),
+                    K0.at<double>(1, 2),
+                    0,
+                    0,
+                    0,
+                    0,
+                    0};
   std::vector<std::array<double, 6>> poses(all.size());
   std::vector<cv::Vec3d> normals;
   for (size_t i : usable) {
@@ -261,18 +319,22 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
   double max_angle = 0;
   for (size_t a = 0; a < normals.size(); ++a)
     for (size_t b = a + 1; b < normals.size(); ++b)
-      max_angle = std::max(max_angle, std::acos(std::min(1.0, std::abs(normals[a].dot(normals[b])))));
+      max_angle =
+          std::max(max_angle, std::acos(std::min(1.0, std::abs(normals[a].dot(normals[b])))));
   if (max_angle < 5.0 * M_PI / 180)
-    throw UsageError("all " + std::to_string(usable.size()) + " views show the board at the same angle (within " +
-                     std::to_string(max_angle * 180 / M_PI) +
-                     " degrees): capture views with the board tilted 20-40 degrees left, right, up and down");
+    throw UsageError(
+        "all " + std::to_string(usable.size()) +
+        " views show the board at the same angle (within " +
+        std::to_string(max_angle * 180 / M_PI) +
+        " degrees): capture views with the board tilted 20-40 degrees left, right, up and down");
 
   auto solve = [&](const std::vector<size_t>& views, ceres::Problem* problem) {
     for (size_t i : views)
       for (size_t k = 0; k < obj.size(); ++k)
         problem->AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(
                                       new ReprojectionError(obj[k], all[i].corners[k])),
-                                  o.robust_loss ? new ceres::HuberLoss(1.0) : nullptr, intr, poses[i].data());
+                                  o.robust_loss ? new ceres::HuberLoss(1.0) : nullptr, intr,
+                                  poses[i].data());
     if (o.fix_k3) problem->SetManifold(intr, new ceres::SubsetManifold(9, {8}));
     ceres::Solver::Summary summary;
     ceres::Solve(SolverOptions(o), problem, &summary);
@@ -300,7 +362,8 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
       if (rms[k] > limit && used.size() - 1 >= 3) {
         ViewResult& vr = res.views[used[k]];
         vr.used = false;
-        vr.rejected_because = "reprojection RMS " + std::to_string(rms[k]) + " px is an outlier (limit " + std::to_string(limit) + " px)";
+        vr.rejected_because = "reprojection RMS " + std::to_string(rms[k]) +
+                              " px is an outlier (limit " + std::to_string(limit) + " px)";
       } else {
         keep.push_back(used[k]);
       }
@@ -336,7 +399,9 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
   // Boards too small for the intrinsics: their poses through the fitted camera.
   for (size_t i = 0; i < all.size(); ++i) {
     ViewResult& vr = res.views[i];
-    if (vr.used || all[i].corners.size() != obj.size() || std::find(usable.begin(), usable.end(), i) != usable.end()) continue;
+    if (vr.used || all[i].corners.size() != obj.size() ||
+        std::find(usable.begin(), usable.end(), i) != usable.end())
+      continue;
     if (!SolveViewPose(res.camera, obj, all[i].corners, false, &vr)) continue;
     vr.pose_only = vr.rms_px < std::max(o.outlier_min_px, 3 * res.rms_px);
   }
@@ -352,8 +417,12 @@ nlohmann::json StereoResult::ToJson() const {
            {{"rotation_rodrigues", {r[0], r[1], r[2]}},
             {"translation_m", {t[0], t[1], t[2]}},
             {"stddev",
-             {{"rx", extrinsic_stddev[0]}, {"ry", extrinsic_stddev[1]}, {"rz", extrinsic_stddev[2]}, {"tx_m", extrinsic_stddev[3]},
-              {"ty_m", extrinsic_stddev[4]}, {"tz_m", extrinsic_stddev[5]}}}}},
+             {{"rx", extrinsic_stddev[0]},
+              {"ry", extrinsic_stddev[1]},
+              {"rz", extrinsic_stddev[2]},
+              {"tx_m", extrinsic_stddev[3]},
+              {"ty_m", extrinsic_stddev[4]},
+              {"tz_m", extrinsic_stddev[5]}}}}},
           {"shared_views", shared_views},
           {"inconsistent_views", inconsistent},
           {"rms_px", rms_px}};
@@ -387,7 +456,8 @@ double CandidateDistance(const PoseCandidate& a, const PoseCandidate& b) {
 // Each view both cameras used gives the relative pose twice: with the RGB
 // corners as found and reversed (a board that looks the same after a half turn
 // may be numbered from either end).
-std::vector<PoseCandidate> RelativePoseCandidates(const StereoResult& res, const std::vector<View>& rgb_views,
+std::vector<PoseCandidate> RelativePoseCandidates(const StereoResult& res,
+                                                  const std::vector<View>& rgb_views,
                                                   const std::vector<cv::Point3f>& obj) {
   std::vector<PoseCandidate> candidates;
   for (size_t i = 0; i < rgb_views.size(); ++i) {
@@ -396,9 +466,12 @@ std::vector<PoseCandidate> RelativePoseCandidates(const StereoResult& res, const
     for (bool reversed : {false, true}) {
       Rigid3d rgb_from_board = res.rgb.views[i].cam_from_board;
       if (reversed) {
-        const std::vector<cv::Point2f> c(rgb_views[i].corners.rbegin(), rgb_views[i].corners.rend());
+        const std::vector<cv::Point2f> c(rgb_views[i].corners.rbegin(),
+                                         rgb_views[i].corners.rend());
         cv::Vec3d rvec = rgb_from_board.AngleAxis(), tvec = rgb_from_board.t;
-        if (!cv::solvePnP(obj, c, cv::Mat(res.rgb.camera.K()), res.rgb.camera.DistortionMat(), rvec, tvec)) continue;
+        if (!cv::solvePnP(obj, c, cv::Mat(res.rgb.camera.K()), res.rgb.camera.DistortionMat(), rvec,
+                          tvec))
+          continue;
         rgb_from_board = Rigid3d::FromAngleAxis(rvec, tvec);
       }
       candidates.push_back({i, reversed, rgb_from_board * board_from_depth});
@@ -410,15 +483,18 @@ std::vector<PoseCandidate> RelativePoseCandidates(const StereoResult& res, const
 // The candidate most views agree with (the other numbering is a half turn away)
 // fixes the numbering of every view; per view, the agreeing candidate nearest
 // it. Views seen by both cameras with no agreeing candidate are `inconsistent`.
-std::vector<PoseCandidate> ConsensusCandidates(const std::vector<PoseCandidate>& candidates, const StereoResult& res,
-                                               const std::vector<View>& depth_views, std::vector<std::string>* inconsistent) {
+std::vector<PoseCandidate> ConsensusCandidates(const std::vector<PoseCandidate>& candidates,
+                                               const StereoResult& res,
+                                               const std::vector<View>& depth_views,
+                                               std::vector<std::string>* inconsistent) {
   size_t best = 0, best_support = 0;
   for (size_t a = 0; a < candidates.size(); ++a) {
     std::vector<size_t> views;
     for (const PoseCandidate& b : candidates)
       if (CandidateDistance(candidates[a], b) <= 1) views.push_back(b.view);
     std::sort(views.begin(), views.end());
-    const size_t support = static_cast<size_t>(std::unique(views.begin(), views.end()) - views.begin());
+    const size_t support =
+        static_cast<size_t>(std::unique(views.begin(), views.end()) - views.begin());
     if (support > best_support) best = a, best_support = support;
   }
   std::vector<PoseCandidate> shared;
@@ -426,10 +502,13 @@ std::vector<PoseCandidate> ConsensusCandidates(const std::vector<PoseCandidate>&
     const PoseCandidate* pick = nullptr;
     for (const PoseCandidate& c : candidates)
       if (c.view == i && CandidateDistance(c, candidates[best]) <= 1 &&
-          (!pick || CandidateDistance(c, candidates[best]) < CandidateDistance(*pick, candidates[best])))
+          (!pick ||
+           CandidateDistance(c, candidates[best]) < CandidateDistance(*pick, candidates[best])))
         pick = &c;
-    if (pick) shared.push_back(*pick);
-    else if (res.depth.views[i].used && res.rgb.views[i].used) inconsistent->push_back(depth_views[i].name);
+    if (pick)
+      shared.push_back(*pick);
+    else if (res.depth.views[i].used && res.rgb.views[i].used)
+      inconsistent->push_back(depth_views[i].name);
   }
   return shared;
 }
@@ -452,17 +531,25 @@ Rigid3d MeanPose(const std::vector<PoseCandidate>& shared) {
 // RGB camera's pose relative to the depth camera.
 class JointStereoProblem {
  public:
-  JointStereoProblem(const StereoResult& res, const std::vector<View>& depth_views, const std::vector<View>& rgb_views,
-                     const std::vector<PoseCandidate>& shared, const std::vector<cv::Point3f>& obj, const IntrinsicsOptions& o)
-      : depth_views_(depth_views), rgb_views_(rgb_views), obj_(obj), shared_(shared),
-        intr_depth_(IntrinsicsArray(res.depth.camera)), intr_rgb_(IntrinsicsArray(res.rgb.camera)),
-        rel_(MeanPose(shared).ToArray()), pose_depth_(depth_views.size()), pose_rgb_(depth_views.size()),
+  JointStereoProblem(const StereoResult& res, const std::vector<View>& depth_views,
+                     const std::vector<View>& rgb_views, const std::vector<PoseCandidate>& shared,
+                     const std::vector<cv::Point3f>& obj, const IntrinsicsOptions& o)
+      : depth_views_(depth_views),
+        rgb_views_(rgb_views),
+        obj_(obj),
+        shared_(shared),
+        intr_depth_(IntrinsicsArray(res.depth.camera)),
+        intr_rgb_(IntrinsicsArray(res.rgb.camera)),
+        rel_(MeanPose(shared).ToArray()),
+        pose_depth_(depth_views.size()),
+        pose_rgb_(depth_views.size()),
         shared_of_(depth_views.size(), -1) {
     for (size_t k = 0; k < shared.size(); ++k) shared_of_[shared[k].view] = static_cast<int>(k);
     // Each camera's corners weighted by its own noise (the RMS of its fit alone):
     // the cameras' images differ in resolution and sharpness, and one pooled
     // variance would overstate one camera's precision and understate the other's.
-    w_depth_ = 1.0 / std::max(1e-3, res.depth.rms_px), w_rgb_ = 1.0 / std::max(1e-3, res.rgb.rms_px);
+    w_depth_ = 1.0 / std::max(1e-3, res.depth.rms_px),
+    w_rgb_ = 1.0 / std::max(1e-3, res.rgb.rms_px);
     SetUpProblem(res, o);
   }
 
@@ -478,24 +565,28 @@ class JointStereoProblem {
       if (res->depth.views[i].used) {
         ViewResult& vr = res->depth.views[i];
         vr.cam_from_board = Rigid3d::FromArray(pose_depth_[i].data());
-        vr.rms_px = ViewRms(intr_depth_.data(), pose_depth_[i].data(), obj_, depth_views_[i].corners);
+        vr.rms_px =
+            ViewRms(intr_depth_.data(), pose_depth_[i].data(), obj_, depth_views_[i].corners);
         sum_sq_depth_ += vr.rms_px * vr.rms_px * obj_.size(), n_depth_ += obj_.size();
       }
       ViewResult& vr = res->rgb.views[i];
       if (vr.used && (shared_of_[i] >= 0 || !res->depth.views[i].used)) {
-        vr.cam_from_board = shared_of_[i] >= 0 ? res->rgb_from_depth * res->depth.views[i].cam_from_board
-                                               : Rigid3d::FromArray(pose_rgb_[i].data());
+        vr.cam_from_board = shared_of_[i] >= 0
+                                ? res->rgb_from_depth * res->depth.views[i].cam_from_board
+                                : Rigid3d::FromArray(pose_rgb_[i].data());
         const std::array<double, 6> p = vr.cam_from_board.ToArray();
         vr.rms_px = ViewRms(intr_rgb_.data(), p.data(), obj_, RgbCorners(i));
         sum_sq_rgb_ += vr.rms_px * vr.rms_px * obj_.size(), n_rgb_ += obj_.size();
       } else if (vr.used) {
         vr.used = false;
-        vr.rejected_because = "its board pose disagrees with the depth camera's by more than 3 cm or 3 degrees";
+        vr.rejected_because =
+            "its board pose disagrees with the depth camera's by more than 3 cm or 3 degrees";
       }
     }
     res->depth.rms_px = std::sqrt(sum_sq_depth_ / std::max<int64_t>(1, n_depth_));
     res->rgb.rms_px = std::sqrt(sum_sq_rgb_ / std::max<int64_t>(1, n_rgb_));
-    res->rms_px = std::sqrt((sum_sq_depth_ + sum_sq_rgb_) / std::max<int64_t>(1, n_depth_ + n_rgb_));
+    res->rms_px =
+        std::sqrt((sum_sq_depth_ + sum_sq_rgb_) / std::max<int64_t>(1, n_depth_ + n_rgb_));
     res->depth.termination = res->rgb.termination = summary_.BriefReport();
     res->depth.iterations = res->rgb.iterations = static_cast<int>(summary_.iterations.size());
   }
@@ -504,7 +595,9 @@ class JointStereoProblem {
   void SetCovariances(StereoResult* res) {
     ceres::Covariance cov({});
     const std::vector<std::pair<const double*, const double*>> blocks = {
-        {intr_depth_.data(), intr_depth_.data()}, {intr_rgb_.data(), intr_rgb_.data()}, {rel_.data(), rel_.data()}};
+        {intr_depth_.data(), intr_depth_.data()},
+        {intr_rgb_.data(), intr_rgb_.data()},
+        {rel_.data(), rel_.data()}};
     if (!cov.Compute(blocks, &problem_)) return;
     const double dof = std::max<double>(1.0, 2.0 * corners_ - problem_.NumParameters());
     // The weighted residuals' variance (about 1 when each camera's noise is its RMS).
@@ -515,38 +608,43 @@ class JointStereoProblem {
     cov.GetCovarianceBlock(intr_rgb_.data(), intr_rgb_.data(), c9);
     SetCovariance(c9, s2, &res->rgb);
     cov.GetCovarianceBlock(rel_.data(), rel_.data(), c6);
-    for (int k = 0; k < 6; ++k) res->extrinsic_stddev[static_cast<size_t>(k)] = std::sqrt(std::max(0.0, c6[k * 6 + k] * s2));
+    for (int k = 0; k < 6; ++k)
+      res->extrinsic_stddev[static_cast<size_t>(k)] = std::sqrt(std::max(0.0, c6[k * 6 + k] * s2));
   }
 
  private:
   std::vector<cv::Point2f> RgbCorners(size_t i) const {
     std::vector<cv::Point2f> c = rgb_views_[i].corners;
-    if (shared_of_[i] >= 0 && shared_[static_cast<size_t>(shared_of_[i])].reversed) std::reverse(c.begin(), c.end());
+    if (shared_of_[i] >= 0 && shared_[static_cast<size_t>(shared_of_[i])].reversed)
+      std::reverse(c.begin(), c.end());
     return c;
   }
   ceres::LossFunction* Loss(double w, const IntrinsicsOptions& o) const {
-    return new ceres::ScaledLoss(o.robust_loss ? new ceres::HuberLoss(1.0) : nullptr, w * w, ceres::TAKE_OWNERSHIP);
+    return new ceres::ScaledLoss(o.robust_loss ? new ceres::HuberLoss(1.0) : nullptr, w * w,
+                                 ceres::TAKE_OWNERSHIP);
   }
   void SetUpProblem(const StereoResult& res, const IntrinsicsOptions& o) {
     for (size_t i = 0; i < depth_views_.size(); ++i) {
       if (res.depth.views[i].used) {
         pose_depth_[i] = res.depth.views[i].cam_from_board.ToArray();
         for (size_t k = 0; k < obj_.size(); ++k, ++corners_)
-          problem_.AddResidualBlock(
-              new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(new ReprojectionError(obj_[k], depth_views_[i].corners[k])),
-              Loss(w_depth_, o), intr_depth_.data(), pose_depth_[i].data());
+          problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(
+                                        new ReprojectionError(obj_[k], depth_views_[i].corners[k])),
+                                    Loss(w_depth_, o), intr_depth_.data(), pose_depth_[i].data());
       }
       if (!res.rgb.views[i].used) continue;
       const std::vector<cv::Point2f> c = RgbCorners(i);
       if (shared_of_[i] >= 0) {
         for (size_t k = 0; k < obj_.size(); ++k, ++corners_)
-          problem_.AddResidualBlock(
-              new ceres::AutoDiffCostFunction<RgbCameraError, 2, 9, 6, 6>(new RgbCameraError(obj_[k], c[k])),
-              Loss(w_rgb_, o), intr_rgb_.data(), pose_depth_[i].data(), rel_.data());
+          problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<RgbCameraError, 2, 9, 6, 6>(
+                                        new RgbCameraError(obj_[k], c[k])),
+                                    Loss(w_rgb_, o), intr_rgb_.data(), pose_depth_[i].data(),
+                                    rel_.data());
       } else if (!res.depth.views[i].used) {
         pose_rgb_[i] = res.rgb.views[i].cam_from_board.ToArray();
         for (size_t k = 0; k < obj_.size(); ++k, ++corners_)
-          problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(new ReprojectionError(obj_[k], c[k])),
+          problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionError, 2, 9, 6>(
+                                        new ReprojectionError(obj_[k], c[k])),
                                     Loss(w_rgb_, o), intr_rgb_.data(), pose_rgb_[i].data());
       }
     }
@@ -574,22 +672,25 @@ class JointStereoProblem {
 
 }  // namespace
 
-StereoResult CalibrateStereo(const std::vector<View>& depth_views, cv::Size depth_size, const std::vector<View>& rgb_views,
-                             cv::Size rgb_size, const BoardSpec& board, const IntrinsicsOptions& o,
+StereoResult CalibrateStereo(const std::vector<View>& depth_views, cv::Size depth_size,
+                             const std::vector<View>& rgb_views, cv::Size rgb_size,
+                             const BoardSpec& board, const IntrinsicsOptions& o,
                              const std::string& depth_name, const std::string& rgb_name) {
   if (depth_views.size() != rgb_views.size())
-    throw UsageError("stereo calibration: " + std::to_string(depth_views.size()) + " views of the " + depth_name + " but " +
-                     std::to_string(rgb_views.size()) + " of the " + rgb_name + "; they must be the same views");
+    throw UsageError("stereo calibration: " + std::to_string(depth_views.size()) +
+                     " views of the " + depth_name + " but " + std::to_string(rgb_views.size()) +
+                     " of the " + rgb_name + "; they must be the same views");
   StereoResult res;
   res.depth = IntrinsicsOf(depth_views, depth_size, board, o, depth_name);
   res.rgb = IntrinsicsOf(rgb_views, rgb_size, board, o, rgb_name);
   const std::vector<cv::Point3f> obj = board.ObjectPoints();
-  const std::vector<PoseCandidate> shared =
-      ConsensusCandidates(RelativePoseCandidates(res, rgb_views, obj), res, depth_views, &res.inconsistent);
+  const std::vector<PoseCandidate> shared = ConsensusCandidates(
+      RelativePoseCandidates(res, rgb_views, obj), res, depth_views, &res.inconsistent);
   res.shared_views = static_cast<int>(shared.size());
   if (shared.size() < 3)
-    throw UsageError("only " + std::to_string(shared.size()) + " views show the board to both the " + depth_name + " and the " +
-                     rgb_name + " consistently: capture at least " + std::to_string(3 - shared.size() + 5) +
+    throw UsageError("only " + std::to_string(shared.size()) +
+                     " views show the board to both the " + depth_name + " and the " + rgb_name +
+                     " consistently: capture at least " + std::to_string(3 - shared.size() + 5) +
                      " more with the whole board in both images");
   JointStereoProblem problem(res, depth_views, rgb_views, shared, obj, o);
   problem.Solve(o);

@@ -19,7 +19,7 @@
 namespace depthgrasp::calibration {
 
 struct BoardSpec {
-  int cols = 8, rows = 6;   // inner corners
+  int cols = 8, rows = 6;  // inner corners
   double square_m = 0.04;
   std::vector<cv::Point3f> ObjectPoints() const;  // row-major, z = 0
   bool Check(std::string* error) const;
@@ -36,11 +36,11 @@ struct View {
 };
 
 struct IntrinsicsOptions {
-  bool robust_loss = false;        // Huber loss (1 px) on the corner residuals
-  bool fix_k3 = false;             // keep k3 at 0 (OpenCV's CALIB_FIX_K3)
-  double outlier_mad = 4.0;        // reject views whose RMS exceeds median + this many MADs ...
-  double outlier_min_px = 0.5;     // ... and this absolute floor
-  double min_board_area = 0.01;    // a board under this share of the image is too small to use
+  bool robust_loss = false;      // Huber loss (1 px) on the corner residuals
+  bool fix_k3 = false;           // keep k3 at 0 (OpenCV's CALIB_FIX_K3)
+  double outlier_mad = 4.0;      // reject views whose RMS exceeds median + this many MADs ...
+  double outlier_min_px = 0.5;   // ... and this absolute floor
+  double min_board_area = 0.01;  // a board under this share of the image is too small to use
   int max_iterations = 200;
 };
 
@@ -62,17 +62,17 @@ struct IntrinsicsResult {
   // so a distortion error is judged by its Mahalanobis distance, not per term).
   std::array<double, 9> stddev{};
   std::array<double, 81> covariance{};
-  double rms_px = 0;             // over the used views
+  double rms_px = 0;  // over the used views
   std::vector<ViewResult> views;
-  std::string termination;       // Ceres' termination report
+  std::string termination;  // Ceres' termination report
   int iterations = 0;
   nlohmann::json ToJson() const;
 };
 
 // Throws UsageError when the views cannot constrain a calibration (fewer than 3
 // usable views, all views parallel), saying what to capture next.
-IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& views, const BoardSpec& board, cv::Size image_size,
-                                     const IntrinsicsOptions& options = {});
+IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& views, const BoardSpec& board,
+                                     cv::Size image_size, const IntrinsicsOptions& options = {});
 
 // The Kinect's two cameras seeing the same boards (the IR camera, projector
 // blocked, which is the depth camera; and the RGB camera): each camera's
@@ -83,16 +83,19 @@ struct StereoResult {
   Rigid3d rgb_from_depth;
   std::array<double, 6> extrinsic_stddev{};  // rotation (rad, angle-axis), translation (m)
   int shared_views = 0;                      // views in both cameras that tie them together
-  std::vector<std::string> inconsistent;     // views whose two boards disagree with the others' relative pose
-  double rms_px = 0;                         // joint fit, both cameras' corners
+  std::vector<std::string>
+      inconsistent;   // views whose two boards disagree with the others' relative pose
+  double rms_px = 0;  // joint fit, both cameras' corners
   nlohmann::json ToJson() const;
 };
 
 // `depth_views` and `rgb_views` hold the same views in the same order (empty
 // corners where a camera found no board). Throws UsageError with fewer than 3
 // views seen by both. Errors name the cameras `depth_name` and `rgb_name`.
-StereoResult CalibrateStereo(const std::vector<View>& depth_views, cv::Size depth_size, const std::vector<View>& rgb_views,
-                             cv::Size rgb_size, const BoardSpec& board, const IntrinsicsOptions& options = {},
-                             const std::string& depth_name = "depth camera", const std::string& rgb_name = "RGB camera");
+StereoResult CalibrateStereo(const std::vector<View>& depth_views, cv::Size depth_size,
+                             const std::vector<View>& rgb_views, cv::Size rgb_size,
+                             const BoardSpec& board, const IntrinsicsOptions& options = {},
+                             const std::string& depth_name = "depth camera",
+                             const std::string& rgb_name = "RGB camera");
 
 }  // namespace depthgrasp::calibration

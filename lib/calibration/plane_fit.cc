@@ -11,16 +11,17 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "core/error.h"
 #include "camera/back_projector.h"
+#include "core/error.h"
 #include "core/frame.h"
 
 namespace depthgrasp::calibration {
 namespace {
 
 struct Sample {
-  double u, v, raw;  // u, v: the pixel with the depth camera's distortion removed (fixed at the initial's)
-  cv::Vec3d n;   // the view's board plane in the RGB frame: n . x = d
+  double u, v,
+      raw;  // u, v: the pixel with the depth camera's distortion removed (fixed at the initial's)
+  cv::Vec3d n;  // the view's board plane in the RGB frame: n . x = d
   double d;
   size_t view;
 };
@@ -58,8 +59,9 @@ struct State {
 // The panel's pixels in one view, through the current estimate: inside the
 // board's outer corners, pulled in by `shrink` (a share of the board) for the
 // estimate's error, with a depth reading; every n-th to keep about `want`.
-std::vector<Sample> ViewSamples(const PlaneView& view, size_t index, const BoardSpec& board, const State& st, double shrink,
-                                int want, const BackProjector& undistort) {
+std::vector<Sample> ViewSamples(const PlaneView& view, size_t index, const BoardSpec& board,
+                                const State& st, double shrink, int want,
+                                const BackProjector& undistort) {
   const Rigid3d& rgb_from_board = view.rgb_from_board;
   const cv::Vec3d n(rgb_from_board.R(0, 2), rgb_from_board.R(1, 2), rgb_from_board.R(2, 2));
   const double d = n.dot(rgb_from_board.t);
@@ -67,8 +69,10 @@ std::vector<Sample> ViewSamples(const PlaneView& view, size_t index, const Board
   const Rigid3d depth_from_board = Rigid3d::FromArray(st.pose).Inverse() * rgb_from_board;
   const double w = (board.cols - 1) * board.square_m, h = (board.rows - 1) * board.square_m;
   std::vector<cv::Point> quad;
-  for (const auto& c : {cv::Vec3d(-board.square_m, -board.square_m, 0), cv::Vec3d(w + board.square_m, -board.square_m, 0),
-                        cv::Vec3d(w + board.square_m, h + board.square_m, 0), cv::Vec3d(-board.square_m, h + board.square_m, 0)}) {
+  for (const auto& c : {cv::Vec3d(-board.square_m, -board.square_m, 0),
+                        cv::Vec3d(w + board.square_m, -board.square_m, 0),
+                        cv::Vec3d(w + board.square_m, h + board.square_m, 0),
+                        cv::Vec3d(-board.square_m, h + board.square_m, 0)}) {
     const cv::Vec3d centre(0.5 * w, 0.5 * h, 0);
     const cv::Vec3d b = centre + (1.0 - shrink) * (c - centre);
     const cv::Vec3d pd = depth_from_board * b;
@@ -86,7 +90,8 @@ std::vector<Sample> ViewSamples(const PlaneView& view, size_t index, const Board
         // fx fy cx cy, the distortion stays the initial calibration's.
         const cv::Vec2f r = undistort.rays()(v, u);
         const PinholeCamera& c = undistort.camera();
-        all.push_back({r[0] * c.fx + c.cx, r[1] * c.fy + c.cy, double(view.raw(v, u)), n, d, index});
+        all.push_back(
+            {r[0] * c.fx + c.cx, r[1] * c.fy + c.cy, double(view.raw(v, u)), n, d, index});
       }
   if (all.size() <= static_cast<size_t>(want)) return all;
   std::vector<Sample> out;
@@ -108,13 +113,20 @@ nlohmann::json PlaneFit::ToJson() const {
   const cv::Vec3d rv = depth_from_rgb.AngleAxis();
   nlohmann::json views = nlohmann::json::array();
   for (const auto& [n, r] : view_rms_m) views.push_back({{"name", n}, {"rms_m", r}});
-  static const char* names[] = {"fx", "fy", "cx", "cy", "rx", "ry", "rz", "tx_m", "ty_m", "tz_m", "c0_per_m", "c1_per_m"};
+  static const char* names[] = {"fx", "fy",   "cx",   "cy",   "rx",       "ry",
+                                "rz", "tx_m", "ty_m", "tz_m", "c0_per_m", "c1_per_m"};
   nlohmann::json sd = nlohmann::json::object();
   for (size_t i = 0; i < stddev.size() && i < 12; ++i) sd[names[i]] = stddev[i];
-  return {{"depth_camera", {{"fx", depth_camera.fx}, {"fy", depth_camera.fy}, {"cx", depth_camera.cx}, {"cy", depth_camera.cy}}},
-          {"depth_from_rgb", {{"rotation_rodrigues", {rv[0], rv[1], rv[2]}},
-                              {"translation_m", {depth_from_rgb.t[0], depth_from_rgb.t[1], depth_from_rgb.t[2]}}}},
-          {"depth_model", {{"type", "inverse_disparity"}, {"c0_per_m", c0_per_m}, {"c1_per_m", c1_per_m}}},
+  return {{"depth_camera",
+           {{"fx", depth_camera.fx},
+            {"fy", depth_camera.fy},
+            {"cx", depth_camera.cx},
+            {"cy", depth_camera.cy}}},
+          {"depth_from_rgb",
+           {{"rotation_rodrigues", {rv[0], rv[1], rv[2]}},
+            {"translation_m", {depth_from_rgb.t[0], depth_from_rgb.t[1], depth_from_rgb.t[2]}}}},
+          {"depth_model",
+           {{"type", "inverse_disparity"}, {"c0_per_m", c0_per_m}, {"c1_per_m", c1_per_m}}},
           {"stddev", sd},
           {"type", "inverse_disparity"},
           {"rms_m", rms_m},
@@ -123,18 +135,23 @@ nlohmann::json PlaneFit::ToJson() const {
           {"rms_by_distance", RmsByDistanceJson(rms_by_distance)}};
 }
 
-PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board, const PlaneFitOptions& o) {
+PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board,
+                            const PlaneFitOptions& o) {
   if (views.size() < 3)
     throw UsageError("rgb layout: " + std::to_string(views.size()) +
-                     " views with the board seen in RGB and a depth image; capture at least 3 (better 10+) at different "
+                     " views with the board seen in RGB and a depth image; capture at least 3 "
+                     "(better 10+) at different "
                      "distances and tilts");
   const Calibration& init = o.initial;
   const auto* idm = dynamic_cast<const InverseDisparityDepthModel*>(init.depth_model.get());
-  if (!idm) throw UsageError("rgb layout: the initial calibration needs an inverse_disparity depth model");
+  if (!idm)
+    throw UsageError("rgb layout: the initial calibration needs an inverse_disparity depth model");
   State st{};
   const PinholeCamera& d0 = init.depth_camera;
-  const double sx = static_cast<double>(views[0].raw.cols) / d0.width, sy = static_cast<double>(views[0].raw.rows) / d0.height;
-  st.intr[0] = d0.fx * sx, st.intr[1] = d0.fy * sy, st.intr[2] = d0.cx * sx, st.intr[3] = d0.cy * sy;
+  const double sx = static_cast<double>(views[0].raw.cols) / d0.width,
+               sy = static_cast<double>(views[0].raw.rows) / d0.height;
+  st.intr[0] = d0.fx * sx, st.intr[1] = d0.fy * sy, st.intr[2] = d0.cx * sx,
+  st.intr[3] = d0.cy * sy;
   const std::array<double, 6> rgb_from_depth = init.depth_from_rgb.Inverse().ToArray();
   std::copy(rgb_from_depth.begin(), rgb_from_depth.end(), st.pose);
   st.model[0] = idm->c0_per_m, st.model[1] = idm->c1_per_m;
@@ -151,13 +168,16 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   for (int round = 0; round < 3; ++round) {
     samples.clear();
     for (size_t i = 0; i < views.size(); ++i) {
-      std::vector<Sample> s = ViewSamples(views[i], i, board, st, shrinks[round], kSamplesPerView, undistort);
+      std::vector<Sample> s =
+          ViewSamples(views[i], i, board, st, shrinks[round], kSamplesPerView, undistort);
       if (round > 0) {
         std::vector<double> a;
         for (const Sample& x : s) a.push_back(std::abs(Residual(x, st)));
         if (a.empty()) continue;
         std::vector<double> sorted = a;
-        std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+        std::nth_element(sorted.begin(),
+                         sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                         sorted.end());
         const double limit = std::max(0.01, 4.0 * 1.4826 * sorted[sorted.size() / 2]);
         std::vector<Sample> kept;
         for (size_t k = 0; k < s.size(); ++k)
@@ -167,12 +187,14 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
       samples.insert(samples.end(), s.begin(), s.end());
     }
     if (samples.size() < 300)
-      throw UsageError("rgb layout: only " + std::to_string(samples.size()) +
-                       " panel pixels with depth; the depth images must show the board's panel from 0.5 to 2 m");
+      throw UsageError(
+          "rgb layout: only " + std::to_string(samples.size()) +
+          " panel pixels with depth; the depth images must show the board's panel from 0.5 to 2 m");
     problem = std::make_unique<ceres::Problem>();
     for (const Sample& s : samples)
-      problem->AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneResidual, 1, 4, 6, 2>(new PlaneResidual(s)),
-                               new ceres::HuberLoss(kHuberM), st.intr, st.pose, st.model);
+      problem->AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PlaneResidual, 1, 4, 6, 2>(new PlaneResidual(s)),
+          new ceres::HuberLoss(kHuberM), st.intr, st.pose, st.model);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = 100;
@@ -185,8 +207,8 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   PlaneFit fit;
   fit.depth_camera = d0;
   fit.depth_camera.width = views[0].raw.cols, fit.depth_camera.height = views[0].raw.rows;
-  fit.depth_camera.fx = st.intr[0], fit.depth_camera.fy = st.intr[1], fit.depth_camera.cx = st.intr[2],
-  fit.depth_camera.cy = st.intr[3];
+  fit.depth_camera.fx = st.intr[0], fit.depth_camera.fy = st.intr[1],
+  fit.depth_camera.cx = st.intr[2], fit.depth_camera.cy = st.intr[3];
   fit.depth_from_rgb = Rigid3d::FromArray(st.pose).Inverse();
   fit.c0_per_m = st.model[0], fit.c1_per_m = st.model[1];
   fit.samples = static_cast<int64_t>(samples.size());
@@ -201,7 +223,8 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
     bins.Add(z, r);
   }
   fit.rms_m = std::sqrt(sum / samples.size());
-  for (const auto& [v, b] : per_view) fit.view_rms_m.emplace_back(views[v].name, std::sqrt(b.first / b.second));
+  for (const auto& [v, b] : per_view)
+    fit.view_rms_m.emplace_back(views[v].name, std::sqrt(b.first / b.second));
   fit.rms_by_distance = bins.Rms();
   ceres::Covariance cov({});
   const std::vector<std::pair<const double*, const double*>> blocks = {

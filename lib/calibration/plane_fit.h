@@ -16,16 +16,16 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "camera/calibration.h"
-#include "calibration/intrinsics.h"
 #include "calibration/depth_fit.h"
+#include "calibration/intrinsics.h"
+#include "camera/calibration.h"
 
 namespace depthgrasp::calibration {
 
 struct PlaneView {
   std::string name;
-  cv::Mat1w raw;              // the depth image's raw codes
-  Rigid3d rgb_from_board;     // from the RGB intrinsics fit
+  cv::Mat1w raw;           // the depth image's raw codes
+  Rigid3d rgb_from_board;  // from the RGB intrinsics fit
 };
 
 struct PlaneFitOptions {
@@ -41,14 +41,16 @@ struct PlaneFit {
   double c0_per_m = 0, c1_per_m = 0;
   // Standard deviations: fx fy cx cy (px), rotation (rad, angle-axis), translation (m), c0 c1.
   std::vector<double> stddev;
-  double rms_m = 0;           // plane distances of the used samples
+  double rms_m = 0;  // plane distances of the used samples
   int64_t samples = 0;
   std::vector<std::pair<std::string, double>> view_rms_m;  // per view
-  std::vector<std::pair<double, double>> rms_by_distance;  // bin centre (m), RMS (m); kRmsBinWidthM bins
+  std::vector<std::pair<double, double>>
+      rms_by_distance;  // bin centre (m), RMS (m); kRmsBinWidthM bins
   nlohmann::json ToJson() const;
 };
 
 // Throws UsageError with fewer than 3 views that show the panel in depth.
-PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board, const PlaneFitOptions& options);
+PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board,
+                            const PlaneFitOptions& options);
 
 }  // namespace depthgrasp::calibration

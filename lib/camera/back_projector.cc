@@ -78,8 +78,9 @@ BackProjector::BackProjector(const PinholeCamera& camera) : camera_(camera) {
   }
   if (!rest.empty()) {
     std::vector<cv::Point2d> normalised;
-    cv::undistortPoints(rest, normalised, cv::Mat(camera.K()), camera.DistortionMat(), cv::noArray(), cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
+    cv::undistortPoints(
+        rest, normalised, cv::Mat(camera.K()), camera.DistortionMat(), cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
     for (size_t i = 0; i < normalised.size(); ++i)
       rays_(static_cast<int>(rest[i].y), static_cast<int>(rest[i].x)) =
           cv::Vec2f(static_cast<float>(normalised[i].x), static_cast<float>(normalised[i].y));
@@ -107,9 +108,12 @@ void BackProjector::RawToXyz(const cv::Mat1w& raw, const DepthTable& table, cv::
                                   lut[std::min<uint16_t>(in[u + 0], kRawNoDepth)]);
       const float* r = ray + 3 * u;
       float* o = out + 3 * u;
-      _mm_storeu_ps(o + 0, _mm_mul_ps(_mm_loadu_ps(r + 0), _mm_shuffle_ps(z, z, _MM_SHUFFLE(1, 0, 0, 0))));
-      _mm_storeu_ps(o + 4, _mm_mul_ps(_mm_loadu_ps(r + 4), _mm_shuffle_ps(z, z, _MM_SHUFFLE(2, 2, 1, 1))));
-      _mm_storeu_ps(o + 8, _mm_mul_ps(_mm_loadu_ps(r + 8), _mm_shuffle_ps(z, z, _MM_SHUFFLE(3, 3, 3, 2))));
+      _mm_storeu_ps(o + 0,
+                    _mm_mul_ps(_mm_loadu_ps(r + 0), _mm_shuffle_ps(z, z, _MM_SHUFFLE(1, 0, 0, 0))));
+      _mm_storeu_ps(o + 4,
+                    _mm_mul_ps(_mm_loadu_ps(r + 4), _mm_shuffle_ps(z, z, _MM_SHUFFLE(2, 2, 1, 1))));
+      _mm_storeu_ps(o + 8,
+                    _mm_mul_ps(_mm_loadu_ps(r + 8), _mm_shuffle_ps(z, z, _MM_SHUFFLE(3, 3, 3, 2))));
     }
 #endif
     for (; u < raw.cols; ++u) {

@@ -28,8 +28,9 @@ cv::Mat ReadMatrix(const cv::FileNode& node, const std::string& field, int rows,
   }
   if (m.empty()) throw DataError({file}, field + ": not a matrix");
   if (m.total() != static_cast<size_t>(rows * cols))
-    throw DataError({file}, field + ": has " + std::to_string(m.rows) + "x" + std::to_string(m.cols) +
-                                " entries, expected " + std::to_string(rows) + "x" + std::to_string(cols));
+    throw DataError({file}, field + ": has " + std::to_string(m.rows) + "x" +
+                                std::to_string(m.cols) + " entries, expected " +
+                                std::to_string(rows) + "x" + std::to_string(cols));
   m.convertTo(m, CV_64F);
   m = m.reshape(1, rows);
   for (int i = 0; i < rows * cols; ++i)
@@ -44,7 +45,8 @@ int ReadInt(const cv::FileNode& node, const std::string& field, const std::strin
   return static_cast<int>(node);
 }
 
-PinholeCamera ReadCamera(const cv::FileNode& node, const std::string& prefix, const std::string& file) {
+PinholeCamera ReadCamera(const cv::FileNode& node, const std::string& prefix,
+                         const std::string& file) {
   if (node.empty() || !node.isMap()) throw DataError({file}, prefix + ": missing");
   PinholeCamera c;
   c.width = ReadInt(node["image_width"], prefix + ".image_width", file);
@@ -57,7 +59,8 @@ PinholeCamera ReadCamera(const cv::FileNode& node, const std::string& prefix, co
   c.fy = K.at<double>(1, 1);
   c.cx = K.at<double>(0, 2);
   c.cy = K.at<double>(1, 2);
-  const cv::Mat D = ReadMatrix(node["distortion_coefficients"], prefix + ".distortion_coefficients", 1, 5, file);
+  const cv::Mat D =
+      ReadMatrix(node["distortion_coefficients"], prefix + ".distortion_coefficients", 1, 5, file);
   for (int i = 0; i < 5; ++i) c.distortion[i] = D.at<double>(i);
   std::string why;
   if (!c.Check(prefix, &why)) throw DataError({file}, why);
@@ -74,8 +77,9 @@ bool Calibration::Check(std::string* error) const {
   const double det = cv::determinant(depth_from_rgb.R);
   if (!(dev < 1e-5) || !(std::abs(det - 1.0) < 1e-5)) {
     if (error)
-      *error = "depth_from_rgb.rotation: not a rotation matrix (|R^T R - I| = " + std::to_string(dev) +
-               ", det = " + std::to_string(det) + ")";
+      *error =
+          "depth_from_rgb.rotation: not a rotation matrix (|R^T R - I| = " + std::to_string(dev) +
+          ", det = " + std::to_string(det) + ")";
     return false;
   }
   for (int i = 0; i < 3; ++i)
@@ -95,7 +99,8 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw DataError({file}, "calibration file not found");
   cv::FileStorage fs;
   try {
-    if (!fs.open(file, cv::FileStorage::READ)) throw DataError({file}, "cannot open calibration file");
+    if (!fs.open(file, cv::FileStorage::READ))
+      throw DataError({file}, "cannot open calibration file");
   } catch (const cv::Exception& e) {
     throw DataError({file}, std::string("not a readable FileStorage YAML file: ") + e.err);
   }
@@ -129,18 +134,22 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
   {
     cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
     if (!fs.isOpened()) throw IoError(path.string() + ": cannot open for writing");
-    fs << "format" << "depthgrasp-calibration" << "format_version" << 1;
+    fs << "format"
+       << "depthgrasp-calibration"
+       << "format_version" << 1;
     WriteCamera(fs, "depth_camera", c.depth_camera);
     if (c.rgb_camera) {
       WriteCamera(fs, "rgb_camera", *c.rgb_camera);
-      fs << "depth_from_rgb" << "{";
+      fs << "depth_from_rgb"
+         << "{";
       fs << "rotation" << cv::Mat(c.depth_from_rgb.R);
       fs << "translation_m" << cv::Mat(c.depth_from_rgb.t);
       fs << "}";
     }
     fs << "depth_model";
     WriteDepthModel(fs, *c.depth_model);
-    fs << "provenance" << "{";
+    fs << "provenance"
+       << "{";
     auto prov = c.provenance;
     if (!prov.count("software")) prov["software"] = std::string("depthgrasp ") + kVersion;
     for (const auto& [k, v] : prov) fs << k << v;
@@ -161,13 +170,15 @@ Calibration PresetCalibration(const std::string& name) {
   if (name == "paper") {
     c.depth_model = std::make_shared<TangentDepthModel>(0.1236, 3.5e-4, 1.18, 0.037);
     c.provenance["source"] =
-        "source paper: depth intrinsics fx, fy, cx, cy and tangent model K = 12.36 cm, H = 3.5e-4 rad, "
+        "source paper: depth intrinsics fx, fy, cx, cy and tangent model K = 12.36 cm, H = 3.5e-4 "
+        "rad, "
         "L = 1.18 rad, O = 3.7 cm; no distortion, no RGB camera";
     return c;
   }
   if (name == "rgbdemo") {
-    c.depth_camera.distortion = {-2.6386489753128833e-01, 9.9966832163729757e-01, -7.6275862143610667e-04,
-                                 5.0350940090814270e-03, -1.3053628089976321e+00};
+    c.depth_camera.distortion = {-2.6386489753128833e-01, 9.9966832163729757e-01,
+                                 -7.6275862143610667e-04, 5.0350940090814270e-03,
+                                 -1.3053628089976321e+00};
     PinholeCamera rgb;
     rgb.fx = 5.2921508098293293e+02;
     rgb.fy = 5.2556393630057437e+02;
@@ -198,7 +209,8 @@ Calibration PresetCalibration(const std::string& name) {
     const double c0 = 1.0 - c1 * 759.0;  // raw 759 at 1 m, as RGBDemo's fit of a real Kinect
     c.depth_model = std::make_shared<InverseDisparityDepthModel>(c0, c1);
     c.provenance["source"] =
-        "kinect-synth: RGBDemo intrinsics, distortion and extrinsics; inverse-disparity depth whose raw code "
+        "kinect-synth: RGBDemo intrinsics, distortion and extrinsics; inverse-disparity depth "
+        "whose raw code "
         "is 1/8 px of disparity over a 7.5 cm baseline (c1 = -1 / (8 fx b)), raw 759 at 1 m";
     return c;
   }

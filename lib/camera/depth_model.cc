@@ -19,19 +19,26 @@ bool Fail(std::string* error, const std::string& message) {
 bool CheckFinite(const DepthModel& m, std::string* error) {
   for (const auto& [name, value] : m.Parameters())
     if (!std::isfinite(value))
-      return Fail(error, "depth_model." + name + " = " + std::to_string(value) + ": must be finite");
+      return Fail(error,
+                  "depth_model." + name + " = " + std::to_string(value) + ": must be finite");
   return true;
 }
 
 // Depth must increase with the code over the model's valid codes.
 bool CheckMonotonic(const DepthModel& m, std::string* error) {
   DepthTable t(m);
-  if (t.first_valid() < 0) return Fail(error, "depth_model (" + m.Type() + "): no raw code maps to a valid depth");
+  if (t.first_valid() < 0)
+    return Fail(error, "depth_model (" + m.Type() + "): no raw code maps to a valid depth");
   double prev = -1;
   for (int r = t.first_valid(); r <= t.last_valid(); ++r) {
     const double z = t[static_cast<uint16_t>(r)];
-    if (!std::isfinite(z)) return Fail(error, "depth_model (" + m.Type() + "): valid codes are not contiguous (code " + std::to_string(r) + ")");
-    if (z < prev) return Fail(error, "depth_model (" + m.Type() + "): depth must grow with the raw code (code " + std::to_string(r) + ")");
+    if (!std::isfinite(z))
+      return Fail(error, "depth_model (" + m.Type() + "): valid codes are not contiguous (code " +
+                             std::to_string(r) + ")");
+    if (z < prev)
+      return Fail(error, "depth_model (" + m.Type() +
+                             "): depth must grow with the raw code (code " + std::to_string(r) +
+                             ")");
     prev = z;
   }
   return true;
@@ -48,7 +55,8 @@ double DepthModel::RawToMetres(uint16_t raw) const {
 bool DepthModel::Check(std::string* error) const {
   if (!CheckFinite(*this, error)) return false;
   if (!(max_range_m > 0))
-    return Fail(error, "depth_model.max_range_m = " + std::to_string(max_range_m) + ": must be > 0");
+    return Fail(error,
+                "depth_model.max_range_m = " + std::to_string(max_range_m) + ": must be > 0");
   return CheckMonotonic(*this, error);
 }
 
@@ -62,13 +70,15 @@ double TangentDepthModel::Evaluate(uint16_t raw) const {
 }
 
 std::vector<std::pair<std::string, double>> TangentDepthModel::Parameters() const {
-  return {{"K_m", k_m}, {"H_rad", h_rad}, {"L_rad", l_rad}, {"O_m", o_m}, {"max_range_m", max_range_m}};
+  return {
+      {"K_m", k_m}, {"H_rad", h_rad}, {"L_rad", l_rad}, {"O_m", o_m}, {"max_range_m", max_range_m}};
 }
 
 bool TangentDepthModel::Check(std::string* error) const {
   if (!CheckFinite(*this, error)) return false;
   if (!(k_m > 0)) return Fail(error, "depth_model.K_m = " + std::to_string(k_m) + ": must be > 0");
-  if (!(h_rad > 0)) return Fail(error, "depth_model.H_rad = " + std::to_string(h_rad) + ": must be > 0");
+  if (!(h_rad > 0))
+    return Fail(error, "depth_model.H_rad = " + std::to_string(h_rad) + ": must be > 0");
   return DepthModel::Check(error);
 }
 
@@ -86,7 +96,8 @@ std::vector<std::pair<std::string, double>> InverseDisparityDepthModel::Paramete
 bool InverseDisparityDepthModel::Check(std::string* error) const {
   if (!CheckFinite(*this, error)) return false;
   if (!(c1_per_m < 0))
-    return Fail(error, "depth_model.c1_per_m = " + std::to_string(c1_per_m) + ": must be < 0 (depth grows with the code)");
+    return Fail(error, "depth_model.c1_per_m = " + std::to_string(c1_per_m) +
+                           ": must be < 0 (depth grows with the code)");
   return DepthModel::Check(error);
 }
 
@@ -116,12 +127,15 @@ std::vector<std::pair<std::string, double>> FreenectDepthModel::Parameters() con
 bool FreenectDepthModel::Check(std::string* error) const {
   if (!CheckFinite(*this, error)) return false;
   for (const auto& [name, value] : Parameters())
-    if (!(value > 0)) return Fail(error, "depth_model." + name + " = " + std::to_string(value) + ": must be > 0");
+    if (!(value > 0))
+      return Fail(error, "depth_model." + name + " = " + std::to_string(value) + ": must be > 0");
   return DepthModel::Check(error);
 }
 
-FreenectDepthModel FreenectDepthModel::FromDeviceJson(const nlohmann::json& device, const std::string& file) {
-  auto need = [&](const nlohmann::json& obj, const char* key, const std::string& path) -> const nlohmann::json& {
+FreenectDepthModel FreenectDepthModel::FromDeviceJson(const nlohmann::json& device,
+                                                      const std::string& file) {
+  auto need = [&](const nlohmann::json& obj, const char* key,
+                  const std::string& path) -> const nlohmann::json& {
     if (!obj.is_object() || !obj.contains(key) || !obj[key].is_number())
       throw DataError({file}, path + ": missing or not a number");
     return obj[key];
@@ -130,10 +144,17 @@ FreenectDepthModel FreenectDepthModel::FromDeviceJson(const nlohmann::json& devi
     throw DataError({file}, "reg_info.zero_plane_info: missing");
   const auto& zp = device["reg_info"]["zero_plane_info"];
   FreenectDepthModel m;
-  m.dcmos_emitter_distance = need(zp, "dcmos_emitter_distance", "reg_info.zero_plane_info.dcmos_emitter_distance").get<double>();
-  m.reference_distance = need(zp, "reference_distance", "reg_info.zero_plane_info.reference_distance").get<double>();
-  m.reference_pixel_size = need(zp, "reference_pixel_size", "reg_info.zero_plane_info.reference_pixel_size").get<double>();
-  m.const_shift = device.contains("const_shift") ? need(device, "const_shift", "const_shift").get<double>() : 200.0;
+  m.dcmos_emitter_distance =
+      need(zp, "dcmos_emitter_distance", "reg_info.zero_plane_info.dcmos_emitter_distance")
+          .get<double>();
+  m.reference_distance =
+      need(zp, "reference_distance", "reg_info.zero_plane_info.reference_distance").get<double>();
+  m.reference_pixel_size =
+      need(zp, "reference_pixel_size", "reg_info.zero_plane_info.reference_pixel_size")
+          .get<double>();
+  m.const_shift = device.contains("const_shift")
+                      ? need(device, "const_shift", "const_shift").get<double>()
+                      : 200.0;
   return m;
 }
 
@@ -182,7 +203,8 @@ uint16_t DepthTable::MetresToRaw(double z_m) const {
 // --- file I/O ------------------------------------------------------------------
 
 void WriteDepthModel(cv::FileStorage& fs, const DepthModel& model) {
-  fs << "{" << "type" << model.Type();
+  fs << "{"
+     << "type" << model.Type();
   for (const auto& [name, value] : model.Parameters()) fs << name << value;
   fs << "}";
 }
@@ -190,13 +212,19 @@ void WriteDepthModel(cv::FileStorage& fs, const DepthModel& model) {
 std::unique_ptr<DepthModel> ReadDepthModel(const cv::FileNode& node, const std::string& file) {
   if (node.empty() || !node.isMap()) throw DataError({file}, "depth_model: missing");
   const cv::FileNode type_node = node["type"];
-  if (type_node.empty() || !type_node.isString()) throw DataError({file}, "depth_model.type: missing");
+  if (type_node.empty() || !type_node.isString())
+    throw DataError({file}, "depth_model.type: missing");
   const std::string type = type_node.string();
   std::unique_ptr<DepthModel> model;
-  if (type == "tangent") model = std::make_unique<TangentDepthModel>();
-  else if (type == "inverse_disparity") model = std::make_unique<InverseDisparityDepthModel>();
-  else if (type == "freenect") model = std::make_unique<FreenectDepthModel>();
-  else throw DataError({file}, "depth_model.type = '" + type + "': expected tangent, inverse_disparity or freenect");
+  if (type == "tangent")
+    model = std::make_unique<TangentDepthModel>();
+  else if (type == "inverse_disparity")
+    model = std::make_unique<InverseDisparityDepthModel>();
+  else if (type == "freenect")
+    model = std::make_unique<FreenectDepthModel>();
+  else
+    throw DataError({file}, "depth_model.type = '" + type +
+                                "': expected tangent, inverse_disparity or freenect");
 
   auto get = [&](const char* name, bool required, double* out) {
     const cv::FileNode n = node[name];
@@ -204,9 +232,11 @@ std::unique_ptr<DepthModel> ReadDepthModel(const cv::FileNode& node, const std::
       if (required) throw DataError({file}, std::string("depth_model.") + name + ": missing");
       return;
     }
-    if (!n.isReal() && !n.isInt()) throw DataError({file}, std::string("depth_model.") + name + ": not a number");
+    if (!n.isReal() && !n.isInt())
+      throw DataError({file}, std::string("depth_model.") + name + ": not a number");
     *out = static_cast<double>(n);
-    if (!std::isfinite(*out)) throw DataError({file}, std::string("depth_model.") + name + ": not finite");
+    if (!std::isfinite(*out))
+      throw DataError({file}, std::string("depth_model.") + name + ": not finite");
   };
   get("max_range_m", false, &model->max_range_m);
   if (auto* t = dynamic_cast<TangentDepthModel*>(model.get())) {

@@ -47,7 +47,9 @@ class TangentDepthModel : public DepthModel {
       : k_m(k_m), h_rad(h_rad), l_rad(l_rad), o_m(o_m) {}
   std::string Type() const override { return "tangent"; }
   std::vector<std::pair<std::string, double>> Parameters() const override;
-  std::unique_ptr<DepthModel> Clone() const override { return std::make_unique<TangentDepthModel>(*this); }
+  std::unique_ptr<DepthModel> Clone() const override {
+    return std::make_unique<TangentDepthModel>(*this);
+  }
   bool Check(std::string* error) const override;
 
   double k_m = 0.1236;    // K: scale, metres
@@ -71,8 +73,8 @@ class InverseDisparityDepthModel : public DepthModel {
   }
   bool Check(std::string* error) const override;
 
-  double c0_per_m = 3.3309495161;     // 1/m
-  double c1_per_m = -0.0030711016;    // 1/m per raw code
+  double c0_per_m = 3.3309495161;   // 1/m
+  double c1_per_m = -0.0030711016;  // 1/m per raw code
 
  protected:
   double Evaluate(uint16_t raw) const override;
@@ -85,18 +87,20 @@ class FreenectDepthModel : public DepthModel {
  public:
   std::string Type() const override { return "freenect"; }
   std::vector<std::pair<std::string, double>> Parameters() const override;
-  std::unique_ptr<DepthModel> Clone() const override { return std::make_unique<FreenectDepthModel>(*this); }
+  std::unique_ptr<DepthModel> Clone() const override {
+    return std::make_unique<FreenectDepthModel>(*this);
+  }
   bool Check(std::string* error) const override;
   // Reads reg_info.zero_plane_info and const_shift from a fakenect device.json.
   // Throws DataError naming the missing field.
   static FreenectDepthModel FromDeviceJson(const nlohmann::json& device, const std::string& file);
 
-  double dcmos_emitter_distance = 7.5;    // cm, emitter to depth CMOS
-  double reference_distance = 120.0;      // zero-plane distance in libfreenect's units (cm)
-  double reference_pixel_size = 0.1042;   // mm per reference pixel
-  double const_shift = 200.0;             // raw code offset (device.json const_shift)
-  double param_coeff = 4.0;               // libfreenect constant
-  double shift_scale = 10.0;              // libfreenect constant
+  double dcmos_emitter_distance = 7.5;   // cm, emitter to depth CMOS
+  double reference_distance = 120.0;     // zero-plane distance in libfreenect's units (cm)
+  double reference_pixel_size = 0.1042;  // mm per reference pixel
+  double const_shift = 200.0;            // raw code offset (device.json const_shift)
+  double param_coeff = 4.0;              // libfreenect constant
+  double shift_scale = 10.0;             // libfreenect constant
 
  protected:
   double Evaluate(uint16_t raw) const override;

@@ -35,23 +35,31 @@ cv::Point2d PinholeCamera::Project(const cv::Point3d& p) const {
 cv::Point2d PinholeCamera::Unproject(const cv::Point2d& pixel) const {
   if (!HasDistortion()) return {(pixel.x - cx) / fx, (pixel.y - cy) / fy};
   std::vector<cv::Point2d> in{pixel}, out;
-  cv::undistortPoints(in, out, cv::Mat(K()), DistortionMat(), cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
+  cv::undistortPoints(
+      in, out, cv::Mat(K()), DistortionMat(), cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
   return out[0];
 }
 
 bool PinholeCamera::Check(const std::string& prefix, std::string* error) const {
   OptionCheck c(prefix, error);
   c.Gt("image_width", width, 0).Gt("image_height", height, 0);
-  c.Finite("fx", fx).Finite("fy", fy).Finite("cx", cx).Finite("cy", cy).Gt("fx", fx, 0.0).Gt("fy", fy, 0.0);
-  static const char* kNames[] = {"distortion.k1", "distortion.k2", "distortion.p1", "distortion.p2", "distortion.k3"};
+  c.Finite("fx", fx)
+      .Finite("fy", fy)
+      .Finite("cx", cx)
+      .Finite("cy", cy)
+      .Gt("fx", fx, 0.0)
+      .Gt("fy", fy, 0.0);
+  static const char* kNames[] = {"distortion.k1", "distortion.k2", "distortion.p1", "distortion.p2",
+                                 "distortion.k3"};
   for (int i = 0; i < 5; ++i) c.Finite(kNames[i], distortion[i]);
   return c.ok();
 }
 
 PinholeCamera ScaledTo(const PinholeCamera& c, int width, int height) {
   PinholeCamera s = c;
-  const double sx = static_cast<double>(width) / c.width, sy = static_cast<double>(height) / c.height;
+  const double sx = static_cast<double>(width) / c.width,
+               sy = static_cast<double>(height) / c.height;
   s.width = width;
   s.height = height;
   s.fx *= sx;

@@ -10,10 +10,10 @@
 namespace depthgrasp {
 
 struct PinholeCamera {
-  int width = 640;        // pixels
-  int height = 480;       // pixels
-  double fx = 0, fy = 0;  // focal lengths, pixels
-  double cx = 0, cy = 0;  // principal point, pixels
+  int width = 640;                     // pixels
+  int height = 480;                    // pixels
+  double fx = 0, fy = 0;               // focal lengths, pixels
+  double cx = 0, cy = 0;               // principal point, pixels
   std::array<double, 5> distortion{};  // k1, k2, p1, p2, k3
 
   cv::Matx33d K() const { return {fx, 0, cx, 0, fy, cy, 0, 0, 1}; }

@@ -6,9 +6,9 @@
 
 namespace depthgrasp {
 
-ColorizeResult ColorizeCloud(const cv::Mat3f& xyz, const cv::Mat3b& image, const PinholeCamera& rgb_cam_in,
-                             const PinholeCamera& depth_cam, const Rigid3d& rgb_from_depth,
-                             const ColorizeOptions& options) {
+ColorizeResult ColorizeCloud(const cv::Mat3f& xyz, const cv::Mat3b& image,
+                             const PinholeCamera& rgb_cam_in, const PinholeCamera& depth_cam,
+                             const Rigid3d& rgb_from_depth, const ColorizeOptions& options) {
   const PinholeCamera cam = (rgb_cam_in.width == image.cols && rgb_cam_in.height == image.rows)
                                 ? rgb_cam_in
                                 : ScaledTo(rgb_cam_in, image.cols, image.rows);

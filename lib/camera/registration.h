@@ -30,7 +30,6 @@ struct ColorizeResult {
 // image size if they differ.
 ColorizeResult ColorizeCloud(const cv::Mat3f& xyz_in_depth, const cv::Mat3b& rgb_image,
                              const PinholeCamera& rgb_camera, const PinholeCamera& depth_camera,
-                             const Rigid3d& rgb_from_depth,
-                             const ColorizeOptions& options = {});
+                             const Rigid3d& rgb_from_depth, const ColorizeOptions& options = {});
 
 }  // namespace depthgrasp

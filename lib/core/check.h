@@ -39,7 +39,8 @@ class OptionCheck {
   OptionCheck& That(bool ok, const char* field, const T& value, const std::string& rule) {
     if (ok || failed_) return *this;
     failed_ = true;
-    if (error_) *error_ = (scope_.empty() ? "" : scope_ + ".") + field + " = " + Text(value) + ": " + rule;
+    if (error_)
+      *error_ = (scope_.empty() ? "" : scope_ + ".") + field + " = " + Text(value) + ": " + rule;
     return *this;
   }
   // Folds in a nested struct's Check() (which wrote its own message).

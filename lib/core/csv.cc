@@ -35,8 +35,9 @@ CsvTable CsvTable::Read(const std::filesystem::path& path) {
     if (line.empty()) continue;
     auto cells = Split(line);
     if (cells.size() != t.header_.size())
-      throw DataError({path.string()}, "line " + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
-                                           " cells, the header has " + std::to_string(t.header_.size()));
+      throw DataError({path.string()},
+                      "line " + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
+                          " cells, the header has " + std::to_string(t.header_.size()));
     t.cells_.push_back(std::move(cells));
   }
   return t;
@@ -54,8 +55,9 @@ double CsvTable::Number(size_t row, int column) const {
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
   if (end == s.c_str() || *end != '\0')
-    throw DataError({path_}, "line " + std::to_string(row + 2) + ", column " + header_[static_cast<size_t>(column)] +
-                                 ": '" + s + "' is not a number");
+    throw DataError({path_}, "line " + std::to_string(row + 2) + ", column " +
+                                 header_[static_cast<size_t>(column)] + ": '" + s +
+                                 "' is not a number");
   return v;
 }
 

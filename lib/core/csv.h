@@ -22,7 +22,9 @@ class CsvTable {
   int Column(const std::string& column) const;
   // NaN for an empty cell; DataError for text that is not a number.
   double Number(size_t row, int column) const;
-  const std::string& Text(size_t row, int column) const { return cells_[row][static_cast<size_t>(column)]; }
+  const std::string& Text(size_t row, int column) const {
+    return cells_[row][static_cast<size_t>(column)];
+  }
   // The point in columns <prefix>_x, _y, _z; nothing if a column is absent or a cell empty.
   std::optional<cv::Vec3d> Point3(size_t row, const std::string& prefix) const;
   const std::string& path() const { return path_; }

@@ -49,8 +49,8 @@ std::string FormatLocation(const DataLocation& where);
 
 // Aborts with file:line for broken internal invariants only, never for bad input.
 [[noreturn]] void CheckFailed(const char* expr, const char* file, int line);
-#define DG_CHECK(expr) \
-  do {                 \
+#define DG_CHECK(expr)                                                 \
+  do {                                                                 \
     if (!(expr)) ::depthgrasp::CheckFailed(#expr, __FILE__, __LINE__); \
   } while (0)
 

@@ -30,14 +30,14 @@ struct AccelSample {
 };
 
 struct RawFrame {
-  int64_t index = 0;            // position in the source, 0-based
-  uint32_t device_ts = 0;       // 32-bit device clock (~60 MHz on Kinect v1)
-  double host_s = 0.0;          // host clock when recorded, seconds
+  int64_t index = 0;       // position in the source, 0-based
+  uint32_t device_ts = 0;  // 32-bit device clock (~60 MHz on Kinect v1)
+  double host_s = 0.0;     // host clock when recorded, seconds
   DepthEncoding encoding = DepthEncoding::kRaw11;
-  cv::Mat1w depth;              // 640x480 uint16
-  cv::Mat3b rgb;                // RGB byte order; empty when the frame has none
+  cv::Mat1w depth;  // 640x480 uint16
+  cv::Mat3b rgb;    // RGB byte order; empty when the frame has none
   std::optional<AccelSample> accel;
-  std::string depth_file;       // where the depth came from (for messages); may be empty
+  std::string depth_file;  // where the depth came from (for messages); may be empty
 };
 
 // A Kinect v1 stamps depth frames with a ~60 MHz clock: 2002155 ticks per 1/30 s.

@@ -73,8 +73,11 @@ void WriteJsonAtomic(const fs::path& path, const nlohmann::json& value) {
   WriteFileAtomic(path, value.dump(2) + "\n");
 }
 
-nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options) {
-  return {{"tool", "depthgrasp " + command}, {"version", kVersion}, {"created", IsoTimestampUtc()}, {"options", std::move(options)}};
+nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options, bool timestamped) {
+  nlohmann::json j = {{"tool", "depthgrasp " + command}, {"version", kVersion}};
+  if (timestamped) j["created"] = IsoTimestampUtc();
+  j["options"] = std::move(options);
+  return j;
 }
 
 std::string IsoTimestampUtc() {

@@ -38,8 +38,10 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& text)
 void WriteJsonAtomic(const std::filesystem::path& path, const nlohmann::json& value);
 
 // The header every summary JSON starts with: {"tool": "depthgrasp <command>",
-// "version", "created" (UTC), "options"}; callers add their own sections.
-nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options);
+// "version", "created" (UTC; left out where outputs must be byte-identical for
+// the same inputs), "options"}; callers add their own sections.
+nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options,
+                             bool timestamped = true);
 // ISO 8601 UTC time stamp for summaries.
 std::string IsoTimestampUtc();
 

@@ -47,8 +47,8 @@ void Progress::Draw(bool final_line) {
   if (total_ > 0) {
     const double left = rate > 0 ? (total_ - done) / rate : 0.0;
     std::snprintf(line, sizeof line, "\r%s: %lld/%lld frames, %.1f frames/s, %.0f s left   ",
-                  label_.c_str(), static_cast<long long>(done),
-                  static_cast<long long>(total_), rate, left);
+                  label_.c_str(), static_cast<long long>(done), static_cast<long long>(total_),
+                  rate, left);
   } else {
     std::snprintf(line, sizeof line, "\r%s: %lld frames, %.1f frames/s   ", label_.c_str(),
                   static_cast<long long>(done), rate);

@@ -14,12 +14,15 @@ std::vector<double> Percentiles(std::vector<double> v, const std::vector<double>
   for (double p : ps) {
     const double idx = std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1);
     const size_t i = static_cast<size_t>(idx);
-    out.push_back(i + 1 < v.size() ? v[i] + (idx - static_cast<double>(i)) * (v[i + 1] - v[i]) : v.back());
+    out.push_back(i + 1 < v.size() ? v[i] + (idx - static_cast<double>(i)) * (v[i + 1] - v[i])
+                                   : v.back());
   }
   return out;
 }
 
-double Percentile(std::vector<double> values, double p) { return Percentiles(std::move(values), {p})[0]; }
+double Percentile(std::vector<double> values, double p) {
+  return Percentiles(std::move(values), {p})[0];
+}
 
 int DistanceBins::Index(double z_m) const { return static_cast<int>(std::floor(z_m / width_m_)); }
 
@@ -32,7 +35,8 @@ void DistanceBins::Add(double z_m, double r) {
 
 std::vector<std::pair<double, double>> DistanceBins::Rms() const {
   std::vector<std::pair<double, double>> out;
-  for (const auto& [k, b] : sum_sq_) out.emplace_back(Centre(k), std::sqrt(b.first / static_cast<double>(b.second)));
+  for (const auto& [k, b] : sum_sq_)
+    out.emplace_back(Centre(k), std::sqrt(b.first / static_cast<double>(b.second)));
   return out;
 }
 

@@ -2,8 +2,8 @@
 
 #include <chrono>
 #include <cstdio>
-#include <thread>
 #include <cstdlib>
+#include <thread>
 
 #include "core/error.h"
 
@@ -12,17 +12,21 @@ namespace depthgrasp::haptics {
 std::string GraspSummary::BriefReport() const {
   char buf[400];
   std::snprintf(buf, sizeof buf,
-                "simulate: %.2f s simulated in %.2f s (%.0fx real time), grasp %.2f s, max force thumb %.2f N index %.2f N, "
+                "simulate: %.2f s simulated in %.2f s (%.0fx real time), grasp %.2f s, max force "
+                "thumb %.2f N index %.2f N, "
                 "cube lifted %.1f cm, moved (%.1f, %.1f, %.1f) cm",
-                simulated_s, wall_s, wall_s > 0 ? simulated_s / wall_s : 0.0, grasp_s, max_force_n[0], max_force_n[1],
-                100 * max_lift_m, 100 * displacement_m[0], 100 * displacement_m[1], 100 * displacement_m[2]);
+                simulated_s, wall_s, wall_s > 0 ? simulated_s / wall_s : 0.0, grasp_s,
+                max_force_n[0], max_force_n[1], 100 * max_lift_m, 100 * displacement_m[0],
+                100 * displacement_m[1], 100 * displacement_m[2]);
   std::string s = buf;
   if (follow_error_max_m) {
-    std::snprintf(buf, sizeof buf, ", moves in the hand by at most %.1f mm while carried", 1e3 * *follow_error_max_m);
+    std::snprintf(buf, sizeof buf, ", moves in the hand by at most %.1f mm while carried",
+                  1e3 * *follow_error_max_m);
     s += buf;
   }
   if (object_error_max_m) {
-    std::snprintf(buf, sizeof buf, ", at most %.1f mm from the scripted object", 1e3 * *object_error_max_m);
+    std::snprintf(buf, sizeof buf, ", at most %.1f mm from the scripted object",
+                  1e3 * *object_error_max_m);
     s += buf;
   }
   return s;
@@ -46,7 +50,8 @@ nlohmann::json GraspSummary::ToJson() const {
   return j;
 }
 
-std::string SetGravityFromAccelerometer(const std::optional<AccelSample>& accel, SimulationOptions* sim) {
+std::string SetGravityFromAccelerometer(const std::optional<AccelSample>& accel,
+                                        SimulationOptions* sim) {
   if (!accel) return "scenario";
   const cv::Vec3d a(accel->x, accel->y, accel->z);
   if (!(cv::norm(a) > 0.5 * AccelSample::kCountsPerG)) return "scenario";
@@ -58,16 +63,22 @@ std::unique_ptr<UdpForceSink> MakeUdpSink(const std::string& host_port) {
   if (host_port.empty()) return nullptr;
   const size_t colon = host_port.rfind(':');
   if (colon == std::string::npos) throw UsageError("udp = '" + host_port + "': expected HOST:PORT");
-  return std::make_unique<UdpForceSink>(host_port.substr(0, colon), std::atoi(host_port.c_str() + colon + 1));
+  return std::make_unique<UdpForceSink>(host_port.substr(0, colon),
+                                        std::atoi(host_port.c_str() + colon + 1));
 }
 
 HapticDriver::HapticDriver(const SimulationOptions& sim, const HapticOutputs& outputs)
-    : options_(sim), simulation_(sim), udp_(MakeUdpSink(outputs.udp)), start_(sim.cube_start_m),
+    : options_(sim),
+      simulation_(sim),
+      udp_(MakeUdpSink(outputs.udp)),
+      start_(sim.cube_start_m),
       up_(-cv::normalize(sim.gravity_m_s2)) {
-  if (!outputs.folder.empty()) csv_ = std::make_unique<CsvForceSink>(outputs.folder.string(), outputs.decimation);
+  if (!outputs.folder.empty())
+    csv_ = std::make_unique<CsvForceSink>(outputs.folder.string(), outputs.decimation);
 }
 
-void HapticDriver::Measure(const std::optional<FingertipState>& thumb, const std::optional<FingertipState>& index) {
+void HapticDriver::Measure(const std::optional<FingertipState>& thumb,
+                           const std::optional<FingertipState>& index) {
   fingers_[0] = thumb;
   fingers_[1] = index;
 }
@@ -82,7 +93,8 @@ const ForceSample& HapticDriver::Step(const std::optional<cv::Vec3d>& truth_obje
   if (csv_) csv_->Write(s);
   if (udp_) udp_->Write(s);
   for (int f = 0; f < 2; ++f)
-    summary_.max_force_n[f] = std::max(summary_.max_force_n[f], cv::norm(s.fingers[static_cast<size_t>(f)].force_n));
+    summary_.max_force_n[f] =
+        std::max(summary_.max_force_n[f], cv::norm(s.fingers[static_cast<size_t>(f)].force_n));
   const bool grasped = s.fingers[0].contact && s.fingers[1].contact && p[0] && p[1];
   if (grasped) summary_.grasp_s += options_.step_s;
   summary_.max_lift_m = std::max(summary_.max_lift_m, (s.cube_m - start_).dot(up_));
@@ -101,9 +113,11 @@ const ForceSample& HapticDriver::Step(const std::optional<cv::Vec3d>& truth_obje
   if (carried && s.t_s - carry_start_ > 0.1) {
     const cv::Vec3d offset = s.cube_m - 0.5 * (*p[0] + *p[1]);
     if (!hold_offset_) hold_offset_ = offset;
-    summary_.follow_error_max_m = std::max(summary_.follow_error_max_m.value_or(0.0), cv::norm(offset - *hold_offset_));
+    summary_.follow_error_max_m =
+        std::max(summary_.follow_error_max_m.value_or(0.0), cv::norm(offset - *hold_offset_));
     if (truth_object)
-      summary_.object_error_max_m = std::max(summary_.object_error_max_m.value_or(0.0), cv::norm(s.cube_m - *truth_object));
+      summary_.object_error_max_m =
+          std::max(summary_.object_error_max_m.value_or(0.0), cv::norm(s.cube_m - *truth_object));
     summary_.carry_s += options_.step_s;
   }
   ++summary_.steps;
@@ -121,9 +135,11 @@ GraspSummary HapticDriver::Finish() {
   return summary_;
 }
 
-std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop, const std::function<void()>& step) {
+std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop,
+                                    const std::function<void()>& step) {
   using clock = std::chrono::steady_clock;
-  const auto period = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(period_s));
+  const auto period =
+      std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(period_s));
   std::vector<double> periods;
   periods.reserve(1 << 16);
   auto deadline = clock::now();

@@ -34,9 +34,9 @@ struct GraspSummary {
   double simulated_s = 0, wall_s = 0;
   uint64_t steps = 0;
   double max_force_n[2] = {0, 0};
-  double grasp_s = 0;            // time with both fingers in contact
-  double carry_s = 0;            // of which off the floor (from 0.1 s after lift-off)
-  double max_lift_m = 0;         // highest rise of the cube above its start (against gravity)
+  double grasp_s = 0;                 // time with both fingers in contact
+  double carry_s = 0;                 // of which off the floor (from 0.1 s after lift-off)
+  double max_lift_m = 0;              // highest rise of the cube above its start (against gravity)
   cv::Vec3d displacement_m{0, 0, 0};  // cube end - start
   // While carried: how far the cube moves relative to the fingertips' midpoint
   // (against its place there just after lift-off), and how far it is from the
@@ -61,7 +61,8 @@ class HapticDriver {
   HapticDriver(const SimulationOptions& sim, const HapticOutputs& outputs);
   // The fingertips' filter state from a tracked frame; none for a finger the
   // tracker has no state for (it is then out of contact).
-  void Measure(const std::optional<FingertipState>& thumb, const std::optional<FingertipState>& index);
+  void Measure(const std::optional<FingertipState>& thumb,
+               const std::optional<FingertipState>& index);
   // One step; `truth_object` (offline, from a ground truth) scores the cube's place.
   const ForceSample& Step(const std::optional<cv::Vec3d>& truth_object = std::nullopt);
   double time_s() const { return simulation_.time_s(); }
@@ -89,12 +90,14 @@ class HapticDriver {
 // reads +1 g along +y: gravity points along the reading) and returns
 // "accelerometer"; keeps the scenario's and returns "scenario" for no reading
 // or one far below 1 g.
-std::string SetGravityFromAccelerometer(const std::optional<AccelSample>& accel, SimulationOptions* sim);
+std::string SetGravityFromAccelerometer(const std::optional<AccelSample>& accel,
+                                        SimulationOptions* sim);
 
 // The 1 kHz loop's timer: calls `step` every `period_s` on the calling thread
 // until `stop` is set, sleeping to absolute deadlines (no drift); returns each
 // iteration's measured period in seconds.
-std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop, const std::function<void()>& step);
+std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop,
+                                    const std::function<void()>& step);
 
 // A UDP sink for "HOST:PORT", or none for an empty string; UsageError otherwise.
 std::unique_ptr<UdpForceSink> MakeUdpSink(const std::string& host_port);

@@ -41,7 +41,7 @@ const ProxyState& GodObject::Update(const cv::Vec3d& device, const BoxPose& box)
     cv::Vec3d delta = *stuck_local_ - surface;
     delta[axis] = 0;
     const double dn = cv::norm(delta);
-    const double limit = mu_ * h;  // |F_t| <= mu F_n  <=>  |delta| <= mu h
+    const double limit = mu_ * h;         // |F_t| <= mu F_n  <=>  |delta| <= mu h
     if (dn > limit) delta *= limit / dn;  // slide along the cone's edge
     proxy_local = surface + delta;
   }

@@ -20,12 +20,12 @@ struct BoxPose {
 
 struct ProxyState {
   bool contact = false;
-  cv::Vec3d proxy_m{0, 0, 0};    // world
-  cv::Vec3d force_n{0, 0, 0};    // on the finger: K (proxy - device)
-  cv::Vec3d normal{0, 0, 0};     // contact normal, out of the box (world)
+  cv::Vec3d proxy_m{0, 0, 0};                      // world
+  cv::Vec3d force_n{0, 0, 0};                      // on the finger: K (proxy - device)
+  cv::Vec3d normal{0, 0, 0};                       // contact normal, out of the box (world)
   cv::Vec3d tangent1{0, 0, 0}, tangent2{0, 0, 0};  // the pad frame's tangential axes
-  cv::Vec3d contact_point_m{0, 0, 0};  // on the box surface, where the reaction acts
-  double penetration_m = 0;      // how deep the device is inside the inflated box
+  cv::Vec3d contact_point_m{0, 0, 0};              // on the box surface, where the reaction acts
+  double penetration_m = 0;                        // how deep the device is inside the inflated box
   // Pad-frame components of force_n.
   double normal_n = 0, tangent1_n = 0, tangent2_n = 0;
 };
@@ -37,7 +37,10 @@ class GodObject {
   // One haptic step with the box where it is now.
   const ProxyState& Update(const cv::Vec3d& device_m, const BoxPose& box);
   const ProxyState& state() const { return state_; }
-  void Reset() { state_ = ProxyState(); stuck_local_.reset(); }
+  void Reset() {
+    state_ = ProxyState();
+    stuck_local_.reset();
+  }
 
  private:
   double k_, mu_, r_;

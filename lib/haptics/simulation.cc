@@ -39,13 +39,24 @@ bool SimulationOptions::Check(std::string* error) const {
 
 nlohmann::json SimulationOptions::ToJson() const {
   auto v = [](const cv::Vec3d& x) { return nlohmann::json::array({x[0], x[1], x[2]}); };
-  return {{"haptics", {{"step_s", step_s}, {"stiffness_n_per_m", stiffness_n_per_m}, {"friction", friction},
-                       {"finger_radius_m", finger_radius_m}, {"pad_radius_m", pad_radius_m},
-                       {"torsion_damping_nms", torsion_damping_nms}, {"pad_damping_n_s_per_m", pad_damping_n_s_per_m}}},
-          {"cube", {{"edge_m", cube_edge_m}, {"mass_kg", cube_mass_kg}, {"start_m", v(cube_start_m)},
-                    {"linear_damping_per_s", linear_damping_per_s}, {"angular_damping_per_s", angular_damping_per_s}}},
-          {"floor", {{"point_m", v(floor_point_m)}, {"normal", v(floor_normal)}, {"friction", floor_friction}}},
-          {"gravity_m_s2", v(gravity_m_s2)}};
+  return {
+      {"haptics",
+       {{"step_s", step_s},
+        {"stiffness_n_per_m", stiffness_n_per_m},
+        {"friction", friction},
+        {"finger_radius_m", finger_radius_m},
+        {"pad_radius_m", pad_radius_m},
+        {"torsion_damping_nms", torsion_damping_nms},
+        {"pad_damping_n_s_per_m", pad_damping_n_s_per_m}}},
+      {"cube",
+       {{"edge_m", cube_edge_m},
+        {"mass_kg", cube_mass_kg},
+        {"start_m", v(cube_start_m)},
+        {"linear_damping_per_s", linear_damping_per_s},
+        {"angular_damping_per_s", angular_damping_per_s}}},
+      {"floor",
+       {{"point_m", v(floor_point_m)}, {"normal", v(floor_normal)}, {"friction", floor_friction}}},
+      {"gravity_m_s2", v(gravity_m_s2)}};
 }
 
 SimulationOptions ReadScenario(const std::string& path) {
@@ -60,13 +71,15 @@ SimulationOptions ReadScenario(const std::string& path) {
   SimulationOptions o;
   auto num = [&](const nlohmann::json& obj, const char* section, const char* key, double* out) {
     if (!obj.contains(key)) return;
-    if (!obj[key].is_number()) throw DataError({path}, std::string(section) + "." + key + ": not a number");
+    if (!obj[key].is_number())
+      throw DataError({path}, std::string(section) + "." + key + ": not a number");
     *out = obj[key].get<double>();
   };
   auto vec = [&](const nlohmann::json& obj, const char* section, const char* key, cv::Vec3d* out) {
     if (!obj.contains(key)) return;
     const auto& a = obj[key];
-    if (!a.is_array() || a.size() != 3 || !a[0].is_number() || !a[1].is_number() || !a[2].is_number())
+    if (!a.is_array() || a.size() != 3 || !a[0].is_number() || !a[1].is_number() ||
+        !a[2].is_number())
       throw DataError({path}, std::string(section) + "." + key + ": expected [x, y, z]");
     *out = {a[0].get<double>(), a[1].get<double>(), a[2].get<double>()};
   };
@@ -183,8 +196,10 @@ double GraspSimulation::KineticEnergy() const {
          0.5 * inertia * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
 }
 
-ForceSample GraspSimulation::Step(const std::optional<cv::Vec3d>& thumb, const std::optional<cv::Vec3d>& index,
-                                  const std::optional<cv::Vec3d>& thumb_m_s, const std::optional<cv::Vec3d>& index_m_s) {
+ForceSample GraspSimulation::Step(const std::optional<cv::Vec3d>& thumb,
+                                  const std::optional<cv::Vec3d>& index,
+                                  const std::optional<cv::Vec3d>& thumb_m_s,
+                                  const std::optional<cv::Vec3d>& index_m_s) {
   const auto start = std::chrono::steady_clock::now();
   ForceSample s;
   const BoxPose box = CubePose();
@@ -202,8 +217,10 @@ ForceSample GraspSimulation::Step(const std::optional<cv::Vec3d>& thumb, const s
       continue;
     }
     cv::Vec3d device_v(0, 0, 0);
-    if (speeds[f]) device_v = *speeds[f];
-    else if (last_device_[fi]) device_v = (*devices[f] - *last_device_[fi]) / options_.step_s;
+    if (speeds[f])
+      device_v = *speeds[f];
+    else if (last_device_[fi])
+      device_v = (*devices[f] - *last_device_[fi]) / options_.step_s;
     last_device_[fi] = devices[f];
     const ProxyState& p = proxies_[fi].Update(*devices[f], box);
     out.device_m = *devices[f];
@@ -225,8 +242,8 @@ ForceSample GraspSimulation::Step(const std::optional<cv::Vec3d>& thumb, const s
       out.normal_n += damp.dot(p.normal);
       out.tangent1_n += damp.dot(p.tangent1);
       out.tangent2_n += damp.dot(p.tangent2);
-      dBodyAddForceAtPos(ode_->cube, -out.force_n[0], -out.force_n[1], -out.force_n[2], p.contact_point_m[0],
-                         p.contact_point_m[1], p.contact_point_m[2]);
+      dBodyAddForceAtPos(ode_->cube, -out.force_n[0], -out.force_n[1], -out.force_n[2],
+                         p.contact_point_m[0], p.contact_point_m[1], p.contact_point_m[2]);
       const double spin = cube_w.dot(p.normal);
       const double limit = options_.friction * options_.pad_radius_m * std::max(0.0, out.normal_n);
       const double torque = -std::max(-limit, std::min(limit, options_.torsion_damping_nms * spin));
@@ -245,7 +262,8 @@ ForceSample GraspSimulation::Step(const std::optional<cv::Vec3d>& thumb, const s
   s.cube_m = after.centre_m;
   const dReal* q = dBodyGetQuaternion(ode_->cube);
   s.cube_q = {q[0], q[1], q[2], q[3]};
-  s.compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+  s.compute_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   return s;
 }
 

@@ -18,18 +18,18 @@
 namespace depthgrasp::haptics {
 
 struct SimulationOptions {
-  double step_s = 0.001;                 // haptic step (1 kHz)
-  double stiffness_n_per_m = 60.0;       // K of F = K (proxy - device)
-  double friction = 0.5;                 // Coulomb mu between finger pads and the cube
+  double step_s = 0.001;            // haptic step (1 kHz)
+  double stiffness_n_per_m = 60.0;  // K of F = K (proxy - device)
+  double friction = 0.5;            // Coulomb mu between finger pads and the cube
   double cube_edge_m = 0.10;
   double cube_mass_kg = 0.1;
   double floor_friction = 0.8;
-  double finger_radius_m = 0.009;        // device point to pad surface
+  double finger_radius_m = 0.009;  // device point to pad surface
   // Soft-finger contact: a pad resists the cube spinning about the contact normal
   // with torsional friction up to mu * pad_radius * F_n (two point contacts alone
   // leave the cube free to turn about the line between them).
   double pad_radius_m = 0.01;
-  double torsion_damping_nms = 0.05;     // torque per angular speed about the normal, below the limit
+  double torsion_damping_nms = 0.05;  // torque per angular speed about the normal, below the limit
   // The finger pulp's viscosity: in contact, F = K (proxy - device) + B (v_proxy - v_device).
   // Without it the cube rings on the two 60 N/m springs at sqrt(2K/m)/2pi = 5.5 Hz;
   // B = 1 N s/m per pad damps that to a damping ratio of 0.29.
@@ -38,10 +38,10 @@ struct SimulationOptions {
   // contacts: v' = -rate v, a little air drag that keeps ODE's stacking calm.
   double linear_damping_per_s = 0.5;
   double angular_damping_per_s = 2.0;
-  cv::Vec3d gravity_m_s2{0, 9.81, 0};    // camera frame (y down)
-  cv::Vec3d cube_start_m{0, 0, 0.7};     // cube centre, camera frame
-  cv::Vec3d floor_point_m{0, 0.05, 0.7}; // a point on the floor
-  cv::Vec3d floor_normal{0, -1, 0};      // up, camera frame
+  cv::Vec3d gravity_m_s2{0, 9.81, 0};     // camera frame (y down)
+  cv::Vec3d cube_start_m{0, 0, 0.7};      // cube centre, camera frame
+  cv::Vec3d floor_point_m{0, 0.05, 0.7};  // a point on the floor
+  cv::Vec3d floor_normal{0, -1, 0};       // up, camera frame
 
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
@@ -52,7 +52,7 @@ SimulationOptions ReadScenario(const std::string& path);
 
 struct FingerSample {
   bool contact = false;
-  cv::Vec3d force_n{0, 0, 0};     // on the finger, camera frame
+  cv::Vec3d force_n{0, 0, 0};                           // on the finger, camera frame
   double normal_n = 0, tangent1_n = 0, tangent2_n = 0;  // pad frame
   cv::Vec3d device_m{0, 0, 0}, proxy_m{0, 0, 0};
 };
@@ -62,9 +62,9 @@ struct ForceSample {
   double t_s = 0;
   std::array<FingerSample, 2> fingers;  // thumb, index
   cv::Vec3d cube_m{0, 0, 0};
-  cv::Vec4d cube_q{1, 0, 0, 0};         // w, x, y, z
-  bool cube_on_floor = false;           // the cube touched the floor in this step
-  double compute_us = 0;                // wall time of this step
+  cv::Vec4d cube_q{1, 0, 0, 0};  // w, x, y, z
+  bool cube_on_floor = false;    // the cube touched the floor in this step
+  double compute_us = 0;         // wall time of this step
 };
 
 class ForceSink {

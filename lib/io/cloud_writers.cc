@@ -18,18 +18,24 @@ namespace depthgrasp {
 
 const char* ToString(CloudFormat format) {
   switch (format) {
-    case CloudFormat::kPcd: return "pcd";
-    case CloudFormat::kPly: return "ply";
-    case CloudFormat::kExr: return "exr";
+    case CloudFormat::kPcd:
+      return "pcd";
+    case CloudFormat::kPly:
+      return "ply";
+    case CloudFormat::kExr:
+      return "exr";
   }
   return "?";
 }
 
 const char* Extension(CloudFormat format) {
   switch (format) {
-    case CloudFormat::kPcd: return ".pcd";
-    case CloudFormat::kPly: return ".ply";
-    case CloudFormat::kExr: return ".exr";
+    case CloudFormat::kPcd:
+      return ".pcd";
+    case CloudFormat::kPly:
+      return ".ply";
+    case CloudFormat::kExr:
+      return ".exr";
   }
   return "";
 }
@@ -112,7 +118,8 @@ int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz) {
   DG_CHECK(xyz.isContinuous());
   const int w = xyz.cols, h = xyz.rows;
   Imf::Header header(w, h);
-  for (const char* name : {"depth", "X", "Y", "Z"}) header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+  for (const char* name : {"depth", "X", "Y", "Z"})
+    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
   header.compression() = Imf::ZIP_COMPRESSION;
   const char* base = reinterpret_cast<const char*>(xyz.ptr<cv::Vec3f>(0));
   const size_t xs = sizeof(cv::Vec3f), ys = xs * static_cast<size_t>(w);
@@ -151,8 +158,9 @@ cv::Mat1f ReadExrChannel(const std::filesystem::path& path, const std::string& n
       throw DataError({path.string()}, "no channel '" + name + "'");
     cv::Mat1f out(h, w);
     Imf::FrameBuffer fb;
-    char* base = reinterpret_cast<char*>(out.ptr<float>(0)) -
-                 (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * w) * sizeof(float);
+    char* base =
+        reinterpret_cast<char*>(out.ptr<float>(0)) -
+        (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * w) * sizeof(float);
     fb.insert(name, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * w));
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);

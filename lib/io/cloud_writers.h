@@ -11,7 +11,7 @@ namespace depthgrasp {
 
 enum class CloudFormat { kPcd, kPly, kExr };
 const char* ToString(CloudFormat format);
-const char* Extension(CloudFormat format);  // ".pcd", ".ply", ".exr"
+const char* Extension(CloudFormat format);              // ".pcd", ".ply", ".exr"
 CloudFormat ParseCloudFormat(const std::string& text);  // throws UsageError
 
 struct CloudWriteOptions {

@@ -52,8 +52,9 @@ FakenectSource::FakenectSource(fs::path folder, Options options)
     if (line.empty()) continue;
     FakenectEntry e;
     if (!ParseFakenectName(line, &e))
-      throw DataError({index_path.string()}, "line " + std::to_string(line_no) + ": '" + line +
-                                                 "' is not a fakenect file name (T-SECONDS-DEVICETS.EXT)");
+      throw DataError({index_path.string()},
+                      "line " + std::to_string(line_no) + ": '" + line +
+                          "' is not a fakenect file name (T-SECONDS-DEVICETS.EXT)");
     e.index_line = line_no;
     if (e.type == 'd') {
       frames_.push_back({e, last_rgb, last_accel});
@@ -94,7 +95,8 @@ nlohmann::json FakenectSource::Metadata() const {
 AccelSample ReadAccelDump(const fs::path& path, int64_t frame) {
   const std::string bytes = ReadFileBytes(path, frame);
   if (bytes.size() != 12)
-    throw DataError({path.string(), frame}, "accelerometer dump is " + std::to_string(bytes.size()) +
+    throw DataError({path.string(), frame}, "accelerometer dump is " +
+                                                std::to_string(bytes.size()) +
                                                 " bytes, expected 12 (freenect_raw_tilt_state)");
   AccelSample a;
   std::memcpy(&a.x, bytes.data() + 0, 2);
@@ -121,15 +123,15 @@ RawFrame FakenectSource::ReadChecked(int64_t index) const {
   if (options_.load_rgb && ref.rgb) {
     const fs::path p = folder_ / ref.rgb->name;
     if (!fs::exists(p))
-      throw DataError({p.string(), index},
-                      "missing file named on INDEX.txt line " + std::to_string(ref.rgb->index_line));
+      throw DataError({p.string(), index}, "missing file named on INDEX.txt line " +
+                                               std::to_string(ref.rgb->index_line));
     f.rgb = ReadPpm(p, index);
   }
   if (options_.load_accel && ref.accel) {
     const fs::path p = folder_ / ref.accel->name;
     if (!fs::exists(p))
-      throw DataError({p.string(), index},
-                      "missing file named on INDEX.txt line " + std::to_string(ref.accel->index_line));
+      throw DataError({p.string(), index}, "missing file named on INDEX.txt line " +
+                                               std::to_string(ref.accel->index_line));
     AccelSample a = ReadAccelDump(p, index);
     a.host_s = ref.accel->host_s;
     f.accel = a;
@@ -154,7 +156,8 @@ FakenectWriter::~FakenectWriter() {
   }
 }
 
-std::string FakenectWriter::Name(char type, double host_s, uint32_t device_ts, const char* ext) const {
+std::string FakenectWriter::Name(char type, double host_s, uint32_t device_ts,
+                                 const char* ext) const {
   char buf[96];
   std::snprintf(buf, sizeof buf, "%c-%.6f-%" PRIu32 ".%s", type, host_s, device_ts, ext);
   return buf;

@@ -16,11 +16,11 @@ namespace depthgrasp {
 
 // One INDEX.txt entry, parsed from its name T-SECONDS-DEVICETS.EXT.
 struct FakenectEntry {
-  char type = 0;            // 'd', 'r' or 'a'
+  char type = 0;  // 'd', 'r' or 'a'
   double host_s = 0.0;
   uint32_t device_ts = 0;
   std::string name;
-  int index_line = 0;       // 1-based line in INDEX.txt
+  int index_line = 0;  // 1-based line in INDEX.txt
 };
 
 // Parses a fakenect file name; false if it does not follow the pattern.
@@ -30,12 +30,13 @@ class FakenectSource : public IndexedFrameSource {
  public:
   struct Options {
     ByteOrderMode byte_order = ByteOrderMode::kAuto;  // depth PGM sample order
-    bool load_rgb = true;                              // attach r-*.ppm images
-    bool load_accel = true;                            // attach a-*.dump readings
+    bool load_rgb = true;                             // attach r-*.ppm images
+    bool load_accel = true;                           // attach a-*.dump readings
   };
   // Throws DataError if the folder has no INDEX.txt, an unparsable line or no depth frame.
   FakenectSource(std::filesystem::path folder, Options options);
-  explicit FakenectSource(std::filesystem::path folder) : FakenectSource(std::move(folder), Options()) {}
+  explicit FakenectSource(std::filesystem::path folder)
+      : FakenectSource(std::move(folder), Options()) {}
 
   std::string Describe() const override;
   std::string Format() const override { return "fakenect"; }

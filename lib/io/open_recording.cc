@@ -27,9 +27,12 @@ std::unique_ptr<FrameSource> OpenRecording(const fs::path& path, const Recording
                     "folder holds no recording (expected INDEX.txt, .pgm or .png depth files)");
   }
   const std::string ext = path.extension().string();
-  if (ext == ".pgm") return std::make_unique<PgmSource>(path, PgmSource::Options{options.byte_order, options.fps});
-  if (ext == ".png") return std::make_unique<PngDepthSource>(path, PngDepthSource::Options{options.fps});
-  return std::make_unique<RawStreamSource>(path, RawStreamSource::Options{options.raw_layout, options.fps});
+  if (ext == ".pgm")
+    return std::make_unique<PgmSource>(path, PgmSource::Options{options.byte_order, options.fps});
+  if (ext == ".png")
+    return std::make_unique<PngDepthSource>(path, PngDepthSource::Options{options.fps});
+  return std::make_unique<RawStreamSource>(
+      path, RawStreamSource::Options{options.raw_layout, options.fps});
 }
 
 }  // namespace depthgrasp

@@ -16,8 +16,8 @@ namespace depthgrasp {
 struct RecordingOptions {
   ByteOrderMode byte_order = ByteOrderMode::kAuto;  // PGM sample order (auto-detected)
   std::optional<RawLayout> raw_layout;              // raw streams only
-  double fps = 30.0;                                 // timestamps for formats without them
-  bool load_rgb = true;                              // fakenect RGB images
+  double fps = 30.0;                                // timestamps for formats without them
+  bool load_rgb = true;                             // fakenect RGB images
 };
 
 std::unique_ptr<FrameSource> OpenRecording(const std::filesystem::path& path,

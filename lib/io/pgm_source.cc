@@ -35,7 +35,8 @@ PgmSource::PgmSource(const fs::path& path, Options options) : root_(path), optio
   } else {
     files_.push_back(path);
   }
-  if (!(options_.fps > 0)) throw UsageError("fps = " + std::to_string(options_.fps) + ": must be > 0");
+  if (!(options_.fps > 0))
+    throw UsageError("fps = " + std::to_string(options_.fps) + ": must be > 0");
 }
 
 std::string PgmSource::Describe() const {
@@ -43,7 +44,8 @@ std::string PgmSource::Describe() const {
 }
 
 nlohmann::json PgmSource::Metadata() const {
-  return {{"frames", files_.size()}, {"timestamps", "synthesised at " + std::to_string(options_.fps) + " fps"}};
+  return {{"frames", files_.size()},
+          {"timestamps", "synthesised at " + std::to_string(options_.fps) + " fps"}};
 }
 
 RawFrame PgmSource::ReadChecked(int64_t index) const {

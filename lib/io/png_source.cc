@@ -34,9 +34,11 @@ nlohmann::json PngDepthSource::Metadata() const {
 RawFrame PngDepthSource::ReadChecked(int64_t index) const {
   const fs::path& path = files_[static_cast<size_t>(index)];
   cv::Mat img = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-  if (img.empty()) throw DataError({path.string(), index}, "cannot decode PNG (missing, truncated or corrupt)");
+  if (img.empty())
+    throw DataError({path.string(), index}, "cannot decode PNG (missing, truncated or corrupt)");
   if (img.type() != CV_16UC1)
-    throw DataError({path.string(), index}, "PNG is not 16-bit single-channel depth in millimetres");
+    throw DataError({path.string(), index},
+                    "PNG is not 16-bit single-channel depth in millimetres");
   if (img.cols != kDepthWidth || img.rows != kDepthHeight)
     throw DataError({path.string(), index}, "image is " + std::to_string(img.cols) + "x" +
                                                 std::to_string(img.rows) + ", expected 640x480");

@@ -80,12 +80,15 @@ PnmHeader ParsePnmHeader(const std::string& bytes, const std::string& file, int6
     }
     if (pos >= bytes.size() || !std::isdigit(static_cast<unsigned char>(bytes[pos])))
       throw DataError(Loc(file, frame, static_cast<int64_t>(pos)),
-                      std::string("malformed header: expected ") +
-                          (k == 0 ? "width" : k == 1 ? "height" : "maxval"));
+                      std::string("malformed header: expected ") + (k == 0   ? "width"
+                                                                    : k == 1 ? "height"
+                                                                             : "maxval"));
     long v = 0;
     while (pos < bytes.size() && std::isdigit(static_cast<unsigned char>(bytes[pos]))) {
       v = v * 10 + (bytes[pos] - '0');
-      if (v > 1000000) throw DataError(Loc(file, frame, static_cast<int64_t>(pos)), "malformed header: number too large");
+      if (v > 1000000)
+        throw DataError(Loc(file, frame, static_cast<int64_t>(pos)),
+                        "malformed header: number too large");
       ++pos;
     }
     values[k] = static_cast<int>(v);
@@ -103,7 +106,8 @@ PnmHeader ParsePnmHeader(const std::string& bytes, const std::string& file, int6
 DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOrderMode mode,
                        int64_t frame, bool expect_kinect_size) {
   const PnmHeader h = ParsePnmHeader(bytes, file, frame);
-  if (h.kind != '5') throw DataError(Loc(file, frame, 0), "expected a PGM depth image (P5), found P6");
+  if (h.kind != '5')
+    throw DataError(Loc(file, frame, 0), "expected a PGM depth image (P5), found P6");
   if (expect_kinect_size && (h.width != kDepthWidth || h.height != kDepthHeight))
     throw DataError(Loc(file, frame), "image is " + std::to_string(h.width) + "x" +
                                           std::to_string(h.height) + ", expected 640x480");
@@ -114,9 +118,9 @@ DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOr
   const int64_t n = static_cast<int64_t>(h.width) * h.height;
   const int64_t need = h.data_offset + 2 * n;
   if (static_cast<int64_t>(bytes.size()) < need)
-    throw DataError(Loc(file, frame, static_cast<int64_t>(bytes.size())),
-                    "truncated: " + std::to_string(bytes.size()) + " bytes, expected " +
-                        std::to_string(need));
+    throw DataError(
+        Loc(file, frame, static_cast<int64_t>(bytes.size())),
+        "truncated: " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(need));
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data() + h.data_offset);
 
   ByteOrder order;
@@ -145,9 +149,11 @@ DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOr
   out.depth.create(h.height, h.width);
   uint16_t* dst = out.depth.ptr<uint16_t>();
   if (order == ByteOrder::kBig) {
-    for (int64_t i = 0; i < n; ++i) dst[i] = static_cast<uint16_t>(data[2 * i] << 8 | data[2 * i + 1]);
+    for (int64_t i = 0; i < n; ++i)
+      dst[i] = static_cast<uint16_t>(data[2 * i] << 8 | data[2 * i + 1]);
   } else {
-    for (int64_t i = 0; i < n; ++i) dst[i] = static_cast<uint16_t>(data[2 * i + 1] << 8 | data[2 * i]);
+    for (int64_t i = 0; i < n; ++i)
+      dst[i] = static_cast<uint16_t>(data[2 * i + 1] << 8 | data[2 * i]);
   }
   return out;
 }
@@ -184,9 +190,9 @@ cv::Mat3b ReadPpm(const std::filesystem::path& path, int64_t frame) {
   if (h.width <= 0 || h.height <= 0) throw DataError(Loc(file, frame), "empty image in header");
   const int64_t need = h.data_offset + 3LL * h.width * h.height;
   if (static_cast<int64_t>(bytes.size()) < need)
-    throw DataError(Loc(file, frame, static_cast<int64_t>(bytes.size())),
-                    "truncated: " + std::to_string(bytes.size()) + " bytes, expected " +
-                        std::to_string(need));
+    throw DataError(
+        Loc(file, frame, static_cast<int64_t>(bytes.size())),
+        "truncated: " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(need));
   cv::Mat3b rgb(h.height, h.width);
   std::memcpy(rgb.data, bytes.data() + h.data_offset, 3ULL * h.width * h.height);
   return rgb;

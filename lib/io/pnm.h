@@ -20,7 +20,7 @@ const char* ToString(ByteOrder order);
 ByteOrderMode ParseByteOrderMode(const std::string& text);
 
 struct PnmHeader {
-  char kind = 0;        // '5' for PGM, '6' for PPM
+  char kind = 0;  // '5' for PGM, '6' for PPM
   int width = 0, height = 0, maxval = 0;
   int64_t data_offset = 0;  // bytes before the first sample
 };

@@ -15,9 +15,12 @@ constexpr int64_t kPixels = static_cast<int64_t>(kDepthWidth) * kDepthHeight;
 
 const char* ToString(RawLayout layout) {
   switch (layout) {
-    case RawLayout::kUnpacked11: return "unpacked11";
-    case RawLayout::kPacked11: return "packed11";
-    case RawLayout::kPacked10: return "packed10";
+    case RawLayout::kUnpacked11:
+      return "unpacked11";
+    case RawLayout::kPacked11:
+      return "packed11";
+    case RawLayout::kPacked10:
+      return "packed10";
   }
   return "?";
 }
@@ -31,9 +34,12 @@ RawLayout ParseRawLayout(const std::string& text) {
 
 int64_t FrameBytes(RawLayout layout) {
   switch (layout) {
-    case RawLayout::kUnpacked11: return kPixels * 2;
-    case RawLayout::kPacked11: return kPixels * 11 / 8;
-    case RawLayout::kPacked10: return kPixels * 10 / 8;
+    case RawLayout::kUnpacked11:
+      return kPixels * 2;
+    case RawLayout::kPacked11:
+      return kPixels * 11 / 8;
+    case RawLayout::kPacked10:
+      return kPixels * 10 / 8;
   }
   return 0;
 }
@@ -85,8 +91,12 @@ void PackBits(const uint16_t* values, uint8_t* packed, int64_t n, int bits) {
 }
 }  // namespace
 
-void PackPacked11(const uint16_t* values, uint8_t* packed, int64_t n) { PackBits(values, packed, n, 11); }
-void PackPacked10(const uint16_t* values, uint8_t* packed, int64_t n) { PackBits(values, packed, n, 10); }
+void PackPacked11(const uint16_t* values, uint8_t* packed, int64_t n) {
+  PackBits(values, packed, n, 11);
+}
+void PackPacked10(const uint16_t* values, uint8_t* packed, int64_t n) {
+  PackBits(values, packed, n, 10);
+}
 
 RawStreamSource::RawStreamSource(fs::path path, Options options)
     : path_(std::move(path)), options_(options) {
@@ -120,8 +130,9 @@ RawStreamSource::RawStreamSource(fs::path path, Options options)
   const int64_t fb = FrameBytes(layout_);
   if (size % fb != 0)
     throw DataError({path_.string(), size / fb, (size / fb) * fb},
-                    std::string("truncated: ") + std::to_string(size) + " bytes is not a whole number of " +
-                        ToString(layout_) + " frames of " + std::to_string(fb) + " bytes");
+                    std::string("truncated: ") + std::to_string(size) +
+                        " bytes is not a whole number of " + ToString(layout_) + " frames of " +
+                        std::to_string(fb) + " bytes");
   frames_ = size / fb;
 }
 
@@ -155,8 +166,9 @@ RawFrame RawStreamSource::ReadChecked(int64_t index) const {
       for (int64_t i = 0; i < kPixels; ++i) {
         const uint16_t v = static_cast<uint16_t>(bytes[2 * i] | (bytes[2 * i + 1] << 8));
         if (v > kRawMax)
-          throw DataError({path_.string(), index, index * fb + 2 * i},
-                          "sample value " + std::to_string(v) + " above 2047; not 11-bit raw depth");
+          throw DataError(
+              {path_.string(), index, index * fb + 2 * i},
+              "sample value " + std::to_string(v) + " above 2047; not 11-bit raw depth");
         out[i] = v;
       }
       break;
@@ -185,11 +197,16 @@ void AppendRawFrame(const fs::path& path, const cv::Mat1w& raw, RawLayout layout
         bytes[2 * i + 1] = static_cast<uint8_t>(v[i] >> 8);
       }
       break;
-    case RawLayout::kPacked11: PackPacked11(v, bytes.data(), kPixels); break;
-    case RawLayout::kPacked10: PackPacked10(v, bytes.data(), kPixels); break;
+    case RawLayout::kPacked11:
+      PackPacked11(v, bytes.data(), kPixels);
+      break;
+    case RawLayout::kPacked10:
+      PackPacked10(v, bytes.data(), kPixels);
+      break;
   }
   std::ofstream out(path, std::ios::binary | std::ios::app);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
   if (!out) throw IoError(path.string() + ": write failed");
 }
 

@@ -21,14 +21,17 @@ double HostSeconds() {
 }  // namespace
 
 FreenectSource::FreenectSource(const FreenectOptions& options) : options_(options) {
-  if (freenect_init(&ctx_, nullptr) < 0) throw IoError("libfreenect: cannot initialise (is libusb usable?)");
+  if (freenect_init(&ctx_, nullptr) < 0)
+    throw IoError("libfreenect: cannot initialise (is libusb usable?)");
   freenect_set_log_level(ctx_, FREENECT_LOG_ERROR);
-  freenect_select_subdevices(ctx_, static_cast<freenect_device_flags>(FREENECT_DEVICE_MOTOR | FREENECT_DEVICE_CAMERA));
+  freenect_select_subdevices(
+      ctx_, static_cast<freenect_device_flags>(FREENECT_DEVICE_MOTOR | FREENECT_DEVICE_CAMERA));
   const int n = freenect_num_devices(ctx_);
   if (n <= options_.device_index) {
     freenect_shutdown(ctx_);
     throw IoError("libfreenect: no Kinect found (" + std::to_string(n) + " connected, device " +
-                  std::to_string(options_.device_index) + " requested); plug one in or replay a recording through fakenect");
+                  std::to_string(options_.device_index) +
+                  " requested); plug one in or replay a recording through fakenect");
   }
   if (freenect_open_device(ctx_, &dev_, options_.device_index) < 0) {
     freenect_shutdown(ctx_);
@@ -36,10 +39,12 @@ FreenectSource::FreenectSource(const FreenectOptions& options) : options_(option
                   " (in use by another program, or no permission for its USB node)");
   }
   freenect_set_user(dev_, this);
-  freenect_set_depth_mode(dev_, freenect_find_depth_mode(FREENECT_RESOLUTION_MEDIUM, FREENECT_DEPTH_11BIT));
+  freenect_set_depth_mode(
+      dev_, freenect_find_depth_mode(FREENECT_RESOLUTION_MEDIUM, FREENECT_DEPTH_11BIT));
   freenect_set_depth_callback(dev_, &FreenectSource::DepthCallback);
   if (options_.rgb) {
-    freenect_set_video_mode(dev_, freenect_find_video_mode(FREENECT_RESOLUTION_MEDIUM, FREENECT_VIDEO_RGB));
+    freenect_set_video_mode(
+        dev_, freenect_find_video_mode(FREENECT_RESOLUTION_MEDIUM, FREENECT_VIDEO_RGB));
     freenect_set_video_callback(dev_, &FreenectSource::VideoCallback);
   }
   if (freenect_start_depth(dev_) < 0 || (options_.rgb && freenect_start_video(dev_) < 0)) {
@@ -71,7 +76,9 @@ void FreenectSource::EventLoop() {
   while (!stop_) {
     if (freenect_process_events(ctx_) < 0) {
       std::lock_guard<std::mutex> lock(mutex_);
-      error_ = "libfreenect: the device stopped streaming (event processing failed: unplugged, or the end of a fakenect recording)";
+      error_ =
+          "libfreenect: the device stopped streaming (event processing failed: unplugged, or the "
+          "end of a fakenect recording)";
       ready_.notify_all();
       return;
     }
@@ -97,11 +104,13 @@ void FreenectSource::EventLoop() {
 }
 
 void FreenectSource::DepthCallback(freenect_device* dev, void* depth, uint32_t timestamp) {
-  static_cast<FreenectSource*>(freenect_get_user(dev))->OnDepth(static_cast<const uint16_t*>(depth), timestamp);
+  static_cast<FreenectSource*>(freenect_get_user(dev))
+      ->OnDepth(static_cast<const uint16_t*>(depth), timestamp);
 }
 
 void FreenectSource::VideoCallback(freenect_device* dev, void* rgb, uint32_t timestamp) {
-  static_cast<FreenectSource*>(freenect_get_user(dev))->OnVideo(static_cast<const uint8_t*>(rgb), timestamp);
+  static_cast<FreenectSource*>(freenect_get_user(dev))
+      ->OnVideo(static_cast<const uint8_t*>(rgb), timestamp);
 }
 
 void FreenectSource::OnVideo(const uint8_t* rgb, uint32_t) {
@@ -117,7 +126,8 @@ void FreenectSource::OnDepth(const uint16_t* depth, uint32_t timestamp) {
   f.device_ts = timestamp;
   f.encoding = DepthEncoding::kRaw11;
   f.depth.create(kDepthHeight, kDepthWidth);
-  std::memcpy(f.depth.data, depth, static_cast<size_t>(kDepthWidth) * kDepthHeight * sizeof(uint16_t));
+  std::memcpy(f.depth.data, depth,
+              static_cast<size_t>(kDepthWidth) * kDepthHeight * sizeof(uint16_t));
   // Frames the device skipped: gaps of whole frame periods in its clock.
   if (last_ts_) {
     const double delta = static_cast<double>(static_cast<uint32_t>(timestamp - *last_ts_));
@@ -125,7 +135,8 @@ void FreenectSource::OnDepth(const uint16_t* depth, uint32_t timestamp) {
       if (ts_period_ == 0 || delta < 0.75 * ts_period_) ts_period_ = delta;
       const double frames = delta / ts_period_;
       // More than a second apart is a restart of the stream, not a gap.
-      if (frames > 1.5 && frames < 30.0) dropped_device_ += static_cast<int64_t>(std::lround(frames)) - 1;
+      if (frames > 1.5 && frames < 30.0)
+        dropped_device_ += static_cast<int64_t>(std::lround(frames)) - 1;
     }
   }
   last_ts_ = timestamp;
@@ -145,12 +156,15 @@ void FreenectSource::OnDepth(const uint16_t* depth, uint32_t timestamp) {
 
 bool FreenectSource::Next(RawFrame* frame) {
   std::unique_lock<std::mutex> lock(mutex_);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.stall_timeout_s);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.stall_timeout_s);
   while (queue_.empty() && error_.empty() && !stop_) {
     if (ready_.wait_until(lock, deadline) == std::cv_status::timeout && queue_.empty()) {
       char buf[160];
-      std::snprintf(buf, sizeof buf, "libfreenect: no depth frame for %.1f s after frame %lld: the device stopped streaming",
-                    options_.stall_timeout_s, static_cast<long long>(next_index_ - 1));
+      std::snprintf(
+          buf, sizeof buf,
+          "libfreenect: no depth frame for %.1f s after frame %lld: the device stopped streaming",
+          options_.stall_timeout_s, static_cast<long long>(next_index_ - 1));
       throw IoError(buf);
     }
   }

@@ -22,8 +22,8 @@ namespace depthgrasp {
 
 struct FreenectOptions {
   int device_index = 0;
-  bool rgb = true;                // also stream RGB (attached to the depth frame that follows it)
-  double stall_timeout_s = 3.0;   // no depth frame for this long: the device stopped streaming
+  bool rgb = true;               // also stream RGB (attached to the depth frame that follows it)
+  double stall_timeout_s = 3.0;  // no depth frame for this long: the device stopped streaming
 };
 
 class FreenectSource : public FrameSource {

@@ -32,15 +32,23 @@ bool LiveOptions::Check(std::string* error) const {
       .Ge("duration_s", duration_s, 0.0)
       .Ge("decimation", decimation, 1)
       .Gt("stall_timeout_s", device.stall_timeout_s, 0.0)
-      .That(record.empty() || fs::absolute(record) != fs::absolute(output), "record", record.string(), "must differ from output")
+      .That(record.empty() || fs::absolute(record) != fs::absolute(output), "record",
+            record.string(), "must differ from output")
       .Nested(c.ok() && tracker.Check(error));
   return c.ok();
 }
 
 nlohmann::json LiveOptions::ToJson() const {
-  return {{"calibration", calibration}, {"output", output.string()}, {"scenario", scenario.string()},
-          {"record", record.string()},  {"udp", udp},                 {"headless", headless},
-          {"frames", frames},           {"duration_s", duration_s},   {"decimation", decimation},   {"tracker", tracker.ToJson()},
+  return {{"calibration", calibration},
+          {"output", output.string()},
+          {"scenario", scenario.string()},
+          {"record", record.string()},
+          {"udp", udp},
+          {"headless", headless},
+          {"frames", frames},
+          {"duration_s", duration_s},
+          {"decimation", decimation},
+          {"tracker", tracker.ToJson()},
           {"device_index", device.device_index}};
 }
 
@@ -51,7 +59,11 @@ nlohmann::json LiveSummary::ToJson() const {
                       {"dropped_by_device", dropped_by_device},
                       {"dropped_by_consumer", dropped_by_consumer},
                       {"track", track.ToJson()},
-                      {"haptic_period_us", {{"mean", period_mean_us}, {"std", period_std_us}, {"p99", period_p99_us}, {"max", period_max_us}}}};
+                      {"haptic_period_us",
+                       {{"mean", period_mean_us},
+                        {"std", period_std_us},
+                        {"p99", period_p99_us},
+                        {"max", period_max_us}}}};
   if (simulate) j["simulate"] = simulate->ToJson();
   return j;
 }
@@ -59,24 +71,27 @@ nlohmann::json LiveSummary::ToJson() const {
 std::string LiveSummary::BriefReport() const {
   char buf[400];
   std::snprintf(buf, sizeof buf,
-                "live: %lld frames in %.1f s (stopped: %s), dropped %lld by the device and %lld here; tracker %.2f ms median",
-                static_cast<long long>(frames), seconds, stopped_because.c_str(), static_cast<long long>(dropped_by_device),
+                "live: %lld frames in %.1f s (stopped: %s), dropped %lld by the device and %lld "
+                "here; tracker %.2f ms median",
+                static_cast<long long>(frames), seconds, stopped_because.c_str(),
+                static_cast<long long>(dropped_by_device),
                 static_cast<long long>(dropped_by_consumer), track.cpu_ms_median);
   std::string s = buf;
   if (simulate) {
     std::snprintf(buf, sizeof buf, "; haptic loop %lld steps, period %.0f +- %.0f us (p99 %.0f us)",
-                  static_cast<long long>(simulate->steps), period_mean_us, period_std_us, period_p99_us);
+                  static_cast<long long>(simulate->steps), period_mean_us, period_std_us,
+                  period_p99_us);
     s += buf;
   }
   return s;
 }
 
-
 namespace {
 
 // The simulated scene seen through the depth camera: the cube's edges, each
 // finger's device point (cross), proxy (circle) and force (arrow, 5 cm per N).
-cv::Mat3b DrawSceneView(const PinholeCamera& cam, const haptics::BoxPose& box, const haptics::ForceSample& s) {
+cv::Mat3b DrawSceneView(const PinholeCamera& cam, const haptics::BoxPose& box,
+                        const haptics::ForceSample& s) {
   cv::Mat3b img(cam.height, cam.width, cv::Vec3b(40, 30, 30));
   auto px = [&](const cv::Vec3d& p) {
     const cv::Point2d q = cam.Project({p[0], p[1], std::max(p[2], 0.05)});
@@ -84,27 +99,34 @@ cv::Mat3b DrawSceneView(const PinholeCamera& cam, const haptics::BoxPose& box, c
   };
   cv::Vec3d corners[8];
   for (int i = 0; i < 8; ++i) {
-    const cv::Vec3d l((i & 1 ? 1 : -1) * box.half_m[0], (i & 2 ? 1 : -1) * box.half_m[1], (i & 4 ? 1 : -1) * box.half_m[2]);
+    const cv::Vec3d l((i & 1 ? 1 : -1) * box.half_m[0], (i & 2 ? 1 : -1) * box.half_m[1],
+                      (i & 4 ? 1 : -1) * box.half_m[2]);
     corners[i] = box.centre_m + box.R * l;
   }
   for (int i = 0; i < 8; ++i)
     for (int b : {1, 2, 4})
-      if (!(i & b)) cv::line(img, px(corners[i]), px(corners[i | b]), cv::Scalar(60, 200, 240), 2, cv::LINE_AA);
-  const cv::Scalar colours[2] = {cv::Scalar(80, 80, 255), cv::Scalar(255, 160, 60)};  // thumb red, index blue (BGR)
+      if (!(i & b))
+        cv::line(img, px(corners[i]), px(corners[i | b]), cv::Scalar(60, 200, 240), 2, cv::LINE_AA);
+  const cv::Scalar colours[2] = {cv::Scalar(80, 80, 255),
+                                 cv::Scalar(255, 160, 60)};  // thumb red, index blue (BGR)
   const char* names[2] = {"thumb", "index"};
   for (int f = 0; f < 2; ++f) {
     const haptics::FingerSample& g = s.fingers[static_cast<size_t>(f)];
     if (g.device_m == cv::Vec3d(0, 0, 0)) continue;
     cv::drawMarker(img, px(g.device_m), colours[f], cv::MARKER_CROSS, 14, 2);
     cv::circle(img, px(g.proxy_m), 9, colours[f], g.contact ? -1 : 2, cv::LINE_AA);
-    if (g.contact) cv::arrowedLine(img, px(g.proxy_m), px(g.proxy_m + 0.05 * g.force_n), cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
+    if (g.contact)
+      cv::arrowedLine(img, px(g.proxy_m), px(g.proxy_m + 0.05 * g.force_n),
+                      cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
     char buf[80];
-    std::snprintf(buf, sizeof buf, "%s %.2f N%s", names[f], cv::norm(g.force_n), g.contact ? " contact" : "");
+    std::snprintf(buf, sizeof buf, "%s %.2f N%s", names[f], cv::norm(g.force_n),
+                  g.contact ? " contact" : "");
     cv::putText(img, buf, {10, 24 + 22 * f}, cv::FONT_HERSHEY_SIMPLEX, 0.6, colours[f], 2);
   }
   char t[64];
   std::snprintf(t, sizeof t, "simulation t = %.2f s", s.t_s);
-  cv::putText(img, t, {10, cam.height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(220, 220, 220), 1);
+  cv::putText(img, t, {10, cam.height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.6,
+              cv::Scalar(220, 220, 220), 1);
   return img;
 }
 
@@ -122,18 +144,24 @@ void PeriodStats(const std::vector<double>& p, LiveSummary* s) {
 
 // A fingertip's filter state as track.csv records it, on the simulation's
 // clock (from t0_s): the driver sees what an offline replay of the file sees.
-std::optional<haptics::FingertipState> Fingertip(const TrackFrame& f, const char* name, double t0_s) {
+std::optional<haptics::FingertipState> Fingertip(const TrackFrame& f, const char* name,
+                                                 double t0_s) {
   const auto it = f.points.find(name);
-  if (it == f.points.end() || !it->second.filtered_m || !it->second.velocity_m_s) return std::nullopt;
-  auto rounded = [](const cv::Vec3d& v) { return cv::Vec3d(AsInTrackCsv(v[0]), AsInTrackCsv(v[1]), AsInTrackCsv(v[2])); };
-  return haptics::FingertipState{AsInTrackCsv(f.t_s) - t0_s, rounded(*it->second.filtered_m), rounded(*it->second.velocity_m_s)};
+  if (it == f.points.end() || !it->second.filtered_m || !it->second.velocity_m_s)
+    return std::nullopt;
+  auto rounded = [](const cv::Vec3d& v) {
+    return cv::Vec3d(AsInTrackCsv(v[0]), AsInTrackCsv(v[1]), AsInTrackCsv(v[2]));
+  };
+  return haptics::FingertipState{AsInTrackCsv(f.t_s) - t0_s, rounded(*it->second.filtered_m),
+                                 rounded(*it->second.velocity_m_s)};
 }
 
 // The haptic side of a live run: a HapticDriver stepped every step_s on its own
 // thread, fed from the tracking loop.
 class HapticThread {
  public:
-  HapticThread(const haptics::SimulationOptions& sim, const haptics::HapticOutputs& outputs, double t0_s)
+  HapticThread(const haptics::SimulationOptions& sim, const haptics::HapticOutputs& outputs,
+               double t0_s)
       : driver_(sim, outputs), t0_s_(AsInTrackCsv(t0_s)) {
     thread_ = std::thread([this, step_s = sim.step_s] {
       try {
@@ -199,26 +227,33 @@ struct LiveOutputs {
 const char kWindow[] = "depthgrasp live";
 
 // The window's image: the tracking overlay beside the simulated scene.
-cv::Mat3b WindowImage(const TrackSession& session, HapticThread* haptics, const PinholeCamera& camera) {
-  const cv::Mat3b scene = haptics ? haptics->DrawScene(camera)
-                                  : DrawSceneView(camera, haptics::BoxPose{{0, 0, -1}, cv::Matx33d::eye(), {0, 0, 0}}, {});
+cv::Mat3b WindowImage(const TrackSession& session, HapticThread* haptics,
+                      const PinholeCamera& camera) {
+  const cv::Mat3b scene =
+      haptics
+          ? haptics->DrawScene(camera)
+          : DrawSceneView(camera, haptics::BoxPose{{0, 0, -1}, cv::Matx33d::eye(), {0, 0, 0}}, {});
   cv::Mat3b both;
   cv::hconcat(session.overlay(), scene, both);
   return both;
 }
 
 // Why the loop should stop before the next frame, or nothing.
-std::optional<std::string> LimitReached(const LiveOptions& o, int64_t frames, std::chrono::steady_clock::time_point wall0) {
+std::optional<std::string> LimitReached(const LiveOptions& o, int64_t frames,
+                                        std::chrono::steady_clock::time_point wall0) {
   if (o.frames > 0 && frames >= o.frames) return "frames";
-  if (o.duration_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() >= o.duration_s)
+  if (o.duration_s > 0 &&
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() >=
+          o.duration_s)
     return "duration";
   return std::nullopt;
 }
 
 // Writes what the run received, whatever ended it.
-void WriteLiveOutputs(const LiveOptions& o, const Calibration& calib, const std::optional<haptics::SimulationOptions>& sim,
-                      const nlohmann::json& source, const LiveSummary& summary, const std::vector<double>& periods,
-                      LiveOutputs* outputs) {
+void WriteLiveOutputs(const LiveOptions& o, const Calibration& calib,
+                      const std::optional<haptics::SimulationOptions>& sim,
+                      const nlohmann::json& source, const LiveSummary& summary,
+                      const std::vector<double>& periods, LiveOutputs* outputs) {
   const fs::path dir = outputs->out.staging();
   if (summary.simulate) {
     std::ofstream loop(dir / "loop_timing.csv");
@@ -248,7 +283,8 @@ void RethrowFailure(const std::exception_ptr& failure, const LiveOptions& o, int
   try {
     std::rethrow_exception(failure);
   } catch (const IoError& e) {
-    throw IoError(std::string(e.what()) + " (" + std::to_string(frames) + " frames written to " + o.output.string() + ")");
+    throw IoError(std::string(e.what()) + " (" + std::to_string(frames) + " frames written to " +
+                  o.output.string() + ")");
   }
 }
 
@@ -262,14 +298,16 @@ LiveSummary RunLive(const LiveOptions& o) {
   const Calibration calib = LoadCalibration(o.calibration);
   std::optional<haptics::SimulationOptions> sim;
   if (!o.scenario.empty()) sim = haptics::ReadScenario(o.scenario.string());
-  if (!o.udp.empty()) haptics::MakeUdpSink(o.udp);  // a bad address is a usage error before the device opens
+  if (!o.udp.empty())
+    haptics::MakeUdpSink(o.udp);  // a bad address is a usage error before the device opens
 
   LiveOutputs outputs(o);
   TrackSession session(o.tracker, {}, calib, outputs.out.staging());
   const bool show = !o.headless, draw = show || !o.window_png.empty();
   if (show) {  // opened before the stream starts, so its set-up costs no frames
     cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE);
-    cv::imshow(kWindow, cv::Mat3b(calib.depth_camera.height, 2 * calib.depth_camera.width, cv::Vec3b(0, 0, 0)));
+    cv::imshow(kWindow, cv::Mat3b(calib.depth_camera.height, 2 * calib.depth_camera.width,
+                                  cv::Vec3b(0, 0, 0)));
     cv::waitKey(1);
   }
   // The stream starts once everything downstream is ready for its first frame.
@@ -294,12 +332,13 @@ LiveSummary RunLive(const LiveOptions& o) {
       }
       // The haptic loop starts with the first frame that has an accelerometer
       // reading (for gravity), or the last frame searched for one.
-      const bool start_haptics = sim && !haptics && (frame.accel || summary.frames + 1 >= kGravityFrames);
+      const bool start_haptics =
+          sim && !haptics && (frame.accel || summary.frames + 1 >= kGravityFrames);
       session.Process(frame, draw, [&](TrackFrame* tf) {
         if (start_haptics) {
           gravity_source = haptics::SetGravityFromAccelerometer(frame.accel, &*sim);
-          haptics = std::make_unique<HapticThread>(*sim, haptics::HapticOutputs{outputs.out.staging(), o.decimation, o.udp},
-                                                   tf->t_s);
+          haptics = std::make_unique<HapticThread>(
+              *sim, haptics::HapticOutputs{outputs.out.staging(), o.decimation, o.udp}, tf->t_s);
         }
         if (haptics) haptics->Measure(tf);
       });
@@ -349,7 +388,10 @@ LiveSummary RunLive(const LiveOptions& o) {
 
 int64_t RunRecord(const RecordOptions& o) {
   std::string why;
-  if (!OptionCheck("record", &why).Required("output", o.output.string()).Gt("stall_timeout_s", o.device.stall_timeout_s, 0.0).ok())
+  if (!OptionCheck("record", &why)
+           .Required("output", o.output.string())
+           .Gt("stall_timeout_s", o.device.stall_timeout_s, 0.0)
+           .ok())
     throw UsageError(why);
   CheckOutputFree(o.output, o.overwrite);
   std::optional<Calibration> calib;
@@ -364,7 +406,9 @@ int64_t RunRecord(const RecordOptions& o) {
   int64_t n = 0;
   try {
     while ((o.frames == 0 || n < o.frames) &&
-           (o.duration_s == 0 || std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() < o.duration_s)) {
+           (o.duration_s == 0 ||
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() <
+                o.duration_s)) {
       ThrowIfInterrupted();
       if (!source.Next(&frame)) break;
       writer.AddFrame(frame);
@@ -380,8 +424,10 @@ int64_t RunRecord(const RecordOptions& o) {
   source.Stop();
   writer.Close();
   if (calib) WriteCalibration(out.staging() / "calibration.yaml", *calib);
-  nlohmann::json j = SummaryHeader("record", {{"output", o.output.string()}, {"calibration", o.calibration},
-                                               {"frames", o.frames}, {"duration_s", o.duration_s}});
+  nlohmann::json j = SummaryHeader("record", {{"output", o.output.string()},
+                                              {"calibration", o.calibration},
+                                              {"frames", o.frames},
+                                              {"duration_s", o.duration_s}});
   j["source"] = source.Describe();
   j["frames"] = n;
   j["device"] = source.Metadata();

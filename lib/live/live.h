@@ -17,19 +17,19 @@
 namespace depthgrasp {
 
 struct LiveOptions {
-  std::string calibration;             // calibration YAML or preset:NAME
-  std::filesystem::path output;        // track.csv, forces, timing, summary.json
-  std::filesystem::path scenario;      // grasp scenario; empty = tracking only
-  std::filesystem::path record;        // also write a fakenect recording here
-  std::string udp;                     // HOST:PORT for force datagrams
-  int decimation = 10;                 // object/forces rows every N-th haptic step
-  bool headless = false;               // no window
-  int64_t frames = 0;                  // stop after N depth frames (0 = no limit)
-  double duration_s = 0;               // stop after S seconds (0 = no limit)
+  std::string calibration;         // calibration YAML or preset:NAME
+  std::filesystem::path output;    // track.csv, forces, timing, summary.json
+  std::filesystem::path scenario;  // grasp scenario; empty = tracking only
+  std::filesystem::path record;    // also write a fakenect recording here
+  std::string udp;                 // HOST:PORT for force datagrams
+  int decimation = 10;             // object/forces rows every N-th haptic step
+  bool headless = false;           // no window
+  int64_t frames = 0;              // stop after N depth frames (0 = no limit)
+  double duration_s = 0;           // stop after S seconds (0 = no limit)
   bool overwrite = false;
   TrackerOptions tracker;
   FreenectOptions device;
-  std::filesystem::path window_png;    // save the last window image here (for checks)
+  std::filesystem::path window_png;  // save the last window image here (for checks)
 
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
@@ -38,7 +38,7 @@ struct LiveOptions {
 struct LiveSummary {
   int64_t frames = 0;
   double seconds = 0;
-  std::string stopped_because;         // "frames", "duration", "window closed", or the error
+  std::string stopped_because;  // "frames", "duration", "window closed", or the error
   int64_t dropped_by_device = 0, dropped_by_consumer = 0;
   TrackSummary track;
   std::optional<haptics::GraspSummary> simulate;
@@ -55,8 +55,8 @@ struct LiveSummary {
 LiveSummary RunLive(const LiveOptions& options);
 
 struct RecordOptions {
-  std::filesystem::path output;        // fakenect folder
-  std::string calibration;             // optional: written beside the frames as calibration.yaml
+  std::filesystem::path output;  // fakenect folder
+  std::string calibration;       // optional: written beside the frames as calibration.yaml
   int64_t frames = 0;
   double duration_s = 0;
   bool overwrite = false;
@@ -65,6 +65,5 @@ struct RecordOptions {
 
 // A fakenect recording from the device (depth, RGB, accelerometer); returns frames written.
 int64_t RunRecord(const RecordOptions& options);
-
 
 }  // namespace depthgrasp

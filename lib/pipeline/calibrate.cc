@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "calibration/plane_fit.h"
 #include "camera/calibration.h"
 #include "core/check.h"
 #include "core/error.h"
@@ -17,10 +18,8 @@
 #include "core/output.h"
 #include "core/parallel.h"
 #include "core/progress.h"
-#include "core/version.h"
 #include "io/pgm_source.h"
 #include "io/pnm.h"
-#include "calibration/plane_fit.h"
 
 namespace fs = std::filesystem;
 
@@ -30,19 +29,24 @@ bool CalibrateOptions::Check(std::string* error) const {
   OptionCheck c("calibrate", error);
   c.Required("captures", captures.string())
       .Required("output", output.string())
-      .That(layout == "ir" || layout == "rgb" || layout == "images", "layout", layout, "expected ir, rgb or images")
+      .That(layout == "ir" || layout == "rgb" || layout == "images", "layout", layout,
+            "expected ir, rgb or images")
       .That(layout != "rgb" || depth_model == "inverse_disparity", "depth_model", depth_model,
             "the rgb layout fits inverse_disparity")
-      .That(depth_model == "inverse_disparity" || depth_model == "tangent", "depth_model", depth_model,
-            "expected inverse_disparity or tangent")
+      .That(depth_model == "inverse_disparity" || depth_model == "tangent", "depth_model",
+            depth_model, "expected inverse_disparity or tangent")
       .Nested(c.ok() && board.Check(error));
   return c.ok();
 }
 
 nlohmann::json CalibrateOptions::ToJson() const {
-  return {{"captures", captures.string()}, {"layout", layout},
+  return {{"captures", captures.string()},
+          {"layout", layout},
           {"board", {{"cols", board.cols}, {"rows", board.rows}, {"square_m", board.square_m}}},
-          {"output", output.string()}, {"depth_model", depth_model}, {"initial", initial}, {"robust_loss", intrinsics.robust_loss},
+          {"output", output.string()},
+          {"depth_model", depth_model},
+          {"initial", initial},
+          {"robust_loss", intrinsics.robust_loss},
           {"fix_k3", intrinsics.fix_k3}};
 }
 
@@ -59,29 +63,40 @@ std::string CalibrateReport::BriefReport() const {
   int used = 0;
   int pose_only = 0;
   for (const auto& v : intrinsics.views) used += v.used ? 1 : 0, pose_only += v.pose_only ? 1 : 0;
-  std::snprintf(buf, sizeof buf, "calibrate: %d of %zu views used, reprojection RMS %.3f px, %sfx %.2f fy %.2f cx %.2f cy %.2f",
-                used, intrinsics.views.size(), intrinsics.rms_px, layout == "rgb" ? "RGB camera " : "", c.fx, c.fy, c.cx, c.cy);
+  std::snprintf(buf, sizeof buf,
+                "calibrate: %d of %zu views used, reprojection RMS %.3f px, %sfx %.2f fy %.2f cx "
+                "%.2f cy %.2f",
+                used, intrinsics.views.size(), intrinsics.rms_px,
+                layout == "rgb" ? "RGB camera " : "", c.fx, c.fy, c.cx, c.cy);
   std::string s = buf;
   if (stereo) {
     const auto& rc = stereo->rgb.camera;
     const cv::Vec3d t = stereo->rgb_from_depth.Inverse().t;
     std::snprintf(buf, sizeof buf,
-                  "; RGB camera from %d shared views, fx %.2f fy %.2f cx %.2f cy %.2f, depth_from_rgb translation (%.1f, %.1f, %.1f) mm",
-                  stereo->shared_views, rc.fx, rc.fy, rc.cx, rc.cy, 1e3 * t[0], 1e3 * t[1], 1e3 * t[2]);
+                  "; RGB camera from %d shared views, fx %.2f fy %.2f cx %.2f cy %.2f, "
+                  "depth_from_rgb translation (%.1f, %.1f, %.1f) mm",
+                  stereo->shared_views, rc.fx, rc.fy, rc.cx, rc.cy, 1e3 * t[0], 1e3 * t[1],
+                  1e3 * t[2]);
     s += buf;
   }
-  if (pose_only > 0) s += "; " + std::to_string(pose_only) + " more views with boards too small for the intrinsics give the depth fit their poses";
+  if (pose_only > 0)
+    s += "; " + std::to_string(pose_only) +
+         " more views with boards too small for the intrinsics give the depth fit their poses";
   if (layout == "rgb" && depth) {  // the depth camera from the panel planes
     const auto& d = (*depth)["depth_camera"];
     const auto& t = (*depth)["depth_from_rgb"]["translation_m"];
-    std::snprintf(buf, sizeof buf, "; depth camera from the panel planes fx %.2f fy %.2f cx %.2f cy %.2f, depth_from_rgb translation (%.1f, %.1f, %.1f) mm",
-                  d["fx"].get<double>(), d["fy"].get<double>(), d["cx"].get<double>(), d["cy"].get<double>(), 1e3 * t[0].get<double>(),
-                  1e3 * t[1].get<double>(), 1e3 * t[2].get<double>());
+    std::snprintf(buf, sizeof buf,
+                  "; depth camera from the panel planes fx %.2f fy %.2f cx %.2f cy %.2f, "
+                  "depth_from_rgb translation (%.1f, %.1f, %.1f) mm",
+                  d["fx"].get<double>(), d["fy"].get<double>(), d["cx"].get<double>(),
+                  d["cy"].get<double>(), 1e3 * t[0].get<double>(), 1e3 * t[1].get<double>(),
+                  1e3 * t[2].get<double>());
     s += buf;
   }
   if (depth) {
     std::snprintf(buf, sizeof buf, "; depth model %s, residual RMS %.2f mm over %lld pixels",
-                  (*depth)["type"].get<std::string>().c_str(), 1e3 * (*depth)["rms_m"].get<double>(),
+                  (*depth)["type"].get<std::string>().c_str(),
+                  1e3 * (*depth)["rms_m"].get<double>(),
                   static_cast<long long>((*depth)["samples"].get<int64_t>()));
     s += buf;
   }
@@ -102,21 +117,27 @@ cv::Mat3b DrawReport(const CalibrateReport& r) {
     return std::string(line);
   };
   auto translation_line = [&](double tx, double ty, double tz, double sx, double sy, double sz) {
-    return format("depth_from_rgb translation (%.2f, %.2f, %.2f) mm +- (%.3f, %.3f, %.3f) mm", 1e3 * tx, 1e3 * ty, 1e3 * tz, 1e3 * sx,
-                  1e3 * sy, 1e3 * sz);
+    return format("depth_from_rgb translation (%.2f, %.2f, %.2f) mm +- (%.3f, %.3f, %.3f) mm",
+                  1e3 * tx, 1e3 * ty, 1e3 * tz, 1e3 * sx, 1e3 * sy, 1e3 * sz);
   };
-  auto camera_lines = [&](const std::string& name, const PinholeCamera& c, const std::array<double, 9>& sd, bool distortion) {
-    std::vector<std::string> out = {format("%sfx %.2f +- %.2f   fy %.2f +- %.2f   cx %.2f +- %.2f   cy %.2f +- %.2f px", name.c_str(), c.fx,
-                                           sd[0], c.fy, sd[1], c.cx, sd[2], c.cy, sd[3])};
+  auto camera_lines = [&](const std::string& name, const PinholeCamera& c,
+                          const std::array<double, 9>& sd, bool distortion) {
+    std::vector<std::string> out = {
+        format("%sfx %.2f +- %.2f   fy %.2f +- %.2f   cx %.2f +- %.2f   cy %.2f +- %.2f px",
+               name.c_str(), c.fx, sd[0], c.fy, sd[1], c.cx, sd[2], c.cy, sd[3])};
     if (distortion)
-      out.push_back(format("k1 %.4f +- %.4f   k2 %.4f +- %.4f   p1 %.5f   p2 %.5f   k3 %.4f +- %.4f", c.distortion[0], sd[4], c.distortion[1],
-                           sd[5], c.distortion[2], c.distortion[3], c.distortion[4], sd[8]));
+      out.push_back(
+          format("k1 %.4f +- %.4f   k2 %.4f +- %.4f   p1 %.5f   p2 %.5f   k3 %.4f +- %.4f",
+                 c.distortion[0], sd[4], c.distortion[1], sd[5], c.distortion[2], c.distortion[3],
+                 c.distortion[4], sd[8]));
     return out;
   };
   const std::string first = r.layout == "rgb" ? "RGB camera: " : r.stereo ? "depth camera: " : "";
-  std::vector<std::string> lines = camera_lines(first, r.intrinsics.camera, r.intrinsics.stddev, true);
+  std::vector<std::string> lines =
+      camera_lines(first, r.intrinsics.camera, r.intrinsics.stddev, true);
   if (r.stereo) {
-    const auto more = camera_lines("RGB camera: ", r.stereo->rgb.camera, r.stereo->rgb.stddev, false);
+    const auto more =
+        camera_lines("RGB camera: ", r.stereo->rgb.camera, r.stereo->rgb.stddev, false);
     lines.insert(lines.end(), more.begin(), more.end());
     const auto& es = r.stereo->extrinsic_stddev;
     const cv::Vec3d t = r.stereo->rgb_from_depth.Inverse().t;
@@ -127,14 +148,19 @@ cv::Mat3b DrawReport(const CalibrateReport& r) {
     const auto& sd = (*r.depth)["stddev"];
     const auto& t = (*r.depth)["depth_from_rgb"]["translation_m"];
     auto v = [](const nlohmann::json& j, const char* k) { return j.value(k, 0.0); };
-    lines.push_back(format("depth camera (planes): fx %.2f +- %.2f   fy %.2f +- %.2f   cx %.2f +- %.2f   cy %.2f +- %.2f px", v(d, "fx"),
-                           v(sd, "fx"), v(d, "fy"), v(sd, "fy"), v(d, "cx"), v(sd, "cx"), v(d, "cy"), v(sd, "cy")));
-    lines.push_back(translation_line(t[0].get<double>(), t[1].get<double>(), t[2].get<double>(), v(sd, "tx_m"), v(sd, "ty_m"), v(sd, "tz_m")));
+    lines.push_back(
+        format("depth camera (planes): fx %.2f +- %.2f   fy %.2f +- %.2f   cx %.2f +- %.2f   cy "
+               "%.2f +- %.2f px",
+               v(d, "fx"), v(sd, "fx"), v(d, "fy"), v(sd, "fy"), v(d, "cx"), v(sd, "cx"),
+               v(d, "cy"), v(sd, "cy")));
+    lines.push_back(translation_line(t[0].get<double>(), t[1].get<double>(), t[2].get<double>(),
+                                     v(sd, "tx_m"), v(sd, "ty_m"), v(sd, "tz_m")));
   }
   const int w = 900, y0 = 300;
   cv::Mat3b img(y0 + 50 + 25 * static_cast<int>(lines.size()), w, cv::Vec3b(255, 255, 255));
   const int x0 = 50;
-  for (size_t i = 0; i < lines.size(); ++i) text(img, lines[i], {x0, y0 + 55 + 25 * static_cast<int>(i)});
+  for (size_t i = 0; i < lines.size(); ++i)
+    text(img, lines[i], {x0, y0 + 55 + 25 * static_cast<int>(i)});
 
   // Bars: used views, views giving only their pose (boards too small), rejected
   // views and views without a board.
@@ -155,7 +181,8 @@ cv::Mat3b DrawReport(const CalibrateReport& r) {
     any_pose_only |= !views[i].used && views[i].pose_only;
     any_missing |= missing;
     any_rejected |= !views[i].used && !views[i].pose_only && !missing;
-    cv::rectangle(img, {x0 + static_cast<int>(i) * bw, y0 - bh}, {x0 + static_cast<int>(i + 1) * bw - 2, y0}, colour, -1);
+    cv::rectangle(img, {x0 + static_cast<int>(i) * bw, y0 - bh},
+                  {x0 + static_cast<int>(i + 1) * bw - 2, y0}, colour, -1);
   }
   std::string legend = format("max %.3f px", max_rms);
   if (any_rejected) legend += "; red: rejected";
@@ -167,11 +194,14 @@ cv::Mat3b DrawReport(const CalibrateReport& r) {
   if (r.depth) {
     const auto& bins = (*r.depth)["rms_by_distance"];
     double max_res = 1e-3, max_z = 0.5;
-    for (const auto& b : bins) max_res = std::max(max_res, b["rms_m"].get<double>()), max_z = std::max(max_z, b["z_m"].get<double>());
+    for (const auto& b : bins)
+      max_res = std::max(max_res, b["rms_m"].get<double>()),
+      max_z = std::max(max_z, b["z_m"].get<double>());
     max_z = 0.5 * std::ceil(max_z / 0.5 + 0.25);
     const int x1 = w / 2 + 30, x2 = w - 30;
     auto at = [&](double z, double res) {
-      return cv::Point(x1 + static_cast<int>(z / max_z * (x2 - x1)), y0 - static_cast<int>(230 * res / max_res));
+      return cv::Point(x1 + static_cast<int>(z / max_z * (x2 - x1)),
+                       y0 - static_cast<int>(230 * res / max_res));
     };
     text(img, "depth residual RMS (mm) against distance (m)", {x1, 25}, 0.5);
     cv::line(img, {x1, y0}, {x2, y0}, {0, 0, 0});
@@ -199,8 +229,10 @@ std::vector<fs::path> Images(const fs::path& dir, const std::string& suffix) {
     const std::string n = e.path().filename().string();
     const std::string ext = e.path().extension().string();
     if (!e.is_regular_file()) continue;
-    if (!suffix.empty() ? n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0
-                        : (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".pgm"))
+    if (!suffix.empty()
+            ? n.size() > suffix.size() &&
+                  n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0
+            : (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".pgm"))
       out.push_back(e.path());
   }
   std::sort(out.begin(), out.end());
@@ -224,7 +256,8 @@ std::optional<std::pair<std::string, cv::Mat1w>> DepthBeside(const fs::path& ima
 
 // Boards in every image, found in parallel; an empty path is a view without
 // this image. Every image must have the first one's size.
-std::vector<calibration::View> FindBoards(const std::vector<fs::path>& files, const calibration::BoardSpec& board,
+std::vector<calibration::View> FindBoards(const std::vector<fs::path>& files,
+                                          const calibration::BoardSpec& board,
                                           const std::string& label, cv::Size* size) {
   std::vector<calibration::View> views(files.size());
   std::vector<cv::Size> sizes(files.size());
@@ -236,7 +269,8 @@ std::vector<calibration::View> FindBoards(const std::vector<fs::path>& files, co
       const cv::Mat img = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
       if (img.empty()) throw DataError({f.string()}, "cannot decode image");
       sizes[static_cast<size_t>(i)] = img.size();
-      views[static_cast<size_t>(i)] = {f.filename().string(), calibration::DetectChessboard(img, board)};
+      views[static_cast<size_t>(i)] = {f.filename().string(),
+                                       calibration::DetectChessboard(img, board)};
     }
     progress.Advance();
   });
@@ -246,8 +280,10 @@ std::vector<calibration::View> FindBoards(const std::vector<fs::path>& files, co
     if (files[i].empty()) continue;
     if (size->area() == 0) *size = sizes[i];
     if (sizes[i] != *size)
-      throw DataError({files[i].string()}, "image is " + std::to_string(sizes[i].width) + "x" + std::to_string(sizes[i].height) +
-                                               ", the others " + std::to_string(size->width) + "x" + std::to_string(size->height));
+      throw DataError({files[i].string()}, "image is " + std::to_string(sizes[i].width) + "x" +
+                                               std::to_string(sizes[i].height) + ", the others " +
+                                               std::to_string(size->width) + "x" +
+                                               std::to_string(size->height));
   }
   return views;
 }
@@ -258,7 +294,8 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
   std::string why;
   if (!o.Check(&why)) throw UsageError(why);
   CheckOutputFree(o.output, o.overwrite);
-  if (!fs::is_directory(o.captures)) throw DataError({o.captures.string()}, "not a folder of captures");
+  if (!fs::is_directory(o.captures))
+    throw DataError({o.captures.string()}, "not a folder of captures");
   std::vector<fs::path> files;
   if (o.layout == "rgb") {
     files = Images(o.captures, "-c1.png");
@@ -269,13 +306,15 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     files = Images(o.captures, o.layout == "ir" ? "-ir.png" : "");
   }
   if (files.empty())
-    throw DataError({o.captures.string()}, o.layout == "ir"    ? "no NNNN-ir.png images (layout ir)"
-                                           : o.layout == "rgb" ? "no NNNN-c1.png or NNNN-c1.jpg images (layout rgb)"
-                                                               : "no images (layout images)");
+    throw DataError({o.captures.string()}, o.layout == "ir" ? "no NNNN-ir.png images (layout ir)"
+                                           : o.layout == "rgb"
+                                               ? "no NNNN-c1.png or NNNN-c1.jpg images (layout rgb)"
+                                               : "no images (layout images)");
   CalibrateReport report;
   report.layout = o.layout;
   cv::Size size;
-  const std::vector<calibration::View> views = FindBoards(files, o.board, "calibrate: finding boards", &size);
+  const std::vector<calibration::View> views =
+      FindBoards(files, o.board, "calibrate: finding boards", &size);
   for (const auto& v : views)
     if (v.corners.empty()) report.no_board.push_back(v.name);
   // The ir layout with RGB images beside the IR ones (NNNN-c1.png|jpg): both
@@ -287,12 +326,15 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
       if (!fs::exists(c)) c = f.parent_path() / (ViewStem(f) + "-c1.jpg");
       rgb_files.push_back(fs::exists(c) ? c : fs::path());
     }
-  const bool stereo = std::any_of(rgb_files.begin(), rgb_files.end(), [](const fs::path& p) { return !p.empty(); });
+  const bool stereo =
+      std::any_of(rgb_files.begin(), rgb_files.end(), [](const fs::path& p) { return !p.empty(); });
   if (stereo) {
     cv::Size rgb_size;
-    const std::vector<calibration::View> rgb_views = FindBoards(rgb_files, o.board, "calibrate: finding boards (RGB)", &rgb_size);
-    report.stereo = calibration::CalibrateStereo(views, size, rgb_views, rgb_size, o.board, o.intrinsics, "IR camera (NNNN-ir.png)",
-                                                 "RGB camera (NNNN-c1 images)");
+    const std::vector<calibration::View> rgb_views =
+        FindBoards(rgb_files, o.board, "calibrate: finding boards (RGB)", &rgb_size);
+    report.stereo =
+        calibration::CalibrateStereo(views, size, rgb_views, rgb_size, o.board, o.intrinsics,
+                                     "IR camera (NNNN-ir.png)", "RGB camera (NNNN-c1 images)");
     report.intrinsics = report.stereo->depth;
   } else {
     report.intrinsics = calibration::CalibrateIntrinsics(views, o.board, size, o.intrinsics);
@@ -309,7 +351,8 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
       if (!vr.used && !vr.pose_only) continue;  // pose-only views: far boards for the depth fit
       const auto view = DepthBeside(files[i], static_cast<int64_t>(i));
       if (!view) continue;
-      const auto s = calibration::BoardDepthSamples(view->second, projector, o.board, vr.cam_from_board);
+      const auto s =
+          calibration::BoardDepthSamples(view->second, projector, o.board, vr.cam_from_board);
       samples.insert(samples.end(), s.begin(), s.end());
     }
     const calibration::DepthFit fit = calibration::FitDepthModel(samples, o.depth_model);
@@ -350,16 +393,19 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     const fs::path tmp = o.output.string() + ".tmp.yaml";
     {
       cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
-      fs << "image_width" << cam.width << "image_height" << cam.height << "camera_matrix" << cv::Mat(cam.K())
-         << "distortion_coefficients" << cam.DistortionMat() << "rms_px" << report.intrinsics.rms_px;
+      fs << "image_width" << cam.width << "image_height" << cam.height << "camera_matrix"
+         << cv::Mat(cam.K()) << "distortion_coefficients" << cam.DistortionMat() << "rms_px"
+         << report.intrinsics.rms_px;
     }
     fs::rename(tmp, o.output);
   }
   const std::string stem = (out_dir / o.output.stem()).string();
-  WriteJsonAtomic(stem + "_report.json", {{"tool", "depthgrasp calibrate"}, {"version", kVersion}, {"created", IsoTimestampUtc()},
-                                           {"options", o.ToJson()}, {"report", report.ToJson()}});
+  nlohmann::json j = SummaryHeader("calibrate", o.ToJson());
+  j["report"] = report.ToJson();
+  WriteJsonAtomic(stem + "_report.json", j);
   const std::string png = stem + "_report.png", png_tmp = stem + "_report.tmp.png";
-  if (!cv::imwrite(png_tmp, DrawReport(report))) throw DataError({png_tmp}, "cannot write the report figure");
+  if (!cv::imwrite(png_tmp, DrawReport(report)))
+    throw DataError({png_tmp}, "cannot write the report figure");
   fs::rename(png_tmp, png);
   return report;
 }

@@ -26,9 +26,9 @@ struct CalibrateOptions {
   std::filesystem::path captures;  // folder of views
   std::string layout = "ir";       // ir | images
   calibration::BoardSpec board;
-  std::filesystem::path output;    // calibration YAML (ir) or camera YAML (images)
+  std::filesystem::path output;                   // calibration YAML (ir) or camera YAML (images)
   std::string depth_model = "inverse_disparity";  // inverse_disparity | tangent (ir layout)
-  std::string initial = "preset:rgbdemo";          // rgb layout: where the depth camera's search starts
+  std::string initial = "preset:rgbdemo";  // rgb layout: where the depth camera's search starts
   calibration::IntrinsicsOptions intrinsics;
   bool overwrite = false;
 
@@ -37,9 +37,11 @@ struct CalibrateOptions {
 };
 
 struct CalibrateReport {
-  std::string layout = "ir";                             // ir, rgb or images, as calibrated
-  calibration::IntrinsicsResult intrinsics;              // the depth camera (ir layout), the RGB camera (rgb) or the camera (images)
-  std::optional<calibration::StereoResult> stereo;       // ir layout with RGB images beside: both cameras and their pose
+  std::string layout = "ir";  // ir, rgb or images, as calibrated
+  calibration::IntrinsicsResult
+      intrinsics;  // the depth camera (ir layout), the RGB camera (rgb) or the camera (images)
+  std::optional<calibration::StereoResult>
+      stereo;  // ir layout with RGB images beside: both cameras and their pose
   std::optional<nlohmann::json> depth;  // the depth model fit (ir) or the plane fit (rgb)
   std::vector<std::string> no_board;    // views where no board was found
   nlohmann::json ToJson() const;

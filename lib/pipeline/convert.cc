@@ -16,7 +16,6 @@
 #include "core/output.h"
 #include "core/parallel.h"
 #include "core/progress.h"
-#include "core/version.h"
 
 namespace fs = std::filesystem;
 
@@ -28,11 +27,12 @@ bool ConvertOptions::Check(std::string* error) const {
       .Required("calibration", calibration)
       .Required("output", output.string())
       .Ge("first_frame", first_frame, static_cast<decltype(first_frame)>(0))
-      .That(end_frame < 0 || end_frame > first_frame, "frames", std::to_string(first_frame) + ":" + std::to_string(end_frame),
-            "range is empty")
+      .That(end_frame < 0 || end_frame > first_frame, "frames",
+            std::to_string(first_frame) + ":" + std::to_string(end_frame), "range is empty")
       .Ge("jobs", jobs, 0)
       .Gt("fps", recording.fps, 0.0)
-      .That(!(color && format == CloudFormat::kExr), "color", color, "EXR output holds depth and XYZ only; use pcd or ply");
+      .That(!(color && format == CloudFormat::kExr), "color", color,
+            "EXR output holds depth and XYZ only; use pcd or ply");
   return c.ok();
 }
 
@@ -49,20 +49,22 @@ nlohmann::json ConvertOptions::ToJson() const {
           {"jobs", jobs},
           {"overwrite", overwrite},
           {"skip_bad_frames", skip_bad_frames},
-          {"byte_order", recording.byte_order == ByteOrderMode::kAuto ? "auto"
-                         : recording.byte_order == ByteOrderMode::kBig ? "big" : "little"},
+          {"byte_order", recording.byte_order == ByteOrderMode::kAuto  ? "auto"
+                         : recording.byte_order == ByteOrderMode::kBig ? "big"
+                                                                       : "little"},
           {"raw_layout", recording.raw_layout ? ToString(*recording.raw_layout) : "auto"},
           {"fps", recording.fps}};
 }
 
 std::string ConvertSummary::BriefReport() const {
   char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "convert %s: %lld frames written, %zu skipped, %lld points, invalid pixels %.1f %%, "
-                "depth %.3f..%.3f m, %.2f s (%.1f frames/s)",
-                termination.c_str(), static_cast<long long>(frames_written), skipped.size(),
-                static_cast<long long>(points_written), 100.0 * invalid_pixel_share, depth_min_m, depth_max_m,
-                seconds, seconds > 0 ? frames_written / seconds : 0.0);
+  std::snprintf(
+      buf, sizeof buf,
+      "convert %s: %lld frames written, %zu skipped, %lld points, invalid pixels %.1f %%, "
+      "depth %.3f..%.3f m, %.2f s (%.1f frames/s)",
+      termination.c_str(), static_cast<long long>(frames_written), skipped.size(),
+      static_cast<long long>(points_written), 100.0 * invalid_pixel_share, depth_min_m, depth_max_m,
+      seconds, seconds > 0 ? frames_written / seconds : 0.0);
   return buf;
 }
 
@@ -94,7 +96,8 @@ void ParseFrameRange(const std::string& text, int64_t* first, int64_t* end) {
     } catch (...) {
       used = 0;
     }
-    if (used != s.size() || v < 0) throw UsageError("frames = '" + text + "': expected A:B with A, B >= 0");
+    if (used != s.size() || v < 0)
+      throw UsageError("frames = '" + text + "': expected A:B with A, B >= 0");
     return v;
   };
   if (colon == std::string::npos) {
@@ -104,22 +107,27 @@ void ParseFrameRange(const std::string& text, int64_t* first, int64_t* end) {
   }
   *first = parse(text.substr(0, colon), 0);
   *end = parse(text.substr(colon + 1), -1);
-  if (*end >= 0 && *end <= *first) throw UsageError("frames = '" + text + "': range is empty (B is exclusive)");
+  if (*end >= 0 && *end <= *first)
+    throw UsageError("frames = '" + text + "': range is empty (B is exclusive)");
 }
 
 namespace {
 struct FrameStats {
   int64_t invalid = 0, pixels = 0, points = 0;
-  float zmin = std::numeric_limits<float>::infinity(), zmax = -std::numeric_limits<float>::infinity();
+  float zmin = std::numeric_limits<float>::infinity(),
+        zmax = -std::numeric_limits<float>::infinity();
   bool colored = false;
 };
 
-FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib, const BackProjector& projector,
-                      const DepthTable& table, const ConvertOptions& options, const fs::path& dir) {
+FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib,
+                      const BackProjector& projector, const DepthTable& table,
+                      const ConvertOptions& options, const fs::path& dir) {
   if (frame.depth.rows != calib.depth_camera.height || frame.depth.cols != calib.depth_camera.width)
     throw DataError({frame.depth_file, frame.index},
-                    "depth image is " + std::to_string(frame.depth.cols) + "x" + std::to_string(frame.depth.rows) +
-                        " but the calibration's depth camera is " + std::to_string(calib.depth_camera.width) + "x" +
+                    "depth image is " + std::to_string(frame.depth.cols) + "x" +
+                        std::to_string(frame.depth.rows) +
+                        " but the calibration's depth camera is " +
+                        std::to_string(calib.depth_camera.width) + "x" +
                         std::to_string(calib.depth_camera.height));
   cv::Mat3f xyz;
   if (frame.encoding == DepthEncoding::kRaw11) {
@@ -148,8 +156,10 @@ FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib, const Bac
     st.colored = true;
   }
   char name[64];
-  std::snprintf(name, sizeof name, "frame_%06lld%s", static_cast<long long>(frame.index), Extension(options.format));
-  st.points = WriteCloud(dir / name, options.format, xyz, colors, {options.organized, options.binary});
+  std::snprintf(name, sizeof name, "frame_%06lld%s", static_cast<long long>(frame.index),
+                Extension(options.format));
+  st.points =
+      WriteCloud(dir / name, options.format, xyz, colors, {options.organized, options.binary});
   return st;
 }
 }  // namespace
@@ -181,7 +191,8 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
     ++summary.frames_written;
     summary.points_written += st.points;
     if (options.color && !st.colored) ++summary.frames_without_color;
-    invalid_sum += static_cast<double>(st.invalid) / static_cast<double>(std::max<int64_t>(st.pixels, 1));
+    invalid_sum +=
+        static_cast<double>(st.invalid) / static_cast<double>(std::max<int64_t>(st.pixels, 1));
     zmin = std::min(zmin, st.zmin);
     zmax = std::max(zmax, st.zmax);
   };
@@ -195,8 +206,8 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
     const int64_t count = *source->FrameCount();
     const int64_t end = options.end_frame < 0 ? count : std::min(options.end_frame, count);
     if (options.first_frame >= count)
-      throw UsageError("frames: first frame " + std::to_string(options.first_frame) + " is past the end (" +
-                       std::to_string(count) + " frames)");
+      throw UsageError("frames: first frame " + std::to_string(options.first_frame) +
+                       " is past the end (" + std::to_string(count) + " frames)");
     Progress progress("convert", end - options.first_frame);
     ParallelFor(end - options.first_frame, options.jobs, [&](int64_t k) {
       ThrowIfInterrupted();
@@ -230,18 +241,16 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
   std::sort(summary.skipped.begin(), summary.skipped.end(),
             [](const SkippedFrame& a, const SkippedFrame& b) { return a.frame < b.frame; });
   if (summary.frames_written == 0)
-    throw DataError({options.input.string()}, "no frame could be converted" +
-                                                  (summary.skipped.empty() ? std::string() : ": " + summary.skipped.front().error));
+    throw DataError(
+        {options.input.string()},
+        "no frame could be converted" +
+            (summary.skipped.empty() ? std::string() : ": " + summary.skipped.front().error));
   summary.invalid_pixel_share = invalid_sum / static_cast<double>(summary.frames_written);
   summary.depth_min_m = std::isfinite(zmin) ? zmin : 0.0;
   summary.depth_max_m = std::isfinite(zmax) ? zmax : 0.0;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  nlohmann::json j;
-  j["tool"] = "depthgrasp convert";
-  j["version"] = kVersion;
-  j["created"] = IsoTimestampUtc();
-  j["options"] = options.ToJson();
+  nlohmann::json j = SummaryHeader("convert", options.ToJson());
   j["summary"] = summary.ToJson();
   j["source_metadata"] = source->Metadata();
   j["calibration_provenance"] = calib.provenance;

@@ -15,19 +15,19 @@
 namespace depthgrasp {
 
 struct ConvertOptions {
-  std::filesystem::path input;        // recording: fakenect folder, PGM, PNG folder or raw stream
-  std::string calibration;            // calibration YAML, or preset:paper / preset:rgbdemo
-  std::filesystem::path output;       // output folder (created; refused if it holds results)
+  std::filesystem::path input;   // recording: fakenect folder, PGM, PNG folder or raw stream
+  std::string calibration;       // calibration YAML, or preset:paper / preset:rgbdemo
+  std::filesystem::path output;  // output folder (created; refused if it holds results)
   CloudFormat format = CloudFormat::kPcd;
-  int64_t first_frame = 0;            // first frame to convert (0-based)
-  int64_t end_frame = -1;             // one past the last frame; -1 = to the end
-  bool organized = false;             // keep 640x480 layout with NaN points
-  bool color = false;                 // XYZRGB from the RGB image (needs rgb_camera)
-  bool binary = true;                 // binary PCD/PLY
-  int jobs = 1;                       // worker threads; 0 = all cores
-  bool overwrite = false;             // replace an existing output folder
-  bool skip_bad_frames = false;       // record bad frames in the summary and go on
-  RecordingOptions recording;         // reader options (byte order, raw layout, fps)
+  int64_t first_frame = 0;       // first frame to convert (0-based)
+  int64_t end_frame = -1;        // one past the last frame; -1 = to the end
+  bool organized = false;        // keep 640x480 layout with NaN points
+  bool color = false;            // XYZRGB from the RGB image (needs rgb_camera)
+  bool binary = true;            // binary PCD/PLY
+  int jobs = 1;                  // worker threads; 0 = all cores
+  bool overwrite = false;        // replace an existing output folder
+  bool skip_bad_frames = false;  // record bad frames in the summary and go on
+  RecordingOptions recording;    // reader options (byte order, raw layout, fps)
 
   // False with "<field> = <value>: <rule>".
   bool Check(std::string* error) const;
@@ -45,7 +45,7 @@ struct ConvertSummary {
   int64_t frames_written = 0;
   int64_t frames_without_color = 0;
   std::vector<SkippedFrame> skipped;
-  double invalid_pixel_share = 0.0;       // mean over written frames
+  double invalid_pixel_share = 0.0;  // mean over written frames
   double depth_min_m = 0.0, depth_max_m = 0.0;
   int64_t points_written = 0;
   double seconds = 0.0;

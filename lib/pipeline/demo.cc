@@ -106,10 +106,11 @@ std::string DrawFigures(const DemoOptions& o, const DemoSummary& d) {
   if (!o.figures) return "skipped";
   const fs::path scripts = fs::path(DEPTHGRASP_SOURCE_DIR) / "notebooks-export";
   const fs::path out = o.output / "figures";
-  auto run = [](const fs::path& script, const fs::path& input, const fs::path& output, const std::string& extra) {
+  auto run = [](const fs::path& script, const fs::path& input, const fs::path& output,
+                const std::string& extra) {
     const std::string q = "'";
-    return std::system(("/usr/bin/python3 " + q + script.string() + q + " " + q + input.string() + q + " --output " + q +
-                        output.string() + q + extra + " > /dev/null")
+    return std::system(("/usr/bin/python3 " + q + script.string() + q + " " + q + input.string() +
+                        q + " --output " + q + output.string() + q + extra + " > /dev/null")
                            .c_str());
   };
   const int a = run(scripts / "paper_figures.py", d.simulate_track, out, " --label tracker");
@@ -119,12 +120,19 @@ std::string DrawFigures(const DemoOptions& o, const DemoSummary& d) {
 
 }  // namespace
 
-nlohmann::json DemoOptions::ToJson() const { return {{"output", output.string()}, {"figures", figures}}; }
+nlohmann::json DemoOptions::ToJson() const {
+  return {{"output", output.string()}, {"figures", figures}};
+}
 
 nlohmann::json DemoSummary::ToJson() const {
-  return {{"calibration", {{"path", calibration_file.string()}, {"report", calibration.ToJson()},
-                           {"truth", {{"fx", truth.depth_camera.fx}, {"fy", truth.depth_camera.fy},
-                                      {"cx", truth.depth_camera.cx}, {"cy", truth.depth_camera.cy}}}}},
+  return {{"calibration",
+           {{"path", calibration_file.string()},
+            {"report", calibration.ToJson()},
+            {"truth",
+             {{"fx", truth.depth_camera.fx},
+              {"fy", truth.depth_camera.fy},
+              {"cx", truth.depth_camera.cx},
+              {"cy", truth.depth_camera.cy}}}}},
           {"recording", {{"path", recording.string()}, {"frames", recording_frames}}},
           {"convert", convert.ToJson()},
           {"track", tracking.ToJson()},
@@ -143,37 +151,55 @@ std::string DemoSummary::Report() const {
   };
   const CalibrateReport& kr = calibration;
   const PinholeCamera& fit = kr.intrinsics.camera;
-  line("  calibration  %s: %d views, reprojection RMS %.3f px; fx %.2f (truth %.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f)\n",
-       calibration_file.string().c_str(),
-       static_cast<int>(std::count_if(kr.intrinsics.views.begin(), kr.intrinsics.views.end(), [](const auto& v) { return v.used; })),
-       kr.intrinsics.rms_px, fit.fx, truth.depth_camera.fx, fit.fy, truth.depth_camera.fy, fit.cx, truth.depth_camera.cx, fit.cy,
-       truth.depth_camera.cy);
+  line(
+      "  calibration  %s: %d views, reprojection RMS %.3f px; fx %.2f (truth %.2f) fy %.2f (%.2f) "
+      "cx %.2f (%.2f) cy %.2f (%.2f)\n",
+      calibration_file.string().c_str(),
+      static_cast<int>(std::count_if(kr.intrinsics.views.begin(), kr.intrinsics.views.end(),
+                                     [](const auto& v) { return v.used; })),
+      kr.intrinsics.rms_px, fit.fx, truth.depth_camera.fx, fit.fy, truth.depth_camera.fy, fit.cx,
+      truth.depth_camera.cx, fit.cy, truth.depth_camera.cy);
   if (kr.stereo && truth.rgb_camera) {
     const PinholeCamera& rc = kr.stereo->rgb.camera;
     const cv::Vec3d t = kr.stereo->rgb_from_depth.Inverse().t, tt = truth.depth_from_rgb.t;
-    line("               RGB camera fx %.2f (%.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f); depth_from_rgb "
-         "(%.2f, %.2f, %.2f) mm (%.2f, %.2f, %.2f)\n",
-         rc.fx, truth.rgb_camera->fx, rc.fy, truth.rgb_camera->fy, rc.cx, truth.rgb_camera->cx, rc.cy, truth.rgb_camera->cy,
-         1e3 * t[0], 1e3 * t[1], 1e3 * t[2], 1e3 * tt[0], 1e3 * tt[1], 1e3 * tt[2]);
+    line(
+        "               RGB camera fx %.2f (%.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f); "
+        "depth_from_rgb "
+        "(%.2f, %.2f, %.2f) mm (%.2f, %.2f, %.2f)\n",
+        rc.fx, truth.rgb_camera->fx, rc.fy, truth.rgb_camera->fy, rc.cx, truth.rgb_camera->cx,
+        rc.cy, truth.rgb_camera->cy, 1e3 * t[0], 1e3 * t[1], 1e3 * t[2], 1e3 * tt[0], 1e3 * tt[1],
+        1e3 * tt[2]);
   }
   if (kr.depth)
     line("               depth model %s, residual RMS %.2f mm against the board planes\n",
-         (*kr.depth).value("type", std::string("?")).c_str(), 1e3 * (*kr.depth).value("rms_m", 0.0));
-  line("  recording    %s (%lld frames, groundtruth.csv)\n", recording.string().c_str(), static_cast<long long>(recording_frames));
-  line("  clouds       %s (%lld frames, organized PCD)\n", clouds.string().c_str(), static_cast<long long>(convert.frames_written));
-  line("  track        %s (overlay.avi; tracker %.2f ms/frame median)\n", track.string().c_str(), tracking.cpu_ms_median);
+         (*kr.depth).value("type", std::string("?")).c_str(),
+         1e3 * (*kr.depth).value("rms_m", 0.0));
+  line("  recording    %s (%lld frames, groundtruth.csv)\n", recording.string().c_str(),
+       static_cast<long long>(recording_frames));
+  line("  clouds       %s (%lld frames, organized PCD)\n", clouds.string().c_str(),
+       static_cast<long long>(convert.frames_written));
+  line("  track        %s (overlay.avi; tracker %.2f ms/frame median)\n", track.string().c_str(),
+       tracking.cpu_ms_median);
   const Evaluation& ev = evaluation;
-  line("  evaluate     %s: thumb+index error median %.1f mm, p95 %.1f mm, detection %.1f %%, swaps %lld\n",
-       evaluate.string().c_str(), ev.tips_3d_mm.median, ev.tips_3d_mm.p95,
-       ev.frames_both_tips_visible ? 100.0 * ev.frames_both_tips_detected / ev.frames_both_tips_visible : 0.0,
-       static_cast<long long>(ev.identity_swaps));
+  line(
+      "  evaluate     %s: thumb+index error median %.1f mm, p95 %.1f mm, detection %.1f %%, swaps "
+      "%lld\n",
+      evaluate.string().c_str(), ev.tips_3d_mm.median, ev.tips_3d_mm.p95,
+      ev.frames_both_tips_visible
+          ? 100.0 * ev.frames_both_tips_detected / ev.frames_both_tips_visible
+          : 0.0,
+      static_cast<long long>(ev.identity_swaps));
   const haptics::GraspSummary& mt = from_track;
-  line("  simulate     %s: grasp %.1f s, cube up %.1f cm and %.1f cm along x, forces up to %.2f N (thumb) %.2f N (index)\n",
-       simulate_track.string().c_str(), mt.grasp_s, 100 * mt.max_lift_m, 100 * mt.displacement_m[0], mt.max_force_n[0],
-       mt.max_force_n[1]);
+  line(
+      "  simulate     %s: grasp %.1f s, cube up %.1f cm and %.1f cm along x, forces up to %.2f N "
+      "(thumb) %.2f N (index)\n",
+      simulate_track.string().c_str(), mt.grasp_s, 100 * mt.max_lift_m, 100 * mt.displacement_m[0],
+      mt.max_force_n[0], mt.max_force_n[1]);
   const haptics::GraspSummary& mg = from_groundtruth;
-  line("               (driven by the ground truth: up %.1f cm, %.1f cm along x; carried, the cube moved %.1f mm in the hand)\n",
-       100 * mg.max_lift_m, 100 * mg.displacement_m[0], 1e3 * mg.follow_error_max_m.value_or(NAN));
+  line(
+      "               (driven by the ground truth: up %.1f cm, %.1f cm along x; carried, the cube "
+      "moved %.1f mm in the hand)\n",
+      100 * mg.max_lift_m, 100 * mg.displacement_m[0], 1e3 * mg.follow_error_max_m.value_or(NAN));
   line("  figures      %s\n", figures.c_str());
   return s;
 }

@@ -22,14 +22,15 @@ namespace depthgrasp {
 struct DemoOptions {
   std::filesystem::path output = "out/demo";  // every step's folder and summary.json
   bool overwrite = false;
-  bool figures = true;                        // draw the figures (Debian's python3-matplotlib)
+  bool figures = true;  // draw the figures (Debian's python3-matplotlib)
   std::function<void(const std::string&)> on_stage;  // told as each long step starts; may be empty
 
   nlohmann::json ToJson() const;
 };
 
 struct DemoSummary {
-  std::filesystem::path calibration_file, recording, clouds, track, evaluate, simulate_track, simulate_groundtruth;
+  std::filesystem::path calibration_file, recording, clouds, track, evaluate, simulate_track,
+      simulate_groundtruth;
   CalibrateReport calibration;
   Calibration truth;  // the rendering's calibration, against which the fit is judged
   int64_t recording_frames = 0;

@@ -20,7 +20,8 @@ namespace depthgrasp {
 
 bool SimulateOptions::Check(std::string* error) const {
   return OptionCheck("simulate", error)
-      .That(track.empty() != groundtruth.empty(), "track", track.string(), "give one of track or groundtruth")
+      .That(track.empty() != groundtruth.empty(), "track", track.string(),
+            "give one of track or groundtruth")
       .Required("scenario", scenario.string())
       .Required("output", output.string())
       .Ge("decimation", decimation, 1)
@@ -28,9 +29,14 @@ bool SimulateOptions::Check(std::string* error) const {
 }
 
 nlohmann::json SimulateOptions::ToJson() const {
-  return {{"track", track.string()},   {"groundtruth", groundtruth.string()}, {"scenario", scenario.string()},
-          {"output", output.string()}, {"decimation", decimation},           {"udp", udp},
-          {"stiffness_override_n_per_m", stiffness_n_per_m}, {"friction_override", friction}};
+  return {{"track", track.string()},
+          {"groundtruth", groundtruth.string()},
+          {"scenario", scenario.string()},
+          {"output", output.string()},
+          {"decimation", decimation},
+          {"udp", udp},
+          {"stiffness_override_n_per_m", stiffness_n_per_m},
+          {"friction_override", friction}};
 }
 
 namespace {
@@ -48,13 +54,15 @@ struct Input {
   std::string accelerometer_origin;
 };
 
-std::optional<haptics::FingertipState> TrackState(const CsvTable& t, size_t row, const std::string& name, double t_s) {
+std::optional<haptics::FingertipState> TrackState(const CsvTable& t, size_t row,
+                                                  const std::string& name, double t_s) {
   const auto p = t.Point3(row, name);
   if (!p) return std::nullopt;
   const cv::Vec3d v(t.Number(row, t.Column(name + "_vx")), t.Number(row, t.Column(name + "_vy")),
                     t.Number(row, t.Column(name + "_vz")));
   if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
-    throw DataError({t.path(), static_cast<int64_t>(row)}, name + ": a filtered position without its velocity");
+    throw DataError({t.path(), static_cast<int64_t>(row)},
+                    name + ": a filtered position without its velocity");
   return haptics::FingertipState{t_s, *p, v};
 }
 
@@ -65,7 +73,9 @@ Input ReadTrack(const fs::path& dir) {
   const CsvTable t = CsvTable::Read(dir / "track.csv");
   for (const char* c : {"t_s", "thumb_tip_vx", "index_tip_vx", "haptic_s"})
     if (!t.Has(c))
-      throw DataError({t.path()}, std::string("no column ") + c + " (written by an older depthgrasp or not by the hand tracker)");
+      throw DataError({t.path()},
+                      std::string("no column ") + c +
+                          " (written by an older depthgrasp or not by the hand tracker)");
   const int t_col = t.Column("t_s"), haptic_col = t.Column("haptic_s");
   bool live = false;
   for (size_t r = 0; r < t.rows() && !live; ++r) live = std::isfinite(t.Number(r, haptic_col));
@@ -77,15 +87,16 @@ Input ReadTrack(const fs::path& dir) {
     const double t_s = t.Number(r, t_col);
     if (!t0) t0 = t_s;
     const double t_sim = t_s - *t0;
-    in.samples.push_back({live ? haptic_s : t_sim, TrackState(t, r, "thumb_tip", t_sim), TrackState(t, r, "index_tip", t_sim),
-                          std::nullopt});
+    in.samples.push_back({live ? haptic_s : t_sim, TrackState(t, r, "thumb_tip", t_sim),
+                          TrackState(t, r, "index_tip", t_sim), std::nullopt});
   }
   std::ifstream summary(dir / "summary.json");
   if (summary) {
     const auto j = nlohmann::json::parse(summary, nullptr, false);
     if (j.is_object() && j.contains("summary")) {
       const nlohmann::json& s = j["summary"];
-      in.accelerometer = TrackSummary::AccelerometerFromJson(s.contains("track") ? s["track"] : s);  // live nests it
+      in.accelerometer = TrackSummary::AccelerometerFromJson(
+          s.contains("track") ? s["track"] : s);  // live nests it
       in.accelerometer_origin = (dir / "summary.json").string();
     }
   }
@@ -112,8 +123,10 @@ Input ReadGroundTruth(const fs::path& path) {
       if (const auto p = g.Point3(r, n)) z[n] = *p;
     const auto states = filter.Update(t_s, z, names);
     Sample s{t_s, std::nullopt, std::nullopt, g.Point3(r, "object")};
-    if (const auto it = states.find("thumb_tip"); it != states.end()) s.thumb = haptics::FingertipState{t_s, it->second.position_m, it->second.velocity_m_s};
-    if (const auto it = states.find("index_tip"); it != states.end()) s.index = haptics::FingertipState{t_s, it->second.position_m, it->second.velocity_m_s};
+    if (const auto it = states.find("thumb_tip"); it != states.end())
+      s.thumb = haptics::FingertipState{t_s, it->second.position_m, it->second.velocity_m_s};
+    if (const auto it = states.find("index_tip"); it != states.end())
+      s.index = haptics::FingertipState{t_s, it->second.position_m, it->second.velocity_m_s};
     in.samples.push_back(s);
   }
   // Gravity from the recording beside the ground truth, as `track` would find it.
@@ -157,7 +170,9 @@ haptics::GraspSummary RunSimulate(const SimulateOptions& o) {
 
   const Input in = o.track.empty() ? ReadGroundTruth(o.groundtruth) : ReadTrack(o.track);
   const std::vector<Sample>& samples = in.samples;
-  if (samples.size() < 2) throw DataError({(o.track.empty() ? o.groundtruth : o.track / "track.csv").string()}, "fewer than 2 frames");
+  if (samples.size() < 2)
+    throw DataError({(o.track.empty() ? o.groundtruth : o.track / "track.csv").string()},
+                    "fewer than 2 frames");
   std::string gravity_source = haptics::SetGravityFromAccelerometer(in.accelerometer, &sim);
   if (gravity_source == "accelerometer") gravity_source += " of " + in.accelerometer_origin;
 

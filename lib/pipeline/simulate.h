@@ -20,8 +20,8 @@ struct SimulateOptions {
   int decimation = 10;                // object/forces rows every N-th step
   std::string udp;                    // HOST:PORT to stream datagrams to; empty = none
   bool overwrite = false;
-  double stiffness_n_per_m = 0;       // > 0 overrides the scenario's K
-  double friction = -1;               // >= 0 overrides the scenario's mu
+  double stiffness_n_per_m = 0;  // > 0 overrides the scenario's K
+  double friction = -1;          // >= 0 overrides the scenario's mu
 
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;

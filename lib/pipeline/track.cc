@@ -14,7 +14,6 @@
 #include "core/interrupt.h"
 #include "core/output.h"
 #include "core/progress.h"
-#include "core/version.h"
 #include "tracking/overlay.h"
 
 namespace fs = std::filesystem;
@@ -78,7 +77,8 @@ TrackSummary RunTrack(const TrackOptions& o) {
 }
 
 Evaluation RunEvaluate(const EvaluateOptions& o) {
-  if (o.track.empty() || o.groundtruth.empty() || o.output.empty()) throw UsageError("track, groundtruth and output are required");
+  if (o.track.empty() || o.groundtruth.empty() || o.output.empty())
+    throw UsageError("track, groundtruth and output are required");
   CheckOutputFree(o.output, o.overwrite);
   const CsvTable track = CsvTable::Read(o.track / "track.csv");
   const CsvTable gt = CsvTable::Read(o.groundtruth);
@@ -90,10 +90,12 @@ Evaluation RunEvaluate(const EvaluateOptions& o) {
     std::ofstream csv(out.staging() / "errors.csv");
     csv << "frame,point,gt_z_m,error_3d_mm,error_2d_px\n";
     for (const auto& r : rows)
-      csv << r.frame << "," << r.point << "," << r.gt_z_m << "," << r.error_3d_mm << "," << r.error_2d_px << "\n";
+      csv << r.frame << "," << r.point << "," << r.gt_z_m << "," << r.error_3d_mm << ","
+          << r.error_2d_px << "\n";
     if (!csv) throw IoError("errors.csv: write failed");
   }
-  nlohmann::json j = SummaryHeader("evaluate", {{"track", o.track.string()}, {"groundtruth", o.groundtruth.string()}});
+  nlohmann::json j = SummaryHeader(
+      "evaluate", {{"track", o.track.string()}, {"groundtruth", o.groundtruth.string()}});
   j["evaluation"] = ev.ToJson();
   WriteJsonAtomic(out.staging() / "evaluation.json", j);
   out.Commit();

@@ -18,11 +18,11 @@
 namespace depthgrasp {
 
 struct TrackOptions {
-  std::filesystem::path input;     // recording
-  std::string calibration;         // calibration YAML or preset:NAME
-  std::filesystem::path output;    // folder: track.csv, summary.json, calibration.yaml, overlay
+  std::filesystem::path input;   // recording
+  std::string calibration;       // calibration YAML or preset:NAME
+  std::filesystem::path output;  // folder: track.csv, summary.json, calibration.yaml, overlay
   TrackerOptions tracker;
-  TrackOutputOptions outputs;      // overlay video and PNGs
+  TrackOutputOptions outputs;  // overlay video and PNGs
   bool overwrite = false;
   bool skip_bad_frames = false;
   RecordingOptions recording;

@@ -14,13 +14,13 @@
 namespace depthgrasp::synth {
 
 struct ChessboardOptions {
-  int cols = 8, rows = 6;       // inner corners
-  double square_m = 0.04;       // square edge
-  double panel_margin_m = 0.12; // panel beyond the board's outer squares, each side
+  int cols = 8, rows = 6;        // inner corners
+  double square_m = 0.04;        // square edge
+  double panel_margin_m = 0.12;  // panel beyond the board's outer squares, each side
   int views = 20;
   double min_distance_m = 0.5, max_distance_m = 2.0;
-  double max_tilt_deg = 35.0;   // about the board's x and y axes
-  double max_roll_deg = 20.0;   // about its normal
+  double max_tilt_deg = 35.0;  // about the board's x and y axes
+  double max_roll_deg = 20.0;  // about its normal
 
   bool Check(std::string* error) const;
 };
@@ -33,7 +33,8 @@ struct BoardPose {
 // A scene with the panel and board at `pose` (and a back wall).
 Scene ChessboardScene(const ChessboardOptions& options, const BoardPose& pose);
 // Seeded poses whose whole board lies inside both cameras' images.
-std::vector<BoardPose> ChessboardPoses(const ChessboardOptions& options, const Calibration& calibration, uint64_t seed);
+std::vector<BoardPose> ChessboardPoses(const ChessboardOptions& options,
+                                       const Calibration& calibration, uint64_t seed);
 // Board corner positions (board frame, z = 0), row-major, as cv::findChessboardCorners orders them.
 std::vector<cv::Point3f> BoardCorners(const ChessboardOptions& options);
 

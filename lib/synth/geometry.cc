@@ -7,10 +7,13 @@
 namespace depthgrasp::synth {
 namespace {
 
-inline cv::Vec3d Facing(const cv::Vec3d& n, const cv::Vec3d& dir) { return n.dot(dir) > 0 ? -n : n; }
+inline cv::Vec3d Facing(const cv::Vec3d& n, const cv::Vec3d& dir) {
+  return n.dot(dir) > 0 ? -n : n;
+}
 
 // |oc + t d|^2 = r^2, nearest root in (t_min, t_max).
-bool SphereRoot(const cv::Vec3d& oc, const cv::Vec3d& d, double r, double t_min, double t_max, double* t) {
+bool SphereRoot(const cv::Vec3d& oc, const cv::Vec3d& d, double r, double t_min, double t_max,
+                double* t) {
   const double a = d.dot(d), b = oc.dot(d), c = oc.dot(oc) - r * r;
   const double h = b * b - a * c;
   if (h < 0) return false;
@@ -71,7 +74,8 @@ Shape Shape::Quad(const cv::Vec3d& c, const cv::Matx33d& R, double hx, double hy
   return s;
 }
 
-bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_min, double t_max, Hit* hit) {
+bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_min, double t_max,
+               Hit* hit) {
   double t = 0;
   cv::Vec3d n;
   switch (s.type) {
@@ -83,8 +87,8 @@ bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_
     case ShapeType::kCapsule: {
       // Infinite cylinder about a-b, clipped to the segment, then the end spheres.
       const cv::Vec3d ba = s.b - s.a, oa = o - s.a;
-      const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa), oaoa = oa.dot(oa),
-                   rdrd = d.dot(d);
+      const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa),
+                   oaoa = oa.dot(oa), rdrd = d.dot(d);
       const double qa = baba * rdrd - bard * bard, qb = baba * rdoa - baoa * bard,
                    qc = baba * oaoa - baoa * baoa - s.radius * s.radius * baba;
       const double h = qb * qb - qa * qc;
@@ -121,14 +125,16 @@ bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_
       const cv::Vec3d ds(dl[0] / s.half[0], dl[1] / s.half[1], dl[2] / s.half[2]);
       if (!SphereRoot(os, ds, 1.0, t_min, t_max, &t)) return false;
       const cv::Vec3d pl = ol + t * dl;
-      n = cv::normalize(s.R * cv::Vec3d(pl[0] / (s.half[0] * s.half[0]), pl[1] / (s.half[1] * s.half[1]),
+      n = cv::normalize(s.R * cv::Vec3d(pl[0] / (s.half[0] * s.half[0]),
+                                        pl[1] / (s.half[1] * s.half[1]),
                                         pl[2] / (s.half[2] * s.half[2])));
       break;
     }
     case ShapeType::kBox: {
       const cv::Matx33d Rt = s.R.t();
       const cv::Vec3d ol = Rt * (o - s.a), dl = Rt * d;
-      double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
+      double t0 = -std::numeric_limits<double>::infinity(),
+             t1 = std::numeric_limits<double>::infinity();
       int axis0 = -1, axis1 = -1;
       for (int k = 0; k < 3; ++k) {
         if (std::abs(dl[k]) < 1e-15) {
@@ -142,9 +148,12 @@ bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_
         if (t0 > t1) return false;
       }
       int axis;
-      if (t0 > t_min) t = t0, axis = axis0;
-      else if (t1 > t_min) t = t1, axis = axis1;
-      else return false;
+      if (t0 > t_min)
+        t = t0, axis = axis0;
+      else if (t1 > t_min)
+        t = t1, axis = axis1;
+      else
+        return false;
       if (t >= t_max || axis < 0) return false;
       cv::Vec3d nl(0, 0, 0);
       nl[axis] = 1;
@@ -178,12 +187,28 @@ bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_
 
 bool BoundingSphere(const Shape& s, cv::Vec3d* c, double* r) {
   switch (s.type) {
-    case ShapeType::kSphere: *c = s.a; *r = s.radius; return true;
-    case ShapeType::kCapsule: *c = 0.5 * (s.a + s.b); *r = 0.5 * cv::norm(s.b - s.a) + s.radius; return true;
-    case ShapeType::kEllipsoid: *c = s.a; *r = std::max({s.half[0], s.half[1], s.half[2]}); return true;
-    case ShapeType::kBox: *c = s.a; *r = cv::norm(s.half); return true;
-    case ShapeType::kQuad: *c = s.a; *r = std::hypot(s.half[0], s.half[1]); return true;
-    case ShapeType::kPlane: return false;
+    case ShapeType::kSphere:
+      *c = s.a;
+      *r = s.radius;
+      return true;
+    case ShapeType::kCapsule:
+      *c = 0.5 * (s.a + s.b);
+      *r = 0.5 * cv::norm(s.b - s.a) + s.radius;
+      return true;
+    case ShapeType::kEllipsoid:
+      *c = s.a;
+      *r = std::max({s.half[0], s.half[1], s.half[2]});
+      return true;
+    case ShapeType::kBox:
+      *c = s.a;
+      *r = cv::norm(s.half);
+      return true;
+    case ShapeType::kQuad:
+      *c = s.a;
+      *r = std::hypot(s.half[0], s.half[1]);
+      return true;
+    case ShapeType::kPlane:
+      return false;
   }
   return false;
 }
@@ -207,7 +232,8 @@ cv::Vec3b Scene::Colour(int i, const cv::Vec3d& p) const {
   return {g, g, g};
 }
 
-bool Scene::IntersectAll(const cv::Vec3d& o, const cv::Vec3d& d, double t_min, double t_max, Hit* hit) const {
+bool Scene::IntersectAll(const cv::Vec3d& o, const cv::Vec3d& d, double t_min, double t_max,
+                         Hit* hit) const {
   bool any = false;
   for (size_t i = 0; i < shapes.size(); ++i) {
     Hit h;

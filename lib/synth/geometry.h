@@ -20,22 +20,24 @@ struct BoardTexture {
 };
 
 struct Material {
-  float albedo = 0.6f;                 // IR and grey reflectance, 0..1
-  cv::Vec3b rgb{180, 180, 180};        // colour in the RGB camera (RGB order)
-  int board = -1;                      // index into Scene::boards, -1 = plain
+  float albedo = 0.6f;           // IR and grey reflectance, 0..1
+  cv::Vec3b rgb{180, 180, 180};  // colour in the RGB camera (RGB order)
+  int board = -1;                // index into Scene::boards, -1 = plain
 };
 
 enum class ShapeType : uint8_t { kSphere, kCapsule, kEllipsoid, kBox, kPlane, kQuad };
 
 struct Shape {
   ShapeType type = ShapeType::kSphere;
-  cv::Vec3d a{0, 0, 0};     // centre (sphere, ellipsoid, box, quad), segment start (capsule), point (plane)
-  cv::Vec3d b{0, 0, 1};     // segment end (capsule), unit normal (plane)
-  double radius = 0;        // sphere, capsule
-  cv::Matx33d R = cv::Matx33d::eye();  // local axes as columns (ellipsoid, box, quad; quad normal = column 2)
+  cv::Vec3d a{0, 0,
+              0};  // centre (sphere, ellipsoid, box, quad), segment start (capsule), point (plane)
+  cv::Vec3d b{0, 0, 1};  // segment end (capsule), unit normal (plane)
+  double radius = 0;     // sphere, capsule
+  cv::Matx33d R =
+      cv::Matx33d::eye();   // local axes as columns (ellipsoid, box, quad; quad normal = column 2)
   cv::Vec3d half{0, 0, 0};  // semi-axes (ellipsoid), half extents (box), half sizes x, y (quad)
   Material material;
-  int part = -1;            // label chosen by the scene (e.g. hand part), for ground truth
+  int part = -1;  // label chosen by the scene (e.g. hand part), for ground truth
 
   static Shape Sphere(const cv::Vec3d& c, double r);
   static Shape Capsule(const cv::Vec3d& a, const cv::Vec3d& b, double r);
@@ -46,13 +48,14 @@ struct Shape {
 };
 
 struct Hit {
-  double t = 0;                 // ray parameter: point = origin + t dir
-  cv::Vec3d normal{0, 0, 0};    // unit, facing the ray
+  double t = 0;               // ray parameter: point = origin + t dir
+  cv::Vec3d normal{0, 0, 0};  // unit, facing the ray
   int shape = -1;
 };
 
 // Nearest intersection with t in (t_min, t_max); false if none.
-bool Intersect(const Shape& s, const cv::Vec3d& origin, const cv::Vec3d& dir, double t_min, double t_max, Hit* hit);
+bool Intersect(const Shape& s, const cv::Vec3d& origin, const cv::Vec3d& dir, double t_min,
+               double t_max, Hit* hit);
 // A sphere containing the shape; false for unbounded shapes (planes).
 bool BoundingSphere(const Shape& s, cv::Vec3d* centre, double* radius);
 
@@ -63,7 +66,8 @@ struct Scene {
   float Albedo(int shape, const cv::Vec3d& p) const;
   cv::Vec3b Colour(int shape, const cv::Vec3d& p) const;
   // Nearest hit over all shapes (no acceleration; the renderer uses tiles).
-  bool IntersectAll(const cv::Vec3d& origin, const cv::Vec3d& dir, double t_min, double t_max, Hit* hit) const;
+  bool IntersectAll(const cv::Vec3d& origin, const cv::Vec3d& dir, double t_min, double t_max,
+                    Hit* hit) const;
 };
 
 // Rotation matrices (right-handed, radians).

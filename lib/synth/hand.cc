@@ -30,8 +30,9 @@ cv::Matx33d FingerFrame(int finger) {
 }  // namespace
 
 const std::vector<std::string>& HandPointNames() {
-  static const std::vector<std::string> names = {"thumb_tip", "index_tip",   "middle_tip",   "ring_tip",
-                                                 "pinky_tip", "palm_center", "wrist_radial", "wrist_ulnar"};
+  static const std::vector<std::string> names = {"thumb_tip",    "index_tip",  "middle_tip",
+                                                 "ring_tip",     "pinky_tip",  "palm_center",
+                                                 "wrist_radial", "wrist_ulnar"};
   return names;
 }
 
@@ -63,17 +64,19 @@ HandModel BuildHand(const HandPose& pose, const HandDimensions& d) {
   for (int f = kIndex; f <= kPinky; ++f) {
     const cv::Vec3d knuckle = d.base_m[f];
     const cv::Vec3d root(knuckle[0] * 0.55, 0.012, 0.0);
-    add(Shape::Capsule(to_cam(root), to_cam(knuckle - cv::Vec3d(0, 0.004, 0)), 0.0115 * s), kPalmPart);
+    add(Shape::Capsule(to_cam(root), to_cam(knuckle - cv::Vec3d(0, 0.004, 0)), 0.0115 * s),
+        kPalmPart);
   }
   // Thenar eminence joining the thumb to the palm.
-  add(Shape::Capsule(to_cam(cv::Vec3d(0.010, 0.012, 0.004)), to_cam(d.base_m[kThumb] + cv::Vec3d(0.004, 0.012, 0)),
-                     0.016 * s),
+  add(Shape::Capsule(to_cam(cv::Vec3d(0.010, 0.012, 0.004)),
+                     to_cam(d.base_m[kThumb] + cv::Vec3d(0.004, 0.012, 0)), 0.016 * s),
       kPalmPart);
   // Wrist and forearm: an ellipsoidal wrist and a capsule forearm along -y.
   add(Shape::Ellipsoid(to_cam(cv::Vec3d(0, 0, 0)), R,
                        cv::Vec3d(d.wrist_half_width_m, 0.02, d.wrist_half_depth_m) * s),
       kForearmPart);
-  add(Shape::Capsule(to_cam(cv::Vec3d(0, -0.02, 0)), to_cam(cv::Vec3d(0, -d.forearm_length_m, 0)), 0.026 * s),
+  add(Shape::Capsule(to_cam(cv::Vec3d(0, -0.02, 0)), to_cam(cv::Vec3d(0, -d.forearm_length_m, 0)),
+                     0.026 * s),
       kForearmPart);
 
   for (int f = kThumb; f <= kPinky; ++f) {
@@ -100,7 +103,8 @@ HandModel BuildHand(const HandPose& pose, const HandDimensions& d) {
   return m;
 }
 
-cv::Matx33d AlignTwoVectors(const cv::Vec3d& a, const cv::Vec3d& b, const cv::Vec3d& at, const cv::Vec3d& bt) {
+cv::Matx33d AlignTwoVectors(const cv::Vec3d& a, const cv::Vec3d& b, const cv::Vec3d& at,
+                            const cv::Vec3d& bt) {
   auto basis = [](const cv::Vec3d& x, const cv::Vec3d& y) {
     const cv::Vec3d e1 = cv::normalize(x);
     const cv::Vec3d e2 = cv::normalize(y - y.dot(e1) * e1);

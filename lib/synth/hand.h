@@ -24,12 +24,13 @@ inline constexpr int kForearmPart = 60;
 inline int FingerPart(int finger, int segment) { return 10 * finger + segment; }
 
 struct FingerPose {
-  std::array<double, 3> flex{0, 0, 0};  // MCP, PIP, DIP (thumb: CMC, MCP, IP), positive towards the palm
-  double abduction = 0;                  // spread in the palm plane, positive towards the thumb
+  std::array<double, 3> flex{0, 0,
+                             0};  // MCP, PIP, DIP (thumb: CMC, MCP, IP), positive towards the palm
+  double abduction = 0;           // spread in the palm plane, positive towards the thumb
 };
 
 struct HandPose {
-  cv::Vec3d wrist_m{0, 0, 0.7};                 // wrist centre, camera frame
+  cv::Vec3d wrist_m{0, 0, 0.7};                       // wrist centre, camera frame
   cv::Matx33d camera_from_hand = cv::Matx33d::eye();  // columns: hand x, y, z in the camera frame
   std::array<FingerPose, 5> fingers;
 };
@@ -47,8 +48,8 @@ struct HandDimensions {
                                   cv::Vec3d(0.009, 0.097, 0.0), cv::Vec3d(-0.011, 0.092, 0.0),
                                   cv::Vec3d(-0.030, 0.083, 0.0)};
   cv::Vec3d palm_semi_axes_m{0.043, 0.050, 0.015};
-  double wrist_half_width_m = 0.029;   // radial/ulnar half width at the crease
-  double wrist_half_depth_m = 0.019;   // dorsal/volar half thickness
+  double wrist_half_width_m = 0.029;  // radial/ulnar half width at the crease
+  double wrist_half_depth_m = 0.019;  // dorsal/volar half thickness
   double forearm_length_m = 0.24;
 };
 

@@ -14,7 +14,6 @@
 #include "core/output.h"
 #include "core/parallel.h"
 #include "core/progress.h"
-#include "core/version.h"
 #include "io/fakenect.h"
 #include "io/pgm_source.h"
 #include "io/pnm.h"
@@ -70,7 +69,11 @@ bool SynthOptions::Check(std::string* error) const {
 
 nlohmann::json SynthOptions::ToJson() const {
   // The output folder is left out: it is the folder itself, and copies must compare equal.
-  nlohmann::json j = {{"scene", scene}, {"seed", seed}, {"frames", frames}, {"calibration", calibration}, {"rgb", rgb}};
+  nlohmann::json j = {{"scene", scene},
+                      {"seed", seed},
+                      {"frames", frames},
+                      {"calibration", calibration},
+                      {"rgb", rgb}};
   j["sensor"] = {{"baseline_m", sensor.baseline_m},
                  {"noise", sensor.noise},
                  {"min_range_m", sensor.min_range_m},
@@ -85,21 +88,24 @@ nlohmann::json SynthOptions::ToJson() const {
                   {"rows", board.rows},
                   {"square_m", board.square_m},
                   {"views", frames > 0 ? static_cast<int>(frames) : board.views},
-                  {"min_distance_m", board.min_distance_m}, {"max_distance_m", board.max_distance_m},
-                  {"max_tilt_deg", board.max_tilt_deg}, {"max_roll_deg", board.max_roll_deg}};
+                  {"min_distance_m", board.min_distance_m},
+                  {"max_distance_m", board.max_distance_m},
+                  {"max_tilt_deg", board.max_tilt_deg},
+                  {"max_roll_deg", board.max_roll_deg}};
   return j;
 }
 
 std::string SynthSummary::BriefReport() const {
   char buf[192];
-  std::snprintf(buf, sizeof buf, "synth %s: %lld frames in %.2f s (%.1f frames/s), no depth %.1f %% of pixels",
-                scene.c_str(), static_cast<long long>(frames), seconds, seconds > 0 ? frames / seconds : 0.0,
-                100.0 * invalid_pixel_share);
+  std::snprintf(buf, sizeof buf,
+                "synth %s: %lld frames in %.2f s (%.1f frames/s), no depth %.1f %% of pixels",
+                scene.c_str(), static_cast<long long>(frames), seconds,
+                seconds > 0 ? frames / seconds : 0.0, 100.0 * invalid_pixel_share);
   return buf;
 }
 
-bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene, const DepthRender& r,
-                  const PinholeCamera& cam) {
+bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene,
+                  const DepthRender& r, const PinholeCamera& cam) {
   const cv::Vec3d p = hand.points.at(name);
   int finger = -1;
   const char* tips[5] = {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"};
@@ -117,12 +123,14 @@ bool PointVisible(const std::string& name, const HandModel& hand, const Scene& s
   if (finger >= 0)  // this finger's distal segment, about where its skin should be
     return part == FingerPart(finger, 2) && std::abs(z - s[2]) < hand.tip_radius_m[finger] + 0.004;
   if (name == "palm_center") return part == kPalmPart;
-  return (part == kForearmPart || part == kPalmPart) && std::abs(z - s[2]) < 0.012;  // wrist surface points
+  return (part == kForearmPart || part == kPalmPart) &&
+         std::abs(z - s[2]) < 0.012;  // wrist surface points
 }
 
 std::string GroundTruthHeader(bool with_object) {
   std::string h = "frame,device_ts,host_s";
-  for (const auto& n : HandPointNames()) h += "," + n + "_x," + n + "_y," + n + "_z," + n + "_visible";
+  for (const auto& n : HandPointNames())
+    h += "," + n + "_x," + n + "_y," + n + "_z," + n + "_visible";
   if (with_object) h += ",object_x,object_y,object_z";
   return h + "\n";
 }
@@ -192,8 +200,11 @@ SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, cons
       a.y = 819;  // level sensor: 1 g along +y
       a.host_s = rf.frame.host_s - 0.002;
       rf.frame.accel = a;
-      rf.invalid_share = static_cast<double>(cv::countNonZero(dr.raw == kRawNoDepth)) / static_cast<double>(dr.raw.total());
-      if (gt.is_open()) rf.gt_row = GroundTruthRow(i, rf.frame.device_ts, rf.frame.host_s, sf, dr, calib, seq->HasObject());
+      rf.invalid_share = static_cast<double>(cv::countNonZero(dr.raw == kRawNoDepth)) /
+                         static_cast<double>(dr.raw.total());
+      if (gt.is_open())
+        rf.gt_row =
+            GroundTruthRow(i, rf.frame.device_ts, rf.frame.host_s, sf, dr, calib, seq->HasObject());
       progress.Advance();
     });
     for (const RenderedFrame& rf : out) {
@@ -213,14 +224,16 @@ SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, cons
   return summary;
 }
 
-SynthSummary WriteChessboards(const SynthOptions& o, const Calibration& calib, const fs::path& dir) {
+SynthSummary WriteChessboards(const SynthOptions& o, const Calibration& calib,
+                              const fs::path& dir) {
   ChessboardOptions board = o.board;
   if (o.frames > 0) board.views = static_cast<int>(o.frames);
   const KinectSensor sensor(calib, o.sensor);
   const std::vector<BoardPose> poses = ChessboardPoses(board, calib, o.seed);
   if (static_cast<int>(poses.size()) < board.views)
-    throw UsageError("chessboard: only " + std::to_string(poses.size()) + " of " + std::to_string(board.views) +
-                     " board poses fit in both cameras; use a smaller board or a shorter distance range");
+    throw UsageError(
+        "chessboard: only " + std::to_string(poses.size()) + " of " + std::to_string(board.views) +
+        " board poses fit in both cameras; use a smaller board or a shorter distance range");
   Progress progress("synth chessboard", board.views);
   std::vector<double> invalid(static_cast<size_t>(board.views), 0.0);
   ParallelFor(board.views, o.jobs, [&](int64_t i) {
@@ -231,13 +244,16 @@ SynthSummary WriteChessboards(const SynthOptions& o, const Calibration& calib, c
     const DepthRender dr = sensor.RenderDepth(scene, fs);
     WriteDepthPgm(dir / (stem + "-d.pgm"), dr.raw, ByteOrder::kBig, 2048);
     const cv::Mat1b ir = sensor.RenderIr(scene, fs ^ 0x9e3779b9ULL);
-    if (!cv::imwrite((dir / (stem + "-ir.png")).string(), ir)) throw IoError("cannot write IR image");
+    if (!cv::imwrite((dir / (stem + "-ir.png")).string(), ir))
+      throw IoError("cannot write IR image");
     if (calib.rgb_camera) {
       cv::Mat3b rgb = sensor.RenderRgb(scene, fs ^ 0x5bd1e995ULL), bgr;
       cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-      if (!cv::imwrite((dir / (stem + "-c1.png")).string(), bgr)) throw IoError("cannot write RGB image");
+      if (!cv::imwrite((dir / (stem + "-c1.png")).string(), bgr))
+        throw IoError("cannot write RGB image");
     }
-    invalid[static_cast<size_t>(i)] = static_cast<double>(cv::countNonZero(dr.raw == kRawNoDepth)) / static_cast<double>(dr.raw.total());
+    invalid[static_cast<size_t>(i)] = static_cast<double>(cv::countNonZero(dr.raw == kRawNoDepth)) /
+                                      static_cast<double>(dr.raw.total());
     progress.Advance();
   });
   progress.Finish();
@@ -245,11 +261,15 @@ SynthSummary WriteChessboards(const SynthOptions& o, const Calibration& calib, c
   {
     const fs::path tmp = dir / "truth.yaml.tmp.yaml";
     cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
-    fs << "board" << "{" << "cols" << board.cols << "rows" << board.rows << "square_m" << board.square_m << "}";
-    fs << "views" << "[";
+    fs << "board"
+       << "{"
+       << "cols" << board.cols << "rows" << board.rows << "square_m" << board.square_m << "}";
+    fs << "views"
+       << "[";
     for (size_t i = 0; i < poses.size(); ++i) {
-      fs << "{" << "name" << ViewStem(static_cast<int64_t>(i)) << "depth_from_board_R" << cv::Mat(poses[i].R) << "depth_from_board_t_m"
-         << cv::Mat(poses[i].t) << "}";
+      fs << "{"
+         << "name" << ViewStem(static_cast<int64_t>(i)) << "depth_from_board_R"
+         << cv::Mat(poses[i].R) << "depth_from_board_t_m" << cv::Mat(poses[i].t) << "}";
     }
     fs << "]";
     fs.release();
@@ -272,19 +292,19 @@ SynthSummary RunSynth(const SynthOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const Calibration calib = LoadCalibration(options.calibration);
   StagedOutputDir out(options.output, options.overwrite);
-  SynthSummary summary = options.scene == "chessboard" ? WriteChessboards(options, calib, out.staging())
-                                                       : WriteSequence(options, calib, out.staging());
+  SynthSummary summary = options.scene == "chessboard"
+                             ? WriteChessboards(options, calib, out.staging())
+                             : WriteSequence(options, calib, out.staging());
   WriteCalibration(out.staging() / "calibration.yaml", calib);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::string description = "chessboard capture set";
   if (options.scene != "chessboard") description = MakeSequence(options.scene)->Description();
   // No wall-clock fields: the same seed must give byte-identical folders.
-  WriteJsonAtomic(out.staging() / "synth.json", {{"tool", "depthgrasp synth"},
-                                                  {"version", kVersion},
-                                                  {"description", description},
-                                                  {"options", options.ToJson()},
-                                                  {"frames", summary.frames},
-                                                  {"invalid_pixel_share", summary.invalid_pixel_share}});
+  nlohmann::json j = SummaryHeader("synth", options.ToJson(), /*timestamped=*/false);
+  j["description"] = description;
+  j["frames"] = summary.frames;
+  j["invalid_pixel_share"] = summary.invalid_pixel_share;
+  WriteJsonAtomic(out.staging() / "synth.json", j);
   out.Commit();
   return summary;
 }

@@ -16,16 +16,17 @@
 namespace depthgrasp::synth {
 
 struct SynthOptions {
-  std::string scene = "planes";                   // a SequenceNames() entry or "chessboard"
-  uint64_t seed = 1;                              // same seed -> byte-identical output
-  int64_t frames = 0;                             // depth frames (chessboard: views); 0 = the script's own length
-  std::string calibration = "preset:kinect-synth";  // calibration YAML or preset:NAME to render through
-  std::filesystem::path output;                   // folder to create
-  bool overwrite = false;                         // replace an existing output
-  bool rgb = false;                               // also write RGB frames (sequences)
-  int jobs = 0;                                   // rendering threads, 0 = all cores
-  SensorOptions sensor;                           // the sensor model
-  ChessboardOptions board;                        // chessboard capture sets
+  std::string scene = "planes";  // a SequenceNames() entry or "chessboard"
+  uint64_t seed = 1;             // same seed -> byte-identical output
+  int64_t frames = 0;            // depth frames (chessboard: views); 0 = the script's own length
+  std::string calibration =
+      "preset:kinect-synth";     // calibration YAML or preset:NAME to render through
+  std::filesystem::path output;  // folder to create
+  bool overwrite = false;        // replace an existing output
+  bool rgb = false;              // also write RGB frames (sequences)
+  int jobs = 0;                  // rendering threads, 0 = all cores
+  SensorOptions sensor;          // the sensor model
+  ChessboardOptions board;       // chessboard capture sets
 
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
@@ -42,10 +43,11 @@ struct SynthSummary {
 // One groundtruth.csv row's fields for a rendered frame (see datasets/README.md).
 std::string GroundTruthHeader(bool with_object);
 std::string GroundTruthRow(int64_t frame, uint32_t device_ts, double host_s, const SequenceFrame& f,
-                           const DepthRender& render, const Calibration& calibration, bool with_object);
+                           const DepthRender& render, const Calibration& calibration,
+                           bool with_object);
 // Whether a hand point is visible in the rendered frame (not occluded, not shadowed).
-bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene, const DepthRender& render,
-                  const PinholeCamera& camera);
+bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene,
+                  const DepthRender& render, const PinholeCamera& camera);
 
 // Throws UsageError for bad options or an occupied output, Interrupted on Ctrl-C.
 SynthSummary RunSynth(const SynthOptions& options);

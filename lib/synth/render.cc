@@ -9,13 +9,17 @@
 namespace depthgrasp::synth {
 
 View::View(const PinholeCamera& camera, const Rigid3d& world_from_cam)
-    : camera_(camera), R_(world_from_cam.R), t_(world_from_cam.t), rays_(BackProjector(camera).rays()) {
+    : camera_(camera),
+      R_(world_from_cam.R),
+      t_(world_from_cam.t),
+      rays_(BackProjector(camera).rays()) {
   const int ts = 16;
   tile_cols_ = (camera.width + ts - 1) / ts;
   tile_rows_ = (camera.height + ts - 1) / ts;
-  tile_bounds_.assign(static_cast<size_t>(tile_cols_ * tile_rows_),
-                      cv::Vec4f(std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
-                                std::numeric_limits<float>::max(), -std::numeric_limits<float>::max()));
+  tile_bounds_.assign(
+      static_cast<size_t>(tile_cols_ * tile_rows_),
+      cv::Vec4f(std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
+                std::numeric_limits<float>::max(), -std::numeric_limits<float>::max()));
   for (int v = 0; v < camera.height; ++v)
     for (int u = 0; u < camera.width; ++u) {
       cv::Vec4f& b = tile_bounds_[static_cast<size_t>((v / ts) * tile_cols_ + u / ts)];
@@ -67,8 +71,8 @@ View::Tiles View::BuildTiles(const Scene& scene) const {
   return tiles;
 }
 
-bool IntersectList(const Scene& scene, const std::vector<int>& candidates, const cv::Vec3d& o, const cv::Vec3d& d,
-                   double t_min, double t_max, Hit* hit) {
+bool IntersectList(const Scene& scene, const std::vector<int>& candidates, const cv::Vec3d& o,
+                   const cv::Vec3d& d, double t_min, double t_max, Hit* hit) {
   bool any = false;
   for (int id : candidates) {
     Hit h;
@@ -106,8 +110,9 @@ void RenderView(const Scene& scene, const View& view, const View::Tiles& tiles, 
       if (!IntersectList(scene, list, view.origin(), view.Ray(u, v), 1e-6, 1e9, &hit)) continue;
       out.z(v, u) = static_cast<float>(hit.t);
       out.shape(v, u) = hit.shape;
-      out.normal(v, u) = cv::Vec3f(static_cast<float>(hit.normal[0]), static_cast<float>(hit.normal[1]),
-                                   static_cast<float>(hit.normal[2]));
+      out.normal(v, u) =
+          cv::Vec3f(static_cast<float>(hit.normal[0]), static_cast<float>(hit.normal[1]),
+                    static_cast<float>(hit.normal[2]));
     }
 }
 

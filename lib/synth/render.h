@@ -33,7 +33,9 @@ class View {
   struct Tiles {
     int size = 16, cols = 0, rows = 0;
     std::vector<std::vector<int>> shapes;  // per tile, row-major
-    const std::vector<int>& At(int u, int v) const { return shapes[static_cast<size_t>((v / size) * cols + u / size)]; }
+    const std::vector<int>& At(int u, int v) const {
+      return shapes[static_cast<size_t>((v / size) * cols + u / size)];
+    }
   };
   Tiles BuildTiles(const Scene& scene) const;
 

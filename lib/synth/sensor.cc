@@ -38,7 +38,8 @@ bool SensorOptions::Check(std::string* error) const {
       .Gt("min_range_m", min_range_m, 0.0)
       .That(max_range_m > min_range_m, "max_range_m", max_range_m, "must be > min_range_m")
       .Gt("far_dropout_span_m", far_dropout_span_m, 0.0)
-      .That(grazing_end_deg > grazing_start_deg, "grazing_end_deg", grazing_end_deg, "must be > grazing_start_deg")
+      .That(grazing_end_deg > grazing_start_deg, "grazing_end_deg", grazing_end_deg,
+            "must be > grazing_start_deg")
       .Ge("image_supersampling", image_supersampling, 1)
       .ok();
 }
@@ -47,7 +48,8 @@ double AxialNoiseSigma(double z, double theta) {
   // Nguyen et al. measured up to about 80 degrees; the angle term is held there
   // beyond, where it would otherwise diverge (surfaces that steep mostly drop out).
   const double t = std::min(theta, 80.0 * M_PI / 180.0);
-  return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) + 0.0001 / std::sqrt(z) * t * t / ((M_PI_2 - t) * (M_PI_2 - t));
+  return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) +
+         0.0001 / std::sqrt(z) * t * t / ((M_PI_2 - t) * (M_PI_2 - t));
 }
 
 KinectSensor::KinectSensor(const Calibration& calibration, const SensorOptions& options)
@@ -55,14 +57,16 @@ KinectSensor::KinectSensor(const Calibration& calibration, const SensorOptions& 
       options_(options),
       table_(*calibration.depth_model),
       depth_view_(calibration.depth_camera, Rigid3d()),
-      projector_view_(ProjectorCamera(calibration.depth_camera), Rigid3d{cv::Matx33d::eye(), {options.baseline_m, 0, 0}}) {
+      projector_view_(ProjectorCamera(calibration.depth_camera),
+                      Rigid3d{cv::Matx33d::eye(), {options.baseline_m, 0, 0}}) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
 }
 
 double KinectSensor::QuantisationStep(double z) const {
   const uint16_t code = table_.MetresToRaw(z);
-  if (code == kRawNoDepth || code + 1 > table_.last_valid() || code - 1 < table_.first_valid()) return NAN;
+  if (code == kRawNoDepth || code + 1 > table_.last_valid() || code - 1 < table_.first_valid())
+    return NAN;
   return 0.5 * (table_[static_cast<uint16_t>(code + 1)] - table_[static_cast<uint16_t>(code - 1)]);
 }
 
@@ -94,9 +98,10 @@ DepthRender KinectSensor::RenderDepth(const Scene& scene, uint64_t seed) const {
       Hit blocker;
       const cv::Vec3d dir = pp / pp[2];
       const double t_max = pp[2] - options_.shadow_tolerance_m;
-      const bool blocked = (pu >= 0 && pv >= 0 && pu < pc.width && pv < pc.height)
-                               ? IntersectList(scene, ptiles.At(pu, pv), proj, dir, 1e-6, t_max, &blocker)
-                               : scene.IntersectAll(proj, dir, 1e-6, t_max, &blocker);
+      const bool blocked =
+          (pu >= 0 && pv >= 0 && pu < pc.width && pv < pc.height)
+              ? IntersectList(scene, ptiles.At(pu, pv), proj, dir, 1e-6, t_max, &blocker)
+              : scene.IntersectAll(proj, dir, 1e-6, t_max, &blocker);
       if (blocked) shadow(v, u) = 255;
     }
 
@@ -126,8 +131,10 @@ DepthRender KinectSensor::RenderDepth(const Scene& scene, uint64_t seed) const {
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         if (!edge(u, v)) continue;
-        const int x = std::clamp(u + static_cast<int>(std::lround(options_.lateral_sigma_px * gauss(rng))), 0, w - 1);
-        const int y = std::clamp(v + static_cast<int>(std::lround(options_.lateral_sigma_px * gauss(rng))), 0, h - 1);
+        const int x = std::clamp(
+            u + static_cast<int>(std::lround(options_.lateral_sigma_px * gauss(rng))), 0, w - 1);
+        const int y = std::clamp(
+            v + static_cast<int>(std::lround(options_.lateral_sigma_px * gauss(rng))), 0, h - 1);
         z(v, u) = hits.z(y, x);
         shadow_seen(v, u) = shadow(y, x);
         normal(v, u) = hits.normal(y, x);
@@ -171,13 +178,14 @@ const View& KinectSensor::RgbView() const {
   std::call_once(rgb_once_, [&] {
     const int s = options_.image_supersampling;
     const PinholeCamera& c = *calib_.rgb_camera;
-    rgb_view_ = std::make_unique<View>(ScaledTo(c, c.width * s, c.height * s), calib_.depth_from_rgb);
+    rgb_view_ =
+        std::make_unique<View>(ScaledTo(c, c.width * s, c.height * s), calib_.depth_from_rgb);
   });
   return *rgb_view_;
 }
 
-cv::Mat3f KinectSensor::RenderShaded(const Scene& scene, const View& view, const PinholeCamera& camera,
-                                     bool colour) const {
+cv::Mat3f KinectSensor::RenderShaded(const Scene& scene, const View& view,
+                                     const PinholeCamera& camera, bool colour) const {
   const PinholeCamera& fine = view.camera();
   const cv::Vec3d t = view.origin();
   const View::Tiles tiles = view.BuildTiles(scene);
@@ -197,7 +205,8 @@ cv::Mat3f KinectSensor::RenderShaded(const Scene& scene, const View& view, const
       const cv::Vec3f nf = hits.normal(v, u);
       const double cos_t = std::abs(ray.dot(cv::Vec3d(nf[0], nf[1], nf[2]))) / cv::norm(ray);
       // A lamp at the camera: Lambertian, falling off with distance (1 at 1 m).
-      const double light = colour ? 0.35 + 0.65 * cos_t : cos_t / std::max(0.25, static_cast<double>(z) * z);
+      const double light =
+          colour ? 0.35 + 0.65 * cos_t : cos_t / std::max(0.25, static_cast<double>(z) * z);
       if (colour) {
         const cv::Vec3b c = scene.Colour(hits.shape(v, u), p);
         img(v, u) = cv::Vec3f(static_cast<float>(c[0] * light), static_cast<float>(c[1] * light),
@@ -227,7 +236,8 @@ cv::Mat1b KinectSensor::RenderIr(const Scene& scene, uint64_t seed) const {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gauss(0.0, options_.noise ? 1.5 : 0.0);
   cv::Mat1b out(shaded.rows, shaded.cols);
-  for (int i = 0; i < out.rows * out.cols; ++i) out(i) = cv::saturate_cast<uchar>(gain * shaded(i)[0] + gauss(rng));
+  for (int i = 0; i < out.rows * out.cols; ++i)
+    out(i) = cv::saturate_cast<uchar>(gain * shaded(i)[0] + gauss(rng));
   return out;
 }
 

@@ -66,7 +66,8 @@ class KinectSensor {
   double QuantisationStep(double z_m) const;
 
  private:
-  cv::Mat3f RenderShaded(const Scene& scene, const View& fine_view, const PinholeCamera& camera, bool colour) const;
+  cv::Mat3f RenderShaded(const Scene& scene, const View& fine_view, const PinholeCamera& camera,
+                         bool colour) const;
   // Supersampled views for IR and RGB images, built on first use (undistorting
   // millions of rays costs seconds).
   const View& IrView() const;

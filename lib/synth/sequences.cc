@@ -26,8 +26,10 @@ Shape Labeled(Shape s, int part, cv::Vec3b rgb, float albedo) {
 }
 
 void AddRoom(Scene* scene, double back_wall_z, double floor_y) {
-  scene->shapes.push_back(Labeled(Shape::Plane({0, 0, back_wall_z}, {0, 0, -1}), kWallPart, {200, 200, 190}, 0.7f));
-  scene->shapes.push_back(Labeled(Shape::Plane({0, floor_y, 0}, {0, -1, 0}), kWallPart, {120, 110, 100}, 0.5f));
+  scene->shapes.push_back(
+      Labeled(Shape::Plane({0, 0, back_wall_z}, {0, 0, -1}), kWallPart, {200, 200, 190}, 0.7f));
+  scene->shapes.push_back(
+      Labeled(Shape::Plane({0, floor_y, 0}, {0, -1, 0}), kWallPart, {120, 110, 100}, 0.5f));
 }
 
 void AddHand(SequenceFrame* f, const HandPose& pose) {
@@ -42,7 +44,10 @@ HandPose OpenHand(const cv::Vec3d& wrist, const cv::Matx33d& R, double curl, dou
   p.camera_from_hand = R;
   for (int f = kIndex; f <= kPinky; ++f) {
     p.fingers[f].flex = {0.25 * curl, 0.5 * curl, 0.35 * curl};
-    p.fingers[f].abduction = spread * (f == kIndex ? 1.0 : f == kMiddle ? 0.3 : f == kRing ? -0.4 : -1.0);
+    p.fingers[f].abduction = spread * (f == kIndex    ? 1.0
+                                       : f == kMiddle ? 0.3
+                                       : f == kRing   ? -0.4
+                                                      : -1.0);
   }
   p.fingers[kThumb].flex = {0.15 * curl, 0.2 * curl, 0.2 * curl};
   p.fingers[kThumb].abduction = 0.1 + spread;
@@ -60,15 +65,19 @@ cv::Matx33d PalmFacing(double roll, double yaw, double pitch) {
 class PlanesSequence : public Sequence {
  public:
   std::string Name() const override { return "planes"; }
-  std::string Description() const override { return "a wall, the floor, a box sliding across at 1.2 m and a ball"; }
+  std::string Description() const override {
+    return "a wall, the floor, a box sliding across at 1.2 m and a ball";
+  }
   int64_t NaturalFrames() const override { return 30; }
   SequenceFrame Frame(int64_t i, int64_t n) const override {
     SequenceFrame f;
     AddRoom(&f.scene, 2.5, 0.6);
     const double phase = n > 1 ? static_cast<double>(i) / (n - 1) : 0.0;
-    f.scene.shapes.push_back(Labeled(Shape::Box({-0.4 + 0.8 * phase, 0.3, 1.2}, cv::Matx33d::eye(), {0.15, 0.3, 0.15}),
-                                     kOccluderPart, {60, 90, 160}, 0.6f));
-    f.scene.shapes.push_back(Labeled(Shape::Sphere({0.35, -0.1, 0.9}, 0.12), kOccluderPart, {160, 60, 60}, 0.6f));
+    f.scene.shapes.push_back(
+        Labeled(Shape::Box({-0.4 + 0.8 * phase, 0.3, 1.2}, cv::Matx33d::eye(), {0.15, 0.3, 0.15}),
+                kOccluderPart, {60, 90, 160}, 0.6f));
+    f.scene.shapes.push_back(
+        Labeled(Shape::Sphere({0.35, -0.1, 0.9}, 0.12), kOccluderPart, {160, 60, 60}, 0.6f));
     return f;
   }
 };
@@ -87,8 +96,8 @@ class PinchSequence : public Sequence {
     // press into the virtual cube so the 60 N/m springs hold it.
     auto gap = [&](double s) {
       const HandModel m = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), s));
-      return cv::norm(m.points.at("thumb_tip") - m.points.at("index_tip")) - m.tip_radius_m[kThumb] -
-             m.tip_radius_m[kIndex];
+      return cv::norm(m.points.at("thumb_tip") - m.points.at("index_tip")) -
+             m.tip_radius_m[kThumb] - m.tip_radius_m[kIndex];
     };
     // Negative scales extend the thumb beyond its rest pose to open the hand wider.
     double lo = -2.0, hi = 1.0;
@@ -110,7 +119,8 @@ class PinchSequence : public Sequence {
   }
   std::string Name() const override { return "pinch"; }
   std::string Description() const override {
-    return "pinch a virtual 10 cm cube between thumb and index at ~70 cm, lift 12 cm, carry 20 cm along +x, put it "
+    return "pinch a virtual 10 cm cube between thumb and index at ~70 cm, lift 12 cm, carry 20 cm "
+           "along +x, put it "
            "down, release";
   }
   int64_t NaturalFrames() const override { return 210; }
@@ -120,25 +130,31 @@ class PinchSequence : public Sequence {
     const double t = n > 1 ? 7.0 * static_cast<double>(i) / (n - 1) : 0.0;
     SequenceFrame f;
     AddRoom(&f.scene, 2.8, 1.1);
-    f.scene.shapes.push_back(Labeled(Shape::Box({0.05, 0.25, 1.30}, cv::Matx33d::eye(), {0.22, 0.45, 0.12}), kBodyPart,
-                                     {70, 80, 120}, 0.5f));
+    f.scene.shapes.push_back(
+        Labeled(Shape::Box({0.05, 0.25, 1.30}, cv::Matx33d::eye(), {0.22, 0.45, 0.12}), kBodyPart,
+                {70, 80, 120}, 0.5f));
     // Hand translation: approach, lift, carry, lower, withdraw.
     // Down onto the cube from above and in front with the hand open and shifted so
     // the index passes outside the cube's face; in to the grasp while the thumb
     // closes; out the same way after the release, and back up.
-    const cv::Vec3d start(0.0, -0.16, -0.06), lift(0, -0.12, 0), carry(0.20, 0, 0), away(0.0, -0.12, -0.08);
+    const cv::Vec3d start(0.0, -0.16, -0.06), lift(0, -0.12, 0), carry(0.20, 0, 0),
+        away(0.0, -0.12, -0.08);
     const cv::Vec3d aside(-(kPinchSqueezeM + 0.013), 0, 0);
-    const cv::Vec3d offset = start * (1.0 - Ramp(t, 0.0, 1.3)) + aside * (1.0 - Ramp(t, 1.3, 1.8) + Ramp(t, 5.3, 5.8)) +
-                             lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) + carry * Ramp(t, 2.8, 4.3) +
-                             away * Ramp(t, 5.9, 7.0);
+    const cv::Vec3d offset = start * (1.0 - Ramp(t, 0.0, 1.3)) +
+                             aside * (1.0 - Ramp(t, 1.3, 1.8) + Ramp(t, 5.3, 5.8)) +
+                             lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) +
+                             carry * Ramp(t, 2.8, 4.3) + away * Ramp(t, 5.9, 7.0);
     const double aperture = Ramp(t, 1.0, 1.8) - Ramp(t, 5.3, 5.9);  // 0 open, 1 grasp
-    HandPose pose = GraspPose(wrist_at_grasp_ + offset, R_, open_scale_ + (grasp_scale_ - open_scale_) * aperture);
+    HandPose pose = GraspPose(wrist_at_grasp_ + offset, R_,
+                              open_scale_ + (grasp_scale_ - open_scale_) * aperture);
     // Open, the thumb also swings out radially: the pads are then 13 cm apart along the pinch axis.
     pose.fingers[kThumb].abduction = 0.75 * (1.0 - aperture);
     AddHand(&f, pose);
     // The cube moves with the hand while grasped and rests where it was put down.
     cv::Vec3d cube = cube_rest_;
-    if (t >= 1.8) cube = cube_rest_ + lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) + carry * Ramp(t, 2.8, 4.3);
+    if (t >= 1.8)
+      cube =
+          cube_rest_ + lift * (Ramp(t, 1.8, 2.8) - Ramp(t, 4.3, 5.3)) + carry * Ramp(t, 2.8, 4.3);
     f.object_centre_m = cube;
     f.object_rotation = cv::Matx33d::eye();
     return f;
@@ -150,7 +166,8 @@ class PinchSequence : public Sequence {
     p.wrist_m = wrist;
     p.camera_from_hand = R;
     p.fingers[kIndex].flex = {0.55, 0.65, 0.35};
-    for (int f = kMiddle; f <= kPinky; ++f) p.fingers[f].flex = {1.2, 1.4, 0.8};  // curled out of the way
+    for (int f = kMiddle; f <= kPinky; ++f)
+      p.fingers[f].flex = {1.2, 1.4, 0.8};  // curled out of the way
     p.fingers[kThumb].flex = {0.30 * thumb_scale, 0.25 * thumb_scale, 0.20 * thumb_scale};
     return p;
   }
@@ -174,13 +191,17 @@ class OpenHandSequence : public Sequence {
     const double t = n > 1 ? 10.0 * static_cast<double>(i) / (n - 1) : 0.0;
     SequenceFrame f;
     AddRoom(&f.scene, 3.0, 1.1);
-    const cv::Vec3d wrist(0.16 * std::sin(2 * M_PI * t / 7.0), 0.10 + 0.08 * std::sin(2 * M_PI * t / 5.0),
+    const cv::Vec3d wrist(0.16 * std::sin(2 * M_PI * t / 7.0),
+                          0.10 + 0.08 * std::sin(2 * M_PI * t / 5.0),
                           0.875 - 0.325 * std::cos(2 * M_PI * t / 10.0));
-    const cv::Matx33d R = PalmFacing(0.35 * std::sin(2 * M_PI * t / 6.0), 0.3 * std::sin(2 * M_PI * t / 8.0),
-                                     0.2 * std::sin(2 * M_PI * t / 9.0));
-    AddHand(&f, OpenHand(wrist, R, 0.35 * (1 - std::cos(2 * M_PI * t / 4.0)), 0.12 + 0.06 * std::sin(2 * M_PI * t / 3.0)));
-    f.scene.shapes.push_back(Labeled(Shape::Box({0.0, 0.35, 1.75}, cv::Matx33d::eye(), {0.22, 0.40, 0.12}), kBodyPart,
-                                     {70, 80, 120}, 0.5f));
+    const cv::Matx33d R =
+        PalmFacing(0.35 * std::sin(2 * M_PI * t / 6.0), 0.3 * std::sin(2 * M_PI * t / 8.0),
+                   0.2 * std::sin(2 * M_PI * t / 9.0));
+    AddHand(&f, OpenHand(wrist, R, 0.35 * (1 - std::cos(2 * M_PI * t / 4.0)),
+                         0.12 + 0.06 * std::sin(2 * M_PI * t / 3.0)));
+    f.scene.shapes.push_back(
+        Labeled(Shape::Box({0.0, 0.35, 1.75}, cv::Matx33d::eye(), {0.22, 0.40, 0.12}), kBodyPart,
+                {70, 80, 120}, 0.5f));
     return f;
   }
 };
@@ -193,7 +214,8 @@ class HardCasesSequence : public Sequence {
  public:
   std::string Name() const override { return "hard-cases"; }
   std::string Description() const override {
-    return "fingers pointing at the camera; partial occlusion; hand near the body; hand near the table";
+    return "fingers pointing at the camera; partial occlusion; hand near the body; hand near the "
+           "table";
   }
   int64_t NaturalFrames() const override { return 300; }
   SequenceFrame Frame(int64_t i, int64_t n) const override {
@@ -205,32 +227,38 @@ class HardCasesSequence : public Sequence {
     switch (segment) {
       case 0: {  // fingers at the camera: hand y = -camera z, palm down
         const cv::Matx33d base(1, 0, 0, 0, 0, 1, 0, -1, 0);
-        const cv::Matx33d R = RotY(0.35 * std::sin(2 * M_PI * u)) * RotX(0.25 * std::sin(4 * M_PI * u)) * base;
+        const cv::Matx33d R =
+            RotY(0.35 * std::sin(2 * M_PI * u)) * RotX(0.25 * std::sin(4 * M_PI * u)) * base;
         AddHand(&f, OpenHand({0.02, 0.02, 0.88}, R, 0.3 + 0.3 * std::sin(2 * M_PI * u), 0.15));
         break;
       }
       case 1: {  // an occluder crosses in front of the hand
         AddHand(&f, OpenHand({0.0, 0.10, 0.90}, PalmFacing(0.1, 0.0, 0.0), 0.2, 0.15));
-        f.scene.shapes.push_back(Labeled(Shape::Box({-0.30 + 0.60 * u, 0.02, 0.62}, cv::Matx33d::eye(), {0.035, 0.12, 0.02}),
-                                         kOccluderPart, {200, 200, 60}, 0.6f));
+        f.scene.shapes.push_back(Labeled(
+            Shape::Box({-0.30 + 0.60 * u, 0.02, 0.62}, cv::Matx33d::eye(), {0.035, 0.12, 0.02}),
+            kOccluderPart, {200, 200, 60}, 0.6f));
         break;
       }
       case 2: {  // palm 8-12 cm in front of the body
         const double z = 0.80 + 0.05 * std::sin(2 * M_PI * u);
-        AddHand(&f, OpenHand({0.05 * std::sin(2 * M_PI * u), 0.12, z}, PalmFacing(0.15, 0, 0), 0.25, 0.12));
-        f.scene.shapes.push_back(Labeled(Shape::Box({0.0, 0.30, z + 0.10 + 0.12}, cv::Matx33d::eye(), {0.25, 0.45, 0.12}),
-                                         kBodyPart, {70, 80, 120}, 0.5f));
+        AddHand(&f, OpenHand({0.05 * std::sin(2 * M_PI * u), 0.12, z}, PalmFacing(0.15, 0, 0), 0.25,
+                             0.12));
+        f.scene.shapes.push_back(Labeled(
+            Shape::Box({0.0, 0.30, z + 0.10 + 0.12}, cv::Matx33d::eye(), {0.25, 0.45, 0.12}),
+            kBodyPart, {70, 80, 120}, 0.5f));
         break;
       }
       default: {  // palm down 1.5-4 cm above a table top
         // Fingers forward (+z), palm down (+y): hand x = camera -x, y = +z, z = +y; pitched up so
         // the back of the hand is not seen edge-on.
-        const cv::Matx33d R = RotY(0.3 * std::sin(2 * M_PI * u)) * RotX(0.55) * cv::Matx33d(-1, 0, 0, 0, 0, 1, 0, 1, 0);
+        const cv::Matx33d R = RotY(0.3 * std::sin(2 * M_PI * u)) * RotX(0.55) *
+                              cv::Matx33d(-1, 0, 0, 0, 0, 1, 0, 1, 0);
         const double table_top = 0.22;
         const double lift = 0.015 + 0.012 * (1 + std::sin(2 * M_PI * u));
         AddHand(&f, OpenHand({-0.02, table_top - 0.017 - lift, 0.72}, R, 0.15, 0.12));
-        f.scene.shapes.push_back(Labeled(Shape::Box({0.0, table_top + 0.02, 1.10}, cv::Matx33d::eye(), {0.6, 0.02, 0.50}),
-                                         kTablePart, {150, 110, 70}, 0.5f));
+        f.scene.shapes.push_back(Labeled(
+            Shape::Box({0.0, table_top + 0.02, 1.10}, cv::Matx33d::eye(), {0.6, 0.02, 0.50}),
+            kTablePart, {150, 110, 70}, 0.5f));
         break;
       }
     }
@@ -243,7 +271,9 @@ class HardCasesSequence : public Sequence {
 class DistanceSweepSequence : public Sequence {
  public:
   std::string Name() const override { return "distance-sweep"; }
-  std::string Description() const override { return "an open hand, palm to the camera, from 0.45 m to 2.0 m and back"; }
+  std::string Description() const override {
+    return "an open hand, palm to the camera, from 0.45 m to 2.0 m and back";
+  }
   int64_t NaturalFrames() const override { return 300; }
   SequenceFrame Frame(int64_t i, int64_t n) const override {
     const double t = n > 1 ? static_cast<double>(i) / (n - 1) : 0.0;
@@ -257,7 +287,9 @@ class DistanceSweepSequence : public Sequence {
 
 }  // namespace
 
-std::vector<std::string> SequenceNames() { return {"planes", "pinch", "open-hand", "hard-cases", "distance-sweep"}; }
+std::vector<std::string> SequenceNames() {
+  return {"planes", "pinch", "open-hand", "hard-cases", "distance-sweep"};
+}
 
 std::unique_ptr<Sequence> MakeSequence(const std::string& name) {
   if (name == "planes") return std::make_unique<PlanesSequence>();
@@ -265,7 +297,9 @@ std::unique_ptr<Sequence> MakeSequence(const std::string& name) {
   if (name == "open-hand") return std::make_unique<OpenHandSequence>();
   if (name == "hard-cases") return std::make_unique<HardCasesSequence>();
   if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>();
-  throw UsageError("scene '" + name + "': expected planes, pinch, open-hand, hard-cases, distance-sweep or chessboard");
+  throw UsageError(
+      "scene '" + name +
+      "': expected planes, pinch, open-hand, hard-cases, distance-sweep or chessboard");
 }
 
 }  // namespace depthgrasp::synth

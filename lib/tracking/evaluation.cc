@@ -35,25 +35,30 @@ namespace {
 ErrorStats JitterMm(const std::vector<std::optional<cv::Vec3d>>& p) {
   std::vector<double> a;
   for (size_t i = 1; i + 1 < p.size(); ++i)
-    if (p[i - 1] && p[i] && p[i + 1]) a.push_back(cv::norm(*p[i + 1] - 2 * *p[i] + *p[i - 1]) * 1e3);
+    if (p[i - 1] && p[i] && p[i + 1])
+      a.push_back(cv::norm(*p[i + 1] - 2 * *p[i] + *p[i - 1]) * 1e3);
   return ErrorStats::Of(a);
 }
 
 }  // namespace
 
-Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const PinholeCamera& cam, std::vector<ErrorRow>* rows) {
+Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const PinholeCamera& cam,
+                         std::vector<ErrorRow>* rows) {
   if (track.rows() != gt.rows())
-    throw DataError({track.path()}, std::to_string(track.rows()) + " frames, but the ground truth " + gt.path() + " has " +
+    throw DataError({track.path()}, std::to_string(track.rows()) +
+                                        " frames, but the ground truth " + gt.path() + " has " +
                                         std::to_string(gt.rows()));
   const int tf = track.Column("frame"), gf = gt.Column("frame");
   for (size_t r = 0; r < track.rows(); ++r)
     if (track.Number(r, tf) != gt.Number(r, gf))
-      throw DataError({track.path()}, "line " + std::to_string(r + 2) + ": frame " + track.Text(r, tf) +
-                                          " where the ground truth has frame " + gt.Text(r, gf));
+      throw DataError({track.path()}, "line " + std::to_string(r + 2) + ": frame " +
+                                          track.Text(r, tf) + " where the ground truth has frame " +
+                                          gt.Text(r, gf));
   Evaluation ev;
   ev.frames = static_cast<int64_t>(track.rows());
-  const std::vector<std::string> names = {"thumb_tip",   "index_tip",    "middle_tip", "ring_tip",
-                                          "pinky_tip",   "palm_center",  "wrist_radial", "wrist_ulnar"};
+  const std::vector<std::string> names = {"thumb_tip",    "index_tip",  "middle_tip",
+                                          "ring_tip",     "pinky_tip",  "palm_center",
+                                          "wrist_radial", "wrist_ulnar"};
   std::vector<double> tips_err;
   std::vector<std::pair<double, double>> tips_by_z;
   const int status_col = track.Column("status");
@@ -77,7 +82,8 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
       if (measured) ++pe.frames_detected;
       if (!f) continue;
       const double err = cv::norm(*f - *g) * 1e3;
-      const cv::Point2d pf = cam.Project({(*f)[0], (*f)[1], (*f)[2]}), pg = cam.Project({(*g)[0], (*g)[1], (*g)[2]});
+      const cv::Point2d pf = cam.Project({(*f)[0], (*f)[1], (*f)[2]}),
+                        pg = cam.Project({(*g)[0], (*g)[1], (*g)[2]});
       const double err2 = cv::norm(pf - pg);
       e3.push_back(err);
       e2.push_back(err2);
@@ -86,7 +92,8 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
         tips_err.push_back(err);
         tips_by_z.emplace_back((*g)[2], err);
       }
-      if (rows) rows->push_back({static_cast<int64_t>(track.Number(r, tf)), name, (*g)[2], err, err2});
+      if (rows)
+        rows->push_back({static_cast<int64_t>(track.Number(r, tf)), name, (*g)[2], err, err2});
     }
     pe.error_3d_mm = ErrorStats::Of(e3);
     pe.error_2d_px = ErrorStats::Of(e2);
@@ -103,7 +110,9 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
       int n = 0;
       for (size_t t = 0; t < filt.size(); ++t) {
         const long s = static_cast<long>(t) - k;
-        if (s < 0 || s >= static_cast<long>(truth.size()) || !filt[t] || !truth[static_cast<size_t>(s)]) continue;
+        if (s < 0 || s >= static_cast<long>(truth.size()) || !filt[t] ||
+            !truth[static_cast<size_t>(s)])
+          continue;
         sum += cv::norm(*filt[t] - *truth[static_cast<size_t>(s)]);
         ++n;
       }
@@ -116,60 +125,76 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
   for (size_t r = 0; r < track.rows(); ++r) {
     const auto gt_t = gt.Point3(r, "thumb_tip"), gt_i = gt.Point3(r, "index_tip");
     if (!gt_t || !gt_i) continue;
-    if (gt.Number(r, gt.Column("thumb_tip_visible")) != 1.0 || gt.Number(r, gt.Column("index_tip_visible")) != 1.0) continue;
+    if (gt.Number(r, gt.Column("thumb_tip_visible")) != 1.0 ||
+        gt.Number(r, gt.Column("index_tip_visible")) != 1.0)
+      continue;
     ++ev.frames_both_tips_visible;
     const auto t = track.Point3(r, "raw_thumb_tip"), i = track.Point3(r, "raw_index_tip");
     if (!t || !i || track.Text(r, status_col) != "tracked") continue;
     ++ev.frames_both_tips_detected;
-    const double keep = cv::norm(*t - *gt_t) + cv::norm(*i - *gt_i), swap = cv::norm(*t - *gt_i) + cv::norm(*i - *gt_t);
+    const double keep = cv::norm(*t - *gt_t) + cv::norm(*i - *gt_i),
+                 swap = cv::norm(*t - *gt_i) + cv::norm(*i - *gt_t);
     if (swap < keep) ++ev.identity_swaps;
   }
   // Error against distance, 10 cm bins.
   const DistanceBins by_z(0.1);
   std::map<int, std::vector<double>> bins;
   for (const auto& [z, e] : tips_by_z) bins[by_z.Index(z)].push_back(e);
-  for (auto& [b, v] : bins) ev.tips_error_by_distance.emplace_back(by_z.Centre(b), ErrorStats::Of(v));
+  for (auto& [b, v] : bins)
+    ev.tips_error_by_distance.emplace_back(by_z.Centre(b), ErrorStats::Of(v));
   return ev;
 }
 
 nlohmann::json Evaluation::ToJson() const {
   nlohmann::json pts = nlohmann::json::object();
   for (const auto& [name, p] : points)
-    pts[name] = {{"error_3d_mm", p.error_3d_mm.ToJson()},
-                 {"raw_error_3d_mm", p.raw_error_3d_mm.ToJson()},
-                 {"error_2d_px", p.error_2d_px.ToJson()},
-                 {"frames_visible", p.frames_visible},
-                 {"frames_detected", p.frames_detected},
-                 {"detection_rate", p.frames_visible ? static_cast<double>(p.frames_detected) / p.frames_visible : 0.0},
-                 {"jitter_raw_median_mm", p.jitter_raw_mm},
-                 {"jitter_filtered_median_mm", p.jitter_filtered_mm},
-                 {"jitter_raw_mean_mm", p.jitter_raw_mean_mm},
-                 {"jitter_filtered_mean_mm", p.jitter_filtered_mean_mm},
-                 {"lag_frames", p.lag_frames}};
+    pts[name] = {
+        {"error_3d_mm", p.error_3d_mm.ToJson()},
+        {"raw_error_3d_mm", p.raw_error_3d_mm.ToJson()},
+        {"error_2d_px", p.error_2d_px.ToJson()},
+        {"frames_visible", p.frames_visible},
+        {"frames_detected", p.frames_detected},
+        {"detection_rate",
+         p.frames_visible ? static_cast<double>(p.frames_detected) / p.frames_visible : 0.0},
+        {"jitter_raw_median_mm", p.jitter_raw_mm},
+        {"jitter_filtered_median_mm", p.jitter_filtered_mm},
+        {"jitter_raw_mean_mm", p.jitter_raw_mean_mm},
+        {"jitter_filtered_mean_mm", p.jitter_filtered_mean_mm},
+        {"lag_frames", p.lag_frames}};
   nlohmann::json by_z = nlohmann::json::array();
-  for (const auto& [z, s] : tips_error_by_distance) by_z.push_back({{"z_m", z}, {"error_3d_mm", s.ToJson()}});
-  return {{"frames", frames},
-          {"tips_error_3d_mm", tips_3d_mm.ToJson()},
-          {"frames_both_tips_visible", frames_both_tips_visible},
-          {"frames_both_tips_detected", frames_both_tips_detected},
-          {"detection_rate", frames_both_tips_visible ? static_cast<double>(frames_both_tips_detected) / frames_both_tips_visible : 0.0},
-          {"identity_swaps", identity_swaps},
-          {"identity_swap_rate", frames_both_tips_detected ? static_cast<double>(identity_swaps) / frames_both_tips_detected : 0.0},
-          {"points", pts},
-          {"tips_error_by_distance", by_z}};
+  for (const auto& [z, s] : tips_error_by_distance)
+    by_z.push_back({{"z_m", z}, {"error_3d_mm", s.ToJson()}});
+  return {
+      {"frames", frames},
+      {"tips_error_3d_mm", tips_3d_mm.ToJson()},
+      {"frames_both_tips_visible", frames_both_tips_visible},
+      {"frames_both_tips_detected", frames_both_tips_detected},
+      {"detection_rate", frames_both_tips_visible ? static_cast<double>(frames_both_tips_detected) /
+                                                        frames_both_tips_visible
+                                                  : 0.0},
+      {"identity_swaps", identity_swaps},
+      {"identity_swap_rate", frames_both_tips_detected
+                                 ? static_cast<double>(identity_swaps) / frames_both_tips_detected
+                                 : 0.0},
+      {"points", pts},
+      {"tips_error_by_distance", by_z}};
 }
 
 std::string Evaluation::BriefReport() const {
   char buf[400];
   const auto t = points.count("thumb_tip") ? points.at("thumb_tip") : PointEvaluation();
   const auto i = points.count("index_tip") ? points.at("index_tip") : PointEvaluation();
-  std::snprintf(buf, sizeof buf,
-                "evaluate: thumb+index 3D error median %.1f mm, p95 %.1f mm; detection %.1f %% of %lld frames with both "
-                "tips visible; identity swaps %lld; median jitter raw/filtered thumb %.2f/%.2f mm, index %.2f/%.2f mm; lag %d/%d frames",
-                tips_3d_mm.median, tips_3d_mm.p95,
-                frames_both_tips_visible ? 100.0 * frames_both_tips_detected / frames_both_tips_visible : 0.0,
-                static_cast<long long>(frames_both_tips_visible), static_cast<long long>(identity_swaps), t.jitter_raw_mm,
-                t.jitter_filtered_mm, i.jitter_raw_mm, i.jitter_filtered_mm, t.lag_frames, i.lag_frames);
+  std::snprintf(
+      buf, sizeof buf,
+      "evaluate: thumb+index 3D error median %.1f mm, p95 %.1f mm; detection %.1f %% of %lld "
+      "frames with both "
+      "tips visible; identity swaps %lld; median jitter raw/filtered thumb %.2f/%.2f mm, index "
+      "%.2f/%.2f mm; lag %d/%d frames",
+      tips_3d_mm.median, tips_3d_mm.p95,
+      frames_both_tips_visible ? 100.0 * frames_both_tips_detected / frames_both_tips_visible : 0.0,
+      static_cast<long long>(frames_both_tips_visible), static_cast<long long>(identity_swaps),
+      t.jitter_raw_mm, t.jitter_filtered_mm, i.jitter_raw_mm, i.jitter_filtered_mm, t.lag_frames,
+      i.lag_frames);
   return buf;
 }
 

@@ -24,17 +24,18 @@ struct ErrorStats {
 struct PointEvaluation {
   ErrorStats error_3d_mm, error_2d_px, raw_error_3d_mm;
   int64_t frames_visible = 0, frames_detected = 0;
-  double jitter_raw_mm = 0, jitter_filtered_mm = 0;  // median |p[t+1] - 2 p[t] + p[t-1]| (robust to jumps)
+  double jitter_raw_mm = 0,
+         jitter_filtered_mm = 0;  // median |p[t+1] - 2 p[t] + p[t-1]| (robust to jumps)
   double jitter_raw_mean_mm = 0, jitter_filtered_mean_mm = 0;  // the same, mean (jumps included)
-  int lag_frames = 0;                                // shift of filtered vs truth that fits best
+  int lag_frames = 0;  // shift of filtered vs truth that fits best
 };
 
 struct Evaluation {
   std::map<std::string, PointEvaluation> points;
-  ErrorStats tips_3d_mm;           // thumb and index together
+  ErrorStats tips_3d_mm;  // thumb and index together
   int64_t frames = 0;
   int64_t frames_both_tips_visible = 0, frames_both_tips_detected = 0;
-  int64_t identity_swaps = 0;      // frames where thumb and index are exchanged
+  int64_t identity_swaps = 0;  // frames where thumb and index are exchanged
   std::vector<std::pair<double, ErrorStats>> tips_error_by_distance;  // bin centre (m), stats
   nlohmann::json ToJson() const;
   std::string BriefReport() const;
@@ -48,7 +49,7 @@ struct ErrorRow {
 };
 
 // Throws DataError if the tables do not match frame for frame.
-Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& groundtruth, const PinholeCamera& camera,
-                         std::vector<ErrorRow>* rows);
+Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& groundtruth,
+                         const PinholeCamera& camera, std::vector<ErrorRow>* rows);
 
 }  // namespace depthgrasp

@@ -13,10 +13,14 @@ namespace depthgrasp {
 
 const char* ToString(TrackStatus s) {
   switch (s) {
-    case TrackStatus::kTracked: return "tracked";
-    case TrackStatus::kCoasting: return "coasting";
-    case TrackStatus::kLost: return "lost";
-    case TrackStatus::kNoHand: return "no_hand";
+    case TrackStatus::kTracked:
+      return "tracked";
+    case TrackStatus::kCoasting:
+      return "coasting";
+    case TrackStatus::kLost:
+      return "lost";
+    case TrackStatus::kNoHand:
+      return "no_hand";
   }
   return "?";
 }
@@ -43,18 +47,22 @@ cv::Vec3d HandDetector::BackProject(cv::Point2f pixel, double z) const {
   const cv::Mat2f& rays = projector_.rays();
   const float x = std::clamp(pixel.x, 0.0f, static_cast<float>(rays.cols - 1));
   const float y = std::clamp(pixel.y, 0.0f, static_cast<float>(rays.rows - 1));
-  const int u0 = std::min(static_cast<int>(x), rays.cols - 2), v0 = std::min(static_cast<int>(y), rays.rows - 2);
+  const int u0 = std::min(static_cast<int>(x), rays.cols - 2),
+            v0 = std::min(static_cast<int>(y), rays.rows - 2);
   const float a = x - u0, b = y - v0;
-  const cv::Vec2f r = (1 - a) * (1 - b) * rays(v0, u0) + a * (1 - b) * rays(v0, u0 + 1) + (1 - a) * b * rays(v0 + 1, u0) +
-                      a * b * rays(v0 + 1, u0 + 1);
+  const cv::Vec2f r = (1 - a) * (1 - b) * rays(v0, u0) + a * (1 - b) * rays(v0, u0 + 1) +
+                      (1 - a) * b * rays(v0 + 1, u0) + a * b * rays(v0 + 1, u0 + 1);
   return {r[0] * z, r[1] * z, z};
 }
 
-double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p, int half, double quantile) {
+double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p, int half,
+                                 double quantile) {
   for (int grow = 0; grow < 3; ++grow, half *= 2) {
     std::vector<float> values;
-    const int u0 = std::max(0, static_cast<int>(p.x) - half), u1 = std::min(z.cols - 1, static_cast<int>(p.x) + half);
-    const int v0 = std::max(0, static_cast<int>(p.y) - half), v1 = std::min(z.rows - 1, static_cast<int>(p.y) + half);
+    const int u0 = std::max(0, static_cast<int>(p.x) - half),
+              u1 = std::min(z.cols - 1, static_cast<int>(p.x) + half);
+    const int v0 = std::max(0, static_cast<int>(p.y) - half),
+              v1 = std::min(z.rows - 1, static_cast<int>(p.y) + half);
     for (int v = v0; v <= v1; ++v)
       for (int u = u0; u <= u1; ++u)
         if (mask(v, u) && std::isfinite(z(v, u))) values.push_back(z(v, u));
@@ -82,7 +90,8 @@ struct HandDetector::DepthInput {
   const DepthTable* table;
 };
 
-HandObservation HandDetector::Detect(const cv::Mat1f& z, const std::optional<IdentityHint>& hint) const {
+HandObservation HandDetector::Detect(const cv::Mat1f& z,
+                                     const std::optional<IdentityHint>& hint) const {
   return DetectImpl({z, nullptr, nullptr}, hint);
 }
 
@@ -92,7 +101,8 @@ HandObservation HandDetector::Detect(const cv::Mat1w& raw, const DepthTable& tab
   return DetectImpl({buffers_.z, &raw, &table}, hint);
 }
 
-std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const DepthInput& in, HandFeatures* f) const {
+std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const DepthInput& in,
+                                                                       HandFeatures* f) const {
   const HandDetectorOptions& o = options_;
   const cv::Mat1f& z = in.z;
   // Half resolution (a hand is still hundreds of pixels there): valid depth
@@ -112,17 +122,20 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
     uchar* m = valid.ptr<uchar>(v);
     if (in.raw) {
       const uint16_t* rr = in.raw->ptr<uint16_t>(2 * v);
-      for (int u = 0; u < zh.cols; ++u) h[u] = (*in.table)[rr[2 * u]];  // operator[] maps codes >= 2047 to no depth
+      for (int u = 0; u < zh.cols; ++u)
+        h[u] = (*in.table)[rr[2 * u]];  // operator[] maps codes >= 2047 to no depth
     } else {
       const float* zr = z.ptr<float>(2 * v);
       for (int u = 0; u < zh.cols; ++u) h[u] = zr[2 * u];
     }
-    for (int u = 0; u < zh.cols; ++u) m[u] = (h[u] >= o.near_m && h[u] <= o.far_m) ? 255 : 0;  // NaN fails both
+    for (int u = 0; u < zh.cols; ++u)
+      m[u] = (h[u] >= o.near_m && h[u] <= o.far_m) ? 255 : 0;  // NaN fails both
   }
   const int min_blob_half = std::max(1, o.min_blob_px / 4);
   if (o.morphology_px > 0) {
     const int r = std::max(1, o.morphology_px / 2);
-    cv::morphologyEx(valid, valid, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
+    cv::morphologyEx(valid, valid, cv::MORPH_OPEN,
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
   }
   int64_t total = 0;
   for (int v = 0; v < zh.rows; ++v) {
@@ -178,7 +191,8 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
   if (best < 0) return std::nullopt;
   // The blob's bounding box at full resolution, with a margin.
   const Blob& blob = blobs[static_cast<size_t>(best)];
-  const cv::Rect roi = cv::Rect(2 * blob.u0 - 6, 2 * blob.v0 - 6, 2 * (blob.u1 - blob.u0 + 1) + 12, 2 * (blob.v1 - blob.v0 + 1) + 12) &
+  const cv::Rect roi = cv::Rect(2 * blob.u0 - 6, 2 * blob.v0 - 6, 2 * (blob.u1 - blob.u0 + 1) + 12,
+                                2 * (blob.v1 - blob.v0 + 1) + 12) &
                        cv::Rect(0, 0, z.cols, z.rows);
   return NearestBlob{best, back, roi};
 }
@@ -210,11 +224,13 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
   for (int v = 0; v < roi.height; ++v) {
     const float* zr = z.ptr<float>(roi.y + v) + roi.x;
     uchar* m = sub.ptr<uchar>(v);
-    for (int u = 0; u < roi.width; ++u) m[u] = (zr[u] >= o.near_m && zr[u] <= blob.back_m) ? 255 : 0;
+    for (int u = 0; u < roi.width; ++u)
+      m[u] = (zr[u] >= o.near_m && zr[u] <= blob.back_m) ? 255 : 0;
   }
   if (o.morphology_px > 0)
     cv::morphologyEx(sub, sub, cv::MORPH_OPEN,
-                     cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * o.morphology_px + 1, 2 * o.morphology_px + 1}));
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                               {2 * o.morphology_px + 1, 2 * o.morphology_px + 1}));
   // Keep the full-resolution component that overlaps the chosen blob most.
   const cv::Mat& labels = w.labels;
   cv::Mat& sub_labels = w.sub_labels;
@@ -227,10 +243,12 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
     const int* hl = labels.ptr<int>(hv);
     for (int u = 0; u < roi.width; ++u) {
       const int hu = (roi.x + u) / 2;
-      if (sl[u] > 0 && hu < labels.cols && hl[hu] == blob.label) ++overlap[static_cast<size_t>(sl[u])];
+      if (sl[u] > 0 && hu < labels.cols && hl[hu] == blob.label)
+        ++overlap[static_cast<size_t>(sl[u])];
     }
   }
-  const int keep = static_cast<int>(std::max_element(overlap.begin(), overlap.end()) - overlap.begin());
+  const int keep =
+      static_cast<int>(std::max_element(overlap.begin(), overlap.end()) - overlap.begin());
   if (keep <= 0) return false;
   cv::Mat1b dst = mask(roi);
   for (int v = 0; v < roi.height; ++v) {
@@ -242,7 +260,8 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
   return true;
 }
 
-void HandDetector::HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f) const {
+void HandDetector::HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+                           HandFeatures* f) const {
   // Every second pixel is plenty.
   cv::Vec3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
   const cv::Mat2f& rays = projector_.rays();
@@ -260,9 +279,9 @@ bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, H
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask(roi).clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
   if (contours.empty()) return false;
-  const auto largest = std::max_element(contours.begin(), contours.end(), [](const auto& a, const auto& b) {
-    return cv::contourArea(a) < cv::contourArea(b);
-  });
+  const auto largest = std::max_element(
+      contours.begin(), contours.end(),
+      [](const auto& a, const auto& b) { return cv::contourArea(a) < cv::contourArea(b); });
   cv::approxPolyDP(*largest, f->contour, 1.5, true);
   if (f->contour.size() < 5) return false;
   f->bounding_box = cv::boundingRect(f->contour);
@@ -285,15 +304,18 @@ void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeat
   // The distance transform of the mask at half resolution (a palm is ~60 px
   // across there), refined at full resolution around its maximum.
   cv::Mat1b half;
-  cv::resize(mask(roi), half, cv::Size((roi.width + 1) / 2, (roi.height + 1) / 2), 0, 0, cv::INTER_NEAREST);
+  cv::resize(mask(roi), half, cv::Size((roi.width + 1) / 2, (roi.height + 1) / 2), 0, 0,
+             cv::INTER_NEAREST);
   cv::Mat1f dist;
   cv::distanceTransform(half, dist, cv::DIST_L2, 3);  // 3x3 mask: ample for a palm centre
   double max_dist;
   cv::Point max_loc;
   cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &max_loc);
-  const cv::Rect around = cv::Rect(roi.x + 2 * max_loc.x - 6, roi.y + 2 * max_loc.y - 6, 13, 13) & roi;
+  const cv::Rect around =
+      cv::Rect(roi.x + 2 * max_loc.x - 6, roi.y + 2 * max_loc.y - 6, 13, 13) & roi;
   const int r = static_cast<int>(2 * max_dist) + 8;
-  const cv::Rect support = cv::Rect(around.x - r, around.y - r, around.width + 2 * r, around.height + 2 * r) & roi;
+  const cv::Rect support =
+      cv::Rect(around.x - r, around.y - r, around.width + 2 * r, around.height + 2 * r) & roi;
   cv::Mat1f fine;
   cv::distanceTransform(mask(support), fine, cv::DIST_L2, 3);
   double fine_max = -1;
@@ -303,7 +325,9 @@ void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeat
   f->palm_radius_px = static_cast<float>(fine_max);
 }
 
-std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z,
+                                                            const cv::Mat1b& mask,
+                                                            const HandFeatures& f,
                                                             bool* hand_shaped) const {
   const HandDetectorOptions& o = options_;
   const double palm_z = SampleDepth(z, mask, f.palm_pixel, 3);
@@ -320,7 +344,9 @@ std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z, 
   return palm;
 }
 
-HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
+                                                           const cv::Mat1b& mask,
+                                                           const HandFeatures& f,
                                                            const Palm& palm) const {
   const HandDetectorOptions& o = options_;
   const double px_per_m = palm.px_per_m;
@@ -333,7 +359,8 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z, c
     if (p.x <= 2 || p.y <= 2 || p.x >= z.cols - 3 || p.y >= z.rows - 3) return -1;
     // Out of a finger's reach of the palm (the forearm's end, a second person's hand).
     const double zp = SampleDepth(z, mask, p, palm.window);
-    if (!std::isfinite(zp) || cv::norm(BackProject(p, zp) - palm.skin_m) > o.max_finger_reach_m) return -1;
+    if (!std::isfinite(zp) || cv::norm(BackProject(p, zp) - palm.skin_m) > o.max_finger_reach_m)
+      return -1;
     // A finger: 2 cm in from the tip, the mask is at most a finger wide.
     {
       cv::Point2f in = f.palm_pixel - p;
@@ -361,7 +388,8 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z, c
     const double depth_m = d[3] / 256.0 / px_per_m;
     const cv::Point2f far = f.contour[static_cast<size_t>(d[2])];
     if (depth_m < o.min_defect_depth_m) continue;
-    if (Dist(far, f.palm_pixel) > 2.5 * R) continue;  // a valley far from the palm is not between fingers
+    if (Dist(far, f.palm_pixel) > 2.5 * R)
+      continue;  // a valley far from the palm is not between fingers
     const int a = add_candidate(f.contour[static_cast<size_t>(d[0])], depth_m);
     const int b = add_candidate(f.contour[static_cast<size_t>(d[1])], depth_m);
     if (a >= 0 && b >= 0 && a != b) out.valleys.push_back({a, b, depth_m, far});
@@ -369,7 +397,8 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z, c
   return out;
 }
 
-HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips, const std::optional<IdentityHint>& hint,
+HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips,
+                                                const std::optional<IdentityHint>& hint,
                                                 double px_per_m) const {
   const std::vector<TipCandidate>& cands = tips.candidates;
   const std::vector<Valley>& valleys = tips.valleys;
@@ -382,8 +411,10 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips, const st
   if (hint) {
     double best_cost = 4 * options_.tip_merge_m * px_per_m;
     for (size_t i = 0; i < valleys.size(); ++i) {
-      const cv::Point2f va = cands[static_cast<size_t>(valleys[i].a)].p, vb = cands[static_cast<size_t>(valleys[i].b)].p;
-      const double keep = Dist(va, hint->thumb) + Dist(vb, hint->index), swap = Dist(vb, hint->thumb) + Dist(va, hint->index);
+      const cv::Point2f va = cands[static_cast<size_t>(valleys[i].a)].p,
+                        vb = cands[static_cast<size_t>(valleys[i].b)].p;
+      const double keep = Dist(va, hint->thumb) + Dist(vb, hint->index),
+                   swap = Dist(vb, hint->thumb) + Dist(va, hint->index);
       if (std::min(keep, swap) < best_cost) {
         best_cost = std::min(keep, swap);
         c.valley = i;
@@ -394,8 +425,9 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips, const st
   return c;
 }
 
-std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
-                                                        cv::Point2f tip, int window) const {
+std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                                        const HandFeatures& f, cv::Point2f tip,
+                                                        int window) const {
   // A tip's window may also hold the finger's middle segment or the palm behind
   // it (a finger bent towards the camera): its depth is the front surface, a
   // low quantile. The end sphere's centre lies one radius inside the silhouette
@@ -413,8 +445,10 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
   return PointObservation{c, skin + options_.finger_radius_m * cv::normalize(skin)};
 }
 
-bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
-                                       const WebChoice& web, int window, HandObservation* obs) const {
+bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                       const HandFeatures& f, const Fingertips& tips,
+                                       const WebChoice& web, int window,
+                                       HandObservation* obs) const {
   const Valley& valley = tips.valleys[web.valley];
   const auto a3 = LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.a)].p, window);
   const auto b3 = LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.b)].p, window);
@@ -427,18 +461,23 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
     const cv::Vec3d web3 = BackProject(valley.bottom, zw);
     a_is_thumb = cv::norm(a3->position_m - web3) < cv::norm(b3->position_m - web3);
   }
-  if (web.hinted_a_is_thumb) a_is_thumb = *web.hinted_a_is_thumb;  // identities kept from the last frame
+  if (web.hinted_a_is_thumb)
+    a_is_thumb = *web.hinted_a_is_thumb;  // identities kept from the last frame
   obs->points["thumb_tip"] = a_is_thumb ? *a3 : *b3;
   obs->points["index_tip"] = a_is_thumb ? *b3 : *a3;
   return true;
 }
 
-void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
+void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                    const HandFeatures& f, const Fingertips& tips,
                                     const WebChoice& web, int window, HandObservation* obs) const {
   // In order around the palm away from the index.
-  const cv::Point2f thumb_px = obs->points["thumb_tip"].pixel, index_px = obs->points["index_tip"].pixel;
+  const cv::Point2f thumb_px = obs->points["thumb_tip"].pixel,
+                    index_px = obs->points["index_tip"].pixel;
   const Valley& valley = tips.valleys[web.valley];
-  const auto angle = [&](cv::Point2f p) { return std::atan2(p.y - f.palm_pixel.y, p.x - f.palm_pixel.x); };
+  const auto angle = [&](cv::Point2f p) {
+    return std::atan2(p.y - f.palm_pixel.y, p.x - f.palm_pixel.x);
+  };
   const double a_thumb = angle(thumb_px), a_index = angle(index_px);
   const double dir = std::remainder(a_index - a_thumb, 2 * M_PI) > 0 ? 1.0 : -1.0;
   std::vector<std::pair<double, cv::Point2f>> rest;
@@ -448,14 +487,15 @@ void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, c
     if (rel <= 0) continue;  // on the thumb's side of the index: not a finger we can name
     rest.emplace_back(rel, tips.candidates[i].p);
   }
-  std::sort(rest.begin(), rest.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  std::sort(rest.begin(), rest.end(),
+            [](const auto& x, const auto& y) { return x.first < y.first; });
   const char* others[3] = {"middle_tip", "ring_tip", "pinky_tip"};
   for (size_t i = 0; i < rest.size() && i < 3; ++i)
     if (const auto p = LocateTip(z, mask, f, rest[i].second, window)) obs->points[others[i]] = *p;
 }
 
-void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, const HandFeatures& f, int window,
-                             HandObservation* obs) const {
+void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+                             const HandFeatures& f, int window, HandObservation* obs) const {
   // Across the arm, 1.25 palm radii from the palm centre towards the forearm
   // (the mask's mass beyond the palm, opposite the fingers).
   const float R = f.palm_radius_px;
@@ -463,7 +503,8 @@ void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv
   cv::Point2f tips_mean(0, 0);
   int tips_n = 0;
   for (const char* name : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
-    if (const auto it = obs->points.find(name); it != obs->points.end()) tips_mean += it->second.pixel, ++tips_n;
+    if (const auto it = obs->points.find(name); it != obs->points.end())
+      tips_mean += it->second.pixel, ++tips_n;
   tips_mean *= 1.0f / static_cast<float>(tips_n);
   cv::Point2f away = f.palm_pixel - tips_mean;
   const float al = std::hypot(away.x, away.y);
@@ -474,7 +515,8 @@ void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv
     for (int v = roi.y; v < roi.y + roi.height; v += 2)
       for (int u = roi.x; u < roi.x + roi.width; u += 2) {
         if (!mask(v, u)) continue;
-        const cv::Point2f q(static_cast<float>(u) - f.palm_pixel.x, static_cast<float>(v) - f.palm_pixel.y);
+        const cv::Point2f q(static_cast<float>(u) - f.palm_pixel.x,
+                            static_cast<float>(v) - f.palm_pixel.y);
         if (q.dot(away) > 1.2f * R) arm_sum += q, ++arm_n;
       }
   }
@@ -497,7 +539,8 @@ void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv
   const auto e1 = edge(1.0f), e2 = edge(-1.0f);
   if (!e1 || !e2) return;
   // The radial point is on the thumb's side.
-  const bool first_radial = (*e1 - w).dot(thumb_px - f.palm_pixel) > (*e2 - w).dot(thumb_px - f.palm_pixel);
+  const bool first_radial =
+      (*e1 - w).dot(thumb_px - f.palm_pixel) > (*e2 - w).dot(thumb_px - f.palm_pixel);
   for (int i = 0; i < 2; ++i) {
     const cv::Point2f e = i == 0 ? *e1 : *e2;
     const double ze = SampleDepth(z, mask, e, window);
@@ -510,7 +553,8 @@ void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv
 // The source paper's pipeline, step by step: the nearest blob and its depth
 // band, the hand's mask, contour features, the palm, fingertip candidates at
 // the valleys, thumb and index around the web, the other fingers, the wrist.
-HandObservation HandDetector::DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const {
+HandObservation HandDetector::DetectImpl(const DepthInput& in,
+                                         const std::optional<IdentityHint>& hint) const {
   HandObservation obs;
   HandFeatures& f = obs.features;
   const std::optional<NearestBlob> blob = FindNearestBlob(in, &f);
@@ -523,7 +567,8 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in, const std::option
   FindPalm(mask, blob->roi, &f);
   const std::optional<Palm> palm = MeasurePalm(z, mask, f, &obs.hand_found);
   if (!palm) return obs;
-  obs.points["palm_center"] = {f.palm_pixel, palm->skin_m + options_.palm_half_thickness_m * cv::normalize(palm->skin_m)};
+  obs.points["palm_center"] = {
+      f.palm_pixel, palm->skin_m + options_.palm_half_thickness_m * cv::normalize(palm->skin_m)};
   const Fingertips tips = FingertipCandidates(z, mask, f, *palm);
   if (tips.valleys.empty()) return obs;
   const WebChoice web = ChooseWeb(tips, hint, palm->px_per_m);

@@ -26,12 +26,13 @@ struct HandDetectorOptions {
   double min_defect_depth_m = 0.018;  // valleys between fingers at least this deep
   double tip_merge_m = 0.015;         // candidate tips closer than this are one
   double max_finger_reach_m = 0.17;   // fingertips lie within this of the palm centre (3D)
-  double max_finger_width_m = 0.08;   // a tip candidate must be a protrusion at most four fingers wide
-  double min_palm_radius_m = 0.02;    // the blob's largest inscribed circle must fit a palm:
-  double max_palm_radius_m = 0.07;    // a table, a body or a wall is wider
-  double finger_radius_m = 0.009;     // skin to the finger's axis (tips are reported there)
+  double max_finger_width_m =
+      0.08;  // a tip candidate must be a protrusion at most four fingers wide
+  double min_palm_radius_m = 0.02;       // the blob's largest inscribed circle must fit a palm:
+  double max_palm_radius_m = 0.07;       // a table, a body or a wall is wider
+  double finger_radius_m = 0.009;        // skin to the finger's axis (tips are reported there)
   double palm_half_thickness_m = 0.015;  // skin to the palm's mid-plane
-  double depth_window_m = 0.012;      // side of the window depth is sampled in
+  double depth_window_m = 0.012;         // side of the window depth is sampled in
 
   bool Check(std::string* error) const;
 };
@@ -47,15 +48,16 @@ class HandDetector {
   HandDetector(const PinholeCamera& camera, const HandDetectorOptions& options);
   // Detection reuses working images held by the detector: one detector per thread.
   // `z_m`: metric depth (NaN = none).
-  HandObservation Detect(const cv::Mat1f& z_m, const std::optional<IdentityHint>& hint = std::nullopt) const;
+  HandObservation Detect(const cv::Mat1f& z_m,
+                         const std::optional<IdentityHint>& hint = std::nullopt) const;
   // The same from 11-bit raw codes through `table`, converting only the pixels it
   // looks at (every second pixel, then the hand's region).
   HandObservation Detect(const cv::Mat1w& raw, const DepthTable& table,
                          const std::optional<IdentityHint>& hint = std::nullopt) const;
   // Robust depth near `pixel`: a quantile (the median by default) of the mask's
   // depths in a window, grown when it holds too few (NaN if none).
-  static double SampleDepth(const cv::Mat1f& z_m, const cv::Mat1b& mask, cv::Point2f pixel, int half_window,
-                            double quantile = 0.5);
+  static double SampleDepth(const cv::Mat1f& z_m, const cv::Mat1b& mask, cv::Point2f pixel,
+                            int half_window, double quantile = 0.5);
   const HandDetectorOptions& options() const { return options_; }
 
  private:
@@ -95,33 +97,40 @@ class HandDetector {
   std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, HandFeatures* f) const;
   // The hand's full-resolution mask (buffers_.mask) inside the blob's box.
   bool ExtractHandMask(const DepthInput& in, const NearestBlob& blob) const;
-  void HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f) const;
+  void HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+               HandFeatures* f) const;
   // Contour, hull, convexity defects and enclosing shapes; false for no usable contour.
   static bool ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f);
   // The centre and radius of the largest inscribed circle.
   static void FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f);
   // The palm's depth and scale; none without depth there, and `hand_shaped`
   // false when its size is not a palm's.
-  std::optional<Palm> MeasurePalm(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, bool* hand_shaped) const;
+  std::optional<Palm> MeasurePalm(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+                                  bool* hand_shaped) const;
   // Fingertip candidates: the ends of the valleys between fingers.
-  Fingertips FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Palm& palm) const;
+  Fingertips FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+                                 const Palm& palm) const;
   // Thumb and index bound the largest valley, deep and wide (the web between
   // them; gaps between spread fingers are deep but narrow), unless last frame's
   // thumb and index sit at the ends of another valley: when the thumb closes in
   // a pinch, its valley shrinks below the one beside the curled fingers.
-  WebChoice ChooseWeb(const Fingertips& tips, const std::optional<IdentityHint>& hint, double px_per_m) const;
+  WebChoice ChooseWeb(const Fingertips& tips, const std::optional<IdentityHint>& hint,
+                      double px_per_m) const;
   // A tip's 3D point (one finger radius behind the skin) and the pixel it is sampled at.
-  std::optional<PointObservation> LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, cv::Point2f tip,
+  std::optional<PointObservation> LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                            const HandFeatures& f, cv::Point2f tip,
                                             int window) const;
-  bool AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
-                           const WebChoice& web, int window, HandObservation* obs) const;
-  void NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
-                        const WebChoice& web, int window, HandObservation* obs) const;
-  void FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, const HandFeatures& f, int window,
-                 HandObservation* obs) const;
+  bool AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+                           const Fingertips& tips, const WebChoice& web, int window,
+                           HandObservation* obs) const;
+  void NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+                        const Fingertips& tips, const WebChoice& web, int window,
+                        HandObservation* obs) const;
+  void FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+                 const HandFeatures& f, int window, HandObservation* obs) const;
   cv::Vec3d BackProject(cv::Point2f pixel, double z) const;
   struct Buffers {
-    cv::Mat1f z;   // metric depth of the raw path, valid in the hand's region only
+    cv::Mat1f z;  // metric depth of the raw path, valid in the hand's region only
     cv::Mat1f zh;
     cv::Mat1b valid, band, mask;
     cv::Mat labels, sub_labels;

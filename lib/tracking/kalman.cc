@@ -18,7 +18,8 @@ bool KalmanOptions::Check(std::string* error) const {
 PointKalman::PointKalman(const KalmanOptions& options) : options_(options), kf_(6, 3, 0, CV_64F) {
   kf_.measurementMatrix = cv::Mat::zeros(3, 6, CV_64F);
   for (int i = 0; i < 3; ++i) kf_.measurementMatrix.at<double>(i, i) = 1.0;
-  kf_.measurementNoiseCov = cv::Mat::eye(3, 3, CV_64F) * (options.measurement_sigma_m * options.measurement_sigma_m);
+  kf_.measurementNoiseCov =
+      cv::Mat::eye(3, 3, CV_64F) * (options.measurement_sigma_m * options.measurement_sigma_m);
 }
 
 void PointKalman::SetTransition(double dt) {
@@ -29,7 +30,8 @@ void PointKalman::SetTransition(double dt) {
   const double q = options_.accel_noise;
   for (int i = 0; i < 3; ++i) {
     kf_.processNoiseCov.at<double>(i, i) = q * dt * dt * dt / 3;
-    kf_.processNoiseCov.at<double>(i, i + 3) = kf_.processNoiseCov.at<double>(i + 3, i) = q * dt * dt / 2;
+    kf_.processNoiseCov.at<double>(i, i + 3) = kf_.processNoiseCov.at<double>(i + 3, i) =
+        q * dt * dt / 2;
     kf_.processNoiseCov.at<double>(i + 3, i + 3) = q * dt;
   }
 }
@@ -82,7 +84,8 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
 
 std::optional<cv::Vec3d> PointKalman::velocity() const {
   if (!initialised_) return std::nullopt;
-  return cv::Vec3d(kf_.statePost.at<double>(3), kf_.statePost.at<double>(4), kf_.statePost.at<double>(5));
+  return cv::Vec3d(kf_.statePost.at<double>(3), kf_.statePost.at<double>(4),
+                   kf_.statePost.at<double>(5));
 }
 
 std::optional<cv::Vec3d> PointKalman::PredictAt(double t_s) const {
@@ -93,14 +96,16 @@ std::optional<cv::Vec3d> PointKalman::PredictAt(double t_s) const {
                    s.at<double>(2) + dt * s.at<double>(5));
 }
 
-std::map<std::string, PointState> KalmanSmoother::Update(double t_s, const std::map<std::string, cv::Vec3d>& z,
+std::map<std::string, PointState> KalmanSmoother::Update(double t_s,
+                                                         const std::map<std::string, cv::Vec3d>& z,
                                                          const std::vector<std::string>& names) {
   std::map<std::string, PointState> out;
   for (const auto& name : names) {
     auto it = filters_.find(name);
     if (it == filters_.end()) it = filters_.emplace(name, PointKalman(options_)).first;
     const auto m = z.find(name);
-    const auto p = it->second.Update(t_s, m == z.end() ? std::nullopt : std::optional<cv::Vec3d>(m->second));
+    const auto p =
+        it->second.Update(t_s, m == z.end() ? std::nullopt : std::optional<cv::Vec3d>(m->second));
     if (p) out[name] = {*p, *it->second.velocity()};
   }
   return out;

@@ -13,10 +13,11 @@
 namespace depthgrasp {
 
 struct KalmanOptions {
-  double accel_noise = 0.5;         // q: process noise spectral density, m^2/s^3 (hand accelerations)
-  double measurement_sigma_m = 0.012;  // R = sigma^2 I per axis (fingertip contour points wander ~1 cm)
-  double max_coast_s = 0.2;         // predict without measurements up to this long
-  double gate_m = 0.12;             // a measurement further than this from the prediction restarts the filter
+  double accel_noise = 0.5;  // q: process noise spectral density, m^2/s^3 (hand accelerations)
+  double measurement_sigma_m =
+      0.012;                 // R = sigma^2 I per axis (fingertip contour points wander ~1 cm)
+  double max_coast_s = 0.2;  // predict without measurements up to this long
+  double gate_m = 0.12;  // a measurement further than this from the prediction restarts the filter
 
   bool Check(std::string* error) const;
 };
@@ -53,7 +54,8 @@ class KalmanSmoother {
  public:
   explicit KalmanSmoother(const KalmanOptions& options) : options_(options) {}
   // State of every point that has one at t_s.
-  std::map<std::string, PointState> Update(double t_s, const std::map<std::string, cv::Vec3d>& measurements,
+  std::map<std::string, PointState> Update(double t_s,
+                                           const std::map<std::string, cv::Vec3d>& measurements,
                                            const std::vector<std::string>& names);
   void Reset() { filters_.clear(); }
 

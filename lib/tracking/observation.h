@@ -58,11 +58,13 @@ struct TrackFrame {
   int64_t frame = 0;
   uint32_t device_ts = 0;
   double host_s = 0;
-  double t_s = 0;  // the filter's clock: device clock unwrapped, seconds since the run's first frame
+  double t_s =
+      0;  // the filter's clock: device clock unwrapped, seconds since the run's first frame
   TrackStatus status = TrackStatus::kNoHand;
   std::map<std::string, TrackedPoint> points;
   double cpu_ms = 0;
-  std::optional<double> haptic_s;  // live: the simulation time at which the haptic loop took this frame up
+  std::optional<double>
+      haptic_s;  // live: the simulation time at which the haptic loop took this frame up
 };
 
 }  // namespace depthgrasp

@@ -7,7 +7,8 @@
 
 namespace depthgrasp {
 
-cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs, const TrackFrame& frame) {
+cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs,
+                              const TrackFrame& frame) {
   // Depth as grey, near bright; the hand's band tinted.
   cv::Mat3b img(z.size(), cv::Vec3b(0, 0, 0));
   const HandFeatures& f = obs.features;
@@ -17,7 +18,8 @@ cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs, co
       if (!std::isfinite(d)) continue;
       const auto g = static_cast<uchar>(std::clamp(255.0 * (1.0 - (d - 0.4) / 3.0), 30.0, 255.0));
       const bool in_band = obs.hand_found && d >= f.band_near_m && d <= f.band_far_m;
-      img(v, u) = in_band ? cv::Vec3b(static_cast<uchar>(g / 3), static_cast<uchar>(g * 0.8), g) : cv::Vec3b(g, g, g);
+      img(v, u) = in_band ? cv::Vec3b(static_cast<uchar>(g / 3), static_cast<uchar>(g * 0.8), g)
+                          : cv::Vec3b(g, g, g);
     }
   if (obs.hand_found) {
     cv::rectangle(img, f.bounding_box, {255, 255, 0}, 1);
@@ -25,7 +27,8 @@ cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs, co
     cv::Point2f box[4];
     f.oriented_box.points(box);
     for (int i = 0; i < 4; ++i) cv::line(img, box[i], box[(i + 1) % 4], {0, 200, 255}, 1);
-    if (!f.hull.empty()) cv::polylines(img, std::vector<std::vector<cv::Point>>{f.hull}, true, {0, 255, 0}, 1);
+    if (!f.hull.empty())
+      cv::polylines(img, std::vector<std::vector<cv::Point>>{f.hull}, true, {0, 255, 0}, 1);
     for (const cv::Vec4i& d : f.defects) {
       if (d[3] / 256.0 < 4) continue;
       cv::circle(img, f.contour[static_cast<size_t>(d[2])], 3, {0, 0, 255}, -1);
@@ -36,20 +39,23 @@ cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs, co
       const auto it = obs.points.find(name);
       if (it == obs.points.end()) return;
       cv::circle(img, it->second.pixel, 6, colour, 2);
-      cv::putText(img, text, it->second.pixel + cv::Point2f(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv::LINE_AA);
+      cv::putText(img, text, it->second.pixel + cv::Point2f(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                  colour, 1, cv::LINE_AA);
     };
     label("thumb_tip", "thumb", {0, 0, 255});
     label("index_tip", "index", {255, 0, 0});
-    for (const char* other : {"middle_tip", "ring_tip", "pinky_tip"}) label(other, "", {200, 200, 200});
+    for (const char* other : {"middle_tip", "ring_tip", "pinky_tip"})
+      label(other, "", {200, 200, 200});
     for (const char* w : {"wrist_radial", "wrist_ulnar"}) {
       const auto it = obs.points.find(w);
-      if (it != obs.points.end()) cv::drawMarker(img, it->second.pixel, {0, 255, 255}, cv::MARKER_DIAMOND, 10, 2);
+      if (it != obs.points.end())
+        cv::drawMarker(img, it->second.pixel, {0, 255, 255}, cv::MARKER_DIAMOND, 10, 2);
     }
     label("closest", "closest", {0, 0, 255});
   }
   char text[160];
-  std::snprintf(text, sizeof text, "frame %lld  %s  %.2f ms", static_cast<long long>(frame.frame), ToString(frame.status),
-                frame.cpu_ms);
+  std::snprintf(text, sizeof text, "frame %lld  %s  %.2f ms", static_cast<long long>(frame.frame),
+                ToString(frame.status), frame.cpu_ms);
   cv::putText(img, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {255, 255, 255}, 1, cv::LINE_AA);
   return img;
 }

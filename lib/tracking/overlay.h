@@ -10,6 +10,7 @@
 namespace depthgrasp {
 
 // `z_m` metric depth; returns a BGR image for cv::imwrite / cv::VideoWriter.
-cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z_m, const HandObservation& observation, const TrackFrame& frame);
+cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z_m, const HandObservation& observation,
+                              const TrackFrame& frame);
 
 }  // namespace depthgrasp

@@ -17,25 +17,33 @@ std::string TrackSummary::BriefReport() const {
   std::string counts;
   for (const auto& [k, v] : status_counts) counts += " " + k + " " + std::to_string(v);
   char buf[300];
-  std::snprintf(buf, sizeof buf, "track: %lld frames (%s ), tracker CPU %.2f ms median, %.2f ms p99, %.2f s",
-                static_cast<long long>(frames), counts.c_str() + (counts.empty() ? 0 : 1), cpu_ms_median, cpu_ms_p99, seconds);
+  std::snprintf(buf, sizeof buf,
+                "track: %lld frames (%s ), tracker CPU %.2f ms median, %.2f ms p99, %.2f s",
+                static_cast<long long>(frames), counts.c_str() + (counts.empty() ? 0 : 1),
+                cpu_ms_median, cpu_ms_p99, seconds);
   return buf;
 }
 
 nlohmann::json TrackSummary::ToJson() const {
   nlohmann::json sk = nlohmann::json::array();
   for (const auto& [f, e] : skipped) sk.push_back({{"frame", f}, {"error", e}});
-  nlohmann::json j = {{"frames", frames}, {"status_counts", status_counts}, {"cpu_ms_median", cpu_ms_median},
-                      {"cpu_ms_p99", cpu_ms_p99}, {"seconds", seconds}, {"skipped", sk}};
+  nlohmann::json j = {{"frames", frames},
+                      {"status_counts", status_counts},
+                      {"cpu_ms_median", cpu_ms_median},
+                      {"cpu_ms_p99", cpu_ms_p99},
+                      {"seconds", seconds},
+                      {"skipped", sk}};
   if (accelerometer)
-    j["accelerometer"] = {{"x", accelerometer->x}, {"y", accelerometer->y}, {"z", accelerometer->z}};
+    j["accelerometer"] = {
+        {"x", accelerometer->x}, {"y", accelerometer->y}, {"z", accelerometer->z}};
   return j;
 }
 
 std::optional<AccelSample> TrackSummary::AccelerometerFromJson(const nlohmann::json& summary) {
   if (!summary.is_object() || !summary.contains("accelerometer")) return std::nullopt;
   const nlohmann::json& a = summary["accelerometer"];
-  if (!a.is_object() || !a["x"].is_number() || !a["y"].is_number() || !a["z"].is_number()) return std::nullopt;
+  if (!a.is_object() || !a["x"].is_number() || !a["y"].is_number() || !a["z"].is_number())
+    return std::nullopt;
   AccelSample s;
   s.x = a["x"].get<int16_t>(), s.y = a["y"].get<int16_t>(), s.z = a["z"].get<int16_t>();
   return s;
@@ -50,8 +58,10 @@ std::string Num(double v) {
 }
 
 void AppendVec(const std::optional<cv::Vec3d>& p, std::string* r) {
-  if (p) *r += "," + Num((*p)[0]) + "," + Num((*p)[1]) + "," + Num((*p)[2]);
-  else *r += ",,,";
+  if (p)
+    *r += "," + Num((*p)[0]) + "," + Num((*p)[1]) + "," + Num((*p)[2]);
+  else
+    *r += ",,,";
 }
 
 }  // namespace
@@ -61,14 +71,15 @@ double AsInTrackCsv(double value) { return std::strtod(Num(value).c_str(), nullp
 std::string TrackCsvHeader(const std::vector<std::string>& points) {
   std::string h = "frame,device_ts,host_s,t_s,status";
   for (const auto& p : points)
-    h += "," + p + "_x," + p + "_y," + p + "_z," + p + "_vx," + p + "_vy," + p + "_vz," + p + "_u," + p + "_v";
+    h += "," + p + "_x," + p + "_y," + p + "_z," + p + "_vx," + p + "_vy," + p + "_vz," + p +
+         "_u," + p + "_v";
   for (const auto& p : points) h += ",raw_" + p + "_x,raw_" + p + "_y,raw_" + p + "_z";
   return h + ",cpu_ms,haptic_s\n";
 }
 
 std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& points) {
-  std::string r = std::to_string(f.frame) + "," + std::to_string(f.device_ts) + "," + Num(f.host_s) + "," + Num(f.t_s) + "," +
-                  ToString(f.status);
+  std::string r = std::to_string(f.frame) + "," + std::to_string(f.device_ts) + "," +
+                  Num(f.host_s) + "," + Num(f.t_s) + "," + ToString(f.status);
   static const TrackedPoint kNone;
   auto point = [&](const std::string& name) -> const TrackedPoint& {
     const auto it = f.points.find(name);
@@ -78,8 +89,10 @@ std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& poi
     const TrackedPoint& tp = point(name);
     AppendVec(tp.filtered_m, &r);
     AppendVec(tp.filtered_m ? tp.velocity_m_s : std::nullopt, &r);
-    if (tp.pixel) r += "," + Num(tp.pixel->x) + "," + Num(tp.pixel->y);
-    else r += ",,";
+    if (tp.pixel)
+      r += "," + Num(tp.pixel->x) + "," + Num(tp.pixel->y);
+    else
+      r += ",,";
   }
   for (const auto& name : points) AppendVec(point(name).raw_m, &r);
   char cpu[32];
@@ -89,17 +102,21 @@ std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& poi
   return r + "\n";
 }
 
-TrackSession::TrackSession(const TrackerOptions& tracker, const TrackOutputOptions& outputs, const Calibration& calib,
-                           const fs::path& folder)
-    : outputs_(outputs), folder_(folder), table_(*calib.depth_model), tracker_(MakeTracker(calib, tracker)) {
+TrackSession::TrackSession(const TrackerOptions& tracker, const TrackOutputOptions& outputs,
+                           const Calibration& calib, const fs::path& folder)
+    : outputs_(outputs),
+      folder_(folder),
+      table_(*calib.depth_model),
+      tracker_(MakeTracker(calib, tracker)) {
   names_ = tracker_->PointNames();
   csv_.open(folder / "track.csv");
   if (!csv_) throw IoError((folder / "track.csv").string() + ": cannot open for writing");
   csv_ << TrackCsvHeader(names_);
   if (outputs.overlay) {
-    video_.open((folder / "overlay.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0,
-                cv::Size(calib.depth_camera.width, calib.depth_camera.height));
-    if (!video_.isOpened()) throw IoError((folder / "overlay.avi").string() + ": OpenCV cannot write MJPEG video");
+    video_.open((folder / "overlay.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                30.0, cv::Size(calib.depth_camera.width, calib.depth_camera.height));
+    if (!video_.isOpened())
+      throw IoError((folder / "overlay.avi").string() + ": OpenCV cannot write MJPEG video");
   }
   if (outputs.overlay_png_every > 0) fs::create_directories(folder / "overlay");
 }
@@ -114,7 +131,8 @@ const TrackFrame& TrackSession::Process(const RawFrame& frame, bool want_overlay
   cpu_.push_back(last_.cpu_ms);
   ++summary_.status_counts[ToString(last_.status)];
   const int64_t index = summary_.frames++;
-  if (index < kGravityFrames && frame.accel && !summary_.accelerometer) summary_.accelerometer = frame.accel;
+  if (index < kGravityFrames && frame.accel && !summary_.accelerometer)
+    summary_.accelerometer = frame.accel;
   const bool png = outputs_.overlay_png_every > 0 && index % outputs_.overlay_png_every == 0;
   if (outputs_.overlay || png || want_overlay) {
     overlay_ = DrawTrackingOverlay(FrameDepth(frame, table_), tracker_->last_observation(), last_);
@@ -128,7 +146,9 @@ const TrackFrame& TrackSession::Process(const RawFrame& frame, bool want_overlay
   return last_;
 }
 
-void TrackSession::Skip(int64_t index, const std::string& error) { summary_.skipped.emplace_back(index, error); }
+void TrackSession::Skip(int64_t index, const std::string& error) {
+  summary_.skipped.emplace_back(index, error);
+}
 
 TrackSummary TrackSession::Finish() {
   csv_.close();

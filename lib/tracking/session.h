@@ -48,8 +48,8 @@ inline constexpr int kGravityFrames = 5;
 
 class TrackSession {
  public:
-  TrackSession(const TrackerOptions& tracker, const TrackOutputOptions& outputs, const Calibration& calibration,
-               const std::filesystem::path& folder);
+  TrackSession(const TrackerOptions& tracker, const TrackOutputOptions& outputs,
+               const Calibration& calibration, const std::filesystem::path& folder);
   ~TrackSession();
   // Tracks the frame and writes its row (and overlay). `before_row` sees the
   // tracked frame before its row is written (live mode stamps when the haptic

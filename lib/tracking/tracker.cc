@@ -35,8 +35,9 @@ void SetFiltered(const PointState& s, TrackedPoint* p) {
 }
 
 const std::vector<std::string>& HandNames() {
-  static const std::vector<std::string> n = {"thumb_tip",  "index_tip", "middle_tip",   "ring_tip",
-                                             "pinky_tip",  "palm_center", "wrist_radial", "wrist_ulnar"};
+  static const std::vector<std::string> n = {"thumb_tip",    "index_tip",  "middle_tip",
+                                             "ring_tip",     "pinky_tip",  "palm_center",
+                                             "wrist_radial", "wrist_ulnar"};
   return n;
 }
 
@@ -50,8 +51,9 @@ class HandTrackerImpl : public Tracker {
   TrackFrame Process(const RawFrame& frame) override {
     const double t0 = ThreadCpuMs();
     TrackFrame out = StartFrame(frame, &clock_);
-    obs_ = frame.encoding == DepthEncoding::kRaw11 ? detector_.Detect(frame.depth, table_, hint_)
-                                                   : detector_.Detect(FrameDepth(frame, table_), hint_);
+    obs_ = frame.encoding == DepthEncoding::kRaw11
+               ? detector_.Detect(frame.depth, table_, hint_)
+               : detector_.Detect(FrameDepth(frame, table_), hint_);
     std::map<std::string, cv::Vec3d> measured;
     for (const auto& [name, p] : obs_.points) measured[name] = p.position_m;
     const bool tips = obs_.points.count("thumb_tip") && obs_.points.count("index_tip");
@@ -107,7 +109,8 @@ class ClosestPointTracker : public Tracker {
     cv::Mat1b valid = (z >= d.near_m) & (z <= d.far_m);
     if (d.morphology_px > 0)
       cv::morphologyEx(valid, valid, cv::MORPH_OPEN,
-                       cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * d.morphology_px + 1, 2 * d.morphology_px + 1}));
+                       cv::getStructuringElement(
+                           cv::MORPH_ELLIPSE, {2 * d.morphology_px + 1, 2 * d.morphology_px + 1}));
     std::vector<std::pair<float, cv::Point>> px;
     for (int v = 0; v < z.rows; ++v)
       for (int u = 0; u < z.cols; ++u)
@@ -116,7 +119,8 @@ class ClosestPointTracker : public Tracker {
     std::map<std::string, cv::Vec3d> measured;
     if (static_cast<int>(px.size()) >= options_.closest_pixels) {
       const auto k = px.begin() + options_.closest_pixels;
-      std::nth_element(px.begin(), k, px.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      std::nth_element(px.begin(), k, px.end(),
+                       [](const auto& a, const auto& b) { return a.first < b.first; });
       // The mean of the nearest pixels' 3D points: one noisy pixel cannot move it far.
       cv::Vec3d sum(0, 0, 0);
       cv::Point2f pix(0, 0);
@@ -138,7 +142,9 @@ class ClosestPointTracker : public Tracker {
       tp.pixel = obs_.points["closest"].pixel;
     }
     out.points["closest"] = tp;
-    out.status = obs_.hand_found ? TrackStatus::kTracked : tp.filtered_m ? TrackStatus::kCoasting : TrackStatus::kNoHand;
+    out.status = obs_.hand_found ? TrackStatus::kTracked
+                 : tp.filtered_m ? TrackStatus::kCoasting
+                                 : TrackStatus::kNoHand;
     out.cpu_ms = ThreadCpuMs() - t0;
     return out;
   }
@@ -168,17 +174,29 @@ nlohmann::json TrackerOptions::ToJson() const {
   const auto& k = kalman;
   return {{"kind", kind},
           {"closest_pixels", closest_pixels},
-          {"detector", {{"near_m", d.near_m}, {"far_m", d.far_m}, {"band_m", d.band_m}, {"min_blob_px", d.min_blob_px},
-                        {"morphology_px", d.morphology_px}, {"min_defect_depth_m", d.min_defect_depth_m},
-                        {"finger_radius_m", d.finger_radius_m}, {"palm_half_thickness_m", d.palm_half_thickness_m},
-                        {"depth_window_m", d.depth_window_m}}},
-          {"kalman", {{"accel_noise", k.accel_noise}, {"measurement_sigma_m", k.measurement_sigma_m},
-                      {"max_coast_s", k.max_coast_s}, {"gate_m", k.gate_m}}},
-          {"clock", "device_ts unwrapped, in seconds from the first frame (t_s); host_s where the device clock stalls or "
-                    "jumps by more than 1 s"}};
+          {"detector",
+           {{"near_m", d.near_m},
+            {"far_m", d.far_m},
+            {"band_m", d.band_m},
+            {"min_blob_px", d.min_blob_px},
+            {"morphology_px", d.morphology_px},
+            {"min_defect_depth_m", d.min_defect_depth_m},
+            {"finger_radius_m", d.finger_radius_m},
+            {"palm_half_thickness_m", d.palm_half_thickness_m},
+            {"depth_window_m", d.depth_window_m}}},
+          {"kalman",
+           {{"accel_noise", k.accel_noise},
+            {"measurement_sigma_m", k.measurement_sigma_m},
+            {"max_coast_s", k.max_coast_s},
+            {"gate_m", k.gate_m}}},
+          {"clock",
+           "device_ts unwrapped, in seconds from the first frame (t_s); host_s where the device "
+           "clock stalls or "
+           "jumps by more than 1 s"}};
 }
 
-std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration, const TrackerOptions& options) {
+std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration,
+                                     const TrackerOptions& options) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
   if (options.kind == "closest") return std::make_unique<ClosestPointTracker>(calibration, options);

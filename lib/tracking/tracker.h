@@ -27,10 +27,10 @@ class Tracker {
 };
 
 struct TrackerOptions {
-  std::string kind = "hand";        // hand | closest
+  std::string kind = "hand";  // hand | closest
   HandDetectorOptions detector;
   KalmanOptions kalman;
-  int closest_pixels = 60;          // closest tracker: nearest pixels averaged
+  int closest_pixels = 60;  // closest tracker: nearest pixels averaged
 
   bool Check(std::string* error) const;
   // Every setting, with the filter's clock.

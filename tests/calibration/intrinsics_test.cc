@@ -10,8 +10,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/depth_fit.h"
-#include "io/pnm.h"
 #include "core/error.h"
+#include "io/pnm.h"
 #include "pipeline/calibrate.h"
 #include "synth/chessboard.h"
 #include "synth/recording.h"
@@ -40,14 +40,16 @@ double RegistrationErrorPx(const Calibration& fit, const Calibration& truth) {
   double worst = 0;
   for (double z : {0.6, 1.0, 2.0})
     for (double v = 48; v <= 432; v += 16)
-      for (double u = 64; u <= 576; u += 16) worst = std::max(worst, cv::norm(rgb_pixel(fit, u, v, z) - rgb_pixel(truth, u, v, z)));
+      for (double u = 64; u <= 576; u += 16)
+        worst = std::max(worst, cv::norm(rgb_pixel(fit, u, v, z) - rgb_pixel(truth, u, v, z)));
   return worst;
 }
 
 // A board pose's corners as the depth and RGB cameras see them, each camera's
 // with Gaussian noise of its own standard deviation (pixels).
-std::pair<View, View> CornersInBothCameras(const Calibration& calib, const synth::BoardPose& pose, const BoardSpec& board,
-                                           const std::string& name, const std::array<double, 2>& noise_px, std::mt19937& rng,
+std::pair<View, View> CornersInBothCameras(const Calibration& calib, const synth::BoardPose& pose,
+                                           const BoardSpec& board, const std::string& name,
+                                           const std::array<double, 2>& noise_px, std::mt19937& rng,
                                            std::normal_distribution<double>& gauss) {
   View a{name, {}}, b = a;
   for (const auto& p : board.ObjectPoints()) {
@@ -94,7 +96,8 @@ TEST(Intrinsics, MatchesOpenCvCalibrateCameraOnItsSamples) {
   std::vector<cv::Mat> r, t;
   const double cv_rms = cv::calibrateCamera(objs, imgs, {640, 480}, K, D, r, t);
   EXPECT_NEAR(ours.rms_px, cv_rms, 0.01 * cv_rms);
-  const double theirs[4] = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2)};
+  const double theirs[4] = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2),
+                            K.at<double>(1, 2)};
   const double mine[4] = {ours.camera.fx, ours.camera.fy, ours.camera.cx, ours.camera.cy};
   for (int k = 0; k < 4; ++k) {
     EXPECT_GT(ours.stddev[k], 0.0);
@@ -105,7 +108,11 @@ TEST(Intrinsics, MatchesOpenCvCalibrateCameraOnItsSamples) {
 TEST(Intrinsics, RefusesDegenerateCaptures) {
   BoardSpec board;
   std::vector<View> views(2);
-  test::ExpectThrowWith<UsageError>([&] { CalibrateIntrinsics(views, board, {640, 480}); }, {"only 0 views", "capture"});
+  test::ExpectThrowWith<UsageError>(
+      [&] {
+        CalibrateIntrinsics(views, board, {640, 480});
+      },
+      {"only 0 views", "capture"});
   // Three identical fronto-parallel views: parallel.
   PinholeCamera cam;
   cam.fx = cam.fy = 580;
@@ -117,7 +124,11 @@ TEST(Intrinsics, RefusesDegenerateCaptures) {
     v.corners.emplace_back(static_cast<float>(px.x), static_cast<float>(px.y));
   }
   std::vector<View> same = {v, v, v};
-  test::ExpectThrowWith<UsageError>([&] { CalibrateIntrinsics(same, board, {640, 480}); }, {"same angle", "tilted"});
+  test::ExpectThrowWith<UsageError>(
+      [&] {
+        CalibrateIntrinsics(same, board, {640, 480});
+      },
+      {"same angle", "tilted"});
 }
 
 // Boards too far away to constrain the intrinsics (under 1 % of the image) are
@@ -144,7 +155,8 @@ TEST(Intrinsics, SmallBoardsGivePosesWithoutMovingTheIntrinsics) {
       for (const auto& p : board.ObjectPoints()) {
         const cv::Vec3d q = pose.R * cv::Vec3d(p.x, p.y, p.z) + pose.t;
         const cv::Point2d px = calib.depth_camera.Project({q[0], q[1], q[2]});
-        v.corners.emplace_back(static_cast<float>(px.x + noise(rng)), static_cast<float>(px.y + noise(rng)));
+        v.corners.emplace_back(static_cast<float>(px.x + noise(rng)),
+                               static_cast<float>(px.y + noise(rng)));
       }
       out.push_back(v);
     }
@@ -164,8 +176,10 @@ TEST(Intrinsics, SmallBoardsGivePosesWithoutMovingTheIntrinsics) {
     EXPECT_NE(vr.rejected_because.find("too small"), std::string::npos) << vr.rejected_because;
     ASSERT_TRUE(vr.pose_only) << "view " << k;
     // A 0.28 m board at 3.4 m: its distance within 1 %, its tilt within 1 degree.
-    EXPECT_LT(cv::norm(vr.cam_from_board.t - far_poses[k].t), 0.01 * cv::norm(far_poses[k].t)) << "view " << k;
-    const cv::Vec3d dr = (vr.cam_from_board * Rigid3d{far_poses[k].R, far_poses[k].t}.Inverse()).AngleAxis();
+    EXPECT_LT(cv::norm(vr.cam_from_board.t - far_poses[k].t), 0.01 * cv::norm(far_poses[k].t))
+        << "view " << k;
+    const cv::Vec3d dr =
+        (vr.cam_from_board * Rigid3d{far_poses[k].R, far_poses[k].t}.Inverse()).AngleAxis();
     EXPECT_LT(cv::norm(dr), M_PI / 180) << "view " << k;
   }
   EXPECT_FALSE(all.views[0].pose_only);
@@ -210,14 +224,16 @@ TEST(Intrinsics, AcceptanceSetWithinTwoTenthsOfAPixel) {
   ASSERT_TRUE(r.stereo.has_value());
   EXPECT_GE(r.stereo->shared_views, 35);
   EXPECT_TRUE(r.stereo->inconsistent.empty());
-  auto check_camera = [](const IntrinsicsResult& got, const std::vector<std::vector<cv::Point2f>>& corners, const PinholeCamera& want,
-                         const std::string& which) {
+  auto check_camera = [](const IntrinsicsResult& got,
+                         const std::vector<std::vector<cv::Point2f>>& corners,
+                         const PinholeCamera& want, const std::string& which) {
     int used = 0;
     for (const auto& v : got.views) used += v.used ? 1 : 0;
     EXPECT_GE(used, 35) << which;
     EXPECT_LT(got.rms_px, 0.1) << which;
     const PinholeCamera& fit = got.camera;
-    const double values[4] = {fit.fx, fit.fy, fit.cx, fit.cy}, exact[4] = {want.fx, want.fy, want.cx, want.cy};
+    const double values[4] = {fit.fx, fit.fy, fit.cx, fit.cy},
+                 exact[4] = {want.fx, want.fy, want.cx, want.cy};
     const char* names[4] = {"fx", "fy", "cx", "cy"};
     for (int k = 0; k < 4; ++k) {
       const double sigma = got.stddev[static_cast<size_t>(k)];
@@ -232,11 +248,13 @@ TEST(Intrinsics, AcceptanceSetWithinTwoTenthsOfAPixel) {
     cv::Matx<double, 5, 1> e;
     for (int i = 0; i < 5; ++i) {
       e(i) = fit.distortion[static_cast<size_t>(i)] - want.distortion[static_cast<size_t>(i)];
-      for (int j = 0; j < 5; ++j) C(i, j) = got.covariance[static_cast<size_t>((4 + i) * 9 + 4 + j)];
+      for (int j = 0; j < 5; ++j)
+        C(i, j) = got.covariance[static_cast<size_t>((4 + i) * 9 + 4 + j)];
     }
     const double d2 = (e.t() * C.inv(cv::DECOMP_SVD) * e)(0);
     EXPECT_LT(d2, 20.5) << which << " distortion";
-    std::printf("%s: distortion error d^2 = %.2f (chi-square, 5 degrees of freedom)\n", which.c_str(), d2);
+    std::printf("%s: distortion error d^2 = %.2f (chi-square, 5 degrees of freedom)\n",
+                which.c_str(), d2);
     // The lens as a whole: where the fitted camera puts each pixel's true ray,
     // over the part of the image the boards covered (the hull of the corners).
     std::vector<cv::Point2f> seen, hull;
@@ -247,15 +265,19 @@ TEST(Intrinsics, AcceptanceSetWithinTwoTenthsOfAPixel) {
     int n = 0;
     for (int v = 0; v < want.height; v += 4)
       for (int u = 0; u < want.width; u += 4) {
-        if (cv::pointPolygonTest(hull, cv::Point2f(static_cast<float>(u), static_cast<float>(v)), false) < 0) continue;
+        if (cv::pointPolygonTest(hull, cv::Point2f(static_cast<float>(u), static_cast<float>(v)),
+                                 false) < 0)
+          continue;
         const cv::Point2d ray = want.Unproject({static_cast<double>(u), static_cast<double>(v)});
         const double e = cv::norm(fit.Project({ray.x, ray.y, 1.0}) - cv::Point2d(u, v));
         worst = std::max(worst, e), sum += e * e, ++n;
       }
-    ASSERT_GT(n, 0.4 * (want.width / 4) * (want.height / 4)) << which;  // the boards covered 40 % of the image or more
+    ASSERT_GT(n, 0.4 * (want.width / 4) * (want.height / 4))
+        << which;  // the boards covered 40 % of the image or more
     EXPECT_LT(std::sqrt(sum / n), 0.2) << which;
     EXPECT_LT(worst, 0.3) << which;
-    std::printf("%s: rays land within %.3f px RMS, %.3f px at worst, over %d pixels\n", which.c_str(), std::sqrt(sum / n), worst, n);
+    std::printf("%s: rays land within %.3f px RMS, %.3f px at worst, over %d pixels\n",
+                which.c_str(), std::sqrt(sum / n), worst, n);
   };
   // The corners each camera found, again (the report keeps poses, not corners).
   auto corners_of = [&](const std::string& suffix) {
@@ -263,7 +285,8 @@ TEST(Intrinsics, AcceptanceSetWithinTwoTenthsOfAPixel) {
     for (int i = 0; i < s.frames; ++i) {
       char name[32];
       std::snprintf(name, sizeof name, "%04d%s", i, suffix.c_str());
-      out.push_back(DetectChessboard(cv::imread((s.output / name).string(), cv::IMREAD_GRAYSCALE), o.board));
+      out.push_back(
+          DetectChessboard(cv::imread((s.output / name).string(), cv::IMREAD_GRAYSCALE), o.board));
     }
     return out;
   };
@@ -276,7 +299,8 @@ TEST(Intrinsics, AcceptanceSetWithinTwoTenthsOfAPixel) {
   EXPECT_DOUBLE_EQ(fit.rgb_camera->fx, r.stereo->rgb.camera.fx);
   for (int k = 0; k < 3; ++k) {
     EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 0.002) << "axis " << k;
-    EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 4 * r.stereo->extrinsic_stddev[static_cast<size_t>(3 + k)] + 1e-5)
+    EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k],
+                4 * r.stereo->extrinsic_stddev[static_cast<size_t>(3 + k)] + 1e-5)
         << "axis " << k;
   }
   EXPECT_LT(RotationAngleBetween(fit.depth_from_rgb.R, truth.depth_from_rgb.R), 1e-3);
@@ -309,7 +333,8 @@ TEST(Intrinsics, IrLayoutWithRgbImagesCalibratesBothCameras) {
   ASSERT_TRUE(fit.rgb_camera);
   EXPECT_NEAR(fit.rgb_camera->fx, truth.rgb_camera->fx, 1.5);
   EXPECT_NEAR(fit.rgb_camera->cy, truth.rgb_camera->cy, 1.5);
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 0.002) << "axis " << k;
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 0.002) << "axis " << k;
   EXPECT_LT(RotationAngleBetween(fit.depth_from_rgb.R, truth.depth_from_rgb.R), 3e-3);
   EXPECT_NE(r.BriefReport().find("RGB camera from"), std::string::npos);
   EXPECT_TRUE(r.ToJson().contains("stereo"));
@@ -337,8 +362,10 @@ TEST(Intrinsics, StereoPairsBoardsNumberedFromEitherEnd) {
   std::normal_distribution<double> gauss(0.0, 1.0);
   std::vector<View> ir, rgb;
   for (size_t i = 0; i < poses.size(); ++i) {
-    auto [a, b] = CornersInBothCameras(calib, poses[i], board, "v" + std::to_string(i), {0.05, 0.05}, rng, gauss);
-    if (i % 3 == 1) std::reverse(b.corners.begin(), b.corners.end());  // numbered from the other end
+    auto [a, b] = CornersInBothCameras(calib, poses[i], board, "v" + std::to_string(i),
+                                       {0.05, 0.05}, rng, gauss);
+    if (i % 3 == 1)
+      std::reverse(b.corners.begin(), b.corners.end());  // numbered from the other end
     ir.push_back(a);
     rgb.push_back(b);
   }
@@ -351,10 +378,13 @@ TEST(Intrinsics, StereoPairsBoardsNumberedFromEitherEnd) {
   EXPECT_FALSE(r.rgb.views[5].used);
   const cv::Vec3d t = r.rgb_from_depth.Inverse().t;
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(t[k], calib.depth_from_rgb.t[k], 0.0005) << "axis " << k;
-  // The rotation is as uncertain as the RGB principal point (0.3 px / 529 px, ~0.6 mrad): within 3 sigma.
-  const double sigma_r = std::hypot(r.extrinsic_stddev[0], r.extrinsic_stddev[1], r.extrinsic_stddev[2]);
+  // The rotation is as uncertain as the RGB principal point (0.3 px / 529 px, ~0.6 mrad): within 3
+  // sigma.
+  const double sigma_r =
+      std::hypot(r.extrinsic_stddev[0], r.extrinsic_stddev[1], r.extrinsic_stddev[2]);
   EXPECT_GT(sigma_r, 0.0);
-  EXPECT_LT(RotationAngleBetween(r.rgb_from_depth.Inverse().R, calib.depth_from_rgb.R), 3 * sigma_r);
+  EXPECT_LT(RotationAngleBetween(r.rgb_from_depth.Inverse().R, calib.depth_from_rgb.R),
+            3 * sigma_r);
   // Twelve boards at 0.6-1.4 m fix the focal length to about 0.5 px (sigma).
   EXPECT_GT(r.rgb.stddev[0], 0.0);
   EXPECT_LT(r.rgb.stddev[0], 1.0);
@@ -362,8 +392,11 @@ TEST(Intrinsics, StereoPairsBoardsNumberedFromEitherEnd) {
   EXPECT_LT(r.rms_px, 0.1);
   // A camera that saw too few boards is named in the error.
   for (size_t i = 2; i < rgb.size(); ++i) rgb[i].corners.clear();
-  test::ExpectThrowWith<UsageError>([&] { CalibrateStereo(ir, {640, 480}, rgb, {640, 480}, board, {}, "IR camera", "RGB camera"); },
-                                    {"RGB camera: only 2 views", "capture"});
+  test::ExpectThrowWith<UsageError>(
+      [&] {
+        CalibrateStereo(ir, {640, 480}, rgb, {640, 480}, board, {}, "IR camera", "RGB camera");
+      },
+      {"RGB camera: only 2 views", "capture"});
 }
 
 // The standard deviations are the scatter of repeated fits. Two cameras with
@@ -392,7 +425,8 @@ TEST(Intrinsics, StandardDeviationsAreTheScatterOfRepeatedFits) {
   for (int trial = 0; trial < trials; ++trial) {
     std::vector<View> views[2];
     for (size_t i = 0; i < poses.size(); ++i) {
-      auto [a, b] = CornersInBothCameras(calib, poses[i], board, "v" + std::to_string(i), noise_px, rng, gauss);
+      auto [a, b] = CornersInBothCameras(calib, poses[i], board, "v" + std::to_string(i), noise_px,
+                                         rng, gauss);
       views[0].push_back(a);
       views[1].push_back(b);
     }
@@ -402,11 +436,18 @@ TEST(Intrinsics, StandardDeviationsAreTheScatterOfRepeatedFits) {
     for (int cam = 0; cam < 2; ++cam) {
       const PinholeCamera& f = got[cam]->camera;
       const PinholeCamera& t = *truth[cam];
-      const double e[9] = {f.fx - t.fx, f.fy - t.fy, f.cx - t.cx, f.cy - t.cy, f.distortion[0] - t.distortion[0],
-                           f.distortion[1] - t.distortion[1], f.distortion[2] - t.distortion[2],
-                           f.distortion[3] - t.distortion[3], f.distortion[4] - t.distortion[4]};
+      const double e[9] = {f.fx - t.fx,
+                           f.fy - t.fy,
+                           f.cx - t.cx,
+                           f.cy - t.cy,
+                           f.distortion[0] - t.distortion[0],
+                           f.distortion[1] - t.distortion[1],
+                           f.distortion[2] - t.distortion[2],
+                           f.distortion[3] - t.distortion[3],
+                           f.distortion[4] - t.distortion[4]};
       errors[static_cast<size_t>(cam)].insert(errors[static_cast<size_t>(cam)].end(), e, e + 9);
-      for (size_t k = 0; k < 9; ++k) mean_sigma[static_cast<size_t>(cam)][k] += got[cam]->stddev[k] / trials;
+      for (size_t k = 0; k < 9; ++k)
+        mean_sigma[static_cast<size_t>(cam)][k] += got[cam]->stddev[k] / trials;
     }
   }
   const char* names[9] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
@@ -420,8 +461,9 @@ TEST(Intrinsics, StandardDeviationsAreTheScatterOfRepeatedFits) {
         within += std::abs(e) < mean_sigma[cam][k] ? 1 : 0;
       }
       const double spread = std::sqrt((sum2 - sum * sum / trials) / (trials - 1));
-      EXPECT_NEAR(mean_sigma[cam][k] / spread, 1.0, 0.3) << "camera " << cam << " " << names[k] << ": sigma "
-                                                          << mean_sigma[cam][k] << ", spread " << spread;
+      EXPECT_NEAR(mean_sigma[cam][k] / spread, 1.0, 0.3)
+          << "camera " << cam << " " << names[k] << ": sigma " << mean_sigma[cam][k] << ", spread "
+          << spread;
     }
   const double share = within / (2.0 * 9 * trials);
   EXPECT_NEAR(share, 0.683, 0.06);
@@ -447,12 +489,14 @@ TEST(Intrinsics, SyntheticIrCapturesAndDepthModel) {
   for (int i = 0; i < 12; ++i) {
     char name[32];
     std::snprintf(name, sizeof name, "%04d-ir.png", i);
-    View v{name, DetectChessboard(cv::imread((dir / "cb" / name).string(), cv::IMREAD_GRAYSCALE), board)};
+    View v{name,
+           DetectChessboard(cv::imread((dir / "cb" / name).string(), cv::IMREAD_GRAYSCALE), board)};
     views.push_back(v);
   }
   const IntrinsicsResult r = CalibrateIntrinsics(views, board, {640, 480});
   for (const auto& v : r.views)
-    if (v.used) objs.push_back(board.ObjectPoints()), imgs.push_back(views[&v - &r.views[0]].corners);
+    if (v.used)
+      objs.push_back(board.ObjectPoints()), imgs.push_back(views[&v - &r.views[0]].corners);
   cv::Mat K, D;
   std::vector<cv::Mat> rv, tv;
   cv::calibrateCamera(objs, imgs, {640, 480}, K, D, rv, tv);
@@ -473,7 +517,8 @@ TEST(Intrinsics, SyntheticIrCapturesAndDepthModel) {
   for (int k = 0; k < 5; ++k) {
     const double sigma = r.stddev[static_cast<size_t>(4 + k)];
     EXPECT_GT(sigma, 0.0);
-    EXPECT_NEAR(r.camera.distortion[static_cast<size_t>(k)], truth.depth_camera.distortion[static_cast<size_t>(k)], 2 * sigma)
+    EXPECT_NEAR(r.camera.distortion[static_cast<size_t>(k)],
+                truth.depth_camera.distortion[static_cast<size_t>(k)], 2 * sigma)
         << "distortion coefficient " << k;
   }
   // Depth model from the board planes.
@@ -492,7 +537,8 @@ TEST(Intrinsics, SyntheticIrCapturesAndDepthModel) {
   ASSERT_EQ(fit.model->Type(), "tangent");
   for (int raw : {550, 700, 850, 950, 1000}) {
     const double want = truth.depth_model->RawToMetres(static_cast<uint16_t>(raw));
-    EXPECT_NEAR(fit.model->RawToMetres(static_cast<uint16_t>(raw)), want, 0.012 * want) << "raw " << raw;
+    EXPECT_NEAR(fit.model->RawToMetres(static_cast<uint16_t>(raw)), want, 0.012 * want)
+        << "raw " << raw;
   }
   // At every distance the fitted model's residual RMS is within 1.2x the
   // simulated noise: the residual of the rendering's own model (noise,

@@ -44,14 +44,16 @@ TEST(PlaneFit, RgbLayoutRecoversDepthCameraExtrinsicsAndDepthModel) {
   EXPECT_NEAR(fit.depth_camera.cx, truth.depth_camera.cx, 1.5);
   EXPECT_NEAR(fit.depth_camera.cy, truth.depth_camera.cy, 1.5);
   // The depth-from-RGB translation within 2 mm on every axis, the rotation within 3 mrad.
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 0.002) << "axis " << k;
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(fit.depth_from_rgb.t[k], truth.depth_from_rgb.t[k], 0.002) << "axis " << k;
   cv::Vec3d dr;
   cv::Rodrigues(fit.depth_from_rgb.R * truth.depth_from_rgb.R.t(), dr);
   EXPECT_LT(cv::norm(dr), 0.003);
   // The depth model within 0.5 % of the truth over the working range (0.58-1.8 m).
   for (int raw = 500; raw <= 950; raw += 50) {
     const double want = truth.depth_model->RawToMetres(static_cast<uint16_t>(raw));
-    EXPECT_NEAR(fit.depth_model->RawToMetres(static_cast<uint16_t>(raw)), want, 0.005 * want) << "raw " << raw;
+    EXPECT_NEAR(fit.depth_model->RawToMetres(static_cast<uint16_t>(raw)), want, 0.005 * want)
+        << "raw " << raw;
   }
   // Plane residuals at the sensor's noise (a few mm over 0.5-2 m), with standard deviations.
   ASSERT_TRUE(r.depth.has_value());
@@ -59,7 +61,8 @@ TEST(PlaneFit, RgbLayoutRecoversDepthCameraExtrinsicsAndDepthModel) {
   EXPECT_GT((*r.depth)["stddev"]["tx_m"].get<double>(), 0.0);
   // The summary names what each camera's figures are; the figure is written whole.
   EXPECT_NE(r.BriefReport().find("RGB camera fx"), std::string::npos) << r.BriefReport();
-  EXPECT_NE(r.BriefReport().find("depth camera from the panel planes fx"), std::string::npos) << r.BriefReport();
+  EXPECT_NE(r.BriefReport().find("depth camera from the panel planes fx"), std::string::npos)
+      << r.BriefReport();
   EXPECT_TRUE(fs::exists(dir / "cal" / "calibration_report.png"));
   EXPECT_FALSE(fs::exists(dir / "cal" / "calibration_report.tmp.png"));
 }

@@ -40,11 +40,13 @@ TEST(BackProjector, RaysEqualOpenCvUndistortPoints) {
   for (const PinholeCamera& cam : {base, ScaledTo(base, base.width * 3, base.height * 3)}) {
     const BackProjector bp(cam);
     std::vector<cv::Point2d> pixels, theirs;
-    const int step = cam.width > 1000 ? 5 : 1;  // every pixel of the sensor, every 5th of the supersampled grid
+    const int step =
+        cam.width > 1000 ? 5 : 1;  // every pixel of the sensor, every 5th of the supersampled grid
     for (int v = 0; v < cam.height; v += step)
       for (int u = 0; u < cam.width; u += step) pixels.emplace_back(u, v);
-    cv::undistortPoints(pixels, theirs, cv::Mat(cam.K()), cam.DistortionMat(), cv::noArray(), cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
+    cv::undistortPoints(
+        pixels, theirs, cv::Mat(cam.K()), cam.DistortionMat(), cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
     double worst = 0;
     for (size_t i = 0; i < pixels.size(); ++i) {
       const cv::Vec2f r = bp.rays()(static_cast<int>(pixels[i].y), static_cast<int>(pixels[i].x));
@@ -71,7 +73,8 @@ TEST(BackProjector, DistortedRaysUnprojectAndReproject) {
       pix.emplace_back(static_cast<float>(u), static_cast<float>(v));
     }
   std::vector<cv::Point2f> back;
-  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(cam.K()), cam.DistortionMat(), back);
+  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(cam.K()),
+                    cam.DistortionMat(), back);
   double worst = 0;
   for (size_t i = 0; i < back.size(); ++i) {
     worst = std::max(worst, cv::norm(back[i] - pix[i]));

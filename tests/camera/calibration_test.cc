@@ -25,13 +25,15 @@ TEST(Calibration, WriteReadRoundTripBothPresets) {
     const Calibration r = ReadCalibration(path);
     EXPECT_DOUBLE_EQ(r.depth_camera.fx, c.depth_camera.fx);
     EXPECT_DOUBLE_EQ(r.depth_camera.cy, c.depth_camera.cy);
-    for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(r.depth_camera.distortion[i], c.depth_camera.distortion[i]);
+    for (int i = 0; i < 5; ++i)
+      EXPECT_DOUBLE_EQ(r.depth_camera.distortion[i], c.depth_camera.distortion[i]);
     EXPECT_EQ(r.rgb_camera.has_value(), c.rgb_camera.has_value());
     EXPECT_LT(cv::norm(r.depth_from_rgb.R - c.depth_from_rgb.R), 1e-15);
     EXPECT_LT(cv::norm(r.depth_from_rgb.t - c.depth_from_rgb.t), 1e-15);
     EXPECT_EQ(r.depth_model->Type(), c.depth_model->Type());
     for (int raw = 0; raw < 2048; raw += 13) {
-      const double a = r.depth_model->RawToMetres(static_cast<uint16_t>(raw)), b = c.depth_model->RawToMetres(static_cast<uint16_t>(raw));
+      const double a = r.depth_model->RawToMetres(static_cast<uint16_t>(raw)),
+                   b = c.depth_model->RawToMetres(static_cast<uint16_t>(raw));
       EXPECT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << raw;
     }
     EXPECT_FALSE(r.provenance.at("source").empty());
@@ -57,7 +59,8 @@ TEST(Calibration, RgbdemoExtrinsicsInvertRgbFromDepth) {
 
 TEST(Calibration, ShippedFilesMatchPresets) {
   for (const char* name : {"paper", "rgbdemo", "kinect-synth"}) {
-    const auto path = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "calibration" / (std::string(name) + ".yaml");
+    const auto path = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "calibration" /
+                      (std::string(name) + ".yaml");
     const Calibration file = ReadCalibration(path);
     const Calibration preset = PresetCalibration(name);
     EXPECT_DOUBLE_EQ(file.depth_camera.fx, preset.depth_camera.fx) << name;
@@ -82,25 +85,32 @@ TEST(Calibration, RefusesBadFilesNamingTheField) {
   const size_t model_at = good.find("depth_model:"), prov_at = good.find("provenance:");
   ASSERT_LT(model_at, prov_at);
   const std::string no_model = good.substr(0, model_at) + good.substr(prov_at);
-  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("a.yaml", no_model)); }, {"a.yaml", "depth_model: missing"});
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("a.yaml", no_model)); },
+                             {"a.yaml", "depth_model: missing"});
   std::string no_c1 = good;
   const size_t c1_at = no_c1.find("   c1_per_m:");
   ASSERT_NE(c1_at, std::string::npos);
   no_c1.erase(c1_at, no_c1.find('\n', c1_at) + 1 - c1_at);
-  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("b.yaml", no_c1)); }, {"b.yaml", "depth_model.c1_per_m: missing"});
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("b.yaml", no_c1)); },
+                             {"b.yaml", "depth_model.c1_per_m: missing"});
   // A NaN.
   std::string nan_k = good;
   const size_t k_at = nan_k.find("data: [ ", nan_k.find("camera_matrix")) + 8;
   nan_k.replace(k_at, nan_k.find(',', k_at) - k_at, ".Nan");
-  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("c.yaml", nan_k)); }, {"c.yaml", "depth_camera.camera_matrix", "not finite"});
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("c.yaml", nan_k)); },
+                             {"c.yaml", "depth_camera.camera_matrix", "not finite"});
   // A matrix that is not a rotation: its first entry doubled.
   std::string scaled = good;
   const size_t r_at = scaled.find("data: [ ", scaled.find("rotation: !!opencv-matrix")) + 8;
   scaled.replace(r_at, scaled.find(',', r_at) - r_at, "2.0");
-  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("d.yaml", scaled)); }, {"d.yaml", "depth_from_rgb.rotation", "not a rotation"});
+  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("d.yaml", scaled)); },
+                             {"d.yaml", "depth_from_rgb.rotation", "not a rotation"});
   // Not a calibration at all, and absent.
-  ExpectThrowWith<DataError>([&] { ReadCalibration(variant("e.yaml", "%YAML:1.0\n---\nfoo: 1\n")); }, {"e.yaml", "depth_camera: missing"});
-  ExpectThrowWith<DataError>([&] { ReadCalibration(dir / "none.yaml"); }, {"none.yaml", "not found"});
+  ExpectThrowWith<DataError>(
+      [&] { ReadCalibration(variant("e.yaml", "%YAML:1.0\n---\nfoo: 1\n")); },
+      {"e.yaml", "depth_camera: missing"});
+  ExpectThrowWith<DataError>([&] { ReadCalibration(dir / "none.yaml"); },
+                             {"none.yaml", "not found"});
 }
 
 TEST(Calibration, WriterRefusesInvalidCalibration) {

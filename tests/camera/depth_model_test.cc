@@ -15,7 +15,8 @@ TEST(DepthModel, TangentMatchesThePapersFormula) {
   EXPECT_DOUBLE_EQ(m.l_rad, 1.18);
   EXPECT_DOUBLE_EQ(m.o_m, 0.037);
   for (int raw : {400, 600, 800, 1000, 1080})
-    EXPECT_NEAR(m.RawToMetres(static_cast<uint16_t>(raw)), 0.1236 * std::tan(3.5e-4 * raw + 1.18) - 0.037, 1e-12);
+    EXPECT_NEAR(m.RawToMetres(static_cast<uint16_t>(raw)),
+                0.1236 * std::tan(3.5e-4 * raw + 1.18) - 0.037, 1e-12);
   // A hand at ~70 cm reads about raw 641: by hand, 0.1236 tan(1.40435) - 0.037 = 0.700 m.
   EXPECT_NEAR(m.RawToMetres(641), 0.70, 0.005);
   // Past pi/2 the tangent wraps: those codes must be no depth, not negative metres.
@@ -71,7 +72,9 @@ TEST(DepthModel, RawMetricRawRoundTripForEveryModel) {
 
 TEST(DepthModel, InverseDisparityIsBurrusFormula) {
   const InverseDisparityDepthModel m;
-  for (int raw : {500, 700, 900, 1050}) EXPECT_NEAR(m.RawToMetres(static_cast<uint16_t>(raw)), 1.0 / (raw * -0.0030711016 + 3.3309495161), 1e-12);
+  for (int raw : {500, 700, 900, 1050})
+    EXPECT_NEAR(m.RawToMetres(static_cast<uint16_t>(raw)),
+                1.0 / (raw * -0.0030711016 + 3.3309495161), 1e-12);
 }
 
 TEST(DepthModel, FreenectZeroPlaneAnchorsAndAgreementWithRgbdemo) {
@@ -93,20 +96,27 @@ TEST(DepthModel, FreenectZeroPlaneAnchorsAndAgreementWithRgbdemo) {
   // Two independent Kinect v1 models agree within a few percent over 0.6-4 m.
   const InverseDisparityDepthModel burrus;
   for (int r = 550; r <= 1030; r += 40) {
-    const double a = m.RawToMetres(static_cast<uint16_t>(r)), b = burrus.RawToMetres(static_cast<uint16_t>(r));
+    const double a = m.RawToMetres(static_cast<uint16_t>(r)),
+                 b = burrus.RawToMetres(static_cast<uint16_t>(r));
     EXPECT_NEAR(a / b, 1.0, 0.06) << "raw " << r << ": " << a << " vs " << b;
   }
 }
 
 TEST(DepthModel, FromDeviceJson) {
-  const nlohmann::json device = {{"reg_info", {{"zero_plane_info", {{"dcmos_emitter_distance", 7.5}, {"dcmos_rcmos_distance", 2.4}, {"reference_distance", 120}, {"reference_pixel_size", 0.1042}}}}},
+  const nlohmann::json device = {{"reg_info",
+                                  {{"zero_plane_info",
+                                    {{"dcmos_emitter_distance", 7.5},
+                                     {"dcmos_rcmos_distance", 2.4},
+                                     {"reference_distance", 120},
+                                     {"reference_pixel_size", 0.1042}}}}},
                                  {"const_shift", 200}};
   const FreenectDepthModel m = FreenectDepthModel::FromDeviceJson(device, "device.json");
   EXPECT_DOUBLE_EQ(m.reference_pixel_size, 0.1042);
   nlohmann::json broken = device;
   broken["reg_info"]["zero_plane_info"].erase("reference_distance");
-  test::ExpectThrowWith<DataError>([&] { FreenectDepthModel::FromDeviceJson(broken, "device.json"); },
-                                   {"device.json", "reg_info.zero_plane_info.reference_distance", "missing"});
+  test::ExpectThrowWith<DataError>(
+      [&] { FreenectDepthModel::FromDeviceJson(broken, "device.json"); },
+      {"device.json", "reg_info.zero_plane_info.reference_distance", "missing"});
 }
 
 TEST(DepthModel, ChecksNameTheField) {

@@ -22,13 +22,15 @@ TEST(Registration, ZBufferHidesOccludedPointsAndColoursVisibleOnes) {
     for (int u = 0; u < 640; ++u) {
       const bool square = u >= 280 && u < 360 && v >= 200 && v < 280;
       const double z = square ? 1.0 : 2.0;
-      xyz(v, u) = cv::Vec3f(static_cast<float>((u - depth.cx) * z / depth.fx), static_cast<float>((v - depth.cy) * z / depth.fy),
-                            static_cast<float>(z));
+      xyz(v, u) =
+          cv::Vec3f(static_cast<float>((u - depth.cx) * z / depth.fx),
+                    static_cast<float>((v - depth.cy) * z / depth.fy), static_cast<float>(z));
     }
   cv::Mat3b image(480, 640, cv::Vec3b(255, 0, 0));
   image.colRange(320, 640).setTo(cv::Vec3b(0, 0, 255));
   // RGB camera at x = +0.1 m in the depth frame: p_rgb = p_depth - (0.1, 0, 0).
-  const ColorizeResult r = ColorizeCloud(xyz, image, rgb, depth, Rigid3d{cv::Matx33d::eye(), cv::Vec3d(-0.1, 0, 0)});
+  const ColorizeResult r =
+      ColorizeCloud(xyz, image, rgb, depth, Rigid3d{cv::Matx33d::eye(), cv::Vec3d(-0.1, 0, 0)});
 
   // Independent check by geometry: a wall point is hidden iff the ray from the RGB
   // centre to it crosses the square's plane z = 1 m inside the square.
@@ -43,9 +45,11 @@ TEST(Registration, ZBufferHidesOccludedPointsAndColoursVisibleOnes) {
       if (pu < 1 || pv < 1 || pu > 638 || pv > 478) continue;
       bool hidden = false;
       if (p[2] > 1.5) {
-        const double hx = 0.1 + (q[0] / q[2]) * 1.0, hy = q[1] / q[2];  // crossing of z = 1 in depth frame
+        const double hx = 0.1 + (q[0] / q[2]) * 1.0,
+                     hy = q[1] / q[2];  // crossing of z = 1 in depth frame
         hidden = hx > sx0 - 0.004 && hx < sx1 + 0.004 && hy > sy0 - 0.004 && hy < sy1 + 0.004;
-        const bool near_edge = std::abs(hx - sx0) < 0.01 || std::abs(hx - sx1) < 0.01 || std::abs(hy - sy0) < 0.01 || std::abs(hy - sy1) < 0.01;
+        const bool near_edge = std::abs(hx - sx0) < 0.01 || std::abs(hx - sx1) < 0.01 ||
+                               std::abs(hy - sy0) < 0.01 || std::abs(hy - sy1) < 0.01;
         if (near_edge) continue;
       }
       ++checked;

@@ -3,8 +3,8 @@
 #include <cstdio>
 #include <fstream>
 
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include "test_util.h"
 
@@ -15,10 +15,13 @@ using test::TempDir;
 
 using Result = test::CommandResult;
 
-Result RunCli(const std::string& args) { return test::RunCommand(std::string("'") + DEPTHGRASP_BIN + "' " + args); }
+Result RunCli(const std::string& args) {
+  return test::RunCommand(std::string("'") + DEPTHGRASP_BIN + "' " + args);
+}
 
 TEST(Cli, EveryCommandHasHelp) {
-  for (const char* c : {"", "convert", "synth", "info", "preset", "track", "evaluate", "simulate", "demo", "calibrate", "live", "record"}) {
+  for (const char* c : {"", "convert", "synth", "info", "preset", "track", "evaluate", "simulate",
+                        "demo", "calibrate", "live", "record"}) {
     const Result r = RunCli(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << c;
@@ -28,8 +31,8 @@ TEST(Cli, EveryCommandHasHelp) {
 TEST(Cli, BadUsageExitsTwo) {
   EXPECT_EQ(RunCli("").code, 2);
   EXPECT_EQ(RunCli("frobnicate").code, 2);
-  EXPECT_EQ(RunCli("convert --input x").code, 2);                                        // missing flags
-  EXPECT_EQ(RunCli("convert -i x -c preset:paper -o y --format obj").code, 2);           // bad value
+  EXPECT_EQ(RunCli("convert --input x").code, 2);                               // missing flags
+  EXPECT_EQ(RunCli("convert -i x -c preset:paper -o y --format obj").code, 2);  // bad value
   EXPECT_EQ(RunCli("convert -i x -c preset:paper -o y --frames 5:2").code, 2);
 }
 
@@ -38,7 +41,8 @@ TEST(Cli, SynthConvertAndErrors) {
   const std::string rec = (dir / "rec").string(), out = (dir / "out").string();
   Result r = RunCli("synth --frames 2 -o '" + rec + "'");
   ASSERT_EQ(r.code, 0) << r.out;
-  r = RunCli("convert -i '" + rec + "' -c '" + rec + "/calibration.yaml' -o '" + out + "' --format ply");
+  r = RunCli("convert -i '" + rec + "' -c '" + rec + "/calibration.yaml' -o '" + out +
+             "' --format ply");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("2 frames written"), std::string::npos) << r.out;
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "summary.json"));
@@ -49,14 +53,16 @@ TEST(Cli, SynthConvertAndErrors) {
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "frame_000000.ply"));
   // Bad data: one line naming the file, exit 1.
   std::ofstream(dir / "bad.pgm") << "P5 640 480 2048\nshort";
-  r = RunCli("convert -i '" + (dir / "bad.pgm").string() + "' -c preset:paper -o '" + (dir / "o2").string() + "'");
+  r = RunCli("convert -i '" + (dir / "bad.pgm").string() + "' -c preset:paper -o '" +
+             (dir / "o2").string() + "'");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("bad.pgm: frame 0: byte 21: truncated"), std::string::npos) << r.out;
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   EXPECT_FALSE(std::filesystem::exists(dir / "o2"));
   // Missing calibration field.
   std::ofstream(dir / "c.yaml") << "%YAML:1.0\n---\nformat: x\n";
-  r = RunCli("convert -i '" + rec + "' -c '" + (dir / "c.yaml").string() + "' -o '" + (dir / "o3").string() + "'");
+  r = RunCli("convert -i '" + rec + "' -c '" + (dir / "c.yaml").string() + "' -o '" +
+             (dir / "o3").string() + "'");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("c.yaml: depth_camera: missing"), std::string::npos) << r.out;
 }
@@ -65,14 +71,16 @@ TEST(Cli, SynthConvertAndErrors) {
 // a tilt the board cannot be seen at is refused, naming the option.
 TEST(Cli, ChessboardDistanceAndTilt) {
   TempDir dir;
-  Result r = RunCli("synth --scene chessboard --frames 3 --distance-m 0.6 0.8 --tilt-deg 10 -o '" + (dir / "cb").string() + "'");
+  Result r = RunCli("synth --scene chessboard --frames 3 --distance-m 0.6 0.8 --tilt-deg 10 -o '" +
+                    (dir / "cb").string() + "'");
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream in(dir / "cb" / "synth.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_DOUBLE_EQ(j["options"]["board"]["min_distance_m"].get<double>(), 0.6);
   EXPECT_DOUBLE_EQ(j["options"]["board"]["max_distance_m"].get<double>(), 0.8);
   EXPECT_DOUBLE_EQ(j["options"]["board"]["max_tilt_deg"].get<double>(), 10.0);
-  r = RunCli("synth --scene chessboard --frames 3 --tilt-deg 80 -o '" + (dir / "cb2").string() + "'");
+  r = RunCli("synth --scene chessboard --frames 3 --tilt-deg 80 -o '" + (dir / "cb2").string() +
+             "'");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("board.max_tilt_deg = 80"), std::string::npos) << r.out;
   EXPECT_FALSE(std::filesystem::exists(dir / "cb2"));

@@ -19,7 +19,8 @@ TEST(PaperExperiment, GroundTruthAndTrackerBothCarryTheCube) {
   s.scene = "pinch";
   s.output = dir / "rec";
   synth::RunSynth(s);
-  const auto scenario = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json";
+  const auto scenario =
+      std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json";
   SimulateOptions o;
   o.groundtruth = s.output / "groundtruth.csv";
   o.scenario = scenario;

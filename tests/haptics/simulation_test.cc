@@ -44,8 +44,8 @@ TEST(GodObject, ProxyStaysOnTheSurfaceAndForceIsHookes) {
 }
 
 // Two devices pressing `squeeze_m` into opposite faces of the cube.
-void Hold(GraspSimulation* sim, double squeeze_m, double seconds, double lift_m_per_s, std::vector<ForceSample>* out,
-          std::vector<double>* energy = nullptr) {
+void Hold(GraspSimulation* sim, double squeeze_m, double seconds, double lift_m_per_s,
+          std::vector<ForceSample>* out, std::vector<double>* energy = nullptr) {
   const double x = 0.05 + sim->options().finger_radius_m - squeeze_m;
   const int steps = static_cast<int>(seconds / sim->options().step_s);
   for (int i = 0; i < steps; ++i) {
@@ -82,11 +82,13 @@ TEST(GraspSimulation, FrictionLiftsAboveTheLimitAndSlipsBelow) {
     o.floor_point_m = {0, 0.05, 0.7};  // the cube rests on the floor
     GraspSimulation sim(o);
     std::vector<ForceSample> s;
-    Hold(&sim, factor * limit_squeeze, 0.3, 0.0, &s);  // squeeze
-    Hold(&sim, factor * limit_squeeze, 1.0, 0.10, &s);   // then lift 10 cm at 10 cm/s
+    Hold(&sim, factor * limit_squeeze, 0.3, 0.0, &s);   // squeeze
+    Hold(&sim, factor * limit_squeeze, 1.0, 0.10, &s);  // then lift 10 cm at 10 cm/s
     const double rise = -(sim.CubePose().centre_m[1] - 0.0);
-    if (factor > 1) EXPECT_GT(rise, 0.08) << "held above the friction limit";
-    else EXPECT_LT(rise, 0.01) << "slipped below the friction limit";
+    if (factor > 1)
+      EXPECT_GT(rise, 0.08) << "held above the friction limit";
+    else
+      EXPECT_LT(rise, 0.01) << "slipped below the friction limit";
   }
 }
 
@@ -113,7 +115,8 @@ TEST(GraspSimulation, HoldingIsStableAndProxiesStayOutside) {
         if (!x.contact) continue;
         const BoxPose b = sim.CubePose();
         const cv::Vec3d local = b.R.t() * (x.proxy_m - b.centre_m);
-        const double outside = std::max({std::abs(local[0]), std::abs(local[1]), std::abs(local[2])}) - 0.05;
+        const double outside =
+            std::max({std::abs(local[0]), std::abs(local[1]), std::abs(local[2])}) - 0.05;
         ASSERT_GE(outside, sim.options().finger_radius_m - 0.002) << "K " << c.k;
         break;
       }
@@ -137,7 +140,8 @@ TEST(GraspSimulation, HeldCubeRingsDownAsADampedOscillator) {
     const double rest = o.cube_start_m[1] + o.cube_mass_kg * kG / (2 * o.stiffness_n_per_m);
     std::vector<std::pair<double, double>> peaks;  // t, |y - rest|
     for (size_t i = 1; i + 1 < s.size(); ++i) {
-      const double a = s[i - 1].cube_m[1] - rest, c = s[i].cube_m[1] - rest, d = s[i + 1].cube_m[1] - rest;
+      const double a = s[i - 1].cube_m[1] - rest, c = s[i].cube_m[1] - rest,
+                   d = s[i + 1].cube_m[1] - rest;
       if (c > a && c >= d && c > 0) peaks.push_back({s[i].t_s, c});
     }
     ASSERT_GE(peaks.size(), 3u) << "B " << b;
@@ -145,7 +149,8 @@ TEST(GraspSimulation, HeldCubeRingsDownAsADampedOscillator) {
     const double decay = (2 * b + m * o.linear_damping_per_s) / (2 * m);  // 1/s
     const double period = 2 * M_PI / std::sqrt(k2 / m - decay * decay);
     EXPECT_NEAR(peaks[1].first - peaks[0].first, period, 0.05 * period) << "B " << b;
-    const double measured = std::log(peaks[0].second / peaks[1].second) / (peaks[1].first - peaks[0].first);
+    const double measured =
+        std::log(peaks[0].second / peaks[1].second) / (peaks[1].first - peaks[0].first);
     EXPECT_NEAR(measured, decay, 0.15 * decay + 0.3) << "B " << b;
     // The first peak is the full sag below the rest: m g / 2K.
     if (b == 0) {

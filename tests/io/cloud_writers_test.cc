@@ -23,14 +23,16 @@ cv::Mat3f RandomCloud(uint32_t seed) {
       xyz(i) = cv::Vec3f(NAN, NAN, NAN);
     } else {
       const float z = static_cast<float>(rng.uniform(0.5, 4.0));
-      xyz(i) = cv::Vec3f(static_cast<float>(rng.uniform(-1.0, 1.0)) * z, static_cast<float>(rng.uniform(-1.0, 1.0)) * z, z);
+      xyz(i) = cv::Vec3f(static_cast<float>(rng.uniform(-1.0, 1.0)) * z,
+                         static_cast<float>(rng.uniform(-1.0, 1.0)) * z, z);
     }
   }
   return xyz;
 }
 
 template <typename PointT>
-void ExpectCloudEquals(const pcl::PointCloud<PointT>& cloud, const cv::Mat3f& xyz, const cv::Mat3b& rgb, bool organized) {
+void ExpectCloudEquals(const pcl::PointCloud<PointT>& cloud, const cv::Mat3f& xyz,
+                       const cv::Mat3b& rgb, bool organized) {
   if (organized) {
     ASSERT_EQ(cloud.width, 640u);
     ASSERT_EQ(cloud.height, 480u);
@@ -66,17 +68,22 @@ TEST(CloudWriters, PclReadsBackPcdAndPlyPointForPoint) {
   cv::randu(rgb, 0, 255);
   for (bool organized : {false, true}) {
     for (CloudFormat format : {CloudFormat::kPcd, CloudFormat::kPly}) {
-      if (format == CloudFormat::kPly && organized) continue;  // PLY has no organized layout in PCL's reader
+      if (format == CloudFormat::kPly && organized)
+        continue;  // PLY has no organized layout in PCL's reader
       const auto path = dir / (std::string("c") + (organized ? "o" : "u") + Extension(format));
       WriteCloud(path, format, xyz, cv::Mat3b(), {organized, true});
       pcl::PointCloud<pcl::PointXYZ> cloud;
-      ASSERT_EQ(format == CloudFormat::kPcd ? pcl::io::loadPCDFile(path.string(), cloud) : pcl::io::loadPLYFile(path.string(), cloud), 0);
+      ASSERT_EQ(format == CloudFormat::kPcd ? pcl::io::loadPCDFile(path.string(), cloud)
+                                            : pcl::io::loadPLYFile(path.string(), cloud),
+                0);
       ExpectCloudEquals(cloud, xyz, rgb, organized);
 
       const auto cpath = dir / (std::string("rgb") + (organized ? "o" : "u") + Extension(format));
       WriteCloud(cpath, format, xyz, rgb, {organized, true});
       pcl::PointCloud<pcl::PointXYZRGB> ccloud;
-      ASSERT_EQ(format == CloudFormat::kPcd ? pcl::io::loadPCDFile(cpath.string(), ccloud) : pcl::io::loadPLYFile(cpath.string(), ccloud), 0);
+      ASSERT_EQ(format == CloudFormat::kPcd ? pcl::io::loadPCDFile(cpath.string(), ccloud)
+                                            : pcl::io::loadPLYFile(cpath.string(), ccloud),
+                0);
       ExpectCloudEquals(ccloud, xyz, rgb, organized);
     }
   }
@@ -120,7 +127,8 @@ TEST(PngDepth, RoundTripAndErrors) {
   cv::Mat3b colour(480, 640, cv::Vec3b(1, 2, 3));
   std::filesystem::create_directories(dir / "bad");
   cv::imwrite((dir / "bad" / "a.png").string(), colour);
-  test::ExpectThrowWith<DataError>([&] { PngDepthSource(dir / "bad", {}).Read(0); }, {"a.png", "frame 0", "16-bit"});
+  test::ExpectThrowWith<DataError>([&] { PngDepthSource(dir / "bad", {}).Read(0); },
+                                   {"a.png", "frame 0", "16-bit"});
 }
 
 }  // namespace

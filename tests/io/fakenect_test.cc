@@ -107,7 +107,8 @@ TEST(Fakenect, MissingFileNamedInIndex) {
   WriteDepthPgm(dir / "d-1.000000-10.pgm", test::RandomRaw(3), ByteOrder::kLittle);
   FakenectSource src(dir.path());
   EXPECT_NO_THROW(src.Read(0));
-  ExpectThrowWith<DataError>([&] { src.Read(1); }, {"d-1.033000-20.pgm", "frame 1", "missing", "INDEX.txt line 2"});
+  ExpectThrowWith<DataError>([&] { src.Read(1); },
+                             {"d-1.033000-20.pgm", "frame 1", "missing", "INDEX.txt line 2"});
 }
 
 TEST(Fakenect, BadFolders) {
@@ -117,15 +118,18 @@ TEST(Fakenect, BadFolders) {
   ExpectThrowWith<DataError>([&] { FakenectSource(dir / "empty"); }, {"INDEX.txt", "missing"});
   std::filesystem::create_directories(dir / "noframes");
   std::ofstream(dir / "noframes" / "INDEX.txt") << "a-1.000000-10.dump\n";
-  ExpectThrowWith<DataError>([&] { FakenectSource(dir / "noframes"); }, {"INDEX.txt", "no depth frames"});
+  ExpectThrowWith<DataError>([&] { FakenectSource(dir / "noframes"); },
+                             {"INDEX.txt", "no depth frames"});
   std::filesystem::create_directories(dir / "badline");
   std::ofstream(dir / "badline" / "INDEX.txt") << "d-1.000000-10.pgm\nhello.txt\n";
-  ExpectThrowWith<DataError>([&] { FakenectSource(dir / "badline"); }, {"INDEX.txt", "line 2", "hello.txt"});
+  ExpectThrowWith<DataError>([&] { FakenectSource(dir / "badline"); },
+                             {"INDEX.txt", "line 2", "hello.txt"});
   std::filesystem::create_directories(dir / "accel");
   std::ofstream(dir / "accel" / "INDEX.txt") << "a-1.000000-10.dump\nd-1.000000-10.pgm\n";
   std::ofstream(dir / "accel" / "a-1.000000-10.dump") << "short";
   WriteDepthPgm(dir / "accel" / "d-1.000000-10.pgm", test::RandomRaw(3), ByteOrder::kLittle);
-  ExpectThrowWith<DataError>([&] { FakenectSource(dir / "accel").Read(0); }, {"a-1.000000-10.dump", "frame 0", "5 bytes", "12"});
+  ExpectThrowWith<DataError>([&] { FakenectSource(dir / "accel").Read(0); },
+                             {"a-1.000000-10.dump", "frame 0", "5 bytes", "12"});
 }
 
 // Published recordings: counts and ranges from ../shared/datasets/README.md. The

@@ -24,7 +24,8 @@ TEST(Pnm, DepthRoundTripBothByteOrders) {
     const DepthPgm auto_read = ReadDepthPgm(path, ByteOrderMode::kAuto, 0);
     EXPECT_EQ(auto_read.order, order);
     EXPECT_TRUE(test::SameMat(auto_read.depth, raw));
-    const DepthPgm forced = ReadDepthPgm(path, order == ByteOrder::kBig ? ByteOrderMode::kBig : ByteOrderMode::kLittle, 0);
+    const DepthPgm forced = ReadDepthPgm(
+        path, order == ByteOrder::kBig ? ByteOrderMode::kBig : ByteOrderMode::kLittle, 0);
     EXPECT_TRUE(test::SameMat(forced.depth, raw));
   }
 }
@@ -69,17 +70,22 @@ TEST(Pnm, ValueAbove2047) {
 TEST(Pnm, BadInputs) {
   TempDir dir;
   WriteText(dir / "magic.pgm", "P2 640 480 2048\n");
-  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "magic.pgm", ByteOrderMode::kAuto, 0); }, {"magic.pgm", "byte 0", "P5"});
+  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "magic.pgm", ByteOrderMode::kAuto, 0); },
+                             {"magic.pgm", "byte 0", "P5"});
   WriteText(dir / "size.pgm", "P5 320 240 2048\n" + std::string(320 * 240 * 2, '\0'));
-  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "size.pgm", ByteOrderMode::kAuto, 0); }, {"size.pgm", "320x240", "640x480"});
+  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "size.pgm", ByteOrderMode::kAuto, 0); },
+                             {"size.pgm", "320x240", "640x480"});
   WriteText(dir / "maxval.pgm", "P5 640 480 255\n" + std::string(640 * 480, '\0'));
-  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "maxval.pgm", ByteOrderMode::kAuto, 0); }, {"maxval.pgm", "maxval 255", "2047..65535"});
+  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "maxval.pgm", ByteOrderMode::kAuto, 0); },
+                             {"maxval.pgm", "maxval 255", "2047..65535"});
   WriteText(dir / "trunc.pgm", "P5 640 480 2048\n" + std::string(1000, '\0'));
   ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "trunc.pgm", ByteOrderMode::kAuto, 2); },
                              {"trunc.pgm", "frame 2", "byte 1016", "truncated", "expected 614416"});
   WriteText(dir / "header.pgm", "P5 640 x 2048\n");
-  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "header.pgm", ByteOrderMode::kAuto, 0); }, {"header.pgm", "byte 7", "height"});
-  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "absent.pgm", ByteOrderMode::kAuto, 4); }, {"absent.pgm", "frame 4", "missing"});
+  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "header.pgm", ByteOrderMode::kAuto, 0); },
+                             {"header.pgm", "byte 7", "height"});
+  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "absent.pgm", ByteOrderMode::kAuto, 4); },
+                             {"absent.pgm", "frame 4", "missing"});
 }
 
 TEST(Pnm, HeaderCommentsAreSkipped) {
@@ -96,7 +102,8 @@ TEST(Pnm, PpmRoundTrip) {
   WritePpm(dir / "r.ppm", rgb);
   EXPECT_TRUE(test::SameMat(ReadPpm(dir / "r.ppm", 0), rgb));
   WriteText(dir / "r16.ppm", "P6 640 480 65535\n");
-  ExpectThrowWith<DataError>([&] { ReadPpm(dir / "r16.ppm", 1); }, {"r16.ppm", "frame 1", "maxval 65535"});
+  ExpectThrowWith<DataError>([&] { ReadPpm(dir / "r16.ppm", 1); },
+                             {"r16.ppm", "frame 1", "maxval 65535"});
 }
 
 }  // namespace

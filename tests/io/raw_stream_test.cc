@@ -103,13 +103,16 @@ TEST(RawStream, BadStreams) {
   ExpectThrowWith<DataError>([&] { RawStreamSource(dir / "t.raw11", {}); },
                              {"t.raw11", "frame 1", "byte 614400", "truncated", "unpacked11"});
   std::ofstream(dir / "odd.bin", std::ios::binary) << std::string(1000, '\0');
-  ExpectThrowWith<DataError>([&] { RawStreamSource(dir / "odd.bin", {}); }, {"odd.bin", "1000 bytes", "--raw-layout"});
+  ExpectThrowWith<DataError>([&] { RawStreamSource(dir / "odd.bin", {}); },
+                             {"odd.bin", "1000 bytes", "--raw-layout"});
   std::ofstream(dir / "empty.bin", std::ios::binary);
-  ExpectThrowWith<DataError>([&] { RawStreamSource(dir / "empty.bin", {}); }, {"empty.bin", "empty"});
+  ExpectThrowWith<DataError>([&] { RawStreamSource(dir / "empty.bin", {}); },
+                             {"empty.bin", "empty"});
   cv::Mat1w big(480, 640, uint16_t(900));
   big(0, 5) = 4000;
   AppendRawFrame(dir / "v.raw11", big, RawLayout::kUnpacked11);
-  ExpectThrowWith<DataError>([&] { RawStreamSource(dir / "v.raw11", {}).Read(0); }, {"v.raw11", "frame 0", "byte 10", "4000"});
+  ExpectThrowWith<DataError>([&] { RawStreamSource(dir / "v.raw11", {}).Read(0); },
+                             {"v.raw11", "frame 0", "byte 10", "4000"});
 }
 
 }  // namespace

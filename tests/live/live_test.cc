@@ -19,8 +19,9 @@ using test::TempDir;
 
 // The depthgrasp command with fakenect playing `recording`.
 test::CommandResult RunOnFakenect(const std::filesystem::path& recording, const std::string& args) {
-  return test::RunCommand(std::string("LD_LIBRARY_PATH=") + test::kFakenectLib + " FAKENECT_PATH='" + recording.string() +
-                          "' timeout 120 '" + DEPTHGRASP_BIN + "' " + args);
+  return test::RunCommand(std::string("LD_LIBRARY_PATH=") + test::kFakenectLib +
+                          " FAKENECT_PATH='" + recording.string() + "' timeout 120 '" +
+                          DEPTHGRASP_BIN + "' " + args);
 }
 
 nlohmann::json ReadJson(const std::filesystem::path& p) {
@@ -34,7 +35,8 @@ nlohmann::json ReadJson(const std::filesystem::path& p) {
 size_t ExpectSameTracks(const CsvTable& live, const CsvTable& offline) {
   EXPECT_EQ(live.header(), offline.header());
   std::map<std::string, size_t> by_ts;
-  for (size_t i = 0; i < offline.rows(); ++i) by_ts[offline.Text(i, offline.Column("device_ts"))] = i;
+  for (size_t i = 0; i < offline.rows(); ++i)
+    by_ts[offline.Text(i, offline.Column("device_ts"))] = i;
   size_t compared = 0;
   for (size_t i = 0; i < live.rows(); ++i) {
     const auto it = by_ts.find(live.Text(i, live.Column("device_ts")));
@@ -59,15 +61,18 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
-  const auto scenario = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json";
+  const auto scenario =
+      std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json";
   // 80 of the recording's 96 frames: room for frames dropped on a slow machine.
-  const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo -s '" + scenario.string() + "' --frames 80 -o '" +
-                                        (dir / "live").string() + "' --record '" + (dir / "session").string() + "'");
+  const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo -s '" + scenario.string() +
+                                        "' --frames 80 -o '" + (dir / "live").string() +
+                                        "' --record '" + (dir / "session").string() + "'");
   ASSERT_EQ(r.code, 0) << r.out;
   const CsvTable live = CsvTable::Read(dir / "live" / "track.csv");
   ASSERT_EQ(live.rows(), 80u);
   const nlohmann::json summary = ReadJson(dir / "live" / "summary.json")["summary"];
-  const int64_t dropped = summary["dropped_by_consumer"].get<int64_t>() + summary["dropped_by_device"].get<int64_t>();
+  const int64_t dropped =
+      summary["dropped_by_consumer"].get<int64_t>() + summary["dropped_by_device"].get<int64_t>();
 
   // The session's recording holds exactly the frames the tracker received, and
   // offline `track` over it gives the live tracks, filtered values included.
@@ -89,7 +94,8 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   const CsvTable forces = CsvTable::Read(dir / "live" / "forces.csv");
   EXPECT_GT(forces.rows(), 10u);
   EXPECT_GT(summary["simulate"]["steps"].get<int64_t>(), 100);
-  EXPECT_EQ(CsvTable::Read(dir / "live" / "loop_timing.csv").rows(), summary["simulate"]["steps"].get<size_t>());
+  EXPECT_EQ(CsvTable::Read(dir / "live" / "loop_timing.csv").rows(),
+            summary["simulate"]["steps"].get<size_t>());
   EXPECT_EQ(summary["simulate"]["gravity_source"], "accelerometer");
 
   // Offline `simulate` on the session's own track.csv replays the forces live
@@ -103,12 +109,14 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   const CsvTable replayed_forces = CsvTable::Read(dir / "replay" / "forces.csv");
   const size_t common = std::min(forces.rows(), replayed_forces.rows());
   // The replay ends at the last frame the haptic loop took up; live ran on until it stopped.
-  EXPECT_GT(common, forces.rows() * 8 / 10) << forces.rows() << " live rows, " << replayed_forces.rows() << " replayed";
+  EXPECT_GT(common, forces.rows() * 8 / 10)
+      << forces.rows() << " live rows, " << replayed_forces.rows() << " replayed";
   ASSERT_EQ(forces.header(), replayed_forces.header());
   double max_force_n = 0;
   for (size_t r = 0; r < common; ++r)
     for (int c = 0; c < static_cast<int>(forces.header().size()); ++c) {
-      ASSERT_NEAR(forces.Number(r, c), replayed_forces.Number(r, c), 1e-6) << forces.header()[static_cast<size_t>(c)] << " row " << r;
+      ASSERT_NEAR(forces.Number(r, c), replayed_forces.Number(r, c), 1e-6)
+          << forces.header()[static_cast<size_t>(c)] << " row " << r;
       max_force_n = std::max(max_force_n, std::abs(forces.Number(r, c)));
     }
   // Not a replay of nothing: the hands of table-hands touch the cube.
@@ -119,7 +127,8 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   FakenectSource original(rec), recorded(dir / "session");
   ASSERT_EQ(*recorded.FrameCount(), 80);
   std::map<uint32_t, int64_t> original_by_ts;
-  for (int64_t i = 0; i < *original.FrameCount(); ++i) original_by_ts[original.Read(i).device_ts] = i;
+  for (int64_t i = 0; i < *original.FrameCount(); ++i)
+    original_by_ts[original.Read(i).device_ts] = i;
   int64_t with_accel = 0;
   for (int64_t i = 0; i < *recorded.FrameCount(); ++i) {
     const RawFrame f = recorded.Read(i);
@@ -137,7 +146,8 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   EXPECT_GE(with_accel, *recorded.FrameCount() - 3);
   const auto replayed = test::Replay(dir / "session", 5, dir);
   ASSERT_GE(replayed.size(), 3u);
-  for (const auto& [ts, depth] : replayed) EXPECT_TRUE(test::SameMat(depth, original.Read(original_by_ts.at(ts)).depth)) << ts;
+  for (const auto& [ts, depth] : replayed)
+    EXPECT_TRUE(test::SameMat(depth, original.Read(original_by_ts.at(ts)).depth)) << ts;
   EXPECT_TRUE(std::filesystem::exists(dir / "session" / "calibration.yaml"));
 }
 
@@ -145,7 +155,8 @@ TEST(Live, RecordWritesWhatTheDeviceStreams) {
   if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
-  const auto r = RunOnFakenect(rec, "record --frames 12 -c preset:rgbdemo -o '" + (dir / "rec").string() + "'");
+  const auto r = RunOnFakenect(
+      rec, "record --frames 12 -c preset:rgbdemo -o '" + (dir / "rec").string() + "'");
   ASSERT_EQ(r.code, 0) << r.out;
   FakenectSource original(rec), recorded(dir / "rec");
   ASSERT_EQ(*recorded.FrameCount(), 12);
@@ -164,8 +175,9 @@ TEST(Live, DeviceThatStopsStreamingEndsWithCompleteOutputs) {
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
   // Debian's fakenect stops at the end of the 96-frame recording.
-  const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo --frames 500 --stall-timeout 1.5 -o '" +
-                                        (dir / "live").string() + "'");
+  const auto r =
+      RunOnFakenect(rec, "live --headless -c preset:rgbdemo --frames 500 --stall-timeout 1.5 -o '" +
+                             (dir / "live").string() + "'");
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("stopped streaming"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("frames written"), std::string::npos) << r.out;
@@ -178,7 +190,8 @@ TEST(Live, DeviceThatStopsStreamingEndsWithCompleteOutputs) {
 
 TEST(Live, StallTimeoutMustBePositive) {
   TempDir dir;
-  const auto r = test::RunCommand(std::string("'") + DEPTHGRASP_BIN + "' live --headless -c preset:rgbdemo --stall-timeout 0 -o '" +
+  const auto r = test::RunCommand(std::string("'") + DEPTHGRASP_BIN +
+                                  "' live --headless -c preset:rgbdemo --stall-timeout 0 -o '" +
                                   (dir / "live").string() + "'");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("live.stall_timeout_s = 0: must be > 0"), std::string::npos) << r.out;
@@ -189,13 +202,16 @@ TEST(Live, CtrlCFlushesAndExits130) {
   if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
-  const std::string cmd = std::string("LD_LIBRARY_PATH=") + test::kFakenectLib + " FAKENECT_PATH='" + rec.string() + "' '" +
-                          DEPTHGRASP_BIN + "' live --headless -c preset:rgbdemo -o '" + (dir / "live").string() +
-                          "' & pid=\\$!; "
-                          // Ctrl-C once frames are flowing: the staged track.csv has rows.
-                          "for i in \\$(seq 200); do [ \\$(cat '" + dir.path().string() +
-                          "'/.live.partial-*/track.csv 2>/dev/null | wc -l) -gt 12 ] && break; sleep 0.05; done; "
-                          "kill -INT \\$pid; wait \\$pid";
+  const std::string cmd =
+      std::string("LD_LIBRARY_PATH=") + test::kFakenectLib + " FAKENECT_PATH='" + rec.string() +
+      "' '" + DEPTHGRASP_BIN + "' live --headless -c preset:rgbdemo -o '" +
+      (dir / "live").string() +
+      "' & pid=\\$!; "
+      // Ctrl-C once frames are flowing: the staged track.csv has rows.
+      "for i in \\$(seq 200); do [ \\$(cat '" +
+      dir.path().string() +
+      "'/.live.partial-*/track.csv 2>/dev/null | wc -l) -gt 12 ] && break; sleep 0.05; done; "
+      "kill -INT \\$pid; wait \\$pid";
   const auto r = test::RunCommand("bash -c \"" + cmd + "\"");
   EXPECT_EQ(r.code, 130) << r.out;
   const CsvTable t = CsvTable::Read(dir / "live" / "track.csv");
@@ -206,8 +222,9 @@ TEST(Live, CtrlCFlushesAndExits130) {
 TEST(Live, NoDeviceIsAClearError) {
   TempDir dir;
   // The real libfreenect on a machine without a Kinect (or without USB access).
-  const auto r = test::RunCommand(std::string("'") + DEPTHGRASP_BIN + "' live --headless -c preset:rgbdemo -o '" +
-                                  (dir / "live").string() + "'");
+  const auto r =
+      test::RunCommand(std::string("'") + DEPTHGRASP_BIN +
+                       "' live --headless -c preset:rgbdemo -o '" + (dir / "live").string() + "'");
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("libfreenect:"), std::string::npos) << r.out;
   EXPECT_FALSE(std::filesystem::exists(dir / "live"));
@@ -217,20 +234,27 @@ TEST(Live, NoDeviceIsAClearError) {
 // display: a screenshot of the display holds both halves.
 TEST(Live, WindowRendersUnderXvfb) {
   if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
-  if (test::RunCommand("command -v xvfb-run && command -v xwd && command -v xwdtopnm && command -v ppmhist && command -v pnmdepth").code != 0)
+  if (test::RunCommand("command -v xvfb-run && command -v xwd && command -v xwdtopnm && command -v "
+                       "ppmhist && command -v pnmdepth")
+          .code != 0)
     GTEST_SKIP() << "xvfb-run, xwd, xwdtopnm or ppmhist absent (packages xvfb, x11-apps, netpbm)";
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
-  const auto scenario = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json";
+  const auto scenario =
+      std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json";
   // Qt's font and D-Bus libraries keep allocations to exit: not ours to report
   // (under LeakSanitizer).
-  const std::string lsan = "LSAN_OPTIONS=suppressions=" + (std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "tests" / "lsan.supp").string();
+  const std::string lsan =
+      "LSAN_OPTIONS=suppressions=" +
+      (std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "tests" / "lsan.supp").string();
   const std::string shot = (dir / "shot.ppm").string();
-  const auto script = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "tests" / "live" / "screenshot_window.sh";
-  const auto r = test::RunCommand("xvfb-run -a -s '-screen 0 1400x600x24' bash '" + script.string() + "' '" + shot + "' env " + lsan +
-                                  " LD_LIBRARY_PATH=" + test::kFakenectLib + " FAKENECT_PATH='" + rec.string() + "' '" +
-                                  DEPTHGRASP_BIN + "' live -c preset:rgbdemo -s '" + scenario.string() + "' --duration 2.8 -o '" +
-                                  (dir / "live").string() + "'");
+  const auto script =
+      std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "tests" / "live" / "screenshot_window.sh";
+  const auto r = test::RunCommand(
+      "xvfb-run -a -s '-screen 0 1400x600x24' bash '" + script.string() + "' '" + shot + "' env " +
+      lsan + " LD_LIBRARY_PATH=" + test::kFakenectLib + " FAKENECT_PATH='" + rec.string() + "' '" +
+      DEPTHGRASP_BIN + "' live -c preset:rgbdemo -s '" + scenario.string() +
+      "' --duration 2.8 -o '" + (dir / "live").string() + "'");
   ASSERT_EQ(r.code, 0) << r.out;
   const cv::Mat img = cv::imread(shot, cv::IMREAD_COLOR);
   ASSERT_FALSE(img.empty()) << "no screenshot";

@@ -33,7 +33,8 @@ std::filesystem::path MakeRecording(const TempDir& dir, int frames = 3) {
   return o.output;
 }
 
-ConvertOptions Options(const std::filesystem::path& in, const std::filesystem::path& out, CloudFormat format) {
+ConvertOptions Options(const std::filesystem::path& in, const std::filesystem::path& out,
+                       CloudFormat format) {
   ConvertOptions o;
   o.input = in;
   o.calibration = (in / "calibration.yaml").string();
@@ -64,7 +65,8 @@ TEST(Convert, PcdPointsEqualBackProjectionOfTheRecording) {
   ASSERT_EQ(cloud.width, 640u);
   ASSERT_EQ(cloud.height, 480u);
   cv::Mat3f got(480, 640);
-  for (int i = 0; i < 640 * 480; ++i) got(i) = cv::Vec3f(cloud.points[i].x, cloud.points[i].y, cloud.points[i].z);
+  for (int i = 0; i < 640 * 480; ++i)
+    got(i) = cv::Vec3f(cloud.points[i].x, cloud.points[i].y, cloud.points[i].z);
   test::ExpectPointsNear(got, expect, 1e-6);
   // Summary next to the outputs, with options and version.
   std::ifstream in(dir / "pcd" / "summary.json");
@@ -95,8 +97,10 @@ TEST(Convert, PlyAndExrReadBack) {
   const RawFrame f = FakenectSource(rec).Read(0);
   for (int i = 0; i < 640 * 480; i += 101) {
     const float want = table[f.depth(i)];
-    if (std::isnan(want)) EXPECT_TRUE(std::isnan(depth(i)));
-    else EXPECT_EQ(depth(i), want);
+    if (std::isnan(want))
+      EXPECT_TRUE(std::isnan(depth(i)));
+    else
+      EXPECT_EQ(depth(i), want);
   }
 }
 

@@ -26,14 +26,16 @@ Scene Wall(double z) {
 
 // Maximum-likelihood (mu, sigma) of a Gaussian seen through the sensor's
 // quantiser: code k holds the depths nearer to its value than to its neighbours'.
-void FitQuantisedGaussian(const std::map<uint16_t, int>& counts, const DepthTable& table, double* mu, double* sigma) {
+void FitQuantisedGaussian(const std::map<uint16_t, int>& counts, const DepthTable& table,
+                          double* mu, double* sigma) {
   auto loglik = [&](double m, double s) {
     double ll = 0;
     for (const auto& [code, n] : counts) {
       const double z = table[code];
       const double lo = 0.5 * (z + table[static_cast<uint16_t>(code - 1)]);
       const double hi = 0.5 * (z + table[static_cast<uint16_t>(code + 1)]);
-      const double p = 0.5 * (std::erf((hi - m) / (s * M_SQRT2)) - std::erf((lo - m) / (s * M_SQRT2)));
+      const double p =
+          0.5 * (std::erf((hi - m) / (s * M_SQRT2)) - std::erf((lo - m) / (s * M_SQRT2)));
       ll += n * std::log(std::max(p, 1e-300));
     }
     return ll;
@@ -87,7 +89,8 @@ TEST(Sensor, FlatWallNoiseQuantisationAndMeanMatchTheModel) {
     for (const auto& [code, count] : counts)
       if (count > n / 200) levels.push_back(sensor.table()[code]);
     ASSERT_GE(levels.size(), 2u) << z;
-    for (size_t i = 1; i < levels.size(); ++i) EXPECT_NEAR(levels[i] - levels[i - 1], step_model, 0.10 * step_model) << z;
+    for (size_t i = 1; i < levels.size(); ++i)
+      EXPECT_NEAR(levels[i] - levels[i - 1], step_model, 0.10 * step_model) << z;
     // Noise: Nguyen's sigma, seen through the quantiser.
     double mu, sigma;
     FitQuantisedGaussian(counts, sensor.table(), &mu, &sigma);
@@ -137,7 +140,8 @@ TEST(Sensor, RangeAndGrazingDropouts) {
   EXPECT_EQ(cv::countNonZero(sensor.RenderDepth(Wall(0.45), 1).raw != kRawNoDepth), 0);  // too near
   const int far = cv::countNonZero(sensor.RenderDepth(Wall(5.5), 1).raw != kRawNoDepth);
   EXPECT_EQ(far, 0);
-  const double mid = cv::countNonZero(sensor.RenderDepth(Wall(4.5), 1).raw != kRawNoDepth) / (640.0 * 480.0);
+  const double mid =
+      cv::countNonZero(sensor.RenderDepth(Wall(4.5), 1).raw != kRawNoDepth) / (640.0 * 480.0);
   EXPECT_NEAR(mid, 0.5, 0.1);  // halfway along the 4-5 m ramp
   // A floor seen at ever flatter angles: measured near, lost at grazing incidence.
   Scene floor;
@@ -178,27 +182,30 @@ TEST(Sensor, GroundTruthFingertipsSitOnTheRenderedHand) {
         EXPECT_EQ(part, FingerPart(finger, 2)) << name << " frame " << i << " " << tip;
         const double z_raw = sensor.table()[r.raw(v, u)];
         const double z_surface = r.ideal_z(v, u);
-        EXPECT_NEAR(z_raw, z_surface, 4 * AxialNoiseSigma(z_surface, 1.2) + sensor.QuantisationStep(z_surface))
+        EXPECT_NEAR(z_raw, z_surface,
+                    4 * AxialNoiseSigma(z_surface, 1.2) + sensor.QuantisationStep(z_surface))
             << name << " frame " << i << " " << tip;
         EXPECT_NEAR(z_surface, p[2], radius + 0.004) << name << " frame " << i << " " << tip;
       }
     }
-    EXPECT_GT(visible, total / 3) << name << ": too few visible tips for the check to mean anything";
+    EXPECT_GT(visible, total / 3) << name
+                                  << ": too few visible tips for the check to mean anything";
   }
 }
 
 TEST(Sensor, PinchScriptLiftsAndCarriesTheCube) {
   const auto seq = MakeSequence("pinch");
   const int64_t n = seq->NaturalFrames();
-  const SequenceFrame rest = seq->Frame(0, n), lifted = seq->Frame(n * 2 / 5, n), carried = seq->Frame(n * 3 / 5, n),
-                      end = seq->Frame(n - 1, n);
+  const SequenceFrame rest = seq->Frame(0, n), lifted = seq->Frame(n * 2 / 5, n),
+                      carried = seq->Frame(n * 3 / 5, n), end = seq->Frame(n - 1, n);
   ASSERT_TRUE(rest.object_centre_m && lifted.object_centre_m && end.object_centre_m);
   EXPECT_NEAR((*rest.object_centre_m - *lifted.object_centre_m)[1], 0.12, 0.01);  // up is -y
   EXPECT_NEAR((*end.object_centre_m - *rest.object_centre_m)[0], 0.20, 0.01);
   EXPECT_NEAR((*end.object_centre_m - *rest.object_centre_m)[1], 0.0, 1e-9);
   // While grasped, the pads press the squeeze depth into the cube on both sides.
   const HandModel& h = *carried.hand;
-  const double gap = cv::norm(h.points.at("thumb_tip") - h.points.at("index_tip")) - h.tip_radius_m[kThumb] - h.tip_radius_m[kIndex];
+  const double gap = cv::norm(h.points.at("thumb_tip") - h.points.at("index_tip")) -
+                     h.tip_radius_m[kThumb] - h.tip_radius_m[kIndex];
   EXPECT_NEAR(gap, kCubeEdgeM - 2 * kPinchSqueezeM, 1e-3);
   const cv::Vec3d mid = 0.5 * (h.points.at("thumb_tip") + h.points.at("index_tip"));
   EXPECT_LT(cv::norm(mid - *carried.object_centre_m), 1e-6);
@@ -218,7 +225,8 @@ TEST(Sensor, ChessboardCornersFoundWhereTheTruthProjectsThem) {
     const Scene scene = ChessboardScene(o, poses[i]);
     const cv::Mat1b ir = sensor.RenderIr(scene, i);
     std::vector<cv::Point2f> found;
-    ASSERT_TRUE(cv::findChessboardCornersSB(ir, {o.cols, o.rows}, found, cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY))
+    ASSERT_TRUE(cv::findChessboardCornersSB(ir, {o.cols, o.rows}, found,
+                                            cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY))
         << "view " << i;
     std::vector<cv::Point2f> truth;
     for (const auto& p : object) {
@@ -230,7 +238,8 @@ TEST(Sensor, ChessboardCornersFoundWhereTheTruthProjectsThem) {
     double err_fwd = 0, err_rev = 0;
     for (size_t k = 0; k < truth.size(); ++k) {
       err_fwd = std::max(err_fwd, static_cast<double>(cv::norm(found[k] - truth[k])));
-      err_rev = std::max(err_rev, static_cast<double>(cv::norm(found[truth.size() - 1 - k] - truth[k])));
+      err_rev =
+          std::max(err_rev, static_cast<double>(cv::norm(found[truth.size() - 1 - k] - truth[k])));
     }
     EXPECT_LT(std::min(err_fwd, err_rev), 0.35) << "view " << i;
   }
@@ -256,7 +265,8 @@ TEST(Synth, SameSeedIsByteIdenticalDifferentSeedDiffers) {
   o.output = dir / "c";
   RunSynth(o);
   std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir / "a")) names.push_back(e.path().filename().string());
+  for (const auto& e : std::filesystem::directory_iterator(dir / "a"))
+    names.push_back(e.path().filename().string());
   ASSERT_GE(names.size(), 9u);
   bool any_diff = false;
   for (const auto& n : names) {
@@ -277,12 +287,16 @@ TEST(Synth, GroundTruthCsvHasTheDocumentedColumns) {
   std::ifstream in(dir / "p" / "groundtruth.csv");
   std::string header, row;
   std::getline(in, header);
-  EXPECT_EQ(header.rfind("frame,device_ts,host_s,thumb_tip_x,thumb_tip_y,thumb_tip_z,thumb_tip_visible,index_tip_x", 0), 0u);
+  EXPECT_EQ(header.rfind("frame,device_ts,host_s,thumb_tip_x,thumb_tip_y,thumb_tip_z,thumb_tip_"
+                         "visible,index_tip_x",
+                         0),
+            0u);
   EXPECT_NE(header.find("wrist_ulnar_visible,object_x,object_y,object_z"), std::string::npos);
   int rows = 0;
   while (std::getline(in, row)) {
     ++rows;
-    EXPECT_EQ(std::count(row.begin(), row.end(), ','), std::count(header.begin(), header.end(), ','));
+    EXPECT_EQ(std::count(row.begin(), row.end(), ','),
+              std::count(header.begin(), header.end(), ','));
   }
   EXPECT_EQ(rows, 5);
   // Frames and times agree with the recording.
@@ -297,7 +311,8 @@ TEST(Synth, ChessboardCaptureSetHasImagesDepthAndTruth) {
   o.frames = 2;
   o.output = dir / "cb";
   RunSynth(o);
-  for (const char* f : {"0000-d.pgm", "0000-ir.png", "0000-c1.png", "0001-d.pgm", "truth.yaml", "calibration.yaml", "synth.json"})
+  for (const char* f : {"0000-d.pgm", "0000-ir.png", "0000-c1.png", "0001-d.pgm", "truth.yaml",
+                        "calibration.yaml", "synth.json"})
     EXPECT_TRUE(std::filesystem::exists(dir / "cb" / f)) << f;
   const DepthPgm d = ReadDepthPgm(dir / "cb" / "0000-d.pgm", ByteOrderMode::kAuto, 0);
   EXPECT_EQ(d.order, ByteOrder::kBig);  // as in the Herrera captures

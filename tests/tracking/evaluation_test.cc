@@ -15,12 +15,14 @@ using test::TempDir;
 // the truth plus a fixed offset (optionally with thumb and index exchanged).
 void WriteTables(const TempDir& dir, double offset_m, bool swap, int frames, int track_frames) {
   std::ofstream gt(dir / "gt.csv");
-  gt << "frame,device_ts,host_s,thumb_tip_x,thumb_tip_y,thumb_tip_z,thumb_tip_visible,index_tip_x,index_tip_y,index_tip_z,"
+  gt << "frame,device_ts,host_s,thumb_tip_x,thumb_tip_y,thumb_tip_z,thumb_tip_visible,index_tip_x,"
+        "index_tip_y,index_tip_z,"
         "index_tip_visible\n";
   std::vector<TrackFrame> track;
   for (int i = 0; i < frames; ++i) {
     const cv::Vec3d t(0.01 * i, 0, 0.7), x(0.01 * i, -0.05, 0.7);
-    gt << i << ",0," << i / 30.0 << "," << t[0] << "," << t[1] << "," << t[2] << ",1," << x[0] << "," << x[1] << "," << x[2] << ",1\n";
+    gt << i << ",0," << i / 30.0 << "," << t[0] << "," << t[1] << "," << t[2] << ",1," << x[0]
+       << "," << x[1] << "," << x[2] << ",1\n";
     TrackFrame f;
     f.frame = i;
     f.status = TrackStatus::kTracked;
@@ -48,7 +50,8 @@ PinholeCamera Cam() {
 TEST(Evaluation, KnownOffsetGivesThatError) {
   TempDir dir;
   WriteTables(dir, 0.003, false, 40, 40);
-  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"), CsvTable::Read(dir / "gt.csv"), Cam(), nullptr);
+  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"),
+                                      CsvTable::Read(dir / "gt.csv"), Cam(), nullptr);
   EXPECT_NEAR(ev.tips_3d_mm.median, 3.0, 1e-6);
   EXPECT_NEAR(ev.tips_3d_mm.p95, 3.0, 1e-6);
   EXPECT_EQ(ev.frames_both_tips_visible, 40);
@@ -63,7 +66,8 @@ TEST(Evaluation, KnownOffsetGivesThatError) {
 TEST(Evaluation, CountsIdentitySwaps) {
   TempDir dir;
   WriteTables(dir, 0.0, true, 30, 30);
-  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"), CsvTable::Read(dir / "gt.csv"), Cam(), nullptr);
+  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"),
+                                      CsvTable::Read(dir / "gt.csv"), Cam(), nullptr);
   EXPECT_EQ(ev.identity_swaps, 30);
   EXPECT_NEAR(ev.tips_3d_mm.median, 50.0, 1e-6);
 }
@@ -72,7 +76,10 @@ TEST(Evaluation, RefusesMismatchedFrames) {
   TempDir dir;
   WriteTables(dir, 0.0, false, 30, 29);
   test::ExpectThrowWith<DataError>(
-      [&] { EvaluateTrack(CsvTable::Read(dir / "track.csv"), CsvTable::Read(dir / "gt.csv"), Cam(), nullptr); },
+      [&] {
+        EvaluateTrack(CsvTable::Read(dir / "track.csv"), CsvTable::Read(dir / "gt.csv"), Cam(),
+                      nullptr);
+      },
       {"track.csv", "29 frames", "30"});
 }
 

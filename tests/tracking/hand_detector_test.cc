@@ -29,7 +29,8 @@ FlatHand MakeFlatHand() {
   cv::Mat1b mask(480, 640, uchar(0));
   cv::circle(mask, h.palm, 36, 255, -1);
   // Fingers 16 px wide (a 9 mm radius at 0.7 m is ~7.5 px), rounded ends.
-  const int xs[4] = {335, 312, 289, 266};  // index next to the thumb (right), then middle, ring, pinky
+  const int xs[4] = {335, 312, 289,
+                     266};  // index next to the thumb (right), then middle, ring, pinky
   const int tops[4] = {195, 182, 190, 210};
   for (int k = 0; k < 4; ++k) {
     cv::line(mask, {xs[k], 290}, {xs[k], tops[k]}, 255, 16);
@@ -59,7 +60,8 @@ TEST(HandDetector, FindsThumbIndexAndPalmOfAFlatHand) {
   EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - h.index_tip), r_px + 4);
   EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), r_px + 4);
   EXPECT_LT(cv::norm(obs.features.palm_pixel - h.palm), 4);
-  // Depths: the skin is at 0.7 m; tips are reported one radius behind it, the palm centre half a palm behind.
+  // Depths: the skin is at 0.7 m; tips are reported one radius behind it, the palm centre half a
+  // palm behind.
   EXPECT_NEAR(obs.points.at("index_tip").position_m[2], h.depth + o.finger_radius_m, 0.001);
   EXPECT_NEAR(obs.points.at("palm_center").position_m[2], h.depth + o.palm_half_thickness_m, 0.001);
   // Other fingers found in order away from the index.

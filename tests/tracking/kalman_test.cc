@@ -30,7 +30,8 @@ TEST(Kalman, SmoothsAConstantVelocityPathWithoutLag) {
     ++n;
   }
   EXPECT_LT(filt_err / n, 0.6 * raw_err / n);
-  EXPECT_LT(std::abs(lag_sum / n), 0.002);  // under 2 mm behind at 0.33 m/s: well below a frame (11 mm)
+  EXPECT_LT(std::abs(lag_sum / n),
+            0.002);  // under 2 mm behind at 0.33 m/s: well below a frame (11 mm)
 }
 
 TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {

@@ -10,7 +10,8 @@ namespace {
 
 using test::TempDir;
 
-Evaluation TrackAndScore(const std::string& scene, const TempDir& dir, nlohmann::json* summary = nullptr) {
+Evaluation TrackAndScore(const std::string& scene, const TempDir& dir,
+                         nlohmann::json* summary = nullptr) {
   synth::SynthOptions s;
   s.scene = scene;
   s.output = dir / scene;
