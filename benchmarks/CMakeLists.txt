@@ -24,3 +24,12 @@ depthgrasp_target_defaults(haptic_loop_benchmark)
 add_executable(calibration_benchmark calibration_benchmark.cc)
 target_link_libraries(calibration_benchmark PRIVATE dg_calibration dg_synth opencv_calib3d benchmark::benchmark)
 depthgrasp_target_defaults(calibration_benchmark)
+
+# The peer of benchmarks/convert_scaling.sh: the hand-written PCL loop a researcher
+# writes instead, built from the shared anchors as they are.
+set(DEPTHGRASP_ANCHORS "${PROJECT_SOURCE_DIR}/../shared/anchors" CACHE PATH "peer programs to benchmark against")
+if(EXISTS "${DEPTHGRASP_ANCHORS}/plain_pcl_convert.cc")
+  add_executable(plain_pcl_convert "${DEPTHGRASP_ANCHORS}/plain_pcl_convert.cc")
+  target_include_directories(plain_pcl_convert SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(plain_pcl_convert PRIVATE ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
+endif()

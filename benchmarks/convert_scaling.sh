@@ -1,31 +1,101 @@
 #!/usr/bin/env bash
-# End-to-end `depthgrasp convert` of ../shared/datasets/fakenect-office-planes to
-# binary PCD with 1..N worker threads; best of REPEATS runs each. Writes
-# benchmarks/results/convert_scaling.json.
+# `depthgrasp convert` against the hand-written PCL loop a researcher would write
+# instead (../shared/anchors/plain_pcl_convert.cc, built as build/benchmarks/plain_pcl_convert),
+# side by side in one run: fakenect depth PGMs -> tangent model -> organised binary
+# PCD. Alternates peer, --jobs 1 and --jobs 2 REPEATS times (default 5) and reports
+# medians of wall time, CPU time and peak memory, with ratios; then PLY and EXR at
+# --jobs 1, a synthetic recording of LONG frames (default 1000) for the cost per
+# frame at scale, and the I/O floor (reading the input bytes, writing the output
+# bytes with dd). Writes benchmarks/results/convert_scaling.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${BIN:-build/bin/depthgrasp}
+peer=${PEER:-build/benchmarks/plain_pcl_convert}
 rec=${REC:-../shared/datasets/fakenect-office-planes}
 repeats=${REPEATS:-5}
-max_jobs=${MAX_JOBS:-$(nproc)}
+long=${LONG:-1000}
+calib=calibration/paper.yaml
+for f in "$bin" "$peer"; do [ -x "$f" ] || { echo "convert_scaling: $f is not built" >&2; exit 1; }; done
 [ -d "$rec" ] || { echo "convert_scaling: $rec is absent" >&2; exit 1; }
-tmp=$(mktemp -d)
+tmp=${TMPDIR_BENCH:-$(mktemp -d -p "$(dirname "$(readlink -f "$bin")")")}  # the outputs' filesystem
 trap 'rm -rf "$tmp"' EXIT
-mkdir -p benchmarks/results
-results=()
-for jobs in $(seq 1 "$max_jobs"); do
-  best=""
+
+# One timed run: prints "wall_s cpu_s peak_kb".
+timed() {
+  /usr/bin/time -f '%e %U %S %M' -o "$tmp/time" "$@" >/dev/null 2>"$tmp/err" || { cat "$tmp/err" >&2; exit 1; }
+  awk '{ printf "%.3f %.3f %d\n", $1, $2 + $3, $4 }' "$tmp/time"
+}
+median() { sort -g | awk '{ a[NR] = $1 } END { print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2 }'; }
+
+# Runs name "command..." alternately, REPEATS times; leaves medians in $tmp/<name>.{wall,cpu,mem}.
+declare -a names=() cmds=()
+add() { names+=("$1"); cmds+=("$2"); }
+run_set() {
+  local input=$1 frames=$2
+  for n in "${names[@]}"; do : >"$tmp/$n.runs"; done
   for _ in $(seq 1 "$repeats"); do
-    start=$(date +%s.%N)
-    "$bin" convert -i "$rec" -c preset:rgbdemo -o "$tmp/out" --format pcd --jobs "$jobs" --overwrite >/dev/null
-    end=$(date +%s.%N)
-    t=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.4f", b - a }')
-    if [ -z "$best" ] || awk -v t="$t" -v b="$best" 'BEGIN { exit !(t < b) }'; then best=$t; fi
+    for i in "${!names[@]}"; do
+      rm -rf "$tmp/out"; mkdir -p "$tmp/out"
+      # shellcheck disable=SC2086
+      timed ${cmds[$i]//@IN@/$input} >>"$tmp/${names[$i]}.runs"
+    done
   done
-  frames=$(grep -o '"frames_written": [0-9]*' "$tmp/out/summary.json" | grep -o '[0-9]*$')
-  printf 'jobs %d: best %.3f s for %d frames (%.1f frames/s)\n' "$jobs" "$best" "$frames" "$(awk -v f="$frames" -v t="$best" 'BEGIN { print f / t }')"
-  results+=("{\"jobs\": $jobs, \"seconds\": $best, \"frames\": $frames}")
-done
-json="{\"benchmark\": \"convert fakenect-office-planes to PCD\", \"repeats\": $repeats, \"cores\": $(nproc), \"runs\": [$(IFS=,; echo "${results[*]}")]}"
-echo "$json" > benchmarks/results/convert_scaling.json
+  for n in "${names[@]}"; do
+    for k in 1 2 3; do awk -v k=$k '{ print $k }' "$tmp/$n.runs" | median >"$tmp/$n.$k"; done
+  done
+  printf '%-14s %9s %9s %9s %10s %12s\n' run wall_s cpu_s peak_MB ms/frame "peer/this"
+  for n in "${names[@]}"; do
+    printf '%-14s %9.3f %9.3f %9.1f %10.2f %12.2f\n' "$n" "$(cat $tmp/$n.1)" "$(cat $tmp/$n.2)" \
+      "$(awk '{ print $1 / 1024 }' $tmp/$n.3)" "$(awk -v f=$frames '{ print 1000 * $1 / f }' $tmp/$n.1)" \
+      "$(awk -v p="$(cat $tmp/peer.1)" '{ print p / $1 }' $tmp/$n.1)"
+  done
+}
+json_set() {
+  local label=$1 frames=$2 out=""
+  for n in "${names[@]}"; do
+    out+="${out:+, }{\"run\": \"$n\", \"wall_s\": $(cat $tmp/$n.1), \"cpu_s\": $(cat $tmp/$n.2), \"peak_kb\": $(cat $tmp/$n.3), \"peer_over_this_wall\": $(awk -v p="$(cat $tmp/peer.1)" '{ printf "%.3f", p / $1 }' $tmp/$n.1)}"
+  done
+  echo "{\"input\": \"$label\", \"frames\": $frames, \"runs\": [$out]}"
+}
+
+ours="$bin convert -i @IN@ -c $calib -o $tmp/out/c --format"
+add peer "$peer @IN@ $tmp/out"
+add jobs1 "$ours pcd --organized --jobs 1"
+add jobs2 "$ours pcd --organized --jobs 2"
+add ply_jobs1 "$ours ply --organized --jobs 1"
+add exr_jobs1 "$ours exr --jobs 1"
+frames=$(find "$rec" -name 'd-*.pgm' | wc -l)
+echo "== $rec ($frames frames), medians of $repeats alternating runs"
+run_set "$rec" "$frames"
+sets=("$(json_set "$(basename "$rec")" "$frames")")
+
+# The I/O floor: the same input bytes read, the same output bytes written (dd).
+in_bytes=$(find "$rec" -name 'd-*.pgm' -printf '%s\n' | awk '{ s += $1 } END { print s }')
+out_bytes=$((frames * (640 * 480 * 12 + 173)))
+sync
+floor_start=$(date +%s.%N)
+find "$rec" -name 'd-*.pgm' -exec cat {} + >/dev/null
+for i in $(seq 1 "$frames"); do dd if=/dev/zero of="$tmp/floor_$i" bs=$((640 * 480 * 12 + 173)) count=1 status=none; done
+floor=$(awk -v a="$floor_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.3f", b - a }')
+rm -f "$tmp"/floor_*
+printf 'I/O floor (read %d bytes, write %d bytes in %d files): %.3f s; jobs1 is %.2fx and jobs2 %.2fx the floor\n' \
+  "$in_bytes" "$out_bytes" "$frames" "$floor" "$(awk -v f=$floor '{ print $1 / f }' $tmp/jobs1.1)" "$(awk -v f=$floor '{ print $1 / f }' $tmp/jobs2.1)"
+
+# At scale: a long synthetic recording (cached between runs in LONG_REC).
+long_rec=${LONG_REC:-/tmp/depthgrasp-convert-bench-$long}
+if [ ! -f "$long_rec/INDEX.txt" ]; then
+  "$bin" synth --scene open-hand --frames "$long" --seed 1 -o "$long_rec" --overwrite >/dev/null
+fi
+names=(); cmds=()
+add peer "$peer @IN@ $tmp/out"
+add jobs1 "$ours pcd --organized --jobs 1"
+add jobs2 "$ours pcd --organized --jobs 2"
+saved=$repeats; repeats=${LONG_REPEATS:-3}
+echo "== synthetic open-hand ($long frames), medians of $repeats alternating runs"
+run_set "$long_rec" "$long"
+sets+=("$(json_set "synth open-hand" "$long")")
+repeats=$saved
+
+mkdir -p benchmarks/results
+echo "{\"benchmark\": \"convert to organised binary PCD against plain_pcl_convert\", \"repeats\": $repeats, \"cores\": $(nproc), \"io_floor_s\": $floor, \"sets\": [$(IFS=,; echo "${sets[*]}")]}" >benchmarks/results/convert_scaling.json
 echo "wrote benchmarks/results/convert_scaling.json"
