@@ -9,13 +9,26 @@ endfunction()
 
 depthgrasp_module(core
   SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc core/csv.cc core/stats.cc
-  PUBLIC_DEPS opencv_core nlohmann_json::nlohmann_json Threads::Threads)
+          core/media.cc
+  PUBLIC_DEPS opencv_core nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE_DEPS ${CMAKE_DL_LIBS})
+
+# OpenCV's imgcodecs, videoio and highgui, loaded by core/media.cc on first use:
+# a plugin beside the depthgrasp binary (see core/media.h for why).
+add_library(dg_media MODULE media/opencv_media.cc)
+set_target_properties(dg_media PROPERTIES OUTPUT_NAME depthgrasp_media PREFIX lib
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+target_include_directories(dg_media PRIVATE ${PROJECT_SOURCE_DIR}/lib)
+target_link_libraries(dg_media PRIVATE opencv_imgcodecs opencv_videoio opencv_highgui opencv_core)
+depthgrasp_target_defaults(dg_media)
+target_compile_definitions(dg_core PRIVATE DEPTHGRASP_MEDIA_BUILD_PATH="$<TARGET_FILE:dg_media>")
+add_dependencies(dg_core dg_media)
 
 depthgrasp_module(io
   SOURCES io/pnm.cc io/fakenect.cc io/pgm_source.cc io/raw_stream.cc io/png_source.cc
           io/open_recording.cc io/cloud_writers.cc io/frame_source.cc
   PUBLIC_DEPS dg_core
-  PRIVATE_DEPS opencv_imgcodecs ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} OpenEXR::OpenEXR)
+  PRIVATE_DEPS ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} OpenEXR::OpenEXR)
 target_include_directories(dg_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 depthgrasp_module(camera
@@ -31,8 +44,7 @@ depthgrasp_module(calibration
 depthgrasp_module(tracking
   SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
           tracking/session.cc
-  PUBLIC_DEPS dg_camera opencv_video opencv_imgproc opencv_videoio
-  PRIVATE_DEPS opencv_imgcodecs)
+  PUBLIC_DEPS dg_camera opencv_video opencv_imgproc)
 
 depthgrasp_module(haptics
   SOURCES haptics/proxy.cc haptics/simulation.cc haptics/sinks.cc haptics/driver.cc
@@ -42,15 +54,13 @@ target_include_directories(dg_haptics SYSTEM PRIVATE ${ODE_INCLUDE_DIRS})
 
 depthgrasp_module(pipeline
   SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc pipeline/calibrate.cc pipeline/demo.cc
-  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth
-  PRIVATE_DEPS opencv_videoio opencv_imgcodecs)
+  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth)
 target_compile_definitions(dg_pipeline PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 depthgrasp_module(synth
   SOURCES synth/geometry.cc synth/render.cc synth/sensor.cc synth/hand.cc synth/sequences.cc
           synth/chessboard.cc synth/recording.cc
-  PUBLIC_DEPS dg_io dg_camera
-  PRIVATE_DEPS opencv_imgcodecs)
+  PUBLIC_DEPS dg_io dg_camera)
 
 # Live mode: the offline objects fed by a Kinect through libfreenect.
 if(NOT DEPTHGRASP_LIVE)
@@ -60,5 +70,5 @@ pkg_check_modules(FREENECT REQUIRED libfreenect)
 depthgrasp_module(live
   SOURCES live/freenect_source.cc live/live.cc
   PUBLIC_DEPS dg_tracking dg_haptics dg_io
-  PRIVATE_DEPS ${FREENECT_LIBRARIES} opencv_highgui opencv_imgcodecs opencv_imgproc)
+  PRIVATE_DEPS ${FREENECT_LIBRARIES} opencv_imgproc)
 target_include_directories(dg_live SYSTEM PRIVATE ${FREENECT_INCLUDE_DIRS})

@@ -1,8 +1,7 @@
 #include "io/png_source.h"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "core/error.h"
+#include "core/media.h"
 #include "io/pgm_source.h"
 
 namespace fs = std::filesystem;
@@ -33,7 +32,7 @@ nlohmann::json PngDepthSource::Metadata() const {
 
 RawFrame PngDepthSource::ReadChecked(int64_t index) const {
   const fs::path& path = files_[static_cast<size_t>(index)];
-  cv::Mat img = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+  cv::Mat img = media::ReadImage(path, media::ImageMode::kGrayAnyDepth);
   if (img.empty())
     throw DataError({path.string(), index}, "cannot decode PNG (missing, truncated or corrupt)");
   if (img.type() != CV_16UC1)
@@ -52,7 +51,7 @@ RawFrame PngDepthSource::ReadChecked(int64_t index) const {
 }
 
 void WriteDepthPngMm(const fs::path& path, const cv::Mat1w& depth_mm) {
-  if (!cv::imwrite(path.string(), depth_mm)) throw IoError(path.string() + ": cannot write PNG");
+  if (!media::WriteImage(path, depth_mm)) throw IoError(path.string() + ": cannot write PNG");
 }
 
 }  // namespace depthgrasp

@@ -8,13 +8,12 @@
 #include <mutex>
 #include <thread>
 
-#include <opencv2/highgui.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "core/media.h"
 #include "core/output.h"
 #include "core/progress.h"
 #include "core/stats.h"
@@ -305,10 +304,10 @@ LiveSummary RunLive(const LiveOptions& o) {
   TrackSession session(o.tracker, {}, calib, outputs.out.staging());
   const bool show = !o.headless, draw = show || !o.window_png.empty();
   if (show) {  // opened before the stream starts, so its set-up costs no frames
-    cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE);
-    cv::imshow(kWindow, cv::Mat3b(calib.depth_camera.height, 2 * calib.depth_camera.width,
-                                  cv::Vec3b(0, 0, 0)));
-    cv::waitKey(1);
+    media::OpenWindow(kWindow);
+    media::ShowInWindow(kWindow, cv::Mat3b(calib.depth_camera.height, 2 * calib.depth_camera.width,
+                                           cv::Vec3b(0, 0, 0)));
+    media::WaitKey(1);
   }
   // The stream starts once everything downstream is ready for its first frame.
   FreenectSource source(o.device);
@@ -347,10 +346,11 @@ LiveSummary RunLive(const LiveOptions& o) {
       progress.Advance();
       if (!draw) continue;
       const cv::Mat3b image = WindowImage(session, haptics.get(), calib.depth_camera);
-      if (!o.window_png.empty()) cv::imwrite(o.window_png.string(), image);
+      if (!o.window_png.empty() && !media::WriteImage(o.window_png, image))
+        throw IoError(o.window_png.string() + ": cannot write PNG");
       if (show) {
-        cv::imshow(kWindow, image);
-        const int key = cv::waitKey(1);
+        media::ShowInWindow(kWindow, image);
+        const int key = media::WaitKey(1);
         if (key == 'q' || key == 27) {
           summary.stopped_because = "window closed";
           break;
@@ -368,7 +368,7 @@ LiveSummary RunLive(const LiveOptions& o) {
   // Flush everything received so far, then report how the run ended.
   if (haptics) haptics->Stop();
   source.Stop();
-  if (show) cv::destroyAllWindows();
+  if (show) media::CloseWindows();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   summary.dropped_by_device = source.dropped_by_device();
   summary.dropped_by_consumer = source.dropped_by_consumer();

@@ -7,7 +7,6 @@
 #include <optional>
 #include <set>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/plane_fit.h"
@@ -15,6 +14,7 @@
 #include "core/check.h"
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "core/media.h"
 #include "core/output.h"
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -266,7 +266,7 @@ std::vector<calibration::View> FindBoards(const std::vector<fs::path>& files,
     ThrowIfInterrupted();
     const fs::path& f = files[static_cast<size_t>(i)];
     if (!f.empty()) {
-      const cv::Mat img = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
+      const cv::Mat img = media::ReadImage(f, media::ImageMode::kGray);
       if (img.empty()) throw DataError({f.string()}, "cannot decode image");
       sizes[static_cast<size_t>(i)] = img.size();
       views[static_cast<size_t>(i)] = {f.filename().string(),
@@ -404,7 +404,7 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
   j["report"] = report.ToJson();
   WriteJsonAtomic(stem + "_report.json", j);
   const std::string png = stem + "_report.png", png_tmp = stem + "_report.tmp.png";
-  if (!cv::imwrite(png_tmp, DrawReport(report)))
+  if (!media::WriteImage(png_tmp, DrawReport(report)))
     throw DataError({png_tmp}, "cannot write the report figure");
   fs::rename(png_tmp, png);
   return report;

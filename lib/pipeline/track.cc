@@ -5,9 +5,6 @@
 #include <cstdio>
 #include <fstream>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
-
 #include "camera/calibration.h"
 #include "core/check.h"
 #include "core/error.h"

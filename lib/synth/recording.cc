@@ -5,12 +5,12 @@
 #include <fstream>
 #include <mutex>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "core/media.h"
 #include "core/output.h"
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -244,12 +244,11 @@ SynthSummary WriteChessboards(const SynthOptions& o, const Calibration& calib,
     const DepthRender dr = sensor.RenderDepth(scene, fs);
     WriteDepthPgm(dir / (stem + "-d.pgm"), dr.raw, ByteOrder::kBig, 2048);
     const cv::Mat1b ir = sensor.RenderIr(scene, fs ^ 0x9e3779b9ULL);
-    if (!cv::imwrite((dir / (stem + "-ir.png")).string(), ir))
-      throw IoError("cannot write IR image");
+    if (!media::WriteImage(dir / (stem + "-ir.png"), ir)) throw IoError("cannot write IR image");
     if (calib.rgb_camera) {
       cv::Mat3b rgb = sensor.RenderRgb(scene, fs ^ 0x5bd1e995ULL), bgr;
       cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-      if (!cv::imwrite((dir / (stem + "-c1.png")).string(), bgr))
+      if (!media::WriteImage(dir / (stem + "-c1.png"), bgr))
         throw IoError("cannot write RGB image");
     }
     invalid[static_cast<size_t>(i)] = static_cast<double>(cv::countNonZero(dr.raw == kRawNoDepth)) /

@@ -3,9 +3,8 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "core/error.h"
+#include "core/media.h"
 #include "core/stats.h"
 #include "tracking/overlay.h"
 
@@ -113,9 +112,8 @@ TrackSession::TrackSession(const TrackerOptions& tracker, const TrackOutputOptio
   if (!csv_) throw IoError((folder / "track.csv").string() + ": cannot open for writing");
   csv_ << TrackCsvHeader(names_);
   if (outputs.overlay) {
-    video_.open((folder / "overlay.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
-                30.0, cv::Size(calib.depth_camera.width, calib.depth_camera.height));
-    if (!video_.isOpened())
+    if (!video_.Open(folder / "overlay.avi", "MJPG", 30.0,
+                     cv::Size(calib.depth_camera.width, calib.depth_camera.height)))
       throw IoError((folder / "overlay.avi").string() + ": OpenCV cannot write MJPEG video");
   }
   if (outputs.overlay_png_every > 0) fs::create_directories(folder / "overlay");
@@ -136,11 +134,12 @@ const TrackFrame& TrackSession::Process(const RawFrame& frame, bool want_overlay
   const bool png = outputs_.overlay_png_every > 0 && index % outputs_.overlay_png_every == 0;
   if (outputs_.overlay || png || want_overlay) {
     overlay_ = DrawTrackingOverlay(FrameDepth(frame, table_), tracker_->last_observation(), last_);
-    if (outputs_.overlay) video_.write(overlay_);
+    if (outputs_.overlay) video_.Write(overlay_);
     if (png) {
       char name[48];
       std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(frame.index));
-      cv::imwrite((folder_ / "overlay" / name).string(), overlay_);
+      if (!media::WriteImage(folder_ / "overlay" / name, overlay_))
+        throw IoError((folder_ / "overlay" / name).string() + ": cannot write PNG");
     }
   }
   return last_;
@@ -153,7 +152,7 @@ void TrackSession::Skip(int64_t index, const std::string& error) {
 TrackSummary TrackSession::Finish() {
   csv_.close();
   if (!csv_) throw IoError((folder_ / "track.csv").string() + ": write failed");
-  video_.release();
+  video_.Close();
   if (!cpu_.empty()) {
     const std::vector<double> q = Percentiles(cpu_, {0.5, 0.99});
     summary_.cpu_ms_median = q[0], summary_.cpu_ms_p99 = q[1];

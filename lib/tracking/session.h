@@ -13,11 +13,11 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "camera/calibration.h"
 #include "camera/depth_model.h"
 #include "core/frame.h"
+#include "core/media.h"
 #include "tracking/tracker.h"
 
 namespace depthgrasp {
@@ -70,7 +70,7 @@ class TrackSession {
   std::unique_ptr<Tracker> tracker_;
   std::vector<std::string> names_;
   std::ofstream csv_;
-  cv::VideoWriter video_;
+  media::VideoFile video_;
   cv::Mat3b overlay_;
   TrackFrame last_;
   std::vector<double> cpu_;

@@ -104,3 +104,34 @@ TEST(Cli, InfoOnSharedDataset) {
 
 }  // namespace
 }  // namespace depthgrasp
+
+namespace depthgrasp {
+namespace {
+
+// The shared objects a command loaded, as the dynamic loader reports them.
+std::string LoadedLibraries(const std::string& args) {
+  return test::RunCommand(std::string("LD_DEBUG=files '") + DEPTHGRASP_BIN + "' " + args).out;
+}
+
+// Converting depth to clouds touches no image, video or window: OpenCV's
+// imgcodecs, videoio and highgui (and their ~250 libraries) stay unloaded until
+// a command needs them, and then come from the media plugin.
+TEST(Cli, MediaLibrariesLoadOnlyWhenUsed) {
+  DG_REQUIRE_DATASET(rec, "fakenect-office-planes");
+  TempDir dir;
+  const std::string convert =
+      LoadedLibraries("convert -i '" + rec.string() + "' -c preset:paper --frames 0:2 -o '" +
+                      (dir / "clouds").string() + "'");
+  EXPECT_NE(convert.find("libpcl_io"), std::string::npos) << "LD_DEBUG gave no library list";
+  for (const char* lib :
+       {"libopencv_imgcodecs", "libopencv_videoio", "libopencv_highgui", "libdepthgrasp_media"})
+    EXPECT_EQ(convert.find(lib), std::string::npos) << lib << " loaded by convert";
+  const std::string synth =
+      LoadedLibraries("synth --scene chessboard --frames 1 -o '" + (dir / "cb").string() + "'");
+  EXPECT_NE(synth.find("libdepthgrasp_media"), std::string::npos);
+  EXPECT_NE(synth.find("libopencv_imgcodecs"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "cb" / "0000-ir.png"));
+}
+
+}  // namespace
+}  // namespace depthgrasp
