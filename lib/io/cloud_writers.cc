@@ -1,6 +1,12 @@
 #include "io/cloud_writers.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <vector>
 
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -114,6 +120,129 @@ int64_t WritePcl(const std::filesystem::path& path, CloudFormat format, const cv
   return valid;
 }
 
+// Writes `bytes` to `path` with one write() per block: no mmap, so no page
+// faults on the output (PCL's writer maps the file and faults on every page).
+void WriteBytes(const std::filesystem::path& path, const std::string& header, const char* data,
+                size_t size) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw IoError(path.string() + ": cannot open for writing: " + std::strerror(errno));
+  auto put = [&](const char* p, size_t n) {
+    while (n > 0) {
+      const ssize_t w = ::write(fd, p, n);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) {
+        const std::string why = std::strerror(errno);
+        ::close(fd);
+        throw IoError(path.string() + ": write failed: " + why);
+      }
+      p += w, n -= static_cast<size_t>(w);
+    }
+  };
+  put(header.data(), header.size());
+  put(data, size);
+  if (::close(fd) != 0) throw IoError(path.string() + ": write failed: " + std::strerror(errno));
+}
+
+// Binary PCD v0.7 byte for byte as PCL's PCDWriter::writeBinary writes a
+// pcl::PointCloud<PointXYZ> or <PointXYZRGB> (header, then the fields packed:
+// x y z floats and for colour the packed rgb, alpha 255). An organised cloud
+// without colour is the depth frame's own XYZ image, written without a copy.
+int64_t WritePcdBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
+                       const cv::Mat3b& rgb, bool organized) {
+  DG_CHECK(xyz.isContinuous());
+  const size_t n = xyz.total();
+  const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
+  int64_t valid = 0;
+  for (size_t i = 0; i < n; ++i) valid += std::isfinite(pts[i][2]) ? 1 : 0;
+  const bool color = !rgb.empty();
+  const size_t stride = color ? 16 : 12;
+  const size_t points = organized ? n : static_cast<size_t>(valid);
+  std::string header = "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n";
+  header += color ? "FIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+                  : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+  header += "WIDTH " + std::to_string(organized ? xyz.cols : points) + "\nHEIGHT " +
+            std::to_string(organized ? xyz.rows : 1) + "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " +
+            std::to_string(points) + "\nDATA binary\n";
+  if (organized && !color) {
+    WriteBytes(path, header, reinterpret_cast<const char*>(pts), n * sizeof(cv::Vec3f));
+    return valid;
+  }
+  thread_local std::vector<char> buffer;
+  buffer.resize(points * stride);
+  char* out = buffer.data();
+  const cv::Vec3b* colors = color ? rgb.ptr<cv::Vec3b>(0) : nullptr;
+  for (size_t i = 0; i < n; ++i) {
+    if (!organized && !std::isfinite(pts[i][2])) continue;
+    std::memcpy(out, &pts[i], 12);
+    if (color) {
+      const uint32_t packed = 0xff000000u | (uint32_t(colors[i][0]) << 16) |
+                              (uint32_t(colors[i][1]) << 8) | uint32_t(colors[i][2]);
+      std::memcpy(out + 12, &packed, 4);
+    }
+    out += stride;
+  }
+  WriteBytes(path, header, buffer.data(), buffer.size());
+  return valid;
+}
+
+// Binary little-endian PLY byte for byte as PCL's PLYWriter writes it (without
+// camera): its obj_info header, the valid points (x y z floats, then red green
+// blue bytes), and for an organised cloud the range grid (per pixel a count 0
+// or 1 and the point's index).
+int64_t WritePlyBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
+                       const cv::Mat3b& rgb, bool organized) {
+  DG_CHECK(xyz.isContinuous());
+  const size_t n = xyz.total();
+  const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
+  int64_t valid = 0;
+  for (size_t i = 0; i < n; ++i) valid += std::isfinite(pts[i][2]) ? 1 : 0;
+  const bool color = !rgb.empty();
+  const size_t stride = color ? 15 : 12;
+  const int64_t cols = organized ? xyz.cols : valid, rows = organized ? xyz.rows : 1;
+  std::string header = "ply\nformat binary_little_endian 1.0\ncomment PCL generated\n";
+  header += "obj_info is_cyberware_data 0\nobj_info is_mesh 0\nobj_info is_warped 0\n";
+  header += "obj_info is_interlaced 0\nobj_info num_cols " + std::to_string(cols) +
+            "\nobj_info num_rows " + std::to_string(rows) + "\n";
+  header +=
+      "obj_info echo_rgb_offset_x 0\nobj_info echo_rgb_offset_y 0\nobj_info echo_rgb_offset_z 0\n";
+  header += "obj_info echo_rgb_frontfocus 0.0\nobj_info echo_rgb_backfocus 0.0\n";
+  header += "obj_info echo_rgb_pixelsize 0.0\nobj_info echo_rgb_centerpixel 0\n";
+  header += "obj_info echo_frames 1\nobj_info echo_lgincr 0.0\n";
+  header += "element vertex " + std::to_string(valid) +
+            "\nproperty float x\nproperty float y\nproperty float z\n";
+  if (color) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  header += "element face 0\n";
+  if (organized)
+    header +=
+        "element range_grid " + std::to_string(n) + "\nproperty list uchar int vertex_indices\n";
+  header += "end_header\n";
+  thread_local std::vector<char> buffer;
+  buffer.resize(static_cast<size_t>(valid) * stride +
+                (organized ? n + 4 * static_cast<size_t>(valid) : 0));
+  char* out = buffer.data();
+  const cv::Vec3b* colors = color ? rgb.ptr<cv::Vec3b>(0) : nullptr;
+  for (size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(pts[i][2])) continue;
+    std::memcpy(out, &pts[i], 12);
+    if (color) std::memcpy(out + 12, &colors[i], 3);
+    out += stride;
+  }
+  if (organized) {
+    int32_t index = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(pts[i][2])) {
+        *out++ = 0;
+        continue;
+      }
+      *out++ = 1;
+      std::memcpy(out, &index, 4);
+      out += 4, ++index;
+    }
+  }
+  WriteBytes(path, header, buffer.data(), buffer.size());
+  return valid;
+}
+
 int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz) {
   DG_CHECK(xyz.isContinuous());
   const int w = xyz.cols, h = xyz.rows;
@@ -121,6 +250,9 @@ int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz) {
   for (const char* name : {"depth", "X", "Y", "Z"})
     header.channels().insert(name, Imf::Channel(Imf::FLOAT));
   header.compression() = Imf::ZIP_COMPRESSION;
+  // zlib's fastest level: still ZIP for every reader, a fifth less time than
+  // its default level (benchmarks/README.md).
+  header.zipCompressionLevel() = 1;
   const char* base = reinterpret_cast<const char*>(xyz.ptr<cv::Vec3f>(0));
   const size_t xs = sizeof(cv::Vec3f), ys = xs * static_cast<size_t>(w);
   Imf::FrameBuffer fb;
@@ -145,6 +277,10 @@ int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz) {
 int64_t WriteCloud(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
                    const cv::Mat3b& rgb, const CloudWriteOptions& options) {
   if (format == CloudFormat::kExr) return WriteExr(path, xyz);
+  if (format == CloudFormat::kPcd && options.binary)
+    return WritePcdBinary(path, xyz, rgb, options.organized);
+  if (format == CloudFormat::kPly && options.binary)
+    return WritePlyBinary(path, xyz, rgb, options.organized);
   if (!rgb.empty()) return WritePcl<pcl::PointXYZRGB>(path, format, xyz, rgb, options);
   return WritePcl<pcl::PointXYZ>(path, format, xyz, rgb, options);
 }

@@ -20,7 +20,8 @@ struct CloudWriteOptions {
 };
 
 // `rgb` may be empty (XYZ only); otherwise it is the colour of each pixel (RGB order).
-// Writes through PCL (PCD, PLY) or OpenEXR (EXR with float channels depth, X, Y, Z).
+// Binary PCD and PLY are written here byte for byte as PCL writes them; ASCII goes through PCL,
+// EXR through OpenEXR (float channels depth, X, Y, Z).
 // Returns the number of points written (valid points for unorganized clouds).
 int64_t WriteCloud(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
                    const cv::Mat3b& rgb, const CloudWriteOptions& options);

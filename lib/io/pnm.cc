@@ -1,5 +1,11 @@
 #include "io/pnm.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+
 #include <cctype>
 #include <cstring>
 #include <fstream>
@@ -19,18 +25,23 @@ DataLocation Loc(const std::string& file, int64_t frame,
 
 // Counts samples above kRawMax when read in `order`; returns the byte offset of
 // the first one in *first (or -1).
-int64_t CountAbove2047(const unsigned char* data, int64_t n, ByteOrder order, int64_t* first) {
-  int64_t count = 0;
-  *first = -1;
+// Samples above 2047 read in each byte order: a sample is above 2047 exactly
+// when its high byte is above 7, so one branch-free pass counts both orders.
+void CountAbove2047(const unsigned char* data, int64_t n, int64_t* big, int64_t* little) {
+  int64_t b = 0, l = 0;
   for (int64_t i = 0; i < n; ++i) {
-    const unsigned char a = data[2 * i], b = data[2 * i + 1];
-    const unsigned v = order == ByteOrder::kBig ? (a << 8 | b) : (b << 8 | a);
-    if (v > kRawMax) {
-      if (*first < 0) *first = 2 * i;
-      ++count;
-    }
+    b += data[2 * i] > 7;
+    l += data[2 * i + 1] > 7;
   }
-  return count;
+  *big = b, *little = l;
+}
+
+// Byte offset of the first sample above 2047 in `order`.
+int64_t FirstAbove2047(const unsigned char* data, int64_t n, ByteOrder order) {
+  const int hi = order == ByteOrder::kBig ? 0 : 1;
+  for (int64_t i = 0; i < n; ++i)
+    if (data[2 * i + hi] > 7) return 2 * i;
+  return -1;
 }
 
 void WriteBytes(const std::filesystem::path& path, const std::string& header, const void* data,
@@ -54,10 +65,32 @@ ByteOrderMode ParseByteOrderMode(const std::string& text) {
 }
 
 std::string ReadFileBytes(const std::filesystem::path& path, int64_t frame) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(Loc(path.string(), frame), "cannot open file (missing or unreadable)");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw DataError(Loc(path.string(), frame), "read error");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0)
+    throw DataError(Loc(path.string(), frame), "cannot open file (missing or unreadable)");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw DataError(Loc(path.string(), frame),
+                    S_ISDIR(st.st_mode) ? "is a directory, expected a file" : "not a regular file");
+  }
+  // One read of the file's size (and on for a file that grew meanwhile).
+  std::string bytes(static_cast<size_t>(st.st_size), '\0');
+  size_t got = 0;
+  for (;;) {
+    if (got == bytes.size()) bytes.resize(bytes.size() + 4096);
+    const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw DataError(Loc(path.string(), frame, static_cast<int64_t>(got)), "read error: " + why);
+    }
+    if (n == 0) break;
+    got += static_cast<size_t>(n);
+  }
+  ::close(fd);
+  bytes.resize(got);
   return bytes;
 }
 
@@ -123,20 +156,17 @@ DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOr
         "truncated: " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(need));
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data() + h.data_offset);
 
+  int64_t bad_big = 0, bad_little = 0;
+  CountAbove2047(data, n, &bad_big, &bad_little);
   ByteOrder order;
-  int64_t first_bad = -1;
   if (mode == ByteOrderMode::kBig || mode == ByteOrderMode::kLittle) {
     order = mode == ByteOrderMode::kBig ? ByteOrder::kBig : ByteOrder::kLittle;
-    CountAbove2047(data, n, order, &first_bad);
   } else {
-    int64_t first_big = -1, first_little = -1;
-    const int64_t bad_big = CountAbove2047(data, n, ByteOrder::kBig, &first_big);
-    const int64_t bad_little = CountAbove2047(data, n, ByteOrder::kLittle, &first_little);
     // Samples valid in both orders are rare (both bytes <= 7); ties keep the PGM standard.
     order = bad_little < bad_big ? ByteOrder::kLittle : ByteOrder::kBig;
-    first_bad = order == ByteOrder::kBig ? first_big : first_little;
   }
-  if (first_bad >= 0) {
+  if ((order == ByteOrder::kBig ? bad_big : bad_little) > 0) {
+    const int64_t first_bad = FirstAbove2047(data, n, order);
     const auto* s = data + first_bad;
     const unsigned v = order == ByteOrder::kBig ? (s[0] << 8 | s[1]) : (s[1] << 8 | s[0]);
     throw DataError(Loc(file, frame, h.data_offset + first_bad),

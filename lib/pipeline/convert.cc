@@ -129,7 +129,8 @@ FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib,
                         " but the calibration's depth camera is " +
                         std::to_string(calib.depth_camera.width) + "x" +
                         std::to_string(calib.depth_camera.height));
-  cv::Mat3f xyz;
+  // Kept per worker thread: a fresh 3.7 MB image every frame costs its page faults.
+  thread_local cv::Mat3f xyz;
   if (frame.encoding == DepthEncoding::kRaw11) {
     projector.RawToXyz(frame.depth, table, &xyz);
   } else {
@@ -139,8 +140,9 @@ FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib,
   }
   FrameStats st;
   st.pixels = static_cast<int64_t>(xyz.total());
-  for (size_t i = 0; i < xyz.total(); ++i) {
-    const float z = xyz(static_cast<int>(i))[2];
+  const cv::Vec3f* p = xyz.ptr<cv::Vec3f>(0);
+  for (int64_t i = 0; i < st.pixels; ++i) {
+    const float z = p[i][2];
     if (std::isfinite(z)) {
       st.zmin = std::min(st.zmin, z);
       st.zmax = std::max(st.zmax, z);
@@ -173,7 +175,9 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
   const Calibration calib = LoadCalibration(options.calibration);
   if (options.color && !calib.rgb_camera)
     throw UsageError("color: the calibration " + options.calibration + " has no rgb_camera");
-  std::unique_ptr<FrameSource> source = OpenRecording(options.input, options.recording);
+  RecordingOptions recording = options.recording;
+  recording.load_rgb = options.color;  // RGB images are read only to colour the points
+  std::unique_ptr<FrameSource> source = OpenRecording(options.input, recording);
 
   ConvertSummary summary;
   summary.source_description = source->Describe();

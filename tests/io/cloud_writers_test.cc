@@ -89,6 +89,74 @@ TEST(CloudWriters, PclReadsBackPcdAndPlyPointForPoint) {
   }
 }
 
+std::string FileBytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The binary PCD and PLY writers are the project's own; their files are PCL's
+// byte for byte, for every layout: PCL's writers on the same points are the truth.
+template <typename PointT>
+pcl::PointCloud<PointT> PclCloud(const cv::Mat3f& xyz, const cv::Mat3b& rgb, bool organized) {
+  pcl::PointCloud<PointT> c;
+  for (int i = 0; i < xyz.rows * xyz.cols; ++i) {
+    if (!organized && std::isnan(xyz(i)[2])) continue;
+    PointT p;
+    p.x = xyz(i)[0], p.y = xyz(i)[1], p.z = xyz(i)[2];
+    if constexpr (std::is_same_v<PointT, pcl::PointXYZRGB>)
+      p.r = rgb(i)[0], p.g = rgb(i)[1], p.b = rgb(i)[2];
+    c.push_back(p);
+  }
+  if (organized) c.width = xyz.cols, c.height = xyz.rows, c.is_dense = false;
+  return c;
+}
+
+template <typename PointT>
+int WriteWithPcl(const std::filesystem::path& path, CloudFormat format,
+                 const pcl::PointCloud<PointT>& c) {
+  if (format == CloudFormat::kPcd) return pcl::io::savePCDFileBinary(path.string(), c);
+  pcl::PLYWriter w;
+  return w.write(path.string(), c, /*binary=*/true, /*use_camera=*/false);
+}
+
+TEST(CloudWriters, BinaryPcdAndPlyArePclsByteForByte) {
+  TempDir dir;
+  const cv::Mat3f xyz = RandomCloud(5);
+  cv::Mat3b rgb(480, 640);
+  cv::randu(rgb, 0, 255);
+  const int64_t valid =
+      std::count_if(xyz.begin(), xyz.end(), [](const cv::Vec3f& p) { return std::isfinite(p[2]); });
+  for (CloudFormat format : {CloudFormat::kPcd, CloudFormat::kPly}) {
+    for (bool organized : {false, true}) {
+      for (bool color : {false, true}) {
+        const std::string name =
+            std::string(organized ? "o" : "u") + (color ? "rgb" : "xyz") + Extension(format);
+        const auto ours = dir / name, pcls = dir / ("pcl-" + name);
+        EXPECT_EQ(WriteCloud(ours, format, xyz, color ? rgb : cv::Mat3b(), {organized, true}),
+                  valid)
+            << name;
+        const int rc =
+            color ? WriteWithPcl(pcls, format, PclCloud<pcl::PointXYZRGB>(xyz, rgb, organized))
+                  : WriteWithPcl(pcls, format, PclCloud<pcl::PointXYZ>(xyz, rgb, organized));
+        ASSERT_EQ(rc, 0) << name;
+        const std::string a = FileBytes(ours), b = FileBytes(pcls);
+        ASSERT_EQ(a.size(), b.size()) << name;
+        EXPECT_TRUE(a == b) << name << ": files differ";
+      }
+    }
+  }
+}
+
+TEST(CloudWriters, WriteFailureNamesTheFile) {
+  TempDir dir;
+  const auto path = dir / "missing-folder" / "c.pcd";
+  test::ExpectThrowWith<IoError>(
+      [&] {
+        WriteCloud(path, CloudFormat::kPcd, RandomCloud(1), cv::Mat3b(), {true, true});
+      },
+      {path.string(), "cannot open for writing"});
+}
+
 TEST(CloudWriters, ExrChannelsReadBack) {
   TempDir dir;
   const cv::Mat3f xyz = RandomCloud(4);
