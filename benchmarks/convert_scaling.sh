@@ -64,6 +64,7 @@ add jobs1 "$ours pcd --organized --jobs 1"
 add jobs2 "$ours pcd --organized --jobs 2"
 add ply_jobs1 "$ours ply --organized --jobs 1"
 add exr_jobs1 "$ours exr --jobs 1"
+add exr_none_jobs1 "$ours exr --exr-compression none --jobs 1"
 frames=$(find "$rec" -name 'd-*.pgm' | wc -l)
 echo "== $rec ($frames frames), medians of $repeats alternating runs"
 run_set "$rec" "$frames"

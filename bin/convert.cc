@@ -37,6 +37,10 @@ Command ConvertCommand() {
             app->add_flag("--color", f->o.color,
                           "XYZRGB coloured from the RGB image (calibration needs rgb_camera)");
             app->add_flag("--ascii", f->ascii, "ASCII PCD/PLY instead of binary");
+            app->add_option("--exr-compression", f->o.exr_compression,
+                            "EXR: zip (smaller) or none (as fast as PCD)")
+                ->check(CLI::IsMember({"zip", "none"}))
+                ->capture_default_str();
             app->add_option("--jobs,-j", f->o.jobs, "worker threads (0 = all cores)")
                 ->capture_default_str();
             app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");

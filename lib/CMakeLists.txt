@@ -37,7 +37,7 @@ depthgrasp_module(camera
   PUBLIC_DEPS dg_core opencv_calib3d opencv_imgproc)
 
 depthgrasp_module(calibration
-  SOURCES calibration/intrinsics.cc calibration/depth_fit.cc calibration/plane_fit.cc
+  SOURCES calibration/intrinsics.cc calibration/depth_fit.cc calibration/plane_fit.cc calibration/report.cc
   PUBLIC_DEPS dg_camera
   PRIVATE_DEPS Ceres::ceres opencv_calib3d opencv_imgproc)
 

@@ -216,40 +216,36 @@ int64_t WritePlyBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
     header +=
         "element range_grid " + std::to_string(n) + "\nproperty list uchar int vertex_indices\n";
   header += "end_header\n";
+  // One pass fills both blocks: the vertices, then (organised) the range grid.
   thread_local std::vector<char> buffer;
-  buffer.resize(static_cast<size_t>(valid) * stride +
-                (organized ? n + 4 * static_cast<size_t>(valid) : 0));
-  char* out = buffer.data();
+  const size_t vertex_bytes = static_cast<size_t>(valid) * stride;
+  buffer.resize(vertex_bytes + (organized ? n + 4 * static_cast<size_t>(valid) : 0));
+  char* vertex = buffer.data();
+  char* grid = buffer.data() + vertex_bytes;
   const cv::Vec3b* colors = color ? rgb.ptr<cv::Vec3b>(0) : nullptr;
+  int32_t index = 0;
   for (size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(pts[i][2])) continue;
-    std::memcpy(out, &pts[i], 12);
-    if (color) std::memcpy(out + 12, &colors[i], 3);
-    out += stride;
-  }
-  if (organized) {
-    int32_t index = 0;
-    for (size_t i = 0; i < n; ++i) {
-      if (!std::isfinite(pts[i][2])) {
-        *out++ = 0;
-        continue;
-      }
-      *out++ = 1;
-      std::memcpy(out, &index, 4);
-      out += 4, ++index;
+    const bool ok = std::isfinite(pts[i][2]);
+    if (organized) {
+      *grid++ = ok ? 1 : 0;
+      if (ok) std::memcpy(grid, &index, 4), grid += 4;
     }
+    if (!ok) continue;
+    std::memcpy(vertex, &pts[i], 12);
+    if (color) std::memcpy(vertex + 12, &colors[i], 3);
+    vertex += stride, ++index;
   }
   WriteBytes(path, header, buffer.data(), buffer.size());
   return valid;
 }
 
-int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz) {
+int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool zip) {
   DG_CHECK(xyz.isContinuous());
   const int w = xyz.cols, h = xyz.rows;
   Imf::Header header(w, h);
   for (const char* name : {"depth", "X", "Y", "Z"})
     header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-  header.compression() = Imf::ZIP_COMPRESSION;
+  header.compression() = zip ? Imf::ZIP_COMPRESSION : Imf::NO_COMPRESSION;
   // zlib's fastest level: still ZIP for every reader, a fifth less time than
   // its default level (benchmarks/README.md).
   header.zipCompressionLevel() = 1;
@@ -276,7 +272,7 @@ int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz) {
 
 int64_t WriteCloud(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
                    const cv::Mat3b& rgb, const CloudWriteOptions& options) {
-  if (format == CloudFormat::kExr) return WriteExr(path, xyz);
+  if (format == CloudFormat::kExr) return WriteExr(path, xyz, options.exr_zip);
   if (format == CloudFormat::kPcd && options.binary)
     return WritePcdBinary(path, xyz, rgb, options.organized);
   if (format == CloudFormat::kPly && options.binary)

@@ -17,6 +17,7 @@ CloudFormat ParseCloudFormat(const std::string& text);  // throws UsageError
 struct CloudWriteOptions {
   bool organized = false;  // keep 640x480 with NaN points (PCD/PLY); EXR is always organized
   bool binary = true;      // binary PCD/PLY (ASCII when false)
+  bool exr_zip = true;     // EXR with ZIP compression (zlib's fastest level); none when false
 };
 
 // `rgb` may be empty (XYZ only); otherwise it is the colour of each pixel (RGB order).

@@ -19,6 +19,7 @@
 
 #include "calibration/depth_fit.h"
 #include "calibration/intrinsics.h"
+#include "calibration/report.h"
 
 namespace depthgrasp {
 
@@ -34,18 +35,6 @@ struct CalibrateOptions {
 
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
-};
-
-struct CalibrateReport {
-  std::string layout = "ir";  // ir, rgb or images, as calibrated
-  calibration::IntrinsicsResult
-      intrinsics;  // the depth camera (ir layout), the RGB camera (rgb) or the camera (images)
-  std::optional<calibration::StereoResult>
-      stereo;  // ir layout with RGB images beside: both cameras and their pose
-  std::optional<nlohmann::json> depth;  // the depth model fit (ir) or the plane fit (rgb)
-  std::vector<std::string> no_board;    // views where no board was found
-  nlohmann::json ToJson() const;
-  std::string BriefReport() const;
 };
 
 // Writes `output` and, beside it, <output stem>_report.json and _report.png.

@@ -31,6 +31,8 @@ bool ConvertOptions::Check(std::string* error) const {
             std::to_string(first_frame) + ":" + std::to_string(end_frame), "range is empty")
       .Ge("jobs", jobs, 0)
       .Gt("fps", recording.fps, 0.0)
+      .That(exr_compression == "zip" || exr_compression == "none", "exr_compression",
+            exr_compression, "expected zip or none")
       .That(!(color && format == CloudFormat::kExr), "color", color,
             "EXR output holds depth and XYZ only; use pcd or ply");
   return c.ok();
@@ -46,6 +48,7 @@ nlohmann::json ConvertOptions::ToJson() const {
           {"organized", organized},
           {"color", color},
           {"binary", binary},
+          {"exr_compression", exr_compression},
           {"jobs", jobs},
           {"overwrite", overwrite},
           {"skip_bad_frames", skip_bad_frames},
@@ -160,8 +163,8 @@ FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib,
   char name[64];
   std::snprintf(name, sizeof name, "frame_%06lld%s", static_cast<long long>(frame.index),
                 Extension(options.format));
-  st.points =
-      WriteCloud(dir / name, options.format, xyz, colors, {options.organized, options.binary});
+  st.points = WriteCloud(dir / name, options.format, xyz, colors,
+                         {options.organized, options.binary, options.exr_compression == "zip"});
   return st;
 }
 }  // namespace
