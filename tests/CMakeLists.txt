@@ -1,8 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(fakenect_dump tools/fakenect_dump.c)
-target_link_libraries(fakenect_dump PRIVATE freenect_sync)
+# Replays recordings through Debian's fakenect (libfreenect's playback), with live mode.
+if(DEPTHGRASP_LIVE)
+  add_executable(fakenect_dump tools/fakenect_dump.c)
+  target_link_libraries(fakenect_dump PRIVATE freenect_sync)
+  set(DEPTHGRASP_FAKENECT_DUMP "$<TARGET_FILE:fakenect_dump>")
+endif()
 
 # One test binary per module (tests/<module>/), after COLMAP's COLMAP_ADD_TEST:
 # a failure names its module ("tracking.Kalman.CoastsThroughShortLosses") and a
@@ -16,12 +20,16 @@ function(depthgrasp_add_test module)
   target_compile_definitions(${target} PRIVATE
     DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEPTHGRASP_BIN="$<TARGET_FILE:depthgrasp>"
-    FAKENECT_DUMP_TOOL="$<TARGET_FILE:fakenect_dump>")
+    FAKENECT_DUMP_TOOL="${DEPTHGRASP_FAKENECT_DUMP}")
+  if(DEPTHGRASP_LIVE)
+    target_compile_definitions(${target} PRIVATE DEPTHGRASP_LIVE=1)
+    add_dependencies(${target} fakenect_dump)
+  endif()
   if(DEPTHGRASP_SANITIZE)
     target_compile_definitions(${target} PRIVATE DEPTHGRASP_SANITIZED=1)
   endif()
   target_link_libraries(${target} PRIVATE ${T_LIBS} opencv_imgcodecs GTest::gtest_main)
-  add_dependencies(${target} depthgrasp dg_media fakenect_dump)
+  add_dependencies(${target} depthgrasp dg_media)
   depthgrasp_target_defaults(${target})
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()

@@ -103,7 +103,8 @@ void ExpectThrowWith(Fn&& fn, std::initializer_list<std::string> parts) {
 // Debian's fakenect library: a libfreenect.so that plays a fakenect folder.
 inline constexpr const char* kFakenectLib = "/usr/lib/x86_64-linux-gnu/fakenect";
 inline bool HaveFakenect() {
-  return std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5");
+  return std::string(FAKENECT_DUMP_TOOL).size() > 0 &&  // built without live mode: no playback tool
+         std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5");
 }
 
 // Plays `recording` through fakenect's libfreenect_sync into the dump tool;

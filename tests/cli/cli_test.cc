@@ -20,8 +20,12 @@ Result RunCli(const std::string& args) {
 }
 
 TEST(Cli, EveryCommandHasHelp) {
-  for (const char* c : {"", "convert", "synth", "info", "preset", "track", "evaluate", "simulate",
-                        "demo", "calibrate", "live", "record"}) {
+  std::vector<std::string> commands = {"",      "convert",  "synth",    "info", "preset",
+                                       "track", "evaluate", "simulate", "demo", "calibrate"};
+#ifdef DEPTHGRASP_LIVE
+  commands.insert(commands.end(), {"live", "record"});
+#endif
+  for (const std::string& c : commands) {
     const Result r = RunCli(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << c;

@@ -18,8 +18,7 @@ using test::kFakenectLib;
 using test::Replay;
 
 TEST(FakenectPlayback, WrittenFolderReplaysBitExact) {
-  if (!std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5"))
-    GTEST_SKIP() << "fakenect library absent";
+  if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
   TempDir dir;
   std::map<uint32_t, cv::Mat1w> written;
   {
@@ -45,8 +44,7 @@ TEST(FakenectPlayback, WrittenFolderReplaysBitExact) {
 }
 
 TEST(FakenectPlayback, SharedRecordingReadsAsLibfreenectDeliversIt) {
-  if (!std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5"))
-    GTEST_SKIP() << "fakenect library absent";
+  if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
   DG_REQUIRE_DATASET(path, "fakenect-table-hands");
   TempDir dir;
   const auto got = Replay(path, 2, dir);
@@ -61,8 +59,7 @@ TEST(FakenectPlayback, SharedRecordingReadsAsLibfreenectDeliversIt) {
 }
 
 TEST(FakenectPlayback, SyntheticRecordingReplays) {
-  if (!std::filesystem::exists(std::string(kFakenectLib) + "/libfreenect.so.0.5"))
-    GTEST_SKIP() << "fakenect library absent";
+  if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
   TempDir dir;
   synth::SynthOptions o;
   o.scene = "open-hand";
