@@ -9,7 +9,7 @@ endfunction()
 
 depthgrasp_module(core
   SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc core/csv.cc core/stats.cc
-          core/media.cc
+          core/media.cc core/files.cc
   PUBLIC_DEPS opencv_core nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE_DEPS ${CMAKE_DL_LIBS})
 

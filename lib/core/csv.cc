@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/files.h"
 
 namespace depthgrasp {
 namespace {
@@ -21,8 +22,7 @@ std::vector<std::string> Split(const std::string& line) {
 CsvTable CsvTable::Read(const std::filesystem::path& path) {
   CsvTable t;
   t.path_ = path.string();
-  std::ifstream in(path);
-  if (!in) throw DataError({path.string()}, "cannot open CSV file");
+  std::istringstream in(ReadFileBytes(path));
   std::string line;
   if (!std::getline(in, line)) throw DataError({path.string()}, "empty CSV file (no header)");
   if (!line.empty() && line.back() == '\r') line.pop_back();

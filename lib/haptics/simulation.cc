@@ -9,6 +9,7 @@
 
 #include "core/check.h"
 #include "core/error.h"
+#include "core/files.h"
 
 namespace depthgrasp::haptics {
 namespace {
@@ -60,11 +61,10 @@ nlohmann::json SimulationOptions::ToJson() const {
 }
 
 SimulationOptions ReadScenario(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw DataError({path}, "cannot open scenario file");
+  const std::string text = ReadFileBytes(path);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw DataError({path}, std::string("not valid JSON: ") + e.what());
   }

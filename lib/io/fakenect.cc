@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/output.h"
@@ -41,8 +42,9 @@ bool ParseFakenectName(const std::string& name, FakenectEntry* entry) {
 FakenectSource::FakenectSource(fs::path folder, Options options)
     : folder_(std::move(folder)), options_(options) {
   const fs::path index_path = folder_ / "INDEX.txt";
-  std::ifstream in(index_path);
-  if (!in) throw DataError({index_path.string()}, "missing INDEX.txt: not a fakenect recording");
+  if (!fs::exists(index_path))
+    throw DataError({index_path.string()}, "missing INDEX.txt: not a fakenect recording");
+  std::istringstream in(ReadFileBytes(index_path));
   std::string line;
   int line_no = 0;
   std::optional<FakenectEntry> last_rgb, last_accel;
@@ -70,9 +72,9 @@ FakenectSource::FakenectSource(fs::path folder, Options options)
     throw DataError({index_path.string()}, "no depth frames (no d-*.pgm lines) in INDEX.txt");
   const fs::path device = folder_ / "device.json";
   if (fs::exists(device)) {
-    std::ifstream din(device);
+    const std::string text = ReadFileBytes(device);
     try {
-      device_json_ = nlohmann::json::parse(din);
+      device_json_ = nlohmann::json::parse(text);
     } catch (const nlohmann::json::exception& e) {
       throw DataError({device.string()}, std::string("not valid JSON: ") + e.what());
     }
@@ -89,6 +91,11 @@ nlohmann::json FakenectSource::Metadata() const {
                    {"rgb_frames", rgb_count_},
                    {"accel_samples", accel_count_}};
   if (device_json_) j["device_json"] = *device_json_;
+  std::lock_guard<std::mutex> lock(accel_warnings_->mutex);
+  if (accel_warnings_->count > 0)
+    j["accelerometer_warnings"] = {{"bad_files", accel_warnings_->count},
+                                   {"first", accel_warnings_->first},
+                                   {"effect", "readings not used by this command; ignored"}};
   return j;
 }
 
@@ -126,6 +133,15 @@ RawFrame FakenectSource::ReadChecked(int64_t index) const {
       throw DataError({p.string(), index}, "missing file named on INDEX.txt line " +
                                                std::to_string(ref.rgb->index_line));
     f.rgb = ReadPpm(p, index);
+  }
+  if (!options_.load_accel && ref.accel) {
+    // Not used: a reading that could not be read is counted, not fatal.
+    try {
+      ReadAccelDump(folder_ / ref.accel->name, index);
+    } catch (const DataError& e) {
+      std::lock_guard<std::mutex> lock(accel_warnings_->mutex);
+      if (accel_warnings_->count++ == 0) accel_warnings_->first = e.what();
+    }
   }
   if (options_.load_accel && ref.accel) {
     const fs::path p = folder_ / ref.accel->name;

@@ -5,6 +5,8 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,7 +33,9 @@ class FakenectSource : public IndexedFrameSource {
   struct Options {
     ByteOrderMode byte_order = ByteOrderMode::kAuto;  // depth PGM sample order
     bool load_rgb = true;                             // attach r-*.ppm images
-    bool load_accel = true;                           // attach a-*.dump readings
+    // Attach a-*.dump readings (a bad one is then a bad frame); without, a
+    // frame's reading is only checked, and a bad one counted in Metadata().
+    bool load_accel = true;
   };
   // Throws DataError if the folder has no INDEX.txt, an unparsable line or no depth frame.
   FakenectSource(std::filesystem::path folder, Options options);
@@ -53,6 +57,14 @@ class FakenectSource : public IndexedFrameSource {
   RawFrame ReadChecked(int64_t index) const override;
 
  private:
+  // Accelerometer files found bad while not loading them (shared by copies
+  // and by the threads reading frames).
+  struct AccelWarnings {
+    std::mutex mutex;
+    int64_t count = 0;
+    std::string first;
+  };
+  std::shared_ptr<AccelWarnings> accel_warnings_ = std::make_shared<AccelWarnings>();
   struct DepthRef {
     FakenectEntry depth;
     std::optional<FakenectEntry> rgb, accel;  // latest before the depth frame

@@ -17,6 +17,7 @@ std::unique_ptr<FrameSource> OpenRecording(const fs::path& path, const Recording
       FakenectSource::Options o;
       o.byte_order = options.byte_order;
       o.load_rgb = options.load_rgb;
+      o.load_accel = options.load_accel;
       return std::make_unique<FakenectSource>(path, o);
     }
     if (!ListFiles(path, ".pgm").empty())

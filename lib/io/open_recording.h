@@ -18,6 +18,7 @@ struct RecordingOptions {
   std::optional<RawLayout> raw_layout;              // raw streams only
   double fps = 30.0;                                // timestamps for formats without them
   bool load_rgb = true;                             // fakenect RGB images
+  bool load_accel = true;                           // fakenect accelerometer readings
 };
 
 std::unique_ptr<FrameSource> OpenRecording(const std::filesystem::path& path,

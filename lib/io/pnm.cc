@@ -1,16 +1,11 @@
 #include "io/pnm.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
-#include <cerrno>
-
 #include <cctype>
 #include <cstring>
 #include <fstream>
 
 #include "core/error.h"
+#include "core/files.h"
 #include "core/frame.h"
 
 namespace depthgrasp {
@@ -62,36 +57,6 @@ ByteOrderMode ParseByteOrderMode(const std::string& text) {
   if (text == "big") return ByteOrderMode::kBig;
   if (text == "little") return ByteOrderMode::kLittle;
   throw UsageError("byte order '" + text + "': expected auto, big or little");
-}
-
-std::string ReadFileBytes(const std::filesystem::path& path, int64_t frame) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
-    throw DataError(Loc(path.string(), frame), "cannot open file (missing or unreadable)");
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    throw DataError(Loc(path.string(), frame),
-                    S_ISDIR(st.st_mode) ? "is a directory, expected a file" : "not a regular file");
-  }
-  // One read of the file's size (and on for a file that grew meanwhile).
-  std::string bytes(static_cast<size_t>(st.st_size), '\0');
-  size_t got = 0;
-  for (;;) {
-    if (got == bytes.size()) bytes.resize(bytes.size() + 4096);
-    const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const std::string why = std::strerror(errno);
-      ::close(fd);
-      throw DataError(Loc(path.string(), frame, static_cast<int64_t>(got)), "read error: " + why);
-    }
-    if (n == 0) break;
-    got += static_cast<size_t>(n);
-  }
-  ::close(fd);
-  bytes.resize(got);
-  return bytes;
 }
 
 PnmHeader ParsePnmHeader(const std::string& bytes, const std::string& file, int64_t frame) {

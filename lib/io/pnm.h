@@ -10,6 +10,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/files.h"
+
 namespace depthgrasp {
 
 enum class ByteOrder { kBig, kLittle };
@@ -50,8 +52,5 @@ void WriteDepthPgm(const std::filesystem::path& path, const cv::Mat1w& depth, By
 // 8-bit PPM (P6, maxval 255) in RGB byte order.
 cv::Mat3b ReadPpm(const std::filesystem::path& path, int64_t frame);
 void WritePpm(const std::filesystem::path& path, const cv::Mat3b& rgb);
-
-// Whole file into memory; throws DataError if it cannot be read.
-std::string ReadFileBytes(const std::filesystem::path& path, int64_t frame = -1);
 
 }  // namespace depthgrasp

@@ -180,6 +180,7 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
     throw UsageError("color: the calibration " + options.calibration + " has no rgb_camera");
   RecordingOptions recording = options.recording;
   recording.load_rgb = options.color;  // RGB images are read only to colour the points
+  recording.load_accel = false;        // clouds carry no gravity: a bad reading is only counted
   std::unique_ptr<FrameSource> source = OpenRecording(options.input, recording);
 
   ConvertSummary summary;

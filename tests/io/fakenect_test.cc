@@ -111,6 +111,36 @@ TEST(Fakenect, MissingFileNamedInIndex) {
                              {"d-1.033000-20.pgm", "frame 1", "missing", "INDEX.txt line 2"});
 }
 
+// An INDEX.txt line naming a directory, an INDEX.txt or device.json that is a
+// directory: one located line each, never a std::ios or filesystem message.
+TEST(Fakenect, DirectoriesWhereFilesBelongAreNamed) {
+  TempDir dir;
+  std::ofstream(dir / "INDEX.txt") << "d-1.000000-10.pgm\nd-1.033000-20.pgm\na-1.034000-20.dump\n";
+  WriteDepthPgm(dir / "d-1.000000-10.pgm", test::RandomRaw(3), ByteOrder::kLittle);
+  std::filesystem::create_directories(dir / "d-1.033000-20.pgm");
+  FakenectSource src(dir.path());
+  EXPECT_NO_THROW(src.Read(0));
+  ExpectThrowWith<DataError>([&] { src.Read(1); },
+                             {"d-1.033000-20.pgm", "frame 1", "is a directory, expected a file"});
+  // The accelerometer reading of frame 1 (after it on INDEX.txt: frame 1 has none).
+  std::filesystem::remove(dir / "d-1.033000-20.pgm");
+  WriteDepthPgm(dir / "d-1.033000-20.pgm", test::RandomRaw(4), ByteOrder::kLittle);
+  std::ofstream(dir / "INDEX.txt") << "a-1.034000-20.dump\nd-1.000000-10.pgm\n";
+  std::filesystem::create_directories(dir / "a-1.034000-20.dump");
+  ExpectThrowWith<DataError>([&] { FakenectSource(dir.path()).Read(0); },
+                             {"a-1.034000-20.dump", "frame 0", "is a directory"});
+
+  TempDir d2;
+  std::filesystem::create_directories(d2 / "INDEX.txt");
+  ExpectThrowWith<DataError>([&] { FakenectSource s(d2.path()); }, {"INDEX.txt", "is a directory"});
+  TempDir d3;
+  std::ofstream(d3 / "INDEX.txt") << "d-1.000000-10.pgm\n";
+  WriteDepthPgm(d3 / "d-1.000000-10.pgm", test::RandomRaw(3), ByteOrder::kLittle);
+  std::filesystem::create_directories(d3 / "device.json");
+  ExpectThrowWith<DataError>([&] { FakenectSource s(d3.path()); },
+                             {"device.json", "is a directory"});
+}
+
 TEST(Fakenect, BadFolders) {
   TempDir dir;
   std::filesystem::create_directories(dir / "empty");

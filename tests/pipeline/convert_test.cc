@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "io/fakenect.h"
+#include "pipeline/track.h"
 #include "synth/recording.h"
 #include "test_util.h"
 
@@ -141,6 +142,43 @@ TEST(Convert, BadFrameFailsCleanlyOrIsSkipped) {
   std::ifstream in(dir / "out" / "summary.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["summary"]["skipped"][0]["frame"], 1);
+}
+
+// A truncated accelerometer file: `convert` does not use the readings, so it
+// converts every frame and counts the bad file in summary.json; `track` (whose
+// summary sets the grasp simulation's gravity) refuses the frame naming the
+// file, or skips it with --skip-bad-frames.
+TEST(Convert, TruncatedAccelerometerIsCountedWhereUnusedAndRefusedWhereUsed) {
+  TempDir dir;
+  const auto rec = MakeRecording(dir, 3);
+  std::ifstream index(rec / "INDEX.txt");
+  std::string line, last_accel, victim;
+  int depth_seen = 0;
+  while (std::getline(index, line)) {
+    if (line[0] == 'a') last_accel = line;
+    if (line[0] == 'd' && depth_seen++ == 1) victim = last_accel;  // frame 1's reading
+  }
+  ASSERT_FALSE(victim.empty());
+  std::filesystem::resize_file(rec / victim, 7);
+  const ConvertSummary s = RunConvert(Options(rec, dir / "out", CloudFormat::kPcd));
+  EXPECT_EQ(s.frames_written, 3);
+  std::ifstream in(dir / "out" / "summary.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["source_metadata"]["accelerometer_warnings"]["bad_files"], 1);
+  EXPECT_NE(j["source_metadata"]["accelerometer_warnings"]["first"].get<std::string>().find(victim),
+            std::string::npos);
+
+  TrackOptions t;
+  t.input = rec;
+  t.calibration = (rec / "calibration.yaml").string();
+  t.output = dir / "track";
+  ExpectThrowWith<DataError>([&] { RunTrack(t); }, {victim, "frame 1", "7 bytes, expected 12"});
+  EXPECT_FALSE(std::filesystem::exists(dir / "track"));
+  t.skip_bad_frames = true;
+  const TrackSummary ts = RunTrack(t);
+  EXPECT_EQ(ts.frames, 2);
+  ASSERT_EQ(ts.skipped.size(), 1u);
+  EXPECT_EQ(ts.skipped[0].first, 1);
 }
 
 TEST(Convert, InterruptLeavesNoOutput) {
