@@ -143,17 +143,24 @@ void WriteBytes(const std::filesystem::path& path, const std::string& header, co
   if (::close(fd) != 0) throw IoError(path.string() + ": write failed: " + std::strerror(errno));
 }
 
+// Points with depth in a continuous XYZ image (z NaN: none).
+int64_t CountValid(const cv::Mat3f& xyz) {
+  DG_CHECK(xyz.isContinuous());
+  const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
+  int64_t valid = 0;
+  for (size_t i = 0; i < xyz.total(); ++i) valid += std::isfinite(pts[i][2]) ? 1 : 0;
+  return valid;
+}
+
 // Binary PCD v0.7 byte for byte as PCL's PCDWriter::writeBinary writes a
 // pcl::PointCloud<PointXYZ> or <PointXYZRGB> (header, then the fields packed:
 // x y z floats and for colour the packed rgb, alpha 255). An organised cloud
 // without colour is the depth frame's own XYZ image, written without a copy.
 int64_t WritePcdBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
                        const cv::Mat3b& rgb, bool organized) {
-  DG_CHECK(xyz.isContinuous());
   const size_t n = xyz.total();
   const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
-  int64_t valid = 0;
-  for (size_t i = 0; i < n; ++i) valid += std::isfinite(pts[i][2]) ? 1 : 0;
+  const int64_t valid = CountValid(xyz);
   const bool color = !rgb.empty();
   const size_t stride = color ? 16 : 12;
   const size_t points = organized ? n : static_cast<size_t>(valid);
@@ -191,11 +198,9 @@ int64_t WritePcdBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
 // or 1 and the point's index).
 int64_t WritePlyBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
                        const cv::Mat3b& rgb, bool organized) {
-  DG_CHECK(xyz.isContinuous());
   const size_t n = xyz.total();
   const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
-  int64_t valid = 0;
-  for (size_t i = 0; i < n; ++i) valid += std::isfinite(pts[i][2]) ? 1 : 0;
+  const int64_t valid = CountValid(xyz);
   const bool color = !rgb.empty();
   const size_t stride = color ? 15 : 12;
   const int64_t cols = organized ? xyz.cols : valid, rows = organized ? xyz.rows : 1;
@@ -263,9 +268,7 @@ int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool z
   } catch (const std::exception& e) {
     throw IoError(path.string() + ": OpenEXR could not write: " + e.what());
   }
-  int64_t valid = 0;
-  for (int i = 0; i < w * h; ++i) valid += std::isfinite(xyz(i)[2]) ? 1 : 0;
-  return valid;
+  return CountValid(xyz);
 }
 
 }  // namespace
