@@ -11,27 +11,11 @@
 #include <cmath>
 #include <thread>
 
-#include "core/stats.h"
 #include "haptics/driver.h"
 
 namespace {
 
 using namespace depthgrasp;
-
-struct Stats {
-  double mean_us, std_us, p99_us, max_us, late_share;
-};
-
-Stats Summarise(std::vector<double> p) {
-  double sum = 0, sq = 0;
-  for (double v : p) sum += v;
-  const double mean = sum / p.size();
-  for (double v : p) sq += (v - mean) * (v - mean);
-  int64_t late = 0;
-  for (double v : p) late += v > 1.1e-3;
-  return {1e6 * mean, 1e6 * std::sqrt(sq / p.size()), 1e6 * Percentile(p, 0.99),
-          1e6 * *std::max_element(p.begin(), p.end()), static_cast<double>(late) / p.size()};
-}
 
 std::unique_ptr<haptics::HapticDriver> HoldingDriver() {
   haptics::SimulationOptions o;
@@ -45,7 +29,7 @@ std::unique_ptr<haptics::HapticDriver> HoldingDriver() {
 }
 
 void Report(benchmark::State& state, const std::vector<double>& periods) {
-  const Stats s = Summarise(periods);
+  const haptics::PeriodStatistics s = haptics::SummarisePeriods(periods, 1.1e-3);
   state.counters["period_mean_us"] = s.mean_us;
   state.counters["period_std_us"] = s.std_us;
   state.counters["period_p99_us"] = s.p99_us;

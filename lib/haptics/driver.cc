@@ -1,11 +1,14 @@
 #include "haptics/driver.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
 
 #include "core/error.h"
+#include "core/stats.h"
 
 namespace depthgrasp::haptics {
 
@@ -156,6 +159,22 @@ std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& st
     last = woke;
   }
   return periods;
+}
+
+PeriodStatistics SummarisePeriods(const std::vector<double>& p, double late_s) {
+  PeriodStatistics s;
+  if (p.empty()) return s;
+  const double n = static_cast<double>(p.size());
+  double sum = 0, sq = 0, late = 0;
+  for (double v : p) sum += v, late += v > late_s;
+  const double mean = sum / n;
+  for (double v : p) sq += (v - mean) * (v - mean);
+  s.mean_us = 1e6 * mean;
+  s.std_us = 1e6 * std::sqrt(sq / n);
+  s.p99_us = 1e6 * Percentile(p, 0.99);
+  s.max_us = 1e6 * *std::max_element(p.begin(), p.end());
+  s.late_share = late / n;
+  return s;
 }
 
 }  // namespace depthgrasp::haptics

@@ -99,6 +99,13 @@ std::string SetGravityFromAccelerometer(const std::optional<AccelSample>& accel,
 std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop,
                                     const std::function<void()>& step);
 
+// A periodic loop's measured periods, in microseconds, and the share longer
+// than `late_s`.
+struct PeriodStatistics {
+  double mean_us = 0, std_us = 0, p99_us = 0, max_us = 0, late_share = 0;
+};
+PeriodStatistics SummarisePeriods(const std::vector<double>& periods_s, double late_s);
+
 // A UDP sink for "HOST:PORT", or none for an empty string; UsageError otherwise.
 std::unique_ptr<UdpForceSink> MakeUdpSink(const std::string& host_port);
 

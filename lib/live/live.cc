@@ -16,7 +16,6 @@
 #include "core/media.h"
 #include "core/output.h"
 #include "core/progress.h"
-#include "core/stats.h"
 #include "io/fakenect.h"
 
 namespace fs = std::filesystem;
@@ -127,18 +126,6 @@ cv::Mat3b DrawSceneView(const PinholeCamera& cam, const haptics::BoxPose& box,
   cv::putText(img, t, {10, cam.height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.6,
               cv::Scalar(220, 220, 220), 1);
   return img;
-}
-
-void PeriodStats(const std::vector<double>& p, LiveSummary* s) {
-  if (p.empty()) return;
-  double sum = 0, sq = 0;
-  for (double v : p) sum += v;
-  const double mean = sum / static_cast<double>(p.size());
-  for (double v : p) sq += (v - mean) * (v - mean);
-  s->period_mean_us = 1e6 * mean;
-  s->period_std_us = 1e6 * std::sqrt(sq / static_cast<double>(p.size()));
-  s->period_p99_us = 1e6 * Percentile(p, 0.99);
-  s->period_max_us = 1e6 * *std::max_element(p.begin(), p.end());
 }
 
 // A fingertip's filter state as track.csv records it, on the simulation's
@@ -379,7 +366,9 @@ LiveSummary RunLive(const LiveOptions& o) {
     summary.simulate = haptics->Finish();
     summary.simulate->gravity_source = gravity_source;
     periods = haptics->periods();
-    PeriodStats(periods, &summary);
+    const haptics::PeriodStatistics ps = haptics::SummarisePeriods(periods, 1.1e-3);
+    summary.period_mean_us = ps.mean_us, summary.period_std_us = ps.std_us;
+    summary.period_p99_us = ps.p99_us, summary.period_max_us = ps.max_us;
   }
   WriteLiveOutputs(o, calib, sim, source.Describe(), summary, periods, &outputs);
   RethrowFailure(failure, o, summary.frames);

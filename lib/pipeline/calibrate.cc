@@ -1,11 +1,9 @@
 #include "pipeline/calibrate.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <optional>
-#include <set>
 
 #include <opencv2/imgproc.hpp>
 

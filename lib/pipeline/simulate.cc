@@ -122,12 +122,12 @@ Input ReadGroundTruth(const fs::path& path) {
     for (const auto& n : names)
       if (const auto p = g.Point3(r, n)) z[n] = *p;
     const auto states = filter.Update(t_s, z, names);
-    Sample s{t_s, std::nullopt, std::nullopt, g.Point3(r, "object")};
-    if (const auto it = states.find("thumb_tip"); it != states.end())
-      s.thumb = haptics::FingertipState{t_s, it->second.position_m, it->second.velocity_m_s};
-    if (const auto it = states.find("index_tip"); it != states.end())
-      s.index = haptics::FingertipState{t_s, it->second.position_m, it->second.velocity_m_s};
-    in.samples.push_back(s);
+    auto state = [&](const std::string& name) -> std::optional<haptics::FingertipState> {
+      const auto it = states.find(name);
+      if (it == states.end()) return std::nullopt;
+      return haptics::FingertipState{t_s, it->second.position_m, it->second.velocity_m_s};
+    };
+    in.samples.push_back({t_s, state("thumb_tip"), state("index_tip"), g.Point3(r, "object")});
   }
   // Gravity from the recording beside the ground truth, as `track` would find it.
   const fs::path recording = path.parent_path();

@@ -1,6 +1,7 @@
 // Live mode with Debian's fakenect library standing in for libfreenect: the
 // shared table-hands recording streams as a "live" Kinect at its recorded pace.
 #include <fstream>
+#include <optional>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -61,8 +62,24 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
-  const auto scenario =
-      std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json";
+  // The paper's cube, placed where the recording's tracked thumb is (3 cm beside
+  // its tip, so the tip is inside): the haptic loop renders contact forces.
+  TrackOptions first;
+  first.input = rec;
+  first.calibration = "preset:rgbdemo";
+  first.output = dir / "where";
+  RunTrack(first);
+  const CsvTable where = CsvTable::Read(dir / "where" / "track.csv");
+  std::optional<cv::Vec3d> thumb;
+  for (size_t i = 0; i < where.rows() && !thumb; ++i) thumb = where.Point3(i, "thumb_tip");
+  ASSERT_TRUE(thumb);
+  const cv::Vec3d cube = *thumb + cv::Vec3d(0.03, 0, 0);
+  nlohmann::json sj =
+      ReadJson(std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json");
+  sj["cube"]["start_m"] = {cube[0], cube[1], cube[2]};
+  sj["floor"]["point_m"] = {cube[0], cube[1] + 0.05, cube[2]};
+  const auto scenario = dir / "scenario.json";
+  std::ofstream(scenario) << sj.dump(2);
   // 80 of the recording's 96 frames: room for frames dropped on a slow machine.
   const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo -s '" + scenario.string() +
                                         "' --frames 80 -o '" + (dir / "live").string() +
@@ -117,9 +134,11 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
     for (int c = 0; c < static_cast<int>(forces.header().size()); ++c) {
       ASSERT_NEAR(forces.Number(r, c), replayed_forces.Number(r, c), 1e-6)
           << forces.header()[static_cast<size_t>(c)] << " row " << r;
-      max_force_n = std::max(max_force_n, std::abs(forces.Number(r, c)));
+      const std::string& name = forces.header()[static_cast<size_t>(c)];
+      if (name.size() > 2 && name.compare(name.size() - 2, 2, "_n") == 0)
+        max_force_n = std::max(max_force_n, std::abs(forces.Number(r, c)));
     }
-  // Not a replay of nothing: the hands of table-hands touch the cube.
+  // Not a replay of nothing: the thumb presses into the cube.
   EXPECT_GT(max_force_n, 0.01);
 
   // The session's recording reads back as the frames that were received:
