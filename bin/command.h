@@ -8,6 +8,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "tracking/background.h"
+
 namespace depthgrasp::cli {
 
 struct Command {
@@ -23,6 +25,7 @@ Command InfoCommand();
 Command PresetCommand();
 Command TrackCommand();
 Command EvaluateCommand();
+Command PenCommand();
 Command SimulateCommand();
 Command DemoCommand();
 Command CalibrateCommand();
@@ -36,6 +39,8 @@ struct RecordingFlags {
   double fps = 30.0;
 };
 void AddRecordingFlags(CLI::App* app, RecordingFlags* flags);
+// --background N and its thresholds.
+void AddBackgroundFlags(CLI::App* app, BackgroundOptions* options);
 
 // "8x6" -> cols 8, rows 6; throws UsageError naming the flag otherwise.
 void ParseBoardSize(const std::string& text, int* cols, int* rows);

@@ -19,6 +19,19 @@ void AddRecordingFlags(CLI::App* app, RecordingFlags* f) {
       ->capture_default_str();
 }
 
+void AddBackgroundFlags(CLI::App* app, BackgroundOptions* o) {
+  app->add_option("--background", o->frames,
+                  "learn the static scene from the first N frames; then only nearer, moving or "
+                  "new surfaces are tracked (0 = off)")
+      ->capture_default_str();
+  app->add_option("--background-margin-m", o->min_margin_m,
+                  "foreground is at least this much nearer than the background")
+      ->capture_default_str();
+  app->add_option("--background-sigmas", o->sigmas,
+                  "... and this many of the pixel's spread and the sensor's noise")
+      ->capture_default_str();
+}
+
 void ParseBoardSize(const std::string& text, int* cols, int* rows) {
   char x = 0;
   if (std::sscanf(text.c_str(), "%d%c%d", cols, &x, rows) != 3 || (x != 'x' && x != 'X'))

@@ -44,6 +44,7 @@ Command TrackCommand() {
             ->capture_default_str();
         app->add_option("--max-coast-s", k.max_coast_s, "longest gap bridged by prediction")
             ->capture_default_str();
+        AddBackgroundFlags(app, &f->o.tracker.background);
         app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
         app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
                       "record bad frames in the summary and go on");

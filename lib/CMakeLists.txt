@@ -1,4 +1,4 @@
-# One target per module; layers, lowest first: core -> io, camera -> calibration, tracking, synth -> haptics -> live -> pipeline.
+# One target per module; layers, lowest first: core -> io, camera -> calibration, tracking, synth -> haptics, apps -> live -> pipeline.
 function(depthgrasp_module name)
   cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(dg_${name} STATIC ${M_SOURCES})
@@ -43,7 +43,7 @@ depthgrasp_module(calibration
 
 depthgrasp_module(tracking
   SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
-          tracking/session.cc
+          tracking/session.cc tracking/background.cc
   PUBLIC_DEPS dg_camera opencv_video opencv_imgproc)
 
 depthgrasp_module(haptics
@@ -52,9 +52,16 @@ depthgrasp_module(haptics
   PRIVATE_DEPS ${ODE_LIBRARIES})
 target_include_directories(dg_haptics SYSTEM PRIVATE ${ODE_INCLUDE_DIRS})
 
+# Applications of the second source paper on the trackers: pen, gestures, arm.
+depthgrasp_module(apps
+  SOURCES apps/pen.cc
+  PUBLIC_DEPS dg_tracking
+  PRIVATE_DEPS opencv_imgproc)
+
 depthgrasp_module(pipeline
   SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc pipeline/calibrate.cc pipeline/demo.cc
-  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth)
+          pipeline/pen.cc
+  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth dg_apps)
 target_compile_definitions(dg_pipeline PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 depthgrasp_module(synth

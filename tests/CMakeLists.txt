@@ -44,7 +44,7 @@ depthgrasp_add_test(calibration
   SOURCES calibration/intrinsics_test.cc calibration/plane_fit_test.cc
   LIBS dg_calibration dg_pipeline dg_synth)
 depthgrasp_add_test(tracking
-  SOURCES tracking/kalman_test.cc tracking/tracker_test.cc tracking/hand_detector_test.cc tracking/evaluation_test.cc tracking/tracker_acceptance_test.cc
+  SOURCES tracking/kalman_test.cc tracking/tracker_test.cc tracking/hand_detector_test.cc tracking/evaluation_test.cc tracking/tracker_acceptance_test.cc tracking/background_test.cc
   LIBS dg_tracking dg_pipeline dg_synth)
 depthgrasp_add_test(synth
   SOURCES synth/sensor_test.cc
@@ -52,8 +52,11 @@ depthgrasp_add_test(synth
 depthgrasp_add_test(haptics
   SOURCES haptics/simulation_test.cc haptics/experiment_test.cc
   LIBS dg_haptics dg_pipeline dg_synth)
+depthgrasp_add_test(apps
+  SOURCES apps/pen_test.cc
+  LIBS dg_apps dg_tracking)
 depthgrasp_add_test(pipeline
-  SOURCES pipeline/convert_test.cc cli/cli_test.cc
+  SOURCES pipeline/convert_test.cc pipeline/pen_run_test.cc cli/cli_test.cc
   LIBS dg_pipeline dg_synth opencv_rgbd ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
 if(DEPTHGRASP_LIVE)
   depthgrasp_add_test(live

@@ -158,23 +158,39 @@ std::string GroundTruthRow(int64_t frame, uint32_t device_ts, double host_s, con
   return row + "\n";
 }
 
+std::string PenTruthHeader() { return "frame,device_ts,stroke,x_m,y_m,z_m,u,v\n"; }
+
+std::string PenTruthRow(int64_t frame, uint32_t device_ts, const SequenceFrame& f,
+                        const Calibration& calibration) {
+  std::string row = std::to_string(frame) + "," + std::to_string(device_ts) + ",";
+  if (!f.pen) return row + ",,,,,\n";
+  const cv::Vec3d p = f.pen->point_m;
+  const cv::Point2d px = calibration.depth_camera.Project({p[0], p[1], p[2]});
+  return row + std::to_string(f.pen->stroke) + "," + Fmt(p[0]) + "," + Fmt(p[1]) + "," +
+         Fmt(p[2]) + "," + Fmt(px.x) + "," + Fmt(px.y) + "\n";
+}
+
 namespace {
 
 struct RenderedFrame {
   RawFrame frame;
-  std::string gt_row;
+  std::string gt_row, pen_row;
   double invalid_share = 0;
 };
 
 SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, const fs::path& dir) {
-  const auto seq = MakeSequence(o.scene);
+  const auto seq = MakeSequence(o.scene, o.seed);
   const int64_t n = o.frames > 0 ? o.frames : seq->NaturalFrames();
   const KinectSensor sensor(calib, o.sensor);
   FakenectWriter writer(dir);
-  std::ofstream gt;
+  std::ofstream gt, pen;
   if (o.scene != "planes") {
     gt.open(dir / "groundtruth.csv");
     gt << GroundTruthHeader(seq->HasObject());
+  }
+  if (seq->HasPen()) {
+    pen.open(dir / "pen-truth.csv");
+    pen << PenTruthHeader();
   }
   SynthSummary summary;
   summary.scene = o.scene;
@@ -205,19 +221,22 @@ SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, cons
       if (gt.is_open())
         rf.gt_row =
             GroundTruthRow(i, rf.frame.device_ts, rf.frame.host_s, sf, dr, calib, seq->HasObject());
+      if (pen.is_open()) rf.pen_row = PenTruthRow(i, rf.frame.device_ts, sf, calib);
       progress.Advance();
     });
     for (const RenderedFrame& rf : out) {
       writer.AddFrame(rf.frame);
       if (gt.is_open()) gt << rf.gt_row;
+      if (pen.is_open()) pen << rf.pen_row;
       invalid += rf.invalid_share;
     }
   }
   progress.Finish();
   writer.Close();
-  if (gt.is_open()) {
-    gt.close();
-    if (!gt) throw IoError((dir / "groundtruth.csv").string() + ": write failed");
+  for (auto [file, name] : {std::pair{&gt, "groundtruth.csv"}, std::pair{&pen, "pen-truth.csv"}}) {
+    if (!file->is_open()) continue;
+    file->close();
+    if (!*file) throw IoError((dir / name).string() + ": write failed");
   }
   summary.frames = n;
   summary.invalid_pixel_share = invalid / static_cast<double>(n);
@@ -297,10 +316,16 @@ SynthSummary RunSynth(const SynthOptions& options) {
   WriteCalibration(out.staging() / "calibration.yaml", calib);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::string description = "chessboard capture set";
-  if (options.scene != "chessboard") description = MakeSequence(options.scene)->Description();
+  nlohmann::json facts = nlohmann::json::object();
+  if (options.scene != "chessboard") {
+    const auto seq = MakeSequence(options.scene, options.seed);
+    description = seq->Description();
+    facts = seq->Facts();
+  }
   // No wall-clock fields: the same seed must give byte-identical folders.
   nlohmann::json j = SummaryHeader("synth", options.ToJson(), /*timestamped=*/false);
   j["description"] = description;
+  if (!facts.empty()) j["scene_facts"] = facts;
   j["frames"] = summary.frames;
   j["invalid_pixel_share"] = summary.invalid_pixel_share;
   WriteJsonAtomic(out.staging() / "synth.json", j);

@@ -45,6 +45,11 @@ std::string GroundTruthHeader(bool with_object);
 std::string GroundTruthRow(int64_t frame, uint32_t device_ts, double host_s, const SequenceFrame& f,
                            const DepthRender& render, const Calibration& calibration,
                            bool with_object);
+// pen-truth.csv (scenes with a pen): frame, device_ts, stroke (-1 while the
+// pen travels, empty without a hand), the pen point and its pixel.
+std::string PenTruthHeader();
+std::string PenTruthRow(int64_t frame, uint32_t device_ts, const SequenceFrame& f,
+                        const Calibration& calibration);
 // Whether a hand point is visible in the rendered frame (not occluded, not shadowed).
 bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene,
                   const DepthRender& render, const PinholeCamera& camera);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "core/error.h"
 
@@ -285,13 +286,113 @@ class DistanceSweepSequence : public Sequence {
   }
 };
 
+// --- pen -----------------------------------------------------------------------------
+
+// The second source paper's invisible pen: the index finger points at the
+// sensor and its tip writes a circle, then a figure eight, in a plane facing
+// the sensor. Between and around the two, the hand is drawn back 15 cm (pen
+// up). A table reaches nearer to the sensor than the writing plane below it,
+// so that without a background model the nearest point is its edge. The first
+// second shows the static scene alone (for `--background`). The seed picks the
+// writing distance (0.6-1.2 m), the shapes' size and the writing speed. 10 s.
+class PenSequence : public Sequence {
+ public:
+  explicit PenSequence(uint64_t seed) {
+    std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 17);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    depth_m_ = 0.6 + 0.6 * unit(rng);
+    radius_m_ = 0.06 + 0.03 * unit(rng);
+    speed_ = 0.9 + 0.4 * unit(rng);
+    // Fingers at the camera (hand y = -camera z), palm down, tilted 10 degrees
+    // up so that the curled fingers stay behind the index.
+    R_ = RotX(-0.17) * cv::Matx33d(1, 0, 0, 0, 0, 1, 0, -1, 0);
+    const HandModel m = BuildHand(Pose({0, 0, 0}));
+    tip_from_wrist_ = Front(m) - cv::Vec3d(0, 0, 0);
+  }
+  std::string Name() const override { return "pen"; }
+  std::string Description() const override {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "an index fingertip writes a circle (radius %.0f mm) and a figure eight at %.2f m "
+                  "in front of the sensor, above a table",
+                  radius_m_ * 1e3, depth_m_);
+    return buf;
+  }
+  int64_t NaturalFrames() const override { return 300; }
+  bool HasPen() const override { return true; }
+  nlohmann::json Facts() const override {
+    return {{"pen_depth_m", depth_m_},
+            {"pen_radius_m", radius_m_},
+            {"pen_strokes", 2},
+            {"pen_band_m", {depth_m_ - 0.06, depth_m_ + 0.05}}};
+  }
+
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? 10.0 * static_cast<double>(i) / (n - 1) : 0.0;
+    SequenceFrame f;
+    AddRoom(&f.scene, 3.2, 1.1);
+    f.scene.shapes.push_back(Labeled(Shape::Box({0.0, 0.22, depth_m_ + 0.40}, cv::Matx33d::eye(),
+                                                {0.45, 0.02, 0.45}),
+                                     kTablePart, {150, 110, 70}, 0.5f));
+    if (t < 1.0) return f;  // the static scene alone
+    int stroke = -1;
+    const cv::Vec3d tip = Script(t, &stroke);
+    AddHand(&f, Pose(tip - tip_from_wrist_));
+    f.pen = PenTruth{Front(*f.hand), stroke};
+    return f;
+  }
+
+ private:
+  HandPose Pose(const cv::Vec3d& wrist) const {
+    HandPose p;
+    p.wrist_m = wrist;
+    p.camera_from_hand = R_;
+    for (int k = kMiddle; k <= kPinky; ++k) p.fingers[k].flex = {1.5, 1.6, 0.9};
+    p.fingers[kThumb].flex = {0.6, 0.6, 0.5};
+    p.fingers[kThumb].abduction = -0.2;
+    return p;
+  }
+  static cv::Vec3d Front(const HandModel& m) {
+    return m.points.at("index_tip") - cv::Vec3d(0, 0, m.tip_radius_m[kIndex]);
+  }
+  // The tip's path: travel and writing phases in seconds, stretched by the speed.
+  cv::Vec3d Script(double t, int* stroke) const {
+    const double r = radius_m_, z = depth_m_, back = 0.15;
+    const double w1 = 2.2 / speed_, w2 = 2.6 / speed_;
+    const cv::Vec3d centre1(-0.05, -0.03, z), centre2(0.05, -0.03, z);
+    auto circle = [&](double s) {
+      return centre1 + cv::Vec3d(r * std::sin(2 * M_PI * s), -r * std::cos(2 * M_PI * s), 0);
+    };
+    auto eight = [&](double s) {
+      return centre2 + cv::Vec3d(r * std::sin(2 * M_PI * s), 0.5 * r * std::sin(4 * M_PI * s), 0);
+    };
+    const cv::Vec3d up(0, 0, back), enter(0.15, 0.25, back);
+    // Phase boundaries.
+    const double a = 1.0, b = a + 0.8, c = b + 0.4, d = c + w1, e = d + 0.4, g = e + 0.6,
+                 h = g + 0.4, k = h + w2, l = k + 0.4;
+    if (t < b) return circle(0) + up + enter * (1 - Ramp(t, a, b));
+    if (t < c) return circle(0) + up * (1 - Ramp(t, b, c));
+    if (t < d) return *stroke = 0, circle((t - c) / w1);
+    if (t < e) return circle(0) + up * Ramp(t, d, e);
+    if (t < g) return circle(0) + up + (eight(0) - circle(0)) * Ramp(t, e, g);
+    if (t < h) return eight(0) + up * (1 - Ramp(t, g, h));
+    if (t < k) return *stroke = 1, eight((t - h) / w2);
+    return eight(0) + up * Ramp(t, k, l);
+  }
+
+  double depth_m_ = 0.8, radius_m_ = 0.08, speed_ = 1.0;
+  cv::Matx33d R_;
+  cv::Vec3d tip_from_wrist_;
+};
+
 }  // namespace
 
 std::vector<std::string> SequenceNames() {
-  return {"planes", "pinch", "open-hand", "hard-cases", "distance-sweep"};
+  return {"planes", "pinch", "open-hand", "hard-cases", "distance-sweep", "pen"};
 }
 
-std::unique_ptr<Sequence> MakeSequence(const std::string& name) {
+std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
+  if (name == "pen") return std::make_unique<PenSequence>(seed);
   if (name == "planes") return std::make_unique<PlanesSequence>();
   if (name == "pinch") return std::make_unique<PinchSequence>();
   if (name == "open-hand") return std::make_unique<OpenHandSequence>();
@@ -299,7 +400,7 @@ std::unique_ptr<Sequence> MakeSequence(const std::string& name) {
   if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>();
   throw UsageError(
       "scene '" + name +
-      "': expected planes, pinch, open-hand, hard-cases, distance-sweep or chessboard");
+      "': expected planes, pinch, open-hand, hard-cases, distance-sweep, pen or chessboard");
 }
 
 }  // namespace depthgrasp::synth

@@ -9,12 +9,23 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "synth/hand.h"
 
 namespace depthgrasp::synth {
 
+// The invisible pen's truth for one frame: the point of the index tip nearest
+// the image plane (the tip sphere's centre less one radius along the optical
+// axis), which is what a closest-point tracker sees.
+struct PenTruth {
+  cv::Vec3d point_m;
+  int stroke = -1;  // 0, 1, ... while the script writes; -1 while the pen travels
+};
+
 struct SequenceFrame {
   Scene scene;
+  std::optional<PenTruth> pen;
   std::optional<HandModel> hand;
   std::optional<cv::Vec3d> object_centre_m;
   std::optional<cv::Matx33d> object_rotation;  // cube axes in the camera frame
@@ -28,14 +39,18 @@ class Sequence {
   // Length of the script at 30 fps; other lengths stretch it in time.
   virtual int64_t NaturalFrames() const = 0;
   virtual bool HasObject() const { return false; }
+  virtual bool HasPen() const { return false; }
+  // Scene facts a user needs to run on it (the pen's writing depth, ...).
+  virtual nlohmann::json Facts() const { return nlohmann::json::object(); }
   // Frame i of a rendering of n frames (the script's time i / (n - 1) of the way through).
   virtual SequenceFrame Frame(int64_t i, int64_t n) const = 0;
 };
 
-// "planes", "pinch", "open-hand", "hard-cases", "distance-sweep".
+// "planes", "pinch", "open-hand", "hard-cases", "distance-sweep", "pen".
 std::vector<std::string> SequenceNames();
-// Throws UsageError for an unknown name.
-std::unique_ptr<Sequence> MakeSequence(const std::string& name);
+// Throws UsageError for an unknown name. The seed varies the scripts that
+// have variants (the pen's distance, size and speed); the others ignore it.
+std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed = 1);
 
 // The pinch experiment's virtual cube: 10 cm edge.
 inline constexpr double kCubeEdgeM = 0.10;

@@ -60,6 +60,7 @@ class TrackSession {
   void Skip(int64_t index, const std::string& error);
   const cv::Mat3b& overlay() const { return overlay_; }
   const TrackFrame& last() const { return last_; }
+  const Tracker& tracker() const { return *tracker_; }
   // Closes the files; the summary's figures (seconds are the caller's).
   TrackSummary Finish();
 

@@ -34,6 +34,22 @@ void SetFiltered(const PointState& s, TrackedPoint* p) {
   p->velocity_m_s = s.velocity_m_s;
 }
 
+// Whether the frame is left for tracking: while the background is learned it is
+// not. With a learned background, `z` is the frame's depth with only the
+// foreground kept.
+bool ForegroundDepth(const RawFrame& frame, const DepthTable& table, BackgroundModel* background,
+                     cv::Mat1f* z) {
+  BackProjector::FrameToDepth(frame, table, z);
+  if (!background->learning()) {
+    if (background->ready()) background->Apply(z);
+    return true;
+  }
+  background->Learn(*z);
+  return false;
+}
+
+const cv::Mat1f kNoDepth;
+
 const std::vector<std::string>& HandNames() {
   static const std::vector<std::string> n = {"thumb_tip",    "index_tip",  "middle_tip",
                                              "ring_tip",     "pinky_tip",  "palm_center",
@@ -44,16 +60,26 @@ const std::vector<std::string>& HandNames() {
 class HandTrackerImpl : public Tracker {
  public:
   HandTrackerImpl(const Calibration& c, const TrackerOptions& o)
-      : table_(*c.depth_model), detector_(c.depth_camera, o.detector), smoother_(o.kalman) {}
+      : table_(*c.depth_model),
+        detector_(c.depth_camera, o.detector),
+        smoother_(o.kalman),
+        background_(o.background) {}
   std::vector<std::string> PointNames() const override { return HandNames(); }
   const HandObservation& last_observation() const override { return obs_; }
+  const cv::Mat1f& last_depth() const override { return searched_ ? z_ : kNoDepth; }
 
   TrackFrame Process(const RawFrame& frame) override {
     const double t0 = ThreadCpuMs();
     TrackFrame out = StartFrame(frame, &clock_);
-    obs_ = frame.encoding == DepthEncoding::kRaw11
-               ? detector_.Detect(frame.depth, table_, hint_)
-               : detector_.Detect(FrameDepth(frame, table_), hint_);
+    searched_ = false;
+    if (background_.options().enabled()) {
+      searched_ = ForegroundDepth(frame, table_, &background_, &z_);
+      obs_ = searched_ ? detector_.Detect(z_, hint_) : HandObservation();
+    } else {
+      obs_ = frame.encoding == DepthEncoding::kRaw11
+                 ? detector_.Detect(frame.depth, table_, hint_)
+                 : detector_.Detect(FrameDepth(frame, table_), hint_);
+    }
     std::map<std::string, cv::Vec3d> measured;
     for (const auto& [name, p] : obs_.points) measured[name] = p.position_m;
     const bool tips = obs_.points.count("thumb_tip") && obs_.points.count("index_tip");
@@ -88,6 +114,9 @@ class HandTrackerImpl : public Tracker {
   DepthTable table_;
   HandDetector detector_;
   KalmanSmoother smoother_;
+  BackgroundModel background_;
+  cv::Mat1f z_;
+  bool searched_ = false;
   FrameClock clock_;
   HandObservation obs_;
   std::optional<IdentityHint> hint_;
@@ -97,16 +126,23 @@ class HandTrackerImpl : public Tracker {
 class ClosestPointTracker : public Tracker {
  public:
   ClosestPointTracker(const Calibration& c, const TrackerOptions& o)
-      : table_(*c.depth_model), projector_(c.depth_camera), options_(o), smoother_(o.kalman) {}
+      : table_(*c.depth_model),
+        projector_(c.depth_camera),
+        options_(o),
+        smoother_(o.kalman),
+        background_(o.background) {}
   std::vector<std::string> PointNames() const override { return {"closest"}; }
   const HandObservation& last_observation() const override { return obs_; }
+  const cv::Mat1f& last_depth() const override { return searched_ ? z_ : kNoDepth; }
 
   TrackFrame Process(const RawFrame& frame) override {
     const double t0 = ThreadCpuMs();
     TrackFrame out = StartFrame(frame, &clock_);
-    const cv::Mat1f z = FrameDepth(frame, table_);
+    searched_ = ForegroundDepth(frame, table_, &background_, &z_);
+    const cv::Mat1f& z = z_;
     const auto& d = options_.detector;
     cv::Mat1b valid = (z >= d.near_m) & (z <= d.far_m);
+    if (!searched_) valid.setTo(0);
     if (d.morphology_px > 0)
       cv::morphologyEx(valid, valid, cv::MORPH_OPEN,
                        cv::getStructuringElement(
@@ -154,6 +190,9 @@ class ClosestPointTracker : public Tracker {
   BackProjector projector_;
   TrackerOptions options_;
   KalmanSmoother smoother_;
+  BackgroundModel background_;
+  cv::Mat1f z_;
+  bool searched_ = false;
   FrameClock clock_;
   HandObservation obs_;
 };
@@ -165,7 +204,8 @@ bool TrackerOptions::Check(std::string* error) const {
   c.That(kind == "hand" || kind == "closest", "kind", kind, "expected hand or closest")
       .Ge("closest_pixels", closest_pixels, 1)
       .Nested(c.ok() && detector.Check(error))
-      .Nested(c.ok() && kalman.Check(error));
+      .Nested(c.ok() && kalman.Check(error))
+      .Nested(c.ok() && background.Check(error));
   return c.ok();
 }
 
@@ -174,6 +214,7 @@ nlohmann::json TrackerOptions::ToJson() const {
   const auto& k = kalman;
   return {{"kind", kind},
           {"closest_pixels", closest_pixels},
+          {"background", background.ToJson()},
           {"detector",
            {{"near_m", d.near_m},
             {"far_m", d.far_m},

@@ -11,6 +11,7 @@
 
 #include "camera/calibration.h"
 #include "core/frame.h"
+#include "tracking/background.h"
 #include "tracking/hand_detector.h"
 #include "tracking/kalman.h"
 
@@ -24,6 +25,10 @@ class Tracker {
   virtual TrackFrame Process(const RawFrame& frame) = 0;
   // Features of the last frame (for overlays); may be empty.
   virtual const HandObservation& last_observation() const = 0;
+  // The metric depth the last frame was searched in: with a learned background,
+  // the foreground only. Empty while the background is being learned, and where
+  // the tracker worked on the raw codes directly.
+  virtual const cv::Mat1f& last_depth() const = 0;
 };
 
 struct TrackerOptions {
@@ -31,6 +36,7 @@ struct TrackerOptions {
   HandDetectorOptions detector;
   KalmanOptions kalman;
   int closest_pixels = 60;  // closest tracker: nearest pixels averaged
+  BackgroundOptions background;  // static scene learned first; then only foreground is tracked
 
   bool Check(std::string* error) const;
   // Every setting, with the filter's clock.

@@ -1,0 +1,118 @@
+#include "tracking/background.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/check.h"
+#include "core/error.h"
+
+namespace depthgrasp {
+
+bool BackgroundOptions::Check(std::string* error) const {
+  OptionCheck c("background", error);
+  c.Ge("frames", frames, 0)
+      .Ge("min_margin_m", min_margin_m, 0.0)
+      .Finite("min_margin_m", min_margin_m)
+      .Ge("sigmas", sigmas, 0.0)
+      .Finite("sigmas", sigmas)
+      .Ge("open_px", open_px, 0);
+  return c.ok();
+}
+
+nlohmann::json BackgroundOptions::ToJson() const {
+  return {{"frames", frames},
+          {"min_margin_m", min_margin_m},
+          {"sigmas", sigmas},
+          {"open_px", open_px},
+          {"model",
+           "per-pixel median depth of the first frames; foreground is nearer by more than "
+           "max(min_margin_m, sigmas * max(spread, Kinect noise at that depth))"}};
+}
+
+double KinectDepthSigmaM(double z_m) { return 1.425e-3 * z_m * z_m; }
+
+BackgroundModel::BackgroundModel(const BackgroundOptions& options) : options_(options) {
+  std::string why;
+  if (!options_.Check(&why)) throw UsageError(why);
+}
+
+void BackgroundModel::Learn(const cv::Mat1f& z_m) {
+  if (!learning()) return;
+  if (!frames_.empty() && z_m.size() != frames_.front().size())
+    throw DataError({}, "background: frame size changed while learning");
+  frames_.push_back(z_m.clone());
+  if (static_cast<int>(frames_.size()) >= options_.frames) Finish();
+}
+
+void BackgroundModel::Finish() {
+  const cv::Size size = frames_.front().size();
+  median_.create(size);
+  spread_.create(size);
+  threshold_.create(size);
+  std::vector<float> samples, deviations;
+  samples.reserve(frames_.size());
+  deviations.reserve(frames_.size());
+  for (int v = 0; v < size.height; ++v) {
+    for (int u = 0; u < size.width; ++u) {
+      samples.clear();
+      for (const auto& f : frames_)
+        if (const float z = f(v, u); z > 0 && std::isfinite(z)) samples.push_back(z);
+      if (samples.empty()) {
+        median_(v, u) = 0;
+        spread_(v, u) = 0;
+        threshold_(v, u) = std::numeric_limits<float>::infinity();
+        continue;
+      }
+      auto mid = samples.begin() + samples.size() / 2;
+      std::nth_element(samples.begin(), mid, samples.end());
+      const float median = *mid;
+      deviations.clear();
+      for (float z : samples) deviations.push_back(std::abs(z - median));
+      auto dmid = deviations.begin() + deviations.size() / 2;
+      std::nth_element(deviations.begin(), dmid, deviations.end());
+      const double spread = 1.4826 * *dmid;
+      const double margin =
+          std::max(options_.min_margin_m,
+                   options_.sigmas * std::max(spread, KinectDepthSigmaM(median)));
+      median_(v, u) = median;
+      spread_(v, u) = static_cast<float>(spread);
+      threshold_(v, u) = static_cast<float>(median - margin);
+    }
+  }
+  frames_.clear();
+  frames_.shrink_to_fit();
+  learned_ = true;
+}
+
+cv::Mat1b BackgroundModel::Foreground(const cv::Mat1f& z_m) const {
+  DG_CHECK(learned_);
+  if (z_m.size() != threshold_.size())
+    throw DataError({}, "background: frame size differs from the learned background");
+  cv::Mat1b mask(z_m.size());
+  for (int v = 0; v < z_m.rows; ++v) {
+    const float* z = z_m[v];
+    const float* t = threshold_[v];
+    uint8_t* m = mask[v];
+    for (int u = 0; u < z_m.cols; ++u) m[u] = (z[u] > 0 && z[u] < t[u]) ? 255 : 0;
+  }
+  if (options_.open_px > 0)
+    cv::morphologyEx(mask, mask, cv::MORPH_OPEN,
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                               {2 * options_.open_px + 1, 2 * options_.open_px + 1}));
+  return mask;
+}
+
+void BackgroundModel::Apply(cv::Mat1f* z_m) const {
+  mask_ = Foreground(*z_m);
+  z_m->setTo(0.0f, mask_ == 0);
+}
+
+double BackgroundModel::valid_share() const {
+  if (!learned_) return 0;
+  return static_cast<double>(cv::countNonZero(median_ > 0)) / median_.total();
+}
+
+}  // namespace depthgrasp

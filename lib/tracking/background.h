@@ -1,0 +1,59 @@
+// The static scene, learned from the first frames of a run: per pixel the
+// median metric depth and its spread. Afterwards only foreground can be a hand
+// or a pen: valid pixels nearer than the background by more than its noise.
+// Shared by the trackers (`--background N`) and the applications built on them.
+#pragma once
+
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+namespace depthgrasp {
+
+struct BackgroundOptions {
+  int frames = 0;               // frames learned from the start of a run; 0 = no background model
+  double min_margin_m = 0.02;   // foreground lies at least this far in front of the background
+  double sigmas = 4.0;          // ... and this many of the pixel's spread and of the sensor's noise
+  int open_px = 1;              // radius of the opening that removes speckle from the mask
+  bool enabled() const { return frames > 0; }
+  bool Check(std::string* error) const;
+  nlohmann::json ToJson() const;
+};
+
+// Kinect v1 depth noise (one sigma, metres) at depth z: 1.425e-3 z^2
+// (Khoshelham and Elberink, Sensors 2012).
+double KinectDepthSigmaM(double z_m);
+
+class BackgroundModel {
+ public:
+  explicit BackgroundModel(const BackgroundOptions& options);
+  // Whether frames are still being learned (always false when disabled).
+  bool learning() const { return options_.enabled() && !learned_; }
+  bool ready() const { return learned_; }
+  // Learns one frame (metric depth, 0 = no depth) while learning; ignored afterwards.
+  void Learn(const cv::Mat1f& z_m);
+  // 255 where z_m has depth nearer than the background's threshold. Pixels that
+  // never had depth while learning are foreground wherever they have depth now.
+  cv::Mat1b Foreground(const cv::Mat1f& z_m) const;
+  // Clears (sets to 0, no depth) every pixel of z_m that is not foreground.
+  void Apply(cv::Mat1f* z_m) const;
+  // Per pixel: median depth (0 = never valid), spread (1.4826 MAD), threshold.
+  const cv::Mat1f& median_m() const { return median_; }
+  const cv::Mat1f& spread_m() const { return spread_; }
+  const cv::Mat1f& threshold_m() const { return threshold_; }
+  // Share of pixels with a learned depth.
+  double valid_share() const;
+  const BackgroundOptions& options() const { return options_; }
+
+ private:
+  void Finish();
+
+  BackgroundOptions options_;
+  std::vector<cv::Mat1f> frames_;
+  cv::Mat1f median_, spread_, threshold_;
+  bool learned_ = false;
+  mutable cv::Mat1b mask_;
+};
+
+}  // namespace depthgrasp
