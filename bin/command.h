@@ -26,6 +26,7 @@ Command PresetCommand();
 Command TrackCommand();
 Command EvaluateCommand();
 Command PenCommand();
+Command ArmCommand();
 Command SimulateCommand();
 Command DemoCommand();
 Command CalibrateCommand();

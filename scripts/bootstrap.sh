@@ -23,6 +23,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev
   python3-matplotlib python3-numpy
+  gcc-avr avr-libc libsimavr-dev libsimavrparts1
   xvfb xauth x11-apps netpbm
 )
 missing=()

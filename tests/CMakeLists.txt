@@ -8,6 +8,34 @@ if(DEPTHGRASP_LIVE)
   set(DEPTHGRASP_FAKENECT_DUMP "$<TARGET_FILE:fakenect_dump>")
 endif()
 
+# The arm firmware in simavr (an ATmega328P with its UART on a pty), for the
+# test that drives it through `depthgrasp arm --serial`.
+find_program(AVR_GCC avr-gcc)
+find_path(SIMAVR_INCLUDE_DIR simavr/sim_avr.h)
+find_library(SIMAVR_LIBRARY simavr)
+find_library(SIMAVR_PARTS_LIBRARY simavrparts)
+set(DEPTHGRASP_ARM_SIM "")
+set(DEPTHGRASP_ARM_FIRMWARE "")
+if(AVR_GCC AND SIMAVR_INCLUDE_DIR AND SIMAVR_LIBRARY AND SIMAVR_PARTS_LIBRARY)
+  set(fw_dir ${CMAKE_BINARY_DIR}/firmware)
+  add_custom_command(
+    OUTPUT ${fw_dir}/arm.elf
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${fw_dir}
+    COMMAND make -s -C ${PROJECT_SOURCE_DIR}/firmware/arm OUT=${fw_dir} ${fw_dir}/arm.elf
+    DEPENDS ${PROJECT_SOURCE_DIR}/firmware/arm/arm.ino ${PROJECT_SOURCE_DIR}/firmware/arm/main.c
+            ${PROJECT_SOURCE_DIR}/firmware/arm/Makefile
+    COMMENT "arm firmware for the ATmega328P (avr-gcc)")
+  add_custom_target(arm_firmware DEPENDS ${fw_dir}/arm.elf)
+  add_executable(arm_sim tools/arm_sim.c)
+  target_include_directories(arm_sim PRIVATE ${SIMAVR_INCLUDE_DIR}/simavr)
+  target_link_libraries(arm_sim PRIVATE ${SIMAVR_LIBRARY} ${SIMAVR_PARTS_LIBRARY} Threads::Threads util)
+  add_dependencies(arm_sim arm_firmware)
+  set(DEPTHGRASP_ARM_SIM "$<TARGET_FILE:arm_sim>")
+  set(DEPTHGRASP_ARM_FIRMWARE "${fw_dir}/arm.elf")
+else()
+  message(STATUS "avr-gcc or simavr not found: the arm firmware test is skipped")
+endif()
+
 # One test binary per module (tests/<module>/), after COLMAP's COLMAP_ADD_TEST:
 # a failure names its module ("tracking.Kalman.CoastsThroughShortLosses") and a
 # change to one library relinks only the suites that use it.
@@ -20,7 +48,9 @@ function(depthgrasp_add_test module)
   target_compile_definitions(${target} PRIVATE
     DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEPTHGRASP_BIN="$<TARGET_FILE:depthgrasp>"
-    FAKENECT_DUMP_TOOL="${DEPTHGRASP_FAKENECT_DUMP}")
+    FAKENECT_DUMP_TOOL="${DEPTHGRASP_FAKENECT_DUMP}"
+    ARM_SIM_TOOL="${DEPTHGRASP_ARM_SIM}"
+    ARM_FIRMWARE="${DEPTHGRASP_ARM_FIRMWARE}")
   if(DEPTHGRASP_LIVE)
     target_compile_definitions(${target} PRIVATE DEPTHGRASP_LIVE=1)
     add_dependencies(${target} fakenect_dump)
@@ -30,6 +60,9 @@ function(depthgrasp_add_test module)
   endif()
   target_link_libraries(${target} PRIVATE ${T_LIBS} opencv_imgcodecs GTest::gtest_main)
   add_dependencies(${target} depthgrasp dg_media)
+  if(TARGET arm_sim)
+    add_dependencies(${target} arm_sim)
+  endif()
   depthgrasp_target_defaults(${target})
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
@@ -53,10 +86,10 @@ depthgrasp_add_test(haptics
   SOURCES haptics/simulation_test.cc haptics/experiment_test.cc
   LIBS dg_haptics dg_pipeline dg_synth)
 depthgrasp_add_test(apps
-  SOURCES apps/pen_test.cc
+  SOURCES apps/pen_test.cc apps/arm_test.cc
   LIBS dg_apps dg_tracking)
 depthgrasp_add_test(pipeline
-  SOURCES pipeline/convert_test.cc pipeline/pen_run_test.cc cli/cli_test.cc
+  SOURCES pipeline/convert_test.cc pipeline/pen_run_test.cc pipeline/arm_run_test.cc cli/cli_test.cc
   LIBS dg_pipeline dg_synth opencv_rgbd ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
 if(DEPTHGRASP_LIVE)
   depthgrasp_add_test(live
