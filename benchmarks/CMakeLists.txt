@@ -13,6 +13,10 @@ add_executable(tracker_benchmark tracker_benchmark.cc)
 target_link_libraries(tracker_benchmark PRIVATE dg_tracking dg_synth benchmark::benchmark)
 depthgrasp_target_defaults(tracker_benchmark)
 
+add_executable(apps_benchmark apps_benchmark.cc)
+target_link_libraries(apps_benchmark PRIVATE dg_apps dg_synth benchmark::benchmark)
+depthgrasp_target_defaults(apps_benchmark)
+
 add_executable(haptics_benchmark haptics_benchmark.cc)
 target_link_libraries(haptics_benchmark PRIVATE dg_haptics benchmark::benchmark)
 depthgrasp_target_defaults(haptics_benchmark)

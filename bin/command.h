@@ -27,6 +27,7 @@ Command TrackCommand();
 Command EvaluateCommand();
 Command PenCommand();
 Command ArmCommand();
+Command GesturesCommand();
 Command SimulateCommand();
 Command DemoCommand();
 Command CalibrateCommand();

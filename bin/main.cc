@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
   std::function<int()> action;
   std::vector<cli::Command> commands = {
       cli::ConvertCommand(),  cli::SynthCommand(), cli::InfoCommand(),
-      cli::PresetCommand(),   cli::TrackCommand(), cli::EvaluateCommand(), cli::PenCommand(), cli::ArmCommand(),
+      cli::PresetCommand(),   cli::TrackCommand(), cli::EvaluateCommand(), cli::PenCommand(), cli::ArmCommand(), cli::GesturesCommand(),
       cli::SimulateCommand(), cli::DemoCommand(),  cli::CalibrateCommand()};
 #ifdef DEPTHGRASP_LIVE
   commands.push_back(cli::LiveCommand());

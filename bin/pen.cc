@@ -50,6 +50,9 @@ Command PenCommand() {
             app->add_option("--gap-ms", p.gap_ms,
                             "a stroke breaks when the pen is lost for longer than this")
                 ->capture_default_str();
+            app->add_option("--max-jump-m", p.max_jump_m,
+                            "... or jumps further than this between frames")
+                ->capture_default_str();
             app->add_option("--step-mm", p.step_m, "arc-length spacing of the drawn strokes")
                 ->transform([](std::string s) { return std::to_string(std::stod(s) * 1e-3); });
             app->add_option("--zone", f->zones,

@@ -54,13 +54,13 @@ target_include_directories(dg_haptics SYSTEM PRIVATE ${ODE_INCLUDE_DIRS})
 
 # Applications of the second source paper on the trackers: pen, gestures, arm.
 depthgrasp_module(apps
-  SOURCES apps/pen.cc apps/arm.cc
+  SOURCES apps/pen.cc apps/arm.cc apps/gestures.cc
   PUBLIC_DEPS dg_tracking
   PRIVATE_DEPS opencv_imgproc)
 
 depthgrasp_module(pipeline
   SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc pipeline/calibrate.cc pipeline/demo.cc
-          pipeline/pen.cc pipeline/arm.cc
+          pipeline/pen.cc pipeline/arm.cc pipeline/gestures.cc
   PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth dg_apps)
 target_compile_definitions(dg_pipeline PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

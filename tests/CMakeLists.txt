@@ -40,7 +40,10 @@ endif()
 # a failure names its module ("tracking.Kalman.CoastsThroughShortLosses") and a
 # change to one library relinks only the suites that use it.
 function(depthgrasp_add_test module)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
   set(target ${module}_tests)
   add_executable(${target} ${T_SOURCES})
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -64,7 +67,7 @@ function(depthgrasp_add_test module)
     add_dependencies(${target} arm_sim)
   endif()
   depthgrasp_target_defaults(${target})
-  gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
 depthgrasp_add_test(io
@@ -86,10 +89,11 @@ depthgrasp_add_test(haptics
   SOURCES haptics/simulation_test.cc haptics/experiment_test.cc
   LIBS dg_haptics dg_pipeline dg_synth)
 depthgrasp_add_test(apps
-  SOURCES apps/pen_test.cc apps/arm_test.cc
+  SOURCES apps/pen_test.cc apps/arm_test.cc apps/gestures_test.cc
   LIBS dg_apps dg_tracking)
-depthgrasp_add_test(pipeline
-  SOURCES pipeline/convert_test.cc pipeline/pen_run_test.cc pipeline/arm_run_test.cc cli/cli_test.cc
+# The gesture acceptance test renders three minute-long scenes.
+depthgrasp_add_test(pipeline TIMEOUT 900
+  SOURCES pipeline/convert_test.cc pipeline/pen_run_test.cc pipeline/arm_run_test.cc pipeline/gestures_run_test.cc cli/cli_test.cc
   LIBS dg_pipeline dg_synth opencv_rgbd ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
 if(DEPTHGRASP_LIVE)
   depthgrasp_add_test(live

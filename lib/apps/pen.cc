@@ -70,6 +70,7 @@ bool PenOptions::Check(std::string* error) const {
       .Finite("far_m", far_m)
       .That(far_m > near_m, "far_m", far_m, "must be > near_m")
       .Ge("gap_ms", gap_ms, 0.0)
+      .Gt("max_jump_m", max_jump_m, 0.0)
       .Gt("step_m", step_m, 0.0)
       .Ge("min_points", min_points, 1)
       .Ge("zone_min_points", zone_min_points, 1)
@@ -87,6 +88,7 @@ nlohmann::json PenOptions::ToJson() const {
   nlohmann::json j = {{"near_m", near_m},
                       {"far_m", far_m},
                       {"gap_ms", gap_ms},
+                      {"max_jump_m", max_jump_m},
                       {"step_m", step_m},
                       {"min_points", min_points},
                       {"zones", zs},
@@ -122,7 +124,9 @@ void PenSession::Add(const TrackFrame& frame, const cv::Mat1f& depth_m) {
     const bool down = p[2] >= options_.near_m && p[2] <= options_.far_m &&
                       InRegion(options_.region, px);
     if (down) {
-      if (open_ && frame.t_s - last_down_s_ > gap_s) CloseStroke();
+      if (open_ && (frame.t_s - last_down_s_ > gap_s ||
+                    cv::norm(p - open_->points.back().position_m) > options_.max_jump_m))
+        CloseStroke();
       if (!open_) open_.emplace();
       open_->points.push_back({frame.frame, frame.device_ts, frame.t_s, p, px});
       last_down_s_ = frame.t_s;

@@ -34,6 +34,7 @@ struct PenOptions {
   double far_m = 1.0;     // ... to far_m
   cv::Rect region;        // and only inside this depth-image region (empty = everywhere)
   double gap_ms = 150;    // a stroke breaks when the pen is lost for longer than this
+  double max_jump_m = 0.06;  // ... or jumps further than this from one frame to the next
   double step_m = 0.002;  // arc-length spacing of the resampled strokes
   int min_points = 3;     // strokes of fewer measured points are dropped as noise
   std::vector<Zone> zones;

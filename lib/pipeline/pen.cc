@@ -29,6 +29,7 @@ TrackerOptions PenRunOptions::PenTrackerDefaults() {
   TrackerOptions t;
   t.kind = "closest";
   t.closest_pixels = 20;
+  t.closest_min_blob_m2 = 1.5e-4;  // a fingertip seen end-on shows about 2.4 cm2
   t.kalman.measurement_sigma_m = 0.002;
   t.kalman.accel_noise = 4.0;
   return t;

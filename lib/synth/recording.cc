@@ -238,6 +238,13 @@ SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, cons
     file->close();
     if (!*file) throw IoError((dir / name).string() + ": write failed");
   }
+  if (const auto labels = seq->GestureLabels(n); !labels.empty()) {
+    std::ofstream g(dir / "gestures.csv");
+    g << "start_frame,end_frame,command\n";
+    for (const GestureLabel& l : labels)
+      g << l.start_frame << "," << l.end_frame << "," << l.command << "\n";
+    if (!g) throw IoError((dir / "gestures.csv").string() + ": write failed");
+  }
   summary.frames = n;
   summary.invalid_pixel_share = invalid / static_cast<double>(n);
   return summary;

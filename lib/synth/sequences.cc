@@ -385,14 +385,171 @@ class PenSequence : public Sequence {
   cv::Vec3d tip_from_wrist_;
 };
 
+// --- gestures ---------------------------------------------------------------------
+
+// The second source paper's robot commands as hand gestures of the palm, each
+// from rest to rest: push toward the sensor and back (forward), pull away and
+// back (backward), a circle clockwise or counter-clockwise as the user sees it
+// (rotate_cw, rotate_ccw), an open hand held still (stop). Between them the hand
+// moves to a new place (0.55-1.45 m) and rests briefly; mixed in are motions
+// that are no gesture: a free wander and a reach that closes the fingers.
+// The seed picks the order, sizes, speeds, places and the hand's size.
+class GesturesSequence : public Sequence {
+ public:
+  explicit GesturesSequence(uint64_t seed) {
+    std::mt19937_64 rng(seed * 0xD1B54A32D192ED03ULL + 5);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    auto uni = [&](double a, double b) { return a + (b - a) * unit(rng); };
+    dims_.scale = uni(0.85, 1.15);
+    std::vector<std::string> kinds;
+    for (const char* c : {"forward", "backward", "rotate_cw", "rotate_ccw", "stop"})
+      for (int k = 0; k < 2; ++k) kinds.push_back(c);
+    kinds.push_back("none");
+    kinds.push_back("none");
+    kinds.push_back("none");
+    std::shuffle(kinds.begin(), kinds.end(), rng);
+    double t = 0.0;
+    cv::Vec3d at(uni(-0.1, 0.1), uni(-0.05, 0.1), uni(0.6, 1.3));
+    segments_.push_back({"rest", t, t + 0.5, at, at});
+    t += 0.5;
+    int wanders = 0;
+    for (const std::string& k : kinds) {
+      // Travel to the next place, then rest.
+      const cv::Vec3d next(uni(-0.12, 0.12), uni(-0.08, 0.12), uni(0.55, 1.45));
+      segments_.push_back({"travel", t, t + 0.7, at, next});
+      t += 0.7;
+      at = next;
+      segments_.push_back({"rest", t, t + uni(0.3, 0.5), at, at});
+      t = segments_.back().t1;
+      Segment g{k, t, t, at, at};
+      if (k == "forward" || k == "backward") {
+        g.size = uni(0.10, 0.17);
+        g.t1 = t + uni(0.8, 1.5);
+      } else if (k == "rotate_cw" || k == "rotate_ccw") {
+        g.size = uni(0.08, 0.13);
+        g.phase = uni(0.0, 2 * M_PI);
+        g.t1 = t + uni(1.2, 2.2);
+      } else if (k == "stop") {
+        g.t1 = t + uni(1.4, 1.8);
+      } else {
+        g.variant = wanders++ % 2;
+        g.size = uni(0.06, 0.12);
+        g.phase = uni(0.0, 2 * M_PI);
+        g.t1 = t + uni(3.0, 5.0);
+      }
+      segments_.push_back(g);
+      t = g.t1;
+      at = Position(g, g.t1);  // where the hand ended
+      segments_.push_back({"rest", t, t + uni(0.3, 0.5), at, at});
+      t = segments_.back().t1;
+    }
+    duration_s_ = t;
+  }
+  std::string Name() const override { return "gestures"; }
+  std::string Description() const override {
+    return "open-hand gestures of the palm for robot commands (push, pull, circles both ways, "
+           "open hand held still) at 0.55-1.45 m, with travel, rests and motion that is no gesture";
+  }
+  int64_t NaturalFrames() const override {
+    return static_cast<int64_t>(std::ceil(duration_s_ * 30.0)) + 1;
+  }
+  nlohmann::json Facts() const override {
+    return {{"duration_s", duration_s_}, {"hand_scale", dims_.scale}};
+  }
+  std::vector<GestureLabel> GestureLabels(int64_t n) const override {
+    std::vector<GestureLabel> out;
+    const double per_frame = n > 1 ? duration_s_ / (n - 1) : 1.0;
+    for (const Segment& s : segments_) {
+      if (s.kind == "rest" || s.kind == "travel") continue;
+      out.push_back({static_cast<int64_t>(std::ceil(s.t0 / per_frame)),
+                     static_cast<int64_t>(std::floor(s.t1 / per_frame)), s.kind});
+    }
+    return out;
+  }
+
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? duration_s_ * static_cast<double>(i) / (n - 1) : 0.0;
+    SequenceFrame f;
+    AddRoom(&f.scene, 3.2, 1.1);
+    f.scene.shapes.push_back(
+        Labeled(Shape::Box({0.05, 0.35, 1.95}, cv::Matx33d::eye(), {0.22, 0.45, 0.12}), kBodyPart,
+                {70, 80, 120}, 0.5f));
+    const Segment& s = At(t);
+    const cv::Vec3d palm = Position(s, t);
+    double curl = 0.1;
+    if (s.kind == "none" && s.variant == 1) curl = 0.9 * std::sin(M_PI * Phase(s, t));  // reach
+    const HandPose pose = OpenHand({0, 0, 0}, PalmFacing(0.08, 0.0, 0.05), curl, 0.15);
+    const HandModel m = BuildHand(pose, dims_);
+    HandPose placed = pose;
+    placed.wrist_m = palm - m.points.at("palm_center");
+    HandModel hand = BuildHand(placed, dims_);
+    for (const Shape& shape : hand.shapes) f.scene.shapes.push_back(shape);
+    f.hand = std::move(hand);
+    return f;
+  }
+
+ private:
+  struct Segment {
+    std::string kind;  // rest, travel, a command, or none
+    double t0, t1;
+    cv::Vec3d from, to;  // palm centre at the start (and, travelling, the end)
+    double size = 0, phase = 0;
+    int variant = 0;
+  };
+  static double Phase(const Segment& s, double t) {
+    return s.t1 > s.t0 ? std::clamp((t - s.t0) / (s.t1 - s.t0), 0.0, 1.0) : 1.0;
+  }
+  const Segment& At(double t) const {
+    for (const Segment& s : segments_)
+      if (t < s.t1) return s;
+    return segments_.back();
+  }
+  // The palm centre during segment s at time t.
+  static cv::Vec3d Position(const Segment& s, double t) {
+    const double u = Phase(s, t);
+    const double bump = 0.5 * (1 - std::cos(2 * M_PI * u));  // 0 -> 1 -> 0, at rest at both ends
+    const double sweep = 2 * M_PI * Smooth(u);               // 0 -> 2 pi, at rest at both ends
+    if (s.kind == "travel") return s.from + (s.to - s.from) * Smooth(u);
+    if (s.kind == "forward") return s.from + cv::Vec3d(0, 0, -s.size * bump);
+    if (s.kind == "backward") return s.from + cv::Vec3d(0, 0, s.size * bump);
+    if (s.kind == "rotate_cw" || s.kind == "rotate_ccw") {
+      // Clockwise as the user sees it: top -> image left -> bottom -> image right.
+      const double sign = s.kind == "rotate_cw" ? -1.0 : 1.0;
+      auto on = [&](double a) {
+        return cv::Vec3d(sign * s.size * std::sin(a), -s.size * std::cos(a), 0);
+      };
+      return s.from + on(s.phase + sweep) - on(s.phase);
+    }
+    if (s.kind == "stop") {  // held still: a tremor of a millimetre
+      return s.from + cv::Vec3d(0.001 * std::sin(37 * t), 0.001 * std::cos(23 * t), 0);
+    }
+    if (s.kind == "none" && s.variant == 0) {  // a free wander, drifting away
+      const double d = s.size;
+      return s.from + cv::Vec3d(d * std::sin(2 * M_PI * 1.3 * u * 2 + s.phase) - d * std::sin(s.phase),
+                                0.7 * d * (1 - std::cos(2 * M_PI * 0.9 * u * 2)),
+                                0.8 * d * std::sin(2 * M_PI * 0.6 * u * 2)) +
+             cv::Vec3d(0.05, 0.0, 0.04) * Smooth(u);
+    }
+    if (s.kind == "none") {  // a reach: out to the side and up, closing the fingers, partly back
+      return s.from + cv::Vec3d(0.18 * bump + 0.06 * Smooth(u), -0.08 * bump, -0.05 * Smooth(u));
+    }
+    return s.from;  // rest
+  }
+
+  HandDimensions dims_;
+  std::vector<Segment> segments_;
+  double duration_s_ = 0;
+};
+
 }  // namespace
 
 std::vector<std::string> SequenceNames() {
-  return {"planes", "pinch", "open-hand", "hard-cases", "distance-sweep", "pen"};
+  return {"planes", "pinch", "open-hand", "hard-cases", "distance-sweep", "pen", "gestures"};
 }
 
 std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
   if (name == "pen") return std::make_unique<PenSequence>(seed);
+  if (name == "gestures") return std::make_unique<GesturesSequence>(seed);
   if (name == "planes") return std::make_unique<PlanesSequence>();
   if (name == "pinch") return std::make_unique<PinchSequence>();
   if (name == "open-hand") return std::make_unique<OpenHandSequence>();
@@ -400,7 +557,7 @@ std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
   if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>();
   throw UsageError(
       "scene '" + name +
-      "': expected planes, pinch, open-hand, hard-cases, distance-sweep, pen or chessboard");
+      "': expected planes, pinch, open-hand, hard-cases, distance-sweep, pen, gestures or chessboard");
 }
 
 }  // namespace depthgrasp::synth

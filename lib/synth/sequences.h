@@ -23,6 +23,13 @@ struct PenTruth {
   int stroke = -1;  // 0, 1, ... while the script writes; -1 while the pen travels
 };
 
+// A labelled stretch of a gesture scene: a command of `depthgrasp gestures`, or
+// "none" for motion that is no gesture.
+struct GestureLabel {
+  int64_t start_frame = 0, end_frame = 0;  // inclusive
+  std::string command;
+};
+
 struct SequenceFrame {
   Scene scene;
   std::optional<PenTruth> pen;
@@ -40,13 +47,15 @@ class Sequence {
   virtual int64_t NaturalFrames() const = 0;
   virtual bool HasObject() const { return false; }
   virtual bool HasPen() const { return false; }
+  // The labelled gestures of a rendering of n frames (gestures.csv); empty for other scenes.
+  virtual std::vector<GestureLabel> GestureLabels(int64_t /*n*/) const { return {}; }
   // Scene facts a user needs to run on it (the pen's writing depth, ...).
   virtual nlohmann::json Facts() const { return nlohmann::json::object(); }
   // Frame i of a rendering of n frames (the script's time i / (n - 1) of the way through).
   virtual SequenceFrame Frame(int64_t i, int64_t n) const = 0;
 };
 
-// "planes", "pinch", "open-hand", "hard-cases", "distance-sweep", "pen".
+// "planes", "pinch", "open-hand", "hard-cases", "distance-sweep", "pen", "gestures".
 std::vector<std::string> SequenceNames();
 // Throws UsageError for an unknown name. The seed varies the scripts that
 // have variants (the pen's distance, size and speed); the others ignore it.

@@ -130,7 +130,9 @@ class ClosestPointTracker : public Tracker {
         projector_(c.depth_camera),
         options_(o),
         smoother_(o.kalman),
-        background_(o.background) {}
+        background_(o.background),
+        fx_(c.depth_camera.fx),
+        fy_(c.depth_camera.fy) {}
   std::vector<std::string> PointNames() const override { return {"closest"}; }
   const HandObservation& last_observation() const override { return obs_; }
   const cv::Mat1f& last_depth() const override { return searched_ ? z_ : kNoDepth; }
@@ -143,10 +145,21 @@ class ClosestPointTracker : public Tracker {
     const auto& d = options_.detector;
     cv::Mat1b valid = (z >= d.near_m) & (z <= d.far_m);
     if (!searched_) valid.setTo(0);
-    if (d.morphology_px > 0)
-      cv::morphologyEx(valid, valid, cv::MORPH_OPEN,
-                       cv::getStructuringElement(
-                           cv::MORPH_ELLIPSE, {2 * d.morphology_px + 1, 2 * d.morphology_px + 1}));
+    if (options_.closest_min_blob_m2 > 0) {
+      // Speckle and thin edges are no surface to follow: each connected region's
+      // area in square metres is the sum of its pixels' footprints, (z/fx)(z/fy).
+      cv::Mat1i labels;
+      const int n = cv::connectedComponents(valid, labels, 8, CV_32S);
+      std::vector<double> area(static_cast<size_t>(n), 0.0);
+      const double per_px = 1.0 / (fx_ * fy_);
+      for (int v = 0; v < valid.rows; ++v)
+        for (int u = 0; u < valid.cols; ++u)
+          if (valid(v, u)) area[static_cast<size_t>(labels(v, u))] += z(v, u) * z(v, u) * per_px;
+      for (int v = 0; v < valid.rows; ++v)
+        for (int u = 0; u < valid.cols; ++u)
+          if (valid(v, u) && area[static_cast<size_t>(labels(v, u))] < options_.closest_min_blob_m2)
+            valid(v, u) = 0;
+    }
     std::vector<std::pair<float, cv::Point>> px;
     for (int v = 0; v < z.rows; ++v)
       for (int u = 0; u < z.cols; ++u)
@@ -191,6 +204,7 @@ class ClosestPointTracker : public Tracker {
   TrackerOptions options_;
   KalmanSmoother smoother_;
   BackgroundModel background_;
+  double fx_, fy_;
   cv::Mat1f z_;
   bool searched_ = false;
   FrameClock clock_;
@@ -203,6 +217,7 @@ bool TrackerOptions::Check(std::string* error) const {
   OptionCheck c("tracker", error);
   c.That(kind == "hand" || kind == "closest", "kind", kind, "expected hand or closest")
       .Ge("closest_pixels", closest_pixels, 1)
+      .Ge("closest_min_blob_m2", closest_min_blob_m2, 0.0)
       .Nested(c.ok() && detector.Check(error))
       .Nested(c.ok() && kalman.Check(error))
       .Nested(c.ok() && background.Check(error));
@@ -214,6 +229,7 @@ nlohmann::json TrackerOptions::ToJson() const {
   const auto& k = kalman;
   return {{"kind", kind},
           {"closest_pixels", closest_pixels},
+          {"closest_min_blob_m2", closest_min_blob_m2},
           {"background", background.ToJson()},
           {"detector",
            {{"near_m", d.near_m},

@@ -1,0 +1,180 @@
+// `depthgrasp gestures` end to end: labelled synthetic gesture scenes through
+// the tracker, and the commands to a LEGO NXT through a pseudo-terminal,
+// decoded by a test-side NXT from the documented telegram layout.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <thread>
+
+#include "core/csv.h"
+#include "core/error.h"
+#include "pipeline/gestures.h"
+#include "synth/recording.h"
+#include "test_util.h"
+
+namespace depthgrasp {
+namespace {
+
+using test::TempDir;
+
+// A track folder (track.csv as `track` writes it, palm and tips only) of a
+// palm that rests, pushes, circles clockwise and holds still.
+std::filesystem::path ScriptedTrack(const TempDir& dir) {
+  const auto folder = dir / "track";
+  std::filesystem::create_directories(folder);
+  std::ofstream f(folder / "track.csv");
+  f << "frame,device_ts,host_s,t_s,status,palm_center_x,palm_center_y,palm_center_z,"
+       "raw_thumb_tip_x,raw_thumb_tip_y,raw_thumb_tip_z,raw_index_tip_x,raw_index_tip_y,"
+       "raw_index_tip_z\n";
+  int frame = 0;
+  auto row = [&](const cv::Vec3d& p) {
+    f << frame << "," << frame * 2002155u << ",0," << frame / 30.0 << ",tracked," << p[0] << ","
+      << p[1] << "," << p[2] << ",0,0,0.8,0,0,0.8\n";
+    ++frame;
+  };
+  const cv::Vec3d at(0.0, 0.0, 0.8);
+  for (int k = 0; k < 15; ++k) row(at);
+  for (int k = 1; k <= 30; ++k) row(at - cv::Vec3d(0, 0, 0.14 * 0.5 * (1 - std::cos(2 * M_PI * k / 30.0))));
+  for (int k = 0; k < 15; ++k) row(at);
+  for (int k = 1; k <= 45; ++k) {
+    const double a = 2 * M_PI * (k / 45.0);
+    row(at + cv::Vec3d(-0.1 * std::sin(a), 0.1 - 0.1 * std::cos(a), 0) - cv::Vec3d(0, 0, 0));
+  }
+  for (int k = 0; k < 50; ++k) row(at);
+  return folder;
+}
+
+TEST(Gestures, CommandsReachAnNxtAsDirectCommandTelegrams) {
+  TempDir dir;
+  int master = -1, slave = -1;
+  char name[256];
+  ASSERT_EQ(openpty(&master, &slave, name, nullptr, nullptr), 0);
+  close(slave);
+  std::vector<uint8_t> got;
+  std::atomic<bool> reading{true};
+  std::thread reader([&] {
+    uint8_t buf[256];
+    while (reading) {
+      pollfd p{master, POLLIN, 0};
+      if (poll(&p, 1, 50) > 0) {
+        const ssize_t n = read(master, buf, sizeof buf);
+        if (n > 0) got.insert(got.end(), buf, buf + n);
+      }
+    }
+  });
+  GesturesRunOptions o;
+  o.track = ScriptedTrack(dir);
+  o.output = dir / "out";
+  o.nxt = name;
+  o.motors.left_port = 0, o.motors.right_port = 2, o.motors.power = 75;
+  const GesturesSummary s = RunGestures(o);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  reading = false;
+  reader.join();
+  close(master);
+  ASSERT_EQ(s.commands.size(), 3u);
+  // The test-side NXT: telegrams of a 2-byte little-endian length and a body.
+  struct Motor {
+    int port, power, mode;
+  };
+  std::vector<Motor> motors;
+  for (size_t k = 0; k + 2 <= got.size();) {
+    const size_t len = got[k] | (got[k + 1] << 8);
+    ASSERT_EQ(len, 12u);
+    ASSERT_LE(k + 2 + len, got.size());
+    const uint8_t* b = &got[k + 2];
+    EXPECT_EQ(b[0], 0x80);  // no reply wanted
+    EXPECT_EQ(b[1], 0x04);  // SETOUTPUTSTATE
+    EXPECT_EQ(b[5], 1);     // speed regulation
+    EXPECT_EQ(b[6], 0);     // turn ratio
+    EXPECT_EQ(b[7], 0x20);  // running
+    EXPECT_EQ(b[8] | b[9] | b[10] | b[11], 0);  // no tacho limit
+    motors.push_back({b[2], static_cast<int8_t>(b[3]), b[4]});
+    k += 2 + len;
+  }
+  const CsvTable events = CsvTable::Read(o.output / "events.csv");
+  ASSERT_EQ(events.rows(), 3u);
+  ASSERT_EQ(motors.size(), 6u);
+  const std::vector<std::string> want = {"forward", "rotate_cw", "stop"};
+  const std::vector<std::pair<int, int>> powers = {{75, 75}, {75, -75}, {0, 0}};
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(events.Text(k, events.Column("command")), want[k]);
+    EXPECT_EQ(motors[2 * k].port, 0);
+    EXPECT_EQ(motors[2 * k + 1].port, 2);
+    EXPECT_EQ(motors[2 * k].power, powers[k].first) << k;
+    EXPECT_EQ(motors[2 * k + 1].power, powers[k].second) << k;
+    EXPECT_EQ(motors[2 * k].mode, k == 2 ? 0x07 : 0x05) << k;
+  }
+}
+
+TEST(Gestures, BadInputsGiveOneLineErrors) {
+  TempDir dir;
+  GesturesRunOptions o;
+  o.track = ScriptedTrack(dir);
+  o.output = dir / "out";
+  o.nxt = (dir / "rfcomm9").string();
+  try {
+    RunGestures(o);
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("serial " + o.nxt + ": cannot open"), std::string::npos);
+  }
+  o.nxt.clear();
+  {
+    std::ofstream f(dir / "labels.csv");
+    f << "start_frame,end_frame,command\n10,x,forward\n";
+  }
+  o.labels = dir / "labels.csv";
+  try {
+    RunGestures(o);
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("labels.csv"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(o.output));
+  o.labels.clear();
+  o.motors.power = 0;
+  EXPECT_THROW(RunGestures(o), UsageError);
+}
+
+// The targets on seeds not used for tuning: at least 97 % of the
+// gestures recognised with the right command, at most one false command per
+// minute of other motion, each command within 300 ms of its gesture's end.
+TEST(Gestures, RecognisesLabelledGesturesThroughTheTracker) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  int64_t gestures = 0, correct = 0, false_commands = 0;
+  double minutes = 0, latency_max = 0;
+  for (uint64_t seed : {11, 12, 13}) {
+    synth::SynthOptions s;
+    s.scene = "gestures";
+    s.seed = seed;
+    s.output = dir / ("rec" + std::to_string(seed));
+    synth::RunSynth(s);
+    GesturesRunOptions o;
+    o.input = s.output;
+    o.calibration = (s.output / "calibration.yaml").string();
+    o.labels = s.output / "gestures.csv";
+    o.output = dir / ("out" + std::to_string(seed));
+    const GesturesSummary r = RunGestures(o);
+    ASSERT_TRUE(r.score);
+    gestures += r.score->gestures;
+    correct += r.score->correct;
+    false_commands += r.score->false_commands;
+    minutes += r.score->non_gesture_minutes;
+    latency_max = std::max(latency_max, r.score->latency_max_ms);
+  }
+  EXPECT_GE(correct, 0.97 * gestures) << correct << " of " << gestures;
+  EXPECT_LE(false_commands, minutes) << false_commands << " in " << minutes << " min";
+  EXPECT_LE(latency_max, 300.0);
+}
+
+}  // namespace
+}  // namespace depthgrasp
