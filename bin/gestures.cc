@@ -36,6 +36,12 @@ Command GesturesCommand() {
                 ->capture_default_str();
             app->add_option("--accept", g.accept, "largest accepted DTW distance")
                 ->capture_default_str();
+            app->add_option("--speed-window-s", g.speed_window_s,
+                            "palm speed from positions this far apart")
+                ->capture_default_str();
+            app->add_option("--rest-speed", g.rest_speed_m_s,
+                            "a motion ends when the palm stays slower than this (m/s)")
+                ->capture_default_str();
             app->add_option("--samples", g.samples, "points each motion is resampled to for DTW")
                 ->capture_default_str();
             app->add_option("--band", g.band, "DTW band, share of the samples (0 = no warping)")

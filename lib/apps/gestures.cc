@@ -65,7 +65,7 @@ GestureInput GestureInputFrom(const TrackFrame& f) {
   if (const auto it = f.points.find("palm_center");
       it != f.points.end() &&
       (f.status == TrackStatus::kTracked || f.status == TrackStatus::kCoasting))
-    in.palm_m = it->second.filtered_m;
+    in.palm_m = it->second.raw_m ? it->second.raw_m : it->second.filtered_m;
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
     if (const auto it = f.points.find(tip); it != f.points.end() && it->second.raw_m) ++in.tips;
   return in;
@@ -82,7 +82,10 @@ GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
   GestureInput in{static_cast<int64_t>(number("frame")), static_cast<uint32_t>(number("device_ts")),
                   number("t_s"), std::nullopt, 0};
   const std::string& status = t.Text(r, t.Column("status"));
-  if (status == "tracked" || status == "coasting") in.palm_m = t.Point3(r, "palm_center");
+  if (status == "tracked" || status == "coasting") {
+    in.palm_m = t.Has("raw_palm_center_x") ? t.Point3(r, "raw_palm_center") : std::nullopt;
+    if (!in.palm_m) in.palm_m = t.Point3(r, "palm_center");
+  }
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
     if (t.Has(std::string("raw_") + tip + "_x") && t.Point3(r, std::string("raw_") + tip)) ++in.tips;
   return in;
@@ -222,13 +225,21 @@ std::optional<GestureEvent> GestureRecognizer::Add(const GestureInput& in) {
     return std::nullopt;
   }
   last_seen_ = in.t_s;
-  history_.push_back({in.t_s, *in.palm_m, in.tips});
+  // Per axis the median of the last three palm positions: the palm centre's
+  // single-frame jumps do not break a rest or bend a trajectory.
+  cv::Vec3d p = *in.palm_m;
+  if (history_.size() >= 2 && in.t_s - history_[history_.size() - 2].t < 3.5 / 30.0) {
+    const cv::Vec3d& a = history_[history_.size() - 2].raw;
+    const cv::Vec3d& b = history_.back().raw;
+    for (int k = 0; k < 3; ++k) p[k] = std::max(std::min(a[k], b[k]), std::min(std::max(a[k], b[k]), p[k]));
+  }
+  history_.push_back({in.t_s, p, in.tips, *in.palm_m});
   // Speed over the window.
   size_t k = history_.size() - 1;
   constexpr double kEps = 1e-6;  // frame times are sums of steps: compare with slack
   while (k > 0 && in.t_s - history_[k].t < options_.speed_window_s - kEps) --k;
   const double dt = in.t_s - history_[k].t;
-  const double speed = dt > 0 ? cv::norm(*in.palm_m - history_[k].p) / dt : 0.0;
+  const double speed = dt > 0 ? cv::norm(p - history_[k].p) / dt : 0.0;
   std::optional<GestureEvent> event;
   if (!moving_) {
     if (speed > options_.start_speed_m_s) {
@@ -305,6 +316,12 @@ std::optional<GestureEvent> GestureRecognizer::EndMotion(const GestureInput& in)
     if (!merged.command.empty() || m.reason != "does not return") m = merged, start = merge_start_;
   }
   merge_ = false;
+  {
+    std::vector<cv::Vec3d> judged;
+    for (size_t k = start; k < history_.size() && history_[k].t <= rest_since_ + 1e-9; ++k)
+      judged.push_back(history_[k].p);
+    log_.push_back({history_[start].t, rest_since_, judged.size() >= 2 ? Extent(judged) : 0.0, m});
+  }
   // Half a push or a pull: it may go on after a short turn.
   pending_ = m.reason == "does not return";
   pending_start_ = start;
@@ -428,6 +445,19 @@ GestureScore ScoreGestures(const std::vector<GestureEvent>& events, const CsvTab
     s.latency_max_ms = *std::max_element(latency.begin(), latency.end());
   }
   return s;
+}
+
+std::string GestureMotionsCsv(const std::vector<GestureMotion>& motions) {
+  std::string out = "start_s,end_s,extent_m,command,reason,distance,runner_up\n";
+  char buf[256];
+  for (const GestureMotion& m : motions) {
+    auto num = [](double v) { return std::isfinite(v) ? v : -1.0; };
+    std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%s,%s,%.4f,%.4f\n", m.start_s, m.end_s,
+                  m.extent_m, m.match.command.c_str(), m.match.reason.c_str(),
+                  num(m.match.distance), num(m.match.runner_up));
+    out += buf;
+  }
+  return out;
 }
 
 std::string GestureEventsCsv(const std::vector<GestureEvent>& events) {

@@ -34,7 +34,7 @@ struct GestureOptions {
   double start_speed_m_s = 0.15;  // a motion starts when the palm moves faster than this ...
   double rest_speed_m_s = 0.1;    // ... and ends when it stays slower than this
   double rest_s = 0.10;           // for this long
-  double speed_window_s = 0.133;  // speed from positions this far apart
+  double speed_window_s = 0.167;  // speed from positions this far apart (5 frames)
   double min_duration_s = 0.35, max_duration_s = 3.5;
   double min_extent_m = 0.06;  // smaller motions are no gesture
   double max_closure = 0.35;   // a gesture ends within this share of its extent from its start
@@ -64,7 +64,10 @@ struct GestureInput {
   int tips = 0;
 };
 
-// The palm's filtered state (while tracked or coasting) and the measured tips of a tracked frame.
+// The palm and the measured tips of a tracked frame: the palm as measured, or
+// the filter's prediction while coasting. The recogniser takes the median of
+// three frames itself, which removes the palm centre's one-frame jumps; the
+// filter would spread each over several frames.
 GestureInput GestureInputFrom(const TrackFrame& frame);
 // The same from row `row` of a track.csv.
 GestureInput GestureInputFrom(const CsvTable& track, size_t row);
@@ -84,6 +87,13 @@ struct GestureMatch {
   std::string reason;  // why it was rejected
 };
 
+// One motion from rest to rest and its verdict.
+struct GestureMotion {
+  double start_s = 0, end_s = 0;
+  double extent_m = 0;
+  GestureMatch match;
+};
+
 class GestureRecognizer {
  public:
   explicit GestureRecognizer(const GestureOptions& options);
@@ -93,14 +103,16 @@ class GestureRecognizer {
   // Motions judged so far (for summaries): accepted and rejected.
   int64_t motions() const { return motions_; }
   const std::map<std::string, int64_t>& rejections() const { return rejections_; }
+  const std::vector<GestureMotion>& motion_log() const { return log_; }
   // Judges one motion from rest to rest.
   GestureMatch Classify(const std::vector<double>& t_s, const std::vector<cv::Vec3d>& p_m) const;
 
  private:
   struct Sample {
     double t;
-    cv::Vec3d p;
+    cv::Vec3d p;  // median of three
     int tips;
+    cv::Vec3d raw;  // as given
   };
   std::optional<GestureEvent> EndMotion(const GestureInput& at);
   std::optional<GestureEvent> CheckStop(const GestureInput& at);
@@ -122,7 +134,11 @@ class GestureRecognizer {
   std::vector<GestureEvent> events_;
   int64_t motions_ = 0;
   std::map<std::string, int64_t> rejections_;
+  std::vector<GestureMotion> log_;
 };
+
+// motions.csv: start_s,end_s,extent_m,command,reason,distance,runner_up.
+std::string GestureMotionsCsv(const std::vector<GestureMotion>& motions);
 
 // DTW distance between two equally sampled trajectories: the mean point
 // distance along the best warping path within a band of `band` samples.

@@ -154,6 +154,11 @@ GesturesSummary RunGestures(const GesturesRunOptions& o) {
     csv << GestureEventsCsv(recognizer.events());
     if (!csv) throw IoError((o.output / "events.csv").string() + ": write failed");
   }
+  {
+    std::ofstream csv(out.staging() / "motions.csv", std::ios::binary);
+    csv << GestureMotionsCsv(recognizer.motion_log());
+    if (!csv) throw IoError((o.output / "motions.csv").string() + ": write failed");
+  }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   nlohmann::json j = SummaryHeader("gestures", o.ToJson());
   j["summary"] = s.ToJson();

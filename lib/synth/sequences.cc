@@ -415,7 +415,12 @@ class GesturesSequence : public Sequence {
     int wanders = 0;
     for (const std::string& k : kinds) {
       // Travel to the next place, then rest.
-      const cv::Vec3d next(uni(-0.12, 0.12), uni(-0.08, 0.12), uni(0.55, 1.45));
+      // A place from which every gesture stays in view: the palm, a circle's
+      // radius and the fingers above it inside the image at that distance.
+      const double z = uni(0.55, 1.45);
+      const double half_w = std::max(0.0, std::min(0.12, 0.55 * z - 0.21));
+      const double half_h = std::max(0.0, std::min(0.10, 0.41 * z - 0.25));
+      const cv::Vec3d next(uni(-half_w, half_w), 0.03 + uni(-half_h, half_h), z);
       segments_.push_back({"travel", t, t + 0.7, at, next});
       t += 0.7;
       at = next;
