@@ -13,7 +13,8 @@ namespace {
 cv::Vec3d ParseVec3(const std::string& flag, const std::string& text) {
   double a = 0, b = 0, c = 0;
   char end = 0;
-  if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &a, &b, &c, &end) != 3 || !std::isfinite(a + b + c))
+  if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &a, &b, &c, &end) != 3 ||
+      !std::isfinite(a + b + c))
     throw UsageError(flag + " '" + text + "': expected x,y,z in metres");
   return {a, b, c};
 }

@@ -24,9 +24,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::function<int()> action;
   std::vector<cli::Command> commands = {
-      cli::ConvertCommand(),  cli::SynthCommand(), cli::InfoCommand(),
-      cli::PresetCommand(),   cli::TrackCommand(), cli::EvaluateCommand(), cli::PenCommand(), cli::ArmCommand(), cli::GesturesCommand(),
-      cli::SimulateCommand(), cli::DemoCommand(),  cli::CalibrateCommand()};
+      cli::ConvertCommand(),  cli::SynthCommand(),    cli::InfoCommand(), cli::PresetCommand(),
+      cli::TrackCommand(),    cli::EvaluateCommand(), cli::PenCommand(),  cli::ArmCommand(),
+      cli::GesturesCommand(), cli::SimulateCommand(), cli::DemoCommand(), cli::CalibrateCommand()};
 #ifdef DEPTHGRASP_LIVE
   commands.push_back(cli::LiveCommand());
   commands.push_back(cli::RecordCommand());

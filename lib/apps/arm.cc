@@ -48,8 +48,8 @@ bool ServoCalibration::Check(const std::string& scope, std::string* error) const
       .Finite("us_at_180", us_at_180)
       .That(rising || falling, "us_at_90", us_at_90,
             "must lie strictly between us_at_0 and us_at_180")
-      .That(std::min(us_at_0, us_at_180) >= 400 && std::max(us_at_0, us_at_180) <= 2600,
-            "us_at_0", us_at_0, "RC servo pulses lie within 400-2600 us");
+      .That(std::min(us_at_0, us_at_180) >= 400 && std::max(us_at_0, us_at_180) <= 2600, "us_at_0",
+            us_at_0, "RC servo pulses lie within 400-2600 us");
   return c.ok();
 }
 
@@ -66,9 +66,12 @@ ArmCalibration ArmCalibration::Read(const std::filesystem::path& path) {
   ArmCalibration c;
   for (auto [name, servo] : {std::pair{"shoulder", &c.shoulder}, std::pair{"elbow", &c.elbow}}) {
     const cv::FileNode n = fs[name];
-    if (!n.isMap()) throw DataError({file}, std::string(name) + ": missing (a map of us_at_0, us_at_90, us_at_180)");
-    for (auto [key, v] : {std::pair{"us_at_0", &servo->us_at_0}, std::pair{"us_at_90", &servo->us_at_90},
-                          std::pair{"us_at_180", &servo->us_at_180}}) {
+    if (!n.isMap())
+      throw DataError({file},
+                      std::string(name) + ": missing (a map of us_at_0, us_at_90, us_at_180)");
+    for (auto [key, v] :
+         {std::pair{"us_at_0", &servo->us_at_0}, std::pair{"us_at_90", &servo->us_at_90},
+          std::pair{"us_at_180", &servo->us_at_180}}) {
       if (!n[key].isReal() && !n[key].isInt())
         throw DataError({file}, std::string(name) + "." + key + ": missing or not a number");
       *v = static_cast<double>(n[key]);
@@ -81,7 +84,8 @@ ArmCalibration ArmCalibration::Read(const std::filesystem::path& path) {
 
 nlohmann::json ArmCalibration::ToJson() const {
   auto one = [](const ServoCalibration& s) {
-    return nlohmann::json{{"us_at_0", s.us_at_0}, {"us_at_90", s.us_at_90}, {"us_at_180", s.us_at_180}};
+    return nlohmann::json{
+        {"us_at_0", s.us_at_0}, {"us_at_90", s.us_at_90}, {"us_at_180", s.us_at_180}};
   };
   return {{"shoulder", one(shoulder)}, {"elbow", one(elbow)}};
 }
@@ -203,7 +207,8 @@ ArmAngles ServoRateLimiter::Step(const ArmAngles& target, double t_s) {
 }
 
 std::array<uint8_t, 2> ArmPacket(const ArmAngles& a, const ArmCalibration& c) {
-  return {FirmwareByte(c.shoulder.PulseUs(a.shoulder_deg)), FirmwareByte(c.elbow.PulseUs(a.elbow_deg))};
+  return {FirmwareByte(c.shoulder.PulseUs(a.shoulder_deg)),
+          FirmwareByte(c.elbow.PulseUs(a.elbow_deg))};
 }
 
 ArmSession::ArmSession(const ArmOptions& options, const ArmCalibration& calibration,
@@ -214,8 +219,8 @@ ArmSession::ArmSession(const ArmOptions& options, const ArmCalibration& calibrat
       limiter_(options.max_deg_per_s) {
   std::string why;
   if (!options_.Check(&why)) throw UsageError(why);
-  for (auto [name, servo] : {std::pair{"shoulder", &calibration_.shoulder},
-                             std::pair{"elbow", &calibration_.elbow}})
+  for (auto [name, servo] :
+       {std::pair{"shoulder", &calibration_.shoulder}, std::pair{"elbow", &calibration_.elbow}})
     if (!servo->Check(std::string("servo.") + name, &why)) throw UsageError(why);
 }
 
@@ -237,8 +242,9 @@ const ArmRow& ArmSession::Follow(int64_t frame, uint32_t device_ts, double t_s,
 const ArmRow& ArmSession::Mirror(int64_t frame, uint32_t device_ts, double t_s,
                                  const ArmAngles& angles) {
   ArmRow row{frame, device_ts, t_s};
-  const ArmAngles a{Clamp(angles.shoulder_deg, options_.shoulder_min_deg, options_.shoulder_max_deg),
-                    Clamp(angles.elbow_deg, options_.elbow_min_deg, options_.elbow_max_deg)};
+  const ArmAngles a{
+      Clamp(angles.shoulder_deg, options_.shoulder_min_deg, options_.shoulder_max_deg),
+      Clamp(angles.elbow_deg, options_.elbow_min_deg, options_.elbow_max_deg)};
   row.reachable = a.shoulder_deg == angles.shoulder_deg && a.elbow_deg == angles.elbow_deg;
   row.target_m = ForwardKinematics(a, options_);
   held_ = a;
@@ -277,8 +283,12 @@ cv::Mat3b DrawAngleTraces(const std::vector<ArmRow>& rows) {
   cv::Mat3b img(h, w, cv::Vec3b(255, 255, 255));
   const double t0 = rows.empty() ? 0 : rows.front().t_s;
   const double t1 = rows.empty() ? 1 : std::max(rows.back().t_s, t0 + 1e-3);
-  auto X = [&](double t) { return left + static_cast<int>((t - t0) / (t1 - t0) * (w - left - right)); };
-  auto Y = [&](double deg) { return top + static_cast<int>((180.0 - deg) / 180.0 * (h - top - bottom)); };
+  auto X = [&](double t) {
+    return left + static_cast<int>((t - t0) / (t1 - t0) * (w - left - right));
+  };
+  auto Y = [&](double deg) {
+    return top + static_cast<int>((180.0 - deg) / 180.0 * (h - top - bottom));
+  };
   auto text = [&](const std::string& s, cv::Point at, cv::Scalar c = {0, 0, 0}) {
     cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, c, 1, cv::LINE_AA);
   };
@@ -294,7 +304,8 @@ cv::Mat3b DrawAngleTraces(const std::vector<ArmRow>& rows) {
     text(buf, {X(t) - 10, h - bottom + 20});
   }
   text("time (s)", {w / 2 - 30, h - 10});
-  text("servo angles (deg): shoulder (blue), elbow (orange); grey: target out of reach", {left, 25});
+  text("servo angles (deg): shoulder (blue), elbow (orange); grey: target out of reach",
+       {left, 25});
   for (const ArmRow& r : rows)
     if (r.target_m && !r.reachable)
       cv::line(img, {X(r.t_s), top}, {X(r.t_s), h - bottom}, {235, 235, 235}, 1);

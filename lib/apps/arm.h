@@ -16,8 +16,8 @@
 // the box are clamped to it; camera z only has to lie in the box.
 #pragma once
 
-#include <cstdint>
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -76,8 +76,8 @@ struct ArmOptions {
 // A target in the arm's plane and how it was met.
 struct ArmSolution {
   ArmAngles angles;
-  cv::Vec2d target_m;   // the requested point in the plane
-  cv::Vec2d reached_m;  // where the hand is with `angles`
+  cv::Vec2d target_m;      // the requested point in the plane
+  cv::Vec2d reached_m;     // where the hand is with `angles`
   bool reachable = false;  // met exactly: in the box, within reach and within the servo limits
 };
 
@@ -91,8 +91,8 @@ ArmSolution InverseKinematics(const cv::Vec2d& target_m, const ArmOptions& optio
 // The paper's two angles from a skeleton: the upper arm against the torso's
 // downward vertical (0 = hanging, 90 = level, 180 = overhead) and the inner
 // angle at the elbow. Positions in any one frame; `torso_down` points down the torso.
-ArmAngles AnglesFromJoints(const cv::Vec3d& shoulder, const cv::Vec3d& elbow,
-                           const cv::Vec3d& hand, const cv::Vec3d& torso_down);
+ArmAngles AnglesFromJoints(const cv::Vec3d& shoulder, const cv::Vec3d& elbow, const cv::Vec3d& hand,
+                           const cv::Vec3d& torso_down);
 
 // Limits each angle's change to max_deg_per_s; the first command passes.
 class ServoRateLimiter {
@@ -115,7 +115,7 @@ struct ArmRow {
   int64_t frame = 0;
   uint32_t device_ts = 0;
   double t_s = 0;
-  ArmAngles angles;                  // as commanded (rate-limited)
+  ArmAngles angles;                   // as commanded (rate-limited)
   std::optional<cv::Vec2d> target_m;  // in the arm's plane; none without a point
   bool reachable = false;
   std::array<uint8_t, 2> packet{};

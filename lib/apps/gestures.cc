@@ -75,8 +75,8 @@ GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
   auto number = [&](const char* column) {
     const double v = t.Number(r, t.Column(column));
     if (!std::isfinite(v))
-      throw DataError({t.path()}, "line " + std::to_string(r + 2) + ": " + column +
-                                      " must be a number");
+      throw DataError({t.path()},
+                      "line " + std::to_string(r + 2) + ": " + column + " must be a number");
     return v;
   };
   GestureInput in{static_cast<int64_t>(number("frame")), static_cast<uint32_t>(number("device_ts")),
@@ -87,7 +87,8 @@ GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
     if (!in.palm_m) in.palm_m = t.Point3(r, "palm_center");
   }
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
-    if (t.Has(std::string("raw_") + tip + "_x") && t.Point3(r, std::string("raw_") + tip)) ++in.tips;
+    if (t.Has(std::string("raw_") + tip + "_x") && t.Point3(r, std::string("raw_") + tip))
+      ++in.tips;
   return in;
 }
 
@@ -231,7 +232,8 @@ std::optional<GestureEvent> GestureRecognizer::Add(const GestureInput& in) {
   if (history_.size() >= 2 && in.t_s - history_[history_.size() - 2].t < 3.5 / 30.0) {
     const cv::Vec3d& a = history_[history_.size() - 2].raw;
     const cv::Vec3d& b = history_.back().raw;
-    for (int k = 0; k < 3; ++k) p[k] = std::max(std::min(a[k], b[k]), std::min(std::max(a[k], b[k]), p[k]));
+    for (int k = 0; k < 3; ++k)
+      p[k] = std::max(std::min(a[k], b[k]), std::min(std::max(a[k], b[k]), p[k]));
   }
   history_.push_back({in.t_s, p, in.tips, *in.palm_m});
   // Speed over the window.
@@ -474,15 +476,14 @@ std::string GestureEventsCsv(const std::vector<GestureEvent>& events) {
 bool NxtOptions::Check(std::string* error) const {
   OptionCheck c("nxt", error);
   c.That(left_port >= 0 && left_port <= 2, "left_port", left_port, "must be 0-2 (A-C)")
-      .That(right_port >= 0 && right_port <= 2 && right_port != left_port, "right_port",
-            right_port, "must be 0-2 (A-C) and differ from left_port")
+      .That(right_port >= 0 && right_port <= 2 && right_port != left_port, "right_port", right_port,
+            "must be 0-2 (A-C) and differ from left_port")
       .That(power >= 1 && power <= 100, "power", power, "must be 1-100");
   return c.ok();
 }
 
-std::vector<uint8_t> NxtSetOutputState(uint8_t port, int8_t power, uint8_t mode,
-                                       uint8_t regulation, int8_t turn_ratio, uint8_t run_state,
-                                       uint32_t tacho_limit) {
+std::vector<uint8_t> NxtSetOutputState(uint8_t port, int8_t power, uint8_t mode, uint8_t regulation,
+                                       int8_t turn_ratio, uint8_t run_state, uint32_t tacho_limit) {
   std::vector<uint8_t> body = {0x80,
                                0x04,
                                port,
@@ -518,12 +519,12 @@ std::vector<uint8_t> NxtCommandTelegrams(const std::string& command, const NxtOp
     mode |= kNxtBrake;
   else
     throw UsageError("NXT: unknown command '" + command + "'");
-  std::vector<uint8_t> out = NxtSetOutputState(static_cast<uint8_t>(o.left_port),
-                                               static_cast<int8_t>(left), mode,
-                                               kNxtRegulationSpeed, 0, kNxtRunStateRunning, 0);
-  const std::vector<uint8_t> r = NxtSetOutputState(static_cast<uint8_t>(o.right_port),
-                                                   static_cast<int8_t>(right), mode,
-                                                   kNxtRegulationSpeed, 0, kNxtRunStateRunning, 0);
+  std::vector<uint8_t> out =
+      NxtSetOutputState(static_cast<uint8_t>(o.left_port), static_cast<int8_t>(left), mode,
+                        kNxtRegulationSpeed, 0, kNxtRunStateRunning, 0);
+  const std::vector<uint8_t> r =
+      NxtSetOutputState(static_cast<uint8_t>(o.right_port), static_cast<int8_t>(right), mode,
+                        kNxtRegulationSpeed, 0, kNxtRunStateRunning, 0);
   out.insert(out.end(), r.begin(), r.end());
   return out;
 }

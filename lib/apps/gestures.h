@@ -36,20 +36,20 @@ struct GestureOptions {
   double rest_s = 0.10;           // for this long
   double speed_window_s = 0.167;  // speed from positions this far apart (5 frames)
   double min_duration_s = 0.35, max_duration_s = 3.5;
-  double min_extent_m = 0.06;  // smaller motions are no gesture
-  double max_closure = 0.35;   // a gesture ends within this share of its extent from its start
-  int samples = 32;            // each motion and template is resampled to this many points
-  double band = 0.3;           // DTW's Sakoe-Chiba band, as a share of the samples
-  double accept = 0.15;        // the largest accepted DTW distance (normalised units)
-  double margin = 1.25;        // the best command's distance times this must beat the others'
-  double stop_hold_s = 1.0;    // stop: still for this long ...
-  double stop_box_m = 0.025;   // ... spread (10th-90th percentile) within this per axis ...
-  double stop_drift_m = 0.01;  // ... drifting less than this over the hold ...
-  int stop_min_tips = 2;       // ... with at least this many fingertips seen ...
+  double min_extent_m = 0.06;    // smaller motions are no gesture
+  double max_closure = 0.35;     // a gesture ends within this share of its extent from its start
+  int samples = 32;              // each motion and template is resampled to this many points
+  double band = 0.3;             // DTW's Sakoe-Chiba band, as a share of the samples
+  double accept = 0.15;          // the largest accepted DTW distance (normalised units)
+  double margin = 1.25;          // the best command's distance times this must beat the others'
+  double stop_hold_s = 1.0;      // stop: still for this long ...
+  double stop_box_m = 0.025;     // ... spread (10th-90th percentile) within this per axis ...
+  double stop_drift_m = 0.01;    // ... drifting less than this over the hold ...
+  int stop_min_tips = 2;         // ... with at least this many fingertips seen ...
   double stop_open_share = 0.8;  // ... in this share of the frames
   double max_gap_s = 0.3;        // a motion with the palm lost longer than this is dropped
-  double turn_s = 0.3;   // a pause shorter than this is a turn within one motion (a push's
-                         // far end), not a rest between two
+  double turn_s = 0.3;           // a pause shorter than this is a turn within one motion (a push's
+                                 // far end), not a rest between two
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
 };
@@ -124,7 +124,7 @@ class GestureRecognizer {
   size_t motion_start_ = 0;  // index into history_
   double rest_since_ = -1;
   double still_since_ = -1e9;  // when the last motion came to rest
-  bool pending_ = false;        // the last motion did not return: it may go on after a turn
+  bool pending_ = false;       // the last motion did not return: it may go on after a turn
   size_t pending_start_ = 0;
   double pending_rest_ = 0;
   bool merge_ = false;  // the current motion may continue the pending one
@@ -150,8 +150,8 @@ double DtwDistance(const std::vector<cv::Vec3d>& a, const std::vector<cv::Vec3d>
 struct GestureScore {
   int64_t gestures = 0, correct = 0;
   double recognised_share = 0;
-  int64_t false_commands = 0;       // events outside every gesture
-  double non_gesture_minutes = 0;   // frames labelled none, or outside every label
+  int64_t false_commands = 0;      // events outside every gesture
+  double non_gesture_minutes = 0;  // frames labelled none, or outside every label
   double false_per_minute = 0;
   double latency_max_ms = 0, latency_median_ms = 0;  // event after the gesture's end
   // confusion[truth][predicted]; truth "none" for false commands, predicted "missed".
@@ -168,16 +168,15 @@ std::string GestureEventsCsv(const std::vector<GestureEvent>& events);
 // length, then 0x80 (no reply), 0x04 SETOUTPUTSTATE, port, power (int8), mode,
 // regulation mode, turn ratio (int8), run state, tacho limit (uint32 LE).
 struct NxtOptions {
-  int left_port = 1;   // 0-2 = A-C; the drive motors are on B and C by LEGO's convention
+  int left_port = 1;  // 0-2 = A-C; the drive motors are on B and C by LEGO's convention
   int right_port = 2;
-  int power = 60;      // 1-100
+  int power = 60;  // 1-100
   bool Check(std::string* error) const;
 };
 inline constexpr uint8_t kNxtMotorOn = 0x01, kNxtBrake = 0x02, kNxtRegulated = 0x04;
 inline constexpr uint8_t kNxtRegulationSpeed = 1, kNxtRunStateRunning = 0x20;
-std::vector<uint8_t> NxtSetOutputState(uint8_t port, int8_t power, uint8_t mode,
-                                       uint8_t regulation, int8_t turn_ratio, uint8_t run_state,
-                                       uint32_t tacho_limit);
+std::vector<uint8_t> NxtSetOutputState(uint8_t port, int8_t power, uint8_t mode, uint8_t regulation,
+                                       int8_t turn_ratio, uint8_t run_state, uint32_t tacho_limit);
 // Both drive motors' telegrams for a command: forward +power on both, backward
 // -power, rotate_cw left +power and right -power (the robot turns clockwise
 // seen from above), rotate_ccw the reverse, stop power 0 with the brake on.

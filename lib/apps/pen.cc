@@ -85,14 +85,10 @@ nlohmann::json PenOptions::ToJson() const {
     zs.push_back({{"name", z.name},
                   {"min_m", {z.min_m[0], z.min_m[1], z.min_m[2]}},
                   {"max_m", {z.max_m[0], z.max_m[1], z.max_m[2]}}});
-  nlohmann::json j = {{"near_m", near_m},
-                      {"far_m", far_m},
-                      {"gap_ms", gap_ms},
-                      {"max_jump_m", max_jump_m},
-                      {"step_m", step_m},
-                      {"min_points", min_points},
-                      {"zones", zs},
-                      {"zone_min_points", zone_min_points}};
+  nlohmann::json j = {{"near_m", near_m}, {"far_m", far_m},
+                      {"gap_ms", gap_ms}, {"max_jump_m", max_jump_m},
+                      {"step_m", step_m}, {"min_points", min_points},
+                      {"zones", zs},      {"zone_min_points", zone_min_points}};
   if (!region.empty())
     j["region"] = {region.x, region.y, region.width, region.height};
   else
@@ -101,10 +97,10 @@ nlohmann::json PenOptions::ToJson() const {
 }
 
 nlohmann::json PenScore::ToJson() const {
-  return {{"truth_strokes", truth_strokes},   {"strokes", strokes},
+  return {{"truth_strokes", truth_strokes},       {"strokes", strokes},
           {"spurious_strokes", spurious_strokes}, {"path_mean_mm", path_mean_mm},
-          {"path_p95_mm", path_p95_mm},       {"latency_frames", latency_frames},
-          {"truth_points", truth_points},     {"drawn_points", drawn_points}};
+          {"path_p95_mm", path_p95_mm},           {"latency_frames", latency_frames},
+          {"truth_points", truth_points},         {"drawn_points", drawn_points}};
 }
 
 PenSession::PenSession(const PenOptions& options, const PinholeCamera& camera)
@@ -121,8 +117,8 @@ void PenSession::Add(const TrackFrame& frame, const cv::Mat1f& depth_m) {
   if (measured) {
     const cv::Vec3d p = *it->second.filtered_m;
     const cv::Point2d px = camera_.Project({p[0], p[1], p[2]});
-    const bool down = p[2] >= options_.near_m && p[2] <= options_.far_m &&
-                      InRegion(options_.region, px);
+    const bool down =
+        p[2] >= options_.near_m && p[2] <= options_.far_m && InRegion(options_.region, px);
     if (down) {
       if (open_ && (frame.t_s - last_down_s_ > gap_s ||
                     cv::norm(p - open_->points.back().position_m) > options_.max_jump_m))
@@ -190,8 +186,8 @@ void PenSession::CountZones(const TrackFrame& frame, const cv::Mat1f& depth_m) {
           if (!(z >= zone.min_m[2] && z <= zone.max_m[2])) continue;
           const cv::Vec2f n = rays_(v, u);
           const double x = n[0] * z, y = n[1] * z;
-          count += x >= zone.min_m[0] && x <= zone.max_m[0] && y >= zone.min_m[1] &&
-                   y <= zone.max_m[1];
+          count +=
+              x >= zone.min_m[0] && x <= zone.max_m[0] && y >= zone.min_m[1] && y <= zone.max_m[1];
         }
     }
     ZoneSample s{frame.frame, frame.device_ts, zone.name, count, count >= options_.zone_min_points,
@@ -298,10 +294,9 @@ std::string StrokesCsv(const std::vector<Stroke>& strokes) {
   std::string out = "stroke,frame,device_ts,x_m,y_m,z_m,u,v\n";
   for (size_t k = 0; k < strokes.size(); ++k)
     for (const PenPoint& p : strokes[k].points)
-      out += std::to_string(k) + "," + std::to_string(p.frame) + "," +
-             std::to_string(p.device_ts) + "," + Num(p.position_m[0]) + "," +
-             Num(p.position_m[1]) + "," + Num(p.position_m[2]) + "," + Num(p.pixel.x, "%.3f") +
-             "," + Num(p.pixel.y, "%.3f") + "\n";
+      out += std::to_string(k) + "," + std::to_string(p.frame) + "," + std::to_string(p.device_ts) +
+             "," + Num(p.position_m[0]) + "," + Num(p.position_m[1]) + "," + Num(p.position_m[2]) +
+             "," + Num(p.pixel.x, "%.3f") + "," + Num(p.pixel.y, "%.3f") + "\n";
   return out;
 }
 
@@ -347,9 +342,9 @@ cv::Mat3b DrawStrokes(const std::vector<Stroke>& strokes, const cv::Mat1f& depth
 std::string StrokesSvg(const std::vector<Stroke>& strokes, const PinholeCamera& camera,
                        const std::string& background_png) {
   std::string out = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" +
-                    std::to_string(camera.width) + "\" height=\"" +
-                    std::to_string(camera.height) + "\" viewBox=\"0 0 " +
-                    std::to_string(camera.width) + " " + std::to_string(camera.height) + "\">\n";
+                    std::to_string(camera.width) + "\" height=\"" + std::to_string(camera.height) +
+                    "\" viewBox=\"0 0 " + std::to_string(camera.width) + " " +
+                    std::to_string(camera.height) + "\">\n";
   if (!background_png.empty())
     out += "  <image href=\"" + background_png + "\" x=\"0\" y=\"0\" width=\"" +
            std::to_string(camera.width) + "\" height=\"" + std::to_string(camera.height) +

@@ -30,13 +30,13 @@ struct Zone {
 Zone ParseZone(const std::string& text, int index);
 
 struct PenOptions {
-  double near_m = 0.5;    // the pen is down only at depths from near_m ...
-  double far_m = 1.0;     // ... to far_m
-  cv::Rect region;        // and only inside this depth-image region (empty = everywhere)
-  double gap_ms = 150;    // a stroke breaks when the pen is lost for longer than this
+  double near_m = 0.5;       // the pen is down only at depths from near_m ...
+  double far_m = 1.0;        // ... to far_m
+  cv::Rect region;           // and only inside this depth-image region (empty = everywhere)
+  double gap_ms = 150;       // a stroke breaks when the pen is lost for longer than this
   double max_jump_m = 0.06;  // ... or jumps further than this from one frame to the next
-  double step_m = 0.002;  // arc-length spacing of the resampled strokes
-  int min_points = 3;     // strokes of fewer measured points are dropped as noise
+  double step_m = 0.002;     // arc-length spacing of the resampled strokes
+  int min_points = 3;        // strokes of fewer measured points are dropped as noise
   std::vector<Zone> zones;
   int zone_min_points = 50;  // a zone is entered when it holds at least this many points
   bool Check(std::string* error) const;
@@ -71,9 +71,9 @@ struct ZoneSample {
 // The pen's accuracy against a truth trajectory (pen-truth.csv of `synth --scene pen`).
 struct PenScore {
   int truth_strokes = 0, strokes = 0;
-  int spurious_strokes = 0;          // strokes beyond the truth's
+  int spurious_strokes = 0;                  // strokes beyond the truth's
   double path_mean_mm = 0, path_p95_mm = 0;  // drawn path to the truth path
-  int latency_frames = 0;            // the lag that best aligns the smoothed points with the truth
+  int latency_frames = 0;  // the lag that best aligns the smoothed points with the truth
   int64_t truth_points = 0, drawn_points = 0;
   nlohmann::json ToJson() const;
 };

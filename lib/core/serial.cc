@@ -16,15 +16,24 @@ namespace {
 
 speed_t Speed(int baud) {
   switch (baud) {
-    case 1200: return B1200;
-    case 2400: return B2400;
-    case 4800: return B4800;
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
+    case 1200:
+      return B1200;
+    case 2400:
+      return B2400;
+    case 4800:
+      return B4800;
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
     default:
       throw UsageError("--baud " + std::to_string(baud) +
                        ": expected 1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200 or 230400");
@@ -67,8 +76,8 @@ void SerialPort::Flush() {
       continue;
     }
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return;
-    throw IoError("serial " + device_ + ": link lost: " +
-                  (n < 0 ? std::strerror(errno) : "the device took no bytes"));
+    throw IoError("serial " + device_ +
+                  ": link lost: " + (n < 0 ? std::strerror(errno) : "the device took no bytes"));
   }
 }
 

@@ -30,8 +30,9 @@ class Pacer {
   void Wait(double t_s) {
     if (!on_) return;
     if (!started_) started_ = true, t0_ = t_s, start_ = std::chrono::steady_clock::now();
-    std::this_thread::sleep_until(start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                               std::chrono::duration<double>(t_s - t0_)));
+    std::this_thread::sleep_until(start_ +
+                                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(t_s - t0_)));
   }
 
  private:
@@ -69,7 +70,8 @@ void FollowRecording(const ArmRunOptions& o, const fs::path& staging, ArmSession
   TrackSession session(tracker, {}, calib, staging);
   if (std::find(session.tracker().PointNames().begin(), session.tracker().PointNames().end(),
                 o.point) == session.tracker().PointNames().end())
-    throw UsageError("--point '" + o.point + "': the hand tracker reports thumb_tip, index_tip, "
+    throw UsageError("--point '" + o.point +
+                     "': the hand tracker reports thumb_tip, index_tip, "
                      "middle_tip, ring_tip, pinky_tip, palm_center, wrist_radial, wrist_ulnar; "
                      "closest follows the nearest point");
   Progress progress("arm", source->FrameCount().value_or(0));
@@ -205,7 +207,8 @@ ArmSummary RunArm(const ArmRunOptions& o) {
     FollowRecording(o, out.staging(), &arm, &pacer);
   else
     MirrorJoints(o, &arm, &pacer);
-  if (arm.rows().empty()) throw DataError({(o.track.empty() ? o.input : o.track).string()}, "no frames");
+  if (arm.rows().empty())
+    throw DataError({(o.track.empty() ? o.input : o.track).string()}, "no frames");
   if (port && !port->Drain(2.0))
     throw IoError("serial " + o.serial + ": the device took no bytes for 2 s");
   ArmSummary s;

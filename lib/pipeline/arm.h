@@ -26,7 +26,7 @@ struct ArmRunOptions {
   std::filesystem::path servo_calibration;  // YAML of pulse widths; default the Servo library's
   std::string serial;                       // device to send packets to; empty = none
   int baud = 9600;
-  bool realtime = false;  // send at the recording's pace (always so on a serial link)
+  bool realtime = false;   // send at the recording's pace (always so on a serial link)
   TrackerOptions tracker;  // with input
   bool overwrite = false;
   RecordingOptions recording;

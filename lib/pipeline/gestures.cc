@@ -71,7 +71,8 @@ std::string GesturesSummary::BriefReport() const {
   }
   if (telegrams_sent + telegrams_dropped > 0) {
     std::snprintf(buf, sizeof buf, "\n  NXT: %lld commands sent, %lld dropped",
-                  static_cast<long long>(telegrams_sent), static_cast<long long>(telegrams_dropped));
+                  static_cast<long long>(telegrams_sent),
+                  static_cast<long long>(telegrams_dropped));
     r += buf;
   }
   return r;
@@ -142,8 +143,7 @@ GesturesSummary RunGestures(const GesturesRunOptions& o) {
     session.Finish();
     WriteCalibration(out.staging() / "calibration.yaml", calib);
   }
-  if (s.frames == 0)
-    throw DataError({(o.track.empty() ? o.input : o.track).string()}, "no frames");
+  if (s.frames == 0) throw DataError({(o.track.empty() ? o.input : o.track).string()}, "no frames");
   if (nxt && !nxt->Drain(2.0)) throw IoError("serial " + o.nxt + ": the NXT took no bytes for 2 s");
   s.motions = recognizer.motions();
   s.rejections = recognizer.rejections();

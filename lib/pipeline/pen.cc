@@ -74,8 +74,8 @@ std::string PenSummary::BriefReport() const {
 }
 
 nlohmann::json PenSummary::ToJson() const {
-  nlohmann::json j = {{"frames", frames},   {"strokes", strokes}, {"pen_points", pen_points},
-                      {"ink_m", ink_m},     {"zones", zones},     {"seconds", seconds},
+  nlohmann::json j = {{"frames", frames},       {"strokes", strokes}, {"pen_points", pen_points},
+                      {"ink_m", ink_m},         {"zones", zones},     {"seconds", seconds},
                       {"track", track.ToJson()}};
   j["score"] = score ? score->ToJson() : nlohmann::json(nullptr);
   return j;
@@ -130,10 +130,10 @@ PenSummary RunPen(const PenRunOptions& o) {
   if (!media::WriteImage(out.staging() / "drawing.png", drawing) ||
       !media::WriteImage(out.staging() / "background.png", background))
     throw IoError((o.output / "drawing.png").string() + ": cannot write PNG");
-  WriteText(out.staging() / "drawing.svg", StrokesSvg(strokes, calib.depth_camera, "background.png"));
+  WriteText(out.staging() / "drawing.svg",
+            StrokesSvg(strokes, calib.depth_camera, "background.png"));
   WriteCalibration(out.staging() / "calibration.yaml", calib);
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.track.seconds = summary.seconds;
   nlohmann::json j = SummaryHeader("pen", o.ToJson());
   j["source"] = source->Describe();

@@ -166,8 +166,8 @@ std::string PenTruthRow(int64_t frame, uint32_t device_ts, const SequenceFrame& 
   if (!f.pen) return row + ",,,,,\n";
   const cv::Vec3d p = f.pen->point_m;
   const cv::Point2d px = calibration.depth_camera.Project({p[0], p[1], p[2]});
-  return row + std::to_string(f.pen->stroke) + "," + Fmt(p[0]) + "," + Fmt(p[1]) + "," +
-         Fmt(p[2]) + "," + Fmt(px.x) + "," + Fmt(px.y) + "\n";
+  return row + std::to_string(f.pen->stroke) + "," + Fmt(p[0]) + "," + Fmt(p[1]) + "," + Fmt(p[2]) +
+         "," + Fmt(px.x) + "," + Fmt(px.y) + "\n";
 }
 
 namespace {

@@ -312,10 +312,11 @@ class PenSequence : public Sequence {
   std::string Name() const override { return "pen"; }
   std::string Description() const override {
     char buf[200];
-    std::snprintf(buf, sizeof buf,
-                  "an index fingertip writes a circle (radius %.0f mm) and a figure eight at %.2f m "
-                  "in front of the sensor, above a table",
-                  radius_m_ * 1e3, depth_m_);
+    std::snprintf(
+        buf, sizeof buf,
+        "an index fingertip writes a circle (radius %.0f mm) and a figure eight at %.2f m "
+        "in front of the sensor, above a table",
+        radius_m_ * 1e3, depth_m_);
     return buf;
   }
   int64_t NaturalFrames() const override { return 300; }
@@ -331,9 +332,9 @@ class PenSequence : public Sequence {
     const double t = n > 1 ? 10.0 * static_cast<double>(i) / (n - 1) : 0.0;
     SequenceFrame f;
     AddRoom(&f.scene, 3.2, 1.1);
-    f.scene.shapes.push_back(Labeled(Shape::Box({0.0, 0.22, depth_m_ + 0.40}, cv::Matx33d::eye(),
-                                                {0.45, 0.02, 0.45}),
-                                     kTablePart, {150, 110, 70}, 0.5f));
+    f.scene.shapes.push_back(
+        Labeled(Shape::Box({0.0, 0.22, depth_m_ + 0.40}, cv::Matx33d::eye(), {0.45, 0.02, 0.45}),
+                kTablePart, {150, 110, 70}, 0.5f));
     if (t < 1.0) return f;  // the static scene alone
     int stroke = -1;
     const cv::Vec3d tip = Script(t, &stroke);
@@ -530,9 +531,10 @@ class GesturesSequence : public Sequence {
     }
     if (s.kind == "none" && s.variant == 0) {  // a free wander, drifting away
       const double d = s.size;
-      return s.from + cv::Vec3d(d * std::sin(2 * M_PI * 1.3 * u * 2 + s.phase) - d * std::sin(s.phase),
-                                0.7 * d * (1 - std::cos(2 * M_PI * 0.9 * u * 2)),
-                                0.8 * d * std::sin(2 * M_PI * 0.6 * u * 2)) +
+      return s.from +
+             cv::Vec3d(d * std::sin(2 * M_PI * 1.3 * u * 2 + s.phase) - d * std::sin(s.phase),
+                       0.7 * d * (1 - std::cos(2 * M_PI * 0.9 * u * 2)),
+                       0.8 * d * std::sin(2 * M_PI * 0.6 * u * 2)) +
              cv::Vec3d(0.05, 0.0, 0.04) * Smooth(u);
     }
     if (s.kind == "none") {  // a reach: out to the side and up, closing the fingers, partly back
@@ -560,9 +562,9 @@ std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
   if (name == "open-hand") return std::make_unique<OpenHandSequence>();
   if (name == "hard-cases") return std::make_unique<HardCasesSequence>();
   if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>();
-  throw UsageError(
-      "scene '" + name +
-      "': expected planes, pinch, open-hand, hard-cases, distance-sweep, pen, gestures or chessboard");
+  throw UsageError("scene '" + name +
+                   "': expected planes, pinch, open-hand, hard-cases, distance-sweep, pen, "
+                   "gestures or chessboard");
 }
 
 }  // namespace depthgrasp::synth

@@ -74,9 +74,8 @@ void BackgroundModel::Finish() {
       auto dmid = deviations.begin() + deviations.size() / 2;
       std::nth_element(deviations.begin(), dmid, deviations.end());
       const double spread = 1.4826 * *dmid;
-      const double margin =
-          std::max(options_.min_margin_m,
-                   options_.sigmas * std::max(spread, KinectDepthSigmaM(median)));
+      const double margin = std::max(options_.min_margin_m,
+                                     options_.sigmas * std::max(spread, KinectDepthSigmaM(median)));
       median_(v, u) = median;
       spread_(v, u) = static_cast<float>(spread);
       threshold_(v, u) = static_cast<float>(median - margin);
@@ -100,8 +99,8 @@ cv::Mat1b BackgroundModel::Foreground(const cv::Mat1f& z_m) const {
   }
   if (options_.open_px > 0)
     cv::morphologyEx(mask, mask, cv::MORPH_OPEN,
-                     cv::getStructuringElement(cv::MORPH_ELLIPSE,
-                                               {2 * options_.open_px + 1, 2 * options_.open_px + 1}));
+                     cv::getStructuringElement(
+                         cv::MORPH_ELLIPSE, {2 * options_.open_px + 1, 2 * options_.open_px + 1}));
   return mask;
 }
 

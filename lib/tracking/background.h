@@ -12,10 +12,10 @@
 namespace depthgrasp {
 
 struct BackgroundOptions {
-  int frames = 0;               // frames learned from the start of a run; 0 = no background model
-  double min_margin_m = 0.02;   // foreground lies at least this far in front of the background
-  double sigmas = 4.0;          // ... and this many of the pixel's spread and of the sensor's noise
-  int open_px = 1;              // radius of the opening that removes speckle from the mask
+  int frames = 0;              // frames learned from the start of a run; 0 = no background model
+  double min_margin_m = 0.02;  // foreground lies at least this far in front of the background
+  double sigmas = 4.0;         // ... and this many of the pixel's spread and of the sensor's noise
+  int open_px = 1;             // radius of the opening that removes speckle from the mask
   bool enabled() const { return frames > 0; }
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;

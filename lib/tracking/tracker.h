@@ -35,10 +35,10 @@ struct TrackerOptions {
   std::string kind = "hand";  // hand | closest
   HandDetectorOptions detector;
   KalmanOptions kalman;
-  int closest_pixels = 60;  // closest tracker: nearest pixels averaged
+  int closest_pixels = 60;         // closest tracker: nearest pixels averaged
   double closest_min_blob_m2 = 0;  // closest tracker: connected surfaces smaller than this
                                    // (metric area seen by the camera) are noise
-  BackgroundOptions background;  // static scene learned first; then only foreground is tracked
+  BackgroundOptions background;    // static scene learned first; then only foreground is tracked
 
   bool Check(std::string* error) const;
   // Every setting, with the filter's clock.

@@ -103,12 +103,14 @@ TEST(Arm, ForwardModeGivesThePapersTwoAngles) {
   EXPECT_NEAR(a.shoulder_deg, 0, 1e-9);
   EXPECT_NEAR(a.elbow_deg, 90, 1e-9);
   // Level and straight, then raised 30 degrees above level with the elbow at 120.
-  a = AnglesFromJoints(shoulder, shoulder + cv::Vec3d(0.3, 0, 0), shoulder + cv::Vec3d(0.6, 0, 0), down);
+  a = AnglesFromJoints(shoulder, shoulder + cv::Vec3d(0.3, 0, 0), shoulder + cv::Vec3d(0.6, 0, 0),
+                       down);
   EXPECT_NEAR(a.shoulder_deg, 90, 1e-9);
   EXPECT_NEAR(a.elbow_deg, 180, 1e-9);
   const cv::Vec3d elbow = shoulder + 0.3 * cv::Vec3d(std::cos(M_PI / 6), -std::sin(M_PI / 6), 0);
   const double f = M_PI / 6 + M_PI / 3;  // forearm 60 degrees further up
-  a = AnglesFromJoints(shoulder, elbow, elbow + 0.25 * cv::Vec3d(std::cos(f), -std::sin(f), 0), down);
+  a = AnglesFromJoints(shoulder, elbow, elbow + 0.25 * cv::Vec3d(std::cos(f), -std::sin(f), 0),
+                       down);
   EXPECT_NEAR(a.shoulder_deg, 120, 1e-9);
   EXPECT_NEAR(a.elbow_deg, 120, 1e-9);
 }

@@ -181,7 +181,7 @@ TEST(Gestures, ScoresAgainstLabels) {
     f << "start_frame,end_frame,command\n10,40,forward\n60,100,rotate_cw\n120,200,none\n"
          "220,260,stop\n";
   }
-  const std::vector<GestureEvent> events = {{45, 0, 0, "forward", 1},   // 5 frames late
+  const std::vector<GestureEvent> events = {{45, 0, 0, "forward", 1},      // 5 frames late
                                             {101, 0, 0, "rotate_ccw", 1},  // wrong command
                                             {150, 0, 0, "stop", 1},        // during none
                                             {290, 0, 0, "stop", 1}};       // too late

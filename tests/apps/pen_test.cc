@@ -20,7 +20,8 @@ PinholeCamera Camera() {
   return c;
 }
 
-TrackFrame Frame(int64_t i, std::optional<cv::Vec3d> p, TrackStatus status = TrackStatus::kTracked) {
+TrackFrame Frame(int64_t i, std::optional<cv::Vec3d> p,
+                 TrackStatus status = TrackStatus::kTracked) {
   TrackFrame f;
   f.frame = i;
   f.device_ts = static_cast<uint32_t>(i * kDeviceTicksPerFrame);
@@ -47,7 +48,7 @@ TEST(Pen, ResamplesAtEvenArcLength) {
   const auto q = ResampleByArcLength(arc, 0.005);
   for (size_t k = 1; k + 1 < q.size(); ++k) {
     EXPECT_NEAR(cv::norm(q[k] - cv::Vec3d(0, 0, 1)), 0.1, 2e-5);  // on the circle
-    EXPECT_NEAR(cv::norm(q[k] - q[k - 1]), 0.005, 2e-5);         // chord of a 5 mm arc
+    EXPECT_NEAR(cv::norm(q[k] - q[k - 1]), 0.005, 2e-5);          // chord of a 5 mm arc
   }
 }
 
@@ -73,11 +74,11 @@ TEST(Pen, StrokesBreakOutsideTheBandAndAfterLongGaps) {
   PenSession pen(o, Camera());
   auto at = [](int i) { return cv::Vec3d(0.001 * i, 0, 0.8); };
   int i = 0;
-  for (; i < 10; ++i) pen.Add(Frame(i, at(i)), {});                          // stroke 0
-  for (; i < 13; ++i) pen.Add(Frame(i, cv::Vec3d(0, 0, 1.0)), {});          // out of the band
-  for (; i < 20; ++i) pen.Add(Frame(i, at(i)), {});                          // stroke 1 ...
-  for (; i < 23; ++i) pen.Add(Frame(i, std::nullopt), {});                   // 133 ms without a point
-  for (; i < 30; ++i) pen.Add(Frame(i, at(i)), {});                          // ... goes on
+  for (; i < 10; ++i) pen.Add(Frame(i, at(i)), {});                 // stroke 0
+  for (; i < 13; ++i) pen.Add(Frame(i, cv::Vec3d(0, 0, 1.0)), {});  // out of the band
+  for (; i < 20; ++i) pen.Add(Frame(i, at(i)), {});                 // stroke 1 ...
+  for (; i < 23; ++i) pen.Add(Frame(i, std::nullopt), {});          // 133 ms without a point
+  for (; i < 30; ++i) pen.Add(Frame(i, at(i)), {});                 // ... goes on
   for (; i < 36; ++i) pen.Add(Frame(i, at(i), TrackStatus::kCoasting), {});  // predicted: 200 ms
   for (; i < 40; ++i) pen.Add(Frame(i, at(i)), {});                          // stroke 2
   for (; i < 42; ++i) pen.Add(Frame(i, cv::Vec3d(0, 0, 0.5)), {});
@@ -106,7 +107,8 @@ TEST(Pen, RegionLimitsThePen) {
 
 TEST(Pen, ZonesCountTheirPointsAndReportEntries) {
   PenOptions o;
-  o.zones = {ParseZone("-0.05,-0.05,0.7,0.05,0.05,0.9", 0), ParseZone("-0.05,-0.05,1,0.05,0.05,1.2", 1)};
+  o.zones = {ParseZone("-0.05,-0.05,0.7,0.05,0.05,0.9", 0),
+             ParseZone("-0.05,-0.05,1,0.05,0.05,1.2", 1)};
   o.zone_min_points = 100;
   const PinholeCamera cam = Camera();
   PenSession pen(o, cam);
@@ -168,7 +170,8 @@ TEST(Pen, ScoresPathErrorStrokesAndLatency) {
   // centre, 14-50 mm from it, and is a tenth of the drawn path.
   EXPECT_GT(s.path_p95_mm, 30);
   PenSession only_circle(o, Camera());
-  for (int i = 2; i < 92; ++i) only_circle.Add(Frame(i, circle(i - 2) + cv::Vec3d(0, 0, 0.001)), {});
+  for (int i = 2; i < 92; ++i)
+    only_circle.Add(Frame(i, circle(i - 2) + cv::Vec3d(0, 0, 0.001)), {});
   const PenScore c = ScorePen(only_circle.Finish(), CsvTable::Read(dir / "truth.csv"), o, Camera());
   EXPECT_NEAR(c.path_mean_mm, 1.0, 0.05);
   EXPECT_NEAR(c.path_p95_mm, 1.0, 0.05);

@@ -153,7 +153,8 @@ TEST(Arm, SendsEveryFramesPacketOverASerialLink) {
   const std::vector<Row> rows = ReadAngles(o.output);
   ASSERT_EQ(got.size(), 2 * rows.size());
   const ArmCalibration cal = ArmCalibration::Read(o.servo_calibration);
-  const std::vector<ArmAngles> want = {{10, 170}, {45, 120}, {90, 90}, {135, 60}, {170, 20}, {95, 175}};
+  const std::vector<ArmAngles> want = {{10, 170}, {45, 120}, {90, 90},
+                                       {135, 60}, {170, 20}, {95, 175}};
   for (size_t k = 0; k < rows.size(); ++k) {
     // The skeleton's angles come back, and the packet carries them through the calibration.
     EXPECT_NEAR(rows[k].shoulder, want[k].shoulder_deg, 1e-6);
@@ -188,7 +189,8 @@ TEST(Arm, BadInputsGiveOneLineErrorsAndNoOutput) {
     RunArm(o);
     FAIL();
   } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("serial " + o.serial + ": cannot open"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("serial " + o.serial + ": cannot open"),
+              std::string::npos);
   }
   EXPECT_FALSE(std::filesystem::exists(o.output));
 }
@@ -199,13 +201,15 @@ TEST(Arm, BadInputsGiveOneLineErrorsAndNoOutput) {
 TEST(Arm, FirmwareInSimavrDrivesTheServosToTheCommandedAngles) {
   if (std::string(ARM_SIM_TOOL).empty()) GTEST_SKIP() << "built without avr-gcc and simavr";
   TempDir dir;
-  const std::string cmd = std::string("'") + ARM_SIM_TOOL + "' '" + ARM_FIRMWARE + "' 4 2>/dev/null";
+  const std::string cmd =
+      std::string("'") + ARM_SIM_TOOL + "' '" + ARM_FIRMWARE + "' 4 2>/dev/null";
   FILE* sim = popen(cmd.c_str(), "r");
   ASSERT_NE(sim, nullptr);
   std::string pty;
   char line[256];
   while (pty.empty() && fgets(line, sizeof line, sim))
-    if (std::strncmp(line, "pty ", 4) == 0) pty = std::string(line + 4, std::strcspn(line + 4, "\n"));
+    if (std::strncmp(line, "pty ", 4) == 0)
+      pty = std::string(line + 4, std::strcspn(line + 4, "\n"));
   ASSERT_FALSE(pty.empty());
   const std::vector<ArmAngles> want = {{20, 160}, {60, 100}, {90, 90}, {130, 45}, {165, 10}};
   ArmRunOptions o;

@@ -41,7 +41,8 @@ std::filesystem::path ScriptedTrack(const TempDir& dir) {
   };
   const cv::Vec3d at(0.0, 0.0, 0.8);
   for (int k = 0; k < 15; ++k) row(at);
-  for (int k = 1; k <= 30; ++k) row(at - cv::Vec3d(0, 0, 0.14 * 0.5 * (1 - std::cos(2 * M_PI * k / 30.0))));
+  for (int k = 1; k <= 30; ++k)
+    row(at - cv::Vec3d(0, 0, 0.14 * 0.5 * (1 - std::cos(2 * M_PI * k / 30.0))));
   for (int k = 0; k < 15; ++k) row(at);
   for (int k = 1; k <= 45; ++k) {
     const double a = 2 * M_PI * (k / 45.0);
@@ -90,11 +91,11 @@ TEST(Gestures, CommandsReachAnNxtAsDirectCommandTelegrams) {
     ASSERT_EQ(len, 12u);
     ASSERT_LE(k + 2 + len, got.size());
     const uint8_t* b = &got[k + 2];
-    EXPECT_EQ(b[0], 0x80);  // no reply wanted
-    EXPECT_EQ(b[1], 0x04);  // SETOUTPUTSTATE
-    EXPECT_EQ(b[5], 1);     // speed regulation
-    EXPECT_EQ(b[6], 0);     // turn ratio
-    EXPECT_EQ(b[7], 0x20);  // running
+    EXPECT_EQ(b[0], 0x80);                      // no reply wanted
+    EXPECT_EQ(b[1], 0x04);                      // SETOUTPUTSTATE
+    EXPECT_EQ(b[5], 1);                         // speed regulation
+    EXPECT_EQ(b[6], 0);                         // turn ratio
+    EXPECT_EQ(b[7], 0x20);                      // running
     EXPECT_EQ(b[8] | b[9] | b[10] | b[11], 0);  // no tacho limit
     motors.push_back({b[2], static_cast<int8_t>(b[3]), b[4]});
     k += 2 + len;

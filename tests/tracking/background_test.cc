@@ -43,7 +43,7 @@ TEST(Background, LearnsMedianAndSpread) {
   EXPECT_NEAR(cv::mean(m.median_m()(cv::Rect(100, 100, 400, 300)))[0], 1.5, 2e-4);
   // 1.4826 MAD of 15 samples estimates the 2 mm sigma.
   EXPECT_NEAR(cv::mean(m.spread_m()(cv::Rect(100, 100, 400, 300)))[0], 0.002, 0.0003);
-  EXPECT_EQ(m.median_m()(10, 610), 0.0f);  // never valid
+  EXPECT_EQ(m.median_m()(10, 610), 0.0f);        // never valid
   EXPECT_NEAR(m.median_m()(200, 5), 1.5, 0.01);  // flickering: median of its valid samples
   EXPECT_NEAR(m.valid_share(), 1.0 - 40.0 * 60 / (640 * 480), 1e-9);
 }
@@ -77,8 +77,8 @@ TEST(Background, OpeningRemovesSpeckle) {
   std::mt19937 rng(6);
   const BackgroundModel m = Learned(&rng);
   cv::Mat1f z = Wall(&rng, 0);
-  z(200, 200) = 1.0f;                          // a lone pixel in front: speckle
-  z(cv::Rect(300, 300, 20, 20)).setTo(1.0f);   // an object
+  z(200, 200) = 1.0f;                         // a lone pixel in front: speckle
+  z(cv::Rect(300, 300, 20, 20)).setTo(1.0f);  // an object
   const cv::Mat1b fg = m.Foreground(z);
   EXPECT_EQ(fg(200, 200), 0);
   EXPECT_EQ(fg(310, 310), 255);
