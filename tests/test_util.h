@@ -11,8 +11,17 @@
 #include <random>
 #include <string>
 
+#include <poll.h>
+#include <pty.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
 #include <opencv2/core.hpp>
+#include <thread>
+#include <vector>
 
 namespace depthgrasp::test {
 
@@ -128,6 +137,51 @@ inline std::map<uint32_t, cv::Mat1w> Replay(const std::filesystem::path& recordi
   }
   return got;
 }
+
+// A pseudo-terminal pair whose master side a thread reads into bytes(): the
+// test's end of a serial link (the device side is name()).
+class PtyReader {
+ public:
+  PtyReader() {
+    int slave = -1;
+    char name[256];
+    if (openpty(&master_, &slave, name, nullptr, nullptr) != 0) return;
+    ::close(slave);
+    name_ = name;
+    thread_ = std::thread([this] {
+      uint8_t buf[256];
+      while (reading_) {
+        pollfd p{master_, POLLIN, 0};
+        if (poll(&p, 1, 50) > 0) {
+          const ssize_t n = ::read(master_, buf, sizeof buf);
+          std::lock_guard<std::mutex> lock(mutex_);
+          if (n > 0) bytes_.insert(bytes_.end(), buf, buf + n);
+        }
+      }
+    });
+  }
+  ~PtyReader() { Stop(); }
+  const std::string& name() const { return name_; }
+  // Waits `settle_ms` for bytes in flight, stops reading and closes the master side.
+  std::vector<uint8_t> Stop(int settle_ms = 200) {
+    if (thread_.joinable()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(settle_ms));
+      reading_ = false;
+      thread_.join();
+      ::close(master_);
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    return bytes_;
+  }
+
+ private:
+  int master_ = -1;
+  std::string name_;
+  std::atomic<bool> reading_{true};
+  std::thread thread_;
+  std::mutex mutex_;
+  std::vector<uint8_t> bytes_;
+};
 
 // Runs a shell command; its exit code (-1 if it did not exit) and its stdout+stderr.
 struct CommandResult {

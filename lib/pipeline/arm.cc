@@ -74,18 +74,13 @@ void FollowRecording(const ArmRunOptions& o, const fs::path& staging, ArmSession
                      "': the hand tracker reports thumb_tip, index_tip, "
                      "middle_tip, ring_tip, pinky_tip, palm_center, wrist_radial, wrist_ulnar; "
                      "closest follows the nearest point");
-  Progress progress("arm", source->FrameCount().value_or(0));
-  RawFrame frame;
-  while (source->Next(&frame)) {
-    ThrowIfInterrupted();
-    const TrackFrame& f = session.Process(frame);
-    pacer->Wait(f.t_s);
-    const auto it = f.points.find(o.point);
-    arm->Follow(f.frame, f.device_ts, f.t_s,
-                it != f.points.end() ? it->second.filtered_m : std::nullopt);
-    progress.Advance();
-  }
-  progress.Finish();
+  TrackAll(source.get(), /*skip_bad_frames=*/false, "arm", &session,
+           [&](const RawFrame&, const TrackFrame& f) {
+             pacer->Wait(f.t_s);
+             const auto it = f.points.find(o.point);
+             arm->Follow(f.frame, f.device_ts, f.t_s,
+                         it != f.points.end() ? it->second.filtered_m : std::nullopt);
+           });
   session.Finish();
   WriteCalibration(staging / "calibration.yaml", calib);
 }

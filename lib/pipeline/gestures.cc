@@ -125,21 +125,8 @@ GesturesSummary RunGestures(const GesturesRunOptions& o) {
     tracker.kind = "hand";
     auto source = OpenRecording(o.input, o.recording);
     TrackSession session(tracker, {}, calib, out.staging());
-    Progress progress("gestures", source->FrameCount().value_or(0));
-    RawFrame frame;
-    for (int64_t index = 0;; ++index) {
-      ThrowIfInterrupted();
-      try {
-        if (!source->Next(&frame)) break;
-      } catch (const DataError& e) {
-        if (!o.skip_bad_frames) throw;
-        session.Skip(index, e.what());
-        continue;
-      }
-      feed(GestureInputFrom(session.Process(frame)));
-      progress.Advance();
-    }
-    progress.Finish();
+    TrackAll(source.get(), o.skip_bad_frames, "gestures", &session,
+             [&](const RawFrame&, const TrackFrame& tracked) { feed(GestureInputFrom(tracked)); });
     session.Finish();
     WriteCalibration(out.staging() / "calibration.yaml", calib);
   }

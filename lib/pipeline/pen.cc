@@ -7,10 +7,8 @@
 #include "camera/calibration.h"
 #include "core/check.h"
 #include "core/error.h"
-#include "core/interrupt.h"
 #include "core/media.h"
 #include "core/output.h"
-#include "core/progress.h"
 
 namespace fs = std::filesystem;
 
@@ -93,24 +91,13 @@ PenSummary RunPen(const PenRunOptions& o) {
   StagedOutputDir out(o.output, o.overwrite);
   TrackSession session(o.tracker, {}, calib, out.staging());
   PenSession pen(o.pen, calib.depth_camera);
-  Progress progress("pen", source->FrameCount().value_or(0));
-  RawFrame frame;
   cv::Mat1f scene_depth;  // the first frame's, drawn faintly under the strokes
-  for (int64_t index = 0;; ++index) {
-    ThrowIfInterrupted();
-    try {
-      if (!source->Next(&frame)) break;
-    } catch (const DataError& e) {
-      if (!o.skip_bad_frames) throw;
-      session.Skip(index, e.what());
-      continue;
-    }
-    const TrackFrame& tracked = session.Process(frame);
-    pen.Add(tracked, session.tracker().last_depth());
-    if (scene_depth.empty()) scene_depth = FrameDepth(frame, DepthTable(*calib.depth_model));
-    progress.Advance();
-  }
-  progress.Finish();
+  TrackAll(source.get(), o.skip_bad_frames, "pen", &session,
+           [&](const RawFrame& frame, const TrackFrame& tracked) {
+             pen.Add(tracked, session.tracker().last_depth());
+             if (scene_depth.empty())
+               scene_depth = FrameDepth(frame, DepthTable(*calib.depth_model));
+           });
   PenSummary summary;
   summary.track = session.Finish();
   if (summary.track.frames == 0) throw DataError({o.input.string()}, "no frame could be read");

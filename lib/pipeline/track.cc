@@ -8,9 +8,7 @@
 #include "camera/calibration.h"
 #include "core/check.h"
 #include "core/error.h"
-#include "core/interrupt.h"
 #include "core/output.h"
-#include "core/progress.h"
 #include "tracking/overlay.h"
 
 namespace fs = std::filesystem;
@@ -46,21 +44,7 @@ TrackSummary RunTrack(const TrackOptions& o) {
   auto source = OpenRecording(o.input, o.recording);
   StagedOutputDir out(o.output, o.overwrite);
   TrackSession session(o.tracker, o.outputs, calib, out.staging());
-  Progress progress("track", source->FrameCount().value_or(0));
-  RawFrame frame;
-  for (int64_t index = 0;; ++index) {
-    ThrowIfInterrupted();
-    try {
-      if (!source->Next(&frame)) break;
-    } catch (const DataError& e) {
-      if (!o.skip_bad_frames) throw;
-      session.Skip(index, e.what());
-      continue;
-    }
-    session.Process(frame);
-    progress.Advance();
-  }
-  progress.Finish();
+  TrackAll(source.get(), o.skip_bad_frames, "track", &session);
   TrackSummary summary = session.Finish();
   if (summary.frames == 0) throw DataError({o.input.string()}, "no frame could be read");
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -4,8 +4,11 @@
 #include <cstdlib>
 
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "core/media.h"
+#include "core/progress.h"
 #include "core/stats.h"
+#include "io/frame_source.h"
 #include "tracking/overlay.h"
 
 namespace fs = std::filesystem;
@@ -158,6 +161,27 @@ TrackSummary TrackSession::Finish() {
     summary_.cpu_ms_median = q[0], summary_.cpu_ms_p99 = q[1];
   }
   return summary_;
+}
+
+void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& progress_name,
+              TrackSession* session,
+              const std::function<void(const RawFrame&, const TrackFrame&)>& each) {
+  Progress progress(progress_name, source->FrameCount().value_or(0));
+  RawFrame frame;
+  for (int64_t index = 0;; ++index) {
+    ThrowIfInterrupted();
+    try {
+      if (!source->Next(&frame)) break;
+    } catch (const DataError& e) {
+      if (!skip_bad_frames) throw;
+      session->Skip(index, e.what());
+      continue;
+    }
+    const TrackFrame& tracked = session->Process(frame);
+    if (each) each(frame, tracked);
+    progress.Advance();
+  }
+  progress.Finish();
 }
 
 }  // namespace depthgrasp

@@ -78,6 +78,16 @@ class TrackSession {
   TrackSummary summary_;
 };
 
+class FrameSource;
+
+// Tracks every frame of `source` through `session`, with progress on a
+// terminal and Ctrl-C honoured; `each` sees every tracked frame. A bad frame
+// stops the run (DataError), or with `skip_bad_frames` is recorded in the
+// session and skipped.
+void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& progress_name,
+              TrackSession* session,
+              const std::function<void(const RawFrame&, const TrackFrame&)>& each = {});
+
 // Header and one row of track.csv: frame, device_ts, host_s, t_s (the filter's
 // clock), status; per point the filtered position, velocity and pixel; per point
 // the raw position; cpu_ms; haptic_s (when a haptic loop took the row up).

@@ -3,15 +3,9 @@
 // its UART, with the servo pulses checked against the commanded angles.
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
-#include <poll.h>
-#include <pty.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include "core/csv.h"
 #include "core/error.h"
@@ -122,33 +116,16 @@ TEST(Arm, FollowsTheTrackedPalmByInverseKinematics) {
 
 TEST(Arm, SendsEveryFramesPacketOverASerialLink) {
   TempDir dir;
-  int master = -1, slave = -1;
-  char name[256];
-  ASSERT_EQ(openpty(&master, &slave, name, nullptr, nullptr), 0);
-  close(slave);
-  std::vector<uint8_t> got;
-  bool reading = true;
-  std::thread reader([&] {
-    uint8_t buf[256];
-    while (reading) {
-      pollfd p{master, POLLIN, 0};
-      if (poll(&p, 1, 50) > 0) {
-        const ssize_t n = read(master, buf, sizeof buf);
-        if (n > 0) got.insert(got.end(), buf, buf + n);
-      }
-    }
-  });
+  test::PtyReader nxt;
+  ASSERT_FALSE(nxt.name().empty());
   ArmRunOptions o;
   o.joints = Joints(dir, {{10, 170}, {45, 120}, {90, 90}, {135, 60}, {170, 20}, {95, 175}}, 0.02);
   o.output = dir / "arm";
-  o.serial = name;
+  o.serial = nxt.name();
   o.servo_calibration = ServoYaml(dir);
   o.arm.max_deg_per_s = 0;
   const ArmSummary s = RunArm(o);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  reading = false;
-  reader.join();
-  close(master);
+  const std::vector<uint8_t> got = nxt.Stop();
   EXPECT_EQ(s.packets_sent, 6);
   const std::vector<Row> rows = ReadAngles(o.output);
   ASSERT_EQ(got.size(), 2 * rows.size());

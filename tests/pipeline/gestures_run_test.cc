@@ -3,15 +3,8 @@
 // decoded by a test-side NXT from the documented telegram layout.
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
-#include <poll.h>
-#include <pty.h>
-#include <unistd.h>
-
-#include <atomic>
 #include <cmath>
 #include <fstream>
-#include <thread>
 
 #include "core/csv.h"
 #include "core/error.h"
@@ -54,32 +47,15 @@ std::filesystem::path ScriptedTrack(const TempDir& dir) {
 
 TEST(Gestures, CommandsReachAnNxtAsDirectCommandTelegrams) {
   TempDir dir;
-  int master = -1, slave = -1;
-  char name[256];
-  ASSERT_EQ(openpty(&master, &slave, name, nullptr, nullptr), 0);
-  close(slave);
-  std::vector<uint8_t> got;
-  std::atomic<bool> reading{true};
-  std::thread reader([&] {
-    uint8_t buf[256];
-    while (reading) {
-      pollfd p{master, POLLIN, 0};
-      if (poll(&p, 1, 50) > 0) {
-        const ssize_t n = read(master, buf, sizeof buf);
-        if (n > 0) got.insert(got.end(), buf, buf + n);
-      }
-    }
-  });
+  test::PtyReader nxt;
+  ASSERT_FALSE(nxt.name().empty());
   GesturesRunOptions o;
   o.track = ScriptedTrack(dir);
   o.output = dir / "out";
-  o.nxt = name;
+  o.nxt = nxt.name();
   o.motors.left_port = 0, o.motors.right_port = 2, o.motors.power = 75;
   const GesturesSummary s = RunGestures(o);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  reading = false;
-  reader.join();
-  close(master);
+  const std::vector<uint8_t> got = nxt.Stop();
   ASSERT_EQ(s.commands.size(), 3u);
   // The test-side NXT: telegrams of a 2-byte little-endian length and a body.
   struct Motor {
