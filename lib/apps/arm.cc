@@ -226,7 +226,8 @@ ArmSession::ArmSession(const ArmOptions& options, const ArmCalibration& calibrat
 
 const ArmRow& ArmSession::Follow(int64_t frame, uint32_t device_ts, double t_s,
                                  const std::optional<cv::Vec3d>& point_m) {
-  ArmRow row{frame, device_ts, t_s};
+  ArmRow row;
+  row.frame = frame, row.device_ts = device_ts, row.t_s = t_s;
   ArmAngles wanted = held_;
   if (point_m) {
     bool inside = false;
@@ -241,7 +242,8 @@ const ArmRow& ArmSession::Follow(int64_t frame, uint32_t device_ts, double t_s,
 
 const ArmRow& ArmSession::Mirror(int64_t frame, uint32_t device_ts, double t_s,
                                  const ArmAngles& angles) {
-  ArmRow row{frame, device_ts, t_s};
+  ArmRow row;
+  row.frame = frame, row.device_ts = device_ts, row.t_s = t_s;
   const ArmAngles a{
       Clamp(angles.shoulder_deg, options_.shoulder_min_deg, options_.shoulder_max_deg),
       Clamp(angles.elbow_deg, options_.elbow_min_deg, options_.elbow_max_deg)};

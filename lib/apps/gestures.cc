@@ -484,22 +484,21 @@ bool NxtOptions::Check(std::string* error) const {
 
 std::vector<uint8_t> NxtSetOutputState(uint8_t port, int8_t power, uint8_t mode, uint8_t regulation,
                                        int8_t turn_ratio, uint8_t run_state, uint32_t tacho_limit) {
-  std::vector<uint8_t> body = {0x80,
-                               0x04,
-                               port,
-                               static_cast<uint8_t>(power),
-                               mode,
-                               regulation,
-                               static_cast<uint8_t>(turn_ratio),
-                               run_state,
-                               static_cast<uint8_t>(tacho_limit & 0xFF),
-                               static_cast<uint8_t>((tacho_limit >> 8) & 0xFF),
-                               static_cast<uint8_t>((tacho_limit >> 16) & 0xFF),
-                               static_cast<uint8_t>((tacho_limit >> 24) & 0xFF)};
-  std::vector<uint8_t> out = {static_cast<uint8_t>(body.size() & 0xFF),
-                              static_cast<uint8_t>(body.size() >> 8)};
-  out.insert(out.end(), body.begin(), body.end());
-  return out;
+  // A 2-byte little-endian length, then the 12-byte body.
+  return {12,
+          0,
+          0x80,
+          0x04,
+          port,
+          static_cast<uint8_t>(power),
+          mode,
+          regulation,
+          static_cast<uint8_t>(turn_ratio),
+          run_state,
+          static_cast<uint8_t>(tacho_limit & 0xFF),
+          static_cast<uint8_t>((tacho_limit >> 8) & 0xFF),
+          static_cast<uint8_t>((tacho_limit >> 16) & 0xFF),
+          static_cast<uint8_t>((tacho_limit >> 24) & 0xFF)};
 }
 
 std::vector<uint8_t> NxtCommandTelegrams(const std::string& command, const NxtOptions& o) {
@@ -519,13 +518,15 @@ std::vector<uint8_t> NxtCommandTelegrams(const std::string& command, const NxtOp
     mode |= kNxtBrake;
   else
     throw UsageError("NXT: unknown command '" + command + "'");
-  std::vector<uint8_t> out =
+  const std::vector<uint8_t> l =
       NxtSetOutputState(static_cast<uint8_t>(o.left_port), static_cast<int8_t>(left), mode,
                         kNxtRegulationSpeed, 0, kNxtRunStateRunning, 0);
   const std::vector<uint8_t> r =
       NxtSetOutputState(static_cast<uint8_t>(o.right_port), static_cast<int8_t>(right), mode,
                         kNxtRegulationSpeed, 0, kNxtRunStateRunning, 0);
-  out.insert(out.end(), r.begin(), r.end());
+  std::vector<uint8_t> out(l.size() + r.size());
+  for (size_t k = 0; k < l.size(); ++k) out[k] = l[k];
+  for (size_t k = 0; k < r.size(); ++k) out[l.size() + k] = r[k];
   return out;
 }
 

@@ -70,6 +70,7 @@ TEST(Pen, DrawsTheWrittenPathNearAndFar) {
 // Without the background model the table's edge, nearer than the writing
 // plane, is the pen: the drawing is not the written path.
 TEST(Pen, WithoutTheBackgroundTheTableEdgeIsThePen) {
+  DG_RELEASE_ONLY();  // two 150-frame runs; under the sanitizers the other pen tests cover the code
   TempDir dir;
   const PenScene s = Render(dir, 2, 150);
   const PenSummary with = RunPen(Options(s, dir / "with"));
