@@ -73,6 +73,10 @@ void WriteJsonAtomic(const fs::path& path, const nlohmann::json& value) {
   WriteFileAtomic(path, value.dump(2) + "\n");
 }
 
+nlohmann::json OptionalJson(const std::string& value) {
+  return value.empty() ? nlohmann::json(nullptr) : nlohmann::json(value);
+}
+
 nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options, bool timestamped) {
   nlohmann::json j = {{"tool", "depthgrasp " + command}, {"version", kVersion}};
   if (timestamped) j["created"] = IsoTimestampUtc();

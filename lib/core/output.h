@@ -42,6 +42,8 @@ void WriteJsonAtomic(const std::filesystem::path& path, const nlohmann::json& va
 // the same inputs), "options"}; callers add their own sections.
 nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options,
                              bool timestamped = true);
+// An optional path or text option as a summary records it: null when not given.
+nlohmann::json OptionalJson(const std::string& value);
 // ISO 8601 UTC time stamp for summaries.
 std::string IsoTimestampUtc();
 

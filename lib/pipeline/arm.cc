@@ -136,18 +136,15 @@ bool ArmRunOptions::Check(std::string* error) const {
 }
 
 nlohmann::json ArmRunOptions::ToJson() const {
-  auto path = [](const fs::path& p) {
-    return p.empty() ? nlohmann::json(nullptr) : nlohmann::json(p.string());
-  };
-  nlohmann::json j = {{"track", path(track)},
-                      {"input", path(input)},
-                      {"joints", path(joints)},
+  nlohmann::json j = {{"track", OptionalJson(track.string())},
+                      {"input", OptionalJson(input.string())},
+                      {"joints", OptionalJson(joints.string())},
                       {"calibration", calibration},
                       {"output", output.string()},
                       {"point", point},
                       {"arm", arm.ToJson()},
-                      {"servo_calibration", path(servo_calibration)},
-                      {"serial", serial.empty() ? nlohmann::json(nullptr) : nlohmann::json(serial)},
+                      {"servo_calibration", OptionalJson(servo_calibration.string())},
+                      {"serial", OptionalJson(serial)},
                       {"baud", baud},
                       {"realtime", realtime || !serial.empty()}};
   if (!input.empty()) j["tracker"] = tracker.ToJson();

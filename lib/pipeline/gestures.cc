@@ -33,16 +33,13 @@ bool GesturesRunOptions::Check(std::string* error) const {
 }
 
 nlohmann::json GesturesRunOptions::ToJson() const {
-  auto path = [](const fs::path& p) {
-    return p.empty() ? nlohmann::json(nullptr) : nlohmann::json(p.string());
-  };
-  nlohmann::json j = {{"input", path(input)},
-                      {"track", path(track)},
+  nlohmann::json j = {{"input", OptionalJson(input.string())},
+                      {"track", OptionalJson(track.string())},
                       {"calibration", calibration},
                       {"output", output.string()},
-                      {"labels", path(labels)},
+                      {"labels", OptionalJson(labels.string())},
                       {"gestures", gestures.ToJson()},
-                      {"nxt", nxt.empty() ? nlohmann::json(nullptr) : nlohmann::json(nxt)},
+                      {"nxt", OptionalJson(nxt)},
                       {"baud", baud},
                       {"motors",
                        {{"left_port", motors.left_port},

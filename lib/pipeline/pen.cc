@@ -49,7 +49,7 @@ nlohmann::json PenRunOptions::ToJson() const {
   return {{"input", input.string()},
           {"calibration", calibration},
           {"output", output.string()},
-          {"truth", truth.empty() ? nlohmann::json(nullptr) : nlohmann::json(truth.string())},
+          {"truth", OptionalJson(truth.string())},
           {"skip_bad_frames", skip_bad_frames},
           {"pen", pen.ToJson()},
           {"tracker", tracker.ToJson()}};
