@@ -2,7 +2,9 @@
 #include <cstdio>
 #include <memory>
 
+#include "bin/app_flags.h"
 #include "bin/command.h"
+#include "core/error.h"
 #include "live/live.h"
 
 namespace depthgrasp::cli {
@@ -10,9 +12,16 @@ namespace depthgrasp::cli {
 Command LiveCommand() {
   return {
       "live",
-      "Track a hand on a Kinect (libfreenect) and run the grasp simulation at 1 kHz, with a window",
+      "Track a hand on a Kinect (libfreenect) and run the grasp simulation at 1 kHz, or an "
+      "application (pen, gestures, arm), with a window",
       [](CLI::App* app) -> std::function<int()> {
-        auto o = std::make_shared<LiveOptions>();
+        struct Flags {
+          LiveOptions o;
+          PenFlags pen;
+          ArmFlags arm;
+        };
+        auto f = std::make_shared<Flags>();
+        LiveOptions* o = &f->o;
         app->add_option("--calibration,-c", o->calibration, "calibration YAML or preset:NAME")
             ->required();
         app->add_option("--output,-o", o->output,
@@ -29,17 +38,48 @@ Command LiveCommand() {
         app->add_option("--frames,-n", o->frames, "stop after N depth frames");
         app->add_option("--duration", o->duration_s, "stop after S seconds");
         app->add_option("--device", o->device.device_index, "device index")->capture_default_str();
-        app->add_option("--tracker", o->tracker.kind, "hand | closest")->capture_default_str();
-        app->add_option("--closest-pixels", o->tracker.closest_pixels,
-                        "closest tracker: nearest pixels averaged")
+        app->add_option("--app", o->app.name,
+                        "run an application on the tracked points, with its command's flags "
+                        "below (then no --scenario)")
+            ->check(CLI::IsMember({"pen", "gestures", "arm"}));
+        CLI::Option* tracker_kind =
+            app->add_option("--tracker", o->tracker.kind,
+                            "hand | closest (an application chooses its own)")
+                ->capture_default_str();
+        AddFilterFlags(app, &o->tracker);
+        AddBackgroundFlags(app, &o->tracker.background);
+        app->add_option("--baud", o->app.baud,
+                        "serial baud rate of --nxt or --serial (0 = the device's usual: NXT "
+                        "115200, Arduino 9600)")
             ->capture_default_str();
+        AddPenFlags(app->add_option_group("pen", "with --app pen"), &o->app.pen, &o->app.pen_truth,
+                    &f->pen);
+        AddGestureFlags(app->add_option_group("gestures", "with --app gestures"), &o->app.gestures,
+                        &o->app.motors, &o->app.nxt, &o->app.labels);
+        AddArmFlags(app->add_option_group("arm", "with --app arm"), &o->app.arm, &o->app.point,
+                    &o->app.servo_calibration, &o->app.serial, &f->arm);
         app->add_option("--stall-timeout", o->device.stall_timeout_s,
                         "seconds without a depth frame before the device counts as stopped")
             ->capture_default_str();
         app->add_option("--window-png", o->window_png,
                         "write the window's image to this PNG at every frame");
         app->add_flag("--overwrite", o->overwrite, "replace existing output folders");
-        return [o] {
+        return [f, o, app, tracker_kind] {
+          if (!o->app.name.empty() && tracker_kind->count() > 0)
+            throw UsageError(
+                "--tracker: --app " + o->app.name +
+                " chooses its tracker (pen: closest; gestures: hand; arm: by --point)");
+          if (o->app.name == "pen") {  // the pen command's filter, where not given here
+            const TrackerOptions pen = PenTrackerDefaults();
+            if (app->count("--closest-pixels") == 0) o->tracker.closest_pixels = pen.closest_pixels;
+            if (app->count("--kalman-q") == 0)
+              o->tracker.kalman.accel_noise = pen.kalman.accel_noise;
+            if (app->count("--kalman-r-m") == 0)
+              o->tracker.kalman.measurement_sigma_m = pen.kalman.measurement_sigma_m;
+            o->tracker.closest_min_blob_m2 = pen.closest_min_blob_m2;
+          }
+          ApplyPenFlags(f->pen, &o->app.pen);
+          ApplyArmFlags(f->arm, &o->app.arm);
           const LiveSummary s = RunLive(*o);
           std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), o->output.string().c_str());
           return 0;

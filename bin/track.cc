@@ -1,6 +1,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "bin/app_flags.h"
 #include "bin/command.h"
 #include "bin/recording_flags.h"
 #include "pipeline/track.h"
@@ -25,9 +26,6 @@ Command TrackCommand() {
         app->add_option("--tracker", f->o.tracker.kind, "hand or closest")
             ->check(CLI::IsMember({"hand", "closest"}))
             ->capture_default_str();
-        app->add_option("--closest-pixels", f->o.tracker.closest_pixels,
-                        "closest tracker: nearest pixels averaged")
-            ->capture_default_str();
         app->add_flag("--overlay", f->o.outputs.overlay,
                       "write overlay.avi with the tracking window");
         app->add_option("--overlay-png-every", f->o.outputs.overlay_png_every,
@@ -38,10 +36,7 @@ Command TrackCommand() {
             ->capture_default_str();
         app->add_option("--min-blob-px", d.min_blob_px, "smallest blob taken for a hand")
             ->capture_default_str();
-        app->add_option("--kalman-q", k.accel_noise, "Kalman process noise (m^2/s^3)")
-            ->capture_default_str();
-        app->add_option("--kalman-r-m", k.measurement_sigma_m, "Kalman measurement noise sigma (m)")
-            ->capture_default_str();
+        AddFilterFlags(app, &f->o.tracker);
         app->add_option("--max-coast-s", k.max_coast_s, "longest gap bridged by prediction")
             ->capture_default_str();
         AddBackgroundFlags(app, &f->o.tracker.background);

@@ -54,7 +54,7 @@ target_include_directories(dg_haptics SYSTEM PRIVATE ${ODE_INCLUDE_DIRS})
 
 # Applications of the second source paper on the trackers: pen, gestures, arm.
 depthgrasp_module(apps
-  SOURCES apps/pen.cc apps/arm.cc apps/gestures.cc
+  SOURCES apps/pen.cc apps/arm.cc apps/gestures.cc apps/app_run.cc
   PUBLIC_DEPS dg_tracking
   PRIVATE_DEPS opencv_imgproc)
 
@@ -76,6 +76,6 @@ endif()
 pkg_check_modules(FREENECT REQUIRED libfreenect)
 depthgrasp_module(live
   SOURCES live/freenect_source.cc live/live.cc
-  PUBLIC_DEPS dg_tracking dg_haptics dg_io
+  PUBLIC_DEPS dg_tracking dg_haptics dg_apps dg_io
   PRIVATE_DEPS ${FREENECT_LIBRARIES} opencv_imgproc)
 target_include_directories(dg_live SYSTEM PRIVATE ${FREENECT_INCLUDE_DIRS})

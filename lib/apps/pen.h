@@ -87,6 +87,8 @@ class PenSession {
   // Closes the last stroke; the strokes with at least min_points points.
   const std::vector<Stroke>& Finish();
   const std::vector<Stroke>& strokes() const { return strokes_; }
+  // The stroke being drawn (its measured points only), if the pen is down.
+  const std::optional<Stroke>& open_stroke() const { return open_; }
   const std::vector<ZoneSample>& zone_samples() const { return zones_; }
   // Per zone: frames inside and times entered.
   nlohmann::json ZoneSummary() const;

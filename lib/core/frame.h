@@ -40,9 +40,11 @@ struct RawFrame {
   std::string depth_file;  // where the depth came from (for messages); may be empty
 };
 
-// A Kinect v1 stamps depth frames with a ~60 MHz clock: 2002155 ticks per 1/30 s.
+// A Kinect v1 streams depth at 30 frames per second and stamps the frames with
+// a ~60 MHz clock: 2002155 ticks per frame.
+inline constexpr double kKinectFps = 30.0;
 inline constexpr uint32_t kDeviceTicksPerFrame = 2002155;
-inline constexpr double kDeviceTicksPerSecond = kDeviceTicksPerFrame * 30.0;
+inline constexpr double kDeviceTicksPerSecond = kDeviceTicksPerFrame * kKinectFps;
 
 // Time of frames in seconds on the device's clock, unwrapped across its 32-bit
 // wrap (every 71 s), so that a live device and its recording give the same

@@ -32,7 +32,10 @@ bool LiveOptions::Check(std::string* error) const {
       .Gt("stall_timeout_s", device.stall_timeout_s, 0.0)
       .That(record.empty() || fs::absolute(record) != fs::absolute(output), "record",
             record.string(), "must differ from output")
-      .Nested(c.ok() && tracker.Check(error));
+      .That(app.name.empty() || scenario.empty(), "scenario", scenario.string(),
+            "a grasp scenario runs without an application (--app)")
+      .Nested(c.ok() && tracker.Check(error))
+      .Nested(c.ok() && app.Check(error));
   return c.ok();
 }
 
@@ -47,6 +50,7 @@ nlohmann::json LiveOptions::ToJson() const {
           {"duration_s", duration_s},
           {"decimation", decimation},
           {"tracker", tracker.ToJson()},
+          {"app", app.ToJson()},
           {"device_index", device.device_index}};
 }
 
@@ -63,6 +67,7 @@ nlohmann::json LiveSummary::ToJson() const {
                         {"p99", period_p99_us},
                         {"max", period_max_us}}}};
   if (simulate) j["simulate"] = simulate->ToJson();
+  if (!app.is_null()) j["app"] = app;
   return j;
 }
 
@@ -81,6 +86,7 @@ std::string LiveSummary::BriefReport() const {
                   period_p99_us);
     s += buf;
   }
+  if (!app_report.empty()) s += "\n" + app_report;
   return s;
 }
 
@@ -212,15 +218,26 @@ struct LiveOutputs {
 
 const char kWindow[] = "depthgrasp live";
 
-// The window's image: the tracking overlay beside the simulated scene.
-cv::Mat3b WindowImage(const TrackSession& session, HapticThread* haptics,
+// The window's image: the tracking overlay beside the simulated scene or the
+// application's view.
+cv::Mat3b WindowImage(const TrackSession& session, HapticThread* haptics, const AppRun* app,
                       const PinholeCamera& camera) {
-  const cv::Mat3b scene =
-      haptics
-          ? haptics->DrawScene(camera)
-          : DrawSceneView(camera, haptics::BoxPose{{0, 0, -1}, cv::Matx33d::eye(), {0, 0, 0}}, {});
+  cv::Mat3b right;
+  if (app)
+    right = app->View(camera);
+  else if (haptics)
+    right = haptics->DrawScene(camera);
+  else
+    right = DrawSceneView(camera, haptics::BoxPose{{0, 0, -1}, cv::Matx33d::eye(), {0, 0, 0}}, {});
+  const cv::Mat3b& left = session.overlay();
+  if (right.rows != left.rows) {
+    cv::Mat3b scaled;
+    cv::resize(right, scaled,
+               {std::max(1, right.cols * left.rows / std::max(1, right.rows)), left.rows});
+    right = scaled;
+  }
   cv::Mat3b both;
-  cv::hconcat(session.overlay(), scene, both);
+  cv::hconcat(left, right, both);
   return both;
 }
 
@@ -276,18 +293,23 @@ void RethrowFailure(const std::exception_ptr& failure, const LiveOptions& o, int
 
 }  // namespace
 
-LiveSummary RunLive(const LiveOptions& o) {
+LiveSummary RunLive(const LiveOptions& options) {
   std::string why;
-  if (!o.Check(&why)) throw UsageError(why);
-  CheckOutputFree(o.output, o.overwrite);
-  if (!o.record.empty()) CheckOutputFree(o.record, o.overwrite);
-  const Calibration calib = LoadCalibration(o.calibration);
+  if (!options.Check(&why)) throw UsageError(why);
+  CheckOutputFree(options.output, options.overwrite);
+  if (!options.record.empty()) CheckOutputFree(options.record, options.overwrite);
+  const Calibration calib = LoadCalibration(options.calibration);
+  LiveOptions o = options;  // with the tracker the application runs on (for the summary too)
+  o.tracker = o.app.Tracker(o.tracker, calib);
   std::optional<haptics::SimulationOptions> sim;
   if (!o.scenario.empty()) sim = haptics::ReadScenario(o.scenario.string());
   if (!o.udp.empty())
     haptics::MakeUdpSink(o.udp);  // a bad address is a usage error before the device opens
 
   LiveOutputs outputs(o);
+  // The application's serial link opens here, before the device: a bad port
+  // is an error that costs no frames.
+  std::unique_ptr<AppRun> app = AppRun::Make(o.app, calib, kKinectFps);
   TrackSession session(o.tracker, {}, calib, outputs.out.staging());
   const bool show = !o.headless, draw = show || !o.window_png.empty();
   if (show) {  // opened before the stream starts, so its set-up costs no frames
@@ -328,11 +350,12 @@ LiveSummary RunLive(const LiveOptions& o) {
         }
         if (haptics) haptics->Measure(tf);
       });
+      if (app) app->Add(frame, session.last(), session.tracker());
       if (outputs.recorder) outputs.recorder->AddFrame(frame);
       ++summary.frames;
       progress.Advance();
       if (!draw) continue;
-      const cv::Mat3b image = WindowImage(session, haptics.get(), calib.depth_camera);
+      const cv::Mat3b image = WindowImage(session, haptics.get(), app.get(), calib.depth_camera);
       if (!o.window_png.empty() && !media::WriteImage(o.window_png, image))
         throw IoError(o.window_png.string() + ": cannot write PNG");
       if (show) {
@@ -369,6 +392,13 @@ LiveSummary RunLive(const LiveOptions& o) {
     const haptics::PeriodStatistics ps = haptics::SummarisePeriods(periods, 1.1e-3);
     summary.period_mean_us = ps.mean_us, summary.period_std_us = ps.std_us;
     summary.period_p99_us = ps.p99_us, summary.period_max_us = ps.max_us;
+  }
+  if (app) {
+    try {
+      summary.app = app->Finish(outputs.out.staging(), summary.seconds, &summary.app_report);
+    } catch (const std::exception& e) {  // a link that took no more bytes: reported like a stall
+      if (!failure) failure = std::current_exception(), summary.stopped_because = e.what();
+    }
   }
   WriteLiveOutputs(o, calib, sim, source.Describe(), summary, periods, &outputs);
   RethrowFailure(failure, o, summary.frames);

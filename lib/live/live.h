@@ -1,8 +1,9 @@
 // `depthgrasp live` and `depthgrasp record`: a Kinect through libfreenect.
 // Live mode runs the offline objects unchanged: FreenectSource (a FrameSource)
 // feeds a TrackSession, whose filter state feeds a HapticDriver stepped at
-// 1 kHz on its own thread; outputs are the offline commands' files, and
-// `simulate` on the run's track.csv replays its forces step for step.
+// 1 kHz on its own thread, and with an application (`--app pen|gestures|arm`)
+// the AppRun the offline command drives; outputs are the offline commands'
+// files, and `simulate` on the run's track.csv replays its forces step for step.
 #pragma once
 
 #include <filesystem>
@@ -10,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/app_run.h"
 #include "haptics/driver.h"
 #include "live/freenect_source.h"
 #include "tracking/session.h"
@@ -27,7 +29,8 @@ struct LiveOptions {
   int64_t frames = 0;              // stop after N depth frames (0 = no limit)
   double duration_s = 0;           // stop after S seconds (0 = no limit)
   bool overwrite = false;
-  TrackerOptions tracker;
+  TrackerOptions tracker;  // the application's tracker kind overrides tracker.kind
+  AppOptions app;          // pen, gestures or arm; empty name = tracking only
   FreenectOptions device;
   std::filesystem::path window_png;  // save the last window image here (for checks)
 
@@ -42,6 +45,8 @@ struct LiveSummary {
   int64_t dropped_by_device = 0, dropped_by_consumer = 0;
   TrackSummary track;
   std::optional<haptics::GraspSummary> simulate;
+  nlohmann::json app;      // the application's summary (null without one)
+  std::string app_report;  // its one-line report
   // The haptic loop's period (1 ms nominal): mean, standard deviation, 99th
   // percentile and maximum, in microseconds.
   double period_mean_us = 0, period_std_us = 0, period_p99_us = 0, period_max_us = 0;

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
-#include <memory>
 #include <thread>
 
 #include "camera/calibration.h"
@@ -12,10 +10,8 @@
 #include "core/csv.h"
 #include "core/error.h"
 #include "core/interrupt.h"
-#include "core/media.h"
 #include "core/output.h"
 #include "core/progress.h"
-#include "core/serial.h"
 #include "tracking/session.h"
 
 namespace fs = std::filesystem;
@@ -61,25 +57,14 @@ void FollowTrack(const ArmRunOptions& o, ArmSession* arm, Pacer* pacer) {
   progress.Finish();
 }
 
-void FollowRecording(const ArmRunOptions& o, const fs::path& staging, ArmSession* arm,
-                     Pacer* pacer) {
+void FollowRecording(const ArmRunOptions& o, const fs::path& staging, ArmRun* arm, Pacer* pacer) {
   const Calibration calib = LoadCalibration(o.calibration);
-  TrackerOptions tracker = o.tracker;
-  tracker.kind = o.point == "closest" ? "closest" : "hand";
   auto source = OpenRecording(o.input, o.recording);
-  TrackSession session(tracker, {}, calib, staging);
-  if (std::find(session.tracker().PointNames().begin(), session.tracker().PointNames().end(),
-                o.point) == session.tracker().PointNames().end())
-    throw UsageError("--point '" + o.point +
-                     "': the hand tracker reports thumb_tip, index_tip, "
-                     "middle_tip, ring_tip, pinky_tip, palm_center, wrist_radial, wrist_ulnar; "
-                     "closest follows the nearest point");
+  TrackSession session(ArmTracker(o.tracker, o.point, calib), {}, calib, staging);
   TrackAll(source.get(), /*skip_bad_frames=*/false, "arm", &session,
            [&](const RawFrame&, const TrackFrame& f) {
              pacer->Wait(f.t_s);
-             const auto it = f.points.find(o.point);
-             arm->Follow(f.frame, f.device_ts, f.t_s,
-                         it != f.points.end() ? it->second.filtered_m : std::nullopt);
+             arm->Add(f, o.point);
            });
   session.Finish();
   WriteCalibration(staging / "calibration.yaml", calib);
@@ -151,34 +136,6 @@ nlohmann::json ArmRunOptions::ToJson() const {
   return j;
 }
 
-std::string ArmSummary::BriefReport() const {
-  char buf[400];
-  std::snprintf(buf, sizeof buf,
-                "arm: %lld frames, %lld with the point, %lld out of reach; shoulder %.1f-%.1f deg, "
-                "elbow %.1f-%.1f deg; %.2f s",
-                static_cast<long long>(frames), static_cast<long long>(with_point),
-                static_cast<long long>(unreachable), shoulder_min_deg, shoulder_max_deg,
-                elbow_min_deg, elbow_max_deg, seconds);
-  std::string r = buf;
-  if (packets_sent + packets_dropped > 0) {
-    std::snprintf(buf, sizeof buf, "\n  serial: %lld packets sent, %lld dropped",
-                  static_cast<long long>(packets_sent), static_cast<long long>(packets_dropped));
-    r += buf;
-  }
-  return r;
-}
-
-nlohmann::json ArmSummary::ToJson() const {
-  return {{"frames", frames},
-          {"with_point", with_point},
-          {"unreachable", unreachable},
-          {"packets_sent", packets_sent},
-          {"packets_dropped", packets_dropped},
-          {"shoulder_deg_range", {shoulder_min_deg, shoulder_max_deg}},
-          {"elbow_deg_range", {elbow_min_deg, elbow_max_deg}},
-          {"seconds", seconds}};
-}
-
 ArmSummary RunArm(const ArmRunOptions& o) {
   std::string why;
   if (!o.Check(&why)) throw UsageError(why);
@@ -186,42 +143,18 @@ ArmSummary RunArm(const ArmRunOptions& o) {
   CheckOutputFree(o.output, o.overwrite);
   const ArmCalibration servos =
       o.servo_calibration.empty() ? ArmCalibration{} : ArmCalibration::Read(o.servo_calibration);
-  std::unique_ptr<SerialPort> port;
-  if (!o.serial.empty()) port = std::make_unique<SerialPort>(o.serial, o.baud);
   StagedOutputDir out(o.output, o.overwrite);
-  ArmSession arm(o.arm, servos, [&](const std::array<uint8_t, 2>& p) {
-    if (port) port->Write({p[0], p[1]});
-  });
-  Pacer pacer(o.realtime || port);
+  ArmRun run(o.arm, servos, o.serial, o.baud);
+  Pacer pacer(o.realtime || run.has_link());
   if (!o.track.empty())
-    FollowTrack(o, &arm, &pacer);
+    FollowTrack(o, &run.session(), &pacer);
   else if (!o.input.empty())
-    FollowRecording(o, out.staging(), &arm, &pacer);
+    FollowRecording(o, out.staging(), &run, &pacer);
   else
-    MirrorJoints(o, &arm, &pacer);
-  if (arm.rows().empty())
+    MirrorJoints(o, &run.session(), &pacer);
+  if (run.session().rows().empty())
     throw DataError({(o.track.empty() ? o.input : o.track).string()}, "no frames");
-  if (port && !port->Drain(2.0))
-    throw IoError("serial " + o.serial + ": the device took no bytes for 2 s");
-  ArmSummary s;
-  s.frames = static_cast<int64_t>(arm.rows().size());
-  s.unreachable = arm.unreachable();
-  s.shoulder_min_deg = s.elbow_min_deg = 180;
-  for (const ArmRow& r : arm.rows()) {
-    s.with_point += r.target_m.has_value();
-    s.shoulder_min_deg = std::min(s.shoulder_min_deg, r.angles.shoulder_deg);
-    s.shoulder_max_deg = std::max(s.shoulder_max_deg, r.angles.shoulder_deg);
-    s.elbow_min_deg = std::min(s.elbow_min_deg, r.angles.elbow_deg);
-    s.elbow_max_deg = std::max(s.elbow_max_deg, r.angles.elbow_deg);
-  }
-  if (port) s.packets_sent = port->sent(), s.packets_dropped = port->dropped();
-  {
-    std::ofstream csv(out.staging() / "angles.csv", std::ios::binary);
-    csv << AnglesCsv(arm.rows());
-    if (!csv) throw IoError((o.output / "angles.csv").string() + ": write failed");
-  }
-  if (!media::WriteImage(out.staging() / "angles.png", DrawAngleTraces(arm.rows())))
-    throw IoError((o.output / "angles.png").string() + ": cannot write PNG");
+  ArmSummary s = run.Finish(out.staging());
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   nlohmann::json j = SummaryHeader("arm", o.ToJson());
   j["servo_calibration"] = servos.ToJson();

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "apps/arm.h"
+#include "apps/app_run.h"
 #include "io/open_recording.h"
 #include "tracking/tracker.h"
 
@@ -31,15 +31,6 @@ struct ArmRunOptions {
   bool overwrite = false;
   RecordingOptions recording;
   bool Check(std::string* error) const;
-  nlohmann::json ToJson() const;
-};
-
-struct ArmSummary {
-  int64_t frames = 0, with_point = 0, unreachable = 0;
-  int64_t packets_sent = 0, packets_dropped = 0;
-  double shoulder_min_deg = 0, shoulder_max_deg = 0, elbow_min_deg = 0, elbow_max_deg = 0;
-  double seconds = 0;
-  std::string BriefReport() const;
   nlohmann::json ToJson() const;
 };
 

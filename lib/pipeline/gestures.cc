@@ -2,8 +2,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <fstream>
-#include <memory>
 
 #include "camera/calibration.h"
 #include "core/check.h"
@@ -11,7 +9,6 @@
 #include "core/interrupt.h"
 #include "core/output.h"
 #include "core/progress.h"
-#include "core/serial.h"
 #include "tracking/session.h"
 
 namespace fs = std::filesystem;
@@ -49,62 +46,13 @@ nlohmann::json GesturesRunOptions::ToJson() const {
   return j;
 }
 
-std::string GesturesSummary::BriefReport() const {
-  std::string counts;
-  for (const auto& [c, n] : commands) counts += " " + c + " " + std::to_string(n);
-  char buf[400];
-  std::snprintf(buf, sizeof buf, "gestures: %lld frames, %lld motions, commands:%s; %.2f s",
-                static_cast<long long>(frames), static_cast<long long>(motions),
-                counts.empty() ? " none" : counts.c_str(), seconds);
-  std::string r = buf;
-  if (score) {
-    std::snprintf(buf, sizeof buf,
-                  "\n  against the labels: %lld of %lld gestures (%.1f %%), %lld false commands "
-                  "(%.2f per minute of other motion), latency %.0f ms median, %.0f ms max",
-                  static_cast<long long>(score->correct), static_cast<long long>(score->gestures),
-                  100 * score->recognised_share, static_cast<long long>(score->false_commands),
-                  score->false_per_minute, score->latency_median_ms, score->latency_max_ms);
-    r += buf;
-  }
-  if (telegrams_sent + telegrams_dropped > 0) {
-    std::snprintf(buf, sizeof buf, "\n  NXT: %lld commands sent, %lld dropped",
-                  static_cast<long long>(telegrams_sent),
-                  static_cast<long long>(telegrams_dropped));
-    r += buf;
-  }
-  return r;
-}
-
-nlohmann::json GesturesSummary::ToJson() const {
-  return {{"frames", frames},
-          {"motions", motions},
-          {"commands", commands},
-          {"rejections", rejections},
-          {"score", score ? score->ToJson() : nlohmann::json(nullptr)},
-          {"nxt", {{"sent", telegrams_sent}, {"dropped", telegrams_dropped}}},
-          {"seconds", seconds}};
-}
-
 GesturesSummary RunGestures(const GesturesRunOptions& o) {
   std::string why;
   if (!o.Check(&why)) throw UsageError(why);
   const auto start = std::chrono::steady_clock::now();
   CheckOutputFree(o.output, o.overwrite);
-  std::optional<CsvTable> labels;
-  if (!o.labels.empty()) labels = CsvTable::Read(o.labels);
-  std::unique_ptr<SerialPort> nxt;
-  if (!o.nxt.empty()) nxt = std::make_unique<SerialPort>(o.nxt, o.baud);
   StagedOutputDir out(o.output, o.overwrite);
-  GestureRecognizer recognizer(o.gestures);
-  GesturesSummary s;
-  double fps = o.recording.fps;
-  auto feed = [&](const GestureInput& in) {
-    ++s.frames;
-    if (const auto e = recognizer.Add(in)) {
-      ++s.commands[e->command];
-      if (nxt) nxt->Write(NxtCommandTelegrams(e->command, o.motors));
-    }
-  };
+  GesturesRun run(o.gestures, o.motors, o.nxt, o.baud, o.labels, o.recording.fps);
   if (!o.track.empty()) {
     const CsvTable t = CsvTable::Read(o.track / "track.csv");
     if (!t.Has("palm_center_x"))
@@ -112,7 +60,7 @@ GesturesSummary RunGestures(const GesturesRunOptions& o) {
     Progress progress("gestures", static_cast<int64_t>(t.rows()));
     for (size_t r = 0; r < t.rows(); ++r) {
       ThrowIfInterrupted();
-      feed(GestureInputFrom(t, r));
+      run.Add(GestureInputFrom(t, r));
       progress.Advance();
     }
     progress.Finish();
@@ -122,27 +70,14 @@ GesturesSummary RunGestures(const GesturesRunOptions& o) {
     tracker.kind = "hand";
     auto source = OpenRecording(o.input, o.recording);
     TrackSession session(tracker, {}, calib, out.staging());
-    TrackAll(source.get(), o.skip_bad_frames, "gestures", &session,
-             [&](const RawFrame&, const TrackFrame& tracked) { feed(GestureInputFrom(tracked)); });
+    TrackAll(
+        source.get(), o.skip_bad_frames, "gestures", &session,
+        [&](const RawFrame&, const TrackFrame& tracked) { run.Add(GestureInputFrom(tracked)); });
     session.Finish();
     WriteCalibration(out.staging() / "calibration.yaml", calib);
   }
+  GesturesSummary s = run.Finish(out.staging());
   if (s.frames == 0) throw DataError({(o.track.empty() ? o.input : o.track).string()}, "no frames");
-  if (nxt && !nxt->Drain(2.0)) throw IoError("serial " + o.nxt + ": the NXT took no bytes for 2 s");
-  s.motions = recognizer.motions();
-  s.rejections = recognizer.rejections();
-  if (nxt) s.telegrams_sent = nxt->sent(), s.telegrams_dropped = nxt->dropped();
-  if (labels) s.score = ScoreGestures(recognizer.events(), *labels, s.frames, fps);
-  {
-    std::ofstream csv(out.staging() / "events.csv", std::ios::binary);
-    csv << GestureEventsCsv(recognizer.events());
-    if (!csv) throw IoError((o.output / "events.csv").string() + ": write failed");
-  }
-  {
-    std::ofstream csv(out.staging() / "motions.csv", std::ios::binary);
-    csv << GestureMotionsCsv(recognizer.motion_log());
-    if (!csv) throw IoError((o.output / "motions.csv").string() + ": write failed");
-  }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   nlohmann::json j = SummaryHeader("gestures", o.ToJson());
   j["summary"] = s.ToJson();

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "apps/gestures.h"
+#include "apps/app_run.h"
 #include "io/open_recording.h"
 #include "tracking/tracker.h"
 
@@ -31,16 +31,6 @@ struct GesturesRunOptions {
   bool skip_bad_frames = false;
   RecordingOptions recording;
   bool Check(std::string* error) const;
-  nlohmann::json ToJson() const;
-};
-
-struct GesturesSummary {
-  int64_t frames = 0, motions = 0;
-  std::map<std::string, int64_t> commands, rejections;
-  std::optional<GestureScore> score;
-  int64_t telegrams_sent = 0, telegrams_dropped = 0;
-  double seconds = 0;
-  std::string BriefReport() const;
   nlohmann::json ToJson() const;
 };
 

@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "apps/pen.h"
+#include "apps/app_run.h"
 #include "io/open_recording.h"
 #include "tracking/session.h"
 #include "tracking/tracker.h"
@@ -29,22 +29,6 @@ struct PenRunOptions {
   bool skip_bad_frames = false;
   RecordingOptions recording;
   bool Check(std::string* error) const;
-  nlohmann::json ToJson() const;
-  // The closest-point tracker with a filter for a pen: its measurements are
-  // the mean of the nearest pixels, steadier than a hand's contour points.
-  static TrackerOptions PenTrackerDefaults();
-};
-
-struct PenSummary {
-  int64_t frames = 0;
-  int strokes = 0;
-  int64_t pen_points = 0;  // frames with the pen down
-  double ink_m = 0;        // total stroke length
-  nlohmann::json zones = nlohmann::json::object();
-  std::optional<PenScore> score;
-  TrackSummary track;
-  double seconds = 0;
-  std::string BriefReport() const;
   nlohmann::json ToJson() const;
 };
 

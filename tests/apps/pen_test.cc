@@ -128,7 +128,9 @@ TEST(Pen, ZonesCountTheirPointsAndReportEntries) {
     const ZoneSample& s1 = pen.zone_samples()[static_cast<size_t>(2 * i + 1)];
     EXPECT_EQ(s0.points, expected) << i;
     EXPECT_EQ(s1.points, 0) << i;
-    if (i >= 2 && i < 4) EXPECT_GT(expected, 1500);
+    if (i >= 2 && i < 4) {
+      EXPECT_GT(expected, 1500);
+    }
   }
   const auto& zs = pen.zone_samples();
   EXPECT_EQ(zs[4].event, "entered");

@@ -9,6 +9,9 @@
 
 #include "core/csv.h"
 #include "io/fakenect.h"
+#include "pipeline/arm.h"
+#include "pipeline/gestures.h"
+#include "pipeline/pen.h"
 #include "pipeline/simulate.h"
 #include "pipeline/track.h"
 #include "test_util.h"
@@ -168,6 +171,108 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   for (const auto& [ts, depth] : replayed)
     EXPECT_TRUE(test::SameMat(depth, original.Read(original_by_ts.at(ts)).depth)) << ts;
   EXPECT_TRUE(std::filesystem::exists(dir / "session" / "calibration.yaml"));
+}
+
+std::string FileText(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Each application run live writes, byte for byte, what its offline command
+// writes over the session's recording (which holds exactly the frames live
+// mode received), and sends its serial device the same bytes.
+TEST(Live, ApplicationsWriteTheOfflineRowsAndBytes) {
+  if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
+  DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
+  TempDir dir;
+  auto live = [&](const std::string& name, const std::string& args) {
+    const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo --frames 80 -o '" +
+                                          (dir / name).string() + "' --record '" +
+                                          (dir / (name + "-rec")).string() + "' " + args);
+    EXPECT_EQ(r.code, 0) << r.out;
+    return ReadJson(dir / name / "summary.json")["summary"];
+  };
+  auto same_file = [&](const std::string& a, const std::string& b, const std::string& file) {
+    const std::string x = FileText(dir / a / file), y = FileText(dir / b / file);
+    EXPECT_FALSE(x.empty()) << a << "/" << file;
+    EXPECT_EQ(x, y) << file << ": live and offline differ";
+    return std::count(x.begin(), x.end(), '\n') - 1;  // rows below the header
+  };
+
+  {  // The pen, with the background model learnt from the first 10 frames.
+    const nlohmann::json s = live("pen", "--app pen --background 10");
+    PenRunOptions o;
+    o.input = dir / "pen-rec";
+    o.calibration = "preset:rgbdemo";
+    o.output = dir / "pen-offline";
+    o.tracker.background.frames = 10;
+    const PenSummary off = RunPen(o);
+    EXPECT_GT(same_file("pen", "pen-offline", "strokes.csv"), 20);
+    EXPECT_EQ(s["app"]["strokes"], off.strokes);
+    EXPECT_EQ(ReadJson(dir / "pen" / "summary.json")["options"]["tracker"]["kind"], "closest");
+  }
+  {  // Gestures, commanding an NXT on a pseudo-terminal.
+    test::PtyReader nxt_live, nxt_offline;
+    const nlohmann::json s = live("gestures", "--app gestures --nxt " + nxt_live.name());
+    GesturesRunOptions o;
+    o.input = dir / "gestures-rec";
+    o.calibration = "preset:rgbdemo";
+    o.output = dir / "gestures-offline";
+    o.nxt = nxt_offline.name();
+    const GesturesSummary off = RunGestures(o);
+    EXPECT_GE(same_file("gestures", "gestures-offline", "events.csv"), 1);
+    same_file("gestures", "gestures-offline", "motions.csv");
+    EXPECT_EQ(s["app"]["commands"], nlohmann::json(off.commands));
+    const std::vector<uint8_t> sent = nxt_live.Stop();
+    EXPECT_FALSE(sent.empty());
+    EXPECT_EQ(sent, nxt_offline.Stop());
+  }
+  {  // The arm, in a workspace around the index fingertip, driving an Arduino on a pty.
+    test::PtyReader arduino_live, arduino_offline;
+    const std::string ws = "--workspace-min=-0.36,0.16,0.60 --workspace-max=-0.33,0.20,0.65";
+    const nlohmann::json s =
+        live("arm", "--app arm --point index_tip " + ws + " --serial " + arduino_live.name());
+    ArmRunOptions o;
+    o.input = dir / "arm-rec";
+    o.calibration = "preset:rgbdemo";
+    o.output = dir / "arm-offline";
+    o.point = "index_tip";
+    o.arm.workspace_min_m = {-0.36, 0.16, 0.60};
+    o.arm.workspace_max_m = {-0.33, 0.20, 0.65};
+    o.serial = arduino_offline.name();
+    const ArmSummary off = RunArm(o);
+    EXPECT_EQ(same_file("arm", "arm-offline", "angles.csv"), 80);
+    EXPECT_EQ(s["app"]["with_point"], off.with_point);
+    EXPECT_LT(off.unreachable, off.frames);  // the arm moves, not only clamped
+    EXPECT_GT(off.shoulder_max_deg - off.shoulder_min_deg, 2.0);
+    const std::vector<uint8_t> sent = arduino_live.Stop();
+    EXPECT_EQ(sent.size(), 160u);  // a 2-byte packet per frame
+    EXPECT_EQ(sent, arduino_offline.Stop());
+  }
+}
+
+// An application's flags are checked before the device opens: nothing is written.
+TEST(Live, ApplicationMisuseIsAUsageError) {
+  TempDir dir;
+  const std::string bin = std::string("'") + DEPTHGRASP_BIN +
+                          "' live --headless -c preset:rgbdemo -o '" + (dir / "live").string() +
+                          "' ";
+  const auto tracker = test::RunCommand(bin + "--app pen --tracker hand");
+  EXPECT_EQ(tracker.code, 2) << tracker.out;
+  EXPECT_NE(tracker.out.find("--app pen chooses its tracker"), std::string::npos) << tracker.out;
+  const auto point = test::RunCommand(bin + "--app arm --point elbow");
+  EXPECT_EQ(point.code, 2) << point.out;
+  EXPECT_NE(point.out.find("--point 'elbow'"), std::string::npos) << point.out;
+  const auto port =
+      test::RunCommand(bin + "--app gestures --nxt '" + (dir / "no-such-tty").string() + "'");
+  EXPECT_EQ(port.code, 1) << port.out;
+  EXPECT_NE(port.out.find("no-such-tty"), std::string::npos) << port.out;
+  const auto both = test::RunCommand(
+      bin + "--app pen -s '" +
+      (std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json").string() +
+      "'");
+  EXPECT_EQ(both.code, 2) << both.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "live"));
 }
 
 TEST(Live, RecordWritesWhatTheDeviceStreams) {
