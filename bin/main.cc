@@ -45,8 +45,9 @@ int main(int argc, char** argv) {
   InstallInterruptHandlers();
   try {
     return action ? action() : 2;
-  } catch (const Interrupted&) {
-    std::fprintf(stderr, "depthgrasp: interrupted; no partial output was kept\n");
+  } catch (const Interrupted& e) {
+    std::fprintf(stderr, "depthgrasp: interrupted; %s\n",
+                 e.kept().empty() ? "no partial output was kept" : e.kept().c_str());
     return 130;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "depthgrasp: error: %s\n", e.what());

@@ -86,7 +86,7 @@ depthgrasp_add_test(synth
   SOURCES synth/sensor_test.cc
   LIBS dg_synth)
 depthgrasp_add_test(haptics
-  SOURCES haptics/simulation_test.cc haptics/experiment_test.cc
+  SOURCES haptics/simulation_test.cc haptics/experiment_test.cc haptics/udp_test.cc
   LIBS dg_haptics dg_pipeline dg_synth)
 depthgrasp_add_test(apps
   SOURCES apps/pen_test.cc apps/arm_test.cc apps/gestures_test.cc

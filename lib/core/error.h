@@ -40,9 +40,16 @@ class IoError : public std::runtime_error {
 };
 
 // Raised by long loops when SIGINT/SIGTERM arrived (see interrupt.h).
+// Ctrl-C. Most commands discard their staged outputs; those that keep what
+// they received (live, record) say so in `kept`.
 class Interrupted : public std::runtime_error {
  public:
-  Interrupted() : std::runtime_error("interrupted") {}
+  explicit Interrupted(std::string kept = "")
+      : std::runtime_error("interrupted"), kept_(std::move(kept)) {}
+  const std::string& kept() const { return kept_; }
+
+ private:
+  std::string kept_;
 };
 
 std::string FormatLocation(const DataLocation& where);

@@ -64,10 +64,7 @@ std::string SetGravityFromAccelerometer(const std::optional<AccelSample>& accel,
 
 std::unique_ptr<UdpForceSink> MakeUdpSink(const std::string& host_port) {
   if (host_port.empty()) return nullptr;
-  const size_t colon = host_port.rfind(':');
-  if (colon == std::string::npos) throw UsageError("udp = '" + host_port + "': expected HOST:PORT");
-  return std::make_unique<UdpForceSink>(host_port.substr(0, colon),
-                                        std::atoi(host_port.c_str() + colon + 1));
+  return std::make_unique<UdpForceSink>(ParseUdpAddress(host_port));
 }
 
 HapticDriver::HapticDriver(const SimulationOptions& sim, const HapticOutputs& outputs)

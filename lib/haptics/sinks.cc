@@ -1,6 +1,7 @@
 #include "haptics/sinks.h"
 
 #include <arpa/inet.h>
+#include <netdb.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -68,17 +69,54 @@ ForceDatagram MakeDatagram(const ForceSample& s) {
   return d;
 }
 
-UdpForceSink::UdpForceSink(const std::string& host, int port) {
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<uint16_t>(port));
-  if (port <= 0 || port > 65535 || inet_pton(AF_INET, host.c_str(), &a.sin_addr) != 1)
-    throw UsageError("udp = " + host + ":" + std::to_string(port) +
-                     ": expected an IPv4 address and a port 1..65535");
-  fd_ = socket(AF_INET, SOCK_DGRAM, 0);
-  if (fd_ < 0) throw IoError("cannot open a UDP socket");
-  if (connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0)
-    throw IoError("cannot address UDP " + host);
+UdpAddress ParseUdpAddress(const std::string& text) {
+  auto bad = [&](const std::string& why) {
+    return UsageError("udp = '" + text + "': " + why +
+                      " (expected HOST:PORT or [IPv6]:PORT, port 1..65535)");
+  };
+  UdpAddress a;
+  size_t port_at = 0;
+  if (!text.empty() && text[0] == '[') {
+    const size_t close = text.find(']');
+    if (close == std::string::npos || close + 1 >= text.size() || text[close + 1] != ':')
+      throw bad("an IPv6 address in brackets must be followed by :PORT");
+    a.host = text.substr(1, close - 1);
+    in6_addr probe{};
+    if (inet_pton(AF_INET6, a.host.c_str(), &probe) != 1) throw bad("not an IPv6 address");
+    port_at = close + 2;
+  } else {
+    const size_t colon = text.rfind(':');
+    if (colon == std::string::npos) throw bad("no port");
+    a.host = text.substr(0, colon);
+    if (a.host.find(':') != std::string::npos) throw bad("an IPv6 address needs brackets");
+    port_at = colon + 1;
+  }
+  if (a.host.empty()) throw bad("no host");
+  const std::string port = text.substr(port_at);
+  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos)
+    throw bad("the port must be decimal digits");
+  a.port = std::stoi(port);
+  if (a.port < 1 || a.port > 65535) throw bad("port out of range");
+  return a;
+}
+
+UdpForceSink::UdpForceSink(const UdpAddress& address) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_DGRAM;
+  hints.ai_flags = AI_NUMERICSERV;
+  addrinfo* found = nullptr;
+  const std::string port = std::to_string(address.port);
+  if (const int e = getaddrinfo(address.host.c_str(), port.c_str(), &hints, &found); e != 0)
+    throw UsageError("udp = '" + address.host + ":" + port + "': " + gai_strerror(e));
+  for (addrinfo* p = found; p && fd_ < 0; p = p->ai_next) {
+    fd_ = socket(p->ai_family, p->ai_socktype | SOCK_CLOEXEC, p->ai_protocol);
+    if (fd_ >= 0 && connect(fd_, p->ai_addr, p->ai_addrlen) != 0) close(fd_), fd_ = -1;
+  }
+  freeaddrinfo(found);
+  if (fd_ < 0)
+    throw IoError("udp " + address.host + ":" + port +
+                  ": cannot open a socket to it: " + std::strerror(errno));
 }
 
 UdpForceSink::~UdpForceSink() { Close(); }

@@ -42,10 +42,20 @@ static_assert(sizeof(ForceDatagram) == 72, "datagram layout");
 
 ForceDatagram MakeDatagram(const ForceSample& s);
 
-// Sends a ForceDatagram per step to host:port (IPv4). Throws UsageError for a bad address.
+// A --udp address: HOST:PORT with an IPv4 address or a host name, or
+// [IPv6]:PORT; the port 1..65535 in decimal digits only.
+struct UdpAddress {
+  std::string host;
+  int port = 0;
+};
+// Throws UsageError naming the text and what was expected.
+UdpAddress ParseUdpAddress(const std::string& text);
+
+// Sends a ForceDatagram per step to an address (IPv4 or IPv6). Throws
+// UsageError for an address that does not resolve.
 class UdpForceSink : public ForceSink {
  public:
-  UdpForceSink(const std::string& host, int port);
+  explicit UdpForceSink(const UdpAddress& address);
   ~UdpForceSink() override;
   void Write(const ForceSample& s) override;
   void Close() override;

@@ -147,8 +147,9 @@ void WriteBytes(const std::filesystem::path& path, const std::string& header, co
 int64_t CountValid(const cv::Mat3f& xyz) {
   DG_CHECK(xyz.isContinuous());
   const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
+  const size_t n = xyz.total();  // out of line in OpenCV: not once per pixel
   int64_t valid = 0;
-  for (size_t i = 0; i < xyz.total(); ++i) valid += std::isfinite(pts[i][2]) ? 1 : 0;
+  for (size_t i = 0; i < n; ++i) valid += std::isfinite(pts[i][2]) ? 1 : 0;
   return valid;
 }
 

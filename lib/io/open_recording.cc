@@ -1,5 +1,6 @@
 #include "io/open_recording.h"
 
+#include "core/check.h"
 #include "core/error.h"
 #include "io/fakenect.h"
 #include "io/pgm_source.h"
@@ -8,6 +9,10 @@
 namespace fs = std::filesystem;
 
 namespace depthgrasp {
+
+bool RecordingOptions::Check(std::string* error) const {
+  return OptionCheck("recording", error).Finite("fps", fps).Gt("fps", fps, 0.0).ok();
+}
 
 std::unique_ptr<FrameSource> OpenRecording(const fs::path& path, const RecordingOptions& options) {
   std::error_code ec;

@@ -19,6 +19,7 @@ struct RecordingOptions {
   double fps = 30.0;                                // timestamps for formats without them
   bool load_rgb = true;                             // fakenect RGB images
   bool load_accel = true;                           // fakenect accelerometer readings
+  bool Check(std::string* error) const;
 };
 
 std::unique_ptr<FrameSource> OpenRecording(const std::filesystem::path& path,

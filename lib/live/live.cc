@@ -283,11 +283,14 @@ void WriteLiveOutputs(const LiveOptions& o, const Calibration& calib,
 void RethrowFailure(const std::exception_ptr& failure, const LiveOptions& o, int64_t frames) {
   if (!failure) return;
   if (frames == 0) std::rethrow_exception(failure);
+  const std::string written = std::to_string(frames) + " frames written to " + o.output.string() +
+                              (o.record.empty() ? "" : " and recorded in " + o.record.string());
   try {
     std::rethrow_exception(failure);
   } catch (const IoError& e) {
-    throw IoError(std::string(e.what()) + " (" + std::to_string(frames) + " frames written to " +
-                  o.output.string() + ")");
+    throw IoError(std::string(e.what()) + " (" + written + ")");
+  } catch (const Interrupted&) {
+    throw Interrupted(written);
   }
 }
 
@@ -409,6 +412,9 @@ int64_t RunRecord(const RecordOptions& o) {
   std::string why;
   if (!OptionCheck("record", &why)
            .Required("output", o.output.string())
+           .Ge("frames", o.frames, static_cast<int64_t>(0))
+           .Ge("duration_s", o.duration_s, 0.0)
+           .Finite("duration_s", o.duration_s)
            .Gt("stall_timeout_s", o.device.stall_timeout_s, 0.0)
            .ok())
     throw UsageError(why);
@@ -452,7 +458,14 @@ int64_t RunRecord(const RecordOptions& o) {
   j["device"] = source.Metadata();
   WriteJsonAtomic(out.staging() / "record.json", j);
   if (n > 0) out.Commit();
-  if (failure) std::rethrow_exception(failure);
+  if (failure) {
+    try {
+      std::rethrow_exception(failure);
+    } catch (const Interrupted&) {
+      if (n == 0) throw;
+      throw Interrupted(std::to_string(n) + " frames recorded in " + o.output.string());
+    }
+  }
   return n;
 }
 

@@ -115,6 +115,7 @@ bool ArmRunOptions::Check(std::string* error) const {
       .Required("output", output.string())
       .Required("point", point)
       .Gt("baud", baud, 0)
+      .Nested(c.ok() && recording.Check(error))
       .Nested(c.ok() && arm.Check(error))
       .Nested(c.ok() && (input.empty() || tracker.Check(error)));
   return c.ok();

@@ -23,6 +23,7 @@ bool GesturesRunOptions::Check(std::string* error) const {
             "required with a recording")
       .Required("output", output.string())
       .Gt("baud", baud, 0)
+      .Nested(c.ok() && recording.Check(error))
       .Nested(c.ok() && gestures.Check(error))
       .Nested(c.ok() && motors.Check(error))
       .Nested(c.ok() && (input.empty() || tracker.Check(error)));

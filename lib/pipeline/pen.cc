@@ -19,6 +19,7 @@ bool PenRunOptions::Check(std::string* error) const {
       .Required("output", output.string())
       .That(tracker.kind == "closest", "tracker.kind", tracker.kind,
             "the pen follows the closest point")
+      .Nested(c.ok() && recording.Check(error))
       .Nested(c.ok() && tracker.Check(error))
       .Nested(c.ok() && pen.Check(error));
   return c.ok();

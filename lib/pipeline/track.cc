@@ -21,6 +21,7 @@ bool TrackOptions::Check(std::string* error) const {
       .Required("calibration", calibration)
       .Required("output", output.string())
       .Ge("overlay_png_every", outputs.overlay_png_every, 0)
+      .Nested(c.ok() && recording.Check(error))
       .Nested(c.ok() && tracker.Check(error));
   return c.ok();
 }
@@ -57,9 +58,19 @@ TrackSummary RunTrack(const TrackOptions& o) {
   return summary;
 }
 
+bool EvaluateOptions::Check(std::string* error) const {
+  return OptionCheck("evaluate", error)
+      .Required("track", track.string())
+      .Required("groundtruth", groundtruth.string())
+      .Required("output", output.string())
+      .That(fs::absolute(output) != fs::absolute(track), "output", output.string(),
+            "must differ from the track folder")
+      .ok();
+}
+
 Evaluation RunEvaluate(const EvaluateOptions& o) {
-  if (o.track.empty() || o.groundtruth.empty() || o.output.empty())
-    throw UsageError("track, groundtruth and output are required");
+  std::string why;
+  if (!o.Check(&why)) throw UsageError(why);
   CheckOutputFree(o.output, o.overwrite);
   const CsvTable track = CsvTable::Read(o.track / "track.csv");
   const CsvTable gt = CsvTable::Read(o.groundtruth);

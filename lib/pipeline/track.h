@@ -38,6 +38,7 @@ struct EvaluateOptions {
   std::filesystem::path groundtruth;  // groundtruth.csv
   std::filesystem::path output;       // evaluation.json, errors.csv
   bool overwrite = false;
+  bool Check(std::string* error) const;
 };
 
 Evaluation RunEvaluate(const EvaluateOptions& options);

@@ -43,9 +43,13 @@ TEST(Arm, UnequalLimbsToo) {
   for (double x = -0.2; x <= 0.2; x += 0.005)
     for (double y = 0; y <= 0.2; y += 0.005) {
       const ArmSolution s = InverseKinematics({x, y}, o);
-      if (s.reachable) EXPECT_LT(cv::norm(s.reached_m - cv::Vec2d(x, y)), 1e-4) << x << " " << y;
+      if (s.reachable) {
+        EXPECT_LT(cv::norm(s.reached_m - cv::Vec2d(x, y)), 1e-4) << x << " " << y;
+      }
       const double d = std::hypot(x, y);
-      if (d > o.reach_m() + 1e-9 || d < o.min_reach_m - 1e-9) EXPECT_FALSE(s.reachable);
+      if (d > o.reach_m() + 1e-9 || d < o.min_reach_m - 1e-9) {
+        EXPECT_FALSE(s.reachable);
+      }
     }
 }
 

@@ -20,8 +20,9 @@ Result RunCli(const std::string& args) {
 }
 
 TEST(Cli, EveryCommandHasHelp) {
-  std::vector<std::string> commands = {"",      "convert",  "synth",    "info", "preset",
-                                       "track", "evaluate", "simulate", "demo", "calibrate"};
+  std::vector<std::string> commands = {"",         "convert",  "synth",    "info", "preset",
+                                       "track",    "evaluate", "pen",      "arm",  "gestures",
+                                       "simulate", "demo",     "calibrate"};
 #ifdef DEPTHGRASP_LIVE
   commands.insert(commands.end(), {"live", "record"});
 #endif
@@ -38,6 +39,26 @@ TEST(Cli, BadUsageExitsTwo) {
   EXPECT_EQ(RunCli("convert --input x").code, 2);                               // missing flags
   EXPECT_EQ(RunCli("convert -i x -c preset:paper -o y --format obj").code, 2);  // bad value
   EXPECT_EQ(RunCli("convert -i x -c preset:paper -o y --frames 5:2").code, 2);
+}
+
+// Ctrl-C in an offline command: exit 130, the staged output removed, and the
+// message says so (live and record, which keep what they received, say that).
+TEST(Cli, CtrlCKeepsNoPartialOutput) {
+  TempDir dir;
+  const std::string out = (dir / "s").string();
+  const std::string cmd = std::string("'") + DEPTHGRASP_BIN +
+                          "' synth --scene open-hand --frames 3000 -o '" + out +
+                          "' & pid=\\$!; "
+                          "for i in \\$(seq 400); do ls '" +
+                          dir.path().string() +
+                          "'/.s.partial-*/ 2>/dev/null | grep -q . && break; sleep 0.05; done; "
+                          "kill -INT \\$pid; wait \\$pid";
+  const Result r = test::RunCommand("bash -c \"" + cmd + "\"");
+  EXPECT_EQ(r.code, 130) << r.out;
+  EXPECT_NE(r.out.find("interrupted; no partial output was kept"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    ADD_FAILURE() << "left behind: " << e.path();
 }
 
 TEST(Cli, SynthConvertAndErrors) {

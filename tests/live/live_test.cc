@@ -341,6 +341,9 @@ TEST(Live, CtrlCFlushesAndExits130) {
   const CsvTable t = CsvTable::Read(dir / "live" / "track.csv");
   EXPECT_GT(t.rows(), 10u);
   EXPECT_EQ(ReadJson(dir / "live" / "summary.json")["summary"]["stopped_because"], "interrupted");
+  // The message says what was kept (other commands keep nothing on Ctrl-C).
+  EXPECT_NE(r.out.find("interrupted; "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("frames written to " + (dir / "live").string()), std::string::npos) << r.out;
 }
 
 TEST(Live, NoDeviceIsAClearError) {

@@ -210,6 +210,32 @@ TEST(Convert, OptionChecksNameTheField) {
   EXPECT_THROW(ParseFrameRange("x:2", &a, &b), UsageError);
 }
 
+// The other commands over recordings check the frame rate as convert does;
+// evaluate checks its paths before reading anything.
+TEST(Track, OptionChecksNameTheField) {
+  TrackOptions t;
+  t.input = "x";
+  t.calibration = "preset:paper";
+  t.output = "y";
+  for (double fps : {0.0, -30.0, std::nan(""), HUGE_VAL}) {
+    t.recording.fps = fps;
+    std::string why;
+    EXPECT_FALSE(t.Check(&why)) << fps;
+    EXPECT_EQ(why.rfind("recording.fps = ", 0), 0u) << why;
+    EXPECT_THROW(RunTrack(t), UsageError);
+  }
+  EvaluateOptions e;
+  e.track = "t";
+  e.output = "e";
+  std::string why;
+  EXPECT_FALSE(e.Check(&why));
+  EXPECT_EQ(why, "evaluate.groundtruth = '': required");
+  e.groundtruth = "g.csv";
+  e.output = "t";
+  EXPECT_FALSE(e.Check(&why));
+  EXPECT_NE(why.find("must differ from the track folder"), std::string::npos) << why;
+}
+
 TEST(Convert, ColorRequiresAnRgbCamera) {
   TempDir dir;
   const auto rec = MakeRecording(dir, 1);
