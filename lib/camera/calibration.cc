@@ -1,8 +1,10 @@
 #include "camera/calibration.h"
 
 #include <cmath>
+#include <regex>
 
 #include "core/error.h"
+#include "core/files.h"
 #include "core/output.h"
 #include "core/version.h"
 
@@ -20,6 +22,20 @@ void WriteCamera(cv::FileStorage& fs, const char* key, const PinholeCamera& c) {
 cv::Mat ReadMatrix(const cv::FileNode& node, const std::string& field, int rows, int cols,
                    const std::string& file) {
   if (node.empty()) throw DataError({file}, field + ": missing");
+  // The declared shape first: OpenCV would allocate whatever rows x cols says.
+  if (!node.isMap())
+    throw DataError({file},
+                    field + ": not a matrix (expected !!opencv-matrix with rows, cols, dt, data)");
+  const cv::FileNode r = node["rows"], c = node["cols"];
+  if (!r.isInt() || !c.isInt())
+    throw DataError({file},
+                    field + ": not a matrix (expected !!opencv-matrix with rows, cols, dt, data)");
+  if (static_cast<int64_t>(static_cast<int>(r)) * static_cast<int>(c) !=
+          static_cast<int64_t>(rows) * cols ||
+      static_cast<int>(r) <= 0)
+    throw DataError({file}, field + ": declares " + std::to_string(static_cast<int>(r)) + "x" +
+                                std::to_string(static_cast<int>(c)) + " entries, expected " +
+                                std::to_string(rows) + "x" + std::to_string(cols));
   cv::Mat m;
   try {
     node >> m;
@@ -94,16 +110,9 @@ bool Calibration::Check(std::string* error) const {
   return depth_model->Check(error);
 }
 
-Calibration ReadCalibration(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  if (!std::filesystem::exists(path)) throw DataError({file}, "calibration file not found");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(file, cv::FileStorage::READ))
-      throw DataError({file}, "cannot open calibration file");
-  } catch (const cv::Exception& e) {
-    throw DataError({file}, std::string("not a readable FileStorage YAML file: ") + e.err);
-  }
+namespace {
+
+Calibration ReadCalibrationNodes(const cv::FileStorage& fs, const std::string& file) {
   Calibration c;
   c.depth_camera = ReadCamera(fs["depth_camera"], "depth_camera", file);
   if (!fs["rgb_camera"].empty()) {
@@ -123,6 +132,62 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
   std::string why;
   if (!c.Check(&why)) throw DataError({file}, why);
   return c;
+}
+
+}  // namespace
+
+namespace {
+
+// OpenCV 4.6's YAML reader never returns on a malformed or repeated %YAML
+// directive (found by the calibration fuzz target), so the text is checked
+// first: text without control characters, one directive, on line 1.
+void CheckCalibrationText(const std::string& text, const std::string& file) {
+  for (size_t i = 0; i < text.size(); ++i) {
+    const unsigned char ch = static_cast<unsigned char>(text[i]);
+    if (ch < 0x20 && ch != '\t' && ch != '\n' && ch != '\r')
+      throw DataError({file, std::nullopt, static_cast<int64_t>(i)},
+                      "control character " + std::to_string(ch) + ": expected YAML text");
+  }
+  const size_t eol = text.find('\n');
+  const std::string first = text.substr(0, eol);
+  if (first.rfind("%YAML", 0) == 0 &&
+      !std::regex_match(first, std::regex(R"(%YAML[: ]1\.[0-9]+[ \t\r]*)")))
+    throw DataError({file, std::nullopt, 0},
+                    "line 1: '" + first.substr(0, 40) + "': expected the directive %YAML:1.0");
+  const size_t again = text.find("%YAML", first.rfind("%YAML", 0) == 0 ? 1 : 0);
+  if (again != std::string::npos)
+    throw DataError({file, std::nullopt, static_cast<int64_t>(again)},
+                    "a %YAML directive after line 1");
+}
+
+}  // namespace
+
+Calibration ReadCalibration(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  if (!std::filesystem::exists(path)) throw DataError({file}, "calibration file not found");
+  // OpenCV's parser and FileNode throw on malformed text and on a node that is
+  // not what the reader asks of it (a key looked up in a list, say): reported
+  // as a bad file, like a missing field.
+  CheckCalibrationText(ReadFileBytes(path), file);
+  cv::FileStorage fs;
+  bool opened = false;
+  try {
+    opened = fs.open(file, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw DataError({file}, std::string("not a readable FileStorage YAML file: ") + e.err);
+  } catch (const std::exception& e) {
+    throw DataError({file}, std::string("not a readable FileStorage YAML file: ") + e.what());
+  }
+  if (!opened) throw DataError({file}, "cannot open calibration file");
+  try {
+    return ReadCalibrationNodes(fs, file);
+  } catch (const DataError&) {
+    throw;
+  } catch (const cv::Exception& e) {
+    throw DataError({file}, std::string("not a calibration in the expected layout: ") + e.err);
+  } catch (const std::exception& e) {
+    throw DataError({file}, std::string("not a calibration in the expected layout: ") + e.what());
+  }
 }
 
 void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {

@@ -54,6 +54,36 @@ void StagedOutputDir::Commit() {
   committed_ = true;
 }
 
+StagedFiles::StagedFiles(std::vector<fs::path> finals, bool overwrite)
+    : finals_(std::move(finals)), overwrite_(overwrite) {
+  for (const fs::path& f : finals_) {
+    CheckOutputFree(f, overwrite_);
+    const fs::path parent = fs::absolute(f).parent_path();
+    std::error_code ec;
+    fs::create_directories(parent, ec);
+    if (ec) throw IoError(parent.string() + ": cannot create output folder: " + ec.message());
+    staged_.push_back(parent /
+                      ("." + f.filename().string() + ".partial-" + std::to_string(getpid())));
+  }
+}
+
+StagedFiles::~StagedFiles() {
+  if (committed_) return;
+  std::error_code ec;
+  for (const fs::path& s : staged_) fs::remove(s, ec);
+}
+
+void StagedFiles::Commit() {
+  for (size_t k = 0; k < finals_.size(); ++k) {
+    std::error_code ec;
+    if (!fs::exists(staged_[k], ec)) throw IoError(finals_[k].string() + ": was not written");
+    fs::rename(staged_[k], finals_[k], ec);
+    if (ec)
+      throw IoError(finals_[k].string() + ": cannot move the result into place: " + ec.message());
+  }
+  committed_ = true;
+}
+
 void WriteFileAtomic(const fs::path& path, const std::string& text) {
   fs::path tmp = path;
   tmp += ".tmp-" + std::to_string(getpid());

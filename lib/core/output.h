@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -28,6 +29,25 @@ class StagedOutputDir {
   std::filesystem::path final_, staging_;
   bool overwrite_;
   bool committed_ = false;
+};
+
+// Files that appear together or not at all (a result file and its report
+// beside it): each is written to a hidden sibling name, and Commit() renames
+// them all into place. Refuses existing files without overwrite.
+class StagedFiles {
+ public:
+  StagedFiles(std::vector<std::filesystem::path> finals, bool overwrite);
+  // Removes the staged files unless Commit() ran.
+  ~StagedFiles();
+  StagedFiles(const StagedFiles&) = delete;
+  StagedFiles& operator=(const StagedFiles&) = delete;
+  // Where to write the k-th file until Commit().
+  const std::filesystem::path& staging(size_t k) const { return staged_.at(k); }
+  void Commit();
+
+ private:
+  std::vector<std::filesystem::path> finals_, staged_;
+  bool overwrite_, committed_ = false;
 };
 
 // Refuses an existing non-empty output without overwrite (UsageError).

@@ -1,5 +1,8 @@
 #include "io/png_source.h"
 
+#include <cstring>
+#include <fstream>
+
 #include "core/error.h"
 #include "core/media.h"
 #include "io/pgm_source.h"
@@ -30,8 +33,38 @@ nlohmann::json PngDepthSource::Metadata() const {
           {"timestamps", "synthesised at " + std::to_string(options_.fps) + " fps"}};
 }
 
+namespace {
+
+// The PNG signature and IHDR, checked before any decoder sees the file: a
+// depth frame is a 640x480 16-bit greyscale PNG (and a huge declared size
+// would otherwise be allocated by the decoder).
+void CheckPngHeader(const fs::path& path, int64_t index) {
+  std::ifstream f(path, std::ios::binary);
+  unsigned char h[26] = {};
+  f.read(reinterpret_cast<char*>(h), sizeof h);
+  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (f.gcount() < static_cast<std::streamsize>(sizeof h) || std::memcmp(h, kSignature, 8) != 0 ||
+      std::memcmp(h + 12, "IHDR", 4) != 0)
+    throw DataError({path.string(), index, 0}, "not a PNG file (no PNG signature and IHDR)");
+  auto be32 = [&](int at) {
+    return uint32_t(h[at]) << 24 | uint32_t(h[at + 1]) << 16 | uint32_t(h[at + 2]) << 8 |
+           uint32_t(h[at + 3]);
+  };
+  const uint32_t w = be32(16), hgt = be32(20);
+  if (w != kDepthWidth || hgt != kDepthHeight)
+    throw DataError({path.string(), index, 16}, "image is " + std::to_string(w) + "x" +
+                                                    std::to_string(hgt) + ", expected 640x480");
+  if (h[24] != 16 || h[25] != 0)
+    throw DataError({path.string(), index, 24},
+                    "PNG is not 16-bit single-channel depth in millimetres (bit depth " +
+                        std::to_string(h[24]) + ", colour type " + std::to_string(h[25]) + ")");
+}
+
+}  // namespace
+
 RawFrame PngDepthSource::ReadChecked(int64_t index) const {
   const fs::path& path = files_[static_cast<size_t>(index)];
+  CheckPngHeader(path, index);
   cv::Mat img = media::ReadImage(path, media::ImageMode::kGrayAnyDepth);
   if (img.empty())
     throw DataError({path.string(), index}, "cannot decode PNG (missing, truncated or corrupt)");

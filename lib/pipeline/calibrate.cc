@@ -168,8 +168,10 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
   }
   const PinholeCamera cam = report.intrinsics.camera;
 
+  // The calibration, its report and its figure appear together or not at all.
   const fs::path out_dir = fs::absolute(o.output).parent_path();
-  fs::create_directories(out_dir);
+  const std::string stem = (out_dir / o.output.stem()).string();
+  StagedFiles out({o.output, stem + "_report.json", stem + "_report.png"}, o.overwrite);
   if (o.layout == "ir") {
     const BackProjector projector(cam);
     std::vector<calibration::DepthSample> samples;
@@ -193,7 +195,7 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     c.depth_model = std::shared_ptr<DepthModel>(fit.model->Clone());
     c.provenance["source"] = "depthgrasp calibrate --layout ir on " + o.captures.string();
     c.provenance["created"] = IsoTimestampUtc();
-    WriteCalibration(o.output, c);
+    WriteCalibration(out.staging(0), c);
   } else if (o.layout == "rgb") {
     // The RGB camera's board poses; the depth camera from the panel planes.
     std::vector<calibration::PlaneView> planes;
@@ -215,25 +217,27 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     c.depth_model = std::make_shared<InverseDisparityDepthModel>(fit.c0_per_m, fit.c1_per_m);
     c.provenance["source"] = "depthgrasp calibrate --layout rgb on " + o.captures.string();
     c.provenance["created"] = IsoTimestampUtc();
-    WriteCalibration(o.output, c);
+    WriteCalibration(out.staging(0), c);
   } else {
-    const fs::path tmp = o.output.string() + ".tmp.yaml";
+    // A .yaml name for OpenCV to choose YAML by.
+    const fs::path yaml = out.staging(0).string() + ".yaml";
     {
-      cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
+      cv::FileStorage fs(yaml.string(), cv::FileStorage::WRITE);
       fs << "image_width" << cam.width << "image_height" << cam.height << "camera_matrix"
          << cv::Mat(cam.K()) << "distortion_coefficients" << cam.DistortionMat() << "rms_px"
          << report.intrinsics.rms_px;
     }
-    fs::rename(tmp, o.output);
+    fs::rename(yaml, out.staging(0));
   }
-  const std::string stem = (out_dir / o.output.stem()).string();
   nlohmann::json j = SummaryHeader("calibrate", o.ToJson());
   j["report"] = report.ToJson();
-  WriteJsonAtomic(stem + "_report.json", j);
-  const std::string png = stem + "_report.png", png_tmp = stem + "_report.tmp.png";
-  if (!media::WriteImage(png_tmp, DrawCalibrationReport(report)))
-    throw DataError({png_tmp}, "cannot write the report figure");
-  fs::rename(png_tmp, png);
+  WriteJsonAtomic(out.staging(1), j);
+  // media picks the PNG encoder by the file's extension.
+  const fs::path png = out.staging(2).string() + ".png";
+  if (!media::WriteImage(png, DrawCalibrationReport(report)))
+    throw IoError((stem + "_report.png") + ": cannot write the report figure");
+  fs::rename(png, out.staging(2));
+  out.Commit();
   return report;
 }
 

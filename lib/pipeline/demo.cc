@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "core/files.h"
 #include "core/output.h"
 #include "pipeline/simulate.h"
 #include "synth/recording.h"
@@ -204,17 +205,47 @@ std::string DemoSummary::Report() const {
   return s;
 }
 
+namespace {
+
+// The staged folder's JSON files name it; once committed they name the final folder.
+void RebaseJsonPaths(const fs::path& dir, const std::string& from, const std::string& to) {
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file() || e.path().extension() != ".json") continue;
+    std::string text = ReadFileBytes(e.path());
+    bool changed = false;
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+      text.replace(at, from.size(), to), changed = true;
+    if (changed) WriteFileAtomic(e.path(), text);
+  }
+}
+
+fs::path Rebased(const fs::path& p, const fs::path& from, const fs::path& to) {
+  const fs::path rel = p.lexically_relative(from);
+  return rel.empty() || *rel.begin() == ".." ? p : to / rel;
+}
+
+}  // namespace
+
 DemoSummary RunDemo(const DemoOptions& o) {
-  CheckOutputFree(o.output, o.overwrite);
-  fs::create_directories(o.output);
+  // Every step writes into one staged folder, moved into place when all are done.
+  StagedOutputDir out(o.output, o.overwrite);
+  DemoOptions staged = o;
+  staged.output = out.staging();
   DemoSummary d;
-  CalibrateSensor(o, &d);
-  TrackPinch(o, &d);
-  SimulateGrasps(o, &d);
-  d.figures = DrawFigures(o, d);
+  CalibrateSensor(staged, &d);
+  TrackPinch(staged, &d);
+  SimulateGrasps(staged, &d);
+  d.figures = DrawFigures(staged, d);
+  const fs::path final_dir = fs::absolute(o.output);
+  for (fs::path* p : {&d.calibration_file, &d.recording, &d.clouds, &d.track, &d.evaluate,
+                      &d.simulate_track, &d.simulate_groundtruth})
+    *p = Rebased(*p, out.staging(), o.output);
+  if (d.figures != "skipped") d.figures = Rebased(d.figures, out.staging(), o.output).string();
   nlohmann::json j = SummaryHeader("demo", o.ToJson());
   j.update(d.ToJson());
-  WriteJsonAtomic(o.output / "summary.json", j);
+  WriteJsonAtomic(out.staging() / "summary.json", j);
+  RebaseJsonPaths(out.staging(), fs::absolute(out.staging()).string(), final_dir.string());
+  out.Commit();
   return d;
 }
 

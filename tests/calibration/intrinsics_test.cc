@@ -1,5 +1,6 @@
 #include "calibration/intrinsics.h"
 
+#include <algorithm>
 #include <array>
 #include <map>
 #include <random>
@@ -345,6 +346,23 @@ TEST(Intrinsics, IrLayoutWithRgbImagesCalibratesBothCameras) {
   const double worst = RegistrationErrorPx(fit, truth);
   EXPECT_LT(worst, 0.75);
   std::printf("depth-to-RGB registration: within %.2f px of the truth's\n", worst);
+
+  // The calibration, its report and its figure appear together, with nothing
+  // staged left beside them; none is replaced without overwrite, even when the
+  // calibration itself is gone.
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"calibration.yaml", "calibration_report.json",
+                                             "calibration_report.png", "cb"}));
+  std::filesystem::remove(o.output);
+  test::ExpectThrowWith<UsageError>([&] { RunCalibrate(o); },
+                                    {"calibration_report.json", "--overwrite"});
+  EXPECT_FALSE(std::filesystem::exists(o.output));
+  o.overwrite = true;
+  RunCalibrate(o);
+  EXPECT_TRUE(std::filesystem::exists(o.output));
 }
 
 // The two cameras may number a board that looks the same after a half turn

@@ -105,6 +105,33 @@ TEST(Calibration, RefusesBadFilesNamingTheField) {
   scaled.replace(r_at, scaled.find(',', r_at) - r_at, "2.0");
   ExpectThrowWith<DataError>([&] { ReadCalibration(variant("d.yaml", scaled)); },
                              {"d.yaml", "depth_from_rgb.rotation", "not a rotation"});
+  // A matrix declaring a huge size (OpenCV would allocate it): refused from the
+  // declaration (found by the calibration fuzz target).
+  std::string huge = good;
+  const size_t rows_at = huge.find("rows: 3", huge.find("camera_matrix"));
+  ASSERT_NE(rows_at, std::string::npos);
+  huge.replace(rows_at, 7, "rows: 300000000");
+  ExpectThrowWith<DataError>(
+      [&] { ReadCalibration(variant("h.yaml", huge)); },
+      {"h.yaml", "depth_camera.camera_matrix", "declares 300000000x3", "expected 3x3"});
+  // A section that is a list or a number where a map belongs (OpenCV throws
+  // on a key looked up in it; found by the fuzz target too).
+  for (const std::string& text :
+       {std::string("%YAML:1.0\n---\ndepth_camera: [ 1, 2 ]\n"),
+        std::string("%YAML:1.0\n---\ndepth_camera: 3\n"),
+        good.substr(0, good.find("depth_model:")) + "depth_model: [ tangent ]\n"})
+    ExpectThrowWith<DataError>([&] { ReadCalibration(variant("m.yaml", text)); }, {"m.yaml"});
+  // Text OpenCV's YAML reader would never return from (found by the fuzz
+  // target): a malformed or repeated directive; and control characters.
+  ExpectThrowWith<DataError>(
+      [&] { ReadCalibration(variant("y1.yaml", "%YAML:1.depth_camera:\n   image_width: 640\n")); },
+      {"y1.yaml", "byte 0", "expected the directive %YAML:1.0"});
+  ExpectThrowWith<DataError>(
+      [&] { ReadCalibration(variant("y2.yaml", "%YAML:1.0\n---%YAML:1.0\n")); },
+      {"y2.yaml", "byte 13", "directive after line 1"});
+  ExpectThrowWith<DataError>(
+      [&] { ReadCalibration(variant("y3.yaml", std::string("%YAML:1.0\na: \x01\n"))); },
+      {"y3.yaml", "byte 13", "control character 1"});
   // Not a calibration at all, and absent.
   ExpectThrowWith<DataError>(
       [&] { ReadCalibration(variant("e.yaml", "%YAML:1.0\n---\nfoo: 1\n")); },

@@ -1,5 +1,7 @@
 #include "io/cloud_writers.h"
 
+#include <fstream>
+
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
@@ -207,6 +209,21 @@ TEST(PngDepth, RoundTripAndErrors) {
   cv::imwrite((dir / "bad" / "a.png").string(), colour);
   test::ExpectThrowWith<DataError>([&] { PngDepthSource(dir / "bad", {}).Read(0); },
                                    {"a.png", "frame 0", "16-bit"});
+  // The header is checked before any decoder runs: a PNG declaring a huge image
+  // (which a decoder would allocate) and another format under a .png name.
+  std::filesystem::create_directories(dir / "huge");
+  const unsigned char huge[33] = {0x89, 'P',  'N', 'G', '\r', '\n', 0x1a, '\n', 0,    0, 0,
+                                  13,   'I',  'H', 'D', 'R',  0,    1,    0x86, 0xa0, 0, 1,
+                                  0x86, 0xa0, 16,  0,   0,    0,    0,    0,    0,    0, 0};
+  std::ofstream(dir / "huge" / "0.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(huge), sizeof huge);
+  test::ExpectThrowWith<DataError>([&] { PngDepthSource(dir / "huge", {}).Read(0); },
+                                   {"0.png", "frame 0", "byte 16", "100000x100000", "640x480"});
+  std::filesystem::create_directories(dir / "jpeg");
+  cv::imwrite((dir / "jpeg" / "x.jpg").string(), colour);
+  std::filesystem::rename(dir / "jpeg" / "x.jpg", dir / "jpeg" / "x.png");
+  test::ExpectThrowWith<DataError>([&] { PngDepthSource(dir / "jpeg", {}).Read(0); },
+                                   {"x.png", "not a PNG file"});
 }
 
 }  // namespace

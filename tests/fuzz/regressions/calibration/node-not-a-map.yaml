@@ -1,0 +1,48 @@
+%YAML:1.0
+---
+format: depthgrasp-calibration
+format_version: 1
+depth_camera:
+   image_width: 640
+   image_height: 480
+   camera_matrix: !!opencv-matrix
+      rows: 3
+      cols: 3
+      dt: d
+      data: [ 5.9421434211923247e+02, 0., 3.3930780975300314e+02, 0.,
+          5.9104053696870778e+02, 2.4273913761751615e+02, 0., 0., 1. ]
+   distortion_coefficients: !!opencv-matrix
+      rows: 1
+      cols: 5
+      dt: d
+      data: [ -2.6386489753128833e-01, 9.9966832163729757e-01,
+          -7.6275862143610667e-04, 5.0350940090814270e-03,
+          -1.3053628089976321e+00 ]
+rgb_camera:
+   image_width: 640
+   image_height: 480
+   camera_matrix: !192465078713847e-01 ]
+depth_from_rgb:
+   rotation: !!opencv-matrix
+      r$ws: 3
+      cols: 3
+      dt: d
+      data: [ 9.9984628826577793e-01, -1.4779096108364480e-03,
+          1.7470421412464927e-02, 1.2635359098409581e-03,
+          9.9992385683542895e-01, 1.2275341476520762e-02,
+          -1.7487233004436643e-02, -1.2251380107679535e-02,
+          9.9977202419716948e-01 ]
+   translation_m: !!opencv-matrix
+      rows: 3
+      cols: 1
+      dt: d
+      data: [ -1.9792550277216193e-02, 8.5293531401120742e-04,
+          1.1254616236441769e-02 ]
+depth_model:
+   type: inverse_disparity
+   c0_per_m: 3.1288614399451347e+00
+   c1_per_m: -2.8048240315482671e-03
+   max_range_m: 10.
+provenance:
+   software: "depthgrasp 0.1.0"
+   source: "kinect-synth: RGBDemo intrinsics, distortion and extrinsics; inverse-disparity depth whose raw code is 1/8 px of disparity over a 7.5 cm baseline (c1 = -1 / (8 fx b)), raw 759 at 1 m"
