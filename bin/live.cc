@@ -35,6 +35,9 @@ Command LiveCommand() {
         app->add_option("--decimation", o->decimation, "object/forces rows every N-th haptic step")
             ->capture_default_str();
         app->add_flag("--headless", o->headless, "no window");
+        app->add_flag("--realtime", o->realtime,
+                      "run the 1 kHz haptic loop under SCHED_FIFO where permitted (CAP_SYS_NICE "
+                      "or an rtprio limit); the summary says what it got");
         app->add_option("--frames,-n", o->frames, "stop after N depth frames");
         app->add_option("--duration", o->duration_s, "stop after S seconds");
         app->add_option("--device", o->device.device_index, "device index")->capture_default_str();

@@ -24,7 +24,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libfmt-dev
   python3-matplotlib python3-numpy
   gcc-avr avr-libc libsimavr-dev libsimavrparts1
-  xvfb xauth x11-apps netpbm
+  xvfb xauth x11-apps netpbm stress-ng
 )
 missing=()
 for p in "${packages[@]}"; do

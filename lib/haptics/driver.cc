@@ -1,10 +1,14 @@
 #include "haptics/driver.h"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <thread>
 
 #include "core/error.h"
@@ -133,6 +137,16 @@ GraspSummary HapticDriver::Finish() {
   summary_.simulated_s = simulation_.time_s();
   summary_.displacement_m = simulation_.CubePose().centre_m - start_;
   return summary_;
+}
+
+std::string RequestRealtimeScheduling(int priority, bool* granted) {
+  sched_param param{};
+  param.sched_priority = priority;
+  const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  *granted = e == 0;
+  if (e == 0) return "SCHED_FIFO priority " + std::to_string(priority);
+  return std::string("normal (SCHED_FIFO not permitted: ") + std::strerror(e) +
+         "; needs CAP_SYS_NICE or an rtprio limit)";
 }
 
 std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop,

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <future>
 #include <mutex>
 #include <thread>
 
@@ -46,6 +47,7 @@ nlohmann::json LiveOptions::ToJson() const {
           {"record", record.string()},
           {"udp", udp},
           {"headless", headless},
+          {"realtime", realtime},
           {"frames", frames},
           {"duration_s", duration_s},
           {"decimation", decimation},
@@ -65,7 +67,8 @@ nlohmann::json LiveSummary::ToJson() const {
                        {{"mean", period_mean_us},
                         {"std", period_std_us},
                         {"p99", period_p99_us},
-                        {"max", period_max_us}}}};
+                        {"max", period_max_us}}},
+                      {"haptic_scheduling", OptionalJson(haptic_scheduling)}};
   if (simulate) j["simulate"] = simulate->ToJson();
   if (!app.is_null()) j["app"] = app;
   return j;
@@ -153,9 +156,15 @@ std::optional<haptics::FingertipState> Fingertip(const TrackFrame& f, const char
 class HapticThread {
  public:
   HapticThread(const haptics::SimulationOptions& sim, const haptics::HapticOutputs& outputs,
-               double t0_s)
+               double t0_s, bool realtime)
       : driver_(sim, outputs), t0_s_(AsInTrackCsv(t0_s)) {
-    thread_ = std::thread([this, step_s = sim.step_s] {
+    std::promise<std::string> scheduled;
+    auto scheduling = scheduled.get_future();
+    thread_ = std::thread([this, step_s = sim.step_s, realtime,
+                           scheduled = std::move(scheduled)]() mutable {
+      bool granted = false;
+      scheduled.set_value(realtime ? haptics::RequestRealtimeScheduling(kHapticPriority, &granted)
+                                   : "normal (no --realtime)");
       try {
         periods_ = haptics::RunPeriodicLoop(step_s, stop_, [this] {
           std::lock_guard<std::mutex> lock(mutex_);
@@ -166,8 +175,10 @@ class HapticThread {
         failure_ = std::current_exception();
       }
     });
+    scheduling_ = scheduling.get();
   }
   ~HapticThread() { Stop(); }
+  const std::string& scheduling() const { return scheduling_; }
 
   // Takes up a tracked frame's fingertips and stamps the frame with the
   // simulation time from which they act; rethrows a failure of the loop.
@@ -202,6 +213,9 @@ class HapticThread {
   std::thread thread_;
   std::exception_ptr failure_;
   std::vector<double> periods_;
+  std::string scheduling_;
+  // Above the kernel's threaded interrupts (50) and below its watchdogs (99).
+  static constexpr int kHapticPriority = 80;
 };
 
 // What a live run writes: its output folder and, with --record, a recording.
@@ -349,7 +363,12 @@ LiveSummary RunLive(const LiveOptions& options) {
         if (start_haptics) {
           gravity_source = haptics::SetGravityFromAccelerometer(frame.accel, &*sim);
           haptics = std::make_unique<HapticThread>(
-              *sim, haptics::HapticOutputs{outputs.out.staging(), o.decimation, o.udp}, tf->t_s);
+              *sim, haptics::HapticOutputs{outputs.out.staging(), o.decimation, o.udp}, tf->t_s,
+              o.realtime);
+          summary.haptic_scheduling = haptics->scheduling();
+          if (o.realtime && summary.haptic_scheduling.rfind("SCHED_FIFO", 0) != 0)
+            std::fprintf(stderr, "live: --realtime: the haptic loop runs at %s\n",
+                         summary.haptic_scheduling.c_str());
         }
         if (haptics) haptics->Measure(tf);
       });

@@ -26,6 +26,7 @@ struct LiveOptions {
   std::string udp;                 // HOST:PORT for force datagrams
   int decimation = 10;             // object/forces rows every N-th haptic step
   bool headless = false;           // no window
+  bool realtime = false;           // ask for SCHED_FIFO for the haptic thread
   int64_t frames = 0;              // stop after N depth frames (0 = no limit)
   double duration_s = 0;           // stop after S seconds (0 = no limit)
   bool overwrite = false;
@@ -50,6 +51,7 @@ struct LiveSummary {
   // The haptic loop's period (1 ms nominal): mean, standard deviation, 99th
   // percentile and maximum, in microseconds.
   double period_mean_us = 0, period_std_us = 0, period_p99_us = 0, period_max_us = 0;
+  std::string haptic_scheduling;  // what the haptic thread ran under (with a scenario)
   nlohmann::json ToJson() const;
   std::string BriefReport() const;
 };

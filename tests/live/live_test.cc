@@ -84,13 +84,20 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   const auto scenario = dir / "scenario.json";
   std::ofstream(scenario) << sj.dump(2);
   // 80 of the recording's 96 frames: room for frames dropped on a slow machine.
-  const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo -s '" + scenario.string() +
-                                        "' --frames 80 -o '" + (dir / "live").string() +
-                                        "' --record '" + (dir / "session").string() + "'");
+  const auto r =
+      RunOnFakenect(rec, "live --headless --realtime -c preset:rgbdemo -s '" + scenario.string() +
+                             "' --frames 80 -o '" + (dir / "live").string() + "' --record '" +
+                             (dir / "session").string() + "'");
   ASSERT_EQ(r.code, 0) << r.out;
   const CsvTable live = CsvTable::Read(dir / "live" / "track.csv");
   ASSERT_EQ(live.rows(), 80u);
   const nlohmann::json summary = ReadJson(dir / "live" / "summary.json")["summary"];
+  // --realtime: SCHED_FIFO where permitted, and said plainly where not.
+  const std::string scheduling = summary["haptic_scheduling"];
+  if (scheduling.rfind("SCHED_FIFO priority", 0) != 0) {
+    EXPECT_EQ(scheduling.rfind("normal (SCHED_FIFO not permitted: ", 0), 0u) << scheduling;
+    EXPECT_NE(r.out.find("--realtime: the haptic loop runs at normal"), std::string::npos) << r.out;
+  }
   const int64_t dropped =
       summary["dropped_by_consumer"].get<int64_t>() + summary["dropped_by_device"].get<int64_t>();
 
@@ -273,6 +280,36 @@ TEST(Live, ApplicationMisuseIsAUsageError) {
       "'");
   EXPECT_EQ(both.code, 2) << both.out;
   EXPECT_FALSE(std::filesystem::exists(dir / "live"));
+}
+
+// The haptic loop beside the tracker while stress-ng loads every core: the run
+// stops by itself and accounts for every frame (tracked, or dropped and
+// counted). benchmarks/live_under_load.sh measures the timing.
+TEST(Live, UnderLoadEveryFrameIsAccountedFor) {
+  if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
+  if (test::RunCommand("command -v stress-ng").code != 0) GTEST_SKIP() << "stress-ng absent";
+  DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
+  TempDir dir;
+  const auto scenario =
+      std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "scenarios" / "paper-pinch.json";
+  const auto r = test::RunCommand(
+      "stress-ng --cpu 0 --timeout 8s >/dev/null 2>&1 & s=$!; LD_LIBRARY_PATH=" +
+      std::string(test::kFakenectLib) + " FAKENECT_PATH='" + rec.string() + "' timeout 60 '" +
+      DEPTHGRASP_BIN + "' live --headless --realtime -c preset:rgbdemo -s '" + scenario.string() +
+      "' --frames 500 --stall-timeout 1.5 -o '" + (dir / "live").string() +
+      "' 2>&1; rc=$?; kill $s 2>/dev/null; wait $s 2>/dev/null; exit $rc");
+  // The recording's end stops the device (exit 1, outputs complete).
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("stopped streaming"), std::string::npos) << r.out;
+  const nlohmann::json summary = ReadJson(dir / "live" / "summary.json")["summary"];
+  const size_t rows = CsvTable::Read(dir / "live" / "track.csv").rows();
+  EXPECT_EQ(summary["frames"].get<size_t>(), rows);
+  EXPECT_EQ(rows + summary["dropped_by_consumer"].get<size_t>(), 96u);
+  EXPECT_GT(rows, 48u);  // at least half the frames tracked under full load
+  EXPECT_GT(summary["simulate"]["steps"].get<int64_t>(), 1000);
+  EXPECT_GT(summary["haptic_period_us"]["p99"].get<double>(), 0.0);
+  EXPECT_EQ(CsvTable::Read(dir / "live" / "loop_timing.csv").rows(),
+            summary["simulate"]["steps"].get<size_t>());
 }
 
 TEST(Live, RecordWritesWhatTheDeviceStreams) {
