@@ -79,7 +79,8 @@ GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
                       "line " + std::to_string(r + 2) + ": " + column + " must be a number");
     return v;
   };
-  GestureInput in{static_cast<int64_t>(number("frame")), static_cast<uint32_t>(number("device_ts")),
+  GestureInput in{t.Integer(r, t.Column("frame"), 0, kMaxFrame),
+                  static_cast<uint32_t>(t.Integer(r, t.Column("device_ts"), 0, UINT32_MAX)),
                   number("t_s"), std::nullopt, 0};
   const std::string& status = t.Text(r, t.Column("status"));
   if (status == "tracked" || status == "coasting") {
@@ -396,9 +397,10 @@ GestureScore ScoreGestures(const std::vector<GestureEvent>& events, const CsvTab
             c2 = labels.Column("command");
   const auto& known = GestureCommands();
   for (size_t r = 0; r < labels.rows(); ++r) {
-    const double a = labels.Number(r, c0), b = labels.Number(r, c1);
+    const double a = static_cast<double>(labels.Integer(r, c0, 0, kMaxFrame)),
+                 b = static_cast<double>(labels.Integer(r, c1, 0, kMaxFrame));
     const std::string& c = labels.Text(r, c2);
-    if (!std::isfinite(a) || !std::isfinite(b) || b < a)
+    if (b < a)
       throw DataError({labels.path()}, "line " + std::to_string(r + 2) +
                                            ": start_frame and end_frame must be frame numbers, "
                                            "start <= end");

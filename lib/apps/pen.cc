@@ -237,11 +237,10 @@ PenScore ScorePen(const std::vector<Stroke>& strokes, const CsvTable& truth,
   int64_t last_down = std::numeric_limits<int64_t>::min();
   PenScore score;
   for (size_t r = 0; r < truth.rows(); ++r) {
-    const double f = truth.Number(r, frame_col);
+    const int64_t frame = truth.Integer(r, frame_col, 0, kMaxFrame);
     const cv::Vec3d q(truth.Number(r, x_col), truth.Number(r, y_col), truth.Number(r, z_col));
-    if (!std::isfinite(f) || !std::isfinite(q[0] + q[1] + q[2])) continue;
+    if (!std::isfinite(q[0] + q[1] + q[2])) continue;
     const std::optional<cv::Vec3d> p = q;
-    const auto frame = static_cast<int64_t>(f);
     truth_at[frame] = *p;
     const bool down = (*p)[2] >= options.near_m && (*p)[2] <= options.far_m &&
                       InRegion(options.region, camera.Project({(*p)[0], (*p)[1], (*p)[2]}));

@@ -138,9 +138,12 @@ Calibration ReadCalibrationNodes(const cv::FileStorage& fs, const std::string& f
 
 namespace {
 
-// OpenCV 4.6's YAML reader never returns on a malformed or repeated %YAML
-// directive (found by the calibration fuzz target), so the text is checked
-// first: text without control characters, one directive, on line 1.
+// OpenCV 4.6's YAML reader never returns on some malformed text (found by the
+// calibration fuzz target: a bad or repeated %YAML directive, a stray list
+// item), so the text is checked against the layout OpenCV writes first: an
+// optional %YAML:1.x directive on line 1 and "---", then "key: value" lines
+// nested by indentation, values that are plain, quoted or [ flow ] lists of
+// numbers (continued over lines), and comments; no control characters.
 void CheckCalibrationText(const std::string& text, const std::string& file) {
   for (size_t i = 0; i < text.size(); ++i) {
     const unsigned char ch = static_cast<unsigned char>(text[i]);
@@ -148,16 +151,54 @@ void CheckCalibrationText(const std::string& text, const std::string& file) {
       throw DataError({file, std::nullopt, static_cast<int64_t>(i)},
                       "control character " + std::to_string(ch) + ": expected YAML text");
   }
-  const size_t eol = text.find('\n');
-  const std::string first = text.substr(0, eol);
-  if (first.rfind("%YAML", 0) == 0 &&
-      !std::regex_match(first, std::regex(R"(%YAML[: ]1\.[0-9]+[ \t\r]*)")))
-    throw DataError({file, std::nullopt, 0},
-                    "line 1: '" + first.substr(0, 40) + "': expected the directive %YAML:1.0");
-  const size_t again = text.find("%YAML", first.rfind("%YAML", 0) == 0 ? 1 : 0);
-  if (again != std::string::npos)
-    throw DataError({file, std::nullopt, static_cast<int64_t>(again)},
-                    "a %YAML directive after line 1");
+  static const std::regex directive(R"(%YAML[: ]1\.[0-9]+\s*)");
+  static const std::regex key_value(R"(\s*[A-Za-z_][A-Za-z0-9_]*:(\s.*)?)");
+  static const std::regex numbers(R"([-+0-9.eEaANnIiFf,\s]*\]?\s*)");
+  bool in_flow = false;
+  size_t at = 0;
+  for (int line = 1; at <= text.size(); ++line) {
+    const size_t eol = std::min(text.find('\n', at), text.size());
+    std::string l = text.substr(at, eol - at);
+    const int64_t offset = static_cast<int64_t>(at);
+    at = eol + 1;
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    auto bad = [&](const std::string& why) {
+      return DataError({file, std::nullopt, offset},
+                       "line " + std::to_string(line) + ": '" + l.substr(0, 40) + "': " + why);
+    };
+    if (in_flow) {
+      if (!std::regex_match(l, numbers)) throw bad("expected numbers continuing a [ list ]");
+      in_flow = l.find(']') == std::string::npos;
+      continue;
+    }
+    const size_t first = l.find_first_not_of(" \t");
+    if (first == std::string::npos || l[first] == '#') continue;
+    if (l.rfind("%YAML", 0) == 0) {
+      if (line != 1 || !std::regex_match(l, directive))
+        throw bad("expected the directive %YAML:1.0, on line 1 only");
+      continue;
+    }
+    if (l == "---" || l == "...") continue;
+    if (!std::regex_match(l, key_value)) throw bad("expected key: value");
+    const size_t colon = l.find(':');
+    const size_t v = l.find_first_not_of(" \t", colon + 1);
+    if (v == std::string::npos) continue;
+    const std::string value = l.substr(v);
+    if (value[0] == '[') {
+      if (!std::regex_match(value.substr(1), numbers)) throw bad("expected a [ list ] of numbers");
+      in_flow = value.find(']') == std::string::npos;
+    } else if (value[0] == '"') {
+      if (value.size() < 2 || value.find('"', 1) != value.size() - 1)
+        throw bad("expected a quoted string on one line");
+    } else if (value[0] == '-' && value.size() > 1 &&
+               !std::isdigit(static_cast<unsigned char>(value[1])) && value[1] != '.') {
+      throw bad("expected a value, not a list item");
+    } else if (value[0] == '{' || value[0] == '%' || value[0] == '&' || value[0] == '*' ||
+               value[0] == '|' || value[0] == '>') {
+      throw bad("expected a plain, quoted or [ list ] value");
+    }
+  }
+  if (in_flow) throw DataError({file}, "a [ list ] is not closed");
 }
 
 }  // namespace

@@ -61,6 +61,17 @@ double CsvTable::Number(size_t row, int column) const {
   return v;
 }
 
+int64_t CsvTable::Integer(size_t row, int column, int64_t lo, int64_t hi) const {
+  const double v = Number(row, column);
+  if (!(v >= static_cast<double>(lo) && v <= static_cast<double>(hi)) || v != std::floor(v))
+    throw DataError({path_}, "line " + std::to_string(row + 2) + ", column " +
+                                 header_[static_cast<size_t>(column)] + ": '" +
+                                 cells_[row][static_cast<size_t>(column)] +
+                                 "': expected a whole number from " + std::to_string(lo) + " to " +
+                                 std::to_string(hi));
+  return static_cast<int64_t>(v);
+}
+
 std::optional<cv::Vec3d> CsvTable::Point3(size_t row, const std::string& prefix) const {
   if (!Has(prefix + "_x") || !Has(prefix + "_y") || !Has(prefix + "_z")) return std::nullopt;
   const double x = Number(row, Column(prefix + "_x")), y = Number(row, Column(prefix + "_y")),

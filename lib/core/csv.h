@@ -11,6 +11,9 @@
 
 namespace depthgrasp {
 
+// The largest frame number a table may hold (about 9500 years at 30 Hz).
+inline constexpr int64_t kMaxFrame = int64_t(1) << 43;
+
 class CsvTable {
  public:
   // Throws DataError naming the file and line for a missing file or a ragged row.
@@ -22,6 +25,9 @@ class CsvTable {
   int Column(const std::string& column) const;
   // NaN for an empty cell; DataError for text that is not a number.
   double Number(size_t row, int column) const;
+  // A whole number in [lo, hi] (frame numbers, device clock ticks); DataError
+  // naming the line and column otherwise, an empty cell included.
+  int64_t Integer(size_t row, int column, int64_t lo, int64_t hi) const;
   const std::string& Text(size_t row, int column) const {
     return cells_[row][static_cast<size_t>(column)];
   }

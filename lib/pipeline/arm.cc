@@ -46,12 +46,13 @@ void FollowTrack(const ArmRunOptions& o, ArmSession* arm, Pacer* pacer) {
   Progress progress("arm", static_cast<int64_t>(t.rows()));
   for (size_t r = 0; r < t.rows(); ++r) {
     ThrowIfInterrupted();
-    const double f = t.Number(r, frame), d = t.Number(r, ts), s = t.Number(r, tcol);
-    if (!std::isfinite(f) || !std::isfinite(d) || !std::isfinite(s))
-      throw DataError({t.path()}, "line " + std::to_string(r + 2) +
-                                      ": frame, device_ts and t_s must be numbers");
+    const int64_t f = t.Integer(r, frame, 0, kMaxFrame);
+    const auto d = static_cast<uint32_t>(t.Integer(r, ts, 0, UINT32_MAX));
+    const double s = t.Number(r, tcol);
+    if (!std::isfinite(s))
+      throw DataError({t.path()}, "line " + std::to_string(r + 2) + ": t_s must be a number");
     pacer->Wait(s);
-    arm->Follow(static_cast<int64_t>(f), static_cast<uint32_t>(d), s, t.Point3(r, o.point));
+    arm->Follow(f, d, s, t.Point3(r, o.point));
     progress.Advance();
   }
   progress.Finish();
@@ -82,16 +83,17 @@ void MirrorJoints(const ArmRunOptions& o, ArmSession* arm, Pacer* pacer) {
   const int tcol = t.Has("t_s") ? t.Column("t_s") : -1;
   for (size_t r = 0; r < t.rows(); ++r) {
     ThrowIfInterrupted();
-    const double f = t.Number(r, frame);
-    if (!std::isfinite(f))
-      throw DataError({t.path()}, "line " + std::to_string(r + 2) + ": frame must be a number");
-    const double s = tcol >= 0 ? t.Number(r, tcol) : f / o.recording.fps;
-    const uint32_t d = ts >= 0 ? static_cast<uint32_t>(t.Number(r, ts))
-                               : static_cast<uint32_t>(f * kDeviceTicksPerFrame);
+    const int64_t f = t.Integer(r, frame, 0, kMaxFrame);
+    const double s = tcol >= 0 ? t.Number(r, tcol) : static_cast<double>(f) / o.recording.fps;
+    if (!std::isfinite(s))
+      throw DataError({t.path()}, "line " + std::to_string(r + 2) + ": t_s must be a number");
+    const uint32_t d = ts >= 0
+                           ? static_cast<uint32_t>(t.Integer(r, ts, 0, UINT32_MAX))
+                           : static_cast<uint32_t>(static_cast<uint64_t>(f) * kDeviceTicksPerFrame);
     const auto sh = t.Point3(r, "shoulder"), el = t.Point3(r, "elbow"), ha = t.Point3(r, "hand");
     pacer->Wait(s);
     if (!sh || !el || !ha) {
-      arm->Follow(static_cast<int64_t>(f), d, s, std::nullopt);  // hold
+      arm->Follow(f, d, s, std::nullopt);  // hold
       continue;
     }
     cv::Vec3d down(0, 1, 0);  // the camera's y: down for a level sensor
@@ -99,7 +101,7 @@ void MirrorJoints(const ArmRunOptions& o, ArmSession* arm, Pacer* pacer) {
       const auto neck = t.Point3(r, "neck"), hip = t.Point3(r, "hip");
       if (neck && hip && cv::norm(*hip - *neck) > 0) down = *hip - *neck;
     }
-    arm->Mirror(static_cast<int64_t>(f), d, s, AnglesFromJoints(*sh, *el, *ha, down));
+    arm->Mirror(f, d, s, AnglesFromJoints(*sh, *el, *ha, down));
   }
 }
 

@@ -115,7 +115,7 @@ Input ReadGroundTruth(const fs::path& path) {
   const std::vector<std::string> names = {"thumb_tip", "index_tip"};
   for (size_t r = 0; r < g.rows(); ++r) {
     RawFrame f;
-    f.device_ts = static_cast<uint32_t>(g.Number(r, g.Column("device_ts")));
+    f.device_ts = static_cast<uint32_t>(g.Integer(r, g.Column("device_ts"), 0, UINT32_MAX));
     f.host_s = g.Number(r, g.Column("host_s"));
     const double t_s = clock.Seconds(f);
     std::map<std::string, cv::Vec3d> z;

@@ -49,11 +49,16 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
                                         " frames, but the ground truth " + gt.path() + " has " +
                                         std::to_string(gt.rows()));
   const int tf = track.Column("frame"), gf = gt.Column("frame");
-  for (size_t r = 0; r < track.rows(); ++r)
-    if (track.Number(r, tf) != gt.Number(r, gf))
+  for (size_t r = 0; r < track.rows(); ++r) {
+    const double frame = track.Number(r, tf);
+    if (!(frame >= 0 && frame < 9e15) || frame != std::floor(frame))
+      throw DataError({track.path()}, "line " + std::to_string(r + 2) + ": frame '" +
+                                          track.Text(r, tf) + "': expected a whole number >= 0");
+    if (frame != gt.Number(r, gf))
       throw DataError({track.path()}, "line " + std::to_string(r + 2) + ": frame " +
                                           track.Text(r, tf) + " where the ground truth has frame " +
                                           gt.Text(r, gf));
+  }
   Evaluation ev;
   ev.frames = static_cast<int64_t>(track.rows());
   const std::vector<std::string> names = {"thumb_tip",    "index_tip",  "middle_tip",

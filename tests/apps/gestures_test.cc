@@ -230,3 +230,25 @@ TEST(Gestures, NxtTelegramsFollowTheDirectCommandLayout) {
 
 }  // namespace
 }  // namespace depthgrasp
+
+namespace depthgrasp {
+namespace {
+
+// Frame numbers and device clock ticks read from tables are whole numbers in
+// range, or a located error (an infinite frame was found by the CSV fuzz target).
+TEST(Gestures, LabelFramesMustBeWholeNumbers) {
+  test::TempDir dir;
+  for (const char* bad : {"-inf", "1e300", "2.5", "-1", ""}) {
+    std::ofstream(dir / "l.csv") << "start_frame,end_frame,command\n" << bad << ",40,forward\n";
+    const CsvTable labels = CsvTable::Read(dir / "l.csv");
+    test::ExpectThrowWith<DataError>([&] { ScoreGestures({}, labels, 100, 30.0); },
+                                     {"l.csv", "line 2, column start_frame", "whole number"});
+  }
+  std::ofstream(dir / "t.csv") << "frame,device_ts,t_s,status\n3,4294967296,0.1,tracked\n";
+  const CsvTable track = CsvTable::Read(dir / "t.csv");
+  test::ExpectThrowWith<DataError>([&] { GestureInputFrom(track, 0); },
+                                   {"t.csv", "line 2, column device_ts", "4294967295"});
+}
+
+}  // namespace
+}  // namespace depthgrasp

@@ -122,16 +122,22 @@ TEST(Calibration, RefusesBadFilesNamingTheField) {
         good.substr(0, good.find("depth_model:")) + "depth_model: [ tangent ]\n"})
     ExpectThrowWith<DataError>([&] { ReadCalibration(variant("m.yaml", text)); }, {"m.yaml"});
   // Text OpenCV's YAML reader would never return from (found by the fuzz
-  // target): a malformed or repeated directive; and control characters.
+  // target), refused by the line it is on; and control characters.
   ExpectThrowWith<DataError>(
       [&] { ReadCalibration(variant("y1.yaml", "%YAML:1.depth_camera:\n   image_width: 640\n")); },
-      {"y1.yaml", "byte 0", "expected the directive %YAML:1.0"});
+      {"y1.yaml", "byte 0", "line 1", "expected the directive %YAML:1.0"});
   ExpectThrowWith<DataError>(
       [&] { ReadCalibration(variant("y2.yaml", "%YAML:1.0\n---%YAML:1.0\n")); },
-      {"y2.yaml", "byte 13", "directive after line 1"});
+      {"y2.yaml", "byte 10", "line 2", "expected key: value"});
   ExpectThrowWith<DataError>(
-      [&] { ReadCalibration(variant("y3.yaml", std::string("%YAML:1.0\na: \x01\n"))); },
-      {"y3.yaml", "byte 13", "control character 1"});
+      [&] { ReadCalibration(variant("y3.yaml", "%YAML:1.0\n YAML:10\n-f--\normh_D\n")); },
+      {"y3.yaml", "line 2", "' YAML:10'", "expected key: value"});
+  ExpectThrowWith<DataError>(
+      [&] { ReadCalibration(variant("y4.yaml", std::string("%YAML:1.0\na: \x01\n"))); },
+      {"y4.yaml", "byte 13", "control character 1"});
+  ExpectThrowWith<DataError>(
+      [&] { ReadCalibration(variant("y5.yaml", "%YAML:1.0\na: [ 1, 2,\n   x ]\n")); },
+      {"y5.yaml", "line 3", "expected numbers continuing a [ list ]"});
   // Not a calibration at all, and absent.
   ExpectThrowWith<DataError>(
       [&] { ReadCalibration(variant("e.yaml", "%YAML:1.0\n---\nfoo: 1\n")); },
