@@ -296,15 +296,15 @@ void WriteLiveOutputs(const LiveOptions& o, const Calibration& calib,
 // is reported with the frames written; Ctrl-C as Interrupted.
 void RethrowFailure(const std::exception_ptr& failure, const LiveOptions& o, int64_t frames) {
   if (!failure) return;
-  if (frames == 0) std::rethrow_exception(failure);
   const std::string written = std::to_string(frames) + " frames written to " + o.output.string() +
                               (o.record.empty() ? "" : " and recorded in " + o.record.string());
   try {
     std::rethrow_exception(failure);
-  } catch (const IoError& e) {
-    throw IoError(std::string(e.what()) + " (" + written + ")");
-  } catch (const Interrupted&) {
+  } catch (const Interrupted&) {  // the outputs are kept, whatever was received
     throw Interrupted(written);
+  } catch (const IoError& e) {
+    if (frames == 0) throw;
+    throw IoError(std::string(e.what()) + " (" + written + ")");
   }
 }
 
