@@ -109,14 +109,4 @@ void ApplyArmFlags(const ArmFlags& f, ArmOptions* arm) {
   if (!f.ws_max.empty()) arm->workspace_max_m = ParseVec3("--workspace-max", f.ws_max);
 }
 
-void AddFilterFlags(CLI::App* app, TrackerOptions* t) {
-  app->add_option("--closest-pixels", t->closest_pixels, "closest tracker: nearest pixels averaged")
-      ->capture_default_str();
-  app->add_option("--kalman-q", t->kalman.accel_noise, "Kalman process noise (m^2/s^3)")
-      ->capture_default_str();
-  app->add_option("--kalman-r-m", t->kalman.measurement_sigma_m,
-                  "Kalman measurement noise sigma (m)")
-      ->capture_default_str();
-}
-
 }  // namespace depthgrasp::cli

@@ -34,7 +34,4 @@ void AddArmFlags(CLI::App* app, ArmOptions* arm, std::string* point,
                  std::filesystem::path* servo_calibration, std::string* serial, ArmFlags* flags);
 void ApplyArmFlags(const ArmFlags& flags, ArmOptions* arm);
 
-// --kalman-q, --kalman-r-m and --closest-pixels.
-void AddFilterFlags(CLI::App* app, TrackerOptions* tracker);
-
 }  // namespace depthgrasp::cli

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "tracking/background.h"
+#include "tracking/tracker.h"
 
 namespace depthgrasp::cli {
 
@@ -43,6 +44,8 @@ struct RecordingFlags {
 void AddRecordingFlags(CLI::App* app, RecordingFlags* flags);
 // --background N and its thresholds.
 void AddBackgroundFlags(CLI::App* app, BackgroundOptions* options);
+// --closest-pixels, --kalman-q and --kalman-r-m.
+void AddFilterFlags(CLI::App* app, TrackerOptions* tracker);
 
 // "8x6" -> cols 8, rows 6; throws UsageError naming the flag otherwise.
 void ParseBoardSize(const std::string& text, int* cols, int* rows);

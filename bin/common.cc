@@ -32,6 +32,16 @@ void AddBackgroundFlags(CLI::App* app, BackgroundOptions* o) {
       ->capture_default_str();
 }
 
+void AddFilterFlags(CLI::App* app, TrackerOptions* t) {
+  app->add_option("--closest-pixels", t->closest_pixels, "closest tracker: nearest pixels averaged")
+      ->capture_default_str();
+  app->add_option("--kalman-q", t->kalman.accel_noise, "Kalman process noise (m^2/s^3)")
+      ->capture_default_str();
+  app->add_option("--kalman-r-m", t->kalman.measurement_sigma_m,
+                  "Kalman measurement noise sigma (m)")
+      ->capture_default_str();
+}
+
 void ParseBoardSize(const std::string& text, int* cols, int* rows) {
   char x = 0;
   if (std::sscanf(text.c_str(), "%d%c%d", cols, &x, rows) != 3 || (x != 'x' && x != 'X'))

@@ -1,7 +1,6 @@
 #include <cstdio>
 #include <memory>
 
-#include "bin/app_flags.h"
 #include "bin/command.h"
 #include "bin/recording_flags.h"
 #include "pipeline/track.h"

@@ -220,7 +220,6 @@ TrackerOptions ArmTracker(const TrackerOptions& given, const std::string& point,
 ArmRun::ArmRun(const ArmOptions& options, const ArmCalibration& servos, const std::string& serial,
                int baud)
     : options_(options),
-      servos_(servos),
       serial_name_(serial),
       port_(serial.empty() ? nullptr : std::make_unique<SerialPort>(serial, baud)),
       arm_(options, servos, [this](const std::array<uint8_t, 2>& p) {
@@ -305,10 +304,7 @@ nlohmann::json AppOptions::ToJson() const {
             {"labels", OptionalJson(labels.string())},
             {"nxt", OptionalJson(nxt)},
             {"baud", Baud()},
-            {"motors",
-             {{"left_port", motors.left_port},
-              {"right_port", motors.right_port},
-              {"power", motors.power}}}};
+            {"motors", motors.ToJson()}};
   if (name == "arm")
     return {{"name", name},
             {"point", point},

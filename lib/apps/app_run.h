@@ -133,7 +133,6 @@ class ArmRun {
 
  private:
   ArmOptions options_;
-  ArmCalibration servos_;
   std::string serial_name_;
   std::unique_ptr<SerialPort> port_;
   ArmSession arm_;

@@ -72,16 +72,9 @@ GestureInput GestureInputFrom(const TrackFrame& f) {
 }
 
 GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
-  auto number = [&](const char* column) {
-    const double v = t.Number(r, t.Column(column));
-    if (!std::isfinite(v))
-      throw DataError({t.path()},
-                      "line " + std::to_string(r + 2) + ": " + column + " must be a number");
-    return v;
-  };
   GestureInput in{t.Integer(r, t.Column("frame"), 0, kMaxFrame),
                   static_cast<uint32_t>(t.Integer(r, t.Column("device_ts"), 0, UINT32_MAX)),
-                  number("t_s"), std::nullopt, 0};
+                  t.Finite(r, t.Column("t_s")), std::nullopt, 0};
   const std::string& status = t.Text(r, t.Column("status"));
   if (status == "tracked" || status == "coasting") {
     in.palm_m = t.Has("raw_palm_center_x") ? t.Point3(r, "raw_palm_center") : std::nullopt;
@@ -473,6 +466,10 @@ std::string GestureEventsCsv(const std::vector<GestureEvent>& events) {
     out += buf;
   }
   return out;
+}
+
+nlohmann::json NxtOptions::ToJson() const {
+  return {{"left_port", left_port}, {"right_port", right_port}, {"power", power}};
 }
 
 bool NxtOptions::Check(std::string* error) const {

@@ -172,6 +172,7 @@ struct NxtOptions {
   int right_port = 2;
   int power = 60;  // 1-100
   bool Check(std::string* error) const;
+  nlohmann::json ToJson() const;
 };
 inline constexpr uint8_t kNxtMotorOn = 0x01, kNxtBrake = 0x02, kNxtRegulated = 0x04;
 inline constexpr uint8_t kNxtRegulationSpeed = 1, kNxtRunStateRunning = 0x20;

@@ -206,10 +206,10 @@ void CheckCalibrationText(const std::string& text, const std::string& file) {
 Calibration ReadCalibration(const std::filesystem::path& path) {
   const std::string file = path.string();
   if (!std::filesystem::exists(path)) throw DataError({file}, "calibration file not found");
+  CheckCalibrationText(ReadFileBytes(path), file);
   // OpenCV's parser and FileNode throw on malformed text and on a node that is
   // not what the reader asks of it (a key looked up in a list, say): reported
   // as a bad file, like a missing field.
-  CheckCalibrationText(ReadFileBytes(path), file);
   cv::FileStorage fs;
   bool opened = false;
   try {

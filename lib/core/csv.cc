@@ -61,6 +61,16 @@ double CsvTable::Number(size_t row, int column) const {
   return v;
 }
 
+double CsvTable::Finite(size_t row, int column) const {
+  const double v = Number(row, column);
+  if (!std::isfinite(v))
+    throw DataError({path_}, "line " + std::to_string(row + 2) + ", column " +
+                                 header_[static_cast<size_t>(column)] + ": '" +
+                                 cells_[row][static_cast<size_t>(column)] +
+                                 "': expected a finite number");
+  return v;
+}
+
 int64_t CsvTable::Integer(size_t row, int column, int64_t lo, int64_t hi) const {
   const double v = Number(row, column);
   if (!(v >= static_cast<double>(lo) && v <= static_cast<double>(hi)) || v != std::floor(v))

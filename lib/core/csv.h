@@ -25,6 +25,8 @@ class CsvTable {
   int Column(const std::string& column) const;
   // NaN for an empty cell; DataError for text that is not a number.
   double Number(size_t row, int column) const;
+  // A finite number; DataError naming the line and column otherwise, an empty cell included.
+  double Finite(size_t row, int column) const;
   // A whole number in [lo, hi] (frame numbers, device clock ticks); DataError
   // naming the line and column otherwise, an empty cell included.
   int64_t Integer(size_t row, int column, int64_t lo, int64_t hi) const;

@@ -139,14 +139,13 @@ GraspSummary HapticDriver::Finish() {
   return summary_;
 }
 
-std::string RequestRealtimeScheduling(int priority, bool* granted) {
+Scheduling RequestRealtimeScheduling(int priority) {
   sched_param param{};
   param.sched_priority = priority;
   const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
-  *granted = e == 0;
-  if (e == 0) return "SCHED_FIFO priority " + std::to_string(priority);
-  return std::string("normal (SCHED_FIFO not permitted: ") + std::strerror(e) +
-         "; needs CAP_SYS_NICE or an rtprio limit)";
+  if (e == 0) return {true, "SCHED_FIFO priority " + std::to_string(priority)};
+  return {false, std::string("normal (SCHED_FIFO not permitted: ") + std::strerror(e) +
+                     "; needs CAP_SYS_NICE or an rtprio limit)"};
 }
 
 std::vector<double> RunPeriodicLoop(double period_s, const std::atomic<bool>& stop,

@@ -94,9 +94,13 @@ std::string SetGravityFromAccelerometer(const std::optional<AccelSample>& accel,
                                         SimulationOptions* sim);
 
 // Asks the OS to run the calling thread under SCHED_FIFO at `priority`
-// (1-99). Returns what it got, in words: "SCHED_FIFO priority 80", or
+// (1-99). `description` says what it got: "SCHED_FIFO priority 80", or
 // "normal (SCHED_FIFO not permitted: ...; needs CAP_SYS_NICE or an rtprio limit)".
-std::string RequestRealtimeScheduling(int priority, bool* granted);
+struct Scheduling {
+  bool realtime = false;
+  std::string description = "normal (no --realtime)";
+};
+Scheduling RequestRealtimeScheduling(int priority);
 
 // The 1 kHz loop's timer: calls `step` every `period_s` on the calling thread
 // until `stop` is set, sleeping to absolute deadlines (no drift); returns each

@@ -158,27 +158,26 @@ class HapticThread {
   HapticThread(const haptics::SimulationOptions& sim, const haptics::HapticOutputs& outputs,
                double t0_s, bool realtime)
       : driver_(sim, outputs), t0_s_(AsInTrackCsv(t0_s)) {
-    std::promise<std::string> scheduled;
+    std::promise<haptics::Scheduling> scheduled;
     auto scheduling = scheduled.get_future();
-    thread_ = std::thread([this, step_s = sim.step_s, realtime,
-                           scheduled = std::move(scheduled)]() mutable {
-      bool granted = false;
-      scheduled.set_value(realtime ? haptics::RequestRealtimeScheduling(kHapticPriority, &granted)
-                                   : "normal (no --realtime)");
-      try {
-        periods_ = haptics::RunPeriodicLoop(step_s, stop_, [this] {
-          std::lock_guard<std::mutex> lock(mutex_);
-          driver_.Step();
+    thread_ = std::thread(
+        [this, step_s = sim.step_s, realtime, scheduled = std::move(scheduled)]() mutable {
+          scheduled.set_value(realtime ? haptics::RequestRealtimeScheduling(kHapticPriority)
+                                       : haptics::Scheduling{});
+          try {
+            periods_ = haptics::RunPeriodicLoop(step_s, stop_, [this] {
+              std::lock_guard<std::mutex> lock(mutex_);
+              driver_.Step();
+            });
+          } catch (...) {  // a sink that cannot write: reported to the tracking loop
+            std::lock_guard<std::mutex> lock(mutex_);
+            failure_ = std::current_exception();
+          }
         });
-      } catch (...) {  // a sink that cannot write: reported to the tracking loop
-        std::lock_guard<std::mutex> lock(mutex_);
-        failure_ = std::current_exception();
-      }
-    });
     scheduling_ = scheduling.get();
   }
   ~HapticThread() { Stop(); }
-  const std::string& scheduling() const { return scheduling_; }
+  const haptics::Scheduling& scheduling() const { return scheduling_; }
 
   // Takes up a tracked frame's fingertips and stamps the frame with the
   // simulation time from which they act; rethrows a failure of the loop.
@@ -213,7 +212,7 @@ class HapticThread {
   std::thread thread_;
   std::exception_ptr failure_;
   std::vector<double> periods_;
-  std::string scheduling_;
+  haptics::Scheduling scheduling_;
   // Above the kernel's threaded interrupts (50) and below its watchdogs (99).
   static constexpr int kHapticPriority = 80;
 };
@@ -292,6 +291,27 @@ void WriteLiveOutputs(const LiveOptions& o, const Calibration& calib,
   }
 }
 
+// After the haptic loop stopped: its summary and period statistics.
+void SummariseHaptics(HapticThread* haptics, const std::string& gravity_source,
+                      LiveSummary* summary) {
+  summary->simulate = haptics->Finish();
+  summary->simulate->gravity_source = gravity_source;
+  const haptics::PeriodStatistics ps = haptics::SummarisePeriods(haptics->periods(), 1.1e-3);
+  summary->period_mean_us = ps.mean_us, summary->period_std_us = ps.std_us;
+  summary->period_p99_us = ps.p99_us, summary->period_max_us = ps.max_us;
+}
+
+// The application's files and summary; a link that took no more bytes is
+// reported like a stalled device (the first failure wins).
+void FinishApp(AppRun* app, const fs::path& dir, LiveSummary* summary,
+               std::exception_ptr* failure) {
+  try {
+    summary->app = app->Finish(dir, summary->seconds, &summary->app_report);
+  } catch (const std::exception& e) {
+    if (!*failure) *failure = std::current_exception(), summary->stopped_because = e.what();
+  }
+}
+
 // Ends the run as its failure asks: a device that stopped or a failing sink
 // is reported with the frames written; Ctrl-C as Interrupted.
 void RethrowFailure(const std::exception_ptr& failure, const LiveOptions& o, int64_t frames) {
@@ -365,8 +385,8 @@ LiveSummary RunLive(const LiveOptions& options) {
           haptics = std::make_unique<HapticThread>(
               *sim, haptics::HapticOutputs{outputs.out.staging(), o.decimation, o.udp}, tf->t_s,
               o.realtime);
-          summary.haptic_scheduling = haptics->scheduling();
-          if (o.realtime && summary.haptic_scheduling.rfind("SCHED_FIFO", 0) != 0)
+          summary.haptic_scheduling = haptics->scheduling().description;
+          if (o.realtime && !haptics->scheduling().realtime)
             std::fprintf(stderr, "live: --realtime: the haptic loop runs at %s\n",
                          summary.haptic_scheduling.c_str());
         }
@@ -406,23 +426,10 @@ LiveSummary RunLive(const LiveOptions& options) {
   summary.dropped_by_consumer = source.dropped_by_consumer();
   summary.track = session.Finish();
   summary.track.seconds = summary.seconds;
-  std::vector<double> periods;
-  if (haptics) {
-    summary.simulate = haptics->Finish();
-    summary.simulate->gravity_source = gravity_source;
-    periods = haptics->periods();
-    const haptics::PeriodStatistics ps = haptics::SummarisePeriods(periods, 1.1e-3);
-    summary.period_mean_us = ps.mean_us, summary.period_std_us = ps.std_us;
-    summary.period_p99_us = ps.p99_us, summary.period_max_us = ps.max_us;
-  }
-  if (app) {
-    try {
-      summary.app = app->Finish(outputs.out.staging(), summary.seconds, &summary.app_report);
-    } catch (const std::exception& e) {  // a link that took no more bytes: reported like a stall
-      if (!failure) failure = std::current_exception(), summary.stopped_because = e.what();
-    }
-  }
-  WriteLiveOutputs(o, calib, sim, source.Describe(), summary, periods, &outputs);
+  if (haptics) SummariseHaptics(haptics.get(), gravity_source, &summary);
+  if (app) FinishApp(app.get(), outputs.out.staging(), &summary, &failure);
+  WriteLiveOutputs(o, calib, sim, source.Describe(), summary,
+                   haptics ? haptics->periods() : std::vector<double>{}, &outputs);
   RethrowFailure(failure, o, summary.frames);
   return summary;
 }

@@ -48,9 +48,7 @@ void FollowTrack(const ArmRunOptions& o, ArmSession* arm, Pacer* pacer) {
     ThrowIfInterrupted();
     const int64_t f = t.Integer(r, frame, 0, kMaxFrame);
     const auto d = static_cast<uint32_t>(t.Integer(r, ts, 0, UINT32_MAX));
-    const double s = t.Number(r, tcol);
-    if (!std::isfinite(s))
-      throw DataError({t.path()}, "line " + std::to_string(r + 2) + ": t_s must be a number");
+    const double s = t.Finite(r, tcol);
     pacer->Wait(s);
     arm->Follow(f, d, s, t.Point3(r, o.point));
     progress.Advance();
@@ -84,9 +82,7 @@ void MirrorJoints(const ArmRunOptions& o, ArmSession* arm, Pacer* pacer) {
   for (size_t r = 0; r < t.rows(); ++r) {
     ThrowIfInterrupted();
     const int64_t f = t.Integer(r, frame, 0, kMaxFrame);
-    const double s = tcol >= 0 ? t.Number(r, tcol) : static_cast<double>(f) / o.recording.fps;
-    if (!std::isfinite(s))
-      throw DataError({t.path()}, "line " + std::to_string(r + 2) + ": t_s must be a number");
+    const double s = tcol >= 0 ? t.Finite(r, tcol) : static_cast<double>(f) / o.recording.fps;
     const uint32_t d = ts >= 0
                            ? static_cast<uint32_t>(t.Integer(r, ts, 0, UINT32_MAX))
                            : static_cast<uint32_t>(static_cast<uint64_t>(f) * kDeviceTicksPerFrame);

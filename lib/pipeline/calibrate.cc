@@ -115,6 +115,27 @@ std::vector<calibration::View> FindBoards(const std::vector<fs::path>& files,
   return views;
 }
 
+// The images layout's result: one camera's intrinsics and RMS, no depth model.
+void WriteIntrinsicsOnly(const fs::path& path, const PinholeCamera& cam, double rms_px) {
+  const fs::path yaml = path.string() + ".yaml";  // OpenCV chooses YAML by the name
+  {
+    cv::FileStorage fs(yaml.string(), cv::FileStorage::WRITE);
+    fs << "image_width" << cam.width << "image_height" << cam.height << "camera_matrix"
+       << cv::Mat(cam.K()) << "distortion_coefficients" << cam.DistortionMat() << "rms_px"
+       << rms_px;
+  }
+  fs::rename(yaml, path);
+}
+
+// The report's figure at `path` (named `final_name` in messages).
+void WriteReportFigure(const fs::path& path, const CalibrateReport& report,
+                       const std::string& final_name) {
+  const fs::path png = path.string() + ".png";  // the encoder is chosen by the name
+  if (!media::WriteImage(png, DrawCalibrationReport(report)))
+    throw IoError(final_name + ": cannot write the report figure");
+  fs::rename(png, path);
+}
+
 }  // namespace
 
 CalibrateReport RunCalibrate(const CalibrateOptions& o) {
@@ -219,24 +240,12 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     c.provenance["created"] = IsoTimestampUtc();
     WriteCalibration(out.staging(0), c);
   } else {
-    // A .yaml name for OpenCV to choose YAML by.
-    const fs::path yaml = out.staging(0).string() + ".yaml";
-    {
-      cv::FileStorage fs(yaml.string(), cv::FileStorage::WRITE);
-      fs << "image_width" << cam.width << "image_height" << cam.height << "camera_matrix"
-         << cv::Mat(cam.K()) << "distortion_coefficients" << cam.DistortionMat() << "rms_px"
-         << report.intrinsics.rms_px;
-    }
-    fs::rename(yaml, out.staging(0));
+    WriteIntrinsicsOnly(out.staging(0), cam, report.intrinsics.rms_px);
   }
   nlohmann::json j = SummaryHeader("calibrate", o.ToJson());
   j["report"] = report.ToJson();
   WriteJsonAtomic(out.staging(1), j);
-  // media picks the PNG encoder by the file's extension.
-  const fs::path png = out.staging(2).string() + ".png";
-  if (!media::WriteImage(png, DrawCalibrationReport(report)))
-    throw IoError((stem + "_report.png") + ": cannot write the report figure");
-  fs::rename(png, out.staging(2));
+  WriteReportFigure(out.staging(2), report, stem + "_report.png");
   out.Commit();
   return report;
 }

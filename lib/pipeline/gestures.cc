@@ -39,10 +39,7 @@ nlohmann::json GesturesRunOptions::ToJson() const {
                       {"gestures", gestures.ToJson()},
                       {"nxt", OptionalJson(nxt)},
                       {"baud", baud},
-                      {"motors",
-                       {{"left_port", motors.left_port},
-                        {"right_port", motors.right_port},
-                        {"power", motors.power}}}};
+                      {"motors", motors.ToJson()}};
   if (!input.empty()) j["tracker"] = tracker.ToJson();
   return j;
 }
