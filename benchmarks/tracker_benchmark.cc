@@ -33,13 +33,14 @@ std::vector<RawFrame> Render(const std::string& scene, const Calibration& calib)
   return frames;
 }
 
-void BM_HandTracker(benchmark::State& state, const std::string& scene) {
+void BM_HandTracker(benchmark::State& state, const std::string& scene,
+                    const TrackerOptions& options) {
   cv::setNumThreads(1);  // one core: no OpenCV worker threads to hand work to or wait for
   const Calibration calib = PresetCalibration("kinect-synth");
   const std::vector<RawFrame> frames = Render(scene, calib);
   std::vector<double> cpu_ms;
   for (auto _ : state) {
-    auto tracker = MakeTracker(calib, {});
+    auto tracker = MakeTracker(calib, options);
     for (const RawFrame& f : frames) {
       const TrackFrame t = tracker->Process(f);
       cpu_ms.push_back(t.cpu_ms);
@@ -53,10 +54,23 @@ void BM_HandTracker(benchmark::State& state, const std::string& scene) {
   state.counters["paper_30ms_over_median"] = 30.0 / median;
   state.counters["frames"] = static_cast<double>(frames.size());
 }
-BENCHMARK_CAPTURE(BM_HandTracker, pinch, std::string("pinch"))
+// The filter as one constant-velocity model with a fixed noise, for the IMM's cost.
+TrackerOptions OneModel() {
+  TrackerOptions o;
+  o.kalman.manoeuvre_accel_noise = 0;
+  o.kalman.adaptive_noise = false;
+  return o;
+}
+BENCHMARK_CAPTURE(BM_HandTracker, pinch, std::string("pinch"), TrackerOptions{})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
-BENCHMARK_CAPTURE(BM_HandTracker, open_hand, std::string("open-hand"))
+BENCHMARK_CAPTURE(BM_HandTracker, pinch_one_model, std::string("pinch"), OneModel())
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_HandTracker, open_hand, std::string("open-hand"), TrackerOptions{})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_HandTracker, open_hand_one_model, std::string("open-hand"), OneModel())
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 

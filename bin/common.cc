@@ -35,11 +35,18 @@ void AddBackgroundFlags(CLI::App* app, BackgroundOptions* o) {
 void AddFilterFlags(CLI::App* app, TrackerOptions* t) {
   app->add_option("--closest-pixels", t->closest_pixels, "closest tracker: nearest pixels averaged")
       ->capture_default_str();
-  app->add_option("--kalman-q", t->kalman.accel_noise, "Kalman process noise (m^2/s^3)")
+  app->add_option("--kalman-q", t->kalman.accel_noise,
+                  "filter: process noise of the steady model (m^2/s^3)")
+      ->capture_default_str();
+  app->add_option("--kalman-manoeuvre-q", t->kalman.manoeuvre_accel_noise,
+                  "filter: process noise of the manoeuvre model (m^2/s^3); 0 = one model")
       ->capture_default_str();
   app->add_option("--kalman-r-m", t->kalman.measurement_sigma_m,
-                  "Kalman measurement noise sigma (m)")
+                  "filter: measurement noise sigma (m), the start of its estimate")
       ->capture_default_str();
+  app->add_flag_callback(
+      "--kalman-fixed-r", [t] { t->kalman.adaptive_noise = false; },
+      "filter: keep the measurement noise at --kalman-r-m instead of estimating it");
 }
 
 void ParseBoardSize(const std::string& text, int* cols, int* rows) {

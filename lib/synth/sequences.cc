@@ -286,6 +286,36 @@ class DistanceSweepSequence : public Sequence {
   }
 };
 
+// --- wave -----------------------------------------------------------------------------
+
+// Fast motion for the filter: an open hand, fingers spread, palm to the camera,
+// held still for 1 s, then sweeping 24 cm across and back (1.5 s each way)
+// while it rocks about the wrist and comes from 0.8 m to 0.6 m, then still
+// again for 1 s. 5 s.
+class WaveSequence : public Sequence {
+ public:
+  std::string Name() const override { return "wave"; }
+  std::string Description() const override {
+    return "an open hand at rest, then sweeping 24 cm across and back in 3 s while it rocks and "
+           "comes from 0.8 m to 0.6 m, then at rest";
+  }
+  int64_t NaturalFrames() const override { return 150; }
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? 5.0 * static_cast<double>(i) / (n - 1) : 0.0;
+    SequenceFrame f;
+    AddRoom(&f.scene, 3.0, 1.1);
+    const double w = std::clamp(t - 1.0, 0.0, 3.0);  // seconds into the wave
+    const double x = -0.12 * std::cos(2 * M_PI * w / 3.0);
+    const double z = 0.8 - 0.2 * Ramp(t, 1.0, 4.0);
+    const double roll = 0.3 * std::sin(2 * M_PI * w / 1.5);
+    AddHand(&f, OpenHand({x, 0.10, z}, PalmFacing(roll, 0.0, 0.0), 0.1, 0.2));
+    f.scene.shapes.push_back(
+        Labeled(Shape::Box({0.0, 0.35, 1.45}, cv::Matx33d::eye(), {0.22, 0.40, 0.12}), kBodyPart,
+                {70, 80, 120}, 0.5f));
+    return f;
+  }
+};
+
 // --- pen -----------------------------------------------------------------------------
 
 // The second source paper's invisible pen: the index finger points at the
@@ -551,7 +581,8 @@ class GesturesSequence : public Sequence {
 }  // namespace
 
 std::vector<std::string> SequenceNames() {
-  return {"planes", "pinch", "open-hand", "hard-cases", "distance-sweep", "pen", "gestures"};
+  return {"planes",         "pinch", "open-hand", "hard-cases",
+          "distance-sweep", "wave",  "pen",       "gestures"};
 }
 
 std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
@@ -562,8 +593,9 @@ std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
   if (name == "open-hand") return std::make_unique<OpenHandSequence>();
   if (name == "hard-cases") return std::make_unique<HardCasesSequence>();
   if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>();
+  if (name == "wave") return std::make_unique<WaveSequence>();
   throw UsageError("scene '" + name +
-                   "': expected planes, pinch, open-hand, hard-cases, distance-sweep, pen, "
+                   "': expected planes, pinch, open-hand, hard-cases, distance-sweep, wave, pen, "
                    "gestures or chessboard");
 }
 

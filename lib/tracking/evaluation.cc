@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "core/error.h"
+#include "core/frame.h"
 #include "core/stats.h"
 
 namespace depthgrasp {
@@ -31,13 +32,26 @@ nlohmann::json ErrorStats::ToJson() const {
 
 namespace {
 
-// Frame-to-frame acceleration magnitudes (mm per frame^2).
-ErrorStats JitterMm(const std::vector<std::optional<cv::Vec3d>>& p) {
+// Frame-to-frame acceleration magnitudes (mm per frame^2), at frames `at`
+// allows (all by default).
+ErrorStats JitterMm(const std::vector<std::optional<cv::Vec3d>>& p,
+                    const std::vector<bool>& at = {}) {
   std::vector<double> a;
   for (size_t i = 1; i + 1 < p.size(); ++i)
-    if (p[i - 1] && p[i] && p[i + 1])
+    if (p[i - 1] && p[i] && p[i + 1] && (at.empty() || at[i]))
       a.push_back(cv::norm(*p[i + 1] - 2 * *p[i] + *p[i - 1]) * 1e3);
   return ErrorStats::Of(a);
+}
+
+// Frames where the true point is at rest: it moves less than 1 cm/s between
+// the frames either side (t_s is the track's clock).
+std::vector<bool> AtRest(const std::vector<std::optional<cv::Vec3d>>& truth,
+                         const std::vector<double>& t_s) {
+  std::vector<bool> rest(truth.size(), false);
+  for (size_t i = 1; i + 1 < truth.size(); ++i)
+    if (truth[i - 1] && truth[i + 1] && t_s[i + 1] > t_s[i - 1])
+      rest[i] = cv::norm(*truth[i + 1] - *truth[i - 1]) / (t_s[i + 1] - t_s[i - 1]) < 0.01;
+  return rest;
 }
 
 }  // namespace
@@ -67,6 +81,10 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
   std::vector<double> tips_err;
   std::vector<std::pair<double, double>> tips_by_z;
   const int status_col = track.Column("status");
+  std::vector<double> t_s(track.rows());
+  const int t_col = track.Has("t_s") ? track.Column("t_s") : -1;
+  for (size_t r = 0; r < track.rows(); ++r)
+    t_s[r] = t_col >= 0 ? track.Number(r, t_col) : static_cast<double>(r) / kKinectFps;
   for (const auto& name : names) {
     if (!track.Has(name + "_x") || !gt.Has(name + "_x")) continue;
     PointEvaluation pe;
@@ -108,6 +126,11 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
     pe.jitter_filtered_mm = jf.median;
     pe.jitter_raw_mean_mm = jr.mean;
     pe.jitter_filtered_mean_mm = jf.mean;
+    const std::vector<bool> rest = AtRest(truth, t_s);
+    const ErrorStats rr = JitterMm(raw, rest), rf = JitterMm(filt, rest);
+    pe.rest_frames = rr.count;
+    pe.jitter_rest_raw_mm = rr.median;
+    pe.jitter_rest_filtered_mm = rf.median;
     // Lag: the shift k (frames) for which filtered[t] best matches truth[t - k].
     double best = 1e300;
     for (int k = -3; k <= 5; ++k) {
@@ -165,6 +188,10 @@ nlohmann::json Evaluation::ToJson() const {
         {"jitter_filtered_median_mm", p.jitter_filtered_mm},
         {"jitter_raw_mean_mm", p.jitter_raw_mean_mm},
         {"jitter_filtered_mean_mm", p.jitter_filtered_mean_mm},
+        {"jitter_at_rest",
+         {{"frames", p.rest_frames},
+          {"raw_median_mm", p.jitter_rest_raw_mm},
+          {"filtered_median_mm", p.jitter_rest_filtered_mm}}},
         {"lag_frames", p.lag_frames}};
   nlohmann::json by_z = nlohmann::json::array();
   for (const auto& [z, s] : tips_error_by_distance)

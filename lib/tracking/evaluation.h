@@ -27,6 +27,9 @@ struct PointEvaluation {
   double jitter_raw_mm = 0,
          jitter_filtered_mm = 0;  // median |p[t+1] - 2 p[t] + p[t-1]| (robust to jumps)
   double jitter_raw_mean_mm = 0, jitter_filtered_mean_mm = 0;  // the same, mean (jumps included)
+  // The median jitter where the true point is at rest (under 1 cm/s), and how many frames that is.
+  double jitter_rest_raw_mm = 0, jitter_rest_filtered_mm = 0;
+  int64_t rest_frames = 0;
   int lag_frames = 0;  // shift of filtered vs truth that fits best
 };
 

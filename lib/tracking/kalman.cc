@@ -1,99 +1,246 @@
 #include "tracking/kalman.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/check.h"
 
 namespace depthgrasp {
+namespace {
+
+// Second differences the measurement noise is estimated from: the last second.
+constexpr size_t kNoiseWindow = 30;
+constexpr size_t kNoiseMinSamples = 5;
+// For white noise of sigma per axis, |z[t+1] - 2 z[t] + z[t-1]| is sqrt(6) sigma
+// times a chi variable with 3 degrees of freedom, whose median is 1.538.
+constexpr double kMedianSecondDifferencePerSigma = 3.768;
+// A tracked point's error is partly the same from one frame to the next (a
+// tip found on the same wrong pixel), which second differences do not see;
+// on the synthetic sequences the tips' error is 2.4-3.4 times what they show.
+constexpr double kCorrelatedErrorFactor = 3.0;
+constexpr double kMinSigmaM = 0.0005, kMaxSigmaM = 0.03;
+
+double Median(std::vector<double> v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+}
+
+cv::Vec3d Head(const cv::Mat& state) {
+  return {state.at<double>(0), state.at<double>(1), state.at<double>(2)};
+}
+cv::Vec3d Tail(const cv::Mat& state) {
+  return {state.at<double>(3), state.at<double>(4), state.at<double>(5)};
+}
+
+}  // namespace
 
 bool KalmanOptions::Check(std::string* error) const {
   return OptionCheck("kalman", error)
       .Gt("accel_noise", accel_noise, 0.0)
+      .Ge("manoeuvre_accel_noise", manoeuvre_accel_noise, 0.0)
+      .That(manoeuvre_accel_noise == 0 || manoeuvre_accel_noise > accel_noise,
+            "manoeuvre_accel_noise", manoeuvre_accel_noise,
+            "expected 0 (one model) or more than accel_noise")
+      .Gt("switch_probability", switch_probability, 0.0)
+      .That(switch_probability < 0.5, "switch_probability", switch_probability, "must be < 0.5")
       .Gt("measurement_sigma_m", measurement_sigma_m, 0.0)
+      .Ge("max_accel_m_s2", max_accel_m_s2, 0.0)
       .Ge("max_coast_s", max_coast_s, 0.0)
       .Gt("gate_m", gate_m, 0.0)
       .ok();
 }
 
-PointKalman::PointKalman(const KalmanOptions& options) : options_(options), kf_(6, 3, 0, CV_64F) {
-  kf_.measurementMatrix = cv::Mat::zeros(3, 6, CV_64F);
-  for (int i = 0; i < 3; ++i) kf_.measurementMatrix.at<double>(i, i) = 1.0;
-  kf_.measurementNoiseCov =
-      cv::Mat::eye(3, 3, CV_64F) * (options.measurement_sigma_m * options.measurement_sigma_m);
+PointKalman::PointKalman(const KalmanOptions& options) : options_(options) {
+  q_ = {options.accel_noise};
+  if (options.manoeuvre_accel_noise > 0) q_.push_back(options.manoeuvre_accel_noise);
+  for (size_t j = 0; j < q_.size(); ++j) {
+    cv::KalmanFilter kf(6, 3, 0, CV_64F);
+    kf.measurementMatrix = cv::Mat::zeros(3, 6, CV_64F);
+    for (int i = 0; i < 3; ++i) kf.measurementMatrix.at<double>(i, i) = 1.0;
+    models_.push_back(kf);
+  }
+  mu_.assign(q_.size(), 1.0 / static_cast<double>(q_.size()));
+  sigma_m_ = options.measurement_sigma_m;
+  SetMeasurementNoise();
 }
 
-void PointKalman::SetTransition(double dt) {
-  kf_.transitionMatrix = cv::Mat::eye(6, 6, CV_64F);
-  for (int i = 0; i < 3; ++i) kf_.transitionMatrix.at<double>(i, i + 3) = dt;
+void PointKalman::SetTransition(cv::KalmanFilter* kf, double q, double dt) const {
+  kf->transitionMatrix = cv::Mat::eye(6, 6, CV_64F);
+  for (int i = 0; i < 3; ++i) kf->transitionMatrix.at<double>(i, i + 3) = dt;
   // Discrete white-noise acceleration: Q = q [dt^3/3, dt^2/2; dt^2/2, dt] per axis.
-  kf_.processNoiseCov = cv::Mat::zeros(6, 6, CV_64F);
-  const double q = options_.accel_noise;
+  kf->processNoiseCov = cv::Mat::zeros(6, 6, CV_64F);
   for (int i = 0; i < 3; ++i) {
-    kf_.processNoiseCov.at<double>(i, i) = q * dt * dt * dt / 3;
-    kf_.processNoiseCov.at<double>(i, i + 3) = kf_.processNoiseCov.at<double>(i + 3, i) =
+    kf->processNoiseCov.at<double>(i, i) = q * dt * dt * dt / 3;
+    kf->processNoiseCov.at<double>(i, i + 3) = kf->processNoiseCov.at<double>(i + 3, i) =
         q * dt * dt / 2;
-    kf_.processNoiseCov.at<double>(i + 3, i + 3) = q * dt;
+    kf->processNoiseCov.at<double>(i + 3, i + 3) = q * dt;
   }
+}
+
+void PointKalman::SetMeasurementNoise() {
+  for (auto& kf : models_)
+    kf.measurementNoiseCov = cv::Mat::eye(3, 3, CV_64F) * (sigma_m_ * sigma_m_);
+}
+
+void PointKalman::ObserveNoise(const cv::Vec3d& z, bool consecutive) {
+  if (!options_.adaptive_noise) return;
+  if (!consecutive) recent_.clear();
+  recent_.push_back(z);
+  if (recent_.size() > 3) recent_.pop_front();
+  if (recent_.size() < 3) return;
+  second_differences_.push_back(cv::norm(recent_[2] - 2.0 * recent_[1] + recent_[0]));
+  if (second_differences_.size() > kNoiseWindow) second_differences_.pop_front();
+  if (second_differences_.size() < kNoiseMinSamples) return;
+  const double sigma = kCorrelatedErrorFactor *
+                       Median({second_differences_.begin(), second_differences_.end()}) /
+                       kMedianSecondDifferencePerSigma;
+  sigma_m_ = std::clamp(sigma, kMinSigmaM, kMaxSigmaM);
+  SetMeasurementNoise();
 }
 
 void PointKalman::Reset(double t_s, const cv::Vec3d& p) {
-  kf_.statePost = (cv::Mat_<double>(6, 1) << p[0], p[1], p[2], 0, 0, 0);
-  kf_.errorCovPost = cv::Mat::zeros(6, 6, CV_64F);
-  const double r2 = options_.measurement_sigma_m * options_.measurement_sigma_m;
-  for (int i = 0; i < 3; ++i) {
-    kf_.errorCovPost.at<double>(i, i) = r2;
-    kf_.errorCovPost.at<double>(i + 3, i + 3) = 1.0;  // (1 m/s)^2: velocity unknown
+  const double r2 = sigma_m_ * sigma_m_;
+  for (auto& kf : models_) {
+    kf.statePost = (cv::Mat_<double>(6, 1) << p[0], p[1], p[2], 0, 0, 0);
+    kf.errorCovPost = cv::Mat::zeros(6, 6, CV_64F);
+    for (int i = 0; i < 3; ++i) {
+      kf.errorCovPost.at<double>(i, i) = r2;
+      kf.errorCovPost.at<double>(i + 3, i + 3) = 1.0;  // (1 m/s)^2: velocity unknown
+    }
   }
+  mu_.assign(models_.size(), 1.0 / static_cast<double>(models_.size()));
+  position_ = p;
+  velocity_ = cv::Vec3d(0, 0, 0);
   initialised_ = true;
   coasting_ = false;
   t_ = last_measured_t_ = t_s;
 }
 
+void PointKalman::Mix() {
+  const size_t m = models_.size();
+  if (m == 1) return;
+  const double stay = 1.0 - options_.switch_probability;
+  const double move = options_.switch_probability / static_cast<double>(m - 1);
+  std::vector<double> c(m, 0.0);  // predicted model probabilities
+  for (size_t j = 0; j < m; ++j)
+    for (size_t i = 0; i < m; ++i) c[j] += (i == j ? stay : move) * mu_[i];
+  std::vector<cv::Mat> x(m), P(m);
+  for (size_t j = 0; j < m; ++j) {
+    x[j] = cv::Mat::zeros(6, 1, CV_64F);
+    P[j] = cv::Mat::zeros(6, 6, CV_64F);
+    for (size_t i = 0; i < m; ++i)
+      x[j] += ((i == j ? stay : move) * mu_[i] / c[j]) * models_[i].statePost;
+    for (size_t i = 0; i < m; ++i) {
+      const cv::Mat d = models_[i].statePost - x[j];
+      P[j] += ((i == j ? stay : move) * mu_[i] / c[j]) * (models_[i].errorCovPost + d * d.t());
+    }
+  }
+  for (size_t j = 0; j < m; ++j) {
+    x[j].copyTo(models_[j].statePost);
+    P[j].copyTo(models_[j].errorCovPost);
+  }
+  mu_ = c;
+}
+
+void PointKalman::Combine() {
+  position_ = velocity_ = cv::Vec3d(0, 0, 0);
+  for (size_t j = 0; j < models_.size(); ++j) {
+    position_ += mu_[j] * Head(models_[j].statePost);
+    velocity_ += mu_[j] * Tail(models_[j].statePost);
+  }
+}
+
 std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv::Vec3d>& z) {
   if (!initialised_) {
     if (!z) return std::nullopt;
+    ObserveNoise(*z, false);
     Reset(t_s, *z);
     return *z;
   }
+  const bool consecutive = !coasting_;  // the last frame was measured
   const double dt = std::max(1e-4, t_s - t_);
-  SetTransition(dt);
-  const cv::Mat pred = kf_.predict();
+  Mix();
+  cv::Vec3d predicted(0, 0, 0);
+  for (size_t j = 0; j < models_.size(); ++j) {
+    SetTransition(&models_[j], q_[j], dt);
+    predicted += mu_[j] * Head(models_[j].predict());
+  }
   t_ = t_s;
-  const cv::Vec3d p(pred.at<double>(0), pred.at<double>(1), pred.at<double>(2));
   if (z) {
-    if (cv::norm(*z - p) > options_.gate_m) {  // a jump: start again from the measurement
+    const double miss = cv::norm(*z - predicted);
+    if (miss > options_.gate_m) {  // a jump: start again from the measurement
+      ObserveNoise(*z, false);
       Reset(t_s, *z);
       return *z;
     }
-    const cv::Mat corrected = kf_.correct((cv::Mat_<double>(3, 1) << (*z)[0], (*z)[1], (*z)[2]));
+    // Further from the prediction than a hand can accelerate in dt (with the
+    // noise's 99 % bound for three axes): held back, unless the measurement
+    // before was held back too and this one agrees with it.
+    const double allowed = 0.5 * options_.max_accel_m_s2 * dt * dt + 3.37 * sigma_m_;
+    if (options_.max_accel_m_s2 > 0 && miss > allowed) {
+      if (held_ && cv::norm(*z - *held_) <= allowed) {
+        held_.reset();
+        ObserveNoise(*z, false);
+        Reset(t_s, *z);
+        return *z;
+      }
+      held_ = *z;
+      ++held_back_;
+      return Coast(t_s);
+    }
+    held_.reset();
+    ObserveNoise(*z, consecutive);
+    const cv::Mat zm = (cv::Mat_<double>(3, 1) << (*z)[0], (*z)[1], (*z)[2]);
+    // Each model's log likelihood of the measurement: its innovation under its covariance.
+    std::vector<double> log_l(models_.size());
+    for (size_t j = 0; j < models_.size(); ++j) {
+      cv::KalmanFilter& kf = models_[j];
+      const cv::Mat S =
+          kf.measurementMatrix * kf.errorCovPre * kf.measurementMatrix.t() + kf.measurementNoiseCov;
+      const cv::Mat y = zm - kf.measurementMatrix * kf.statePre;
+      const double d2 = cv::Mat(y.t() * S.inv(cv::DECOMP_CHOLESKY) * y).at<double>(0);
+      log_l[j] = -0.5 * (d2 + std::log(cv::determinant(S)));
+      kf.correct(zm);
+    }
+    const double best = *std::max_element(log_l.begin(), log_l.end());
+    double total = 0;
+    for (size_t j = 0; j < models_.size(); ++j) total += mu_[j] *= std::exp(log_l[j] - best);
+    for (double& p : mu_) p /= total;
     last_measured_t_ = t_s;
     coasting_ = false;
-    return cv::Vec3d(corrected.at<double>(0), corrected.at<double>(1), corrected.at<double>(2));
+    Combine();
+    return position_;
   }
+  held_.reset();
+  return Coast(t_s);
+}
+
+std::optional<cv::Vec3d> PointKalman::Coast(double t_s) {
   // No measurement: the prediction is the state.
-  kf_.statePost = kf_.statePre.clone();
-  kf_.errorCovPost = kf_.errorCovPre.clone();
+  for (auto& kf : models_) {
+    kf.statePost = kf.statePre.clone();
+    kf.errorCovPost = kf.errorCovPre.clone();
+  }
   if (t_s - last_measured_t_ > options_.max_coast_s) {
     initialised_ = false;
     coasting_ = false;
     return std::nullopt;
   }
   coasting_ = true;
-  return p;
+  Combine();
+  return position_;
 }
 
 std::optional<cv::Vec3d> PointKalman::velocity() const {
   if (!initialised_) return std::nullopt;
-  return cv::Vec3d(kf_.statePost.at<double>(3), kf_.statePost.at<double>(4),
-                   kf_.statePost.at<double>(5));
+  return velocity_;
 }
 
 std::optional<cv::Vec3d> PointKalman::PredictAt(double t_s) const {
   if (!initialised_) return std::nullopt;
-  const double dt = t_s - t_;
-  const cv::Mat& s = kf_.statePost;
-  return cv::Vec3d(s.at<double>(0) + dt * s.at<double>(3), s.at<double>(1) + dt * s.at<double>(4),
-                   s.at<double>(2) + dt * s.at<double>(5));
+  return position_ + (t_s - t_) * velocity_;
 }
 
 std::map<std::string, PointState> KalmanSmoother::Update(double t_s,

@@ -1,8 +1,15 @@
-// Constant-velocity Kalman filter per 3D point (cv::KalmanFilter): state
-// position and velocity, white-acceleration process noise, dt from the
-// recording's timestamps; coasts through short losses and resets after long ones.
+// The tracker's filter per 3D point: an interacting-multiple-model (IMM)
+// estimator over two constant-velocity Kalman filters (cv::KalmanFilter), one
+// for a hand that holds still or moves steadily (low process noise) and one for
+// a manoeuvre (high process noise), mixed every frame by how well each predicted
+// the measurement. The measurement noise is estimated from the data: the robust
+// spread of the measurements' second differences over the last second. dt comes
+// from the recording's clock; the filter coasts through short losses and resets
+// after long ones or after a jump beyond the gate.
 #pragma once
 
+#include <cstdint>
+#include <deque>
 #include <map>
 #include <optional>
 #include <string>
@@ -13,10 +20,15 @@
 namespace depthgrasp {
 
 struct KalmanOptions {
-  double accel_noise = 0.5;  // q: process noise spectral density, m^2/s^3 (hand accelerations)
-  double measurement_sigma_m =
-      0.012;                 // R = sigma^2 I per axis (fingertip contour points wander ~1 cm)
-  double max_coast_s = 0.2;  // predict without measurements up to this long
+  double accel_noise = 0.05;  // q of the steady model: white-acceleration density, m^2/s^3
+  double manoeuvre_accel_noise = 20.0;  // q of the manoeuvre model; 0 = the steady model alone
+  double switch_probability = 0.05;     // chance per frame that the motion changes model
+  double measurement_sigma_m = 0.004;   // R = sigma^2 I per axis: the start, or fixed (below)
+  bool adaptive_noise = true;           // R from the measurements' own scatter
+  double max_accel_m_s2 = 20.0;  // a hand's peak acceleration: a measurement further from the
+                                 // prediction than this allows is held back until the next
+                                 // agrees with it (0 = every measurement is taken)
+  double max_coast_s = 0.2;      // predict without measurements up to this long
   double gate_m = 0.12;  // a measurement further than this from the prediction restarts the filter
 
   bool Check(std::string* error) const;
@@ -33,12 +45,30 @@ class PointKalman {
   std::optional<cv::Vec3d> velocity() const;
   // Position predicted at t_s without changing the state.
   std::optional<cv::Vec3d> PredictAt(double t_s) const;
+  // The measurement noise sigma in use (m), and the manoeuvre model's probability.
+  double measurement_sigma_m() const { return sigma_m_; }
+  double manoeuvre_probability() const { return models_.size() > 1 ? mu_[1] : 0.0; }
+  // Measurements held back as physically implausible so far.
+  int64_t held_back() const { return held_back_; }
 
  private:
   void Reset(double t_s, const cv::Vec3d& p);
-  void SetTransition(double dt);
+  void Mix();  // IMM step 1: each model starts from the probability-weighted mixture
+  void SetTransition(cv::KalmanFilter* kf, double q, double dt) const;
+  void SetMeasurementNoise();
+  void ObserveNoise(const cv::Vec3d& z, bool consecutive);
+  void Combine();  // the output: the models' states weighted by their probabilities
+  std::optional<cv::Vec3d> Coast(double t_s);  // the prediction becomes the state
   KalmanOptions options_;
-  cv::KalmanFilter kf_;
+  std::vector<double> q_;                  // process noise per model
+  std::vector<cv::KalmanFilter> models_;   // constant velocity, 6 states, 3 measurements
+  std::vector<double> mu_;                 // model probabilities
+  cv::Vec3d position_, velocity_;          // the combined state
+  std::deque<cv::Vec3d> recent_;           // last measurements of consecutive frames
+  std::deque<double> second_differences_;  // |z[t+1] - 2 z[t] + z[t-1]|, last second
+  double sigma_m_ = 0;
+  std::optional<cv::Vec3d> held_;  // the last measurement, if it was held back
+  int64_t held_back_ = 0;
   bool initialised_ = false, coasting_ = false;
   double t_ = 0, last_measured_t_ = 0;
 };

@@ -242,8 +242,18 @@ nlohmann::json TrackerOptions::ToJson() const {
             {"palm_half_thickness_m", d.palm_half_thickness_m},
             {"depth_window_m", d.depth_window_m}}},
           {"kalman",
-           {{"accel_noise", k.accel_noise},
+           {{"model", k.manoeuvre_accel_noise > 0
+                          ? "IMM of two constant-velocity models (steady, manoeuvre)"
+                          : "constant velocity"},
+            {"accel_noise", k.accel_noise},
+            {"manoeuvre_accel_noise", k.manoeuvre_accel_noise},
+            {"switch_probability", k.switch_probability},
             {"measurement_sigma_m", k.measurement_sigma_m},
+            {"measurement_noise",
+             k.adaptive_noise ? "estimated per point from the scatter of its last second of "
+                                "measurements, starting at measurement_sigma_m"
+                              : "fixed at measurement_sigma_m"},
+            {"max_accel_m_s2", k.max_accel_m_s2},
             {"max_coast_s", k.max_coast_s},
             {"gate_m", k.gate_m}}},
           {"clock",

@@ -1,5 +1,7 @@
 #include "tracking/kalman.h"
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "test_util.h"
@@ -32,6 +34,103 @@ TEST(Kalman, SmoothsAConstantVelocityPathWithoutLag) {
   EXPECT_LT(filt_err / n, 0.6 * raw_err / n);
   EXPECT_LT(std::abs(lag_sum / n),
             0.002);  // under 2 mm behind at 0.33 m/s: well below a frame (11 mm)
+}
+
+// A fingertip's path like the wave scene's: 1 s at rest, a sweep of 24 cm
+// across and back (1.5 s each way) while it comes 20 cm nearer, 1 s at rest.
+cv::Vec3d WavePath(double t) {
+  const double w = std::clamp(t - 1.0, 0.0, 3.0);
+  return {-0.12 * std::cos(2 * M_PI * w / 3.0), 0.02 * std::sin(2 * M_PI * w / 1.5),
+          0.8 - 0.2 * w / 3.0};
+}
+
+double Quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+struct PathScore {
+  double raw_median, raw_p95, filtered_median, filtered_p95;
+  double rest_jitter_raw, rest_jitter_filtered;  // median |p[t+1] - 2 p[t] + p[t-1]| at rest
+};
+
+// The default filter on the path with white noise of `sigma` per axis, at 30 Hz.
+PathScore ScoreOnWave(double sigma, uint32_t seed) {
+  PointKalman kf{KalmanOptions{}};
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, sigma);
+  std::vector<double> raw, filtered, jr, jf;
+  std::vector<cv::Vec3d> zs, ps;
+  for (int i = 0; i < 150; ++i) {
+    const double t = i / 30.0;
+    const cv::Vec3d truth = WavePath(t);
+    const cv::Vec3d z = truth + cv::Vec3d(noise(rng), noise(rng), noise(rng));
+    const cv::Vec3d p = *kf.Update(t, z);
+    zs.push_back(z), ps.push_back(p);
+    if (i < 15) continue;  // the filter settles (its noise estimate needs a few frames)
+    raw.push_back(cv::norm(z - truth));
+    filtered.push_back(cv::norm(p - truth));
+  }
+  for (int i = 6; i + 1 < 150; ++i) {
+    const double t = i / 30.0;
+    if (t > 0.95 && t < 4.05) continue;  // moving
+    jr.push_back(cv::norm(zs[i + 1] - 2.0 * zs[i] + zs[i - 1]));
+    jf.push_back(cv::norm(ps[i + 1] - 2.0 * ps[i] + ps[i - 1]));
+  }
+  return {Quantile(raw, 0.5),       Quantile(raw, 0.95), Quantile(filtered, 0.5),
+          Quantile(filtered, 0.95), Quantile(jr, 0.5),   Quantile(jf, 0.5)};
+}
+
+// The filter must not add lag error in fast motion at any noise a tracked
+// point shows (1.5-5 mm per axis; the filter estimates it), and must still
+// halve the jitter at rest.
+TEST(Kalman, FastMotionIsNoWorseThanTheMeasurementsAtTheirNoise) {
+  for (const double sigma : {0.0015, 0.0025, 0.0035, 0.005}) {
+    for (uint32_t seed = 1; seed <= 3; ++seed) {
+      const PathScore s = ScoreOnWave(sigma, seed);
+      EXPECT_LE(s.filtered_median, s.raw_median) << "sigma " << sigma << " seed " << seed;
+      EXPECT_LE(s.filtered_p95, s.raw_p95) << "sigma " << sigma << " seed " << seed;
+      EXPECT_LE(s.rest_jitter_filtered, 0.5 * s.rest_jitter_raw)
+          << "sigma " << sigma << " seed " << seed;
+    }
+  }
+}
+
+// The measurement noise in use follows the data: four times the scatter gives
+// about four times the estimate.
+TEST(Kalman, MeasurementNoiseIsEstimatedFromTheData) {
+  auto estimate = [](double sigma) {
+    PointKalman kf{KalmanOptions{}};
+    std::mt19937 rng(5);
+    std::normal_distribution<double> noise(0.0, sigma);
+    for (int i = 0; i < 60; ++i)
+      kf.Update(i / 30.0,
+                cv::Vec3d(0.1 * i / 30.0, 0, 0.7) + cv::Vec3d(noise(rng), noise(rng), noise(rng)));
+    return kf.measurement_sigma_m();
+  };
+  const double lo = estimate(0.001), hi = estimate(0.004);
+  EXPECT_NEAR(hi / lo, 4.0, 1.0);
+  KalmanOptions fixed;
+  fixed.adaptive_noise = false;
+  PointKalman kf(fixed);
+  for (int i = 0; i < 60; ++i) kf.Update(i / 30.0, cv::Vec3d(0.001 * (i % 2), 0, 0.7));
+  EXPECT_EQ(kf.measurement_sigma_m(), fixed.measurement_sigma_m);
+}
+
+// One measurement a hand could not reach in a frame (a tip found on the wrong
+// finger) is held back; the same jump seen twice is taken.
+TEST(Kalman, AnImplausibleJumpWaitsForASecondMeasurement) {
+  PointKalman kf{KalmanOptions{}};
+  const cv::Vec3d at(0, 0, 0.7), away(0.05, 0, 0.7);  // 5 cm: 90 m/s^2 within a frame
+  for (int i = 0; i < 30; ++i) kf.Update(i / 30.0, at);
+  const auto held = kf.Update(30 / 30.0, away);
+  EXPECT_LT(cv::norm(*held - at), 0.002);
+  EXPECT_EQ(kf.held_back(), 1);
+  const auto back = kf.Update(31 / 30.0, at);  // the outlier was alone
+  EXPECT_LT(cv::norm(*back - at), 0.002);
+  kf.Update(32 / 30.0, away);
+  const auto taken = kf.Update(33 / 30.0, away);  // twice: the hand is there
+  EXPECT_LT(cv::norm(*taken - away), 1e-9);
 }
 
 TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {

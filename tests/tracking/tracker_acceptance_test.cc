@@ -42,9 +42,32 @@ void ExpectAcceptance(const Evaluation& ev, const std::string& scene, double p95
   }
 }
 
+// The filter makes no tip worse than its measurements, median or p95, and
+// halves the jitter where the hand is at rest.
+void ExpectFilterHelps(const Evaluation& ev, const std::string& scene) {
+  for (const char* tip : {"thumb_tip", "index_tip"}) {
+    const PointEvaluation& p = ev.points.at(tip);
+    EXPECT_LE(p.error_3d_mm.median, p.raw_error_3d_mm.median) << scene << " " << tip;
+    EXPECT_LE(p.error_3d_mm.p95, p.raw_error_3d_mm.p95) << scene << " " << tip;
+    if (p.rest_frames < 20) continue;
+    EXPECT_LE(p.jitter_rest_filtered_mm, 0.5 * p.jitter_rest_raw_mm) << scene << " " << tip;
+  }
+}
+
 TEST(TrackerAcceptance, OpenHand) {
   TempDir dir;
-  ExpectAcceptance(TrackAndScore("open-hand", dir), "open-hand");
+  const Evaluation ev = TrackAndScore("open-hand", dir);
+  ExpectAcceptance(ev, "open-hand");
+  ExpectFilterHelps(ev, "open-hand");
+}
+
+// Fast motion between rests: the filter must not lag.
+TEST(TrackerAcceptance, Wave) {
+  TempDir dir;
+  const Evaluation ev = TrackAndScore("wave", dir);
+  ExpectAcceptance(ev, "wave");
+  ExpectFilterHelps(ev, "wave");
+  EXPECT_GE(ev.points.at("index_tip").rest_frames, 40);  // both rests are scored
 }
 
 TEST(TrackerAcceptance, Pinch) {
