@@ -149,7 +149,10 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
     ev.points[name] = pe;
   }
   ev.tips_3d_mm = ErrorStats::Of(tips_err);
-  // Detection and identity over frames where both tips are visible.
+  // Detection and identity over frames where both tips are visible, also by
+  // the tips' true distance in 25 cm bins.
+  const DistanceBins detection_bins(0.25);
+  std::map<int, std::pair<int64_t, int64_t>> detected_by_z;  // bin: visible, detected
   for (size_t r = 0; r < track.rows(); ++r) {
     const auto gt_t = gt.Point3(r, "thumb_tip"), gt_i = gt.Point3(r, "index_tip");
     if (!gt_t || !gt_i) continue;
@@ -157,9 +160,12 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
         gt.Number(r, gt.Column("index_tip_visible")) != 1.0)
       continue;
     ++ev.frames_both_tips_visible;
+    auto& bin = detected_by_z[detection_bins.Index(0.5 * ((*gt_t)[2] + (*gt_i)[2]))];
+    ++bin.first;
     const auto t = track.Point3(r, "raw_thumb_tip"), i = track.Point3(r, "raw_index_tip");
     if (!t || !i || track.Text(r, status_col) != "tracked") continue;
     ++ev.frames_both_tips_detected;
+    ++bin.second;
     const double keep = cv::norm(*t - *gt_t) + cv::norm(*i - *gt_i),
                  swap = cv::norm(*t - *gt_i) + cv::norm(*i - *gt_t);
     if (swap < keep) ++ev.identity_swaps;
@@ -170,6 +176,9 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
   for (const auto& [z, e] : tips_by_z) bins[by_z.Index(z)].push_back(e);
   for (auto& [b, v] : bins)
     ev.tips_error_by_distance.emplace_back(by_z.Centre(b), ErrorStats::Of(v));
+  for (const auto& [b, n] : detected_by_z)
+    ev.detection_by_distance.push_back(
+        {detection_bins.Centre(b) - 0.125, detection_bins.Centre(b) + 0.125, n.first, n.second});
   return ev;
 }
 
@@ -196,6 +205,13 @@ nlohmann::json Evaluation::ToJson() const {
   nlohmann::json by_z = nlohmann::json::array();
   for (const auto& [z, s] : tips_error_by_distance)
     by_z.push_back({{"z_m", z}, {"error_3d_mm", s.ToJson()}});
+  nlohmann::json detection = nlohmann::json::array();
+  for (const DetectionBin& d : detection_by_distance)
+    detection.push_back({{"from_m", d.from_m},
+                         {"to_m", d.to_m},
+                         {"frames_both_tips_visible", d.visible},
+                         {"frames_both_tips_detected", d.detected},
+                         {"detection_rate", static_cast<double>(d.detected) / d.visible}});
   return {
       {"frames", frames},
       {"tips_error_3d_mm", tips_3d_mm.ToJson()},
@@ -209,7 +225,8 @@ nlohmann::json Evaluation::ToJson() const {
                                  ? static_cast<double>(identity_swaps) / frames_both_tips_detected
                                  : 0.0},
       {"points", pts},
-      {"tips_error_by_distance", by_z}};
+      {"tips_error_by_distance", by_z},
+      {"detection_by_distance", detection}};
 }
 
 std::string Evaluation::BriefReport() const {

@@ -33,6 +33,13 @@ struct PointEvaluation {
   int lag_frames = 0;  // shift of filtered vs truth that fits best
 };
 
+// Detection of both tips over the frames where both are visible at a distance
+// (the tips' mean true z) in [from_m, to_m).
+struct DetectionBin {
+  double from_m, to_m;
+  int64_t visible, detected;
+};
+
 struct Evaluation {
   std::map<std::string, PointEvaluation> points;
   ErrorStats tips_3d_mm;  // thumb and index together
@@ -40,6 +47,7 @@ struct Evaluation {
   int64_t frames_both_tips_visible = 0, frames_both_tips_detected = 0;
   int64_t identity_swaps = 0;  // frames where thumb and index are exchanged
   std::vector<std::pair<double, ErrorStats>> tips_error_by_distance;  // bin centre (m), stats
+  std::vector<DetectionBin> detection_by_distance;                    // 25 cm bins, nearest first
   nlohmann::json ToJson() const;
   std::string BriefReport() const;
 };

@@ -34,6 +34,7 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .Ge("morphology_px", morphology_px, 0)
       .Gt("min_defect_depth_m", min_defect_depth_m, 0.0)
       .Ge("finger_radius_m", finger_radius_m, 0.0)
+      .Ge("thumb_radius_m", thumb_radius_m, 0.0)
       .Gt("depth_window_m", depth_window_m, 0.0)
       .ok();
 }
@@ -78,6 +79,83 @@ double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::
 namespace {
 
 double Dist(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+// The mask's width (m) 2 cm in from a tip, across the direction to the palm;
+// at most 10 cm is measured.
+double WidthBehindTip(const cv::Mat1b& mask, cv::Point2f tip, cv::Point2f palm, double px_per_m) {
+  cv::Point2f in = palm - tip;
+  in *= 1.0f / std::max(1e-3f, std::hypot(in.x, in.y));
+  const cv::Point2f q = tip + in * static_cast<float>(0.02 * px_per_m), across(-in.y, in.x);
+  float width = 0;
+  for (float sign : {1.0f, -1.0f})
+    for (float t = 0; t < 0.1 * px_per_m; t += 1.0f) {
+      const cv::Point2f r = q + across * (sign * t);
+      const int u = static_cast<int>(std::lround(r.x)), v = static_cast<int>(std::lround(r.y));
+      if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) break;
+      width += 1.0f;
+    }
+  return width / px_per_m;
+}
+
+// Least-squares circle through points (Kasa's algebraic fit): centre and radius.
+std::optional<std::pair<cv::Point2f, float>> FitCircle(const std::vector<cv::Point2f>& pts) {
+  if (pts.size() < 5) return std::nullopt;
+  cv::Point2f mean(0, 0);
+  for (const auto& p : pts) mean += p;
+  mean *= 1.0f / static_cast<float>(pts.size());
+  // (x^2 + y^2) + D x + E y + F = 0 in coordinates about the mean.
+  cv::Matx33d A = cv::Matx33d::zeros();
+  cv::Vec3d b(0, 0, 0);
+  for (const auto& p : pts) {
+    const double x = p.x - mean.x, y = p.y - mean.y, r2 = x * x + y * y;
+    const cv::Vec3d row(x, y, 1.0);
+    A += row * row.t();
+    b -= r2 * row;
+  }
+  cv::Vec3d s;
+  if (!cv::solve(A, b, s, cv::DECOMP_CHOLESKY)) return std::nullopt;
+  const double cx = -s[0] / 2, cy = -s[1] / 2, r2 = cx * cx + cy * cy - s[2];
+  if (!(r2 > 0)) return std::nullopt;
+  return std::make_pair(
+      cv::Point2f(static_cast<float>(cx + mean.x), static_cast<float>(cy + mean.y)),
+      static_cast<float>(std::sqrt(r2)));
+}
+
+// The image centre of a fingertip's end sphere: the centre of the circle its
+// silhouette's cap follows. `tip` is a hull point on the finger's end, `inward`
+// a unit direction into the finger, `r_px` the finger's radius in pixels.
+// Nothing when the silhouette there is no round cap of about that radius.
+// Returns the centre and the cap's radius in pixels.
+std::optional<std::pair<cv::Point2f, float>> TipCapCentre(const cv::Mat1b& mask, cv::Point2f tip,
+                                                          cv::Point2f inward, float r_px) {
+  const int reach = static_cast<int>(std::ceil(3 * r_px)) + 2;
+  const cv::Rect box = cv::Rect(static_cast<int>(tip.x) - reach, static_cast<int>(tip.y) - reach,
+                                2 * reach + 1, 2 * reach + 1) &
+                       cv::Rect(1, 1, mask.cols - 2, mask.rows - 2);
+  std::vector<cv::Point2f> edge;  // mask pixels with a 4-neighbour outside it
+  for (int v = box.y; v < box.br().y; ++v)
+    for (int u = box.x; u < box.br().x; ++u)
+      if (mask(v, u) && (!mask(v - 1, u) || !mask(v + 1, u) || !mask(v, u - 1) || !mask(v, u + 1)))
+        edge.emplace_back(static_cast<float>(u), static_cast<float>(v));
+  cv::Point2f c = tip + inward * r_px;
+  float radius = r_px;
+  for (int it = 0; it < 3; ++it) {
+    // The cap: edge pixels about a radius from the centre, on the far side of it.
+    std::vector<cv::Point2f> cap;
+    const cv::Point2f out = tip - c;
+    for (const auto& e : edge) {
+      const float d = static_cast<float>(Dist(e, c));
+      if (d > 0.5f * radius && d < 1.6f * radius && (e - c).dot(out) > 0) cap.push_back(e);
+    }
+    const auto fit = FitCircle(cap);
+    if (!fit || fit->second < 0.5f * r_px || fit->second > 2.0f * r_px ||
+        Dist(fit->first, tip) > 2.5 * r_px)
+      return std::nullopt;
+    c = fit->first;
+    radius = fit->second;
+  }
+  return std::make_pair(c, radius);
+}
 
 }  // namespace
 
@@ -362,20 +440,7 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
     if (!std::isfinite(zp) || cv::norm(BackProject(p, zp) - palm.skin_m) > o.max_finger_reach_m)
       return -1;
     // A finger: 2 cm in from the tip, the mask is at most a finger wide.
-    {
-      cv::Point2f in = f.palm_pixel - p;
-      in *= 1.0f / std::max(1e-3f, std::hypot(in.x, in.y));
-      const cv::Point2f q = p + in * static_cast<float>(0.02 * px_per_m), across(-in.y, in.x);
-      float width = 0;
-      for (float sign : {1.0f, -1.0f})
-        for (float t = 0; t < 0.1 * px_per_m; t += 1.0f) {
-          const cv::Point2f r = q + across * (sign * t);
-          const int u = static_cast<int>(std::lround(r.x)), v = static_cast<int>(std::lround(r.y));
-          if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) break;
-          width += 1.0f;
-        }
-      if (width / px_per_m > o.max_finger_width_m) return -1;
-    }
+    if (WidthBehindTip(mask, p, f.palm_pixel, px_per_m) > o.max_finger_width_m) return -1;
     for (size_t i = 0; i < cands.size(); ++i)
       if (Dist(cands[i].p, p) < o.tip_merge_m * px_per_m) {
         cands[i].valley = std::max(cands[i].valley, valley);
@@ -438,7 +503,10 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
   const double zs0 = SampleDepth(z, mask, tip, window, kTipQuantile);
   if (!std::isfinite(zs0)) return std::nullopt;
   const float shift = static_cast<float>(options_.finger_radius_m * camera_.fx / zs0);
-  const cv::Point2f c = tip + inward * (shift / len);
+  // The centre of the silhouette's round end where it has one; else a radius
+  // in from the hull point, towards the palm.
+  cv::Point2f c = tip + inward * (shift / len);
+  if (const auto cap = TipCapCentre(mask, tip, inward * (1.0f / len), shift)) c = cap->first;
   const double zs = SampleDepth(z, mask, c, window, kTipQuantile);
   if (!std::isfinite(zs)) return std::nullopt;
   const cv::Vec3d skin = BackProject(c, zs);
@@ -465,6 +533,9 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
     a_is_thumb = *web.hinted_a_is_thumb;  // identities kept from the last frame
   obs->points["thumb_tip"] = a_is_thumb ? *a3 : *b3;
   obs->points["index_tip"] = a_is_thumb ? *b3 : *a3;
+  // The thumb is thicker than the fingers: its centre lies further behind the skin.
+  cv::Vec3d& thumb = obs->points["thumb_tip"].position_m;
+  thumb += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(thumb);
   return true;
 }
 

@@ -31,6 +31,7 @@ struct HandDetectorOptions {
   double min_palm_radius_m = 0.02;       // the blob's largest inscribed circle must fit a palm:
   double max_palm_radius_m = 0.07;       // a table, a body or a wall is wider
   double finger_radius_m = 0.009;        // skin to the finger's axis (tips are reported there)
+  double thumb_radius_m = 0.010;         // the same for the thumb (an adult's is ~2 cm wide)
   double palm_half_thickness_m = 0.015;  // skin to the palm's mid-plane
   double depth_window_m = 0.012;         // side of the window depth is sampled in
 

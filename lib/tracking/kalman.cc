@@ -48,6 +48,7 @@ bool KalmanOptions::Check(std::string* error) const {
       .Gt("measurement_sigma_m", measurement_sigma_m, 0.0)
       .Ge("max_accel_m_s2", max_accel_m_s2, 0.0)
       .Ge("max_coast_s", max_coast_s, 0.0)
+      .Gt("max_coast_sigma_m", max_coast_sigma_m, 0.0)
       .Gt("gate_m", gate_m, 0.0)
       .ok();
 }
@@ -188,7 +189,7 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
       }
       held_ = *z;
       ++held_back_;
-      return Coast(t_s);
+      return Coast(t_s, /*measured=*/true);
     }
     held_.reset();
     ObserveNoise(*z, consecutive);
@@ -214,23 +215,42 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     return position_;
   }
   held_.reset();
-  return Coast(t_s);
+  return Coast(t_s, /*measured=*/false);
 }
 
-std::optional<cv::Vec3d> PointKalman::Coast(double t_s) {
+std::optional<cv::Vec3d> PointKalman::Coast(double t_s, bool measured) {
   // No measurement: the prediction is the state.
   for (auto& kf : models_) {
     kf.statePost = kf.statePre.clone();
     kf.errorCovPost = kf.errorCovPre.clone();
   }
-  if (t_s - last_measured_t_ > options_.max_coast_s) {
+  Combine();
+  // A prediction is reported while it is still a measurement's worth: not for
+  // longer than max_coast_s and, with nothing measured, not once its own
+  // uncertainty (after a manoeuvre, or a restart whose velocity is unknown)
+  // exceeds max_coast_sigma_m. A measurement held back is further off still.
+  if (t_s - last_measured_t_ > options_.max_coast_s ||
+      (!measured && PositionSigma() > options_.max_coast_sigma_m)) {
     initialised_ = false;
     coasting_ = false;
     return std::nullopt;
   }
   coasting_ = true;
-  Combine();
   return position_;
+}
+
+double PointKalman::PositionSigma() const {
+  // The mixture's covariance: each model's, plus the spread of their means.
+  double worst = 0;
+  for (int i = 0; i < 3; ++i) {
+    double var = 0;
+    for (size_t j = 0; j < models_.size(); ++j) {
+      const double d = models_[j].statePost.at<double>(i) - position_[i];
+      var += mu_[j] * (models_[j].errorCovPost.at<double>(i, i) + d * d);
+    }
+    worst = std::max(worst, var);
+  }
+  return std::sqrt(worst);
 }
 
 std::optional<cv::Vec3d> PointKalman::velocity() const {

@@ -25,10 +25,11 @@ struct KalmanOptions {
   double switch_probability = 0.05;     // chance per frame that the motion changes model
   double measurement_sigma_m = 0.004;   // R = sigma^2 I per axis: the start, or fixed (below)
   bool adaptive_noise = true;           // R from the measurements' own scatter
-  double max_accel_m_s2 = 20.0;  // a hand's peak acceleration: a measurement further from the
-                                 // prediction than this allows is held back until the next
-                                 // agrees with it (0 = every measurement is taken)
-  double max_coast_s = 0.2;      // predict without measurements up to this long
+  double max_accel_m_s2 = 20.0;      // a hand's peak acceleration: a measurement further from the
+                                     // prediction than this allows is held back until the next
+                                     // agrees with it (0 = every measurement is taken)
+  double max_coast_s = 0.2;          // predict without measurements up to this long,
+  double max_coast_sigma_m = 0.015;  // and while the prediction's sigma (worst axis) is under this
   double gate_m = 0.12;  // a measurement further than this from the prediction restarts the filter
 
   bool Check(std::string* error) const;
@@ -58,7 +59,9 @@ class PointKalman {
   void SetMeasurementNoise();
   void ObserveNoise(const cv::Vec3d& z, bool consecutive);
   void Combine();  // the output: the models' states weighted by their probabilities
-  std::optional<cv::Vec3d> Coast(double t_s);  // the prediction becomes the state
+  // The prediction becomes the state; `measured`: a measurement was held back.
+  std::optional<cv::Vec3d> Coast(double t_s, bool measured);
+  double PositionSigma() const;  // of the combined state, worst axis (m)
   KalmanOptions options_;
   std::vector<double> q_;                  // process noise per model
   std::vector<cv::KalmanFilter> models_;   // constant velocity, 6 states, 3 measurements

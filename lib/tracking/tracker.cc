@@ -239,6 +239,10 @@ nlohmann::json TrackerOptions::ToJson() const {
             {"morphology_px", d.morphology_px},
             {"min_defect_depth_m", d.min_defect_depth_m},
             {"finger_radius_m", d.finger_radius_m},
+            {"thumb_radius_m", d.thumb_radius_m},
+            {"tip",
+             "centre of the circle fitted to the silhouette's cap, depth sampled there, "
+             "one radius behind the skin"},
             {"palm_half_thickness_m", d.palm_half_thickness_m},
             {"depth_window_m", d.depth_window_m}}},
           {"kalman",
@@ -255,6 +259,7 @@ nlohmann::json TrackerOptions::ToJson() const {
                               : "fixed at measurement_sigma_m"},
             {"max_accel_m_s2", k.max_accel_m_s2},
             {"max_coast_s", k.max_coast_s},
+            {"max_coast_sigma_m", k.max_coast_sigma_m},
             {"gate_m", k.gate_m}}},
           {"clock",
            "device_ts unwrapped, in seconds from the first frame (t_s); host_s where the device "

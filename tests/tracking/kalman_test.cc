@@ -134,7 +134,9 @@ TEST(Kalman, AnImplausibleJumpWaitsForASecondMeasurement) {
 }
 
 TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {
+  // One steady model: its prediction stays certain, so max_coast_s decides.
   KalmanOptions o;
+  o.manoeuvre_accel_noise = 0;
   o.max_coast_s = 0.2;
   PointKalman kf(o);
   const cv::Vec3d v(0.2, 0, 0);
@@ -155,6 +157,34 @@ TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {
   const auto q = kf.Update(70 / 30.0, cv::Vec3d(1, 2, 3));
   ASSERT_TRUE(q.has_value());
   EXPECT_EQ(*q, cv::Vec3d(1, 2, 3));
+}
+
+// With the manoeuvre model a hand may have turned during a gap: the prediction
+// is given while its sigma is under max_coast_sigma_m (15 mm), a frame or two.
+TEST(Kalman, CoastsWhileThePredictionIsCertain) {
+  PointKalman kf{KalmanOptions{}};
+  const cv::Vec3d v(0.2, 0, 0);
+  for (int i = 0; i < 60; ++i) kf.Update(i / 30.0, cv::Vec3d(0, 0, 1) + v * (i / 30.0));
+  int coasted = 0;
+  for (int i = 60; i < 66; ++i) {
+    const auto p = kf.Update(i / 30.0, std::nullopt);
+    if (!p) break;
+    EXPECT_NEAR((*p)[0], 0.2 * i / 30.0, 0.003);
+    ++coasted;
+  }
+  EXPECT_GE(coasted, 1);
+  EXPECT_LE(coasted, 3);
+  EXPECT_FALSE(kf.initialised());
+}
+
+// Right after a restart the velocity is unknown: a missing frame is reported
+// as nothing rather than a guess that could be centimetres off.
+TEST(Kalman, NoCoastingFromAnUncertainState) {
+  PointKalman kf{KalmanOptions{}};
+  for (int i = 0; i < 30; ++i) kf.Update(i / 30.0, cv::Vec3d(0.1 * i / 30.0, 0, 0.7));
+  kf.Update(30 / 30.0, cv::Vec3d(0.5, 0, 0.7));  // beyond the gate: a restart
+  EXPECT_FALSE(kf.Update(31 / 30.0, std::nullopt).has_value());
+  EXPECT_FALSE(kf.initialised());
 }
 
 TEST(Kalman, AJumpBeyondTheGateRestarts) {
