@@ -9,9 +9,9 @@ endfunction()
 
 depthgrasp_module(core
   SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc core/csv.cc core/stats.cc
-          core/media.cc core/files.cc core/serial.cc
+          core/media.cc core/files.cc core/serial.cc core/plot.cc
   PUBLIC_DEPS opencv_core nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE_DEPS ${CMAKE_DL_LIBS})
+  PRIVATE_DEPS ${CMAKE_DL_LIBS} opencv_imgproc)
 
 # OpenCV's imgcodecs, videoio and highgui, loaded by core/media.cc on first use:
 # a plugin beside the depthgrasp binary (see core/media.h for why).

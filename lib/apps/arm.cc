@@ -6,10 +6,10 @@
 #include <cstdio>
 
 #include <opencv2/core/persistence.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
 #include "core/error.h"
+#include "core/plot.h"
 
 namespace depthgrasp {
 namespace {
@@ -281,43 +281,24 @@ std::string AnglesCsv(const std::vector<ArmRow>& rows) {
 }
 
 cv::Mat3b DrawAngleTraces(const std::vector<ArmRow>& rows) {
-  const int w = 900, h = 420, left = 60, right = 20, top = 40, bottom = 50;
-  cv::Mat3b img(h, w, cv::Vec3b(255, 255, 255));
+  cv::Mat3b img(420, 900);
   const double t0 = rows.empty() ? 0 : rows.front().t_s;
   const double t1 = rows.empty() ? 1 : std::max(rows.back().t_s, t0 + 1e-3);
-  auto X = [&](double t) {
-    return left + static_cast<int>((t - t0) / (t1 - t0) * (w - left - right));
-  };
-  auto Y = [&](double deg) {
-    return top + static_cast<int>((180.0 - deg) / 180.0 * (h - top - bottom));
-  };
-  auto text = [&](const std::string& s, cv::Point at, cv::Scalar c = {0, 0, 0}) {
-    cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, c, 1, cv::LINE_AA);
-  };
-  for (int deg = 0; deg <= 180; deg += 45) {
-    cv::line(img, {left, Y(deg)}, {w - right, Y(deg)}, {225, 225, 225}, 1);
-    text(std::to_string(deg), {left - 35, Y(deg) + 5});
-  }
-  cv::rectangle(img, {left, top}, {w - right, h - bottom}, {0, 0, 0}, 1);
-  char buf[64];
-  for (int k = 0; k <= 4; ++k) {
-    const double t = t0 + (t1 - t0) * k / 4;
-    std::snprintf(buf, sizeof buf, "%.1f", t - t0);
-    text(buf, {X(t) - 10, h - bottom + 20});
-  }
-  text("time (s)", {w / 2 - 30, h - 10});
-  text("servo angles (deg): shoulder (blue), elbow (orange); grey: target out of reach",
-       {left, 25});
+  TracePlot plot(img, t0, t1, 0, 180,
+                 "servo angles (deg): shoulder (blue), elbow (orange); grey: target out of reach",
+                 "time (s)");
   for (const ArmRow& r : rows)
-    if (r.target_m && !r.reachable)
-      cv::line(img, {X(r.t_s), top}, {X(r.t_s), h - bottom}, {235, 235, 235}, 1);
-  const cv::Scalar blue(200, 100, 30), orange(30, 130, 240);
-  for (size_t k = 1; k < rows.size(); ++k) {
-    cv::line(img, {X(rows[k - 1].t_s), Y(rows[k - 1].angles.shoulder_deg)},
-             {X(rows[k].t_s), Y(rows[k].angles.shoulder_deg)}, blue, 2, cv::LINE_AA);
-    cv::line(img, {X(rows[k - 1].t_s), Y(rows[k - 1].angles.elbow_deg)},
-             {X(rows[k].t_s), Y(rows[k].angles.elbow_deg)}, orange, 2, cv::LINE_AA);
+    if (r.target_m && !r.reachable) plot.Mark(r.t_s, {235, 235, 235});
+  plot.YTicks(45, "%.0f");
+  plot.XTicks(4, "%.1f", t0);
+  std::vector<double> t, shoulder, elbow;
+  for (const ArmRow& r : rows) {
+    t.push_back(r.t_s);
+    shoulder.push_back(r.angles.shoulder_deg);
+    elbow.push_back(r.angles.elbow_deg);
   }
+  plot.Line(t, shoulder, {200, 100, 30});
+  plot.Line(t, elbow, {30, 130, 240});
   return img;
 }
 

@@ -86,6 +86,8 @@ Evaluation RunEvaluate(const EvaluateOptions& o) {
           << r.error_2d_px << "\n";
     if (!csv) throw IoError("errors.csv: write failed");
   }
+  if (!media::WriteImage(out.staging() / "errors.png", DrawErrorTraces(rows, ev.frames)))
+    throw IoError((o.output / "errors.png").string() + ": cannot write PNG");
   nlohmann::json j = SummaryHeader(
       "evaluate", {{"track", o.track.string()}, {"groundtruth", o.groundtruth.string()}});
   j["evaluation"] = ev.ToJson();

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/frame.h"
+#include "core/plot.h"
 #include "core/stats.h"
 
 namespace depthgrasp {
@@ -245,6 +246,39 @@ std::string Evaluation::BriefReport() const {
       t.jitter_raw_mm, t.jitter_filtered_mm, i.jitter_raw_mm, i.jitter_filtered_mm, t.lag_frames,
       i.lag_frames);
   return buf;
+}
+
+cv::Mat3b DrawErrorTraces(const std::vector<ErrorRow>& rows, int64_t frames) {
+  std::vector<std::string> names;  // in the order the rows give them
+  for (const ErrorRow& r : rows)
+    if (std::find(names.begin(), names.end(), r.point) == names.end()) names.push_back(r.point);
+  constexpr int kWidth = 900, kPanel = 130;
+  constexpr double kTopMm = 50;  // errors above are drawn at the top edge
+  cv::Mat3b img(std::max<int>(1, static_cast<int>(names.size())) * kPanel + 25, kWidth,
+                cv::Vec3b(255, 255, 255));
+  for (size_t k = 0; k < names.size(); ++k) {
+    std::vector<double> x(static_cast<size_t>(frames)), y(static_cast<size_t>(frames), NAN);
+    std::vector<double> errs;
+    for (int64_t f = 0; f < frames; ++f) x[static_cast<size_t>(f)] = static_cast<double>(f);
+    for (const ErrorRow& r : rows)
+      if (r.point == names[k] && r.frame >= 0 && r.frame < frames) {
+        y[static_cast<size_t>(r.frame)] = r.error_3d_mm;
+        errs.push_back(r.error_3d_mm);
+      }
+    const ErrorStats s = ErrorStats::Of(errs);
+    char title[160];
+    std::snprintf(title, sizeof title,
+                  "%s: filtered 3D error (mm), median %.1f, p95 %.1f, %lld frames scored",
+                  names[k].c_str(), s.median, s.p95, static_cast<long long>(s.count));
+    const bool last = k + 1 == names.size();
+    TracePlot plot(img(cv::Rect(0, static_cast<int>(k) * kPanel, kWidth, kPanel + (last ? 25 : 0))),
+                   0, static_cast<double>(std::max<int64_t>(1, frames - 1)), 0, kTopMm, title,
+                   last ? "frame" : "");
+    plot.YTicks(25, "%.0f");
+    if (last) plot.XTicks(5, "%.0f");
+    plot.Line(x, y, {200, 100, 30}, 1);
+  }
+  return img;
 }
 
 }  // namespace depthgrasp

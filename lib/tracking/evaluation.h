@@ -59,6 +59,10 @@ struct ErrorRow {
   double gt_z_m, error_3d_mm, error_2d_px;
 };
 
+// Each point's 3D error over the frames (one panel per point that was scored),
+// for the figure beside errors.csv.
+cv::Mat3b DrawErrorTraces(const std::vector<ErrorRow>& rows, int64_t frames);
+
 // Throws DataError if the tables do not match frame for frame.
 Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& groundtruth,
                          const PinholeCamera& camera, std::vector<ErrorRow>* rows);

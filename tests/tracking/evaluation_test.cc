@@ -63,6 +63,48 @@ TEST(Evaluation, KnownOffsetGivesThatError) {
   EXPECT_EQ(ev.points.at("thumb_tip").lag_frames, 0);
 }
 
+// Rest jitter counts only the frames where the truth stands still; detection
+// by distance puts every frame in its 25 cm band.
+TEST(Evaluation, RestJitterAndDetectionByDistance) {
+  TempDir dir;
+  WriteTables(dir, 0.003, false, 40, 40);  // moving at 0.3 m/s: never at rest
+  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"),
+                                      CsvTable::Read(dir / "gt.csv"), Cam(), nullptr);
+  EXPECT_EQ(ev.points.at("thumb_tip").rest_frames, 0);
+  ASSERT_EQ(ev.detection_by_distance.size(), 1u);  // both tips at 0.7 m
+  EXPECT_DOUBLE_EQ(ev.detection_by_distance[0].from_m, 0.5);
+  EXPECT_DOUBLE_EQ(ev.detection_by_distance[0].to_m, 0.75);
+  EXPECT_EQ(ev.detection_by_distance[0].visible, 40);
+  EXPECT_EQ(ev.detection_by_distance[0].detected, 40);
+}
+
+// The figure: a panel per scored point, its trace at the error's height.
+TEST(Evaluation, ErrorFigureHasAPanelPerPoint) {
+  std::vector<ErrorRow> rows;
+  for (int f = 0; f < 50; ++f) {
+    rows.push_back({f, "thumb_tip", 0.7, 10.0, 1.0});
+    rows.push_back({f, "index_tip", 0.7, 40.0, 4.0});
+  }
+  const cv::Mat3b img = DrawErrorTraces(rows, 50);
+  EXPECT_EQ(img.rows, 2 * 130 + 25);
+  // In each panel, the column in the middle has trace-coloured pixels only near
+  // the error's height (the y axis spans 0-50 mm over the panel's frame).
+  auto trace_rows = [&](int panel) {
+    std::vector<int> ys;
+    for (int y = panel * 130; y < (panel + 1) * 130; ++y) {
+      const cv::Vec3b c = img(y, 450);
+      if (c[0] > 150 && c[2] < 120) ys.push_back(y);
+    }
+    return ys;
+  };
+  const auto thumb = trace_rows(0), index = trace_rows(1);
+  ASSERT_FALSE(thumb.empty());
+  ASSERT_FALSE(index.empty());
+  // 10 mm is 4/5 of the way down a frame from y 30 to y 108; 40 mm is 1/5.
+  EXPECT_NEAR(thumb.front(), 30 + 0.8 * 78, 3);
+  EXPECT_NEAR(index.front() - 130, 30 + 0.2 * 78, 3);
+}
+
 TEST(Evaluation, CountsIdentitySwaps) {
   TempDir dir;
   WriteTables(dir, 0.0, true, 30, 30);
