@@ -628,22 +628,27 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
                                          const std::optional<IdentityHint>& hint) const {
   HandObservation obs;
   HandFeatures& f = obs.features;
+  const auto rejected = [&](const char* why) {
+    obs.rejected = why;
+    return obs;
+  };
   const std::optional<NearestBlob> blob = FindNearestBlob(in, &f);
-  if (!blob || !ExtractHandMask(in, *blob)) return obs;
+  if (!blob || !ExtractHandMask(in, *blob)) return rejected("nothing in the depth range");
   const cv::Mat1f& z = in.z;
   const cv::Mat1b& mask = buffers_.mask;
   HandBox(z, mask, blob->roi, &f);
-  if (!ContourFeatures(mask, blob->roi, &f)) return obs;
+  if (!ContourFeatures(mask, blob->roi, &f)) return rejected("no outline");
   obs.hand_found = true;
   FindPalm(mask, blob->roi, &f);
   const std::optional<Palm> palm = MeasurePalm(z, mask, f, &obs.hand_found);
-  if (!palm) return obs;
+  if (!palm) return rejected(obs.hand_found ? "no depth at the palm" : "no palm-sized region");
   obs.points["palm_center"] = {
       f.palm_pixel, palm->skin_m + options_.palm_half_thickness_m * cv::normalize(palm->skin_m)};
   const Fingertips tips = FingertipCandidates(z, mask, f, *palm);
-  if (tips.valleys.empty()) return obs;
+  if (tips.valleys.empty()) return rejected("no valley between fingers");
   const WebChoice web = ChooseWeb(tips, hint, palm->px_per_m);
-  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs)) return obs;
+  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs))
+    return rejected("no depth at a fingertip");
   NameOtherFingers(z, mask, f, tips, web, palm->window, &obs);
   FindWrist(z, mask, blob->roi, f, palm->window, &obs);
   return obs;

@@ -42,6 +42,9 @@ struct HandFeatures {
 
 struct HandObservation {
   bool hand_found = false;
+  // Why no thumb and index were found (empty when they were): the first test
+  // the frame failed, e.g. "no palm-sized region" for a table edge or a body.
+  std::string rejected;
   std::map<std::string, PointObservation> points;  // only points that were found
   HandFeatures features;
 };

@@ -31,6 +31,7 @@ nlohmann::json TrackSummary::ToJson() const {
   for (const auto& [f, e] : skipped) sk.push_back({{"frame", f}, {"error", e}});
   nlohmann::json j = {{"frames", frames},
                       {"status_counts", status_counts},
+                      {"rejected_counts", rejected_counts},
                       {"cpu_ms_median", cpu_ms_median},
                       {"cpu_ms_p99", cpu_ms_p99},
                       {"seconds", seconds},
@@ -131,6 +132,8 @@ const TrackFrame& TrackSession::Process(const RawFrame& frame, bool want_overlay
   csv_ << TrackCsvRow(last_, names_);
   cpu_.push_back(last_.cpu_ms);
   ++summary_.status_counts[ToString(last_.status)];
+  if (const std::string& why = tracker_->last_observation().rejected; !why.empty())
+    ++summary_.rejected_counts[why];
   const int64_t index = summary_.frames++;
   if (index < kGravityFrames && frame.accel && !summary_.accelerometer)
     summary_.accelerometer = frame.accel;

@@ -30,6 +30,8 @@ struct TrackOutputOptions {
 struct TrackSummary {
   int64_t frames = 0;
   std::map<std::string, int64_t> status_counts;
+  // Frames without a thumb and index (no_hand, lost, coasting), by the detector's reason.
+  std::map<std::string, int64_t> rejected_counts;
   double cpu_ms_median = 0, cpu_ms_p99 = 0;
   double seconds = 0;
   std::vector<std::pair<int64_t, std::string>> skipped;

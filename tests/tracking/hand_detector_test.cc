@@ -82,6 +82,7 @@ TEST(HandDetector, IgnoresSpeckleAndReportsNoHand) {
   cv::Mat1f z(480, 640, 2.0f);  // only a wall beyond the far limit
   z.setTo(NAN, z > 1.9f);
   EXPECT_FALSE(det.Detect(z).hand_found);
+  EXPECT_EQ(det.Detect(z).rejected, "nothing in the depth range");
   // A few noisy near pixels in front of a hand are not the hand.
   FlatHand h = MakeFlatHand();
   for (int i = 0; i < 12; ++i) h.z(40 + 3 * i, 60) = 0.5f;
@@ -89,6 +90,7 @@ TEST(HandDetector, IgnoresSpeckleAndReportsNoHand) {
   ASSERT_TRUE(obs.hand_found);
   EXPECT_NEAR(obs.features.band_near_m, h.depth, 0.002);  // the 2 mm depth histogram
   EXPECT_TRUE(obs.points.count("thumb_tip"));
+  EXPECT_EQ(obs.rejected, "");
 }
 
 TEST(HandDetector, ATableEdgeIsNotAHand) {
@@ -99,6 +101,7 @@ TEST(HandDetector, ATableEdgeIsNotAHand) {
   const HandObservation obs = det.Detect(z);
   EXPECT_FALSE(obs.hand_found);
   EXPECT_TRUE(obs.points.empty());
+  EXPECT_EQ(obs.rejected, "no palm-sized region");
 }
 
 TEST(HandDetector, HintKeepsIdentities) {
