@@ -125,9 +125,8 @@ std::optional<std::pair<cv::Point2f, float>> FitCircle(const std::vector<cv::Poi
 // silhouette's cap follows. `tip` is a hull point on the finger's end, `inward`
 // a unit direction into the finger, `r_px` the finger's radius in pixels.
 // Nothing when the silhouette there is no round cap of about that radius.
-// Returns the centre and the cap's radius in pixels.
-std::optional<std::pair<cv::Point2f, float>> TipCapCentre(const cv::Mat1b& mask, cv::Point2f tip,
-                                                          cv::Point2f inward, float r_px) {
+std::optional<cv::Point2f> TipCapCentre(const cv::Mat1b& mask, cv::Point2f tip, cv::Point2f inward,
+                                        float r_px) {
   const int reach = static_cast<int>(std::ceil(3 * r_px)) + 2;
   const cv::Rect box = cv::Rect(static_cast<int>(tip.x) - reach, static_cast<int>(tip.y) - reach,
                                 2 * reach + 1, 2 * reach + 1) &
@@ -154,7 +153,7 @@ std::optional<std::pair<cv::Point2f, float>> TipCapCentre(const cv::Mat1b& mask,
     c = fit->first;
     radius = fit->second;
   }
-  return std::make_pair(c, radius);
+  return c;
 }
 
 }  // namespace
@@ -506,7 +505,7 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
   // The centre of the silhouette's round end where it has one; else a radius
   // in from the hull point, towards the palm.
   cv::Point2f c = tip + inward * (shift / len);
-  if (const auto cap = TipCapCentre(mask, tip, inward * (1.0f / len), shift)) c = cap->first;
+  if (const auto cap = TipCapCentre(mask, tip, inward * (1.0f / len), shift)) c = *cap;
   const double zs = SampleDepth(z, mask, c, window, kTipQuantile);
   if (!std::isfinite(zs)) return std::nullopt;
   const cv::Vec3d skin = BackProject(c, zs);

@@ -15,8 +15,10 @@ constexpr size_t kNoiseMinSamples = 5;
 // times a chi variable with 3 degrees of freedom, whose median is 1.538.
 constexpr double kMedianSecondDifferencePerSigma = 3.768;
 // A tracked point's error is partly the same from one frame to the next (a
-// tip found on the same wrong pixel), which second differences do not see;
-// on the synthetic sequences the tips' error is 2.4-3.4 times what they show.
+// tip found on the same wrong pixel), which second differences do not see.
+// On the synthetic sequences the tips' error is 0.6-3.4 times what they show,
+// by tracker and scene; 3 keeps the jitter at rest under half the raw jitter
+// on all of them, at the cost of up to 0.3 mm of median in the wave's sweep.
 constexpr double kCorrelatedErrorFactor = 3.0;
 constexpr double kMinSigmaM = 0.0005, kMaxSigmaM = 0.03;
 

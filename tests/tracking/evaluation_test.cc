@@ -25,6 +25,7 @@ void WriteTables(const TempDir& dir, double offset_m, bool swap, int frames, int
        << "," << x[1] << "," << x[2] << ",1\n";
     TrackFrame f;
     f.frame = i;
+    f.t_s = i / 30.0;
     f.status = TrackStatus::kTracked;
     const cv::Vec3d o(offset_m, 0, 0);
     f.points["thumb_tip"].filtered_m = (swap ? x : t) + o;

@@ -64,6 +64,10 @@ TEST(TrackerAcceptance, OpenHand) {
   const Evaluation ev = TrackAndScore("open-hand", dir);
   ExpectAcceptance(ev, "open-hand");
   ExpectFilterHelps(ev, "open-hand");
+  // Precision where the view is easy: the measured thumb within 3 mm (median);
+  // the index, 4 mm here, is held to 5 mm.
+  EXPECT_LE(ev.points.at("thumb_tip").raw_error_3d_mm.median, 3.0);
+  EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.median, 5.0);
 }
 
 // Fast motion between rests: the filter must not lag.
