@@ -144,7 +144,6 @@ void FreenectSource::OnDepth(const uint16_t* depth, uint32_t timestamp) {
   f.rgb = latest_rgb_;
   f.accel = latest_accel_;
   if (f.accel) f.accel->host_s = f.host_s;
-  f.index = next_index_++;
   ++received_;
   queue_.push_back(std::move(f));
   while (queue_.size() > kQueueFrames) {
@@ -164,13 +163,16 @@ bool FreenectSource::Next(RawFrame* frame) {
       std::snprintf(
           buf, sizeof buf,
           "libfreenect: no depth frame for %.1f s after frame %lld: the device stopped streaming",
-          options_.stall_timeout_s, static_cast<long long>(next_index_ - 1));
+          options_.stall_timeout_s, static_cast<long long>(received_ - 1));
       throw IoError(buf);
     }
   }
   if (!queue_.empty()) {
     *frame = std::move(queue_.front());
     queue_.pop_front();
+    // Numbered as handed on, so frame N downstream (and in a --record folder)
+    // is the N-th frame processed; a dropped one shows as a gap in device_ts.
+    frame->index = delivered_++;
     return true;
   }
   if (!error_.empty()) throw IoError(error_);

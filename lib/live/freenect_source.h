@@ -66,7 +66,8 @@ class FreenectSource : public FrameSource {
   cv::Mat3b latest_rgb_;
   std::optional<AccelSample> latest_accel_;
   std::string error_;
-  int64_t next_index_ = 0, received_ = 0;
+  int64_t received_ = 0;   // frames the device delivered
+  int64_t delivered_ = 0;  // frames handed on by Next(): their numbers
   std::atomic<int64_t> dropped_device_{0}, dropped_queue_{0};
   std::optional<uint32_t> last_ts_;
   double ts_period_ = 0;  // device ticks per frame, learned from the stream

@@ -375,9 +375,6 @@ LiveSummary RunLive(const LiveOptions& options) {
         summary.stopped_because = "device closed";
         break;
       }
-      // Frames are numbered as processed, so frame N of every output is frame N
-      // of the --record folder; a dropped frame shows as a gap in device_ts.
-      frame.index = summary.frames;
       // The haptic loop starts with the first frame that has an accelerometer
       // reading (for gravity), or the last frame searched for one.
       const bool start_haptics =

@@ -152,7 +152,8 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
   ev.tips_3d_mm = ErrorStats::Of(tips_err);
   // Detection and identity over frames where both tips are visible, also by
   // the tips' true distance in 25 cm bins.
-  const DistanceBins detection_bins(0.25);
+  constexpr double kDetectionBinM = 0.25;
+  const DistanceBins detection_bins(kDetectionBinM);
   std::map<int, std::pair<int64_t, int64_t>> detected_by_z;  // bin: visible, detected
   for (size_t r = 0; r < track.rows(); ++r) {
     const auto gt_t = gt.Point3(r, "thumb_tip"), gt_i = gt.Point3(r, "index_tip");
@@ -179,7 +180,7 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
     ev.tips_error_by_distance.emplace_back(by_z.Centre(b), ErrorStats::Of(v));
   for (const auto& [b, n] : detected_by_z)
     ev.detection_by_distance.push_back(
-        {detection_bins.Centre(b) - 0.125, detection_bins.Centre(b) + 0.125, n.first, n.second});
+        {b * kDetectionBinM, (b + 1) * kDetectionBinM, n.first, n.second});
   return ev;
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/check.h"
+#include "core/stats.h"
 
 namespace depthgrasp {
 namespace {
@@ -21,13 +22,6 @@ constexpr double kMedianSecondDifferencePerSigma = 3.768;
 // on all of them, at the cost of up to 0.3 mm of median in the wave's sweep.
 constexpr double kCorrelatedErrorFactor = 3.0;
 constexpr double kMinSigmaM = 0.0005, kMaxSigmaM = 0.03;
-
-double Median(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
-}
 
 cv::Vec3d Head(const cv::Mat& state) {
   return {state.at<double>(0), state.at<double>(1), state.at<double>(2)};
@@ -97,7 +91,7 @@ void PointKalman::ObserveNoise(const cv::Vec3d& z, bool consecutive) {
   if (second_differences_.size() > kNoiseWindow) second_differences_.pop_front();
   if (second_differences_.size() < kNoiseMinSamples) return;
   const double sigma = kCorrelatedErrorFactor *
-                       Median({second_differences_.begin(), second_differences_.end()}) /
+                       Percentile({second_differences_.begin(), second_differences_.end()}, 0.5) /
                        kMedianSecondDifferencePerSigma;
   sigma_m_ = std::clamp(sigma, kMinSigmaM, kMaxSigmaM);
   SetMeasurementNoise();
@@ -195,29 +189,33 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     }
     held_.reset();
     ObserveNoise(*z, consecutive);
-    const cv::Mat zm = (cv::Mat_<double>(3, 1) << (*z)[0], (*z)[1], (*z)[2]);
-    // Each model's log likelihood of the measurement: its innovation under its covariance.
-    std::vector<double> log_l(models_.size());
-    for (size_t j = 0; j < models_.size(); ++j) {
-      cv::KalmanFilter& kf = models_[j];
-      const cv::Mat S =
-          kf.measurementMatrix * kf.errorCovPre * kf.measurementMatrix.t() + kf.measurementNoiseCov;
-      const cv::Mat y = zm - kf.measurementMatrix * kf.statePre;
-      const double d2 = cv::Mat(y.t() * S.inv(cv::DECOMP_CHOLESKY) * y).at<double>(0);
-      log_l[j] = -0.5 * (d2 + std::log(cv::determinant(S)));
-      kf.correct(zm);
-    }
-    const double best = *std::max_element(log_l.begin(), log_l.end());
-    double total = 0;
-    for (size_t j = 0; j < models_.size(); ++j) total += mu_[j] *= std::exp(log_l[j] - best);
-    for (double& p : mu_) p /= total;
+    Correct(*z);
     last_measured_t_ = t_s;
     coasting_ = false;
-    Combine();
     return position_;
   }
   held_.reset();
   return Coast(t_s, /*measured=*/false);
+}
+
+void PointKalman::Correct(const cv::Vec3d& z) {
+  const cv::Mat zm = (cv::Mat_<double>(3, 1) << z[0], z[1], z[2]);
+  // Each model's log likelihood of the measurement: its innovation under its covariance.
+  std::vector<double> log_l(models_.size());
+  for (size_t j = 0; j < models_.size(); ++j) {
+    cv::KalmanFilter& kf = models_[j];
+    const cv::Mat S =
+        kf.measurementMatrix * kf.errorCovPre * kf.measurementMatrix.t() + kf.measurementNoiseCov;
+    const cv::Mat y = zm - kf.measurementMatrix * kf.statePre;
+    const double d2 = cv::Mat(y.t() * S.inv(cv::DECOMP_CHOLESKY) * y).at<double>(0);
+    log_l[j] = -0.5 * (d2 + std::log(cv::determinant(S)));
+    kf.correct(zm);
+  }
+  const double best = *std::max_element(log_l.begin(), log_l.end());
+  double total = 0;
+  for (size_t j = 0; j < models_.size(); ++j) total += mu_[j] *= std::exp(log_l[j] - best);
+  for (double& p : mu_) p /= total;
+  Combine();
 }
 
 std::optional<cv::Vec3d> PointKalman::Coast(double t_s, bool measured) {
@@ -258,11 +256,6 @@ double PointKalman::PositionSigma() const {
 std::optional<cv::Vec3d> PointKalman::velocity() const {
   if (!initialised_) return std::nullopt;
   return velocity_;
-}
-
-std::optional<cv::Vec3d> PointKalman::PredictAt(double t_s) const {
-  if (!initialised_) return std::nullopt;
-  return position_ + (t_s - t_) * velocity_;
 }
 
 std::map<std::string, PointState> KalmanSmoother::Update(double t_s,

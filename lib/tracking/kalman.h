@@ -44,11 +44,8 @@ class PointKalman {
   bool coasting() const { return coasting_; }
   bool initialised() const { return initialised_; }
   std::optional<cv::Vec3d> velocity() const;
-  // Position predicted at t_s without changing the state.
-  std::optional<cv::Vec3d> PredictAt(double t_s) const;
-  // The measurement noise sigma in use (m), and the manoeuvre model's probability.
+  // The measurement noise sigma in use (m).
   double measurement_sigma_m() const { return sigma_m_; }
-  double manoeuvre_probability() const { return models_.size() > 1 ? mu_[1] : 0.0; }
   // Measurements held back as physically implausible so far.
   int64_t held_back() const { return held_back_; }
 
@@ -61,6 +58,8 @@ class PointKalman {
   void Combine();  // the output: the models' states weighted by their probabilities
   // The prediction becomes the state; `measured`: a measurement was held back.
   std::optional<cv::Vec3d> Coast(double t_s, bool measured);
+  // IMM steps 3-4: each model corrected, probabilities by likelihood, then combined.
+  void Correct(const cv::Vec3d& z);
   double PositionSigma() const;  // of the combined state, worst axis (m)
   KalmanOptions options_;
   std::vector<double> q_;                  // process noise per model

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/stats.h"
 #include "test_util.h"
 
 namespace depthgrasp {
@@ -44,11 +45,6 @@ cv::Vec3d WavePath(double t) {
           0.8 - 0.2 * w / 3.0};
 }
 
-double Quantile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))];
-}
-
 struct PathScore {
   double raw_median, raw_p95, filtered_median, filtered_p95;
   double rest_jitter_raw, rest_jitter_filtered;  // median |p[t+1] - 2 p[t] + p[t-1]| at rest
@@ -77,8 +73,8 @@ PathScore ScoreOnWave(double sigma, uint32_t seed) {
     jr.push_back(cv::norm(zs[i + 1] - 2.0 * zs[i] + zs[i - 1]));
     jf.push_back(cv::norm(ps[i + 1] - 2.0 * ps[i] + ps[i - 1]));
   }
-  return {Quantile(raw, 0.5),       Quantile(raw, 0.95), Quantile(filtered, 0.5),
-          Quantile(filtered, 0.95), Quantile(jr, 0.5),   Quantile(jf, 0.5)};
+  return {Percentile(raw, 0.5),       Percentile(raw, 0.95), Percentile(filtered, 0.5),
+          Percentile(filtered, 0.95), Percentile(jr, 0.5),   Percentile(jf, 0.5)};
 }
 
 // The filter must not add lag error in fast motion at any noise a tracked
