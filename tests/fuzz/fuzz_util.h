@@ -17,21 +17,28 @@
 
 namespace depthgrasp::fuzz {
 
-// A scratch folder for this process under /dev/shm (or the temporary folder).
+// A scratch folder for this process under /dev/shm (or the temporary folder),
+// removed at exit. The path lives on the heap: a function registered with
+// atexit while a static is being initialised runs after that static's
+// destructor, so it must not read a static.
 inline const std::filesystem::path& Scratch() {
-  static const std::filesystem::path dir = [] {
+  static const std::filesystem::path* dir = [] {
     std::filesystem::path base = std::filesystem::exists("/dev/shm")
                                      ? std::filesystem::path("/dev/shm")
                                      : std::filesystem::temp_directory_path();
-    auto d = base / ("depthgrasp-fuzz-" + std::to_string(getpid()));
-    std::filesystem::create_directories(d);
-    std::atexit([] {
-      std::error_code ec;
-      std::filesystem::remove_all(Scratch(), ec);
-    });
+    auto* d = new std::filesystem::path(base / ("depthgrasp-fuzz-" + std::to_string(getpid())));
+    std::filesystem::create_directories(*d);
     return d;
   }();
-  return dir;
+  static const bool cleanup_registered = [] {
+    std::atexit([] {
+      std::error_code ec;
+      std::filesystem::remove_all(*dir, ec);
+    });
+    return true;
+  }();
+  (void)cleanup_registered;
+  return *dir;
 }
 
 inline void WriteFile(const std::filesystem::path& path, const uint8_t* data, size_t size) {
