@@ -14,6 +14,8 @@ option(DEPTHGRASP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DEPTHGRASP_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(DEPTHGRASP_LIVE "Build live mode (a Kinect through libfreenect: live and record)" ON)
 option(DEPTHGRASP_FUZZ "Build the libFuzzer targets (clang) instead of the suites" OFF)
+# The Python module (pybind11, Debian's pybind11-dev); ON when pybind11 is found.
+set(DEPTHGRASP_PYTHON AUTO CACHE STRING "Build the Python module: ON, OFF or AUTO")
 
 if(DEPTHGRASP_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -46,10 +48,36 @@ find_package(Ceres REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED ode)
 
+if(NOT DEPTHGRASP_FUZZ AND NOT DEPTHGRASP_PYTHON STREQUAL "OFF")
+  # Debian's interpreter, whose numpy and matplotlib the module and notebooks use.
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python for the module")
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  if(Python3_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+  if(pybind11_FOUND)
+    set(DEPTHGRASP_WITH_PYTHON ON)
+  elseif(DEPTHGRASP_PYTHON STREQUAL "ON")
+    message(FATAL_ERROR "DEPTHGRASP_PYTHON=ON needs pybind11-dev and python3-dev")
+  endif()
+endif()
+if(DEPTHGRASP_WITH_PYTHON)
+  # The module links the same static library targets: they must be position independent.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c
+                          "import sysconfig; print(sysconfig.get_path('platlib', 'posix_local' if 'posix_local' in sysconfig.get_scheme_names() else 'posix_prefix'))"
+                  OUTPUT_VARIABLE DEPTHGRASP_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
+endif()
+
 configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
 
 add_subdirectory(lib)
 add_subdirectory(bin)
+if(DEPTHGRASP_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 if(DEPTHGRASP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -47,6 +47,9 @@ void AddBackgroundFlags(CLI::App* app, BackgroundOptions* options);
 // --closest-pixels, --kalman-q and --kalman-r-m.
 void AddFilterFlags(CLI::App* app, TrackerOptions* tracker);
 
+// Every tracker setting of `track`: --tracker, the depth band, the filter and the background.
+void AddTrackerFlags(CLI::App* app, TrackerOptions* tracker);
+
 // "8x6" -> cols 8, rows 6; throws UsageError naming the flag otherwise.
 void ParseBoardSize(const std::string& text, int* cols, int* rows);
 

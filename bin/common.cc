@@ -49,6 +49,23 @@ void AddFilterFlags(CLI::App* app, TrackerOptions* t) {
       "filter: keep the measurement noise at --kalman-r-m instead of estimating it");
 }
 
+void AddTrackerFlags(CLI::App* app, TrackerOptions* t) {
+  auto& d = t->detector;
+  app->add_option("--tracker", t->kind, "hand or closest")
+      ->check(CLI::IsMember({"hand", "closest"}))
+      ->capture_default_str();
+  app->add_option("--near-m", d.near_m, "nearest depth considered")->capture_default_str();
+  app->add_option("--far-m", d.far_m, "farthest depth considered")->capture_default_str();
+  app->add_option("--band-m", d.band_m, "depth band kept behind the nearest blob")
+      ->capture_default_str();
+  app->add_option("--min-blob-px", d.min_blob_px, "smallest blob taken for a hand")
+      ->capture_default_str();
+  AddFilterFlags(app, t);
+  app->add_option("--max-coast-s", t->kalman.max_coast_s, "longest gap bridged by prediction")
+      ->capture_default_str();
+  AddBackgroundFlags(app, &t->background);
+}
+
 void ParseBoardSize(const std::string& text, int* cols, int* rows) {
   char x = 0;
   if (std::sscanf(text.c_str(), "%d%c%d", cols, &x, rows) != 3 || (x != 'x' && x != 'X'))

@@ -1,6 +1,5 @@
 // depthgrasp: one binary, many subcommands. Exit codes: 0 success, 1 bad input
 // or failure, 2 bad usage, 130 interrupted.
-#include <malloc.h>
 
 #include <cstdio>
 #include <iostream>
@@ -8,16 +7,13 @@
 
 #include "bin/command.h"
 #include "core/error.h"
+#include "core/files.h"
 #include "core/interrupt.h"
 #include "core/version.h"
 
 int main(int argc, char** argv) {
   using namespace depthgrasp;
-  // Every frame allocates and frees buffers of 0.5-5 MB. glibc's main heap
-  // hands such blocks back to the kernel on free and faults them in again on
-  // the next frame (worker threads' heaps do not): held, they are reused.
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  KeepFrameBuffersInHeap();
   CLI::App app{
       "depthgrasp: Kinect v1 depth recordings to calibrated clouds, hand tracks and grasp forces"};
   app.set_version_flag("--version", std::string("depthgrasp ") + kVersion);

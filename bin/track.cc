@@ -16,29 +16,15 @@ Command TrackCommand() {
           RecordingFlags rec;
         };
         auto f = std::make_shared<Flags>();
-        auto& d = f->o.tracker.detector;
-        auto& k = f->o.tracker.kalman;
         app->add_option("--input,-i", f->o.input, "recording (any supported format)")->required();
         app->add_option("--calibration,-c", f->o.calibration, "calibration YAML or preset:NAME")
             ->required();
         app->add_option("--output,-o", f->o.output, "output folder")->required();
-        app->add_option("--tracker", f->o.tracker.kind, "hand or closest")
-            ->check(CLI::IsMember({"hand", "closest"}))
-            ->capture_default_str();
         app->add_flag("--overlay", f->o.outputs.overlay,
                       "write overlay.avi with the tracking window");
         app->add_option("--overlay-png-every", f->o.outputs.overlay_png_every,
                         "also write every N-th overlay frame as PNG");
-        app->add_option("--near-m", d.near_m, "nearest depth considered")->capture_default_str();
-        app->add_option("--far-m", d.far_m, "farthest depth considered")->capture_default_str();
-        app->add_option("--band-m", d.band_m, "depth band kept behind the nearest blob")
-            ->capture_default_str();
-        app->add_option("--min-blob-px", d.min_blob_px, "smallest blob taken for a hand")
-            ->capture_default_str();
-        AddFilterFlags(app, &f->o.tracker);
-        app->add_option("--max-coast-s", k.max_coast_s, "longest gap bridged by prediction")
-            ->capture_default_str();
-        AddBackgroundFlags(app, &f->o.tracker.background);
+        AddTrackerFlags(app, &f->o.tracker);
         app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
         app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
                       "record bad frames in the summary and go on");

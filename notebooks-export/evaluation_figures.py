@@ -1,71 +1,69 @@
 #!/usr/bin/python3
-"""Tracker accuracy figures from a `depthgrasp evaluate` output folder (errors.csv).
+# %% [markdown]
+# # Tracker accuracy
+#
+# From a `depthgrasp evaluate` output folder: the error CDF, the error over time
+# and the error against distance of the thumb and index tips
+# (`error_cdf.png`, `error_over_time.png`, `error_vs_distance.png`).
+#
+#     PYTHONPATH=build/python /usr/bin/python3 notebooks-export/evaluation_figures.py out/demo/evaluate --output out/demo/figures
+#
+# In Jupyter the defaults below (the demo's folders) are used.
 
-error_cdf.png, error_over_time.png, error_vs_distance.png for the thumb and index tips.
-
-    /usr/bin/python3 notebooks-export/evaluation_figures.py out/demo/evaluate --output out/demo/figures
-"""
-import argparse
-import csv
-import pathlib
-
+# %%
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+import depthgrasp as dg  # noqa: E402
+from depthgrasp.notebook import arguments  # noqa: E402
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("evaluation", type=pathlib.Path)
-    p.add_argument("--output", type=pathlib.Path, required=True)
-    a = p.parse_args()
-    a.output.mkdir(parents=True, exist_ok=True)
-    with open(a.evaluation / "errors.csv") as f:
-        rows = list(csv.DictReader(f))
-    tips = ("thumb_tip", "index_tip")
-    data = {t: np.array([[float(r["frame"]), float(r["gt_z_m"]), float(r["error_3d_mm"])] for r in rows if r["point"] == t])
-            for t in tips}
+a = arguments("Tracker accuracy figures of a depthgrasp evaluate folder", ("evaluation", "out/demo/evaluate"), {"--output": "out/demo/figures"})
+a.output.mkdir(parents=True, exist_ok=True)
+errors = dg.read_errors(a.evaluation)
+summary = dg.read_summary(a.evaluation, "evaluation.json")["evaluation"]
+tips = ("thumb_tip", "index_tip")
+data = {t: errors[errors["point"] == t] for t in tips}
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for t in tips:
-        e = np.sort(data[t][:, 2]) if len(data[t]) else np.array([])
-        ax.plot(e, np.linspace(0, 1, len(e)), label=f"{t}: median {np.median(e):.1f} mm")
-    ax.set_xlabel("3D error (mm)")
-    ax.set_ylabel("share of frames")
-    ax.set_xlim(0, 60)
-    ax.set_title("Error CDF")
+
+def save(fig, ax, name, xlabel, ylabel, title):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.legend()
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(a.output / "error_cdf.png", dpi=110)
+    fig.savefig(a.output / name, dpi=110)
 
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for t in tips:
-        if len(data[t]):
-            ax.plot(data[t][:, 0], data[t][:, 2], label=t, lw=1)
-    ax.set_xlabel("frame")
-    ax.set_ylabel("3D error (mm)")
-    ax.set_title("Error over time")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(a.output / "error_over_time.png", dpi=110)
+# %% [markdown]
+# ## Error CDF (the median of each tip as evaluate reports it)
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for t in tips:
-        if len(data[t]):
-            ax.scatter(data[t][:, 1], data[t][:, 2], s=6, label=t)
-    ax.set_xlabel("true depth (m)")
-    ax.set_ylabel("3D error (mm)")
-    ax.set_title("Error against distance")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(a.output / "error_vs_distance.png", dpi=110)
-    print(f"wrote {a.output}/error_*.png")
+# %%
+fig, ax = plt.subplots(figsize=(6, 4))
+for t in tips:
+    e = np.sort(data[t]["error_3d_mm"].to_numpy())
+    median = summary["points"][t]["error_3d_mm"]["median"]
+    ax.plot(e, np.linspace(0, 1, len(e)), label=f"{t}: median {median:.1f} mm")
+ax.set_xlim(0, 60)
+save(fig, ax, "error_cdf.png", "3D error (mm)", "share of frames", "Error CDF")
 
+# %% [markdown]
+# ## Error over time
 
-if __name__ == "__main__":
-    main()
+# %%
+fig, ax = plt.subplots(figsize=(8, 4))
+for t in tips:
+    ax.plot(data[t]["frame"], data[t]["error_3d_mm"], label=t, lw=1)
+save(fig, ax, "error_over_time.png", "frame", "3D error (mm)", "Error over time")
+
+# %% [markdown]
+# ## Error against distance
+
+# %%
+fig, ax = plt.subplots(figsize=(6, 4))
+for t in tips:
+    ax.scatter(data[t]["gt_z_m"], data[t]["error_3d_mm"], s=6, label=t)
+save(fig, ax, "error_vs_distance.png", "true depth (m)", "3D error (mm)", "Error against distance")
+print(f"wrote {a.output}/error_*.png")

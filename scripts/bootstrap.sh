@@ -22,7 +22,7 @@ packages=(
   libfreenect-dev libfreenect-bin
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev
-  python3-matplotlib python3-numpy
+  python3-matplotlib python3-numpy python3-dev pybind11-dev python3-pytest python3-pandas
   gcc-avr avr-libc libsimavr-dev libsimavrparts1
   xvfb xauth x11-apps netpbm stress-ng
 )
@@ -38,9 +38,11 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-# The sanitized build runs the tests only: its benchmarks would measure the sanitizers.
+# The sanitized build runs the tests only: its benchmarks would measure the
+# sanitizers, and Python cannot load a sanitized module without preloading ASan.
 benchmarks=ON
-[ "$sanitize" = ON ] && benchmarks=OFF
+python=ON
+[ "$sanitize" = ON ] && benchmarks=OFF && python=OFF
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DDEPTHGRASP_SANITIZE="$sanitize" \
-  -DDEPTHGRASP_BUILD_BENCHMARKS="$benchmarks" >/dev/null
+  -DDEPTHGRASP_BUILD_BENCHMARKS="$benchmarks" -DDEPTHGRASP_PYTHON="$python" >/dev/null
 cmake --build "$build_dir" --parallel "$(nproc)"

@@ -4,6 +4,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v clang-format >/dev/null || { echo "check_format: clang-format missing (apt-get install clang-format)" >&2; exit 1; }
-mapfile -t files < <(git ls-files 'lib/*.cc' 'lib/*.h' 'bin/*.cc' 'bin/*.h' 'tests/*.cc' 'tests/*.h' 'tests/*.c' 'benchmarks/*.cc')
+mapfile -t files < <(git ls-files 'lib/*.cc' 'lib/*.h' 'bin/*.cc' 'bin/*.h' 'tests/*.cc' 'tests/*.h' 'tests/*.c' 'benchmarks/*.cc' 'python/*.cc')
 clang-format --dry-run --Werror "${files[@]}"
 echo "check_format: ${#files[@]} files formatted"

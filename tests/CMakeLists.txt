@@ -100,3 +100,18 @@ if(DEPTHGRASP_LIVE)
     SOURCES live/live_test.cc
     LIBS dg_live dg_pipeline)
 endif()
+
+# The Python module (pytest): each file a test, run by Debian's interpreter on
+# the build tree's package.
+if(DEPTHGRASP_WITH_PYTHON)
+  file(GLOB DEPTHGRASP_PYTESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(t ${DEPTHGRASP_PYTESTS})
+    get_filename_component(name ${t} NAME_WE)
+    add_test(NAME python.${name}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.${name} PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;DEPTHGRASP_BIN=$<TARGET_FILE:depthgrasp>"
+      TIMEOUT 300)
+  endforeach()
+endif()

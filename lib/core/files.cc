@@ -1,10 +1,12 @@
 #include "core/files.h"
 
 #include <fcntl.h>
+#include <malloc.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <optional>
 
@@ -49,6 +51,19 @@ std::string ReadFileBytes(const std::filesystem::path& path, int64_t frame) {
   ::close(fd);
   bytes.resize(got);
   return bytes;
+}
+
+void KeepFrameBuffersInHeap() {
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+}
+
+std::filesystem::path ProgramDir() {
+  char exe[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  if (n <= 0) return {};
+  exe[n] = '\0';
+  return std::filesystem::path(exe).parent_path();
 }
 
 }  // namespace depthgrasp

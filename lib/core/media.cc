@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/files.h"
 
 namespace depthgrasp::media {
 namespace {
@@ -21,11 +22,7 @@ constexpr char kPlugin[] = "libdepthgrasp_media.so";
 std::vector<std::string> Candidates() {
   std::vector<std::string> out;
   if (const char* env = std::getenv("DEPTHGRASP_MEDIA_LIBRARY")) out.emplace_back(env);
-  char exe[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-  if (n > 0) {
-    exe[n] = '\0';
-    const std::filesystem::path dir = std::filesystem::path(exe).parent_path();
+  if (const std::filesystem::path dir = ProgramDir(); !dir.empty()) {
     out.push_back((dir / kPlugin).string());
     out.push_back((dir.parent_path() / "lib" / kPlugin).string());
   }

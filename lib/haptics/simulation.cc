@@ -68,6 +68,11 @@ SimulationOptions ReadScenario(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw DataError({path}, std::string("not valid JSON: ") + e.what());
   }
+  return ScenarioFromJson(j, path);
+}
+
+SimulationOptions ScenarioFromJson(const nlohmann::json& j, const std::string& path) {
+  if (!j.is_object()) throw DataError({path}, "expected a JSON object");
   SimulationOptions o;
   auto num = [&](const nlohmann::json& obj, const char* section, const char* key, double* out) {
     if (!obj.contains(key)) return;

@@ -49,6 +49,8 @@ struct SimulationOptions {
 
 // Reads a scenario JSON file (see scenarios/README.md); throws DataError naming the field.
 SimulationOptions ReadScenario(const std::string& path);
+// The same from parsed JSON; `source` names it in errors.
+SimulationOptions ScenarioFromJson(const nlohmann::json& scenario, const std::string& source);
 
 struct FingerSample {
   bool contact = false;

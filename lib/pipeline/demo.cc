@@ -102,21 +102,33 @@ void SimulateGrasps(const DemoOptions& o, DemoSummary* d) {
   d->from_groundtruth = RunSimulate(mo);
 }
 
-// The paper's Figures 8-11 and the tracker's error figures, by the notebooks' scripts.
+// The notebooks of notebooks-export/, each in a fresh interpreter, on the demo's
+// outputs: the paper's Figures 8-11, the tracker's error figures, the
+// calibration report and the clouds' overview. They import the Python module:
+// the build tree's (beside the program, ../python) or the installed one.
 std::string DrawFigures(const DemoOptions& o, const DemoSummary& d) {
   if (!o.figures) return "skipped";
   const fs::path scripts = fs::path(DEPTHGRASP_SOURCE_DIR) / "notebooks-export";
   const fs::path out = o.output / "figures";
-  auto run = [](const fs::path& script, const fs::path& input, const fs::path& output,
-                const std::string& extra) {
-    const std::string q = "'";
-    return std::system(("/usr/bin/python3 " + q + script.string() + q + " " + q + input.string() +
-                        q + " --output " + q + output.string() + q + extra + " > /dev/null")
-                           .c_str());
-  };
-  const int a = run(scripts / "paper_figures.py", d.simulate_track, out, " --label tracker");
-  const int b = run(scripts / "evaluation_figures.py", d.evaluate, out, "");
-  return (a == 0 && b == 0) ? out.string() : "failed (needs Debian's python3-matplotlib)";
+  auto q = [](const fs::path& p) { return "'" + p.string() + "'"; };
+  std::string env;
+  if (const fs::path module = ProgramDir().parent_path() / "python";
+      fs::exists(module / "depthgrasp" / "__init__.py"))
+    env = "PYTHONPATH=" + q(module) + "${PYTHONPATH:+:$PYTHONPATH} ";
+  const std::vector<std::pair<std::string, std::string>> notebooks = {
+      {"paper_figures.py", q(d.simulate_track) + " --output " + q(out) + " --label tracker"},
+      {"evaluation_figures.py", q(d.evaluate) + " --output " + q(out)},
+      {"calibration_report.py", q(d.calibration_file) + " --output " + q(out)},
+      {"convert_overview.py", q(d.clouds) + " --output " + q(out / "convert_overview.png")}};
+  std::string failed;
+  for (const auto& [script, args] : notebooks) {
+    const std::string command =
+        env + "/usr/bin/python3 " + q(scripts / script) + " " + args + " > /dev/null";
+    if (std::system(command.c_str()) != 0) failed += (failed.empty() ? "" : ", ") + script;
+  }
+  if (failed.empty()) return out.string();
+  return "failed: " + failed +
+         " (needs Debian's python3-matplotlib and python3-pandas, and the Python module)";
 }
 
 }  // namespace

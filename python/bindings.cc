@@ -1,0 +1,672 @@
+// depthgrasp from Python: the library's own objects behind pybind11, images as
+// numpy arrays that share the C++ buffers where the layout allows.
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <csignal>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bin/command.h"
+#include "camera/back_projector.h"
+#include "camera/calibration.h"
+#include "camera/depth_model.h"
+#include "core/csv.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/interrupt.h"
+#include "core/version.h"
+#include "haptics/simulation.h"
+#include "io/open_recording.h"
+#include "pipeline/calibrate.h"
+#include "synth/recording.h"
+#include "synth/sequences.h"
+#include "tracking/evaluation.h"
+#include "tracking/tracker.h"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+using namespace depthgrasp;
+
+namespace {
+
+// ---- conversions -------------------------------------------------------------
+
+// A numpy view of a cv::Mat that keeps the Mat's buffer alive (no copy).
+py::array MatToArray(const cv::Mat& m) {
+  if (m.empty()) return py::array();
+  auto* keep = new cv::Mat(m);
+  py::capsule owner(keep, [](void* p) { delete static_cast<cv::Mat*>(p); });
+  py::dtype dtype;
+  switch (m.depth()) {
+    case CV_8U:
+      dtype = py::dtype::of<uint8_t>();
+      break;
+    case CV_16U:
+      dtype = py::dtype::of<uint16_t>();
+      break;
+    case CV_32F:
+      dtype = py::dtype::of<float>();
+      break;
+    case CV_64F:
+      dtype = py::dtype::of<double>();
+      break;
+    default:
+      throw std::logic_error("MatToArray: unsupported depth");
+  }
+  const auto elem = static_cast<py::ssize_t>(m.elemSize1());
+  std::vector<py::ssize_t> shape = {m.rows, m.cols},
+                           strides = {static_cast<py::ssize_t>(m.step[0]),
+                                      static_cast<py::ssize_t>(m.step[1])};
+  if (m.channels() > 1) {
+    shape.push_back(m.channels());
+    strides.push_back(elem);
+  }
+  return py::array(dtype, shape, strides, keep->data, owner);
+}
+
+// A 640x480 uint16 numpy array as a cv::Mat1w header over its buffer (no copy).
+cv::Mat1w RawFromArray(const py::array_t<uint16_t, py::array::c_style | py::array::forcecast>& a,
+                       const char* what) {
+  if (a.ndim() != 2)
+    throw UsageError(std::string(what) + ": expected a 2-D uint16 array (rows, cols), got " +
+                     std::to_string(a.ndim()) + " dimensions");
+  return cv::Mat1w(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)),
+                   const_cast<uint16_t*>(a.data()));
+}
+
+py::array_t<double> Vec3(const cv::Vec3d& v) {
+  py::array_t<double> out(3);
+  auto r = out.mutable_unchecked<1>();
+  for (int i = 0; i < 3; ++i) r(i) = v[i];
+  return out;
+}
+
+std::optional<cv::Vec3d> Vec3From(const std::optional<py::array_t<double>>& a, const char* what) {
+  if (!a) return std::nullopt;
+  if (a->size() != 3) throw UsageError(std::string(what) + ": expected 3 numbers [x, y, z] (m)");
+  const double* d = a->data();
+  return cv::Vec3d(d[0], d[1], d[2]);
+}
+
+py::object JsonToPython(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+nlohmann::json PythonToJson(const py::handle& o) {
+  return nlohmann::json::parse(py::module_::import("json").attr("dumps")(o).cast<std::string>());
+}
+
+// Python keyword arguments as a command's long flags: near_m=0.5 -> --near-m 0.5,
+// a True boolean -> the flag alone (False: left out). Parsed by the command's own
+// flag definitions, so names, checks and messages are the command's.
+std::vector<std::string> KwargsToArgs(const CLI::App& app, const std::string& what,
+                                      const py::kwargs& kwargs) {
+  std::vector<std::string> args;
+  for (const auto& item : kwargs) {
+    const std::string key = item.first.cast<std::string>();
+    std::string name = key;
+    for (char& c : name)
+      if (c == '_') c = '-';
+    if (app.get_option_no_throw("--" + name) == nullptr) {
+      std::string known;
+      for (const CLI::Option* o : app.get_options()) {
+        std::string n = o->get_single_name();
+        if (n.empty() || n == "help") continue;
+        for (char& c : n)
+          if (c == '-') c = '_';
+        known += (known.empty() ? "" : ", ") + n;
+      }
+      throw UsageError(what + ": " + key + ": not an option (expected one of " + known + ")");
+    }
+    const py::handle value = item.second;
+    if (py::isinstance<py::bool_>(value)) {
+      if (value.cast<bool>()) args.push_back("--" + name);
+      continue;
+    }
+    args.push_back("--" + name);
+    args.push_back(py::str(value).cast<std::string>());
+  }
+  return args;
+}
+
+void ParseFlags(CLI::App* app, const std::string& what, std::vector<std::string> args) {
+  std::reverse(args.begin(), args.end());  // CLI11 takes them last first
+  try {
+    app->parse(args);
+  } catch (const CLI::ParseError& e) {
+    std::string why = e.what();
+    throw UsageError(what + ": " + why);
+  }
+}
+
+// Runs a long call with the GIL released and Ctrl-C caught by the library's own
+// flag (its loops stop cleanly, removing staged outputs); Python's handler is
+// put back after, and an interrupted call raises KeyboardInterrupt.
+template <class F>
+auto Interruptible(F&& body) {
+  struct Restore {
+    struct sigaction int_old {
+    }, term_old{};
+    Restore() {
+      sigaction(SIGINT, nullptr, &int_old);
+      sigaction(SIGTERM, nullptr, &term_old);
+      RequestInterruptForTesting(false);
+      InstallInterruptHandlers();
+    }
+    ~Restore() {
+      sigaction(SIGINT, &int_old, nullptr);
+      sigaction(SIGTERM, &term_old, nullptr);
+      RequestInterruptForTesting(false);
+    }
+  } restore;
+  py::gil_scoped_release release;
+  return body();
+}
+
+// ---- recordings --------------------------------------------------------------
+
+struct Recording {
+  std::unique_ptr<FrameSource> source;
+  fs::path path;
+  RecordingOptions options;
+  int64_t size() const {
+    const auto n = source->FrameCount();
+    if (!n) throw UsageError(path.string() + ": this format has no frame count; iterate it");
+    return *n;
+  }
+};
+
+// Reads in order from its own reader, so that iterating twice reads twice.
+struct RecordingIterator {
+  std::unique_ptr<FrameSource> source;
+  RawFrame Next() {
+    RawFrame f;
+    bool more = false;
+    {
+      py::gil_scoped_release release;
+      more = source->Next(&f);
+    }
+    if (!more) throw py::stop_iteration();
+    return f;
+  }
+};
+
+py::object AccelToPython(const std::optional<AccelSample>& a) {
+  if (!a) return py::none();
+  py::dict d;
+  d["x"] = a->x, d["y"] = a->y, d["z"] = a->z;
+  d["tilt_angle"] = a->tilt_angle, d["tilt_status"] = a->tilt_status, d["host_s"] = a->host_s;
+  d["counts_per_g"] = AccelSample::kCountsPerG;
+  return std::move(d);
+}
+
+struct PyBackProjector {
+  BackProjector projector;
+  DepthTable table;  // the calibration's depth model
+};
+
+// ---- tracking ----------------------------------------------------------------
+
+struct HandTracker {
+  TrackerOptions options;
+  Calibration calibration;
+  std::unique_ptr<Tracker> tracker;
+  std::vector<std::string> names;
+};
+
+struct Observation {
+  TrackFrame frame;
+  std::string rejected;
+  bool hand_found = false;
+};
+
+py::dict PointToPython(const TrackedPoint& p) {
+  py::dict d;
+  d["filtered"] = p.filtered_m ? py::object(Vec3(*p.filtered_m)) : py::none();
+  d["velocity"] = p.velocity_m_s ? py::object(Vec3(*p.velocity_m_s)) : py::none();
+  d["raw"] = p.raw_m ? py::object(Vec3(*p.raw_m)) : py::none();
+  if (p.pixel) {
+    py::array_t<double> px(2);
+    px.mutable_at(0) = p.pixel->x, px.mutable_at(1) = p.pixel->y;
+    d["pixel"] = px;
+  } else {
+    d["pixel"] = py::none();
+  }
+  return d;
+}
+
+py::dict SampleToPython(const haptics::ForceSample& s) {
+  py::dict d;
+  d["step"] = s.step, d["t_s"] = s.t_s;
+  const char* names[2] = {"thumb", "index"};
+  for (int i = 0; i < 2; ++i) {
+    const auto& f = s.fingers[static_cast<size_t>(i)];
+    py::dict fd;
+    fd["contact"] = f.contact;
+    fd["force_n"] = Vec3(f.force_n);
+    fd["normal_n"] = f.normal_n, fd["tangent1_n"] = f.tangent1_n, fd["tangent2_n"] = f.tangent2_n;
+    fd["device_m"] = Vec3(f.device_m), fd["proxy_m"] = Vec3(f.proxy_m);
+    d[names[i]] = fd;
+  }
+  d["cube_m"] = Vec3(s.cube_m);
+  py::array_t<double> q(4);
+  for (int i = 0; i < 4; ++i) q.mutable_at(i) = s.cube_q[i];
+  d["cube_q"] = q;
+  d["cube_on_floor"] = s.cube_on_floor;
+  d["compute_us"] = s.compute_us;
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() =
+      "depthgrasp: Kinect v1 depth recordings, calibration, hand tracking and grasp simulation";
+  m.attr("__version__") = kVersion;
+  // As the command does: frame buffers stay in the heap between frames.
+  KeepFrameBuffersInHeap();
+
+  // Errors: the library's classes, with its one-line located messages.
+  static py::exception<DataError> data_error(m, "DataError", PyExc_ValueError);
+  static py::exception<UsageError> usage_error(m, "UsageError", PyExc_ValueError);
+  static py::exception<IoError> io_error(m, "IoError", PyExc_OSError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Interrupted&) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+    } catch (const DataError& e) {
+      data_error(e.what());
+    } catch (const UsageError& e) {
+      usage_error(e.what());
+    } catch (const IoError& e) {
+      io_error(e.what());
+    }
+  });
+
+  // ---- frames and recordings ----
+  py::class_<RawFrame>(m, "Frame", "One depth frame as the recording holds it")
+      .def(py::init([](py::array_t<uint16_t, py::array::c_style | py::array::forcecast> raw,
+                       uint32_t device_ts, double host_s, int64_t index, bool millimetres) {
+             RawFrame f;
+             f.depth = RawFromArray(raw, "Frame(raw)").clone();
+             f.device_ts = device_ts, f.host_s = host_s, f.index = index;
+             f.encoding = millimetres ? DepthEncoding::kMillimetres : DepthEncoding::kRaw11;
+             return f;
+           }),
+           py::arg("raw"), py::arg("device_ts") = 0, py::arg("host_s") = 0.0, py::arg("index") = 0,
+           py::arg("millimetres") = false,
+           "A frame from a uint16 array: raw 11-bit codes (or millimetres)")
+      .def_property_readonly(
+          "raw", [](const RawFrame& f) { return MatToArray(f.depth); },
+          "uint16 (480, 640): 11-bit codes, 2047 = no depth (millimetres for PNG16 folders)")
+      .def_property_readonly("rgb",
+                             [](const RawFrame& f) -> py::object {
+                               if (f.rgb.empty()) return py::none();
+                               return MatToArray(f.rgb);
+                             })
+      .def_property_readonly("accel", [](const RawFrame& f) { return AccelToPython(f.accel); })
+      .def_readonly("index", &RawFrame::index)
+      .def_readonly("device_ts", &RawFrame::device_ts)
+      .def_readonly("host_s", &RawFrame::host_s)
+      .def_readonly("depth_file", &RawFrame::depth_file)
+      .def_property_readonly(
+          "millimetres",
+          [](const RawFrame& f) { return f.encoding == DepthEncoding::kMillimetres; })
+      .def("__repr__", [](const RawFrame& f) {
+        return "<depthgrasp.Frame " + std::to_string(f.index) +
+               " device_ts=" + std::to_string(f.device_ts) + ">";
+      });
+
+  py::class_<RecordingIterator>(m, "_RecordingIterator")
+      .def(
+          "__iter__", [](RecordingIterator& it) -> RecordingIterator& { return it; },
+          py::return_value_policy::reference_internal)
+      .def("__next__", &RecordingIterator::Next);
+
+  py::class_<Recording>(m, "Recording", "A recording of any supported format")
+      .def("__len__", &Recording::size)
+      .def(
+          "__getitem__",
+          [](const Recording& r, int64_t i) {
+            if (!r.source->SupportsRandomAccess())
+              throw UsageError(r.path.string() + ": this format is read in order; iterate it");
+            const int64_t n = r.size();
+            if (i < 0) i += n;
+            if (i < 0 || i >= n) throw py::index_error("frame " + std::to_string(i));
+            py::gil_scoped_release release;
+            return r.source->Read(i);
+          },
+          py::arg("index"))
+      .def("__iter__",
+           [](const Recording& r) { return RecordingIterator{OpenRecording(r.path, r.options)}; })
+      .def_property_readonly("format", [](const Recording& r) { return r.source->Format(); })
+      .def_property_readonly("path", [](const Recording& r) { return r.path; })
+      .def_property_readonly("metadata",
+                             [](const Recording& r) { return JsonToPython(r.source->Metadata()); })
+      .def("__repr__", [](const Recording& r) {
+        return "<depthgrasp.Recording " + r.source->Describe() + ">";
+      });
+
+  m.def(
+      "open_recording",
+      [](const fs::path& path, bool rgb, bool accel, double fps) {
+        RecordingOptions o;
+        o.load_rgb = rgb, o.load_accel = accel, o.fps = fps;
+        std::string why;
+        if (!o.Check(&why)) throw UsageError(why);
+        Recording r;
+        r.path = path, r.options = o;
+        py::gil_scoped_release release;
+        r.source = OpenRecording(path, o);
+        return r;
+      },
+      py::arg("path"), py::arg("rgb") = true, py::arg("accel") = true, py::arg("fps") = 30.0,
+      "Opens a fakenect folder, a PGM or PNG16 folder or file, or a raw stream");
+
+  // ---- calibration ----
+  py::class_<PinholeCamera>(m, "Camera", "A pinhole camera with Brown-Conrady distortion")
+      .def_readwrite("width", &PinholeCamera::width)
+      .def_readwrite("height", &PinholeCamera::height)
+      .def_readwrite("fx", &PinholeCamera::fx)
+      .def_readwrite("fy", &PinholeCamera::fy)
+      .def_readwrite("cx", &PinholeCamera::cx)
+      .def_readwrite("cy", &PinholeCamera::cy)
+      .def_readwrite("distortion", &PinholeCamera::distortion, "k1, k2, p1, p2, k3")
+      .def_property_readonly("K",
+                             [](const PinholeCamera& c) {
+                               py::array_t<double> k({3, 3});
+                               const cv::Matx33d K = c.K();
+                               for (int i = 0; i < 3; ++i)
+                                 for (int j = 0; j < 3; ++j) k.mutable_at(i, j) = K(i, j);
+                               return k;
+                             })
+      .def(
+          "project",
+          [](const PinholeCamera& c, const py::array_t<double>& p) {
+            const auto v = *Vec3From(p, "project(point)");
+            const cv::Point2d px = c.Project({v[0], v[1], v[2]});
+            return py::make_tuple(px.x, px.y);
+          },
+          py::arg("point_m"), "A camera-frame point (m) to its distorted pixel (u, v)")
+      .def("__repr__", [](const PinholeCamera& c) {
+        return "<depthgrasp.Camera " + std::to_string(c.width) + "x" + std::to_string(c.height) +
+               " fx=" + std::to_string(c.fx) + " fy=" + std::to_string(c.fy) + ">";
+      });
+
+  py::class_<DepthModel, std::shared_ptr<DepthModel>>(
+      m, "DepthModel", "Kinect v1 raw 11-bit code to metric z, through its 2048-entry table")
+      .def_property_readonly("type", &DepthModel::Type)
+      .def_property_readonly("parameters",
+                             [](const DepthModel& d) {
+                               py::dict out;
+                               for (const auto& [k, v] : d.Parameters()) out[py::str(k)] = v;
+                               return out;
+                             })
+      .def(
+          "to_metres",
+          [](const DepthModel& d, const py::array_t<uint16_t, py::array::forcecast>& raw) {
+            const DepthTable table(d);
+            py::array_t<float> out(std::vector<py::ssize_t>(raw.shape(), raw.shape() + raw.ndim()));
+            const uint16_t* in = raw.data();
+            float* o = out.mutable_data();
+            const auto n = raw.size();
+            for (py::ssize_t i = 0; i < n; ++i) o[i] = table[in[i]];
+            return out;
+          },
+          py::arg("raw"),
+          "z in metres (float32, NaN = no depth) for an array of raw codes, any shape")
+      .def("raw_to_metres", &DepthModel::RawToMetres, py::arg("raw"),
+           "z in metres (NaN = no depth) of one raw code, in double precision");
+
+  py::class_<Calibration>(m, "Calibration",
+                          "Depth camera, optional RGB camera, their pose and the depth model")
+      .def_readwrite("depth_camera", &Calibration::depth_camera)
+      .def_readwrite("rgb_camera", &Calibration::rgb_camera)
+      .def_property_readonly("depth_model",
+                             [](const Calibration& c) {
+                               return std::shared_ptr<DepthModel>(c.depth_model->Clone().release());
+                             })
+      .def_property_readonly("depth_from_rgb",
+                             [](const Calibration& c) {
+                               py::array_t<double> t({4, 4});
+                               for (int i = 0; i < 4; ++i)
+                                 for (int j = 0; j < 4; ++j)
+                                   t.mutable_at(i, j) = i == 3
+                                                            ? (j == 3 ? 1.0 : 0.0)
+                                                            : (j == 3 ? c.depth_from_rgb.t[i]
+                                                                      : c.depth_from_rgb.R(i, j));
+                               return t;
+                             })
+      .def_readonly("provenance", &Calibration::provenance)
+      .def(
+          "save",
+          [](const Calibration& c, const fs::path& path) {
+            std::string why;
+            if (!c.Check(&why)) throw DataError({path.string()}, why);
+            WriteCalibration(path, c);
+          },
+          py::arg("path"), "Writes the calibration YAML (OpenCV FileStorage)");
+
+  m.def(
+      "load_calibration",
+      [](const std::string& spec) {
+        py::gil_scoped_release release;
+        return LoadCalibration(spec);
+      },
+      py::arg("path_or_preset"),
+      "A calibration YAML, or preset:NAME (paper, rgbdemo, kinect-synth)");
+
+  py::class_<PyBackProjector>(m, "BackProjector",
+                              "Raw depth to organised XYZ in the depth camera frame (metres)")
+      .def(py::init([](const Calibration& c) {
+             return std::make_unique<PyBackProjector>(
+                 PyBackProjector{BackProjector(c.depth_camera), DepthTable(*c.depth_model)});
+           }),
+           py::arg("calibration"))
+      .def(
+          "xyz",
+          [](const PyBackProjector& b,
+             const py::array_t<uint16_t, py::array::c_style | py::array::forcecast>& raw,
+             const std::shared_ptr<DepthModel>& model) {
+            const cv::Mat1w in = RawFromArray(raw, "xyz(raw)");
+            auto* xyz = new cv::Mat3f;
+            {
+              py::gil_scoped_release release;
+              if (model) {
+                b.projector.RawToXyz(in, DepthTable(*model), xyz);
+              } else {
+                b.projector.RawToXyz(in, b.table, xyz);
+              }
+            }
+            py::capsule owner(xyz, [](void* p) { delete static_cast<cv::Mat3f*>(p); });
+            return py::array_t<float>({xyz->rows, xyz->cols, 3},
+                                      reinterpret_cast<float*>(xyz->data), owner);
+          },
+          py::arg("raw"), py::arg("depth_model") = nullptr,
+          "float32 (rows, cols, 3): x, y, z per pixel, NaN where there is no depth; through "
+          "the calibration's depth model unless another is given");
+
+  // ---- tracking ----
+  py::class_<Observation>(m, "Observation", "What the tracker reports for one frame")
+      .def_property_readonly("frame", [](const Observation& o) { return o.frame.frame; })
+      .def_property_readonly("device_ts", [](const Observation& o) { return o.frame.device_ts; })
+      .def_property_readonly(
+          "t_s", [](const Observation& o) { return o.frame.t_s; },
+          "the filter's clock: seconds since the first frame")
+      .def_property_readonly(
+          "status", [](const Observation& o) { return std::string(ToString(o.frame.status)); },
+          "tracked, coasting, lost or no_hand")
+      .def_property_readonly("cpu_ms", [](const Observation& o) { return o.frame.cpu_ms; })
+      .def_readonly("hand_found", &Observation::hand_found)
+      .def_readonly("rejected", &Observation::rejected,
+                    "why no thumb and index were found (empty when they were)")
+      .def_property_readonly(
+          "points",
+          [](const Observation& o) {
+            py::dict d;
+            for (const auto& [name, p] : o.frame.points) d[py::str(name)] = PointToPython(p);
+            return d;
+          },
+          "per point: filtered, velocity, raw (metres, camera frame) and pixel, None where absent")
+      .def("__repr__", [](const Observation& o) {
+        return "<depthgrasp.Observation frame " + std::to_string(o.frame.frame) + " " +
+               ToString(o.frame.status) + ">";
+      });
+
+  py::class_<HandTracker>(m, "HandTracker",
+                          "The tracker of `depthgrasp track`; keyword options are its long flags "
+                          "(near_m=0.5 for --near-m 0.5, kalman_fixed_r=True, tracker='closest')")
+      .def(py::init([](const Calibration& calibration, const py::kwargs& kwargs) {
+             auto t = std::make_unique<HandTracker>();
+             CLI::App app("HandTracker");
+             cli::AddTrackerFlags(&app, &t->options);
+             ParseFlags(&app, "HandTracker", KwargsToArgs(app, "HandTracker", kwargs));
+             std::string why;
+             if (!t->options.Check(&why)) throw UsageError(why);
+             t->calibration = calibration;
+             t->tracker = MakeTracker(calibration, t->options);
+             t->names = t->tracker->PointNames();
+             return t;
+           }),
+           py::arg("calibration"))
+      .def_readonly("point_names", &HandTracker::names)
+      .def_property_readonly("options",
+                             [](const HandTracker& t) { return JsonToPython(t.options.ToJson()); })
+      .def(
+          "track",
+          [](HandTracker& t, const RawFrame& frame) {
+            Observation o;
+            {
+              py::gil_scoped_release release;
+              o.frame = t.tracker->Process(frame);
+            }
+            o.rejected = t.tracker->last_observation().rejected;
+            o.hand_found = t.tracker->last_observation().hand_found;
+            return o;
+          },
+          py::arg("frame"), "Tracks one frame (frames in recording order)");
+
+  m.def(
+      "evaluate",
+      [](const fs::path& track_dir, const fs::path& groundtruth) {
+        const nlohmann::json j = Interruptible([&] {
+          const CsvTable track = CsvTable::Read(track_dir / "track.csv");
+          const CsvTable gt = CsvTable::Read(groundtruth);
+          const Calibration calib = ReadCalibration(track_dir / "calibration.yaml");
+          std::vector<ErrorRow> rows;
+          return EvaluateTrack(track, gt, calib.depth_camera, &rows).ToJson();
+        });
+        return JsonToPython(j);
+      },
+      py::arg("track_dir"), py::arg("groundtruth"),
+      "Scores a `track` folder against groundtruth.csv: the `evaluation` of evaluation.json");
+
+  // ---- grasp simulation ----
+  py::class_<haptics::GraspSimulation>(m, "GraspSimulation",
+                                       "The ODE grasp of a cube by two proxy fingertips at 1 kHz")
+      .def(py::init([](const py::object& scenario) {
+             haptics::SimulationOptions o;
+             if (py::isinstance<py::dict>(scenario)) {
+               o = haptics::ScenarioFromJson(PythonToJson(scenario), "scenario");
+             } else if (!scenario.is_none()) {
+               o = haptics::ReadScenario(py::str(scenario).cast<std::string>());
+             }
+             std::string why;
+             if (!o.Check(&why)) throw UsageError(why);
+             return std::make_unique<haptics::GraspSimulation>(o);
+           }),
+           py::arg("scenario") = py::none(),
+           "scenario: a dict in the scenario JSON's shape, a scenario file, or None (defaults)")
+      .def(
+          "step",
+          [](haptics::GraspSimulation& s, const std::optional<py::array_t<double>>& thumb,
+             const std::optional<py::array_t<double>>& index,
+             const std::optional<py::array_t<double>>& thumb_v,
+             const std::optional<py::array_t<double>>& index_v) {
+            return SampleToPython(s.Step(Vec3From(thumb, "thumb"), Vec3From(index, "index"),
+                                         Vec3From(thumb_v, "thumb_velocity"),
+                                         Vec3From(index_v, "index_velocity")));
+          },
+          py::arg("thumb") = py::none(), py::arg("index") = py::none(),
+          py::arg("thumb_velocity") = py::none(), py::arg("index_velocity") = py::none(),
+          "One haptic step with the fingertips here (m, camera frame; None = no contact)")
+      .def_property_readonly("time_s", &haptics::GraspSimulation::time_s)
+      .def_property_readonly("kinetic_energy", &haptics::GraspSimulation::KineticEnergy)
+      .def_property_readonly(
+          "cube_position",
+          [](const haptics::GraspSimulation& s) { return Vec3(s.CubePose().centre_m); })
+      .def_property_readonly(
+          "cube_velocity", [](const haptics::GraspSimulation& s) { return Vec3(s.CubeVelocity()); })
+      .def_property_readonly("options", [](const haptics::GraspSimulation& s) {
+        return JsonToPython(s.options().ToJson());
+      });
+
+  // ---- synthetic recordings and calibration ----
+  m.def(
+      "synth",
+      [](const std::string& scene, uint64_t seed, int64_t frames, const fs::path& out,
+         bool overwrite, bool rgb, int jobs, const std::string& calibration) {
+        synth::SynthOptions o;
+        o.scene = scene, o.seed = seed, o.frames = frames, o.output = out;
+        o.overwrite = overwrite, o.rgb = rgb, o.jobs = jobs, o.calibration = calibration;
+        const synth::SynthSummary s = Interruptible([&] { return synth::RunSynth(o); });
+        py::dict d;
+        d["scene"] = s.scene, d["frames"] = s.frames, d["seconds"] = s.seconds;
+        d["invalid_pixel_share"] = s.invalid_pixel_share, d["output"] = out;
+        return d;
+      },
+      py::arg("scene"), py::arg("seed") = 1, py::arg("frames") = 0, py::arg("out"),
+      py::arg("overwrite") = false, py::arg("rgb") = false, py::arg("jobs") = 0,
+      py::arg("calibration") = "preset:kinect-synth",
+      "Renders a synthetic recording with ground truth (as `depthgrasp synth`)");
+  m.def("scenes", &synth::SequenceNames, "The synthetic scenes synth renders (and 'chessboard')");
+
+  m.def(
+      "calibrate",
+      [](const fs::path& captures, const std::string& board, double square_mm,
+         const std::string& layout, const std::optional<fs::path>& output, bool overwrite,
+         const std::string& depth_model) {
+        CalibrateOptions o;
+        o.captures = captures, o.layout = layout, o.overwrite = overwrite;
+        o.depth_model = depth_model;
+        cli::ParseBoardSize(board, &o.board.cols, &o.board.rows);
+        o.board.square_m = square_mm * 1e-3;
+        // Without an output the calibration goes to a scratch folder and is read back.
+        std::optional<fs::path> scratch;
+        if (output) {
+          o.output = *output;
+        } else {
+          scratch =
+              fs::temp_directory_path() / ("depthgrasp-calibrate-" + std::to_string(::getpid()) +
+                                           "-" + std::to_string(reinterpret_cast<uintptr_t>(&o)));
+          fs::create_directories(*scratch);
+          o.output = *scratch / "calibration.yaml";
+        }
+        struct Cleanup {
+          std::optional<fs::path> dir;
+          ~Cleanup() {
+            std::error_code ec;
+            if (dir) fs::remove_all(*dir, ec);
+          }
+        } cleanup{scratch};
+        const auto [calib, report] = Interruptible([&] {
+          const CalibrateReport r = RunCalibrate(o);
+          return std::make_pair(o.layout == "images" ? Calibration{} : ReadCalibration(o.output),
+                                r.ToJson());
+        });
+        return py::make_tuple(layout == "images" ? py::none() : py::cast(calib),
+                              JsonToPython(report));
+      },
+      py::arg("captures"), py::arg("board") = "8x6", py::arg("square_mm") = 40.0,
+      py::arg("layout") = "ir", py::arg("output") = py::none(), py::arg("overwrite") = false,
+      py::arg("depth_model") = "inverse_disparity",
+      "Calibrates from chessboard captures (as `depthgrasp calibrate`): (Calibration, report)");
+}

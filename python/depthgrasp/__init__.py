@@ -1,0 +1,51 @@
+"""depthgrasp from Python: Kinect v1 recordings, calibration, hand tracking and
+the grasp simulation, with numpy arrays in and out.
+
+    import depthgrasp as dg
+    rec = dg.open_recording("../shared/datasets/fakenect-table-hands")
+    calib = dg.load_calibration("preset:rgbdemo")
+    tracker = dg.HandTracker(calib, background=15)
+    for frame in rec:
+        obs = tracker.track(frame)
+        print(obs.frame, obs.status, obs.points.get("index_tip"))
+
+Errors are depthgrasp.DataError (bad input), UsageError (bad arguments) and
+IoError (an output could not be written), with the command line's messages.
+"""
+import os as _os
+
+_here = _os.path.dirname(__file__)
+# An installed package carries the image/video plugin beside the extension.
+if "DEPTHGRASP_MEDIA_LIBRARY" not in _os.environ and _os.path.exists(
+        _os.path.join(_here, "libdepthgrasp_media.so")):
+    _os.environ["DEPTHGRASP_MEDIA_LIBRARY"] = _os.path.join(_here, "libdepthgrasp_media.so")
+
+from ._core import (  # noqa: E402
+    __version__,
+    BackProjector,
+    Calibration,
+    Camera,
+    DataError,
+    DepthModel,
+    Frame,
+    GraspSimulation,
+    HandTracker,
+    IoError,
+    Observation,
+    Recording,
+    UsageError,
+    calibrate,
+    evaluate,
+    load_calibration,
+    open_recording,
+    scenes,
+    synth,
+)
+from .readers import read_csv, read_errors, read_forces, read_object, read_summary, read_track  # noqa: E402
+
+__all__ = [
+    "BackProjector", "Calibration", "Camera", "DataError", "DepthModel", "Frame", "GraspSimulation",
+    "HandTracker", "IoError", "Observation", "Recording", "UsageError", "calibrate", "evaluate",
+    "load_calibration", "open_recording", "read_csv", "read_errors", "read_forces", "read_object",
+    "read_summary", "read_track", "scenes", "synth",
+]
