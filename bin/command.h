@@ -34,6 +34,7 @@ Command DemoCommand();
 Command CalibrateCommand();
 Command LiveCommand();
 Command RecordCommand();
+Command BatchCommand();
 
 // Flags shared by commands that read recordings.
 struct RecordingFlags {

@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   std::vector<cli::Command> commands = {
       cli::ConvertCommand(),  cli::SynthCommand(),    cli::InfoCommand(), cli::PresetCommand(),
       cli::TrackCommand(),    cli::EvaluateCommand(), cli::PenCommand(),  cli::ArmCommand(),
-      cli::GesturesCommand(), cli::SimulateCommand(), cli::DemoCommand(), cli::CalibrateCommand()};
+      cli::GesturesCommand(), cli::SimulateCommand(), cli::DemoCommand(), cli::CalibrateCommand(),
+      cli::BatchCommand()};
 #ifdef DEPTHGRASP_LIVE
   commands.push_back(cli::LiveCommand());
   commands.push_back(cli::RecordCommand());

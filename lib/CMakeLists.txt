@@ -60,8 +60,9 @@ depthgrasp_module(apps
 
 depthgrasp_module(pipeline
   SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc pipeline/calibrate.cc pipeline/demo.cc
-          pipeline/pen.cc pipeline/arm.cc pipeline/gestures.cc
-  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth dg_apps)
+          pipeline/pen.cc pipeline/arm.cc pipeline/gestures.cc pipeline/batch.cc
+  PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth dg_apps
+  PRIVATE_DEPS yaml-cpp opencv_imgproc)
 target_compile_definitions(dg_pipeline PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 depthgrasp_module(synth

@@ -1,7 +1,9 @@
 # The Python module: `import depthgrasp` (package python/depthgrasp, the
 # extension depthgrasp/_core built from the same library targets). In the build
 # tree: PYTHONPATH=build/python. `cmake --install` puts it into site-packages.
-pybind11_add_module(dg_python MODULE bindings.cc)
+# NO_EXTRAS: no link-time optimisation: its serial LTRANS doubled the module's build, and
+# tracking through Python measured the same without it (benchmarks/README.md).
+pybind11_add_module(dg_python MODULE NO_EXTRAS bindings.cc)
 set_target_properties(dg_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/depthgrasp)
 target_link_libraries(dg_python PRIVATE dg_cli dg_pipeline dg_synth)

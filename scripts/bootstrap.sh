@@ -21,22 +21,13 @@ packages=(
   libpcl-dev libceres-dev libeigen3-dev libopenexr-dev libode-dev
   libfreenect-dev libfreenect-bin
   libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libfmt-dev
+  libcli11-dev nlohmann-json3-dev libfmt-dev libyaml-cpp-dev
   python3-matplotlib python3-numpy python3-dev pybind11-dev python3-pytest python3-pandas
   gcc-avr avr-libc libsimavr-dev libsimavrparts1
   xvfb xauth x11-apps netpbm stress-ng
+  slurmctld slurmd slurm-client munge
 )
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "bootstrap: installing ${missing[*]}"
-  sudo=""
-  [ "$(id -u)" -ne 0 ] && sudo=sudo
-  $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
+bash scripts/install_missing.sh "${packages[@]}"
 
 # The sanitized build runs the tests only: its benchmarks would measure the
 # sanitizers, and Python cannot load a sanitized module without preloading ASan.

@@ -13,16 +13,7 @@ seconds=${FUZZ_SECONDS:-60}
 total=${FUZZ_TOTAL_SECONDS:-360}
 runs=${FUZZ_RUNS:-0}
 
-missing=()
-for p in clang-14 libfuzzer-14-dev; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  sudo=""
-  [ "$(id -u)" -ne 0 ] && sudo=sudo
-  $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
+bash scripts/install_missing.sh clang-14 libfuzzer-14-dev
 if [ ! -f "$build/build.ninja" ]; then
   CC=clang-14 CXX=clang++-14 cmake -S . -B "$build" -G Ninja -DDEPTHGRASP_FUZZ=ON >/dev/null
 fi

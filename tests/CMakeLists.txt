@@ -115,3 +115,13 @@ if(DEPTHGRASP_WITH_PYTHON)
       TIMEOUT 300)
   endforeach()
 endif()
+
+# `batch slurm` on a real single-node Slurm started for the test (scripts/slurm_local.sh).
+if(DEPTHGRASP_WITH_PYTHON)
+  add_test(NAME slurm.batch
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm_local.sh
+                   ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/slurm
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/slurm)
+  set_tests_properties(slurm.batch PROPERTIES
+    ENVIRONMENT "DEPTHGRASP_BIN=$<TARGET_FILE:depthgrasp>" TIMEOUT 900)
+endif()

@@ -1,5 +1,6 @@
 """Fixtures of the Python suite: the built `depthgrasp` command (DEPTHGRASP_BIN),
 the shared real recordings and small synthetic recordings rendered once."""
+import csv
 import os
 import pathlib
 import subprocess
@@ -20,6 +21,12 @@ def run(*args, check=True):
     if check and p.returncode != 0:
         raise AssertionError(f"depthgrasp {' '.join(map(str, args))}: {p.stderr}")
     return p.returncode, p.stdout, p.stderr
+
+
+def rows(path):
+    """A CSV file's rows as dicts."""
+    with open(path) as f:
+        return list(csv.DictReader(f))
 
 
 def cli_error(*args):

@@ -1,18 +1,12 @@
 """The tracker, the evaluation and the readers through Python against the
 `track` and `evaluate` commands on the same synthetic recording."""
-import csv
 import json
 
 import numpy as np
 import pytest
 
 import depthgrasp as dg
-from conftest import run
-
-
-def rows(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
+from conftest import rows, run
 
 
 def test_tracks_as_the_command_does(pinch):
