@@ -24,7 +24,12 @@ double Percentile(std::vector<double> values, double p) {
   return Percentiles(std::move(values), {p})[0];
 }
 
-int DistanceBins::Index(double z_m) const { return static_cast<int>(std::floor(z_m / width_m_)); }
+int DistanceBins::Index(double z_m) const {
+  // Any double has a bin: distances beyond a billion bins share the last one.
+  constexpr double kLast = 1e9;
+  const double k = std::floor(z_m / width_m_);
+  return std::isnan(k) ? 0 : static_cast<int>(std::clamp(k, -kLast, kLast));
+}
 
 void DistanceBins::Add(double z_m, double r) {
   if (!std::isfinite(z_m) || !std::isfinite(r)) return;

@@ -1,8 +1,10 @@
 #include "tracking/evaluation.h"
 
 #include <fstream>
+#include <limits>
 
 #include "core/error.h"
+#include "core/stats.h"
 #include "pipeline/track.h"
 #include "test_util.h"
 
@@ -124,6 +126,24 @@ TEST(Evaluation, RefusesMismatchedFrames) {
                       nullptr);
       },
       {"track.csv", "29 frames", "30"});
+}
+
+}  // namespace
+}  // namespace depthgrasp
+
+namespace depthgrasp {
+namespace {
+
+// A ground truth at an absurd distance (a fuzzed groundtruth.csv found 5.6e67 m)
+// still has a bin instead of an integer overflow.
+TEST(Evaluation, DistanceBinsTakeAnyDistance) {
+  const DistanceBins bins(0.1);
+  EXPECT_EQ(bins.Index(0.25), 2);
+  EXPECT_DOUBLE_EQ(bins.Centre(bins.Index(0.25)), 0.25);
+  EXPECT_EQ(bins.Index(-0.05), -1);
+  EXPECT_EQ(bins.Index(5.55e67), 1000000000);
+  EXPECT_EQ(bins.Index(-5.55e67), -1000000000);
+  EXPECT_EQ(bins.Index(std::numeric_limits<double>::quiet_NaN()), 0);
 }
 
 }  // namespace
