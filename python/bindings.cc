@@ -157,13 +157,13 @@ auto Interruptible(F&& body) {
     Restore() {
       sigaction(SIGINT, nullptr, &int_old);
       sigaction(SIGTERM, nullptr, &term_old);
-      RequestInterruptForTesting(false);
+      ClearInterruptRequest();
       InstallInterruptHandlers();
     }
     ~Restore() {
       sigaction(SIGINT, &int_old, nullptr);
       sigaction(SIGTERM, &term_old, nullptr);
-      RequestInterruptForTesting(false);
+      ClearInterruptRequest();
     }
   } restore;
   py::gil_scoped_release release;
@@ -264,34 +264,8 @@ py::dict SampleToPython(const haptics::ForceSample& s) {
   return d;
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_core, m) {
-  m.doc() =
-      "depthgrasp: Kinect v1 depth recordings, calibration, hand tracking and grasp simulation";
-  m.attr("__version__") = kVersion;
-  // As the command does: frame buffers stay in the heap between frames.
-  KeepFrameBuffersInHeap();
-
-  // Errors: the library's classes, with its one-line located messages.
-  static py::exception<DataError> data_error(m, "DataError", PyExc_ValueError);
-  static py::exception<UsageError> usage_error(m, "UsageError", PyExc_ValueError);
-  static py::exception<IoError> io_error(m, "IoError", PyExc_OSError);
-  py::register_exception_translator([](std::exception_ptr p) {
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const Interrupted&) {
-      PyErr_SetNone(PyExc_KeyboardInterrupt);
-    } catch (const DataError& e) {
-      data_error(e.what());
-    } catch (const UsageError& e) {
-      usage_error(e.what());
-    } catch (const IoError& e) {
-      io_error(e.what());
-    }
-  });
-
-  // ---- frames and recordings ----
+// Frames and recordings.
+void BindRecordings(py::module_& m) {
   py::class_<RawFrame>(m, "Frame", "One depth frame as the recording holds it")
       .def(py::init([](py::array_t<uint16_t, py::array::c_style | py::array::forcecast> raw,
                        uint32_t device_ts, double host_s, int64_t index, bool millimetres) {
@@ -370,8 +344,10 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("path"), py::arg("rgb") = true, py::arg("accel") = true, py::arg("fps") = 30.0,
       "Opens a fakenect folder, a PGM or PNG16 folder or file, or a raw stream");
+}
 
-  // ---- calibration ----
+// Cameras, depth models, calibrations and back-projection.
+void BindCalibration(py::module_& m) {
   py::class_<PinholeCamera>(m, "Camera", "A pinhole camera with Brown-Conrady distortion")
       .def_readwrite("width", &PinholeCamera::width)
       .def_readwrite("height", &PinholeCamera::height)
@@ -493,8 +469,10 @@ PYBIND11_MODULE(_core, m) {
           py::arg("raw"), py::arg("depth_model") = nullptr,
           "float32 (rows, cols, 3): x, y, z per pixel, NaN where there is no depth; through "
           "the calibration's depth model unless another is given");
+}
 
-  // ---- tracking ----
+// The tracker and its evaluation.
+void BindTracking(py::module_& m) {
   py::class_<Observation>(m, "Observation", "What the tracker reports for one frame")
       .def_property_readonly("frame", [](const Observation& o) { return o.frame.frame; })
       .def_property_readonly("device_ts", [](const Observation& o) { return o.frame.device_ts; })
@@ -568,8 +546,10 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("track_dir"), py::arg("groundtruth"),
       "Scores a `track` folder against groundtruth.csv: the `evaluation` of evaluation.json");
+}
 
-  // ---- grasp simulation ----
+// The grasp simulation.
+void BindSimulation(py::module_& m) {
   py::class_<haptics::GraspSimulation>(m, "GraspSimulation",
                                        "The ODE grasp of a cube by two proxy fingertips at 1 kHz")
       .def(py::init([](const py::object& scenario) {
@@ -608,8 +588,10 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("options", [](const haptics::GraspSimulation& s) {
         return JsonToPython(s.options().ToJson());
       });
+}
 
-  // ---- synthetic recordings and calibration ----
+// Synthetic recordings and calibration from captures.
+void BindSynthAndCalibrate(py::module_& m) {
   m.def(
       "synth",
       [](const std::string& scene, uint64_t seed, int64_t frames, const fs::path& out,
@@ -669,4 +651,37 @@ PYBIND11_MODULE(_core, m) {
       py::arg("layout") = "ir", py::arg("output") = py::none(), py::arg("overwrite") = false,
       py::arg("depth_model") = "inverse_disparity",
       "Calibrates from chessboard captures (as `depthgrasp calibrate`): (Calibration, report)");
+}
+
+}  // namespace
+PYBIND11_MODULE(_core, m) {
+  m.doc() =
+      "depthgrasp: Kinect v1 depth recordings, calibration, hand tracking and grasp simulation";
+  m.attr("__version__") = kVersion;
+  // As the command does: frame buffers stay in the heap between frames.
+  KeepFrameBuffersInHeap();
+
+  // Errors: the library's classes, with its one-line located messages.
+  static py::exception<DataError> data_error(m, "DataError", PyExc_ValueError);
+  static py::exception<UsageError> usage_error(m, "UsageError", PyExc_ValueError);
+  static py::exception<IoError> io_error(m, "IoError", PyExc_OSError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Interrupted&) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+    } catch (const DataError& e) {
+      data_error(e.what());
+    } catch (const UsageError& e) {
+      usage_error(e.what());
+    } catch (const IoError& e) {
+      io_error(e.what());
+    }
+  });
+
+  BindRecordings(m);
+  BindCalibration(m);
+  BindTracking(m);
+  BindSimulation(m);
+  BindSynthAndCalibrate(m);
 }

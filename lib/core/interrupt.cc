@@ -22,6 +22,8 @@ void ThrowIfInterrupted() {
   if (InterruptRequested()) throw Interrupted();
 }
 
+void ClearInterruptRequest() { g_interrupted.store(false); }
+
 void RequestInterruptForTesting(bool value) { g_interrupted.store(value); }
 
 }  // namespace depthgrasp

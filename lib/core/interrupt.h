@@ -9,6 +9,8 @@ void InstallInterruptHandlers();
 bool InterruptRequested();
 // Throws Interrupted if a signal arrived.
 void ThrowIfInterrupted();
+// Forgets a signal that arrived (a library caller that handled it).
+void ClearInterruptRequest();
 // For tests.
 void RequestInterruptForTesting(bool value);
 

@@ -165,6 +165,60 @@ std::string FailureMessage(const fs::path& log, int status) {
   return "exit code " + std::to_string(WEXITSTATUS(status)) + " (see " + log.string() + ")";
 }
 
+// What a step writes: its folder, or for calibrate the calibration file in it
+// (the report beside it).
+fs::path StepOutput(const BatchManifest& m, const BatchRecording& r, const std::string& step) {
+  const fs::path dir = m.StepDir(r, step);
+  return step == "calibrate" ? dir / "calibration.yaml" : dir;
+}
+
+// The command line of one step of one item (without --overwrite).
+std::vector<std::string> StepArguments(const BatchManifest& m, const BatchRecording& r,
+                                       const std::string& step, bool with_track) {
+  std::vector<std::string> args = {step};
+  const fs::path track = m.StepDir(r, "track");
+  if (step == "calibrate") {
+    char square[32];
+    std::snprintf(square, sizeof square, "%.17g", r.square_mm);
+    args.insert(args.end(), {"--captures", r.path.string(), "--board", r.board, "--square-mm",
+                             square, "--layout", r.layout});
+  } else if (step == "evaluate") {
+    args.insert(args.end(), {"-t", track.string(), "-g", r.groundtruth.string()});
+  } else if (step == "simulate") {
+    if (with_track) {
+      args.insert(args.end(), {"-t", track.string()});
+    } else {
+      args.insert(args.end(), {"-g", r.groundtruth.string()});
+    }
+  } else {
+    args.insert(args.end(), {"-i", r.path.string(), "-c", r.calibration});
+  }
+  args.insert(args.end(), {"-o", StepOutput(m, r, step).string()});
+  const auto opt = m.options.find(step);
+  if (opt != m.options.end()) args.insert(args.end(), opt->second.begin(), opt->second.end());
+  return args;
+}
+
+// The content key of a step: the software version, its arguments and the
+// fingerprints of what it reads (for evaluate and simulate, the track's key).
+std::string StepKey(const fs::path& cwd, const BatchRecording& r, const std::string& step,
+                    const std::vector<std::string>& args, const std::string& track_key) {
+  Hasher h;
+  h.Add(std::string("depthgrasp ") + kVersion);
+  for (const auto& a : args) h.Add(a);
+  if (step == "evaluate" || step == "simulate") {
+    h.Add(track_key);
+    if (!r.groundtruth.empty()) AddFingerprint(r.groundtruth, &h);
+  } else {
+    AddFingerprint(r.path, &h);
+    if (!r.capture && r.calibration.rfind("preset:", 0) != 0) AddFingerprint(r.calibration, &h);
+  }
+  if (const auto sc = std::find(args.begin(), args.end(), "--scenario");
+      sc != args.end() && sc + 1 != args.end())
+    AddFingerprint(Resolve(cwd, *(sc + 1)), &h);
+  return h.Hex();
+}
+
 struct StepResult {
   int status = 0;
   double wall_s = 0, cpu_s = 0;  // the step's process: elapsed, user + system
@@ -211,6 +265,38 @@ nlohmann::json ReadJsonOr(const fs::path& p) {
   } catch (const nlohmann::json::exception&) {
     return nullptr;
   }
+}
+
+// `options:`, per step the command's long flags (near_m or near-m) and values;
+// true is the flag alone, false leaves it out.
+std::map<std::string, std::vector<std::string>> ReadStepOptions(const YAML::Node& opts,
+                                                                const std::set<std::string>& named,
+                                                                const std::string& file) {
+  std::map<std::string, std::vector<std::string>> out;
+  if (opts) {
+    if (!opts.IsMap()) throw DataError({file}, "options: expected a map of step: {flag: value}");
+    for (const auto& kv : opts) {
+      const std::string step = kv.first.as<std::string>();
+      if (!named.count(step)) throw DataError({file}, "options." + step + ": not one of the steps");
+      if (!kv.second.IsMap())
+        throw DataError({file}, "options." + step + ": expected a map {flag: value}");
+      auto& args = out[step];
+      for (const auto& f : kv.second) {
+        std::string flag = f.first.as<std::string>();
+        std::replace(flag.begin(), flag.end(), '_', '-');
+        const std::string field = "options." + step + "." + flag;
+        if (kReserved.count(flag)) throw DataError({file}, field + ": set by batch for every item");
+        const std::string value = Scalar(f.second, file, field);
+        if (value == "true") {
+          args.push_back("--" + flag);
+        } else if (value != "false") {
+          args.push_back("--" + flag);
+          args.push_back(value);
+        }
+      }
+    }
+  }
+  return out;
 }
 
 // Per recording (x: its row in report.csv), the tips' median error and the
@@ -289,30 +375,7 @@ BatchManifest BatchManifest::Read(const fs::path& file_in) {
     if (named.count(s)) m.steps.push_back(s);
   if (named.count("evaluate") && !named.count("track"))
     throw DataError({file}, "steps: evaluate scores the track step's output: add track");
-  // Options, as the commands' long flags.
-  if (const YAML::Node opts = root["options"]) {
-    if (!opts.IsMap()) throw DataError({file}, "options: expected a map of step: {flag: value}");
-    for (const auto& kv : opts) {
-      const std::string step = kv.first.as<std::string>();
-      if (!named.count(step)) throw DataError({file}, "options." + step + ": not one of the steps");
-      if (!kv.second.IsMap())
-        throw DataError({file}, "options." + step + ": expected a map {flag: value}");
-      auto& args = m.options[step];
-      for (const auto& f : kv.second) {
-        std::string flag = f.first.as<std::string>();
-        std::replace(flag.begin(), flag.end(), '_', '-');
-        const std::string field = "options." + step + "." + flag;
-        if (kReserved.count(flag)) throw DataError({file}, field + ": set by batch for every item");
-        const std::string value = Scalar(f.second, file, field);
-        if (value == "true") {
-          args.push_back("--" + flag);
-        } else if (value != "false") {
-          args.push_back("--" + flag);
-          args.push_back(value);
-        }
-      }
-    }
-  }
+  m.options = ReadStepOptions(root["options"], named, file);
   // Recordings.
   const YAML::Node recs = root["recordings"];
   if (recs && (!recs.IsSequence() || recs.size() == 0))
@@ -446,43 +509,9 @@ BatchRunSummary RunBatch(const BatchRunOptions& o) {
         failures.push_back({r.name, step, "not run: " + failed + " failed"});
         continue;
       }
-      std::vector<std::string> args = {step};
-      const fs::path track = m.StepDir(r, "track");
-      // calibrate writes a file (and its report beside it) into the step's folder.
-      const fs::path written = step == "calibrate" ? dir / "calibration.yaml" : dir;
-      if (step == "calibrate") {
-        char square[32];
-        std::snprintf(square, sizeof square, "%.17g", r.square_mm);
-        args.insert(args.end(), {"--captures", r.path.string(), "--board", r.board, "--square-mm",
-                                 square, "--layout", r.layout});
-      } else if (step == "evaluate") {
-        args.insert(args.end(), {"-t", track.string(), "-g", r.groundtruth.string()});
-      } else if (step == "simulate") {
-        if (keys.count("track")) {
-          args.insert(args.end(), {"-t", track.string()});
-        } else {
-          args.insert(args.end(), {"-g", r.groundtruth.string()});
-        }
-      } else {
-        args.insert(args.end(), {"-i", r.path.string(), "-c", r.calibration});
-      }
-      args.insert(args.end(), {"-o", written.string()});
-      const auto opt = m.options.find(step);
-      if (opt != m.options.end()) args.insert(args.end(), opt->second.begin(), opt->second.end());
-      Hasher h;
-      h.Add(std::string("depthgrasp ") + kVersion);
-      for (const auto& a : args) h.Add(a);
-      if (step == "evaluate" || step == "simulate") {
-        h.Add(keys.count("track") ? keys["track"] : "");
-        if (!r.groundtruth.empty()) AddFingerprint(r.groundtruth, &h);
-      } else {
-        AddFingerprint(r.path, &h);
-        if (!r.capture && r.calibration.rfind("preset:", 0) != 0) AddFingerprint(r.calibration, &h);
-      }
-      if (const auto sc = std::find(args.begin(), args.end(), "--scenario");
-          sc != args.end() && sc + 1 != args.end())
-        AddFingerprint(Resolve(cwd, *(sc + 1)), &h);
-      const std::string key = h.Hex();
+      const fs::path written = StepOutput(m, r, step);
+      std::vector<std::string> args = StepArguments(m, r, step, keys.count("track") > 0);
+      const std::string key = StepKey(cwd, r, step, args, keys.count("track") ? keys["track"] : "");
       keys[step] = key;
       const nlohmann::json done = ReadJsonOr(dir / "batch.json");
       if (done.is_object() && done.value("key", "") == key) {

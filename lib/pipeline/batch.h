@@ -73,8 +73,7 @@ void ParseShard(const std::string& text, int* shard, int* shards);
 BatchRunSummary RunBatch(const BatchRunOptions& options);
 
 struct BatchReportOptions {
-  std::filesystem::path manifest;
-  bool overwrite = true;  // the report is derived: it is always rewritten
+  std::filesystem::path manifest;  // the report is derived: it is always rewritten
 };
 
 // Merges every item's summaries into <output>/report/: report.csv (one row per
