@@ -65,6 +65,25 @@ void BM_Depthgrasp_RawToXyz(benchmark::State& state) {
 }
 BENCHMARK(BM_Depthgrasp_RawToXyz);
 
+// The same frame through a calibration with Herrera's disparity distortion:
+// one multiply-add per pixel on tabulated inverse depth and decay, and a
+// reciprocal (target: at most 1.5x the uncorrected path).
+void BM_Depthgrasp_RawToXyz_DisparityDistortion(benchmark::State& state) {
+  const Fixture& d = Data();
+  const BackProjector bp(d.calib.depth_camera);
+  const DepthTable table(*d.calib.depth_model,
+                         HerreraLikeDistortion({d.raw.cols, d.raw.rows}, 4.0));
+  cv::Mat3f xyz;
+  for (auto _ : state) {
+    bp.RawToXyz(d.raw, table, &xyz);
+    benchmark::DoNotOptimize(xyz.data);
+    benchmark::ClobberMemory();
+  }
+  SetBytes(state);
+  state.SetLabel(d.source);
+}
+BENCHMARK(BM_Depthgrasp_RawToXyz_DisparityDistortion);
+
 void BM_NaiveTanLoop(benchmark::State& state) {
   const Fixture& d = Data();
   const auto& c = d.calib.depth_camera;

@@ -22,3 +22,4 @@ depthgrasp_target_defaults(depthgrasp)
 # `cmake --install build`: the command and its media plugin (../lib, where it looks).
 install(TARGETS depthgrasp RUNTIME DESTINATION bin)
 install(TARGETS dg_media LIBRARY DESTINATION lib)
+install(FILES ${PROJECT_SOURCE_DIR}/notebooks-export/calibration_report.py DESTINATION share/depthgrasp)

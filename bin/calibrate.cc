@@ -3,6 +3,8 @@
 
 #include "bin/command.h"
 #include "core/error.h"
+#include "camera/calibration_export.h"
+#include "core/output.h"
 #include "pipeline/calibrate.h"
 
 namespace depthgrasp::cli {
@@ -31,6 +33,11 @@ Command CalibrateCommand() {
             app->add_option("--initial", f->o.initial,
                             "rgb layout: starting calibration for the depth camera")
                 ->capture_default_str();
+            app->add_option("--disparity-distortion", f->o.disparity_distortion,
+                            "rgb layout: Herrera's per-pixel disparity distortion: auto (kept "
+                            "when it lowers the residual on held-out views), on or off")
+                ->check(CLI::IsMember({"auto", "on", "off"}))
+                ->capture_default_str();
             app->add_flag("--robust", f->o.intrinsics.robust_loss,
                           "Huber loss on corner residuals");
             app->add_flag("--fix-k3", f->o.intrinsics.fix_k3, "keep k3 at zero");
@@ -46,7 +53,51 @@ Command CalibrateCommand() {
                   std::printf("  view %s not used for the intrinsics: %s%s\n", v.name.c_str(),
                               v.rejected_because.c_str(),
                               v.pose_only ? "; its pose is used for the depth fit" : "");
+              for (const auto& n : r.notes) std::printf("  %s\n", n.c_str());
               std::printf("wrote %s\n", f->o.output.string().c_str());
+              return 0;
+            };
+          }};
+}
+
+Command CalibrationCommand() {
+  return {"calibration",
+          "Calibration files: export one for other tools (RGBDemo, ROS camera_info, OpenCV)",
+          [](CLI::App* app) -> std::function<int()> {
+            struct Flags {
+              std::string input, format = "rgbdemo";
+              std::filesystem::path output;
+              bool overwrite = false;
+            };
+            auto f = std::make_shared<Flags>();
+            app->require_subcommand(1);
+            CLI::App* ex = app->add_subcommand(
+                "export", "write a calibration (a file, preset:NAME, or RGBDemo's file) in another "
+                          "tool's format");
+            ex->add_option("calibration", f->input, "calibration YAML or preset:NAME")->required();
+            ex->add_option("--format", f->format,
+                           "rgbdemo (kinect_calibration.yml), ros (a folder of camera_info YAML, "
+                           "one per camera) or opencv (FileStorage matrices)")
+                ->check(CLI::IsMember(ExportFormats()))
+                ->capture_default_str();
+            ex->add_option("--output,-o", f->output, "file to write (a folder for ros)")
+                ->required();
+            ex->add_flag("--overwrite", f->overwrite, "replace an existing output");
+            return [f] {
+              const Calibration c = LoadCalibration(f->input);
+              const std::vector<std::string> lost =
+                  ExportCalibration(c, f->format, f->output, f->overwrite);
+              for (const std::string& w : lost) std::fprintf(stderr, "warning: %s\n", w.c_str());
+              if (f->format == "ros")
+                WriteJsonAtomic(f->output / "export.json",
+                                [&] {
+                                  nlohmann::json j = SummaryHeader(
+                                      "calibration export",
+                                      {{"calibration", f->input}, {"format", f->format}});
+                                  j["not_exported"] = lost;
+                                  return j;
+                                }());
+              std::printf("wrote %s (%s)\n", f->output.string().c_str(), f->format.c_str());
               return 0;
             };
           }};

@@ -32,6 +32,7 @@ Command GesturesCommand();
 Command SimulateCommand();
 Command DemoCommand();
 Command CalibrateCommand();
+Command CalibrationCommand();
 Command LiveCommand();
 Command RecordCommand();
 Command BatchCommand();

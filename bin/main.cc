@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
       cli::ConvertCommand(),  cli::SynthCommand(),    cli::InfoCommand(), cli::PresetCommand(),
       cli::TrackCommand(),    cli::EvaluateCommand(), cli::PenCommand(),  cli::ArmCommand(),
       cli::GesturesCommand(), cli::SimulateCommand(), cli::DemoCommand(), cli::CalibrateCommand(),
-      cli::BatchCommand()};
+      cli::CalibrationCommand(), cli::BatchCommand()};
 #ifdef DEPTHGRASP_LIVE
   commands.push_back(cli::LiveCommand());
   commands.push_back(cli::RecordCommand());

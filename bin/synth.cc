@@ -49,6 +49,12 @@ Command SynthCommand() {
         app->add_option("--tilt-deg", f->o.board.max_tilt_deg,
                         "chessboard: largest tilt about the board's x and y axes")
             ->capture_default_str();
+        app->add_option("--wall-views", f->o.board.wall_views,
+                        "chessboard: also this many depth-only views of a flat wall")
+            ->capture_default_str();
+        app->add_option("--disparity-distortion", f->o.disparity_distortion,
+                        "render through Herrera's disparity distortion: herrera:CODES (CODES at "
+                        "the image corners at raw code 700, about 0.9 m)");
         app->add_option("--baseline-m", f->o.sensor.baseline_m, "projector baseline along +x")
             ->capture_default_str();
         return [f] {

@@ -33,7 +33,7 @@ target_include_directories(dg_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 depthgrasp_module(camera
   SOURCES camera/depth_model.cc camera/pinhole.cc camera/back_projector.cc camera/registration.cc
-          camera/calibration.cc
+          camera/calibration.cc camera/disparity_distortion.cc camera/calibration_export.cc
   PUBLIC_DEPS dg_core opencv_calib3d opencv_imgproc)
 
 depthgrasp_module(calibration

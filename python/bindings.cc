@@ -209,7 +209,8 @@ py::object AccelToPython(const std::optional<AccelSample>& a) {
 
 struct PyBackProjector {
   BackProjector projector;
-  DepthTable table;  // the calibration's depth model
+  DepthTable table;  // the calibration's depth model and disparity distortion
+  std::shared_ptr<const DisparityDistortion> distortion;
 };
 
 // ---- tracking ----------------------------------------------------------------
@@ -443,8 +444,8 @@ void BindCalibration(py::module_& m) {
   py::class_<PyBackProjector>(m, "BackProjector",
                               "Raw depth to organised XYZ in the depth camera frame (metres)")
       .def(py::init([](const Calibration& c) {
-             return std::make_unique<PyBackProjector>(
-                 PyBackProjector{BackProjector(c.depth_camera), DepthTable(*c.depth_model)});
+             return std::make_unique<PyBackProjector>(PyBackProjector{
+                 BackProjector(c.depth_camera), MakeDepthTable(c), c.disparity_distortion});
            }),
            py::arg("calibration"))
       .def(
@@ -457,7 +458,8 @@ void BindCalibration(py::module_& m) {
             {
               py::gil_scoped_release release;
               if (model) {
-                b.projector.RawToXyz(in, DepthTable(*model), xyz);
+                b.projector.RawToXyz(
+                    in, b.distortion ? DepthTable(*model, *b.distortion) : DepthTable(*model), xyz);
               } else {
                 b.projector.RawToXyz(in, b.table, xyz);
               }

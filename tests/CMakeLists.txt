@@ -75,7 +75,7 @@ depthgrasp_add_test(io
   LIBS dg_io dg_synth ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
 depthgrasp_add_test(camera
   SOURCES camera/depth_model_test.cc camera/back_projector_test.cc camera/registration_test.cc camera/calibration_test.cc
-  LIBS dg_camera opencv_rgbd)
+  LIBS dg_camera opencv_rgbd yaml-cpp)
 depthgrasp_add_test(calibration
   SOURCES calibration/intrinsics_test.cc calibration/plane_fit_test.cc
   LIBS dg_calibration dg_pipeline dg_synth)

@@ -68,7 +68,7 @@ nlohmann::json PenSummary::ToJson() const {
 PenRun::PenRun(const PenOptions& options, const Calibration& calibration, const fs::path& truth)
     : options_(options),
       camera_(calibration.depth_camera),
-      table_(*calibration.depth_model),
+      table_(MakeDepthTable(calibration)),
       pen_(options, calibration.depth_camera) {
   if (!truth.empty()) truth_ = CsvTable::Read(truth);
 }

@@ -18,21 +18,48 @@
 namespace depthgrasp::calibration {
 namespace {
 
+// D's decay is fitted as exp(-alpha1 (d - kReferenceCode)), so that the node
+// values are the distortion at this code (about 0.9 m on a Kinect); Herrera's
+// alpha0 is then alpha1 kReferenceCode.
+constexpr double kReferenceCode = 700.0;
+constexpr double kInitialAlpha1 = 0.0028;  // halving every 250 codes
+
 struct Sample {
-  double u, v,
-      raw;  // u, v: the pixel with the depth camera's distortion removed (fixed at the initial's)
-  cv::Vec3d n;  // the view's board plane in the RGB frame: n . x = d
+  // u, v: the pixel with the depth camera's distortion removed (fixed at the
+  // initial's); pu, pv the pixel itself, where D is read.
+  double u, v, raw;
+  int pu, pv;
+  cv::Vec3d n;  // board views: the view's board plane in the RGB frame, n . x = d
   double d;
   size_t view;
+  int plane = -1;  // depth-only views: index of the view's own plane
+  DisparityDistortion::Weights w;
 };
 
+// The corrected code and the depth along the ray.
+template <typename T>
+T DepthOf(const Sample& s, const T* model, const T* alpha, const T* const* nodes) {
+  T code = T(s.raw);
+  if (nodes) {
+    const T dist = T(s.w.w00) * *nodes[0] + T(s.w.w01) * *nodes[1] + T(s.w.w10) * *nodes[2] +
+                   T(s.w.w11) * *nodes[3];
+    code += dist * exp(-alpha[0] * (T(s.raw) - T(kReferenceCode)));
+  }
+  return T(1) / (model[1] * code + model[0]);
+}
+
 // Signed distance of a depth pixel, back-projected and moved into the RGB
-// frame, from its view's board plane.
-struct PlaneResidual {
-  explicit PlaneResidual(const Sample& s) : s_(s) {}
+// frame, from its view's board plane. Parameters: intrinsics, rgb_from_depth,
+// model, then (with D) alpha1 and the four nodes around the pixel.
+struct BoardResidual {
+  BoardResidual(const Sample& s, bool with_d) : s_(s), with_d_(with_d) {}
   template <typename T>
-  bool operator()(const T* intr, const T* pose, const T* model, T* r) const {
-    const T z = T(1) / (model[1] * T(s_.raw) + model[0]);
+  bool operator()(T const* const* p, T* r) const {
+    const T* intr = p[0];
+    const T* pose = p[1];
+    const T* const nodes[4] = {with_d_ ? p[4] : nullptr, with_d_ ? p[5] : nullptr,
+                               with_d_ ? p[6] : nullptr, with_d_ ? p[7] : nullptr};
+    const T z = DepthOf(s_, p[2], with_d_ ? p[3] : nullptr, with_d_ ? nodes : nullptr);
     const T xd[3] = {(T(s_.u) - intr[2]) / intr[0] * z, (T(s_.v) - intr[3]) / intr[1] * z, z};
     T xc[3];
     ceres::AngleAxisRotatePoint(pose, xd, xc);
@@ -41,20 +68,162 @@ struct PlaneResidual {
     return true;
   }
   Sample s_;
+  bool with_d_;
+};
+
+// Distance of a depth pixel from its view's own plane z = a x + b y + c in the
+// depth camera's frame. Parameters: intrinsics, model, plane, then (with D)
+// alpha1 and the four nodes.
+struct FreePlaneResidual {
+  FreePlaneResidual(const Sample& s, bool with_d) : s_(s), with_d_(with_d) {}
+  template <typename T>
+  bool operator()(T const* const* p, T* r) const {
+    const T* intr = p[0];
+    const T* plane = p[2];
+    const T* const nodes[4] = {with_d_ ? p[4] : nullptr, with_d_ ? p[5] : nullptr,
+                               with_d_ ? p[6] : nullptr, with_d_ ? p[7] : nullptr};
+    const T z = DepthOf(s_, p[1], with_d_ ? p[3] : nullptr, with_d_ ? nodes : nullptr);
+    const T x = (T(s_.u) - intr[2]) / intr[0] * z, y = (T(s_.v) - intr[3]) / intr[1] * z;
+    r[0] = (plane[0] * x + plane[1] * y + plane[2] - z) /
+           sqrt(plane[0] * plane[0] + plane[1] * plane[1] + T(1));
+    return true;
+  }
+  Sample s_;
+  bool with_d_;
+};
+
+// Second difference of three neighbouring nodes, in metres per code.
+struct SmoothResidual {
+  explicit SmoothResidual(double weight) : w_(weight) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, T* r) const {
+    r[0] = T(w_) * (a[0] - T(2) * b[0] + c[0]);
+    return true;
+  }
+  double w_;
+};
+
+// D's mean and its tilt across the image held at zero: a constant or a ramp in
+// D is what c0 and the extrinsics already express.
+class GaugeResidual : public ceres::CostFunction {
+ public:
+  GaugeResidual(const cv::Size& grid, double weight) : grid_(grid), w_(weight) {
+    set_num_residuals(3);
+    for (int k = 0; k < grid.area(); ++k) mutable_parameter_block_sizes()->push_back(1);
+  }
+  bool Evaluate(double const* const* p, double* r, double** jac) const override {
+    const int n = grid_.area();
+    r[0] = r[1] = r[2] = 0;
+    for (int k = 0; k < n; ++k) {
+      const double c[3] = {1.0, X(k), Y(k)};
+      for (int i = 0; i < 3; ++i) {
+        r[i] += w_ * c[i] * p[k][0] / n;
+        if (jac && jac[k]) jac[k][i] = w_ * c[i] / n;
+      }
+    }
+    return true;
+  }
+
+ private:
+  double X(int k) const { return 2.0 * (k % grid_.width) / (grid_.width - 1) - 1.0; }
+  double Y(int k) const { return 2.0 * (k / grid_.width) / (grid_.height - 1) - 1.0; }
+  cv::Size grid_;
+  double w_;
 };
 
 // Robust loss scale on the plane distances: about three times the Kinect's
 // axial noise at 2 m, so that the panel's edges and mixed pixels weigh less.
 constexpr double kHuberM = 0.01;
 // Pixels sampled per view: the fit's cost grows with them, its precision
-// barely past a few hundred (neighbouring pixels share their noise).
+// barely past a few hundred (neighbouring pixels share their noise). A
+// depth-only view fills the image and is what pins D between the boards.
 constexpr int kSamplesPerView = 600;
+constexpr int kSamplesPerWallView = 1500;
+// A second difference of one code between neighbouring nodes costs as much as
+// this plane distance.
+constexpr double kSmoothWeightM = 0.004;
+constexpr double kGaugeWeightM = 1.0;
 
 struct State {
   double intr[4];
   double pose[6];   // rgb_from_depth: angle-axis, translation
   double model[2];  // c0, c1
+  double alpha[1] = {kInitialAlpha1};
+  std::vector<double> nodes;                  // row-major grid, raw codes at kReferenceCode
+  std::vector<std::array<double, 3>> planes;  // depth-only views: z = a x + b y + c
+  std::vector<int> plane_of_view;             // view index -> plane index (-1: board view)
+  cv::Size grid;
+  bool with_d = false;
+  double* Node(int i, int j) { return &nodes[static_cast<size_t>(i * grid.width + j)]; }
 };
+
+const double* const* NodePointers(const Sample& s, const State& st, const double* out[4]) {
+  if (!st.with_d) return nullptr;
+  const int gw = st.grid.width;
+  out[0] = &st.nodes[static_cast<size_t>(s.w.i * gw + s.w.j)];
+  out[1] = &st.nodes[static_cast<size_t>(s.w.i * gw + s.w.j + 1)];
+  out[2] = &st.nodes[static_cast<size_t>((s.w.i + 1) * gw + s.w.j)];
+  out[3] = &st.nodes[static_cast<size_t>((s.w.i + 1) * gw + s.w.j + 1)];
+  return out;
+}
+
+double Residual(const Sample& s, const State& st) {
+  const double* nodes[4];
+  const double* const* np = NodePointers(s, st, nodes);
+  double r = 0;
+  if (s.plane < 0) {
+    const double* p[8] = {st.intr, st.pose, st.model, st.alpha, nullptr, nullptr, nullptr, nullptr};
+    if (np) std::copy(np, np + 4, p + 4);
+    BoardResidual(s, st.with_d)(p, &r);
+  } else {
+    const double* p[8] = {st.intr,  st.model, st.planes[static_cast<size_t>(s.plane)].data(),
+                          st.alpha, nullptr,  nullptr,
+                          nullptr,  nullptr};
+    if (np) std::copy(np, np + 4, p + 4);
+    FreePlaneResidual(s, st.with_d)(p, &r);
+  }
+  return r;
+}
+
+double DepthAt(const Sample& s, const State& st) {
+  const double* nodes[4];
+  return DepthOf(s, st.model, st.alpha, NodePointers(s, st, nodes));
+}
+
+DisparityDistortion::Weights NodeWeights(const State& st, int u, int v, cv::Size image) {
+  DisparityDistortion d;
+  d.image_size = image;
+  d.grid = st.grid;
+  return d.WeightsAt(u, v);
+}
+
+// The pixels of a depth-only view: all with a depth reading, every n-th.
+std::vector<Sample> WallSamples(const PlaneView& view, size_t index, int plane, int want,
+                                const State& st, const BackProjector& undistort) {
+  std::vector<cv::Point> px;
+  for (int v = 0; v < view.raw.rows; ++v)
+    for (int u = 0; u < view.raw.cols; ++u)
+      if (view.raw(v, u) < kRawNoDepth) px.emplace_back(u, v);
+  std::vector<Sample> out;
+  const double step = std::max(1.0, static_cast<double>(px.size()) / want);
+  const PinholeCamera& c = undistort.camera();
+  for (double k = 0; k < px.size(); k += step) {
+    const cv::Point p = px[static_cast<size_t>(k)];
+    const cv::Vec2f r = undistort.rays()(p.y, p.x);
+    Sample s{r[0] * c.fx + c.cx,
+             r[1] * c.fy + c.cy,
+             double(view.raw(p.y, p.x)),
+             p.x,
+             p.y,
+             {},
+             0,
+             index,
+             plane,
+             NodeWeights(st, p.x, p.y, view.raw.size())};
+    out.push_back(s);
+  }
+  return out;
+}
 
 // The panel's pixels in one view, through the current estimate: inside the
 // board's outer corners, pulled in by `shrink` (a share of the board) for the
@@ -62,7 +231,7 @@ struct State {
 std::vector<Sample> ViewSamples(const PlaneView& view, size_t index, const BoardSpec& board,
                                 const State& st, double shrink, int want,
                                 const BackProjector& undistort) {
-  const Rigid3d& rgb_from_board = view.rgb_from_board;
+  const Rigid3d& rgb_from_board = *view.rgb_from_board;
   const cv::Vec3d n(rgb_from_board.R(0, 2), rgb_from_board.R(1, 2), rgb_from_board.R(2, 2));
   const double d = n.dot(rgb_from_board.t);
   // The board through the current estimate into the depth camera.
@@ -90,8 +259,8 @@ std::vector<Sample> ViewSamples(const PlaneView& view, size_t index, const Board
         // fx fy cx cy, the distortion stays the initial calibration's.
         const cv::Vec2f r = undistort.rays()(v, u);
         const PinholeCamera& c = undistort.camera();
-        all.push_back(
-            {r[0] * c.fx + c.cx, r[1] * c.fy + c.cy, double(view.raw(v, u)), n, d, index});
+        all.push_back({r[0] * c.fx + c.cx, r[1] * c.fy + c.cy, double(view.raw(v, u)), u, v, n, d,
+                       index, -1, NodeWeights(st, u, v, view.raw.size())});
       }
   if (all.size() <= static_cast<size_t>(want)) return all;
   std::vector<Sample> out;
@@ -100,49 +269,82 @@ std::vector<Sample> ViewSamples(const PlaneView& view, size_t index, const Board
   return out;
 }
 
-double Residual(const Sample& s, const State& st) {
-  double r;
-  const PlaneResidual f(s);
-  f(st.intr, st.pose, st.model, &r);
-  return r;
+// A plane z = a x + b y + c through a wall view's points under the current
+// estimate, by least squares with outliers (beyond 3 robust sigmas) dropped
+// twice. Returns the inlier share.
+double FitWallPlane(const std::vector<Sample>& s, State* st, int plane) {
+  std::vector<char> in(s.size(), 1);
+  double share = 0;
+  for (int pass = 0; pass < 3; ++pass) {
+    cv::Matx33d A = cv::Matx33d::zeros();
+    cv::Vec3d b(0, 0, 0);
+    int n = 0;
+    for (size_t k = 0; k < s.size(); ++k) {
+      if (!in[k]) continue;
+      const double z = DepthAt(s[k], *st);
+      if (!std::isfinite(z)) continue;
+      const cv::Vec3d x((s[k].u - st->intr[2]) / st->intr[0] * z,
+                        (s[k].v - st->intr[3]) / st->intr[1] * z, 1.0);
+      A += x * x.t();
+      b += x * z;
+      ++n;
+    }
+    if (n < 30) return 0.0;
+    const cv::Vec3d p = A.solve(b, cv::DECOMP_SVD);
+    st->planes[static_cast<size_t>(plane)] = {p[0], p[1], p[2]};
+    std::vector<double> a;
+    for (const Sample& x : s) a.push_back(std::abs(Residual(x, *st)));
+    std::vector<double> sorted = a;
+    std::nth_element(sorted.begin(),
+                     sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    const double limit = std::max(0.003, 3.0 * 1.4826 * sorted[sorted.size() / 2]);
+    int kept = 0;
+    for (size_t k = 0; k < s.size(); ++k) kept += (in[k] = a[k] <= limit) ? 1 : 0;
+    share = static_cast<double>(kept) / s.size();
+  }
+  return share;
 }
 
-}  // namespace
-
-nlohmann::json PlaneFit::ToJson() const {
-  const cv::Vec3d rv = depth_from_rgb.AngleAxis();
-  nlohmann::json views = nlohmann::json::array();
-  for (const auto& [n, r] : view_rms_m) views.push_back({{"name", n}, {"rms_m", r}});
-  static const char* names[] = {"fx", "fy",   "cx",   "cy",   "rx",       "ry",
-                                "rz", "tx_m", "ty_m", "tz_m", "c0_per_m", "c1_per_m"};
-  nlohmann::json sd = nlohmann::json::object();
-  for (size_t i = 0; i < stddev.size() && i < 12; ++i) sd[names[i]] = stddev[i];
-  return {{"depth_camera",
-           {{"fx", depth_camera.fx},
-            {"fy", depth_camera.fy},
-            {"cx", depth_camera.cx},
-            {"cy", depth_camera.cy}}},
-          {"depth_from_rgb",
-           {{"rotation_rodrigues", {rv[0], rv[1], rv[2]}},
-            {"translation_m", {depth_from_rgb.t[0], depth_from_rgb.t[1], depth_from_rgb.t[2]}}}},
-          {"depth_model",
-           {{"type", "inverse_disparity"}, {"c0_per_m", c0_per_m}, {"c1_per_m", c1_per_m}}},
-          {"stddev", sd},
-          {"type", "inverse_disparity"},
-          {"rms_m", rms_m},
-          {"samples", samples},
-          {"views", views},
-          {"rms_by_distance", RmsByDistanceJson(rms_by_distance)}};
+// Drops the samples whose residual is an outlier of their view's (beyond four
+// robust sigmas, and at least 1 cm).
+std::vector<Sample> WithoutOutliers(std::vector<Sample> s, const State& st) {
+  std::vector<double> a;
+  for (const Sample& x : s) a.push_back(std::abs(Residual(x, st)));
+  if (a.empty()) return s;
+  std::vector<double> sorted = a;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                   sorted.end());
+  const double limit = std::max(0.01, 4.0 * 1.4826 * sorted[sorted.size() / 2]);
+  std::vector<Sample> kept;
+  for (size_t k = 0; k < s.size(); ++k)
+    if (a[k] <= limit) kept.push_back(s[k]);
+  return kept;
 }
 
-PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board,
-                            const PlaneFitOptions& o) {
-  if (views.size() < 3)
-    throw UsageError("rgb layout: " + std::to_string(views.size()) +
-                     " views with the board seen in RGB and a depth image; capture at least 3 "
-                     "(better 10+) at different "
-                     "distances and tilts");
-  const Calibration& init = o.initial;
+PlaneResiduals Summarise(const std::vector<Sample>& samples, const State& st) {
+  PlaneResiduals out;
+  DistanceBins bins(kRmsBinWidthM);
+  double sum = 0;
+  for (const Sample& s : samples) {
+    const double r = Residual(s, st);
+    sum += r * r;
+    bins.Add(DepthAt(s, st), r);
+  }
+  out.samples = static_cast<int64_t>(samples.size());
+  out.rms_m = samples.empty() ? 0.0 : std::sqrt(sum / samples.size());
+  out.rms_by_distance = bins.Rms();
+  return out;
+}
+
+struct Problem {
+  State st;
+  std::vector<Sample> samples;
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<std::string> notes;
+};
+
+State InitialState(const std::vector<PlaneView>& views, const Calibration& init, bool with_d,
+                   cv::Size grid) {
   const auto* idm = dynamic_cast<const InverseDisparityDepthModel*>(init.depth_model.get());
   if (!idm)
     throw UsageError("rgb layout: the initial calibration needs an inverse_disparity depth model");
@@ -155,89 +357,347 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   const std::array<double, 6> rgb_from_depth = init.depth_from_rgb.Inverse().ToArray();
   std::copy(rgb_from_depth.begin(), rgb_from_depth.end(), st.pose);
   st.model[0] = idm->c0_per_m, st.model[1] = idm->c1_per_m;
-  PinholeCamera start = d0;
-  start.width = views[0].raw.cols, start.height = views[0].raw.rows;
-  start.fx = st.intr[0], start.fy = st.intr[1], start.cx = st.intr[2], start.cy = st.intr[3];
-  const BackProjector undistort(start);
+  st.alpha[0] = kInitialAlpha1;
+  st.with_d = with_d;
+  st.grid = grid;
+  st.nodes.assign(static_cast<size_t>(grid.area()), 0.0);
+  st.plane_of_view.assign(views.size(), -1);
+  for (size_t i = 0; i < views.size(); ++i)
+    if (!views[i].rgb_from_board) {
+      st.plane_of_view[i] = static_cast<int>(st.planes.size());
+      st.planes.push_back({0.0, 0.0, 1.0});
+    }
+  return st;
+}
 
-  std::vector<Sample> samples;
-  std::unique_ptr<ceres::Problem> problem;
+// The joint fit over the views whose `use` flag is set.
+Problem Fit(const std::vector<PlaneView>& views, const std::vector<char>& use,
+            const BoardSpec& board, const Calibration& init, bool with_d, cv::Size grid,
+            const BackProjector& undistort) {
+  Problem P;
+  State& st = P.st;
+  st = InitialState(views, init, with_d, grid);
+  std::vector<char> wall_ok(views.size(), 1);
   // Rounds: the panel region through the estimate (wide margin first), outliers
   // against the estimate dropped, then the joint fit.
   const double shrinks[] = {0.35, 0.15, 0.1};
   for (int round = 0; round < 3; ++round) {
+    std::vector<Sample>& samples = P.samples;
     samples.clear();
+    int boards = 0;
     for (size_t i = 0; i < views.size(); ++i) {
-      std::vector<Sample> s =
-          ViewSamples(views[i], i, board, st, shrinks[round], kSamplesPerView, undistort);
-      if (round > 0) {
-        std::vector<double> a;
-        for (const Sample& x : s) a.push_back(std::abs(Residual(x, st)));
-        if (a.empty()) continue;
-        std::vector<double> sorted = a;
-        std::nth_element(sorted.begin(),
-                         sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
-                         sorted.end());
-        const double limit = std::max(0.01, 4.0 * 1.4826 * sorted[sorted.size() / 2]);
-        std::vector<Sample> kept;
-        for (size_t k = 0; k < s.size(); ++k)
-          if (a[k] <= limit) kept.push_back(s[k]);
-        s.swap(kept);
+      if (!use[i]) continue;
+      std::vector<Sample> s;
+      if (views[i].rgb_from_board) {
+        s = ViewSamples(views[i], i, board, st, shrinks[round], kSamplesPerView, undistort);
+        if (round > 0) s = WithoutOutliers(std::move(s), st);
+        boards += s.empty() ? 0 : 1;
+      } else {
+        if (!wall_ok[i]) continue;
+        const int plane = st.plane_of_view[i];
+        s = WallSamples(views[i], i, plane, kSamplesPerWallView, st, undistort);
+        // The wall's plane under the current estimate; a view that is not one
+        // flat surface (under 60 % of its pixels on the plane) is left out.
+        const double share = FitWallPlane(s, &st, plane);
+        if (share < 0.6) {
+          wall_ok[i] = 0;
+          if (round == 0)
+            P.notes.push_back("depth-only view " + views[i].name + " left out: only " +
+                              std::to_string(static_cast<int>(100 * share)) +
+                              " % of its pixels lie on one plane");
+          continue;
+        }
+        s = WithoutOutliers(std::move(s), st);
       }
       samples.insert(samples.end(), s.begin(), s.end());
     }
-    if (samples.size() < 300)
+    if (boards < 3 || samples.size() < 300)
       throw UsageError(
-          "rgb layout: only " + std::to_string(samples.size()) +
-          " panel pixels with depth; the depth images must show the board's panel from 0.5 to 2 m");
-    problem = std::make_unique<ceres::Problem>();
-    for (const Sample& s : samples)
-      problem->AddResidualBlock(
-          new ceres::AutoDiffCostFunction<PlaneResidual, 1, 4, 6, 2>(new PlaneResidual(s)),
-          new ceres::HuberLoss(kHuberM), st.intr, st.pose, st.model);
+          "rgb layout: only " + std::to_string(samples.size()) + " panel pixels with depth in " +
+          std::to_string(boards) +
+          " board views; the depth images must show the board's panel from 0.5 to 2 m in at "
+          "least 3 views");
+    P.problem = std::make_unique<ceres::Problem>();
+    ceres::Problem& pr = *P.problem;
+    for (const Sample& s : samples) {
+      const double* nodes[4];
+      const double* const* np = NodePointers(s, st, nodes);
+      std::vector<double*> blocks;
+      ceres::DynamicAutoDiffCostFunction<BoardResidual, 8>* board_cost = nullptr;
+      ceres::DynamicAutoDiffCostFunction<FreePlaneResidual, 8>* wall_cost = nullptr;
+      ceres::DynamicCostFunction* cost;
+      if (s.plane < 0) {
+        board_cost =
+            new ceres::DynamicAutoDiffCostFunction<BoardResidual, 8>(new BoardResidual(s, with_d));
+        board_cost->AddParameterBlock(4), board_cost->AddParameterBlock(6),
+            board_cost->AddParameterBlock(2);
+        blocks = {st.intr, st.pose, st.model};
+        cost = board_cost;
+      } else {
+        wall_cost = new ceres::DynamicAutoDiffCostFunction<FreePlaneResidual, 8>(
+            new FreePlaneResidual(s, with_d));
+        wall_cost->AddParameterBlock(4), wall_cost->AddParameterBlock(2),
+            wall_cost->AddParameterBlock(3);
+        blocks = {st.intr, st.model, st.planes[static_cast<size_t>(s.plane)].data()};
+        cost = wall_cost;
+      }
+      if (np) {
+        cost->AddParameterBlock(1);
+        blocks.push_back(st.alpha);
+        for (int k = 0; k < 4; ++k) {
+          cost->AddParameterBlock(1);
+          blocks.push_back(const_cast<double*>(np[k]));
+        }
+      }
+      cost->SetNumResiduals(1);
+      pr.AddResidualBlock(cost, new ceres::HuberLoss(kHuberM), blocks);
+    }
+    if (with_d) {
+      const cv::Size g = st.grid;
+      for (int i = 0; i < g.height; ++i)
+        for (int j = 0; j < g.width; ++j) {
+          if (j + 2 < g.width)
+            pr.AddResidualBlock(new ceres::AutoDiffCostFunction<SmoothResidual, 1, 1, 1, 1>(
+                                    new SmoothResidual(kSmoothWeightM)),
+                                nullptr, st.Node(i, j), st.Node(i, j + 1), st.Node(i, j + 2));
+          if (i + 2 < g.height)
+            pr.AddResidualBlock(new ceres::AutoDiffCostFunction<SmoothResidual, 1, 1, 1, 1>(
+                                    new SmoothResidual(kSmoothWeightM)),
+                                nullptr, st.Node(i, j), st.Node(i + 1, j), st.Node(i + 2, j));
+        }
+      std::vector<double*> all;
+      for (double& n : st.nodes) all.push_back(&n);
+      pr.AddResidualBlock(new GaugeResidual(g, kGaugeWeightM), nullptr, all);
+      pr.SetParameterLowerBound(st.alpha, 0, -0.01);
+      pr.SetParameterUpperBound(st.alpha, 0, 0.02);
+    }
     ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
+    so.linear_solver_type =
+        ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
+                ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
+            ? ceres::SPARSE_NORMAL_CHOLESKY
+            : ceres::DENSE_QR;
     so.max_num_iterations = 100;
     so.function_tolerance = 1e-12;
     so.parameter_tolerance = 1e-12;
     ceres::Solver::Summary summary;
-    ceres::Solve(so, problem.get(), &summary);
+    ceres::Solve(so, &pr, &summary);
   }
-  // The fit of the last round, its residuals and its covariance.
+  return P;
+}
+
+// The held-out views' residuals under a fit: board views against their known
+// planes, depth-only views against a plane fitted to them with the fit's model.
+PlaneResiduals HeldOut(const std::vector<PlaneView>& views, const std::vector<char>& held,
+                       const BoardSpec& board, State st, const BackProjector& undistort) {
+  std::vector<Sample> samples;
+  for (size_t i = 0; i < views.size(); ++i) {
+    if (!held[i]) continue;
+    std::vector<Sample> s;
+    if (views[i].rgb_from_board) {
+      s = ViewSamples(views[i], i, board, st, 0.1, kSamplesPerView, undistort);
+    } else {
+      const int plane = st.plane_of_view[i];
+      s = WallSamples(views[i], i, plane, kSamplesPerWallView, st, undistort);
+      if (FitWallPlane(s, &st, plane) < 0.6) continue;
+    }
+    s = WithoutOutliers(std::move(s), st);
+    samples.insert(samples.end(), s.begin(), s.end());
+  }
+  return Summarise(samples, st);
+}
+
+}  // namespace
+
+nlohmann::json PlaneResiduals::ToJson() const {
+  return {{"rms_m", rms_m},
+          {"samples", samples},
+          {"rms_by_distance", RmsByDistanceJson(rms_by_distance)}};
+}
+
+nlohmann::json PlaneFit::ToJson() const {
+  const cv::Vec3d rv = depth_from_rgb.AngleAxis();
+  nlohmann::json views = nlohmann::json::array();
+  for (const auto& [n, r] : view_rms_m) views.push_back({{"name", n}, {"rms_m", r}});
+  static const char* names[] = {"fx",   "fy",   "cx",   "cy",       "rx",       "ry",    "rz",
+                                "tx_m", "ty_m", "tz_m", "c0_per_m", "c1_per_m", "alpha1"};
+  nlohmann::json sd = nlohmann::json::object();
+  for (size_t i = 0; i < stddev.size() && i < 13; ++i) sd[names[i]] = stddev[i];
+  nlohmann::json j = {
+      {"depth_camera",
+       {{"fx", depth_camera.fx},
+        {"fy", depth_camera.fy},
+        {"cx", depth_camera.cx},
+        {"cy", depth_camera.cy}}},
+      {"depth_from_rgb",
+       {{"rotation_rodrigues", {rv[0], rv[1], rv[2]}},
+        {"translation_m", {depth_from_rgb.t[0], depth_from_rgb.t[1], depth_from_rgb.t[2]}}}},
+      {"depth_model",
+       {{"type", "inverse_disparity"}, {"c0_per_m", c0_per_m}, {"c1_per_m", c1_per_m}}},
+      {"stddev", sd},
+      {"type", "inverse_disparity"},
+      {"rms_m", rms_m},
+      {"samples", samples},
+      {"views", views},
+      {"depth_only_views", depth_only_views},
+      {"notes", notes},
+      {"rms_by_distance", RmsByDistanceJson(rms_by_distance)}};
+  if (distortion) {
+    std::vector<std::vector<double>> rows;
+    for (int i = 0; i < distortion->nodes.rows; ++i)
+      rows.emplace_back(distortion->nodes[i], distortion->nodes[i] + distortion->nodes.cols);
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(distortion->nodes, &lo, &hi);
+    j["disparity_distortion"] = {
+        {"grid", {distortion->grid.width, distortion->grid.height}},
+        {"image_size", {distortion->image_size.width, distortion->image_size.height}},
+        {"alpha0", distortion->alpha0},
+        {"alpha1", distortion->alpha1},
+        {"reference_code", kReferenceCode},
+        {"min_codes", lo},
+        {"max_codes", hi},
+        {"nodes", rows}};
+  }
+  if (!validation.is_null()) j["validation"] = validation;
+  return j;
+}
+
+PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board,
+                            const PlaneFitOptions& o) {
+  int boards = 0;
+  for (const PlaneView& v : views) boards += v.rgb_from_board ? 1 : 0;
+  if (boards < 3)
+    throw UsageError("rgb layout: " + std::to_string(boards) +
+                     " views with the board seen in RGB and a depth image; capture at least 3 "
+                     "(better 10+) at different "
+                     "distances and tilts");
+  if (o.disparity_distortion != "auto" && o.disparity_distortion != "on" &&
+      o.disparity_distortion != "off")
+    throw UsageError("--disparity-distortion " + o.disparity_distortion +
+                     ": expected auto, on or off");
+  const Calibration& init = o.initial;
+  const PinholeCamera& d0 = init.depth_camera;
+  PinholeCamera start = d0;
+  start.width = views[0].raw.cols, start.height = views[0].raw.rows;
+  const double sx = static_cast<double>(views[0].raw.cols) / d0.width,
+               sy = static_cast<double>(views[0].raw.rows) / d0.height;
+  start.fx = d0.fx * sx, start.fy = d0.fy * sy, start.cx = d0.cx * sx, start.cy = d0.cy * sy;
+  const BackProjector undistort(start);
+  const cv::Size image = views[0].raw.size();
+  for (const PlaneView& v : views)
+    if (v.raw.size() != image)
+      throw DataError({v.name}, "depth image " + std::to_string(v.raw.cols) + "x" +
+                                    std::to_string(v.raw.rows) + ", expected " +
+                                    std::to_string(image.width) + "x" +
+                                    std::to_string(image.height) + " as the first view's");
+
+  // Validation: every n-th view held out, both fits on the rest.
+  std::vector<char> all(views.size(), 1), train(views.size(), 1), held(views.size(), 0);
+  int held_boards = 0, train_boards = 0;
+  for (size_t i = 0; i < views.size(); ++i)
+    if (o.holdout_every > 1 && static_cast<int>(i % o.holdout_every) == o.holdout_every - 1)
+      train[i] = 0, held[i] = 1, held_boards += views[i].rgb_from_board ? 1 : 0;
+  train_boards = boards - held_boards;
+  bool keep = o.disparity_distortion == "on";
+  nlohmann::json validation;
+  std::vector<std::string> notes;
+  if (o.disparity_distortion != "off" && train_boards >= 3 && held_boards >= 1) {
+    const Problem a = Fit(views, train, board, init, false, o.distortion_grid, undistort);
+    const Problem b = Fit(views, train, board, init, true, o.distortion_grid, undistort);
+    const PlaneResiduals ha = HeldOut(views, held, board, a.st, undistort);
+    const PlaneResiduals hb = HeldOut(views, held, board, b.st, undistort);
+    nlohmann::json train_names = nlohmann::json::array(), held_names = nlohmann::json::array();
+    for (size_t i = 0; i < views.size(); ++i)
+      (train[i] ? train_names : held_names).push_back(views[i].name);
+    // D is kept when it lowers the held-out residual by at least 3 %.
+    const bool helps = hb.rms_m < 0.97 * ha.rms_m;
+    if (o.disparity_distortion == "auto") keep = helps;
+    std::string verdict;
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "disparity distortion: held-out plane residual %.2f mm without, %.2f mm with "
+                  "(training %.2f mm, %.2f mm)",
+                  1e3 * ha.rms_m, 1e3 * hb.rms_m, 1e3 * Summarise(a.samples, a.st).rms_m,
+                  1e3 * Summarise(b.samples, b.st).rms_m);
+    verdict = buf;
+    verdict += helps  ? "; kept"
+               : keep ? "; kept as asked, though it does not help held-out views (overfitting)"
+                      : "; left out: it lowers the training residual but not "
+                        "the held-out one (overfitting)";
+    notes.push_back(verdict);
+    validation = {
+        {"training_views", train_names},
+        {"held_out_views", held_names},
+        {"training",
+         {{"without_distortion", Summarise(a.samples, a.st).ToJson()},
+          {"with_distortion", Summarise(b.samples, b.st).ToJson()}}},
+        {"held_out", {{"without_distortion", ha.ToJson()}, {"with_distortion", hb.ToJson()}}},
+        {"distortion_kept", keep},
+        {"verdict", verdict}};
+  } else if (o.disparity_distortion == "auto") {
+    notes.push_back("disparity distortion not fitted: too few board views to hold some out (" +
+                    std::to_string(boards) + ")");
+  }
+
+  Problem P = Fit(views, all, board, init, keep, o.distortion_grid, undistort);
+  const State& st = P.st;
+  const std::vector<Sample>& samples = P.samples;
   PlaneFit fit;
+  fit.notes = P.notes;
+  fit.notes.insert(fit.notes.end(), notes.begin(), notes.end());
+  fit.validation = validation;
   fit.depth_camera = d0;
-  fit.depth_camera.width = views[0].raw.cols, fit.depth_camera.height = views[0].raw.rows;
+  fit.depth_camera.width = image.width, fit.depth_camera.height = image.height;
   fit.depth_camera.fx = st.intr[0], fit.depth_camera.fy = st.intr[1],
   fit.depth_camera.cx = st.intr[2], fit.depth_camera.cy = st.intr[3];
   fit.depth_from_rgb = Rigid3d::FromArray(st.pose).Inverse();
   fit.c0_per_m = st.model[0], fit.c1_per_m = st.model[1];
-  fit.samples = static_cast<int64_t>(samples.size());
-  double sum = 0;
+  if (keep) {
+    DisparityDistortion d = DisparityDistortion::Zero(image, st.grid);
+    for (int i = 0; i < st.grid.height; ++i)
+      for (int j = 0; j < st.grid.width; ++j)
+        d.nodes(i, j) = st.nodes[static_cast<size_t>(i * st.grid.width + j)];
+    d.alpha1 = st.alpha[0];
+    d.alpha0 = st.alpha[0] * kReferenceCode;
+    fit.distortion = d;
+  }
+  for (size_t i = 0; i < views.size(); ++i)
+    if (!views[i].rgb_from_board && st.plane_of_view[i] >= 0 &&
+        std::any_of(samples.begin(), samples.end(), [&](const Sample& s) { return s.view == i; }))
+      fit.depth_only_views.push_back(views[i].name);
+  const PlaneResiduals sum = Summarise(samples, st);
+  fit.samples = sum.samples;
+  fit.rms_m = sum.rms_m;
+  fit.rms_by_distance = sum.rms_by_distance;
   std::map<size_t, std::pair<double, int64_t>> per_view;
-  DistanceBins bins(kRmsBinWidthM);
   for (const Sample& s : samples) {
     const double r = Residual(s, st);
-    sum += r * r;
     per_view[s.view].first += r * r, ++per_view[s.view].second;
-    const double z = 1.0 / (st.model[1] * s.raw + st.model[0]);
-    bins.Add(z, r);
   }
-  fit.rms_m = std::sqrt(sum / samples.size());
   for (const auto& [v, b] : per_view)
     fit.view_rms_m.emplace_back(views[v].name, std::sqrt(b.first / b.second));
-  fit.rms_by_distance = bins.Rms();
-  ceres::Covariance cov({});
-  const std::vector<std::pair<const double*, const double*>> blocks = {
+  // Standard deviations from the joint problem's covariance, scaled by the
+  // residual variance per degree of freedom.
+  ceres::Covariance::Options co;
+  ceres::Covariance cov(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {
       {st.intr, st.intr}, {st.pose, st.pose}, {st.model, st.model}};
-  if (cov.Compute(blocks, problem.get())) {
-    const double s2 = sum / std::max<double>(1.0, static_cast<double>(samples.size()) - 12);
-    double ci[16], cp[36], cm[4];
+  if (keep) blocks.emplace_back(st.alpha, st.alpha);
+  if (cov.Compute(blocks, P.problem.get())) {
+    const double params = 12.0 + (keep ? 1.0 + st.nodes.size() : 0.0) + 3.0 * st.planes.size();
+    const double s2 = sum.rms_m * sum.rms_m * samples.size() /
+                      std::max<double>(1.0, static_cast<double>(samples.size()) - params);
+    double ci[16], cp[36], cm[4], ca[1];
     cov.GetCovarianceBlock(st.intr, st.intr, ci);
     cov.GetCovarianceBlock(st.pose, st.pose, cp);
     cov.GetCovarianceBlock(st.model, st.model, cm);
     for (int k = 0; k < 4; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, ci[k * 5] * s2)));
     for (int k = 0; k < 6; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, cp[k * 7] * s2)));
     for (int k = 0; k < 2; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, cm[k * 3] * s2)));
+    if (keep) {
+      cov.GetCovarianceBlock(st.alpha, st.alpha, ca);
+      fit.stddev.push_back(std::sqrt(std::max(0.0, ca[0] * s2)));
+    }
   }
   return fit;
 }

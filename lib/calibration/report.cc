@@ -1,16 +1,24 @@
 #include "calibration/report.h"
 
+#include "calibration/depth_fit.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <set>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace depthgrasp {
 
 nlohmann::json CalibrateReport::ToJson() const {
-  nlohmann::json j = {{"intrinsics", intrinsics.ToJson()}, {"views_without_board", no_board}};
+  nlohmann::json j = {
+      {"layout", layout},
+      {"intrinsics", intrinsics.ToJson()},
+      {"views_without_board", no_board},
+      {"notes", notes}};
+  if (!coverage.is_null()) j["coverage"] = coverage;
   if (stereo) j["stereo"] = stereo->ToJson();
   if (depth) j["depth_model"] = *depth;
   return j;
@@ -176,6 +184,96 @@ cv::Mat3b DrawCalibrationReport(const CalibrateReport& r) {
     }
   }
   return img;
+}
+
+namespace {
+double Round3(double v) { return std::round(v * 1000.0) / 1000.0; }
+}  // namespace
+
+nlohmann::json CoverageJson(const std::vector<calibration::View>& views,
+                            const calibration::IntrinsicsResult& r,
+                            const calibration::BoardSpec& board, const std::string& camera) {
+  const std::vector<cv::Point3f> obj = board.ObjectPoints();
+  nlohmann::json out = {{"camera", camera},
+                        {"width", r.camera.width},
+                        {"height", r.camera.height},
+                        {"views", nlohmann::json::array()}};
+  for (size_t i = 0; i < views.size() && i < r.views.size(); ++i) {
+    const auto& c = views[i].corners;
+    if (c.size() != obj.size()) continue;
+    const calibration::ViewResult& vr = r.views[i];
+    std::vector<cv::Point2f> predicted;
+    const cv::Vec3d rvec = vr.cam_from_board.AngleAxis();
+    cv::projectPoints(obj, rvec, vr.cam_from_board.t, cv::Mat(r.camera.K()),
+                      r.camera.DistortionMat(), predicted);
+    std::vector<double> corners, residuals;
+    for (size_t k = 0; k < c.size(); ++k) {
+      corners.push_back(Round3(c[k].x)), corners.push_back(Round3(c[k].y));
+      residuals.push_back(Round3(c[k].x - predicted[k].x));
+      residuals.push_back(Round3(c[k].y - predicted[k].y));
+    }
+    out["views"].push_back({{"name", views[i].name},
+                            {"used", vr.used},
+                            {"pose_only", vr.pose_only},
+                            {"corners", corners},
+                            {"residuals", residuals}});
+  }
+  return out;
+}
+
+std::vector<std::string> CaptureWarnings(const CalibrateReport& report) {
+  std::vector<std::string> w;
+  int used = 0;
+  for (const auto& v : report.intrinsics.views) used += v.used ? 1 : 0;
+  if (used < 10)
+    w.push_back("only " + std::to_string(used) +
+                " views fit the intrinsics: 10-20 views at varied distances and tilts give "
+                "stable focal lengths and distortion");
+  if (report.coverage.is_object()) {
+    // The outer tenth of the image on each side: without a corner there, the
+    // lens distortion at that edge is extrapolated from the middle.
+    const double width = report.coverage["width"].get<double>(),
+                 height = report.coverage["height"].get<double>();
+    double min_u = width, max_u = 0, min_v = height, max_v = 0;
+    for (const auto& v : report.coverage["views"]) {
+      if (!v["used"].get<bool>()) continue;
+      const auto& c = v["corners"];
+      for (size_t k = 0; k + 1 < c.size(); k += 2) {
+        const double u = c[k].get<double>(), y = c[k + 1].get<double>();
+        min_u = std::min(min_u, u), max_u = std::max(max_u, u);
+        min_v = std::min(min_v, y), max_v = std::max(max_v, y);
+      }
+    }
+    std::vector<std::string> edges;
+    if (min_u > 0.1 * width) edges.push_back("left");
+    if (max_u < 0.9 * width) edges.push_back("right");
+    if (min_v > 0.1 * height) edges.push_back("top");
+    if (max_v < 0.9 * height) edges.push_back("bottom");
+    if (!edges.empty()) {
+      std::string list;
+      for (size_t k = 0; k < edges.size(); ++k)
+        list += (k ? (k + 1 == edges.size() ? " and " : ", ") : "") + edges[k];
+      w.push_back("no corner was seen near the " + list + " edge" + (edges.size() > 1 ? "s" : "") +
+                  " of the " + report.coverage["camera"].get<std::string>() +
+                  " image (within a tenth of it): the lens distortion there is extrapolated; "
+                  "capture boards near those edges");
+    }
+  }
+  if (report.depth && report.depth->contains("rms_by_distance") &&
+      !(*report.depth)["rms_by_distance"].empty()) {
+    const auto& bins = (*report.depth)["rms_by_distance"];
+    const double near = bins.front()["z_m"].get<double>() - 0.5 * calibration::kRmsBinWidthM;
+    const double far = bins.back()["z_m"].get<double>() + 0.5 * calibration::kRmsBinWidthM;
+    if (near > 0.75 || far < 2.0) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "the depth views cover %.2f-%.2f m only: the depth model is extrapolated "
+                    "beyond; a hand tracker at 0.5-1 m needs views there, a room scan 1-3.5 m",
+                    near, far);
+      w.push_back(buf);
+    }
+  }
+  return w;
 }
 
 }  // namespace depthgrasp

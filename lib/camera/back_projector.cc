@@ -91,6 +91,49 @@ BackProjector::BackProjector(const PinholeCamera& camera) : camera_(camera) {
 void BackProjector::RawToXyz(const cv::Mat1w& raw, const DepthTable& table, cv::Mat3f* xyz) const {
   DG_CHECK(raw.rows == camera_.height && raw.cols == camera_.width);
   xyz->create(raw.rows, raw.cols);
+  if (const DepthTable::Correction* c = table.correction()) {
+    DG_CHECK(c->map.size() == raw.size());
+    for (int v = 0; v < raw.rows; ++v) {
+      const uint16_t* in = raw.ptr<uint16_t>(v);
+      const float* d = c->map.ptr<float>(v);
+      const float* ray = rays3_.ptr<float>(v);
+      float* out = xyz->ptr<float>(v);
+      int u = 0;
+#if defined(__SSE2__)
+      // Four pixels: w + D g from the tables, one division, out-of-range to NaN,
+      // then the same three stores as the uncorrected path.
+      const __m128 max_z = _mm_set1_ps(c->max_range_m), zero = _mm_setzero_ps(),
+                   nan = _mm_set1_ps(std::numeric_limits<float>::quiet_NaN()),
+                   one = _mm_set1_ps(1.0f);
+      for (; u + 4 <= raw.cols; u += 4) {
+        const uint16_t r0 = std::min<uint16_t>(in[u + 0], kRawNoDepth),
+                       r1 = std::min<uint16_t>(in[u + 1], kRawNoDepth),
+                       r2 = std::min<uint16_t>(in[u + 2], kRawNoDepth),
+                       r3 = std::min<uint16_t>(in[u + 3], kRawNoDepth);
+        const __m128 w = _mm_set_ps(c->w[r3], c->w[r2], c->w[r1], c->w[r0]);
+        const __m128 g = _mm_set_ps(c->g[r3], c->g[r2], c->g[r1], c->g[r0]);
+        const __m128 zr = _mm_div_ps(one, _mm_add_ps(w, _mm_mul_ps(_mm_loadu_ps(d + u), g)));
+        const __m128 ok = _mm_and_ps(_mm_cmpgt_ps(zr, zero), _mm_cmple_ps(zr, max_z));
+        const __m128 z = _mm_or_ps(_mm_and_ps(ok, zr), _mm_andnot_ps(ok, nan));
+        const float* rr = ray + 3 * u;
+        float* o = out + 3 * u;
+        _mm_storeu_ps(
+            o + 0, _mm_mul_ps(_mm_loadu_ps(rr + 0), _mm_shuffle_ps(z, z, _MM_SHUFFLE(1, 0, 0, 0))));
+        _mm_storeu_ps(
+            o + 4, _mm_mul_ps(_mm_loadu_ps(rr + 4), _mm_shuffle_ps(z, z, _MM_SHUFFLE(2, 2, 1, 1))));
+        _mm_storeu_ps(
+            o + 8, _mm_mul_ps(_mm_loadu_ps(rr + 8), _mm_shuffle_ps(z, z, _MM_SHUFFLE(3, 3, 3, 2))));
+      }
+#endif
+      for (; u < raw.cols; ++u) {
+        const float z = c->Depth(d[u], in[u]);
+        out[3 * u + 0] = ray[3 * u + 0] * z;
+        out[3 * u + 1] = ray[3 * u + 1] * z;
+        out[3 * u + 2] = z;
+      }
+    }
+    return;
+  }
   const float* lut = table.data();
   for (int v = 0; v < raw.rows; ++v) {
     const uint16_t* in = raw.ptr<uint16_t>(v);
@@ -144,6 +187,16 @@ void BackProjector::DepthToXyz(const cv::Mat1f& z_m, cv::Mat3f* xyz) const {
 
 void BackProjector::RawToDepth(const cv::Mat1w& raw, const DepthTable& table, cv::Mat1f* z_m) {
   z_m->create(raw.rows, raw.cols);
+  if (const DepthTable::Correction* c = table.correction()) {
+    DG_CHECK(c->map.size() == raw.size());
+    for (int v = 0; v < raw.rows; ++v) {
+      const uint16_t* in = raw.ptr<uint16_t>(v);
+      const float* d = c->map.ptr<float>(v);
+      float* out = z_m->ptr<float>(v);
+      for (int u = 0; u < raw.cols; ++u) out[u] = c->Depth(d[u], in[u]);
+    }
+    return;
+  }
   const float* lut = table.data();
   for (int v = 0; v < raw.rows; ++v) {
     const uint16_t* in = raw.ptr<uint16_t>(v);

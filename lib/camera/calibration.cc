@@ -107,12 +107,84 @@ bool Calibration::Check(std::string* error) const {
     if (error) *error = "depth_model: missing";
     return false;
   }
+  if (disparity_distortion) {
+    if (!disparity_distortion->Check(error)) return false;
+    if (disparity_distortion->image_size != cv::Size(depth_camera.width, depth_camera.height)) {
+      if (error)
+        *error = "disparity_distortion.image_size: " +
+                 std::to_string(disparity_distortion->image_size.width) + " x " +
+                 std::to_string(disparity_distortion->image_size.height) +
+                 ", expected the depth camera's " + std::to_string(depth_camera.width) + " x " +
+                 std::to_string(depth_camera.height);
+      return false;
+    }
+  }
   return depth_model->Check(error);
+}
+
+DepthTable MakeDepthTable(const Calibration& c) {
+  return c.disparity_distortion ? DepthTable(*c.depth_model, *c.disparity_distortion)
+                                : DepthTable(*c.depth_model);
 }
 
 namespace {
 
+// RGBDemo's (Burrus, nestk) kinect_calibration.yml: rgb_/depth_intrinsics and
+// _distortion, R and T with P_rgb = R P_depth + T (metres), the image sizes,
+// and depth_base_and_offset [b, d_off]: z = 8 b f / (d_off - raw) with f the
+// depth camera's mean focal length, which is inverse disparity with
+// c1 = -1 / (8 b f) and c0 = d_off / (8 b f).
+Calibration ReadRgbdemoNodes(const cv::FileStorage& fs, const std::string& file) {
+  auto camera = [&](const std::string& name) {
+    PinholeCamera p;
+    const cv::Mat K = ReadMatrix(fs[name + "_intrinsics"], name + "_intrinsics", 3, 3, file);
+    if (K.at<double>(0, 1) != 0 || K.at<double>(1, 0) != 0 || K.at<double>(2, 0) != 0 ||
+        K.at<double>(2, 1) != 0 || K.at<double>(2, 2) != 1)
+      throw DataError({file}, name + "_intrinsics: expected [fx 0 cx; 0 fy cy; 0 0 1]");
+    p.fx = K.at<double>(0, 0), p.fy = K.at<double>(1, 1);
+    p.cx = K.at<double>(0, 2), p.cy = K.at<double>(1, 2);
+    const cv::Mat D = ReadMatrix(fs[name + "_distortion"], name + "_distortion", 1, 5, file);
+    for (int i = 0; i < 5; ++i) p.distortion[i] = D.at<double>(i);
+    const cv::Mat size = ReadMatrix(fs[name + "_size"], name + "_size", 1, 2, file);
+    p.width = static_cast<int>(size.at<double>(0)), p.height = static_cast<int>(size.at<double>(1));
+    if (p.width != size.at<double>(0) || p.height != size.at<double>(1))
+      throw DataError({file}, name + "_size: expected whole pixels [width, height]");
+    std::string why;
+    if (!p.Check(name + "_intrinsics", &why)) throw DataError({file}, why);
+    return p;
+  };
+  Calibration c;
+  c.depth_camera = camera("depth");
+  c.rgb_camera = camera("rgb");
+  const cv::Mat R = ReadMatrix(fs["R"], "R", 3, 3, file);
+  const cv::Mat T = ReadMatrix(fs["T"], "T", 3, 1, file);
+  // Published files round R to a few digits: re-orthonormalised when that is
+  // all that separates it from a rotation.
+  cv::Matx33d Rm(R.ptr<double>());
+  const double dev = cv::norm(Rm.t() * Rm - cv::Matx33d::eye(), cv::NORM_INF);
+  if (dev < 1e-3 && cv::determinant(Rm) > 0) {
+    cv::SVD svd(R, cv::SVD::FULL_UV);
+    Rm = cv::Matx33d(cv::Mat(svd.u * svd.vt));
+  }
+  c.depth_from_rgb = Rigid3d{Rm, cv::Vec3d(T.ptr<double>())}.Inverse();
+  const cv::Mat bo = ReadMatrix(fs["depth_base_and_offset"], "depth_base_and_offset", 1, 2, file);
+  const double b = bo.at<double>(0), d_off = bo.at<double>(1);
+  if (!(b > 0) || !(b < 1))
+    throw DataError({file}, "depth_base_and_offset: baseline " + std::to_string(b) +
+                                " m, expected between 0 and 1 m (a Kinect's is 0.075)");
+  const double f = 0.5 * (c.depth_camera.fx + c.depth_camera.fy);
+  c.depth_model =
+      std::make_shared<InverseDisparityDepthModel>(d_off / (8 * b * f), -1.0 / (8 * b * f));
+  c.provenance["source"] = "RGBDemo calibration file " + file;
+  std::string why;
+  if (!c.Check(&why)) throw DataError({file}, why);
+  return c;
+}
+
 Calibration ReadCalibrationNodes(const cv::FileStorage& fs, const std::string& file) {
+  if (fs["format"].empty() && !fs["rgb_intrinsics"].empty() &&
+      !fs["depth_base_and_offset"].empty())
+    return ReadRgbdemoNodes(fs, file);
   Calibration c;
   c.depth_camera = ReadCamera(fs["depth_camera"], "depth_camera", file);
   if (!fs["rgb_camera"].empty()) {
@@ -125,6 +197,9 @@ Calibration ReadCalibrationNodes(const cv::FileStorage& fs, const std::string& f
     c.depth_from_rgb.t = cv::Vec3d(t.ptr<double>());
   }
   c.depth_model = ReadDepthModel(fs["depth_model"], file);
+  if (!fs["disparity_distortion"].empty())
+    c.disparity_distortion = std::make_shared<DisparityDistortion>(
+        ReadDisparityDistortion(fs["disparity_distortion"], file));
   const cv::FileNode prov = fs["provenance"];
   if (prov.isMap())
     for (const auto& n : prov)
@@ -254,6 +329,10 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
     }
     fs << "depth_model";
     WriteDepthModel(fs, *c.depth_model);
+    if (c.disparity_distortion) {
+      fs << "disparity_distortion";
+      WriteDisparityDistortion(fs, *c.disparity_distortion);
+    }
     fs << "provenance"
        << "{";
     auto prov = c.provenance;

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "camera/depth_model.h"
+#include "camera/disparity_distortion.h"
 #include "camera/pinhole.h"
 #include "camera/rigid3.h"
 
@@ -22,6 +23,9 @@ struct Calibration {
   std::optional<PinholeCamera> rgb_camera;
   Rigid3d depth_from_rgb;  // x_in_depth = depth_from_rgb * x_in_rgb (metres)
   std::shared_ptr<const DepthModel> depth_model;
+  // Herrera's per-pixel correction of the raw code, applied before depth_model;
+  // absent in most calibrations (then every depth is the model's alone).
+  std::shared_ptr<const DisparityDistortion> disparity_distortion;
   // Free-form provenance: source, created, software, notes.
   std::map<std::string, std::string> provenance;
 
@@ -32,6 +36,9 @@ struct Calibration {
 // Throws DataError "<file>: <field>: <problem>" for a missing field, a non-finite
 // value, a non-rotation matrix, or an invalid depth model.
 Calibration ReadCalibration(const std::filesystem::path& path);
+// The calibration's raw-to-metres table: its depth model, corrected per pixel
+// by its disparity distortion when it has one.
+DepthTable MakeDepthTable(const Calibration& calibration);
 void WriteCalibration(const std::filesystem::path& path, const Calibration& calibration);
 
 // Built-in presets, also shipped as files in calibration/:

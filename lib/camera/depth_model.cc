@@ -174,6 +174,31 @@ DepthTable::DepthTable(const DepthModel& model) {
     if (!(table_[r + 1] >= table_[r])) increasing_ = false;
 }
 
+DepthTable::DepthTable(const DepthModel& model, const DisparityDistortion& distortion)
+    : DepthTable(model) {
+  auto c = std::make_shared<Correction>();
+  c->map = distortion.Map();
+  c->max_range_m = static_cast<float>(model.max_range_m);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int r = 0; r < 2048; ++r) c->w[r] = std::isfinite(table_[r]) ? 1.0f / table_[r] : nan;
+  // w'(d) by central differences of the inverse depth (one-sided at the ends of
+  // the valid range), in double from the model itself.
+  auto inv = [&](int r) { return 1.0 / model.RawToMetres(static_cast<uint16_t>(r)); };
+  for (int r = 0; r < 2048; ++r) {
+    if (!std::isfinite(c->w[r])) {
+      c->g[r] = 0.0f;
+      continue;
+    }
+    const bool lo = r > first_, hi = r < last_;
+    const double slope = lo && hi ? 0.5 * (inv(r + 1) - inv(r - 1))
+                         : hi     ? inv(r + 1) - inv(r)
+                         : lo     ? inv(r) - inv(r - 1)
+                                  : 0.0;
+    c->g[r] = static_cast<float>(slope * distortion.Decay(r));
+  }
+  correction_ = std::move(c);
+}
+
 uint16_t DepthTable::MetresToRaw(double z_m) const {
   if (first_ < 0 || !std::isfinite(z_m)) return kRawNoDepth;
   const float lo = table_[first_], hi = table_[last_];

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -13,6 +14,8 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+
+#include "camera/disparity_distortion.h"
 
 namespace depthgrasp {
 
@@ -108,22 +111,52 @@ class FreenectDepthModel : public DepthModel {
 
 // 2048 metric depths (float metres, NaN = no depth), one per raw code. Building it
 // costs 2048 model evaluations; per-pixel work is then a single load.
+//
+// With a disparity distortion the depth also depends on the pixel: the table
+// then holds, per code, the inverse depth w(d) and its change for one code of
+// correction times the decay, g(d) = w'(d) exp(alpha0 - alpha1 d), so that a
+// pixel's depth is 1 / (w(d) + D(u, v) g(d)): one multiply-add and a reciprocal.
+// That is exact for the inverse-disparity model (w is linear in d) and first
+// order in the correction for the others.
 class DepthTable {
  public:
   explicit DepthTable(const DepthModel& model);
+  DepthTable(const DepthModel& model, const DisparityDistortion& distortion);
   const float* data() const { return table_.data(); }
+  // The uncorrected depth of a code (the depth at a pixel where D is zero).
   float operator[](uint16_t raw) const { return table_[raw < 2047 ? raw : 2047]; }
+  // The depth of code `raw` at pixel (u, v), corrected when the table is.
+  float At(int u, int v, uint16_t raw) const;
   // The code whose depth is nearest to z (2047 if z is outside the valid range).
   uint16_t MetresToRaw(double z_m) const;
   // Valid codes [first_valid, last_valid]; depth increases with the code.
   int first_valid() const { return first_; }
   int last_valid() const { return last_; }
 
+  struct Correction {
+    cv::Mat1f map;                // D at every pixel (raw codes)
+    std::array<float, 2048> w{};  // inverse depth per code (1/m, NaN = no depth)
+    std::array<float, 2048> g{};  // w'(d) exp(alpha0 - alpha1 d)
+    float max_range_m = 10.0f;
+    float Depth(float d_uv, uint16_t raw) const {
+      const uint16_t r = raw < 2047 ? raw : 2047;
+      const float z = 1.0f / (w[r] + d_uv * g[r]);
+      return z > 0.0f && z <= max_range_m ? z : std::numeric_limits<float>::quiet_NaN();
+    }
+  };
+  // Null without a disparity distortion.
+  const Correction* correction() const { return correction_.get(); }
+
  private:
   std::array<float, 2048> table_;
   int first_ = -1, last_ = -1;
   bool increasing_ = true;
+  std::shared_ptr<const Correction> correction_;
 };
+
+inline float DepthTable::At(int u, int v, uint16_t raw) const {
+  return correction_ ? correction_->Depth(correction_->map(v, u), raw) : (*this)[raw];
+}
 
 // Writes/reads the model as a FileStorage map {type: ..., <parameters>}.
 void WriteDepthModel(cv::FileStorage& fs, const DepthModel& model);

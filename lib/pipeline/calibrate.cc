@@ -11,6 +11,7 @@
 #include "camera/calibration.h"
 #include "core/check.h"
 #include "core/error.h"
+#include "core/files.h"
 #include "core/interrupt.h"
 #include "core/media.h"
 #include "core/output.h"
@@ -31,6 +32,9 @@ bool CalibrateOptions::Check(std::string* error) const {
             "expected ir, rgb or images")
       .That(layout != "rgb" || depth_model == "inverse_disparity", "depth_model", depth_model,
             "the rgb layout fits inverse_disparity")
+      .That(disparity_distortion == "auto" || disparity_distortion == "on" ||
+                disparity_distortion == "off",
+            "disparity_distortion", disparity_distortion, "expected auto, on or off")
       .That(depth_model == "inverse_disparity" || depth_model == "tangent", "depth_model",
             depth_model, "expected inverse_disparity or tangent")
       .Nested(c.ok() && board.Check(error));
@@ -44,6 +48,7 @@ nlohmann::json CalibrateOptions::ToJson() const {
           {"output", output.string()},
           {"depth_model", depth_model},
           {"initial", initial},
+          {"disparity_distortion", disparity_distortion},
           {"robust_loss", intrinsics.robust_loss},
           {"fix_k3", intrinsics.fix_k3}};
 }
@@ -79,6 +84,18 @@ std::optional<std::pair<std::string, cv::Mat1w>> DepthBeside(const fs::path& ima
   const fs::path d = image.parent_path() / (stem + "-d.pgm");
   if (!fs::exists(d)) return std::nullopt;
   return std::make_pair(stem, ReadDepthPgm(d, ByteOrderMode::kAuto, index).depth);
+}
+
+// NNNN-d.pgm files with neither NNNN-c1.png nor NNNN-c1.jpg beside them.
+std::vector<fs::path> DepthOnlyImages(const fs::path& dir) {
+  std::vector<fs::path> out;
+  for (const fs::path& d : Images(dir, "-d.pgm")) {
+    const std::string n = d.filename().string();
+    const std::string stem = n.substr(0, n.size() - 6);
+    if (!fs::exists(dir / (stem + "-c1.png")) && !fs::exists(dir / (stem + "-c1.jpg")))
+      out.push_back(d);
+  }
+  return out;
 }
 
 // Boards in every image, found in parallel; an empty path is a view without
@@ -127,10 +144,41 @@ void WriteIntrinsicsOnly(const fs::path& path, const PinholeCamera& cam, double 
   fs::rename(yaml, path);
 }
 
-// The report's figure at `path` (named `final_name` in messages).
-void WriteReportFigure(const fs::path& path, const CalibrateReport& report,
+// The report figure's script: the source tree's, or the installed copy beside
+// the program (share/depthgrasp).
+fs::path ReportScript() {
+  for (const fs::path& p :
+       {fs::path(DEPTHGRASP_SOURCE_DIR) / "notebooks-export" / "calibration_report.py",
+        ProgramDir().parent_path() / "share" / "depthgrasp" / "calibration_report.py"})
+    if (fs::exists(p)) return p;
+  return {};
+}
+
+std::string Quoted(const fs::path& p) {
+  std::string q = "'";
+  for (char c : p.string()) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// The report's figure at `path` (named `final_name` in messages), drawn with
+// matplotlib from the report JSON at `json`; with OpenCV alone when
+// matplotlib is missing (with a warning).
+void WriteReportFigure(const fs::path& path, const fs::path& json, const CalibrateReport& report,
                        const std::string& final_name) {
   const fs::path png = path.string() + ".png";  // the encoder is chosen by the name
+  if (const fs::path script = ReportScript(); !script.empty()) {
+    const std::string command = "/usr/bin/python3 " + Quoted(script) + " " + Quoted(json) +
+                                " --output " + Quoted(png) + " --name " +
+                                Quoted(fs::path(final_name).filename()) + " > /dev/null 2>&1";
+    if (std::system(command.c_str()) == 0 && fs::exists(png)) {
+      fs::rename(png, path);
+      return;
+    }
+  }
+  std::fprintf(stderr,
+               "calibrate: warning: %s drawn without matplotlib (Debian's python3-matplotlib "
+               "draws the full report)\n",
+               final_name.c_str());
   if (!media::WriteImage(png, DrawCalibrationReport(report)))
     throw IoError(final_name + ": cannot write the report figure");
   fs::rename(png, path);
@@ -188,6 +236,10 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     report.intrinsics = calibration::CalibrateIntrinsics(views, o.board, size, o.intrinsics);
   }
   const PinholeCamera cam = report.intrinsics.camera;
+  report.coverage = CoverageJson(views, report.intrinsics, o.board,
+                                 o.layout == "rgb"  ? "RGB camera"
+                                 : o.layout == "ir" ? "IR camera"
+                                                    : "camera");
 
   // The calibration, its report and its figure appear together or not at all.
   const fs::path out_dir = fs::absolute(o.output).parent_path();
@@ -227,8 +279,18 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
       if (!view) continue;
       planes.push_back({view->first, std::move(view->second), vr.cam_from_board});
     }
+    // Depth-only views: NNNN-d.pgm with no RGB image beside it.
+    for (const fs::path& d : DepthOnlyImages(o.captures)) {
+      const std::string stem = d.filename().string().substr(0, d.filename().string().size() - 6);
+      planes.push_back(
+          {stem, ReadDepthPgm(d, ByteOrderMode::kAuto, static_cast<int64_t>(planes.size())).depth,
+           std::nullopt});
+    }
+    std::stable_sort(planes.begin(), planes.end(),
+                     [](const auto& a, const auto& b) { return a.name < b.name; });
     calibration::PlaneFitOptions po;
     po.initial = LoadCalibration(o.initial);
+    po.disparity_distortion = o.disparity_distortion;
     const calibration::PlaneFit fit = calibration::FitDepthFromPlanes(planes, o.board, po);
     report.depth = fit.ToJson();
     Calibration c;
@@ -236,16 +298,21 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     c.rgb_camera = cam;
     c.depth_from_rgb = fit.depth_from_rgb;
     c.depth_model = std::make_shared<InverseDisparityDepthModel>(fit.c0_per_m, fit.c1_per_m);
+    if (fit.distortion)
+      c.disparity_distortion = std::make_shared<DisparityDistortion>(*fit.distortion);
+    report.notes = fit.notes;
     c.provenance["source"] = "depthgrasp calibrate --layout rgb on " + o.captures.string();
     c.provenance["created"] = IsoTimestampUtc();
     WriteCalibration(out.staging(0), c);
   } else {
     WriteIntrinsicsOnly(out.staging(0), cam, report.intrinsics.rms_px);
   }
+  const std::vector<std::string> warnings = CaptureWarnings(report);
+  report.notes.insert(report.notes.begin(), warnings.begin(), warnings.end());
   nlohmann::json j = SummaryHeader("calibrate", o.ToJson());
   j["report"] = report.ToJson();
   WriteJsonAtomic(out.staging(1), j);
-  WriteReportFigure(out.staging(2), report, stem + "_report.png");
+  WriteReportFigure(out.staging(2), out.staging(1), report, stem + "_report.png");
   out.Commit();
   return report;
 }

@@ -9,7 +9,10 @@
 //                  intrinsics from the corners, then the depth camera's
 //                  intrinsics, the depth-to-RGB pose and the depth model jointly
 //                  from the panel planes (Herrera et al. 2012), starting from
-//                  `initial` (a nominal Kinect).
+//                  `initial` (a nominal Kinect); with Herrera's spatially
+//                  varying disparity distortion, also constrained by depth-only
+//                  views (NNNN-d.pgm without an RGB image: a flat wall filling
+//                  the view).
 #pragma once
 
 #include <filesystem>
@@ -30,6 +33,9 @@ struct CalibrateOptions {
   std::filesystem::path output;                   // calibration YAML (ir) or camera YAML (images)
   std::string depth_model = "inverse_disparity";  // inverse_disparity | tangent (ir layout)
   std::string initial = "preset:rgbdemo";  // rgb layout: where the depth camera's search starts
+  // rgb layout: Herrera's disparity distortion, auto (kept when it lowers the
+  // held-out residual) | on | off.
+  std::string disparity_distortion = "auto";
   calibration::IntrinsicsOptions intrinsics;
   bool overwrite = false;
 

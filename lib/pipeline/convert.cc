@@ -188,7 +188,7 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
   summary.frames_in_source = source->FrameCount().value_or(-1);
 
   const BackProjector projector(calib.depth_camera);
-  const DepthTable table(*calib.depth_model);
+  const DepthTable table = MakeDepthTable(calib);
   StagedOutputDir out(options.output, options.overwrite);
 
   std::mutex mutex;

@@ -118,7 +118,9 @@ std::string DrawFigures(const DemoOptions& o, const DemoSummary& d) {
   const std::vector<std::pair<std::string, std::string>> notebooks = {
       {"paper_figures.py", q(d.simulate_track) + " --output " + q(out) + " --label tracker"},
       {"evaluation_figures.py", q(d.evaluate) + " --output " + q(out)},
-      {"calibration_report.py", q(d.calibration_file) + " --output " + q(out)},
+      {"calibration_report.py",
+       q(d.calibration_file.parent_path() / (d.calibration_file.stem().string() + "_report.json")) +
+           " --output " + q(out)},
       {"convert_overview.py", q(d.clouds) + " --output " + q(out / "convert_overview.png")}};
   std::string failed;
   for (const auto& [script, args] : notebooks) {

@@ -13,6 +13,7 @@ bool ChessboardOptions::Check(std::string* error) const {
             "needs at least 2x2 inner corners")
       .Gt("square_m", square_m, 0.0)
       .Ge("views", views, 1)
+      .Ge("wall_views", wall_views, 0)
       .Gt("min_distance_m", min_distance_m, 0.0)
       .That(max_distance_m > min_distance_m, "max_distance_m", max_distance_m,
             "must be > min_distance_m")
@@ -55,6 +56,31 @@ Scene ChessboardScene(const ChessboardOptions& o, const BoardPose& pose) {
   wall.part = 100;
   scene.shapes.push_back(wall);
   return scene;
+}
+
+Scene WallScene(double distance_m, const cv::Vec3d& normal) {
+  Scene scene;
+  Shape wall = Shape::Plane({0, 0, distance_m}, normal);
+  wall.material.albedo = 0.5f;
+  wall.material.rgb = {150, 150, 150};
+  wall.part = 100;
+  scene.shapes.push_back(wall);
+  return scene;
+}
+
+std::vector<std::pair<double, cv::Vec3d>> WallPoses(const ChessboardOptions& o, uint64_t seed) {
+  std::mt19937_64 rng(seed ^ 0x77a11ULL);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::vector<std::pair<double, cv::Vec3d>> out;
+  const double deg = M_PI / 180.0;
+  for (int i = 0; i < o.wall_views; ++i) {
+    const double k = (i + u01(rng)) / o.wall_views;
+    const double dist = o.min_distance_m + (o.max_distance_m - o.min_distance_m) * k;
+    const cv::Vec3d n =
+        RotY((u01(rng) * 30 - 15) * deg) * RotX((u01(rng) * 30 - 15) * deg) * cv::Vec3d(0, 0, -1);
+    out.emplace_back(dist, n);
+  }
+  return out;
 }
 
 std::vector<BoardPose> ChessboardPoses(const ChessboardOptions& o, const Calibration& calib,

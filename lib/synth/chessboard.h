@@ -21,6 +21,10 @@ struct ChessboardOptions {
   double min_distance_m = 0.5, max_distance_m = 2.0;
   double max_tilt_deg = 35.0;  // about the board's x and y axes
   double max_roll_deg = 20.0;  // about its normal
+  // Depth-only views of a flat wall filling the image (no board, no IR or RGB
+  // image), at distances spread over the same range, tilted up to 15 degrees:
+  // what constrains a disparity distortion between the boards.
+  int wall_views = 0;
 
   bool Check(std::string* error) const;
 };
@@ -35,6 +39,11 @@ Scene ChessboardScene(const ChessboardOptions& options, const BoardPose& pose);
 // Seeded poses whose whole board lies inside both cameras' images.
 std::vector<BoardPose> ChessboardPoses(const ChessboardOptions& options,
                                        const Calibration& calibration, uint64_t seed);
+// A flat wall at `distance_m` along the optical axis with normal `normal`.
+Scene WallScene(double distance_m, const cv::Vec3d& normal);
+// Seeded wall normals and distances for `options.wall_views` views.
+std::vector<std::pair<double, cv::Vec3d>> WallPoses(const ChessboardOptions& options,
+                                                    uint64_t seed);
 // Board corner positions (board frame, z = 0), row-major, as cv::findChessboardCorners orders them.
 std::vector<cv::Point3f> BoardCorners(const ChessboardOptions& options);
 

@@ -53,6 +53,25 @@ int PartAt(const DepthRender& r, const Scene& scene, int u, int v) {
 
 }  // namespace
 
+DisparityDistortion ParseDistortionSpec(const std::string& spec, const PinholeCamera& depth) {
+  const std::string prefix = "herrera:";
+  double codes = 0;
+  size_t used = 0;
+  bool ok = spec.rfind(prefix, 0) == 0;
+  if (ok) try {
+      codes = std::stod(spec.substr(prefix.size()), &used);
+      ok = used == spec.size() - prefix.size() && std::isfinite(codes) && std::abs(codes) <= 50;
+    } catch (const std::exception&) {
+      ok = false;
+    }
+  if (!ok)
+    throw UsageError(
+        "synth: --disparity-distortion " + spec +
+        ": expected herrera:CODES (the distortion at the image corners in raw codes at "
+        "code 700, |CODES| <= 50)");
+  return HerreraLikeDistortion({depth.width, depth.height}, codes);
+}
+
 bool SynthOptions::Check(std::string* error) const {
   bool known = scene == "chessboard";
   std::string names;
@@ -91,7 +110,9 @@ nlohmann::json SynthOptions::ToJson() const {
                   {"min_distance_m", board.min_distance_m},
                   {"max_distance_m", board.max_distance_m},
                   {"max_tilt_deg", board.max_tilt_deg},
-                  {"max_roll_deg", board.max_roll_deg}};
+                  {"max_roll_deg", board.max_roll_deg},
+                  {"wall_views", board.wall_views}};
+  if (!disparity_distortion.empty()) j["disparity_distortion"] = disparity_distortion;
   return j;
 }
 
@@ -282,6 +303,15 @@ SynthSummary WriteChessboards(const SynthOptions& o, const Calibration& calib,
     progress.Advance();
   });
   progress.Finish();
+  // Depth-only wall views, numbered after the board views.
+  const auto walls = WallPoses(board, o.seed);
+  ParallelFor(static_cast<int64_t>(walls.size()), o.jobs, [&](int64_t k) {
+    ThrowIfInterrupted();
+    const auto& [dist, normal] = walls[static_cast<size_t>(k)];
+    const DepthRender dr =
+        sensor.RenderDepth(WallScene(dist, normal), FrameSeed(o.seed, board.views + k));
+    WriteDepthPgm(dir / (ViewStem(board.views + k) + "-d.pgm"), dr.raw, ByteOrder::kBig, 2048);
+  });
   // Truth: the board and every view's pose (depth_from_board).
   {
     const fs::path tmp = dir / "truth.yaml.tmp.yaml";
@@ -315,7 +345,10 @@ SynthSummary RunSynth(const SynthOptions& options) {
   std::string why;
   if (!options.Check(&why)) throw UsageError(why);
   const auto start = std::chrono::steady_clock::now();
-  const Calibration calib = LoadCalibration(options.calibration);
+  Calibration calib = LoadCalibration(options.calibration);
+  if (!options.disparity_distortion.empty())
+    calib.disparity_distortion = std::make_shared<DisparityDistortion>(
+        ParseDistortionSpec(options.disparity_distortion, calib.depth_camera));
   StagedOutputDir out(options.output, options.overwrite);
   SynthSummary summary = options.scene == "chessboard"
                              ? WriteChessboards(options, calib, out.staging())

@@ -27,6 +27,10 @@ struct SynthOptions {
   int jobs = 0;                  // rendering threads, 0 = all cores
   SensorOptions sensor;          // the sensor model
   ChessboardOptions board;       // chessboard capture sets
+  // "herrera:CODES": render through a disparity distortion of Herrera's shape
+  // (strongest at the corners, CODES there at raw code 700, decaying with
+  // distance); written into the output's calibration.yaml as the truth.
+  std::string disparity_distortion;
 
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
@@ -53,6 +57,9 @@ std::string PenTruthRow(int64_t frame, uint32_t device_ts, const SequenceFrame& 
 // Whether a hand point is visible in the rendered frame (not occluded, not shadowed).
 bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene,
                   const DepthRender& render, const PinholeCamera& camera);
+
+// The distortion of a --disparity-distortion spec; throws UsageError.
+DisparityDistortion ParseDistortionSpec(const std::string& spec, const PinholeCamera& depth);
 
 // Throws UsageError for bad options or an occupied output, Interrupted on Ctrl-C.
 SynthSummary RunSynth(const SynthOptions& options);

@@ -160,9 +160,30 @@ DepthRender KinectSensor::RenderDepth(const Scene& scene, uint64_t seed) const {
       } else if (drop >= 1.0) {
         continue;
       }
-      out.raw(v, u) = table_.MetresToRaw(zn);
+      out.raw(v, u) = RawCode(zn, u, v);
     }
   return out;
+}
+
+uint16_t KinectSensor::RawCode(double z_m, int u, int v) const {
+  const uint16_t c = table_.MetresToRaw(z_m);
+  const DisparityDistortion* dd = calib_.disparity_distortion.get();
+  if (!dd || c == kRawNoDepth) return c;
+  // The code z would have without distortion, as a fraction between the two
+  // codes whose inverse depths bracket it; then the code the sensor reports,
+  // which the distortion moves by D(u, v) exp(alpha0 - alpha1 d): d = d' - D e(d),
+  // solved by fixed-point iteration.
+  const int lo = table_.first_valid(), hi = table_.last_valid();
+  const double w = 1.0 / z_m, wc = 1.0 / table_[c];
+  const int n = std::clamp(
+      (w - wc) * (1.0 / table_[std::min<int>(c + 1, hi)] - wc) > 0 ? c + 1 : c - 1, lo, hi);
+  const double wn = 1.0 / table_[static_cast<uint16_t>(n)];
+  const double ideal = n == c || wn == wc ? c : c + (w - wc) / (wn - wc) * (n - c);
+  const double d_uv = dd->At(u, v);
+  double d = ideal;
+  for (int k = 0; k < 4; ++k) d = ideal - d_uv * dd->Decay(d);
+  const long code = std::lround(d);
+  return code < lo || code > hi ? kRawNoDepth : static_cast<uint16_t>(code);
 }
 
 const View& KinectSensor::IrView() const {

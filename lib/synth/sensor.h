@@ -62,6 +62,9 @@ class KinectSensor {
   const DepthTable& table() const { return table_; }
   const SensorOptions& options() const { return options_; }
   const View& depth_view() const { return depth_view_; }
+  // The raw code the sensor reports for depth z at pixel (u, v), through the
+  // calibration's disparity distortion when it has one (2047 out of range).
+  uint16_t RawCode(double z_m, int u, int v) const;
   // z step of one raw code at depth z (the depth model's quantisation).
   double QuantisationStep(double z_m) const;
 

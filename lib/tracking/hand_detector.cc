@@ -200,7 +200,7 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
     if (in.raw) {
       const uint16_t* rr = in.raw->ptr<uint16_t>(2 * v);
       for (int u = 0; u < zh.cols; ++u)
-        h[u] = (*in.table)[rr[2 * u]];  // operator[] maps codes >= 2047 to no depth
+        h[u] = in.table->At(2 * u, 2 * v, rr[2 * u]);  // codes >= 2047 read as no depth
     } else {
       const float* zr = z.ptr<float>(2 * v);
       for (int u = 0; u < zh.cols; ++u) h[u] = zr[2 * u];
@@ -285,7 +285,7 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
     for (int v = roi.y; v < roi.y + roi.height; ++v) {
       const uint16_t* rr = in.raw->ptr<uint16_t>(v);
       float* zr = w.z.ptr<float>(v);  // `z` is w.z on this path
-      for (int u = roi.x; u < roi.x + roi.width; ++u) zr[u] = (*in.table)[rr[u]];
+      for (int u = roi.x; u < roi.x + roi.width; ++u) zr[u] = in.table->At(u, v, rr[u]);
     }
   }
   // Zero where the last frame's hand was (the rest of the mask is still zero).

@@ -109,7 +109,7 @@ TrackSession::TrackSession(const TrackerOptions& tracker, const TrackOutputOptio
                            const Calibration& calib, const fs::path& folder)
     : outputs_(outputs),
       folder_(folder),
-      table_(*calib.depth_model),
+      table_(MakeDepthTable(calib)),
       tracker_(MakeTracker(calib, tracker)) {
   names_ = tracker_->PointNames();
   csv_.open(folder / "track.csv");

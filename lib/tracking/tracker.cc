@@ -60,7 +60,7 @@ const std::vector<std::string>& HandNames() {
 class HandTrackerImpl : public Tracker {
  public:
   HandTrackerImpl(const Calibration& c, const TrackerOptions& o)
-      : table_(*c.depth_model),
+      : table_(MakeDepthTable(c)),
         detector_(c.depth_camera, o.detector),
         smoother_(o.kalman),
         background_(o.background) {}
@@ -126,7 +126,7 @@ class HandTrackerImpl : public Tracker {
 class ClosestPointTracker : public Tracker {
  public:
   ClosestPointTracker(const Calibration& c, const TrackerOptions& o)
-      : table_(*c.depth_model),
+      : table_(MakeDepthTable(c)),
         projector_(c.depth_camera),
         options_(o),
         smoother_(o.kalman),

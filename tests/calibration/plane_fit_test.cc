@@ -5,8 +5,10 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "camera/back_projector.h"
 #include "camera/calibration.h"
 #include "core/error.h"
+#include "io/pnm.h"
 #include "pipeline/calibrate.h"
 #include "synth/recording.h"
 #include "synth/sensor.h"
@@ -99,18 +101,143 @@ TEST(PlaneFit, HerreraCapturesMatchTheKinectsGeometry) {
   EXPECT_LT(std::abs(fit.depth_from_rgb.t[2]), 0.01);
   // Near the sensor the panel is flat to within a few millimetres.
   EXPECT_LT((*r.depth)["rms_by_distance"].front()["rms_m"].get<double>(), 0.006);
-  // From 1.5 m on, the residual is the Kinect's own axial noise (Nguyen, Izadi
-  // and Lovell 2012: 1.2 mm + 1.9 mm/m^2 (z - 0.4 m)^2), within 25 %; nearer,
-  // where that noise is 1.3-3 mm, 3.4-3.7 mm remain (the spatially varying
-  // disparity distortion that this model leaves out).
-  int far_bins = 0;
-  for (const auto& b : (*r.depth)["rms_by_distance"]) {
+  // Herrera's disparity distortion, fitted with the depth-only wall views
+  // (0038-0053), is kept because it helps the views held out of the fit: there
+  // the plane residual is the Kinect's own axial noise (Nguyen, Izadi and Lovell
+  // 2012: 1.2 mm + 1.9 mm/m^2 (z - 0.4 m)^2) within 25 % in every bin from
+  // 0.6 m. Without it, 3-5 mm remain at 0.6-1.6 m, where that noise is 1.3-4 mm.
+  EXPECT_TRUE(fit.disparity_distortion);
+  EXPECT_EQ((*r.depth)["depth_only_views"].size(), 16u);
+  const auto& v = (*r.depth)["validation"];
+  ASSERT_TRUE(v["distortion_kept"].get<bool>()) << v.dump();
+  int bins = 0;
+  for (const auto& b : v["held_out"]["with_distortion"]["rms_by_distance"]) {
     const double z = b["z_m"].get<double>();
-    if (z < 1.5) continue;
-    ++far_bins;
+    if (z < 0.6) continue;
+    ++bins;
     EXPECT_LT(b["rms_m"].get<double>(), 1.25 * synth::AxialNoiseSigma(z)) << "at " << z << " m";
   }
-  EXPECT_GE(far_bins, 6);
+  EXPECT_GE(bins, 8);
+  for (const auto& b : v["held_out"]["without_distortion"]["rms_by_distance"])
+    if (b["z_m"].get<double>() < 1.0)
+      EXPECT_GT(b["rms_m"].get<double>(), 1.5 * synth::AxialNoiseSigma(b["z_m"].get<double>()));
+  // Overall, clearly below the 7.4 mm of the model alone on the board views.
+  EXPECT_LT((*r.depth)["rms_m"].get<double>(), 0.006);
+}
+
+// RMS distance of a depth image's points from their least-squares plane.
+double PlaneRms(const cv::Mat1w& raw, const Calibration& c) {
+  cv::Mat3f xyz;
+  BackProjector(c.depth_camera).RawToXyz(raw, MakeDepthTable(c), &xyz);
+  cv::Matx33d A = cv::Matx33d::zeros();
+  cv::Vec3d b(0, 0, 0);
+  std::vector<cv::Vec3d> pts;
+  for (const cv::Vec3f& p : xyz)
+    if (std::isfinite(p[2])) {
+      pts.emplace_back(p[0], p[1], p[2]);
+      const cv::Vec3d x(p[0], p[1], 1.0);
+      A += x * x.t(), b += x * double(p[2]);
+    }
+  const cv::Vec3d q = A.solve(b, cv::DECOMP_SVD);
+  double sum = 0;
+  for (const cv::Vec3d& p : pts) {
+    const double r =
+        (q[0] * p[0] + q[1] * p[1] + q[2] - p[2]) / std::sqrt(1 + q[0] * q[0] + q[1] * q[1]);
+    sum += r * r;
+  }
+  return std::sqrt(sum / pts.size());
+}
+
+// Correlation of two distortions' corrections exp(alpha0 - alpha1 d) D(u, v)
+// over the image at raw code d.
+double CorrectionCorrelation(const DisparityDistortion& a, const DisparityDistortion& b, double d) {
+  const cv::Mat1f ma = a.Map() * a.Decay(d), mb = b.Map() * b.Decay(d);
+  cv::Scalar mean_a, sd_a, mean_b, sd_b;
+  cv::meanStdDev(ma, mean_a, sd_a);
+  cv::meanStdDev(mb, mean_b, sd_b);
+  const cv::Mat1f ca = ma - mean_a[0], cb = mb - mean_b[0];
+  return ca.dot(cb) / (ma.total() * sd_a[0] * sd_b[0]);
+}
+
+// A capture set rendered through Herrera's distortion shape (4 codes at the
+// corners at code 700, decaying with distance), with depth-only wall views:
+// the fit finds the shape, keeps it because it helps held-out views, and
+// brings every distance bin down to the rendering's own noise.
+TEST(PlaneFit, RgbLayoutRecoversARenderedDisparityDistortion) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  synth::SynthOptions s;
+  s.scene = "chessboard";
+  s.frames = 20;
+  s.board.wall_views = 10;
+  s.disparity_distortion = "herrera:4";
+  s.output = dir / "cb";
+  synth::RunSynth(s);
+  const Calibration truth = ReadCalibration(s.output / "calibration.yaml");
+  ASSERT_TRUE(truth.disparity_distortion);
+  CalibrateOptions o;
+  o.captures = s.output;
+  o.layout = "rgb";
+  o.output = dir / "cal.yaml";
+  const CalibrateReport r = RunCalibrate(o);
+  const Calibration fit = ReadCalibration(o.output);
+  ASSERT_TRUE(fit.disparity_distortion) << r.ToJson().dump();
+  for (double d : {600.0, 750.0, 900.0}) {
+    const double c =
+        CorrectionCorrelation(*fit.disparity_distortion, *truth.disparity_distortion, d);
+    EXPECT_GE(c, 0.9) << "at code " << d;
+    std::printf("correlation with the truth at code %.0f: %.3f\n", d, c);
+  }
+  // The decay: within 30 % of the truth's per-code rate.
+  EXPECT_NEAR(fit.disparity_distortion->alpha1, truth.disparity_distortion->alpha1,
+              0.3 * truth.disparity_distortion->alpha1);
+  const auto& v = (*r.depth)["validation"];
+  ASSERT_TRUE(v["distortion_kept"].get<bool>());
+  EXPECT_LT(v["held_out"]["with_distortion"]["rms_m"].get<double>(),
+            0.8 * v["held_out"]["without_distortion"]["rms_m"].get<double>());
+  // Every bin at the rendered axial noise plus a code's quantisation (the model
+  // is exact, so nothing else should remain).
+  const synth::KinectSensor sensor(truth, {});
+  for (const auto& b : (*r.depth)["rms_by_distance"]) {
+    const double z = b["z_m"].get<double>();
+    const double q = sensor.QuantisationStep(z) / std::sqrt(12.0);
+    EXPECT_LT(b["rms_m"].get<double>(), 1.25 * std::hypot(synth::AxialNoiseSigma(z), q))
+        << "at " << z << " m";
+  }
+  // The calibration carries it to every consumer: the wall views, back-projected
+  // through it, are flatter than through the same calibration without D.
+  Calibration model_only = fit;
+  model_only.disparity_distortion.reset();
+  double with_d = 0, without_d = 0;
+  for (int k = 20; k < 30; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%04d-d.pgm", k);
+    const cv::Mat1w raw = ReadDepthPgm(s.output / name, ByteOrderMode::kAuto, k).depth;
+    with_d += PlaneRms(raw, fit);
+    without_d += PlaneRms(raw, model_only);
+  }
+  EXPECT_LT(with_d, 0.7 * without_d) << with_d / 10 << " m against " << without_d / 10 << " m";
+}
+
+// Without a distortion in the data, a fitted D does not help the held-out
+// views, and auto leaves it out.
+TEST(PlaneFit, NoDistortionIsFittedWhereThereIsNone) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  synth::SynthOptions s;
+  s.scene = "chessboard";
+  s.frames = 20;
+  s.board.wall_views = 6;
+  s.output = dir / "cb";
+  synth::RunSynth(s);
+  CalibrateOptions o;
+  o.captures = s.output;
+  o.layout = "rgb";
+  o.output = dir / "cal.yaml";
+  const CalibrateReport r = RunCalibrate(o);
+  const Calibration fit = ReadCalibration(o.output);
+  EXPECT_FALSE(fit.disparity_distortion) << (*r.depth)["validation"].dump();
+  EXPECT_FALSE((*r.depth)["validation"]["distortion_kept"].get<bool>());
 }
 
 TEST(PlaneFit, TooFewViewsSayWhatToCapture) {

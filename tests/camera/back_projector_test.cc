@@ -32,6 +32,39 @@ TEST(BackProjector, MatchesOpenCvDepthTo3d) {
   }
 }
 
+// With a disparity distortion, the whole-frame paths (four pixels at a time)
+// give each pixel exactly its per-pixel depth, and OpenCV's depthTo3d of that
+// depth gives the same points.
+TEST(BackProjector, DisparityDistortionWholeFrameEqualsPerPixel) {
+  Calibration calib = PresetCalibration("kinect-synth");
+  calib.disparity_distortion =
+      std::make_shared<DisparityDistortion>(HerreraLikeDistortion({640, 480}, 5.0));
+  const DepthTable table = MakeDepthTable(calib);
+  const BackProjector bp(calib.depth_camera);
+  const cv::Mat1w raw = test::RandomRaw(4, 350, 1100, 0.15);
+  cv::Mat3f xyz;
+  cv::Mat1f z;
+  bp.RawToXyz(raw, table, &xyz);
+  BackProjector::RawToDepth(raw, table, &z);
+  int finite = 0;
+  for (int v = 0; v < raw.rows; ++v)
+    for (int u = 0; u < raw.cols; ++u) {
+      const float want = table.At(u, v, raw(v, u));
+      ASSERT_TRUE((std::isnan(want) && std::isnan(z(v, u))) || want == z(v, u)) << u << "," << v;
+      ASSERT_TRUE((std::isnan(want) && std::isnan(xyz(v, u)[2])) || want == xyz(v, u)[2]);
+      finite += std::isfinite(want) ? 1 : 0;
+    }
+  EXPECT_GT(finite, 640 * 480 / 2);
+  cv::Mat theirs;
+  cv::rgbd::depthTo3d(z, cv::Mat(calib.depth_camera.K()), theirs);
+  cv::Mat3f undistorted_rays_only;
+  // depthTo3d ignores lens distortion: compare through an undistorted camera.
+  PinholeCamera pin = calib.depth_camera;
+  pin.distortion = {0, 0, 0, 0, 0};
+  BackProjector(pin).RawToXyz(raw, table, &undistorted_rays_only);
+  test::ExpectPointsNear(undistorted_rays_only, theirs, 1e-6);
+}
+
 // The ray grid (Newton steps from the neighbouring pixel) equals OpenCV's
 // undistortPoints at every pixel, for the strongly distorted RGBDemo IR lens and
 // its 3x supersampled version.

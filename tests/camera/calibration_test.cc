@@ -2,6 +2,9 @@
 
 #include <fstream>
 
+#include <yaml-cpp/yaml.h>
+
+#include "camera/calibration_export.h"
 #include "core/error.h"
 #include "test_util.h"
 
@@ -71,6 +74,234 @@ TEST(Calibration, ShippedFilesMatchPresets) {
     fs["depth_camera"]["camera_matrix"] >> K;
     EXPECT_DOUBLE_EQ(K.at<double>(0, 0), preset.depth_camera.fx) << name;
   }
+}
+
+// A disparity distortion travels with the calibration exactly; a calibration
+// without one writes no such field.
+TEST(Calibration, DisparityDistortionRoundTripsAndIsCheckedAgainstTheDepthCamera) {
+  TempDir dir;
+  Calibration c = PresetCalibration("kinect-synth");
+  WriteCalibration(dir / "plain.yaml", c);
+  EXPECT_EQ(Slurp(dir / "plain.yaml").find("disparity_distortion"), std::string::npos);
+  EXPECT_FALSE(ReadCalibration(dir / "plain.yaml").disparity_distortion);
+  c.disparity_distortion = std::make_shared<DisparityDistortion>(
+      HerreraLikeDistortion({c.depth_camera.width, c.depth_camera.height}, 3.0));
+  WriteCalibration(dir / "d.yaml", c);
+  const Calibration r = ReadCalibration(dir / "d.yaml");
+  ASSERT_TRUE(r.disparity_distortion);
+  const DisparityDistortion &a = *c.disparity_distortion, &b = *r.disparity_distortion;
+  EXPECT_EQ(b.grid, a.grid);
+  EXPECT_EQ(b.image_size, a.image_size);
+  EXPECT_DOUBLE_EQ(b.alpha0, a.alpha0);
+  EXPECT_DOUBLE_EQ(b.alpha1, a.alpha1);
+  EXPECT_EQ(cv::norm(b.nodes - a.nodes, cv::NORM_INF), 0.0);
+  // The corners read the requested 3 codes at code 700, the mean is zero.
+  EXPECT_NEAR(a.At(0, 0), 3.0, 1e-9);
+  EXPECT_NEAR(a.At(639, 479), 3.0, 1e-9);
+  EXPECT_NEAR(a.Decay(700), 1.0, 1e-12);
+  EXPECT_NEAR(a.Decay(950), 0.5, 1e-12);
+  EXPECT_NEAR(cv::mean(a.Map())[0], 0.0, 0.05);
+  // A grid for another image size is refused, naming the field.
+  std::string text = Slurp(dir / "d.yaml");
+  const size_t at = text.find("image_size: [ 640, 480 ]");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 24, "image_size: [ 320, 240 ]");
+  std::ofstream(dir / "bad.yaml") << text;
+  ExpectThrowWith<DataError>([&] { ReadCalibration(dir / "bad.yaml"); },
+                             {"bad.yaml", "disparity_distortion.image_size", "640 x 480"});
+  std::string nan = Slurp(dir / "d.yaml");
+  const size_t alpha = nan.find("alpha1: ");
+  nan.replace(alpha + 8, nan.find('\n', alpha) - alpha - 8, ".Nan");
+  std::ofstream(dir / "nan.yaml") << nan;
+  ExpectThrowWith<DataError>([&] { ReadCalibration(dir / "nan.yaml"); },
+                             {"nan.yaml", "disparity_distortion.alpha1"});
+}
+
+// RGBDemo's own published file (Burrus' Kinect calibration, as the rgbdemo
+// preset holds it) in RGBDemo's layout: read wherever a calibration is, with
+// z = 8 b f / (d_off - raw) as its inverse-disparity model.
+TEST(Calibration, ReadsRgbdemosFile) {
+  TempDir dir;
+  std::ofstream(dir / "kinect_calibration.yml") << R"(%YAML:1.0
+rgb_intrinsics: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 5.2921508098293293e+02, 0., 3.2894272028759258e+02, 0.,
+       5.2556393630057437e+02, 2.6748068171871557e+02, 0., 0., 1. ]
+rgb_distortion: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+   data: [ 2.6451622333009589e-01, -8.3990749424620825e-01,
+       -1.9922302173693159e-03, 1.4371995932897616e-03,
+       9.1192465078713847e-01 ]
+depth_intrinsics: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 5.9421434211923247e+02, 0., 3.3930780975300314e+02, 0.,
+       5.9104053696870778e+02, 2.4273913761751615e+02, 0., 0., 1. ]
+depth_distortion: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+   data: [ -2.6386489753128833e-01, 9.9966832163729757e-01,
+       -7.6275862143610667e-04, 5.0350940090814270e-03,
+       -1.3053628089976321e+00 ]
+R: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 9.9984628826577793e-01, 1.2635359098409581e-03,
+       -1.7487233004436643e-02, -1.4779096108364480e-03,
+       9.9992385683542895e-01, -1.2251380107679535e-02,
+       1.7470421412464927e-02, 1.2275341476520762e-02,
+       9.9977202419716948e-01 ]
+T: !!opencv-matrix
+   rows: 3
+   cols: 1
+   dt: d
+   data: [ 1.9985242312092553e-02, -7.4423738761617583e-04,
+       -1.0916736334336222e-02 ]
+rgb_size: !!opencv-matrix
+   rows: 1
+   cols: 2
+   dt: i
+   data: [ 640, 480 ]
+raw_rgb_size: !!opencv-matrix
+   rows: 1
+   cols: 2
+   dt: i
+   data: [ 640, 480 ]
+depth_size: !!opencv-matrix
+   rows: 1
+   cols: 2
+   dt: i
+   data: [ 640, 480 ]
+raw_depth_size: !!opencv-matrix
+   rows: 1
+   cols: 2
+   dt: i
+   data: [ 640, 480 ]
+depth_base_and_offset: !!opencv-matrix
+   rows: 1
+   cols: 2
+   dt: f
+   data: [ 7.50000030e-02, 1090. ]
+)";
+  const Calibration c = ReadCalibration(dir / "kinect_calibration.yml");
+  const Calibration preset = PresetCalibration("rgbdemo");
+  EXPECT_DOUBLE_EQ(c.depth_camera.fx, preset.depth_camera.fx);
+  ASSERT_TRUE(c.rgb_camera);
+  EXPECT_DOUBLE_EQ(c.rgb_camera->cy, preset.rgb_camera->cy);
+  EXPECT_DOUBLE_EQ(c.rgb_camera->distortion[4], preset.rgb_camera->distortion[4]);
+  EXPECT_LT(cv::norm(c.depth_from_rgb.t - preset.depth_from_rgb.t), 1e-12);
+  // RGBDemo's formula directly, at the raw code of about 1 m.
+  const double f = 0.5 * (c.depth_camera.fx + c.depth_camera.fy);
+  for (int raw : {500, 759, 1000})
+    EXPECT_NEAR(c.depth_model->RawToMetres(static_cast<uint16_t>(raw)),
+                8 * 7.50000030e-02 * f / (1090.0 - raw), 1e-8);
+  // A missing field names itself.
+  std::string text = Slurp(dir / "kinect_calibration.yml");
+  text.erase(text.find("T: !!opencv-matrix"), text.find("rgb_size:") - text.find("T: !!opencv"));
+  std::ofstream(dir / "no_t.yml") << text;
+  ExpectThrowWith<DataError>([&] { ReadCalibration(dir / "no_t.yml"); }, {"no_t.yml", "T: missing"});
+}
+
+// Export then import: RGBDemo's file gives back the same calibration, but for
+// its single-precision depth_base_and_offset and what it cannot hold, each
+// named in a warning.
+TEST(Calibration, RgbdemoExportRoundTrips) {
+  TempDir dir;
+  Calibration c = PresetCalibration("kinect-synth");
+  EXPECT_TRUE(ExportCalibration(c, "rgbdemo", dir / "k.yml", false).empty());
+  const Calibration r = ReadCalibration(dir / "k.yml");
+  EXPECT_DOUBLE_EQ(r.depth_camera.fx, c.depth_camera.fx);
+  EXPECT_DOUBLE_EQ(r.depth_camera.distortion[0], c.depth_camera.distortion[0]);
+  EXPECT_DOUBLE_EQ(r.rgb_camera->fx, c.rgb_camera->fx);
+  EXPECT_LT(cv::norm(r.depth_from_rgb.R - c.depth_from_rgb.R), 1e-12);
+  EXPECT_LT(cv::norm(r.depth_from_rgb.t - c.depth_from_rgb.t), 1e-12);
+  for (int raw = 400; raw < 1100; raw += 50) {
+    const double a = r.depth_model->RawToMetres(static_cast<uint16_t>(raw)),
+                 b = c.depth_model->RawToMetres(static_cast<uint16_t>(raw));
+    // Single precision in d_off (1090 to 6e-8) is 1e-6 of the depth at 5 m.
+    EXPECT_NEAR(a, b, 1e-6 * b) << raw;
+  }
+  // Refuses to overwrite; names what it leaves out.
+  EXPECT_THROW(ExportCalibration(c, "rgbdemo", dir / "k.yml", false), UsageError);
+  c.disparity_distortion =
+      std::make_shared<DisparityDistortion>(HerreraLikeDistortion({640, 480}, 3));
+  const auto lost = ExportCalibration(c, "rgbdemo", dir / "k.yml", true);
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_NE(lost[0].find("disparity distortion"), std::string::npos) << lost[0];
+  // The paper's tangent model goes as its best inverse-disparity fit, the
+  // largest difference stated; without an RGB camera there is no file to write.
+  EXPECT_THROW(ExportCalibration(PresetCalibration("paper"), "rgbdemo", dir / "p.yml", false),
+               UsageError);
+}
+
+// ROS camera_info, field by field as camera_calibration_parsers reads it.
+TEST(Calibration, RosExportIsCameraInfoYaml) {
+  TempDir dir;
+  const Calibration c = PresetCalibration("rgbdemo");
+  const auto lost = ExportCalibration(c, "ros", dir / "ros", false);
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_NE(lost[0].find("depth model"), std::string::npos);
+  for (const auto& [name, cam] :
+       {std::pair{"depth", c.depth_camera}, std::pair{"rgb", *c.rgb_camera}}) {
+    const YAML::Node y = YAML::LoadFile((dir / "ros" / (std::string(name) + ".yaml")).string());
+    EXPECT_EQ(y["image_width"].as<int>(), cam.width);
+    EXPECT_EQ(y["image_height"].as<int>(), cam.height);
+    EXPECT_EQ(y["camera_name"].as<std::string>(), name);
+    EXPECT_EQ(y["distortion_model"].as<std::string>(), "plumb_bob");
+    const std::vector<double> K = y["camera_matrix"]["data"].as<std::vector<double>>();
+    EXPECT_EQ(y["camera_matrix"]["rows"].as<int>(), 3);
+    EXPECT_EQ(y["camera_matrix"]["cols"].as<int>(), 3);
+    ASSERT_EQ(K.size(), 9u);
+    EXPECT_EQ(K[0], cam.fx);
+    EXPECT_EQ(K[2], cam.cx);
+    EXPECT_EQ(K[4], cam.fy);
+    EXPECT_EQ(K[5], cam.cy);
+    EXPECT_EQ(K[8], 1.0);
+    const std::vector<double> D = y["distortion_coefficients"]["data"].as<std::vector<double>>();
+    ASSERT_EQ(D.size(), 5u);
+    for (int i = 0; i < 5; ++i) EXPECT_EQ(D[i], cam.distortion[i]);
+    EXPECT_EQ(y["rectification_matrix"]["data"].as<std::vector<double>>(),
+              (std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, 1}));
+    const std::vector<double> P = y["projection_matrix"]["data"].as<std::vector<double>>();
+    EXPECT_EQ(y["projection_matrix"]["cols"].as<int>(), 4);
+    ASSERT_EQ(P.size(), 12u);
+    EXPECT_EQ(P[0], cam.fx);
+    EXPECT_EQ(P[6], cam.cy);
+    EXPECT_EQ(P[3], 0.0);
+  }
+}
+
+// OpenCV's matrices hold everything, the disparity distortion included.
+TEST(Calibration, OpenCvExportHoldsEveryMatrix) {
+  TempDir dir;
+  Calibration c = PresetCalibration("kinect-synth");
+  c.disparity_distortion =
+      std::make_shared<DisparityDistortion>(HerreraLikeDistortion({640, 480}, 3));
+  EXPECT_TRUE(ExportCalibration(c, "opencv", dir / "cv.yaml", false).empty());
+  cv::FileStorage fs((dir / "cv.yaml").string(), cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat K, D, R, T, nodes;
+  fs["depth_camera_matrix"] >> K;
+  fs["rgb_distortion_coefficients"] >> D;
+  fs["R"] >> R;
+  fs["T"] >> T;
+  fs["disparity_distortion_nodes"] >> nodes;
+  EXPECT_EQ(cv::norm(K - cv::Mat(c.depth_camera.K())), 0.0);
+  EXPECT_EQ(cv::norm(D - c.rgb_camera->DistortionMat()), 0.0);
+  const Rigid3d rgb_from_depth = c.depth_from_rgb.Inverse();
+  EXPECT_EQ(cv::norm(R - cv::Mat(rgb_from_depth.R)), 0.0);
+  EXPECT_EQ(cv::norm(T - cv::Mat(rgb_from_depth.t)), 0.0);
+  EXPECT_EQ(cv::norm(nodes - cv::Mat(c.disparity_distortion->nodes)), 0.0);
+  EXPECT_EQ(static_cast<std::string>(fs["depth_model_type"]), "inverse_disparity");
+  const auto* m = static_cast<const InverseDisparityDepthModel*>(c.depth_model.get());
+  EXPECT_EQ(static_cast<double>(fs["depth_model_c1_per_m"]), m->c1_per_m);
 }
 
 TEST(Calibration, RefusesBadFilesNamingTheField) {

@@ -44,6 +44,39 @@ TEST(DepthModel, NoDepthCodeNeverMapsToANumber) {
   }
 }
 
+// The corrected table against Herrera's formula evaluated directly:
+// z = 1 / (c1 (d + D(u, v) exp(alpha0 - alpha1 d)) + c0), exact for inverse
+// disparity; a zero distortion gives the model's own depths.
+TEST(DepthModel, DisparityDistortionCorrectsPerPixelAsHerrerasFormula) {
+  const InverseDisparityDepthModel m;
+  const DisparityDistortion d = HerreraLikeDistortion({640, 480}, 5.0);
+  const DepthTable table(m, d);
+  ASSERT_NE(table.correction(), nullptr);
+  for (int raw : {450, 600, 759, 900, 1000})
+    for (const cv::Point p : {cv::Point(0, 0), cv::Point(320, 240), cv::Point(611, 37)}) {
+      const double code = raw + d.At(p.x, p.y) * d.Decay(raw);
+      const double want = 1.0 / (m.c1_per_m * code + m.c0_per_m);
+      EXPECT_NEAR(table.At(p.x, p.y, static_cast<uint16_t>(raw)), want, 2e-6 * want)
+          << raw << " at " << p;
+    }
+  EXPECT_TRUE(std::isnan(table.At(3, 3, 2047)));
+  const DepthTable zero(m, DisparityDistortion::Zero({640, 480}, {5, 4}));
+  const DepthTable plain(m);
+  EXPECT_EQ(plain.correction(), nullptr);
+  for (int raw = plain.first_valid(); raw <= plain.last_valid(); raw += 7)
+    EXPECT_FLOAT_EQ(zero.At(100, 100, static_cast<uint16_t>(raw)),
+                    plain[static_cast<uint16_t>(raw)]);
+  // The tangent model, first order in the correction: within 0.1 % of the
+  // model evaluated at the corrected (fractional) code.
+  const TangentDepthModel t;
+  const DepthTable tt(t, d);
+  for (int raw : {500, 640, 800}) {
+    const double code = raw + d.At(0, 0) * d.Decay(raw);
+    const double want = t.k_m * std::tan(t.h_rad * code + t.l_rad) - t.o_m;
+    EXPECT_NEAR(tt.At(0, 0, static_cast<uint16_t>(raw)), want, 1e-3 * want) << raw;
+  }
+}
+
 TEST(DepthModel, RawMetricRawRoundTripForEveryModel) {
   const TangentDepthModel t;
   const InverseDisparityDepthModel d;

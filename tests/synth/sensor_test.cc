@@ -99,6 +99,30 @@ TEST(Sensor, FlatWallNoiseQuantisationAndMeanMatchTheModel) {
   }
 }
 
+// Rendered through a disparity distortion, a flat wall's codes bend with D;
+// read back through the same calibration they are flat again, to within the
+// quantisation, everywhere in the image.
+TEST(Sensor, DisparityDistortionIsRenderedAndUndoneByTheCalibration) {
+  Calibration calib = PresetCalibration("kinect-synth");
+  calib.disparity_distortion =
+      std::make_shared<DisparityDistortion>(HerreraLikeDistortion({640, 480}, 6.0));
+  SensorOptions quiet;
+  quiet.noise = false;
+  const KinectSensor sensor(calib, quiet);
+  const DepthTable corrected = MakeDepthTable(calib);
+  for (double z : {0.8, 1.5}) {
+    const DepthRender r = sensor.RenderDepth(Wall(z), 3);
+    const double step = sensor.QuantisationStep(z);
+    for (const cv::Point p : {cv::Point(20, 20), cv::Point(320, 240), cv::Point(600, 450)}) {
+      const uint16_t code = r.raw(p.y, p.x);
+      ASSERT_NE(code, kRawNoDepth);
+      EXPECT_NEAR(corrected.At(p.x, p.y, code), r.ideal_z(p.y, p.x), 0.6 * step) << z << p;
+    }
+    // Uncorrected, the corners are several codes off the wall.
+    EXPECT_GT(std::abs(sensor.table()[r.raw(20, 20)] - r.ideal_z(20, 20)), 2.5 * step) << z;
+  }
+}
+
 TEST(Sensor, ShadowLiesAwayFromTheProjectorWithTheGeometricWidth) {
   const Calibration calib = PresetCalibration("kinect-synth");
   const double z_box = 1.0, z_wall = 2.0, b = 0.075;
