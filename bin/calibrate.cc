@@ -2,8 +2,8 @@
 #include <memory>
 
 #include "bin/command.h"
-#include "core/error.h"
 #include "camera/calibration_export.h"
+#include "core/error.h"
 #include "core/output.h"
 #include "pipeline/calibrate.h"
 
@@ -38,6 +38,12 @@ Command CalibrateCommand() {
                             "when it lowers the residual on held-out views), on or off")
                 ->check(CLI::IsMember({"auto", "on", "off"}))
                 ->capture_default_str();
+            app->add_option("--depth-prior", f->o.depth_prior,
+                            "rgb layout: hold the depth intrinsics near this calibration's "
+                            "(preset:rgbdemo is a nominal Kinect v1), fused with the planes");
+            app->add_option("--depth-prior-sigma-px", f->o.depth_prior_sigma_px,
+                            "standard deviation of the prior's fx, fy, cx, cy")
+                ->capture_default_str();
             app->add_flag("--robust", f->o.intrinsics.robust_loss,
                           "Huber loss on corner residuals");
             app->add_flag("--fix-k3", f->o.intrinsics.fix_k3, "keep k3 at zero");
@@ -61,46 +67,45 @@ Command CalibrateCommand() {
 }
 
 Command CalibrationCommand() {
-  return {"calibration",
-          "Calibration files: export one for other tools (RGBDemo, ROS camera_info, OpenCV)",
-          [](CLI::App* app) -> std::function<int()> {
-            struct Flags {
-              std::string input, format = "rgbdemo";
-              std::filesystem::path output;
-              bool overwrite = false;
-            };
-            auto f = std::make_shared<Flags>();
-            app->require_subcommand(1);
-            CLI::App* ex = app->add_subcommand(
-                "export", "write a calibration (a file, preset:NAME, or RGBDemo's file) in another "
-                          "tool's format");
-            ex->add_option("calibration", f->input, "calibration YAML or preset:NAME")->required();
-            ex->add_option("--format", f->format,
-                           "rgbdemo (kinect_calibration.yml), ros (a folder of camera_info YAML, "
-                           "one per camera) or opencv (FileStorage matrices)")
-                ->check(CLI::IsMember(ExportFormats()))
-                ->capture_default_str();
-            ex->add_option("--output,-o", f->output, "file to write (a folder for ros)")
-                ->required();
-            ex->add_flag("--overwrite", f->overwrite, "replace an existing output");
-            return [f] {
-              const Calibration c = LoadCalibration(f->input);
-              const std::vector<std::string> lost =
-                  ExportCalibration(c, f->format, f->output, f->overwrite);
-              for (const std::string& w : lost) std::fprintf(stderr, "warning: %s\n", w.c_str());
-              if (f->format == "ros")
-                WriteJsonAtomic(f->output / "export.json",
-                                [&] {
-                                  nlohmann::json j = SummaryHeader(
-                                      "calibration export",
-                                      {{"calibration", f->input}, {"format", f->format}});
-                                  j["not_exported"] = lost;
-                                  return j;
-                                }());
-              std::printf("wrote %s (%s)\n", f->output.string().c_str(), f->format.c_str());
-              return 0;
-            };
-          }};
+  return {
+      "calibration",
+      "Calibration files: export one for other tools (RGBDemo, ROS camera_info, OpenCV)",
+      [](CLI::App* app) -> std::function<int()> {
+        struct Flags {
+          std::string input, format = "rgbdemo";
+          std::filesystem::path output;
+          bool overwrite = false;
+        };
+        auto f = std::make_shared<Flags>();
+        app->require_subcommand(1);
+        CLI::App* ex = app->add_subcommand(
+            "export",
+            "write a calibration (a file, preset:NAME, or RGBDemo's file) in another "
+            "tool's format");
+        ex->add_option("calibration", f->input, "calibration YAML or preset:NAME")->required();
+        ex->add_option("--format", f->format,
+                       "rgbdemo (kinect_calibration.yml), ros (a folder of camera_info YAML, "
+                       "one per camera) or opencv (FileStorage matrices)")
+            ->check(CLI::IsMember(ExportFormats()))
+            ->capture_default_str();
+        ex->add_option("--output,-o", f->output, "file to write (a folder for ros)")->required();
+        ex->add_flag("--overwrite", f->overwrite, "replace an existing output");
+        return [f] {
+          const Calibration c = LoadCalibration(f->input);
+          const std::vector<std::string> lost =
+              ExportCalibration(c, f->format, f->output, f->overwrite);
+          for (const std::string& w : lost) std::fprintf(stderr, "warning: %s\n", w.c_str());
+          if (f->format == "ros")
+            WriteJsonAtomic(f->output / "export.json", [&] {
+              nlohmann::json j = SummaryHeader("calibration export",
+                                               {{"calibration", f->input}, {"format", f->format}});
+              j["not_exported"] = lost;
+              return j;
+            }());
+          std::printf("wrote %s (%s)\n", f->output.string().c_str(), f->format.c_str());
+          return 0;
+        };
+      }};
 }
 
 }  // namespace depthgrasp::cli

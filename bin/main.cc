@@ -20,9 +20,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::function<int()> action;
   std::vector<cli::Command> commands = {
-      cli::ConvertCommand(),  cli::SynthCommand(),    cli::InfoCommand(), cli::PresetCommand(),
-      cli::TrackCommand(),    cli::EvaluateCommand(), cli::PenCommand(),  cli::ArmCommand(),
-      cli::GesturesCommand(), cli::SimulateCommand(), cli::DemoCommand(), cli::CalibrateCommand(),
+      cli::ConvertCommand(),     cli::SynthCommand(), cli::InfoCommand(),
+      cli::PresetCommand(),      cli::TrackCommand(), cli::EvaluateCommand(),
+      cli::PenCommand(),         cli::ArmCommand(),   cli::GesturesCommand(),
+      cli::SimulateCommand(),    cli::DemoCommand(),  cli::CalibrateCommand(),
       cli::CalibrationCommand(), cli::BatchCommand()};
 #ifdef DEPTHGRASP_LIVE
   commands.push_back(cli::LiveCommand());

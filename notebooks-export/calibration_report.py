@@ -16,7 +16,7 @@
 # - the fitted disparity distortion map D and its decay with the raw code;
 # - the headline numbers, each with its standard deviation.
 #
-#     /usr/bin/python3 notebooks-export/calibration_report.py out/demo/calibration_report.json --output out/demo/figures/calibration_report.png
+#     /usr/bin/python3 notebooks-export/calibration_report.py out/demo/calibration/calibration_report.json --output out/demo/figures
 #
 # In Jupyter the defaults below are used.
 
@@ -34,12 +34,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 parser = argparse.ArgumentParser(description="The report figure of a depthgrasp calibration")
-parser.add_argument("report", nargs="?", default="out/demo/calibration_report.json",
-                    help="<name>_report.json written by depthgrasp calibrate")
+parser.add_argument("report", nargs="?", default="out/demo/calibration/calibration_report.json",
+                    help="<name>_report.json written by depthgrasp calibrate (or the calibration "
+                         "<name>.yaml beside it)")
 parser.add_argument("--output", default=None, help="PNG to write (default: beside the report)")
 parser.add_argument("--name", default=None, help="the report's name in the title (default: its file name)")
 a = parser.parse_args(sys.argv[1:] if "ipykernel" not in sys.modules else [])
 report_path = Path(a.report)
+if report_path.suffix in (".yaml", ".yml"):
+    report_path = report_path.with_name(report_path.stem + "_report.json")
 summary = json.loads(report_path.read_text())
 report = summary["report"]
 out = Path(a.output) if a.output else report_path.with_suffix(".png")
@@ -157,7 +160,7 @@ if depth and depth.get("rms_by_distance"):
     zs = np.linspace(0.4, max(b["z_m"] for b in depth["rms_by_distance"]) + 0.2, 100)
     ax.plot(zs, 1000 * nguyen_sigma_m(zs), "k--", label="Kinect axial noise (Nguyen 2012)")
     ax.plot(zs, 1250 * nguyen_sigma_m(zs), "k:", lw=0.8, label="1.25x that")
-    ax.set_ylim(bottom=0)
+    ax.set_yscale("log")
     ax.legend(fontsize=8)
     ax.set_title(f"depth model {depth['type']}: plane residual against distance")
 else:

@@ -17,6 +17,7 @@
 #include "bin/command.h"
 #include "camera/back_projector.h"
 #include "camera/calibration.h"
+#include "camera/calibration_export.h"
 #include "camera/depth_model.h"
 #include "core/csv.h"
 #include "core/error.h"
@@ -422,6 +423,31 @@ void BindCalibration(py::module_& m) {
                                                                       : c.depth_from_rgb.R(i, j));
                                return t;
                              })
+      .def_property_readonly(
+          "disparity_distortion",
+          [](const Calibration& c) -> py::object {
+            if (!c.disparity_distortion) return py::none();
+            const DisparityDistortion& d = *c.disparity_distortion;
+            const cv::Mat1f map = d.Map();
+            py::array_t<float> a({map.rows, map.cols});
+            std::copy(map.begin(), map.end(), a.mutable_data());
+            py::dict out;
+            out["map"] = a;
+            out["alpha0"] = d.alpha0;
+            out["alpha1"] = d.alpha1;
+            out["grid"] = py::make_tuple(d.grid.width, d.grid.height);
+            return std::move(out);
+          },
+          "Herrera's per-pixel disparity distortion, or None: {'map': D at every pixel (raw "
+          "codes), 'alpha0', 'alpha1', 'grid'}; d' = d + D exp(alpha0 - alpha1 d)")
+      .def(
+          "export",
+          [](const Calibration& c, const std::string& format, const fs::path& out, bool overwrite) {
+            return ExportCalibration(c, format, out, overwrite);
+          },
+          py::arg("format"), py::arg("output"), py::arg("overwrite") = false,
+          "Writes the calibration for another tool: 'rgbdemo', 'ros' (a folder) or 'opencv'; "
+          "returns what the format cannot hold")
       .def_readonly("provenance", &Calibration::provenance)
       .def(
           "save",

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
@@ -340,6 +341,7 @@ struct Problem {
   State st;
   std::vector<Sample> samples;
   std::unique_ptr<ceres::Problem> problem;
+  std::vector<ceres::ResidualBlockId> sample_ids;  // one per sample, in order
   std::vector<std::string> notes;
 };
 
@@ -370,13 +372,18 @@ State InitialState(const std::vector<PlaneView>& views, const Calibration& init,
   return st;
 }
 
-// The joint fit over the views whose `use` flag is set.
-Problem Fit(const std::vector<PlaneView>& views, const std::vector<char>& use,
-            const BoardSpec& board, const Calibration& init, bool with_d, cv::Size grid,
-            const BackProjector& undistort) {
-  Problem P;
+// The joint fit over the views whose `use` flag is set; with `fixed_intr`, the
+// depth intrinsics held there.
+// On the heap: the Ceres problem points into its State.
+std::unique_ptr<Problem> Fit(const std::vector<PlaneView>& views, const std::vector<char>& use,
+                             const BoardSpec& board, const Calibration& init, bool with_d,
+                             cv::Size grid, const BackProjector& undistort,
+                             const double* fixed_intr = nullptr) {
+  auto owner = std::make_unique<Problem>();
+  Problem& P = *owner;
   State& st = P.st;
   st = InitialState(views, init, with_d, grid);
+  if (fixed_intr) std::copy(fixed_intr, fixed_intr + 4, st.intr);
   std::vector<char> wall_ok(views.size(), 1);
   // Rounds: the panel region through the estimate (wide margin first), outliers
   // against the estimate dropped, then the joint fit.
@@ -418,6 +425,7 @@ Problem Fit(const std::vector<PlaneView>& views, const std::vector<char>& use,
           " board views; the depth images must show the board's panel from 0.5 to 2 m in at "
           "least 3 views");
     P.problem = std::make_unique<ceres::Problem>();
+    P.sample_ids.clear();
     ceres::Problem& pr = *P.problem;
     for (const Sample& s : samples) {
       const double* nodes[4];
@@ -450,7 +458,7 @@ Problem Fit(const std::vector<PlaneView>& views, const std::vector<char>& use,
         }
       }
       cost->SetNumResiduals(1);
-      pr.AddResidualBlock(cost, new ceres::HuberLoss(kHuberM), blocks);
+      P.sample_ids.push_back(pr.AddResidualBlock(cost, new ceres::HuberLoss(kHuberM), blocks));
     }
     if (with_d) {
       const cv::Size g = st.grid;
@@ -471,6 +479,7 @@ Problem Fit(const std::vector<PlaneView>& views, const std::vector<char>& use,
       pr.SetParameterLowerBound(st.alpha, 0, -0.01);
       pr.SetParameterUpperBound(st.alpha, 0, 0.02);
     }
+    if (fixed_intr) pr.SetParameterBlockConstant(st.intr);
     ceres::Solver::Options so;
     so.linear_solver_type =
         ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
@@ -483,7 +492,69 @@ Problem Fit(const std::vector<PlaneView>& views, const std::vector<char>& use,
     ceres::Solver::Summary summary;
     ceres::Solve(so, &pr, &summary);
   }
-  return P;
+  return owner;
+}
+
+// The covariance of every free parameter, robust to the errors a view's
+// pixels share (its board pose from the RGB fit, its panel's flatness): the
+// sandwich H^-1 M H^-1 with H = J^T J over all residuals and M the sum over
+// views of (J_v^T r_v)(J_v^T r_v)^T, so a view counts as one observation of
+// its systematic error, not as 600 independent pixels. Returns the covariance
+// of the blocks in `wanted` (flattened, in order), empty if H is singular.
+cv::Mat1d ViewRobustCovariance(const Problem& P, const std::vector<double*>& wanted) {
+  ceres::Problem& pr = *P.problem;
+  std::vector<double*> blocks;
+  pr.GetParameterBlocks(&blocks);
+  std::vector<double*> free;
+  for (double* b : blocks)
+    if (!pr.IsParameterBlockConstant(b)) free.push_back(b);
+  std::map<const double*, int> offset;
+  int n = 0;
+  for (double* b : free) offset[b] = n, n += pr.ParameterBlockSize(b);
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = free;
+  std::vector<ceres::ResidualBlockId> all;
+  pr.GetResidualBlocks(&all);
+  // The samples first (in order), then the regularisation.
+  std::set<ceres::ResidualBlockId> is_sample(P.sample_ids.begin(), P.sample_ids.end());
+  eo.residual_blocks = P.sample_ids;
+  for (ceres::ResidualBlockId id : all)
+    if (!is_sample.count(id)) eo.residual_blocks.push_back(id);
+  eo.apply_loss_function = true;
+  double cost = 0;
+  std::vector<double> r;
+  ceres::CRSMatrix J;
+  if (!pr.Evaluate(eo, &cost, &r, nullptr, &J)) return {};
+  cv::Mat1d H(n, n, 0.0), M(n, n, 0.0);
+  std::map<size_t, cv::Mat1d> g;  // per view: J_v^T r_v
+  for (int row = 0; row < J.num_rows; ++row) {
+    const int b = J.rows[row], e = J.rows[row + 1];
+    for (int i = b; i < e; ++i)
+      for (int k = b; k < e; ++k) H(J.cols[i], J.cols[k]) += J.values[i] * J.values[k];
+    if (row < static_cast<int>(P.samples.size())) {
+      cv::Mat1d& gv = g[P.samples[static_cast<size_t>(row)].view];
+      if (gv.empty()) gv = cv::Mat1d(n, 1, 0.0);
+      for (int i = b; i < e; ++i) gv(J.cols[i]) += J.values[i] * r[static_cast<size_t>(row)];
+    }
+  }
+  for (const auto& [v, gv] : g) M += gv * gv.t();
+  const double views = static_cast<double>(g.size());
+  if (views > 1) M *= views / (views - 1);
+  cv::Mat1d Hi;
+  if (cv::invert(H, Hi, cv::DECOMP_CHOLESKY) == 0) return {};
+  const cv::Mat1d C = Hi * M * Hi;
+  std::vector<int> index;  // -1: a constant block (no variance)
+  for (double* block : wanted) {
+    const auto it = offset.find(block);
+    for (int k = 0; k < pr.ParameterBlockSize(block); ++k)
+      index.push_back(it == offset.end() ? -1 : it->second + k);
+  }
+  cv::Mat1d out(static_cast<int>(index.size()), static_cast<int>(index.size()), 0.0);
+  for (size_t i = 0; i < index.size(); ++i)
+    for (size_t k = 0; k < index.size(); ++k)
+      if (index[i] >= 0 && index[k] >= 0)
+        out(static_cast<int>(i), static_cast<int>(k)) = C(index[i], index[k]);
+  return out;
 }
 
 // The held-out views' residuals under a fit: board views against their known
@@ -535,6 +606,17 @@ nlohmann::json PlaneFit::ToJson() const {
       {"depth_model",
        {{"type", "inverse_disparity"}, {"c0_per_m", c0_per_m}, {"c1_per_m", c1_per_m}}},
       {"stddev", sd},
+      {"stddev_note",
+       "view-robust: the pixels of one view share its board pose's error, so each view counts "
+       "as one observation of it"},
+      {"stddev_pixels_independent",
+       [&] {
+         nlohmann::json p = nlohmann::json::object();
+         for (size_t i = 0; i < stddev_pixels_independent.size() && i < 4; ++i)
+           p[names[i]] = stddev_pixels_independent[i];
+         return p;
+       }()},
+      {"intrinsics_from_prior", intrinsics_from_prior},
       {"type", "inverse_disparity"},
       {"rms_m", rms_m},
       {"samples", samples},
@@ -561,6 +643,35 @@ nlohmann::json PlaneFit::ToJson() const {
   if (!validation.is_null()) j["validation"] = validation;
   return j;
 }
+
+namespace {
+
+// Plain words when the planes leave the depth focal length weak: a standard
+// deviation over 1 % of it, or, for a Kinect v1's 640x480 depth image, a value
+// outside the 570-590 px such cameras measure (with 10 px of slack).
+void DepthFocalWarnings(const PlaneFit& fit, const PlaneFitOptions& o,
+                        std::vector<std::string>* notes) {
+  if (fit.stddev.size() < 2 || fit.intrinsics_from_prior) return;
+  const PinholeCamera& c = fit.depth_camera;
+  const double f = 0.5 * (c.fx + c.fy), sd = std::max(fit.stddev[0], fit.stddev[1]);
+  const bool kinect = c.width == 640 && c.height == 480;
+  char buf[420];
+  if (sd > 0.01 * f || (kinect && (f < 560 || f > 600))) {
+    std::snprintf(buf, sizeof buf,
+                  "the depth camera's focal length is weakly determined by these views (fx %.1f "
+                  "+/- %.1f px, fy %.1f +/- %.1f px)%s: capture the panel tilted 30-45 degrees "
+                  "at 0.6-1.5 m, or pass --depth-prior preset:rgbdemo (%.0f px standard "
+                  "deviation, --depth-prior-sigma-px) to hold it near a nominal Kinect",
+                  c.fx, fit.stddev[0], c.fy, fit.stddev[1],
+                  kinect && (f < 560 || f > 600)
+                      ? "; Kinect v1 depth cameras measure 570-590 px at 640x480"
+                      : "",
+                  o.depth_prior_sigma_px);
+    notes->push_back(buf);
+  }
+}
+
+}  // namespace
 
 PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board,
                             const PlaneFitOptions& o) {
@@ -602,8 +713,11 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   nlohmann::json validation;
   std::vector<std::string> notes;
   if (o.disparity_distortion != "off" && train_boards >= 3 && held_boards >= 1) {
-    const Problem a = Fit(views, train, board, init, false, o.distortion_grid, undistort);
-    const Problem b = Fit(views, train, board, init, true, o.distortion_grid, undistort);
+    const std::unique_ptr<Problem> pa =
+        Fit(views, train, board, init, false, o.distortion_grid, undistort);
+    const std::unique_ptr<Problem> pb =
+        Fit(views, train, board, init, true, o.distortion_grid, undistort);
+    const Problem &a = *pa, &b = *pb;
     const PlaneResiduals ha = HeldOut(views, held, board, a.st, undistort);
     const PlaneResiduals hb = HeldOut(views, held, board, b.st, undistort);
     nlohmann::json train_names = nlohmann::json::array(), held_names = nlohmann::json::array();
@@ -639,7 +753,27 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
                     std::to_string(boards) + ")");
   }
 
-  Problem P = Fit(views, all, board, init, keep, o.distortion_grid, undistort);
+  std::unique_ptr<Problem> owner = Fit(views, all, board, init, keep, o.distortion_grid, undistort);
+  // A prior on the depth intrinsics: fused with the fit's own view-robust
+  // estimate (information form), the rest refitted with the intrinsics held
+  // at the fusion.
+  cv::Mat1d intr_cov;
+  if (o.depth_prior) {
+    const cv::Mat1d C = ViewRobustCovariance(*owner, {owner->st.intr});
+    const PinholeCamera& pc = *o.depth_prior;
+    const double sx = static_cast<double>(image.width) / pc.width,
+                 sy = static_cast<double>(image.height) / pc.height;
+    const cv::Mat1d x0 = (cv::Mat1d(4, 1) << pc.fx * sx, pc.fy * sy, pc.cx * sx, pc.cy * sy);
+    const cv::Mat1d x(4, 1, owner->st.intr);
+    const cv::Mat1d Pi = cv::Mat1d::eye(4, 4) / (o.depth_prior_sigma_px * o.depth_prior_sigma_px);
+    cv::Mat1d Ci;
+    if (C.empty() || cv::invert(C, Ci, cv::DECOMP_SVD) == 0) Ci = cv::Mat1d::zeros(4, 4);
+    cv::invert(Ci + Pi, intr_cov, cv::DECOMP_SVD);
+    const cv::Mat1d fused = intr_cov * (Ci * x + Pi * x0);
+    const double held[4] = {fused(0), fused(1), fused(2), fused(3)};
+    owner = Fit(views, all, board, init, keep, o.distortion_grid, undistort, held);
+  }
+  Problem& P = *owner;
   const State& st = P.st;
   const std::vector<Sample>& samples = P.samples;
   PlaneFit fit;
@@ -652,7 +786,7 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   fit.depth_camera.cx = st.intr[2], fit.depth_camera.cy = st.intr[3];
   fit.depth_from_rgb = Rigid3d::FromArray(st.pose).Inverse();
   fit.c0_per_m = st.model[0], fit.c1_per_m = st.model[1];
-  if (keep) {
+  if (fit.distortion || keep) {
     DisparityDistortion d = DisparityDistortion::Zero(image, st.grid);
     for (int i = 0; i < st.grid.height; ++i)
       for (int j = 0; j < st.grid.width; ++j)
@@ -676,29 +810,29 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   }
   for (const auto& [v, b] : per_view)
     fit.view_rms_m.emplace_back(views[v].name, std::sqrt(b.first / b.second));
-  // Standard deviations from the joint problem's covariance, scaled by the
-  // residual variance per degree of freedom.
+  // Standard deviations: view-robust (see ViewRobustCovariance); beside them,
+  // what they would be if every pixel's error were independent, which the
+  // pixels of one view are not.
+  std::vector<double*> wanted = {P.st.intr, P.st.pose, P.st.model};
+  if (keep) wanted.push_back(P.st.alpha);
+  const cv::Mat1d C = ViewRobustCovariance(P, wanted);
+  for (int k = 0; k < C.rows; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, C(k, k))));
+  if (!intr_cov.empty())  // the intrinsics held at the prior's fusion: its covariance
+    for (int k = 0; k < 4; ++k) fit.stddev[static_cast<size_t>(k)] = std::sqrt(intr_cov(k, k));
   ceres::Covariance::Options co;
   ceres::Covariance cov(co);
-  std::vector<std::pair<const double*, const double*>> blocks = {
-      {st.intr, st.intr}, {st.pose, st.pose}, {st.model, st.model}};
-  if (keep) blocks.emplace_back(st.alpha, st.alpha);
-  if (cov.Compute(blocks, P.problem.get())) {
+  std::vector<std::pair<const double*, const double*>> blocks = {{st.intr, st.intr}};
+  if (intr_cov.empty() && cov.Compute(blocks, P.problem.get())) {
     const double params = 12.0 + (keep ? 1.0 + st.nodes.size() : 0.0) + 3.0 * st.planes.size();
     const double s2 = sum.rms_m * sum.rms_m * samples.size() /
                       std::max<double>(1.0, static_cast<double>(samples.size()) - params);
-    double ci[16], cp[36], cm[4], ca[1];
+    double ci[16];
     cov.GetCovarianceBlock(st.intr, st.intr, ci);
-    cov.GetCovarianceBlock(st.pose, st.pose, cp);
-    cov.GetCovarianceBlock(st.model, st.model, cm);
-    for (int k = 0; k < 4; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, ci[k * 5] * s2)));
-    for (int k = 0; k < 6; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, cp[k * 7] * s2)));
-    for (int k = 0; k < 2; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, cm[k * 3] * s2)));
-    if (keep) {
-      cov.GetCovarianceBlock(st.alpha, st.alpha, ca);
-      fit.stddev.push_back(std::sqrt(std::max(0.0, ca[0] * s2)));
-    }
+    for (int k = 0; k < 4; ++k)
+      fit.stddev_pixels_independent.push_back(std::sqrt(std::max(0.0, ci[k * 5] * s2)));
   }
+  fit.intrinsics_from_prior = !intr_cov.empty();
+  DepthFocalWarnings(fit, o, &fit.notes);
   return fit;
 }
 

@@ -50,6 +50,10 @@ struct PlaneFitOptions {
   std::string disparity_distortion = "auto";
   cv::Size distortion_grid{17, 13};  // D's nodes across and down the depth image
   int holdout_every = 3;             // every n-th view is held out for validation
+  // A prior on the depth camera's fx, fy, cx, cy (scaled to the depth images'
+  // size), each with this standard deviation: fused with what the planes say.
+  std::optional<PinholeCamera> depth_prior;
+  double depth_prior_sigma_px = 10.0;
 };
 
 // Residuals of one evaluation (training or held-out views).
@@ -64,9 +68,14 @@ struct PlaneFit {
   PinholeCamera depth_camera;
   Rigid3d depth_from_rgb;
   double c0_per_m = 0, c1_per_m = 0;
-  // Standard deviations: fx fy cx cy (px), rotation (rad, angle-axis), translation (m), c0 c1.
+  // Standard deviations, view-robust (a view's pixels share its board pose's
+  // error, so a view counts once): fx fy cx cy (px), rotation (rad,
+  // angle-axis), translation (m), c0 c1, and alpha1 with a distortion.
   std::vector<double> stddev;
-  double rms_m = 0;  // plane distances of the used samples
+  // fx fy cx cy as if every pixel's error were independent (smaller; for comparison).
+  std::vector<double> stddev_pixels_independent;
+  bool intrinsics_from_prior = false;  // fx fy cx cy fused with PlaneFitOptions::depth_prior
+  double rms_m = 0;                    // plane distances of the used samples
   int64_t samples = 0;
   std::vector<std::pair<std::string, double>> view_rms_m;  // per view
   std::vector<std::pair<double, double>>

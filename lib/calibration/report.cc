@@ -13,11 +13,10 @@
 namespace depthgrasp {
 
 nlohmann::json CalibrateReport::ToJson() const {
-  nlohmann::json j = {
-      {"layout", layout},
-      {"intrinsics", intrinsics.ToJson()},
-      {"views_without_board", no_board},
-      {"notes", notes}};
+  nlohmann::json j = {{"layout", layout},
+                      {"intrinsics", intrinsics.ToJson()},
+                      {"views_without_board", no_board},
+                      {"notes", notes}};
   if (!coverage.is_null()) j["coverage"] = coverage;
   if (stereo) j["stereo"] = stereo->ToJson();
   if (depth) j["depth_model"] = *depth;

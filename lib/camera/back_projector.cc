@@ -110,8 +110,15 @@ void BackProjector::RawToXyz(const cv::Mat1w& raw, const DepthTable& table, cv::
                        r1 = std::min<uint16_t>(in[u + 1], kRawNoDepth),
                        r2 = std::min<uint16_t>(in[u + 2], kRawNoDepth),
                        r3 = std::min<uint16_t>(in[u + 3], kRawNoDepth);
-        const __m128 w = _mm_set_ps(c->w[r3], c->w[r2], c->w[r1], c->w[r0]);
-        const __m128 g = _mm_set_ps(c->g[r3], c->g[r2], c->g[r1], c->g[r0]);
+        // [w0 g0 w1 g1] and [w2 g2 w3 g3], then split into w and g.
+        const __m128 p01 = _mm_loadh_pi(
+            _mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(c->wg[r0].data())),
+            reinterpret_cast<const __m64*>(c->wg[r1].data()));
+        const __m128 p23 = _mm_loadh_pi(
+            _mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(c->wg[r2].data())),
+            reinterpret_cast<const __m64*>(c->wg[r3].data()));
+        const __m128 w = _mm_shuffle_ps(p01, p23, _MM_SHUFFLE(2, 0, 2, 0));
+        const __m128 g = _mm_shuffle_ps(p01, p23, _MM_SHUFFLE(3, 1, 3, 1));
         const __m128 zr = _mm_div_ps(one, _mm_add_ps(w, _mm_mul_ps(_mm_loadu_ps(d + u), g)));
         const __m128 ok = _mm_and_ps(_mm_cmpgt_ps(zr, zero), _mm_cmple_ps(zr, max_z));
         const __m128 z = _mm_or_ps(_mm_and_ps(ok, zr), _mm_andnot_ps(ok, nan));

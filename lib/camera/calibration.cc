@@ -146,9 +146,11 @@ Calibration ReadRgbdemoNodes(const cv::FileStorage& fs, const std::string& file)
     const cv::Mat D = ReadMatrix(fs[name + "_distortion"], name + "_distortion", 1, 5, file);
     for (int i = 0; i < 5; ++i) p.distortion[i] = D.at<double>(i);
     const cv::Mat size = ReadMatrix(fs[name + "_size"], name + "_size", 1, 2, file);
-    p.width = static_cast<int>(size.at<double>(0)), p.height = static_cast<int>(size.at<double>(1));
-    if (p.width != size.at<double>(0) || p.height != size.at<double>(1))
+    const double w = size.at<double>(0), h = size.at<double>(1);
+    if (!(w >= 1 && w <= 100000 && h >= 1 && h <= 100000) || w != std::floor(w) ||
+        h != std::floor(h))
       throw DataError({file}, name + "_size: expected whole pixels [width, height]");
+    p.width = static_cast<int>(w), p.height = static_cast<int>(h);
     std::string why;
     if (!p.Check(name + "_intrinsics", &why)) throw DataError({file}, why);
     return p;
@@ -182,8 +184,7 @@ Calibration ReadRgbdemoNodes(const cv::FileStorage& fs, const std::string& file)
 }
 
 Calibration ReadCalibrationNodes(const cv::FileStorage& fs, const std::string& file) {
-  if (fs["format"].empty() && !fs["rgb_intrinsics"].empty() &&
-      !fs["depth_base_and_offset"].empty())
+  if (fs["format"].empty() && !fs["rgb_intrinsics"].empty() && !fs["depth_base_and_offset"].empty())
     return ReadRgbdemoNodes(fs, file);
   Calibration c;
   c.depth_camera = ReadCamera(fs["depth_camera"], "depth_camera", file);

@@ -34,7 +34,8 @@ std::pair<double, double> AsInverseDisparity(const DepthModel& m, double* max_er
   const double c1 = (s1 * sxy - sx * sy) / (s1 * sxx - sx * sx), c0 = (sy - c1 * sx) / s1;
   for (int r = 0; r < 2047; ++r) {
     const double z = m.RawToMetres(static_cast<uint16_t>(r));
-    if (z >= 0.4 && z <= 5.0) *max_error_m = std::max(*max_error_m, std::abs(1 / (c1 * r + c0) - z));
+    if (z >= 0.4 && z <= 5.0)
+      *max_error_m = std::max(*max_error_m, std::abs(1 / (c1 * r + c0) - z));
   }
   return {c0, c1};
 }
@@ -47,8 +48,9 @@ std::string FileStorageText(const std::function<void(cv::FileStorage&)>& write) 
 
 std::vector<std::string> ExportRgbdemo(const Calibration& c, const fs::path& out) {
   if (!c.rgb_camera)
-    throw UsageError("--format rgbdemo: the calibration has no RGB camera, and RGBDemo's file "
-                     "needs one (rgb_intrinsics, R, T)");
+    throw UsageError(
+        "--format rgbdemo: the calibration has no RGB camera, and RGBDemo's file "
+        "needs one (rgb_intrinsics, R, T)");
   std::vector<std::string> lost;
   double err = 0;
   const auto [c0, c1] = AsInverseDisparity(*c.depth_model, &err);
@@ -75,8 +77,8 @@ std::vector<std::string> ExportRgbdemo(const Calibration& c, const fs::path& out
     fs << "rgb_size" << rgb_size << "raw_rgb_size" << rgb_size;
     fs << "depth_size" << depth_size << "raw_depth_size" << depth_size;
     // RGBDemo stores these two as single-precision floats (a relative 1e-7).
-    const cv::Mat1f base_and_offset = (cv::Mat1f(1, 2) << static_cast<float>(b),
-                                       static_cast<float>(d_off));
+    const cv::Mat1f base_and_offset =
+        (cv::Mat1f(1, 2) << static_cast<float>(b), static_cast<float>(d_off));
     fs << "depth_base_and_offset" << cv::Mat(base_and_offset);
   });
   WriteFileAtomic(out, text);
@@ -114,7 +116,8 @@ std::vector<std::string> ExportRos(const Calibration& c, const fs::path& out, bo
       (c.disparity_distortion ? " and the disparity distortion are" : " is") + " left out"};
   StagedOutputDir dir(out, overwrite);
   WriteFileAtomic(dir.staging() / "depth.yaml", RosCameraInfo(c.depth_camera, "depth"));
-  if (c.rgb_camera) WriteFileAtomic(dir.staging() / "rgb.yaml", RosCameraInfo(*c.rgb_camera, "rgb"));
+  if (c.rgb_camera)
+    WriteFileAtomic(dir.staging() / "rgb.yaml", RosCameraInfo(*c.rgb_camera, "rgb"));
   dir.Commit();
   return lost;
 }

@@ -180,13 +180,13 @@ DepthTable::DepthTable(const DepthModel& model, const DisparityDistortion& disto
   c->map = distortion.Map();
   c->max_range_m = static_cast<float>(model.max_range_m);
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int r = 0; r < 2048; ++r) c->w[r] = std::isfinite(table_[r]) ? 1.0f / table_[r] : nan;
+  for (int r = 0; r < 2048; ++r) c->wg[r][0] = std::isfinite(table_[r]) ? 1.0f / table_[r] : nan;
   // w'(d) by central differences of the inverse depth (one-sided at the ends of
   // the valid range), in double from the model itself.
   auto inv = [&](int r) { return 1.0 / model.RawToMetres(static_cast<uint16_t>(r)); };
   for (int r = 0; r < 2048; ++r) {
-    if (!std::isfinite(c->w[r])) {
-      c->g[r] = 0.0f;
+    if (!std::isfinite(c->wg[r][0])) {
+      c->wg[r][1] = 0.0f;
       continue;
     }
     const bool lo = r > first_, hi = r < last_;
@@ -194,7 +194,7 @@ DepthTable::DepthTable(const DepthModel& model, const DisparityDistortion& disto
                          : hi     ? inv(r + 1) - inv(r)
                          : lo     ? inv(r) - inv(r - 1)
                                   : 0.0;
-    c->g[r] = static_cast<float>(slope * distortion.Decay(r));
+    c->wg[r][1] = static_cast<float>(slope * distortion.Decay(r));
   }
   correction_ = std::move(c);
 }

@@ -134,13 +134,14 @@ class DepthTable {
   int last_valid() const { return last_; }
 
   struct Correction {
-    cv::Mat1f map;                // D at every pixel (raw codes)
-    std::array<float, 2048> w{};  // inverse depth per code (1/m, NaN = no depth)
-    std::array<float, 2048> g{};  // w'(d) exp(alpha0 - alpha1 d)
+    cv::Mat1f map;  // D at every pixel (raw codes)
+    // Per code, interleaved (one load for both): the inverse depth w (1/m,
+    // NaN = no depth) and g = w'(d) exp(alpha0 - alpha1 d).
+    std::array<std::array<float, 2>, 2048> wg{};
     float max_range_m = 10.0f;
     float Depth(float d_uv, uint16_t raw) const {
       const uint16_t r = raw < 2047 ? raw : 2047;
-      const float z = 1.0f / (w[r] + d_uv * g[r]);
+      const float z = 1.0f / (wg[r][0] + d_uv * wg[r][1]);
       return z > 0.0f && z <= max_range_m ? z : std::numeric_limits<float>::quiet_NaN();
     }
   };

@@ -47,11 +47,12 @@ bool DisparityDistortion::Check(std::string* error) const {
     if (error) *error = "disparity_distortion." + field + ": " + why;
     return false;
   };
-  if (image_size.width < 2 || image_size.height < 2)
-    return fail("image_size", "expected at least 2 x 2 pixels");
-  if (grid.width < 2 || grid.height < 2 || grid.width > image_size.width ||
-      grid.height > image_size.height)
-    return fail("grid", "expected 2 x 2 up to one node per pixel");
+  if (image_size.width < 2 || image_size.height < 2 || image_size.width > 4096 ||
+      image_size.height > 4096)
+    return fail("image_size", "expected 2 x 2 up to 4096 x 4096 pixels");
+  if (grid.width < 2 || grid.height < 2 || grid.width > std::min(image_size.width, 1024) ||
+      grid.height > std::min(image_size.height, 1024))
+    return fail("grid", "expected 2 x 2 up to one node per pixel (at most 1024 x 1024)");
   if (nodes.rows != grid.height || nodes.cols != grid.width)
     return fail("nodes", "expected a " + std::to_string(grid.height) + " x " +
                              std::to_string(grid.width) + " matrix (grid rows x columns)");
@@ -90,11 +91,24 @@ DisparityDistortion ReadDisparityDistortion(const cv::FileNode& node, const std:
   d.grid = pair("grid");
   d.alpha0 = real("alpha0");
   d.alpha1 = real("alpha1");
+  std::string why;
+  if (d.grid.width < 2 || d.grid.height < 2 || d.grid.width > 1024 || d.grid.height > 1024)
+    throw DataError({file}, p + "grid: expected 2 x 2 up to 1024 x 1024 nodes");
+  // The declared shape first: OpenCV would allocate whatever rows x cols says.
+  const cv::FileNode n = node["nodes"];
+  if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() ||
+      static_cast<int>(n["rows"]) != d.grid.height || static_cast<int>(n["cols"]) != d.grid.width)
+    throw DataError({file}, p + "nodes: expected a " + std::to_string(d.grid.height) + " x " +
+                                std::to_string(d.grid.width) +
+                                " !!opencv-matrix (grid rows x columns)");
   cv::Mat m;
-  node["nodes"] >> m;
+  try {
+    n >> m;
+  } catch (const cv::Exception&) {
+    throw DataError({file}, p + "nodes: not a matrix");
+  }
   if (m.empty() || m.channels() != 1) throw DataError({file}, p + "nodes: missing or not a matrix");
   m.convertTo(d.nodes, CV_64F);
-  std::string why;
   if (!d.Check(&why)) throw DataError({file}, why);
   return d;
 }

@@ -35,6 +35,9 @@ bool CalibrateOptions::Check(std::string* error) const {
       .That(disparity_distortion == "auto" || disparity_distortion == "on" ||
                 disparity_distortion == "off",
             "disparity_distortion", disparity_distortion, "expected auto, on or off")
+      .Gt("depth_prior_sigma_px", depth_prior_sigma_px, 0.0)
+      .That(depth_prior.empty() || layout == "rgb", "depth_prior", depth_prior,
+            "only the rgb layout fits the depth intrinsics from planes")
       .That(depth_model == "inverse_disparity" || depth_model == "tangent", "depth_model",
             depth_model, "expected inverse_disparity or tangent")
       .Nested(c.ok() && board.Check(error));
@@ -49,6 +52,8 @@ nlohmann::json CalibrateOptions::ToJson() const {
           {"depth_model", depth_model},
           {"initial", initial},
           {"disparity_distortion", disparity_distortion},
+          {"depth_prior", OptionalJson(depth_prior)},
+          {"depth_prior_sigma_px", depth_prior_sigma_px},
           {"robust_loss", intrinsics.robust_loss},
           {"fix_k3", intrinsics.fix_k3}};
 }
@@ -291,6 +296,8 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     calibration::PlaneFitOptions po;
     po.initial = LoadCalibration(o.initial);
     po.disparity_distortion = o.disparity_distortion;
+    if (!o.depth_prior.empty()) po.depth_prior = LoadCalibration(o.depth_prior).depth_camera;
+    po.depth_prior_sigma_px = o.depth_prior_sigma_px;
     const calibration::PlaneFit fit = calibration::FitDepthFromPlanes(planes, o.board, po);
     report.depth = fit.ToJson();
     Calibration c;

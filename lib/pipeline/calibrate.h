@@ -36,6 +36,10 @@ struct CalibrateOptions {
   // rgb layout: Herrera's disparity distortion, auto (kept when it lowers the
   // held-out residual) | on | off.
   std::string disparity_distortion = "auto";
+  // rgb layout: a prior on the depth intrinsics (a calibration or preset:NAME;
+  // empty: none), each of fx fy cx cy with this standard deviation.
+  std::string depth_prior;
+  double depth_prior_sigma_px = 10.0;
   calibration::IntrinsicsOptions intrinsics;
   bool overwrite = false;
 

@@ -5,6 +5,8 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include <algorithm>
+
 #include "camera/back_projector.h"
 #include "camera/calibration.h"
 #include "core/error.h"
@@ -238,6 +240,78 @@ TEST(PlaneFit, NoDistortionIsFittedWhereThereIsNone) {
   const Calibration fit = ReadCalibration(o.output);
   EXPECT_FALSE(fit.disparity_distortion) << (*r.depth)["validation"].dump();
   EXPECT_FALSE((*r.depth)["validation"]["distortion_kept"].get<bool>());
+}
+
+// A capture set as thin as a typical hand-held one (29 views of an 8x5 board,
+// 45 mm squares, tilted at most 8 degrees, 0.7-1.6 m): the depth intrinsics
+// come from the planes alone, and their reported standard deviations (view-
+// robust: a view's pixels share its pose's error) cover the actual error.
+TEST(PlaneFit, ThinCaptureSetsStandardDeviationsCoverTheError) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  synth::SynthOptions s;
+  s.scene = "chessboard";
+  s.frames = 29;
+  s.board.cols = 8, s.board.rows = 5, s.board.square_m = 0.045;
+  s.board.max_tilt_deg = 8;
+  s.board.min_distance_m = 0.7, s.board.max_distance_m = 1.6;
+  s.output = dir / "cb";
+  synth::RunSynth(s);
+  CalibrateOptions o;
+  o.captures = s.output;
+  o.layout = "rgb";
+  o.board.cols = 8, o.board.rows = 5, o.board.square_m = 0.045;
+  o.output = dir / "cal.yaml";
+  const CalibrateReport r = RunCalibrate(o);
+  const Calibration fit = ReadCalibration(o.output);
+  const PinholeCamera truth = PresetCalibration("kinect-synth").depth_camera;
+  const auto& sd = (*r.depth)["stddev"];
+  const auto& naive = (*r.depth)["stddev_pixels_independent"];
+  const std::pair<const char*, double> err[] = {{"fx", fit.depth_camera.fx - truth.fx},
+                                                {"fy", fit.depth_camera.fy - truth.fy},
+                                                {"cx", fit.depth_camera.cx - truth.cx},
+                                                {"cy", fit.depth_camera.cy - truth.cy}};
+  for (const auto& [k, e] : err) {
+    EXPECT_LT(std::abs(e), 3 * sd[k].get<double>()) << k << " off by " << e << " px";
+    EXPECT_GE(sd[k].get<double>(), naive[k].get<double>()) << k;
+  }
+}
+
+// Views that leave the focal length weak (a dozen near-frontal boards) are
+// said to in plain words, and a prior on the intrinsics then holds them: the
+// fused estimate's deviation is below both the planes' and the prior's.
+TEST(PlaneFit, WeakFocalLengthIsSaidAndAPriorHoldsIt) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  synth::SynthOptions s;
+  s.scene = "chessboard";
+  s.frames = 12;
+  s.board.cols = 8, s.board.rows = 5, s.board.square_m = 0.045;
+  s.board.max_tilt_deg = 2;
+  s.board.min_distance_m = 0.9, s.board.max_distance_m = 1.3;
+  s.output = dir / "cb";
+  synth::RunSynth(s);
+  CalibrateOptions o;
+  o.captures = s.output;
+  o.layout = "rgb";
+  o.board = {8, 5, 0.045};
+  o.output = dir / "cal.yaml";
+  const CalibrateReport weak = RunCalibrate(o);
+  const double weak_sd = (*weak.depth)["stddev"]["fx"].get<double>();
+  EXPECT_TRUE(std::any_of(weak.notes.begin(), weak.notes.end(), [](const std::string& n) {
+    return n.find("focal length is weakly determined") != std::string::npos &&
+           n.find("--depth-prior") != std::string::npos;
+  })) << weak.ToJson()["notes"].dump();
+  o.output = dir / "prior.yaml";
+  o.depth_prior = "preset:rgbdemo";
+  o.depth_prior_sigma_px = 10;
+  const CalibrateReport held = RunCalibrate(o);
+  const Calibration fit = ReadCalibration(o.output);
+  ASSERT_TRUE((*held.depth)["intrinsics_from_prior"].get<bool>());
+  const double sd = (*held.depth)["stddev"]["fx"].get<double>();
+  EXPECT_LT(sd, std::min(10.0, weak_sd));
+  EXPECT_LT(std::abs(fit.depth_camera.fx - PresetCalibration("kinect-synth").depth_camera.fx),
+            3 * sd);
 }
 
 TEST(PlaneFit, TooFewViewsSayWhatToCapture) {

@@ -206,7 +206,8 @@ depth_base_and_offset: !!opencv-matrix
   std::string text = Slurp(dir / "kinect_calibration.yml");
   text.erase(text.find("T: !!opencv-matrix"), text.find("rgb_size:") - text.find("T: !!opencv"));
   std::ofstream(dir / "no_t.yml") << text;
-  ExpectThrowWith<DataError>([&] { ReadCalibration(dir / "no_t.yml"); }, {"no_t.yml", "T: missing"});
+  ExpectThrowWith<DataError>([&] { ReadCalibration(dir / "no_t.yml"); },
+                             {"no_t.yml", "T: missing"});
 }
 
 // Export then import: RGBDemo's file gives back the same calibration, but for

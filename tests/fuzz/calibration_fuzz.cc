@@ -1,4 +1,5 @@
-// Calibration YAML (cv::FileStorage), and the models it builds.
+// Calibration YAML (cv::FileStorage; ours or RGBDemo's), and the models and
+// per-pixel corrections it builds.
 #include "camera/calibration.h"
 #include "camera/depth_model.h"
 #include "fuzz_util.h"
@@ -11,8 +12,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::Guard([&] {
     const Calibration c = ReadCalibration(path);
     if (c.depth_model) {
-      const DepthTable table(*c.depth_model);
-      (void)table;
+      const DepthTable table = MakeDepthTable(c);
+      (void)table.At(0, 0, 700);
     }
     c.depth_camera.Project({0.1, 0.2, 1.0});
   });

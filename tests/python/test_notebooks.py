@@ -13,7 +13,7 @@ NOTEBOOKS = {
                                             "fig10_index_force.png", "fig11_iteration_time.png"]),
     "evaluation_figures.py": ("evaluate", ["error_cdf.png", "error_over_time.png",
                                            "error_vs_distance.png"]),
-    "calibration_report.py": ("calibration/calibration.yaml", ["calibration_report.png"]),
+    "calibration_report.py": ("calibration/calibration_report.json", ["calibration_report.png"]),
     "convert_overview.py": ("clouds", ["convert_overview.png"]),
 }
 

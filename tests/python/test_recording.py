@@ -121,3 +121,41 @@ def test_errors_are_the_commands_messages(tmp_path):
         dg.load_calibration("preset:nope")
     assert str(e.value) == cli_error("track", "-i", rec, "-c", "preset:nope", "-o", tmp_path / "o3")
     assert issubclass(dg.DataError, ValueError) and issubclass(dg.IoError, OSError)
+
+
+def test_disparity_distortion_is_herreras_formula(tmp_path):
+    """A synthetic sequence rendered through a disparity distortion carries it in
+    its calibration; back-projection applies it as Herrera's formula, computed
+    here with numpy alone."""
+    out = tmp_path / "planes"
+    run("synth", "--scene", "planes", "--frames", "2", "--disparity-distortion", "herrera:5",
+        "-o", out)
+    calib = dg.load_calibration(str(out / "calibration.yaml"))
+    d = calib.disparity_distortion
+    assert d is not None and d["map"].shape == (480, 640)
+    assert d["map"][0, 0] == pytest.approx(5.0, abs=1e-4)
+    raw = dg.open_recording(str(out))[0].raw
+    c0, c1 = (dict(calib.depth_model.parameters)[k] for k in ("c0_per_m", "c1_per_m"))
+    code = raw + d["map"] * np.exp(d["alpha0"] - d["alpha1"] * raw)
+    expect = 1.0 / (c1 * code + c0)
+    z = dg.BackProjector(calib).xyz(raw)[..., 2]
+    ok = raw < 2047
+    np.testing.assert_allclose(z[ok], expect[ok], rtol=2e-6)
+    # Without it, the same codes read as the model alone.
+    plain = dg.load_calibration("preset:kinect-synth")
+    z0 = dg.BackProjector(plain).xyz(raw)[..., 2]
+    assert np.nanmax(np.abs(z0[ok] - z[ok])) > 0.002
+
+
+def test_calibration_exports_for_other_tools(tmp_path):
+    calib = dg.load_calibration("preset:kinect-synth")
+    assert calib.export("rgbdemo", tmp_path / "kinect_calibration.yml") == []
+    again = dg.load_calibration(str(tmp_path / "kinect_calibration.yml"))
+    assert again.depth_camera.fx == calib.depth_camera.fx
+    assert again.depth_model.raw_to_metres(800) == pytest.approx(
+        calib.depth_model.raw_to_metres(800), rel=1e-6)
+    lost = calib.export("ros", tmp_path / "ros")
+    assert "depth model" in lost[0]
+    assert (tmp_path / "ros" / "depth.yaml").exists() and (tmp_path / "ros" / "rgb.yaml").exists()
+    with pytest.raises(dg.UsageError, match="expected rgbdemo, ros or opencv"):
+        calib.export("matlab", tmp_path / "m")
