@@ -160,8 +160,9 @@ if depth and depth.get("rms_by_distance"):
     zs = np.linspace(0.4, max(b["z_m"] for b in depth["rms_by_distance"]) + 0.2, 100)
     ax.plot(zs, 1000 * nguyen_sigma_m(zs), "k--", label="Kinect axial noise (Nguyen 2012)")
     ax.plot(zs, 1250 * nguyen_sigma_m(zs), "k:", lw=0.8, label="1.25x that")
-    ax.set_yscale("log")
-    ax.legend(fontsize=8)
+    top = max(1000 * b["rms_m"] for b in depth["rms_by_distance"])
+    ax.set_ylim(0, 1.6 * top)
+    ax.legend(fontsize=8, loc="upper left")
     ax.set_title(f"depth model {depth['type']}: plane residual against distance")
 else:
     ax.set_title("no depth model fitted")
@@ -195,6 +196,8 @@ else:
     if depth:
         notes = [n for n in depth.get("notes", []) if "disparity distortion" in n]
         why = "\n".join(notes)
+    if report.get("layout") != "rgb":
+        why = "(the rgb layout fits one, with the panel planes)"
     ax.text(0.5, 0.5, "no disparity distortion in this calibration\n" + why, ha="center",
             va="center", wrap=True, fontsize=9, transform=ax.transAxes)
 
@@ -208,6 +211,19 @@ for k in ("fx", "fy", "cx", "cy"):
 for k in ("k1", "k2", "p1", "p2", "k3"):
     if k in vals:
         rows.append([f"{camera_name} {k}", f"{vals[k]:.4f}", f"{sds.get(k, math.nan):.4f}"])
+stereo = report.get("stereo")
+if stereo:  # the ir layout with RGB images: the RGB camera and its pose
+    rv, rs = stereo["rgb"]["values"], stereo["rgb"]["stddev"]
+    for k in ("fx", "fy", "cx", "cy"):
+        rows.append([f"RGB camera {k} (px)", f"{rv[k]:.2f}", f"{rs.get(k, math.nan):.2f}"])
+    pose = stereo["rgb_from_depth"]
+    for i, k in enumerate(("tx_m", "ty_m", "tz_m")):
+        rows.append([f"rgb_from_depth {k[:2]} (mm)", f"{1000 * pose['translation_m'][i]:.2f}",
+                     f"{1000 * pose['stddev'].get(k, math.nan):.3f}"])
+if depth and "parameters" in depth:  # the ir layout's depth model
+    for k, v in depth["parameters"].items():
+        if k in depth.get("stddev", {}):
+            rows.append([f"depth model {k}", f"{v:.6g}", f"{depth['stddev'][k]:.2g}"])
 if depth and "depth_camera" in depth:
     dsd = depth.get("stddev", {})
     for k in ("fx", "fy", "cx", "cy"):

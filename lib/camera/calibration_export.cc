@@ -110,10 +110,15 @@ std::string RosCameraInfo(const PinholeCamera& c, const std::string& name) {
 }
 
 std::vector<std::string> ExportRos(const Calibration& c, const fs::path& out, bool overwrite) {
+  std::vector<std::string> left = {"the depth model"};
+  if (c.rgb_camera) left.push_back("the depth-to-RGB pose");
+  if (c.disparity_distortion) left.push_back("the disparity distortion");
+  std::string list;
+  for (size_t k = 0; k < left.size(); ++k)
+    list += (k == 0 ? "" : k + 1 == left.size() ? " and " : ", ") + left[k];
   std::vector<std::string> lost = {
-      "ROS camera_info holds each camera's intrinsics and distortion only: the depth model" +
-      std::string(c.rgb_camera ? ", the depth-to-RGB pose" : "") +
-      (c.disparity_distortion ? " and the disparity distortion are" : " is") + " left out"};
+      "ROS camera_info holds each camera's intrinsics and distortion only: " + list +
+      (left.size() > 1 ? " are" : " is") + " left out"};
   StagedOutputDir dir(out, overwrite);
   WriteFileAtomic(dir.staging() / "depth.yaml", RosCameraInfo(c.depth_camera, "depth"));
   if (c.rgb_camera)
