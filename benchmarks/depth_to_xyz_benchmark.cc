@@ -50,10 +50,10 @@ void SetBytes(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * (640 * 480 * (2 + 12)));
 }
 
-void BM_Depthgrasp_RawToXyz(benchmark::State& state) {
+// The fixture's frame through `table`, once per iteration.
+void RawToXyzThrough(benchmark::State& state, const DepthTable& table) {
   const Fixture& d = Data();
   const BackProjector bp(d.calib.depth_camera);
-  const DepthTable table(*d.calib.depth_model);
   cv::Mat3f xyz;
   for (auto _ : state) {
     bp.RawToXyz(d.raw, table, &xyz);
@@ -63,6 +63,10 @@ void BM_Depthgrasp_RawToXyz(benchmark::State& state) {
   SetBytes(state);
   state.SetLabel(d.source);
 }
+
+void BM_Depthgrasp_RawToXyz(benchmark::State& state) {
+  RawToXyzThrough(state, DepthTable(*Data().calib.depth_model));
+}
 BENCHMARK(BM_Depthgrasp_RawToXyz);
 
 // The same frame through a calibration with Herrera's disparity distortion:
@@ -70,17 +74,8 @@ BENCHMARK(BM_Depthgrasp_RawToXyz);
 // reciprocal (target: at most 1.5x the uncorrected path).
 void BM_Depthgrasp_RawToXyz_DisparityDistortion(benchmark::State& state) {
   const Fixture& d = Data();
-  const BackProjector bp(d.calib.depth_camera);
-  const DepthTable table(*d.calib.depth_model,
-                         HerreraLikeDistortion({d.raw.cols, d.raw.rows}, 4.0));
-  cv::Mat3f xyz;
-  for (auto _ : state) {
-    bp.RawToXyz(d.raw, table, &xyz);
-    benchmark::DoNotOptimize(xyz.data);
-    benchmark::ClobberMemory();
-  }
-  SetBytes(state);
-  state.SetLabel(d.source);
+  RawToXyzThrough(state, DepthTable(*d.calib.depth_model,
+                                    HerreraLikeDistortion({d.raw.cols, d.raw.rows}, 4.0)));
 }
 BENCHMARK(BM_Depthgrasp_RawToXyz_DisparityDistortion);
 

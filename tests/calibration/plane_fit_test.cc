@@ -127,6 +127,20 @@ TEST(PlaneFit, HerreraCapturesMatchTheKinectsGeometry) {
   EXPECT_LT((*r.depth)["rms_m"].get<double>(), 0.006);
 }
 
+// Renders the chessboard capture set `s` (its board and views) into `dir`/cb
+// and returns the options that calibrate it in the rgb layout into `dir`/cal.yaml.
+CalibrateOptions RgbCaptures(const fs::path& dir, synth::SynthOptions s) {
+  s.scene = "chessboard";
+  s.output = dir / "cb";
+  synth::RunSynth(s);
+  CalibrateOptions o;
+  o.captures = s.output;
+  o.layout = "rgb";
+  o.board = {s.board.cols, s.board.rows, s.board.square_m};
+  o.output = dir / "cal.yaml";
+  return o;
+}
+
 // RMS distance of a depth image's points from their least-squares plane.
 double PlaneRms(const cv::Mat1w& raw, const Calibration& c) {
   cv::Mat3f xyz;
@@ -169,18 +183,12 @@ TEST(PlaneFit, RgbLayoutRecoversARenderedDisparityDistortion) {
   DG_RELEASE_ONLY();
   TempDir dir;
   synth::SynthOptions s;
-  s.scene = "chessboard";
   s.frames = 20;
   s.board.wall_views = 10;
   s.disparity_distortion = "herrera:4";
-  s.output = dir / "cb";
-  synth::RunSynth(s);
-  const Calibration truth = ReadCalibration(s.output / "calibration.yaml");
+  const CalibrateOptions o = RgbCaptures(dir.path(), s);
+  const Calibration truth = ReadCalibration(o.captures / "calibration.yaml");
   ASSERT_TRUE(truth.disparity_distortion);
-  CalibrateOptions o;
-  o.captures = s.output;
-  o.layout = "rgb";
-  o.output = dir / "cal.yaml";
   const CalibrateReport r = RunCalibrate(o);
   const Calibration fit = ReadCalibration(o.output);
   ASSERT_TRUE(fit.disparity_distortion) << r.ToJson().dump();
@@ -214,7 +222,7 @@ TEST(PlaneFit, RgbLayoutRecoversARenderedDisparityDistortion) {
   for (int k = 20; k < 30; ++k) {
     char name[32];
     std::snprintf(name, sizeof name, "%04d-d.pgm", k);
-    const cv::Mat1w raw = ReadDepthPgm(s.output / name, ByteOrderMode::kAuto, k).depth;
+    const cv::Mat1w raw = ReadDepthPgm(o.captures / name, ByteOrderMode::kAuto, k).depth;
     with_d += PlaneRms(raw, fit);
     without_d += PlaneRms(raw, model_only);
   }
@@ -227,15 +235,9 @@ TEST(PlaneFit, NoDistortionIsFittedWhereThereIsNone) {
   DG_RELEASE_ONLY();
   TempDir dir;
   synth::SynthOptions s;
-  s.scene = "chessboard";
   s.frames = 20;
   s.board.wall_views = 6;
-  s.output = dir / "cb";
-  synth::RunSynth(s);
-  CalibrateOptions o;
-  o.captures = s.output;
-  o.layout = "rgb";
-  o.output = dir / "cal.yaml";
+  const CalibrateOptions o = RgbCaptures(dir.path(), s);
   const CalibrateReport r = RunCalibrate(o);
   const Calibration fit = ReadCalibration(o.output);
   EXPECT_FALSE(fit.disparity_distortion) << (*r.depth)["validation"].dump();
@@ -250,18 +252,11 @@ TEST(PlaneFit, ThinCaptureSetsStandardDeviationsCoverTheError) {
   DG_RELEASE_ONLY();
   TempDir dir;
   synth::SynthOptions s;
-  s.scene = "chessboard";
   s.frames = 29;
   s.board.cols = 8, s.board.rows = 5, s.board.square_m = 0.045;
   s.board.max_tilt_deg = 8;
   s.board.min_distance_m = 0.7, s.board.max_distance_m = 1.6;
-  s.output = dir / "cb";
-  synth::RunSynth(s);
-  CalibrateOptions o;
-  o.captures = s.output;
-  o.layout = "rgb";
-  o.board.cols = 8, o.board.rows = 5, o.board.square_m = 0.045;
-  o.output = dir / "cal.yaml";
+  const CalibrateOptions o = RgbCaptures(dir.path(), s);
   const CalibrateReport r = RunCalibrate(o);
   const Calibration fit = ReadCalibration(o.output);
   const PinholeCamera truth = PresetCalibration("kinect-synth").depth_camera;
@@ -284,18 +279,11 @@ TEST(PlaneFit, WeakFocalLengthIsSaidAndAPriorHoldsIt) {
   DG_RELEASE_ONLY();
   TempDir dir;
   synth::SynthOptions s;
-  s.scene = "chessboard";
   s.frames = 12;
   s.board.cols = 8, s.board.rows = 5, s.board.square_m = 0.045;
   s.board.max_tilt_deg = 2;
   s.board.min_distance_m = 0.9, s.board.max_distance_m = 1.3;
-  s.output = dir / "cb";
-  synth::RunSynth(s);
-  CalibrateOptions o;
-  o.captures = s.output;
-  o.layout = "rgb";
-  o.board = {8, 5, 0.045};
-  o.output = dir / "cal.yaml";
+  CalibrateOptions o = RgbCaptures(dir.path(), s);
   const CalibrateReport weak = RunCalibrate(o);
   const double weak_sd = (*weak.depth)["stddev"]["fx"].get<double>();
   EXPECT_TRUE(std::any_of(weak.notes.begin(), weak.notes.end(), [](const std::string& n) {
