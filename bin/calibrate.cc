@@ -4,7 +4,6 @@
 #include "bin/command.h"
 #include "camera/calibration_export.h"
 #include "core/error.h"
-#include "core/output.h"
 #include "pipeline/calibrate.h"
 
 namespace depthgrasp::cli {
@@ -95,13 +94,6 @@ Command CalibrationCommand() {
           const std::vector<std::string> lost =
               ExportCalibration(c, f->format, f->output, f->overwrite);
           for (const std::string& w : lost) std::fprintf(stderr, "warning: %s\n", w.c_str());
-          if (f->format == "ros")
-            WriteJsonAtomic(f->output / "export.json", [&] {
-              nlohmann::json j = SummaryHeader("calibration export",
-                                               {{"calibration", f->input}, {"format", f->format}});
-              j["not_exported"] = lost;
-              return j;
-            }());
           std::printf("wrote %s (%s)\n", f->output.string().c_str(), f->format.c_str());
           return 0;
         };

@@ -123,6 +123,15 @@ std::vector<std::string> ExportRos(const Calibration& c, const fs::path& out, bo
   WriteFileAtomic(dir.staging() / "depth.yaml", RosCameraInfo(c.depth_camera, "depth"));
   if (c.rgb_camera)
     WriteFileAtomic(dir.staging() / "rgb.yaml", RosCameraInfo(*c.rgb_camera, "rgb"));
+  // The folder's summary: what was exported from where, and what was not.
+  nlohmann::json j =
+      SummaryHeader("calibration export",
+                    {{"format", "ros"},
+                     {"source", c.provenance.count("source") ? c.provenance.at("source") : ""}});
+  j["files"] =
+      c.rgb_camera ? nlohmann::json{"depth.yaml", "rgb.yaml"} : nlohmann::json{"depth.yaml"};
+  j["not_exported"] = lost;
+  WriteJsonAtomic(dir.staging() / "export.json", j);
   dir.Commit();
   return lost;
 }

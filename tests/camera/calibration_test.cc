@@ -249,6 +249,8 @@ TEST(Calibration, RosExportIsCameraInfoYaml) {
   const auto lost = ExportCalibration(c, "ros", dir / "ros", false);
   ASSERT_EQ(lost.size(), 1u);
   EXPECT_NE(lost[0].find("depth model"), std::string::npos);
+  // The folder's summary names what was left out.
+  EXPECT_NE(Slurp(dir / "ros" / "export.json").find("left out"), std::string::npos);
   for (const auto& [name, cam] :
        {std::pair{"depth", c.depth_camera}, std::pair{"rgb", *c.rgb_camera}}) {
     const YAML::Node y = YAML::LoadFile((dir / "ros" / (std::string(name) + ".yaml")).string());
