@@ -14,6 +14,7 @@
 
 #include "camera/back_projector.h"
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "core/frame.h"
 
 namespace depthgrasp::calibration {
@@ -389,6 +390,7 @@ std::unique_ptr<Problem> Fit(const std::vector<PlaneView>& views, const std::vec
   // against the estimate dropped, then the joint fit.
   const double shrinks[] = {0.35, 0.15, 0.1};
   for (int round = 0; round < 3; ++round) {
+    ThrowIfInterrupted();  // each round's solve takes seconds
     std::vector<Sample>& samples = P.samples;
     samples.clear();
     int boards = 0;
