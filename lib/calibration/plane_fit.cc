@@ -14,8 +14,8 @@
 
 #include "camera/back_projector.h"
 #include "core/error.h"
-#include "core/interrupt.h"
 #include "core/frame.h"
+#include "core/interrupt.h"
 
 namespace depthgrasp::calibration {
 namespace {
