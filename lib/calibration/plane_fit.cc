@@ -673,6 +673,59 @@ void DepthFocalWarnings(const PlaneFit& fit, const PlaneFitOptions& o,
   }
 }
 
+// Whether D is kept: fitted with and without it on the training views, both
+// scored on the held-out ones (`auto`), or as asked (`on`); the verdict in
+// `notes`, the residuals in `validation`.
+bool DecideDistortion(const std::vector<PlaneView>& views, const std::vector<char>& train,
+                      const std::vector<char>& held, const BoardSpec& board,
+                      const PlaneFitOptions& o, const BackProjector& undistort, int boards,
+                      int held_boards, nlohmann::json* validation,
+                      std::vector<std::string>* notes) {
+  bool keep = o.disparity_distortion == "on";
+  const Calibration& init = o.initial;
+  const int train_boards = boards - held_boards;
+  if (o.disparity_distortion != "off" && train_boards >= 3 && held_boards >= 1) {
+    const std::unique_ptr<Problem> pa =
+        Fit(views, train, board, init, false, o.distortion_grid, undistort);
+    const std::unique_ptr<Problem> pb =
+        Fit(views, train, board, init, true, o.distortion_grid, undistort);
+    const Problem &a = *pa, &b = *pb;
+    const PlaneResiduals ha = HeldOut(views, held, board, a.st, undistort);
+    const PlaneResiduals hb = HeldOut(views, held, board, b.st, undistort);
+    const PlaneResiduals ta = Summarise(a.samples, a.st), tb = Summarise(b.samples, b.st);
+    nlohmann::json train_names = nlohmann::json::array(), held_names = nlohmann::json::array();
+    for (size_t i = 0; i < views.size(); ++i)
+      (train[i] ? train_names : held_names).push_back(views[i].name);
+    // D is kept when it lowers the held-out residual by at least 3 %.
+    const bool helps = hb.rms_m < 0.97 * ha.rms_m;
+    if (o.disparity_distortion == "auto") keep = helps;
+    std::string verdict;
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "disparity distortion: held-out plane residual %.2f mm without, %.2f mm with "
+                  "(training %.2f mm, %.2f mm)",
+                  1e3 * ha.rms_m, 1e3 * hb.rms_m, 1e3 * ta.rms_m, 1e3 * tb.rms_m);
+    verdict = buf;
+    verdict += helps  ? "; kept"
+               : keep ? "; kept as asked, though it does not help held-out views (overfitting)"
+                      : "; left out: it lowers the training residual but not "
+                        "the held-out one (overfitting)";
+    notes->push_back(verdict);
+    *validation = {
+        {"training_views", train_names},
+        {"held_out_views", held_names},
+        {"training", {{"without_distortion", ta.ToJson()}, {"with_distortion", tb.ToJson()}}},
+        {"held_out", {{"without_distortion", ha.ToJson()}, {"with_distortion", hb.ToJson()}}},
+        {"distortion_kept", keep},
+        {"verdict", verdict}};
+  } else if (o.disparity_distortion == "auto") {
+    notes->push_back("disparity distortion not fitted: too few board views to hold some out (" +
+                     std::to_string(boards) + ")");
+  }
+
+  return keep;
+}
+
 }  // namespace
 
 PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board,
@@ -706,55 +759,14 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
 
   // Validation: every n-th view held out, both fits on the rest.
   std::vector<char> all(views.size(), 1), train(views.size(), 1), held(views.size(), 0);
-  int held_boards = 0, train_boards = 0;
+  int held_boards = 0;
   for (size_t i = 0; i < views.size(); ++i)
     if (o.holdout_every > 1 && static_cast<int>(i % o.holdout_every) == o.holdout_every - 1)
       train[i] = 0, held[i] = 1, held_boards += views[i].rgb_from_board ? 1 : 0;
-  train_boards = boards - held_boards;
-  bool keep = o.disparity_distortion == "on";
   nlohmann::json validation;
   std::vector<std::string> notes;
-  if (o.disparity_distortion != "off" && train_boards >= 3 && held_boards >= 1) {
-    const std::unique_ptr<Problem> pa =
-        Fit(views, train, board, init, false, o.distortion_grid, undistort);
-    const std::unique_ptr<Problem> pb =
-        Fit(views, train, board, init, true, o.distortion_grid, undistort);
-    const Problem &a = *pa, &b = *pb;
-    const PlaneResiduals ha = HeldOut(views, held, board, a.st, undistort);
-    const PlaneResiduals hb = HeldOut(views, held, board, b.st, undistort);
-    nlohmann::json train_names = nlohmann::json::array(), held_names = nlohmann::json::array();
-    for (size_t i = 0; i < views.size(); ++i)
-      (train[i] ? train_names : held_names).push_back(views[i].name);
-    // D is kept when it lowers the held-out residual by at least 3 %.
-    const bool helps = hb.rms_m < 0.97 * ha.rms_m;
-    if (o.disparity_distortion == "auto") keep = helps;
-    std::string verdict;
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "disparity distortion: held-out plane residual %.2f mm without, %.2f mm with "
-                  "(training %.2f mm, %.2f mm)",
-                  1e3 * ha.rms_m, 1e3 * hb.rms_m, 1e3 * Summarise(a.samples, a.st).rms_m,
-                  1e3 * Summarise(b.samples, b.st).rms_m);
-    verdict = buf;
-    verdict += helps  ? "; kept"
-               : keep ? "; kept as asked, though it does not help held-out views (overfitting)"
-                      : "; left out: it lowers the training residual but not "
-                        "the held-out one (overfitting)";
-    notes.push_back(verdict);
-    validation = {
-        {"training_views", train_names},
-        {"held_out_views", held_names},
-        {"training",
-         {{"without_distortion", Summarise(a.samples, a.st).ToJson()},
-          {"with_distortion", Summarise(b.samples, b.st).ToJson()}}},
-        {"held_out", {{"without_distortion", ha.ToJson()}, {"with_distortion", hb.ToJson()}}},
-        {"distortion_kept", keep},
-        {"verdict", verdict}};
-  } else if (o.disparity_distortion == "auto") {
-    notes.push_back("disparity distortion not fitted: too few board views to hold some out (" +
-                    std::to_string(boards) + ")");
-  }
-
+  const bool keep = DecideDistortion(views, train, held, board, o, undistort, boards, held_boards,
+                                     &validation, &notes);
   std::unique_ptr<Problem> owner = Fit(views, all, board, init, keep, o.distortion_grid, undistort);
   // A prior on the depth intrinsics: fused with the fit's own view-robust
   // estimate (information form), the rest refitted with the intrinsics held
@@ -788,7 +800,7 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   fit.depth_camera.cx = st.intr[2], fit.depth_camera.cy = st.intr[3];
   fit.depth_from_rgb = Rigid3d::FromArray(st.pose).Inverse();
   fit.c0_per_m = st.model[0], fit.c1_per_m = st.model[1];
-  if (fit.distortion || keep) {
+  if (keep) {
     DisparityDistortion d = DisparityDistortion::Zero(image, st.grid);
     for (int i = 0; i < st.grid.height; ++i)
       for (int j = 0; j < st.grid.width; ++j)
