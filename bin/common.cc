@@ -38,8 +38,10 @@ void AddFilterFlags(CLI::App* app, TrackerOptions* t) {
   app->add_option("--kalman-q", t->kalman.accel_noise,
                   "filter: process noise of the steady model (m^2/s^3)")
       ->capture_default_str();
-  app->add_option("--kalman-manoeuvre-q", t->kalman.manoeuvre_accel_noise,
-                  "filter: process noise of the manoeuvre model (m^2/s^3); 0 = one model")
+  app->add_option(
+         "--kalman-manoeuvre-q", t->kalman.manoeuvre_jerk_noise,
+         "filter: white-jerk noise of the constant-acceleration manoeuvre model (m^2/s^5); "
+         "0 = the steady model alone")
       ->capture_default_str();
   app->add_option("--kalman-r-m", t->kalman.measurement_sigma_m,
                   "filter: measurement noise sigma (m), the start of its estimate")

@@ -80,7 +80,7 @@ Command LiveCommand() {
             if (app->count("--kalman-r-m") == 0)
               o->tracker.kalman.measurement_sigma_m = pen.kalman.measurement_sigma_m;
             if (app->count("--kalman-manoeuvre-q") == 0)
-              o->tracker.kalman.manoeuvre_accel_noise = pen.kalman.manoeuvre_accel_noise;
+              o->tracker.kalman.manoeuvre_jerk_noise = pen.kalman.manoeuvre_jerk_noise;
             if (app->count("--kalman-fixed-r") == 0)
               o->tracker.kalman.adaptive_noise = pen.kalman.adaptive_noise;
             o->tracker.closest_min_blob_m2 = pen.closest_min_blob_m2;

@@ -30,6 +30,9 @@ Command SynthCommand() {
         app->add_option("--frames,-n", f->o.frames,
                         "depth frames at 30 fps (chessboard: views); 0 = the scene's own length")
             ->capture_default_str();
+        app->add_option("--take", f->o.take,
+                        "write only the first N of those frames, at the same timing (0 = all)")
+            ->capture_default_str();
         app->add_option("--calibration,-c", f->o.calibration,
                         "calibration YAML or preset:NAME to render through")
             ->capture_default_str();

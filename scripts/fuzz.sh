@@ -6,12 +6,19 @@
 #   FUZZ_SECONDS=0 bash scripts/fuzz.sh        replay only
 #   FUZZ_CAMPAIGN=1 FUZZ_SECONDS=1800 FUZZ_RUNS=10000000 bash scripts/fuzz.sh
 #                                              the long campaign: stats per target in build-fuzz/campaign
+#   FUZZ_TARGETS="pgm csv"                     only these targets
+#   FUZZ_JOBS=1                                targets fuzzed at a time (default 2)
+#   FUZZ_TIMEOUT=10                            seconds an input may take before it is a hang (default
+#                                              1; a longer campaign on a busy machine may need more,
+#                                              and reports each target's slowest input instead)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${FUZZ_BUILD_DIR:-build-fuzz}
 seconds=${FUZZ_SECONDS:-60}
 total=${FUZZ_TOTAL_SECONDS:-360}
 runs=${FUZZ_RUNS:-0}
+jobs=${FUZZ_JOBS:-2}
+timeout=${FUZZ_TIMEOUT:-1}
 
 bash scripts/install_missing.sh clang-14 libfuzzer-14-dev
 if [ ! -f "$build/build.ninja" ]; then
@@ -19,7 +26,10 @@ if [ ! -f "$build/build.ninja" ]; then
 fi
 ninja -C "$build" fuzz_targets >/dev/null
 
-targets=$(ls tests/fuzz/*_fuzz.cc | sed 's|.*/||; s|_fuzz.cc||')
+targets=${FUZZ_TARGETS:-$(ls tests/fuzz/*_fuzz.cc | sed 's|.*/||; s|_fuzz.cc||')}
+for t in $targets; do
+  [ -f "tests/fuzz/${t}_fuzz.cc" ] || { echo "fuzz: FUZZ_TARGETS: no target '$t' (expected one of tests/fuzz/*_fuzz.cc)"; exit 2; }
+done
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 dict() {
@@ -42,10 +52,10 @@ done
 echo "fuzz: replayed $(echo $targets | wc -w) targets over their corpora"
 [ "$seconds" -gt 0 ] || exit 0
 
-# Fresh fuzzing, two at a time, within the total budget.
+# Fresh fuzzing, FUZZ_JOBS at a time, within the total budget.
 per=$seconds
 n=$(echo $targets | wc -w)
-max_per=$(( total * 2 / n ))
+max_per=$(( total * jobs / n ))
 [ "$per" -gt "$max_per" ] && per=$max_per
 out="$build/campaign"
 mkdir -p "$out"
@@ -53,26 +63,30 @@ mkdir -p "$out"
 fuzz_one() {
   local t=$1
   mkdir -p "$out/new-$t"
-  "$build/tests/fuzz/${t}_fuzz" -max_total_time="$per" -runs="$runs" -timeout=1 -rss_limit_mb=2048 \
+  local start=$SECONDS rc=0
+  "$build/tests/fuzz/${t}_fuzz" -max_total_time="$per" -runs="$runs" -timeout="$timeout" -rss_limit_mb=2048 \
     -print_final_stats=1 -artifact_prefix="$out/$t-" $(dict "$t") \
-    "$out/new-$t" "tests/fuzz/corpus/$t" >"$out/$t.log" 2>&1
+    "$out/new-$t" "tests/fuzz/corpus/$t" >"$out/$t.log" 2>&1 || rc=$?
+  echo "wall_seconds: $((SECONDS - start))" >>"$out/$t.log"
+  return $rc
 }
 failed=0
-pids=()
 for t in $targets; do
   fuzz_one "$t" &
-  pids+=($!)
-  if [ ${#pids[@]} -ge 2 ]; then
-    wait "${pids[0]}" || failed=1
-    pids=("${pids[@]:1}")
-  fi
+  running=$(jobs -rp | wc -l)
+  while [ "$running" -ge "$jobs" ]; do
+    wait -n || failed=1
+    running=$(jobs -rp | wc -l)
+  done
 done
-for p in "${pids[@]}"; do wait "$p" || failed=1; done
+while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=1; done
 for t in $targets; do
   execs=$( (grep -o 'stat::number_of_executed_units: *[0-9]*' "$out/$t.log" || true) | grep -o '[0-9]*$' || true)
   cov=$( (grep -o 'cov: [0-9]*' "$out/$t.log" || true) | tail -1 | grep -o '[0-9]*' || true)
   crash=$( (ls "$out/$t-"* 2>/dev/null || true) | wc -l)
-  echo "fuzz: $t: ${per}s, $execs executions, coverage $cov, $crash findings"
+  slowest=$( (grep -o 'slowest_unit_time_sec: *[0-9]*' "$out/$t.log" || true) | grep -o '[0-9]*$' || true)
+  wall=$( (grep -o 'wall_seconds: [0-9]*' "$out/$t.log" || true) | grep -o '[0-9]*$' || true)
+  echo "fuzz: $t: ${wall}s of ${per}s, $execs executions, coverage $cov, slowest input ${slowest}s, $crash findings"
 done
 if [ "$failed" -ne 0 ]; then
   echo "fuzz: a target found a crash, a hang or a leak; inputs in $out"

@@ -79,6 +79,7 @@ bool SynthOptions::Check(std::string* error) const {
   OptionCheck c("synth", error);
   c.That(known, "scene", scene, "unknown (known: " + names + "chessboard)")
       .Ge("frames", frames, static_cast<decltype(frames)>(0))
+      .Ge("take", take, static_cast<decltype(take)>(0))
       .Required("output", output.string())
       .Ge("jobs", jobs, 0)
       .Nested(c.ok() && sensor.Check(error))
@@ -91,6 +92,7 @@ nlohmann::json SynthOptions::ToJson() const {
   nlohmann::json j = {{"scene", scene},
                       {"seed", seed},
                       {"frames", frames},
+                      {"take", take},
                       {"calibration", calibration},
                       {"rgb", rgb}};
   j["sensor"] = {{"baseline_m", sensor.baseline_m},
@@ -201,7 +203,9 @@ struct RenderedFrame {
 
 SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, const fs::path& dir) {
   const auto seq = MakeSequence(o.scene, o.seed);
+  // `n` frames make the scene's timing; the first `m` of them are written.
   const int64_t n = o.frames > 0 ? o.frames : seq->NaturalFrames();
+  const int64_t m = o.take > 0 ? std::min(o.take, n) : n;
   const KinectSensor sensor(calib, o.sensor);
   FakenectWriter writer(dir);
   std::ofstream gt, pen;
@@ -215,11 +219,11 @@ SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, cons
   }
   SynthSummary summary;
   summary.scene = o.scene;
-  Progress progress("synth " + o.scene, n);
+  Progress progress("synth " + o.scene, m);
   double invalid = 0;
   const int64_t chunk = 16;
-  for (int64_t start = 0; start < n; start += chunk) {
-    const int64_t count = std::min(chunk, n - start);
+  for (int64_t start = 0; start < m; start += chunk) {
+    const int64_t count = std::min(chunk, m - start);
     std::vector<RenderedFrame> out(static_cast<size_t>(count));
     ParallelFor(count, o.jobs, [&](int64_t k) {
       ThrowIfInterrupted();
@@ -263,11 +267,11 @@ SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, cons
     std::ofstream g(dir / "gestures.csv");
     g << "start_frame,end_frame,command\n";
     for (const GestureLabel& l : labels)
-      g << l.start_frame << "," << l.end_frame << "," << l.command << "\n";
+      if (l.end_frame < m) g << l.start_frame << "," << l.end_frame << "," << l.command << "\n";
     if (!g) throw IoError((dir / "gestures.csv").string() + ": write failed");
   }
-  summary.frames = n;
-  summary.invalid_pixel_share = invalid / static_cast<double>(n);
+  summary.frames = m;
+  summary.invalid_pixel_share = invalid / static_cast<double>(m);
   return summary;
 }
 

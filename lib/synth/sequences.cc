@@ -90,9 +90,14 @@ class PlanesSequence : public Sequence {
 // between thumb and index, lifts it ~12 cm, carries it ~20 cm along +x, puts it
 // down, releases and withdraws. The hand works at about 70 cm in front of the
 // body. 7 s.
+//
+// Variants: `pinch-fast` is the same motion in half the time (3.5 s);
+// `pinch-toward` bends the index towards the sensor twice while the cube is
+// carried (its outline then ends on the knuckles, not the tip).
 class PinchSequence : public Sequence {
  public:
-  PinchSequence() {
+  enum class Variant { kPlain, kFast, kIndexToward };
+  explicit PinchSequence(Variant variant = Variant::kPlain) : variant_(variant) {
     // Thumb flexion that closes the pads to a cube edge less two squeezes: users
     // press into the virtual cube so the 60 N/m springs hold it.
     auto gap = [&](double s) {
@@ -118,13 +123,21 @@ class PinchSequence : public Sequence {
     const cv::Vec3d mid = 0.5 * (m1.points.at("index_tip") + m1.points.at("thumb_tip"));
     wrist_at_grasp_ = cube_rest_ - mid;
   }
-  std::string Name() const override { return "pinch"; }
-  std::string Description() const override {
-    return "pinch a virtual 10 cm cube between thumb and index at ~70 cm, lift 12 cm, carry 20 cm "
-           "along +x, put it "
-           "down, release";
+  std::string Name() const override {
+    return variant_ == Variant::kFast          ? "pinch-fast"
+           : variant_ == Variant::kIndexToward ? "pinch-toward"
+                                               : "pinch";
   }
-  int64_t NaturalFrames() const override { return 210; }
+  std::string Description() const override {
+    const std::string base =
+        "pinch a virtual 10 cm cube between thumb and index at ~70 cm, lift 12 cm, carry 20 cm "
+        "along +x, put it down, release";
+    if (variant_ == Variant::kFast) return base + ", twice as fast (3.5 s)";
+    if (variant_ == Variant::kIndexToward)
+      return base + ", the index bending towards the sensor twice while carrying";
+    return base;
+  }
+  int64_t NaturalFrames() const override { return variant_ == Variant::kFast ? 105 : 210; }
   bool HasObject() const override { return true; }
 
   SequenceFrame Frame(int64_t i, int64_t n) const override {
@@ -150,6 +163,14 @@ class PinchSequence : public Sequence {
                               open_scale_ + (grasp_scale_ - open_scale_) * aperture);
     // Open, the thumb also swings out radially: the pads are then 13 cm apart along the pinch axis.
     pose.fingers[kThumb].abduction = 0.75 * (1.0 - aperture);
+    if (variant_ == Variant::kIndexToward) {
+      // Two bends of 0.6 s each while carrying: the distal joints curl the tip
+      // towards the sensor (the palm faces it).
+      const double bend =
+          std::max(Ramp(t, 2.9, 3.2) - Ramp(t, 3.5, 3.8), Ramp(t, 4.0, 4.3) - Ramp(t, 4.6, 4.9));
+      const double extra[3] = {0.35, 0.75, 0.55};
+      for (int j = 0; j < 3; ++j) pose.fingers[kIndex].flex[j] += extra[j] * bend;
+    }
     AddHand(&f, pose);
     // The cube moves with the hand while grasped and rests where it was put down.
     cv::Vec3d cube = cube_rest_;
@@ -172,6 +193,7 @@ class PinchSequence : public Sequence {
     p.fingers[kThumb].flex = {0.30 * thumb_scale, 0.25 * thumb_scale, 0.20 * thumb_scale};
     return p;
   }
+  Variant variant_;
   // Where the virtual cube rests (its centre), camera frame.
   cv::Vec3d cube_rest_{-0.08, 0.10, 0.70};
   cv::Matx33d R_;
@@ -581,8 +603,8 @@ class GesturesSequence : public Sequence {
 }  // namespace
 
 std::vector<std::string> SequenceNames() {
-  return {"planes",         "pinch", "open-hand", "hard-cases",
-          "distance-sweep", "wave",  "pen",       "gestures"};
+  return {"planes",     "pinch",          "pinch-fast", "pinch-toward", "open-hand",
+          "hard-cases", "distance-sweep", "wave",       "pen",          "gestures"};
 }
 
 std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
@@ -590,13 +612,16 @@ std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
   if (name == "gestures") return std::make_unique<GesturesSequence>(seed);
   if (name == "planes") return std::make_unique<PlanesSequence>();
   if (name == "pinch") return std::make_unique<PinchSequence>();
+  if (name == "pinch-fast") return std::make_unique<PinchSequence>(PinchSequence::Variant::kFast);
+  if (name == "pinch-toward")
+    return std::make_unique<PinchSequence>(PinchSequence::Variant::kIndexToward);
   if (name == "open-hand") return std::make_unique<OpenHandSequence>();
   if (name == "hard-cases") return std::make_unique<HardCasesSequence>();
   if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>();
   if (name == "wave") return std::make_unique<WaveSequence>();
   throw UsageError("scene '" + name +
-                   "': expected planes, pinch, open-hand, hard-cases, distance-sweep, wave, pen, "
-                   "gestures or chessboard");
+                   "': expected planes, pinch, pinch-fast, pinch-toward, open-hand, hard-cases, "
+                   "distance-sweep, wave, pen, gestures or chessboard");
 }
 
 }  // namespace depthgrasp::synth

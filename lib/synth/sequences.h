@@ -55,7 +55,8 @@ class Sequence {
   virtual SequenceFrame Frame(int64_t i, int64_t n) const = 0;
 };
 
-// "planes", "pinch", "open-hand", "hard-cases", "distance-sweep", "wave", "pen", "gestures".
+// "planes", "pinch", "pinch-fast", "pinch-toward", "open-hand", "hard-cases",
+// "distance-sweep", "wave", "pen", "gestures".
 std::vector<std::string> SequenceNames();
 // Throws UsageError for an unknown name. The seed varies the scripts that
 // have variants (the pen's distance, size and speed); the others ignore it.

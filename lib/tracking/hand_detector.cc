@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <opencv2/imgproc.hpp>
@@ -36,6 +37,16 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .Ge("finger_radius_m", finger_radius_m, 0.0)
       .Ge("thumb_radius_m", thumb_radius_m, 0.0)
       .Gt("depth_window_m", depth_window_m, 0.0)
+      .Gt("depth_edge_m", depth_edge_m, 0.0)
+      .Gt("min_hand_area_m2", min_hand_area_m2, 0.0)
+      .That(max_hand_area_m2 > min_hand_area_m2, "max_hand_area_m2", max_hand_area_m2,
+            "must be > min_hand_area_m2")
+      .Gt("min_finger_width_m", min_finger_width_m, 0.0)
+      .That(max_tip_width_m > min_finger_width_m, "max_tip_width_m", max_tip_width_m,
+            "must be > min_finger_width_m")
+      .Ge("min_tip_reach_m", min_tip_reach_m, 0.0)
+      .Ge("max_blobs", max_blobs, 1)
+      .Gt("max_band_cut_share", max_band_cut_share, 0.0)
       .ok();
 }
 
@@ -97,6 +108,21 @@ double WidthBehindTip(const cv::Mat1b& mask, cv::Point2f tip, cv::Point2f palm, 
   return width / px_per_m;
 }
 
+// The mask's width (pixels) through `q` across the unit direction `axis`, out
+// to `limit` pixels either side (0 if q is outside the mask).
+float WidthAcross(const cv::Mat1b& mask, cv::Point2f q, cv::Point2f axis, float limit) {
+  const cv::Point2f across(-axis.y, axis.x);
+  float width = 0;
+  for (float sign : {1.0f, -1.0f})
+    for (float t = sign > 0 ? 0.0f : 1.0f; t < limit; t += 1.0f) {
+      const cv::Point2f r = q + across * (sign * t);
+      const int u = static_cast<int>(std::lround(r.x)), v = static_cast<int>(std::lround(r.y));
+      if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) break;
+      width += 1.0f;
+    }
+  return width;
+}
+
 // Least-squares circle through points (Kasa's algebraic fit): centre and radius.
 std::optional<std::pair<cv::Point2f, float>> FitCircle(const std::vector<cv::Point2f>& pts) {
   if (pts.size() < 5) return std::nullopt;
@@ -122,38 +148,67 @@ std::optional<std::pair<cv::Point2f, float>> FitCircle(const std::vector<cv::Poi
 }
 
 // The image centre of a fingertip's end sphere: the centre of the circle its
-// silhouette's cap follows. `tip` is a hull point on the finger's end, `inward`
-// a unit direction into the finger, `r_px` the finger's radius in pixels.
-// Nothing when the silhouette there is no round cap of about that radius.
-std::optional<cv::Point2f> TipCapCentre(const cv::Mat1b& mask, cv::Point2f tip, cv::Point2f inward,
-                                        float r_px) {
-  const int reach = static_cast<int>(std::ceil(3 * r_px)) + 2;
-  const cv::Rect box = cv::Rect(static_cast<int>(tip.x) - reach, static_cast<int>(tip.y) - reach,
-                                2 * reach + 1, 2 * reach + 1) &
-                       cv::Rect(1, 1, mask.cols - 2, mask.rows - 2);
-  std::vector<cv::Point2f> edge;  // mask pixels with a 4-neighbour outside it
-  for (int v = box.y; v < box.br().y; ++v)
-    for (int u = box.x; u < box.br().x; ++u)
-      if (mask(v, u) && (!mask(v - 1, u) || !mask(v + 1, u) || !mask(v, u - 1) || !mask(v, u + 1)))
-        edge.emplace_back(static_cast<float>(u), static_cast<float>(v));
-  cv::Point2f c = tip + inward * r_px;
-  float radius = r_px;
-  for (int it = 0; it < 3; ++it) {
-    // The cap: edge pixels about a radius from the centre, on the far side of it.
-    std::vector<cv::Point2f> cap;
-    const cv::Point2f out = tip - c;
-    for (const auto& e : edge) {
-      const float d = static_cast<float>(Dist(e, c));
-      if (d > 0.5f * radius && d < 1.6f * radius && (e - c).dot(out) > 0) cap.push_back(e);
+// silhouette's cap follows. `end` indexes the finger's end on the hand's
+// outline, `r_px` is the finger's radius in pixels. The cap is the outline
+// walked both ways from the end until it is 1.4 radii away (a semicircle's
+// ends are sqrt(2) radii from its apex), so a neighbouring finger's edge never
+// enters the fit. Nothing when the outline there is no round cap of about that
+// radius.
+std::optional<std::pair<cv::Point2f, float>> TipCapCentre(const std::vector<cv::Point>& outline,
+                                                          int end, float r_px) {
+  const int n = static_cast<int>(outline.size());
+  const cv::Point2f apex = outline[static_cast<size_t>(end)];
+  std::vector<cv::Point2f> cap{apex};
+  for (int dir : {-1, 1})
+    for (int k = 1; k < n / 2; ++k) {
+      const cv::Point2f q = outline[static_cast<size_t>(((end + dir * k) % n + n) % n)];
+      if (Dist(q, apex) > 1.4f * r_px) break;
+      cap.push_back(q);
     }
-    const auto fit = FitCircle(cap);
-    if (!fit || fit->second < 0.5f * r_px || fit->second > 2.0f * r_px ||
-        Dist(fit->first, tip) > 2.5 * r_px)
-      return std::nullopt;
-    c = fit->first;
-    radius = fit->second;
+  const auto fit = FitCircle(cap);
+  if (!fit || fit->second < 0.5f * r_px || fit->second > 2.0f * r_px ||
+      Dist(fit->first, apex) > 2.0 * r_px)
+    return std::nullopt;
+  return fit;
+}
+
+// The end of the finger an outline point lies on: walking the outline both
+// ways from it, up to `reach` pixels away, the point furthest from the palm
+// centre. A walk stops where the outline turns back towards the palm by more
+// than `descent` pixels (into the valley before the next finger). Hull points
+// bracketing a valley sit anywhere on the finger's end or side.
+int FingerEnd(const std::vector<cv::Point>& outline, int start, cv::Point2f palm, double reach,
+              double descent) {
+  const int n = static_cast<int>(outline.size());
+  const cv::Point2f s = outline[static_cast<size_t>(start)];
+  int best = start;
+  double best_d = Dist(s, palm);
+  for (int dir : {-1, 1}) {
+    double walk_best = best_d;
+    for (int k = 1; k < n / 2; ++k) {
+      const int i = ((start + dir * k) % n + n) % n;
+      const cv::Point2f q = outline[static_cast<size_t>(i)];
+      if (Dist(q, s) > reach) break;
+      const double d = Dist(q, palm);
+      if (d < walk_best - descent) break;
+      walk_best = std::max(walk_best, d);
+      if (d > best_d) best_d = d, best = i;
+    }
   }
-  return c;
+  return best;
+}
+
+// The index on the outline of a point of its simplified polygon.
+int OutlineIndex(const std::vector<cv::Point>& outline, cv::Point p) {
+  int best = 0;
+  int best_d = INT_MAX;
+  for (size_t i = 0; i < outline.size(); ++i) {
+    const cv::Point d = outline[i] - p;
+    const int d2 = d.x * d.x + d.y * d.y;
+    if (d2 < best_d) best_d = d2, best = static_cast<int>(i);
+    if (d2 == 0) break;
+  }
+  return best;
 }
 
 }  // namespace
@@ -194,9 +249,11 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
   cv::Mat1b& valid = w.valid;
   constexpr double kBin = 0.002;  // depth histogram bin
   std::vector<int> hist(static_cast<size_t>((o.far_m - o.near_m) / kBin) + 2, 0);
+  const bool exclude = !w.excluded.empty() && w.excluded.size() == zh.size();
   for (int v = 0; v < zh.rows; ++v) {
     float* h = zh.ptr<float>(v);
     uchar* m = valid.ptr<uchar>(v);
+    const uchar* x = exclude ? w.excluded.ptr<uchar>(v) : nullptr;
     if (in.raw) {
       const uint16_t* rr = in.raw->ptr<uint16_t>(2 * v);
       for (int u = 0; u < zh.cols; ++u)
@@ -207,6 +264,8 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
     }
     for (int u = 0; u < zh.cols; ++u)
       m[u] = (h[u] >= o.near_m && h[u] <= o.far_m) ? 255 : 0;  // NaN fails both
+    if (x)
+      for (int u = 0; u < zh.cols; ++u) m[u] &= static_cast<uchar>(~x[u]);
   }
   const int min_blob_half = std::max(1, o.min_blob_px / 4);
   if (o.morphology_px > 0) {
@@ -239,6 +298,7 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
     uchar* b = band.ptr<uchar>(v);
     for (int u = 0; u < zh.cols; ++u) b[u] = (m[u] && h[u] <= back) ? 255 : 0;
   }
+  CutDepthEdges(zh, &band);
   // Labels only (OpenCV's statistics pass costs more than the labelling); each
   // blob's area, bounding box and nearest-surface count in one pass here.
   cv::Mat& labels = w.labels;
@@ -304,6 +364,7 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
     for (int u = 0; u < roi.width; ++u)
       m[u] = (zr[u] >= o.near_m && zr[u] <= blob.back_m) ? 255 : 0;
   }
+  CutDepthEdges(z(roi), &sub);
   if (o.morphology_px > 0)
     cv::morphologyEx(sub, sub, cv::MORPH_OPEN,
                      cv::getStructuringElement(cv::MORPH_ELLIPSE,
@@ -337,6 +398,67 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
   return true;
 }
 
+void HandDetector::CutDepthEdges(const cv::Mat1f& z, cv::Mat1b* mask) const {
+  Buffers& w = buffers_;
+  w.edge_z.create(z.size());
+  constexpr float kFar = 1e6f;
+  for (int v = 0; v < z.rows; ++v) {
+    const float* zr = z.ptr<float>(v);
+    const uchar* m = mask->ptr<uchar>(v);
+    float* e = w.edge_z.ptr<float>(v);
+    for (int u = 0; u < z.cols; ++u) e[u] = m[u] ? zr[u] : kFar;
+  }
+  cv::erode(w.edge_z, w.edge_min, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  const float step = static_cast<float>(options_.depth_edge_m);
+  for (int v = 0; v < z.rows; ++v) {
+    const float* e = w.edge_z.ptr<float>(v);
+    const float* n = w.edge_min.ptr<float>(v);
+    uchar* m = mask->ptr<uchar>(v);
+    for (int u = 0; u < z.cols; ++u)
+      if (m[u] && e[u] - n[u] > step) m[u] = 0;
+  }
+}
+
+double HandDetector::BandCutShare(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                  const NearestBlob& blob) const {
+  // Outline pixels at the band's far end with a neighbour outside the mask
+  // just beyond it: the surface goes on, and the blob ends because the band does.
+  const std::vector<cv::Point>& outline = buffers_.outline;
+  if (outline.empty()) return 0;
+  const float lo = static_cast<float>(blob.back_m - 0.01),
+              hi = static_cast<float>(blob.back_m + 0.03);
+  const cv::Rect inside(1, 1, z.cols - 2, z.rows - 2);
+  size_t cut = 0;
+  for (const cv::Point& p : outline) {
+    // The blob's own surface reaches the band's end there, and goes on beyond it.
+    if (!inside.contains(p) || !(z(p.y, p.x) >= lo - 0.01f)) continue;
+    bool band_end = false;
+    for (int dv = -1; dv <= 1 && !band_end; ++dv)
+      for (int du = -1; du <= 1 && !band_end; ++du) {
+        const int u = p.x + du, v = p.y + dv;
+        if (mask(v, u) || !blob.roi.contains({u, v})) continue;
+        const float d = z(v, u);
+        band_end = d >= lo && d <= hi;
+      }
+    cut += band_end;
+  }
+  return static_cast<double>(cut) / static_cast<double>(outline.size());
+}
+
+double HandDetector::HandArea(const cv::Mat1f& z, const cv::Mat1b& mask,
+                              const cv::Rect& roi) const {
+  // Each pixel's footprint at depth z is (z / fx)(z / fy); every second pixel
+  // in both directions stands for four.
+  double sum = 0;
+  for (int v = roi.y; v < roi.y + roi.height; v += 2) {
+    const uchar* m = mask.ptr<uchar>(v);
+    const float* zr = z.ptr<float>(v);
+    for (int u = roi.x; u < roi.x + roi.width; u += 2)
+      if (m[u] && std::isfinite(zr[u])) sum += static_cast<double>(zr[u]) * zr[u];
+  }
+  return 4.0 * sum / (camera_.fx * camera_.fy);
+}
+
 void HandDetector::HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
                            HandFeatures* f) const {
   // Every second pixel is plenty.
@@ -352,7 +474,8 @@ void HandDetector::HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::
   f->box_max_m = hi;
 }
 
-bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f) {
+bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f,
+                                   std::vector<cv::Point>* outline) {
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask(roi).clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
   if (contours.empty()) return false;
@@ -360,6 +483,7 @@ bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, H
       contours.begin(), contours.end(),
       [](const auto& a, const auto& b) { return cv::contourArea(a) < cv::contourArea(b); });
   cv::approxPolyDP(*largest, f->contour, 1.5, true);
+  outline->swap(*largest);
   if (f->contour.size() < 5) return false;
   f->bounding_box = cv::boundingRect(f->contour);
   cv::minEnclosingCircle(f->contour, f->circle_centre, f->circle_radius);
@@ -405,7 +529,7 @@ void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeat
 std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z,
                                                             const cv::Mat1b& mask,
                                                             const HandFeatures& f,
-                                                            bool* hand_shaped) const {
+                                                            bool* hand_shaped, bool* narrow) const {
   const HandDetectorOptions& o = options_;
   const double palm_z = SampleDepth(z, mask, f.palm_pixel, 3);
   if (!std::isfinite(palm_z)) return std::nullopt;
@@ -414,6 +538,7 @@ std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z,
   const double palm_radius_m = f.palm_radius_px / palm.px_per_m;
   if (palm_radius_m < o.min_palm_radius_m || palm_radius_m > o.max_palm_radius_m) {
     *hand_shaped = false;  // something in the band, but not shaped like a hand
+    *narrow = palm_radius_m < o.min_palm_radius_m;
     return std::nullopt;
   }
   palm.window = std::max(1, static_cast<int>(0.5 * o.depth_window_m * palm.px_per_m));
@@ -430,7 +555,12 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
   Fingertips out;
   std::vector<TipCandidate>& cands = out.candidates;
   const float R = f.palm_radius_px;
-  auto add_candidate = [&](cv::Point2f p, double valley) {
+  const std::vector<cv::Point>& outline = buffers_.outline;
+  auto add_candidate = [&](int hull_vertex, double valley) {
+    const int end =
+        FingerEnd(outline, OutlineIndex(outline, f.contour[static_cast<size_t>(hull_vertex)]),
+                  f.palm_pixel, o.tip_merge_m * px_per_m, o.finger_radius_m * px_per_m);
+    const cv::Point2f p = outline[static_cast<size_t>(end)];
     if (Dist(p, f.palm_pixel) < 1.3 * R) return -1;  // not beyond the palm: no finger
     // Where the blob is cut by the image border it is not a fingertip.
     if (p.x <= 2 || p.y <= 2 || p.x >= z.cols - 3 || p.y >= z.rows - 3) return -1;
@@ -445,7 +575,7 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
         cands[i].valley = std::max(cands[i].valley, valley);
         return static_cast<int>(i);
       }
-    cands.push_back({p, valley});
+    cands.push_back({p, valley, end});
     return static_cast<int>(cands.size() - 1);
   };
   for (const cv::Vec4i& d : f.defects) {
@@ -454,8 +584,8 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
     if (depth_m < o.min_defect_depth_m) continue;
     if (Dist(far, f.palm_pixel) > 2.5 * R)
       continue;  // a valley far from the palm is not between fingers
-    const int a = add_candidate(f.contour[static_cast<size_t>(d[0])], depth_m);
-    const int b = add_candidate(f.contour[static_cast<size_t>(d[1])], depth_m);
+    const int a = add_candidate(d[0], depth_m);
+    const int b = add_candidate(d[1], depth_m);
     if (a >= 0 && b >= 0 && a != b) out.valleys.push_back({a, b, depth_m, far});
   }
   return out;
@@ -490,22 +620,42 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips,
 }
 
 std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                                        const HandFeatures& f, cv::Point2f tip,
-                                                        int window) const {
+                                                        const HandFeatures& f,
+                                                        const TipCandidate& tip, int window,
+                                                        double* width_m) const {
   // A tip's window may also hold the finger's middle segment or the palm behind
   // it (a finger bent towards the camera): its depth is the front surface, a
   // low quantile. The end sphere's centre lies one radius inside the silhouette
   // and one radius behind the skin.
   constexpr double kTipQuantile = 0.2;
-  const cv::Point2f inward = f.palm_pixel - tip;
+  const cv::Point2f inward = f.palm_pixel - tip.p;
   const float len = std::max(1e-3f, std::hypot(inward.x, inward.y));
-  const double zs0 = SampleDepth(z, mask, tip, window, kTipQuantile);
+  const double zs0 = SampleDepth(z, mask, tip.p, window, kTipQuantile);
   if (!std::isfinite(zs0)) return std::nullopt;
   const float shift = static_cast<float>(options_.finger_radius_m * camera_.fx / zs0);
   // The centre of the silhouette's round end where it has one; else a radius
-  // in from the hull point, towards the palm.
-  cv::Point2f c = tip + inward * (shift / len);
-  if (const auto cap = TipCapCentre(mask, tip, inward * (1.0f / len), shift)) c = *cap;
+  // in from the end, towards the palm.
+  cv::Point2f c = tip.p + inward * (shift / len);
+  if (width_m) *width_m = NAN;
+  if (tip.outline_index >= 0)
+    if (const auto cap = TipCapCentre(buffers_.outline, tip.outline_index, shift)) {
+      c = cap->first;
+      // A finger stays about as wide as its cap a diameter behind it (two
+      // fingers side by side, twice that); a wedge (a table's corner) widens at
+      // once. Told apart where the cap is resolved: 12 pixels across or more
+      // (nearer than about 0.9 m for an index).
+      const cv::Point2f apex = tip.p;
+      cv::Point2f axis = cap->first - apex;
+      const float al = std::hypot(axis.x, axis.y);
+      const float diameter = 2 * cap->second;
+      bool elongated = true;
+      if (diameter >= 12.0f && al > 0.1f) {
+        axis *= 1.0f / al;
+        const float w = WidthAcross(mask, apex + axis * diameter, axis, 4 * diameter);
+        elongated = w > 0 && w <= 2.2f * diameter + 4.0f;
+      }
+      if (width_m && elongated) *width_m = 2.0 * cap->second * zs0 / camera_.fx;
+    }
   const double zs = SampleDepth(z, mask, c, window, kTipQuantile);
   if (!std::isfinite(zs)) return std::nullopt;
   const cv::Vec3d skin = BackProject(c, zs);
@@ -514,12 +664,16 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
 
 bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
                                        const HandFeatures& f, const Fingertips& tips,
-                                       const WebChoice& web, int window,
-                                       HandObservation* obs) const {
+                                       const WebChoice& web, int window, HandObservation* obs,
+                                       std::pair<double, double>* widths) const {
   const Valley& valley = tips.valleys[web.valley];
-  const auto a3 = LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.a)].p, window);
-  const auto b3 = LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.b)].p, window);
+  double wa = NAN, wb = NAN;
+  const auto a3 =
+      LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.a)], window, &wa);
+  const auto b3 =
+      LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.b)], window, &wb);
   if (!a3 || !b3) return false;
+  *widths = {wa, wb};
   // The thumb rises from the web between thumb and index, the index from a knuckle
   // 4-5 cm beyond it: the thumb's tip is the nearer one to the web.
   const double zw = SampleDepth(z, mask, valley.bottom, window);
@@ -532,6 +686,10 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
     a_is_thumb = *web.hinted_a_is_thumb;  // identities kept from the last frame
   obs->points["thumb_tip"] = a_is_thumb ? *a3 : *b3;
   obs->points["index_tip"] = a_is_thumb ? *b3 : *a3;
+  const cv::Point2f pa = tips.candidates[static_cast<size_t>(valley.a)].p,
+                    pb = tips.candidates[static_cast<size_t>(valley.b)].p;
+  obs->identity = a_is_thumb ? IdentityHint{pa, pb} : IdentityHint{pb, pa};
+  if (!a_is_thumb) std::swap(widths->first, widths->second);
   // The thumb is thicker than the fingers: its centre lies further behind the skin.
   cv::Vec3d& thumb = obs->points["thumb_tip"].position_m;
   thumb += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(thumb);
@@ -550,18 +708,19 @@ void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask,
   };
   const double a_thumb = angle(thumb_px), a_index = angle(index_px);
   const double dir = std::remainder(a_index - a_thumb, 2 * M_PI) > 0 ? 1.0 : -1.0;
-  std::vector<std::pair<double, cv::Point2f>> rest;
+  std::vector<std::pair<double, TipCandidate>> rest;
   for (size_t i = 0; i < tips.candidates.size(); ++i) {
     if (static_cast<int>(i) == valley.a || static_cast<int>(i) == valley.b) continue;
     double rel = dir * std::remainder(angle(tips.candidates[i].p) - a_index, 2 * M_PI);
     if (rel <= 0) continue;  // on the thumb's side of the index: not a finger we can name
-    rest.emplace_back(rel, tips.candidates[i].p);
+    rest.emplace_back(rel, tips.candidates[i]);
   }
   std::sort(rest.begin(), rest.end(),
             [](const auto& x, const auto& y) { return x.first < y.first; });
   const char* others[3] = {"middle_tip", "ring_tip", "pinky_tip"};
   for (size_t i = 0; i < rest.size() && i < 3; ++i)
-    if (const auto p = LocateTip(z, mask, f, rest[i].second, window)) obs->points[others[i]] = *p;
+    if (const auto p = LocateTip(z, mask, f, rest[i].second, window, nullptr))
+      obs->points[others[i]] = *p;
 }
 
 void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
@@ -623,34 +782,110 @@ void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv
 // The source paper's pipeline, step by step: the nearest blob and its depth
 // band, the hand's mask, contour features, the palm, fingertip candidates at
 // the valleys, thumb and index around the web, the other fingers, the wrist.
+// A blob that is no hand (an occluder in front, a table edge) is set aside and
+// the next nearest one tried.
 HandObservation HandDetector::DetectImpl(const DepthInput& in,
                                          const std::optional<IdentityHint>& hint) const {
-  HandObservation obs;
+  Buffers& w = buffers_;
+  w.excluded.release();
+  // If no blob is a hand: the nearest one that may be (a palm without fingers
+  // this frame), else the nearest blob's result.
+  std::optional<HandObservation> nearest, maybe;
+  for (int attempt = 0; attempt < options_.max_blobs; ++attempt) {
+    HandObservation obs;
+    const std::optional<NearestBlob> blob = FindNearestBlob(in, &obs.features);
+    if (!blob || !ExtractHandMask(in, *blob)) {
+      obs.rejected = "nothing in the depth range";
+      if (!nearest) nearest = obs;
+      break;
+    }
+    const BlobVerdict verdict = DetectInBlob(in, *blob, hint, &obs);
+    if (verdict == BlobVerdict::kHand) return obs;
+    if (verdict == BlobVerdict::kMaybeHand && !maybe) maybe = obs;
+    if (!nearest) nearest = obs;
+    if (verdict == BlobVerdict::kNotHand) break;
+    ExcludeBlob(*blob);
+  }
+  return maybe ? *maybe : *nearest;
+}
+
+void HandDetector::ExcludeBlob(const NearestBlob& blob) const {
+  Buffers& w = buffers_;
+  if (w.excluded.empty()) w.excluded = cv::Mat1b::zeros(w.labels.size());
+  for (int v = 0; v < w.labels.rows; ++v) {
+    const int* l = w.labels.ptr<int>(v);
+    uchar* x = w.excluded.ptr<uchar>(v);
+    for (int u = 0; u < w.labels.cols; ++u)
+      if (l[u] == blob.label) x[u] = 255;
+  }
+}
+
+HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const NearestBlob& blob,
+                                                     const std::optional<IdentityHint>& hint,
+                                                     HandObservation* out) const {
+  const HandDetectorOptions& o = options_;
+  HandObservation& obs = *out;
   HandFeatures& f = obs.features;
+  // Not a hand: the next blob may be one.
+  // `behind`: the blob may hide part of a hand behind it (something smaller or
+  // narrower than a hand in front of it): the next blob is searched. A surface
+  // wider than a hand, or a blob with no fingers, is what the scene shows there.
+  const auto not_a_hand = [&](const char* why, bool behind = false) {
+    obs.rejected = why;
+    obs.hand_found = false;
+    obs.points.clear();
+    obs.identity.reset();
+    return behind ? BlobVerdict::kOccluder : BlobVerdict::kNotHand;
+  };
+  // A palm whose fingers cannot be found this frame: a hand unless a blob
+  // behind it is a better one.
   const auto rejected = [&](const char* why) {
     obs.rejected = why;
-    return obs;
+    return BlobVerdict::kMaybeHand;
   };
-  const std::optional<NearestBlob> blob = FindNearestBlob(in, &f);
-  if (!blob || !ExtractHandMask(in, *blob)) return rejected("nothing in the depth range");
   const cv::Mat1f& z = in.z;
   const cv::Mat1b& mask = buffers_.mask;
-  HandBox(z, mask, blob->roi, &f);
-  if (!ContourFeatures(mask, blob->roi, &f)) return rejected("no outline");
+  HandBox(z, mask, blob.roi, &f);
+  if (!ContourFeatures(mask, blob.roi, &f, &buffers_.outline)) return not_a_hand("no outline");
+  if (BandCutShare(z, mask, blob) > o.max_band_cut_share)
+    return not_a_hand("a surface cut by the depth band");
+  const double area = HandArea(z, mask, blob.roi);
+  if (area < o.min_hand_area_m2) return not_a_hand("smaller than a hand", true);
+  if (area > o.max_hand_area_m2) return not_a_hand("larger than a hand and forearm");
   obs.hand_found = true;
-  FindPalm(mask, blob->roi, &f);
-  const std::optional<Palm> palm = MeasurePalm(z, mask, f, &obs.hand_found);
-  if (!palm) return rejected(obs.hand_found ? "no depth at the palm" : "no palm-sized region");
+  FindPalm(mask, blob.roi, &f);
+  bool narrow = false;
+  const std::optional<Palm> palm = MeasurePalm(z, mask, f, &obs.hand_found, &narrow);
+  if (!palm) {
+    if (!obs.hand_found) return not_a_hand("no palm-sized region", narrow);
+    return rejected("no depth at the palm");
+  }
   obs.points["palm_center"] = {
-      f.palm_pixel, palm->skin_m + options_.palm_half_thickness_m * cv::normalize(palm->skin_m)};
+      f.palm_pixel, palm->skin_m + o.palm_half_thickness_m * cv::normalize(palm->skin_m)};
   const Fingertips tips = FingertipCandidates(z, mask, f, *palm);
   if (tips.valleys.empty()) return rejected("no valley between fingers");
   const WebChoice web = ChooseWeb(tips, hint, palm->px_per_m);
-  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs))
+  std::pair<double, double> widths;
+  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs, &widths))
     return rejected("no depth at a fingertip");
+  // Thumb and index must be fingers: at least one of their outlines ends in a
+  // finger-wide round cap, and neither in one wider than two fingers (fingers
+  // touching at their tips read as one). The sensor widens an outline by about
+  // a pixel on either side.
+  int finger_wide = 0;
+  for (const double cap : {widths.first, widths.second}) {
+    if (!std::isfinite(cap)) continue;
+    const double width = cap - 2.0 * palm->skin_m[2] / camera_.fx;
+    if (width > 2 * o.max_tip_width_m) return not_a_hand("no finger-wide thumb and index");
+    finger_wide += width >= o.min_finger_width_m && width <= o.max_tip_width_m;
+  }
+  if (finger_wide == 0) return not_a_hand("no finger-wide thumb and index");
+  for (const char* name : {"thumb_tip", "index_tip"})
+    if (cv::norm(obs.points[name].position_m - palm->skin_m) < o.min_tip_reach_m)
+      return not_a_hand("fingertips too near the palm centre");
   NameOtherFingers(z, mask, f, tips, web, palm->window, &obs);
-  FindWrist(z, mask, blob->roi, f, palm->window, &obs);
-  return obs;
+  FindWrist(z, mask, blob.roi, f, palm->window, &obs);
+  return BlobVerdict::kHand;
 }
 
 }  // namespace depthgrasp

@@ -34,14 +34,22 @@ struct HandDetectorOptions {
   double thumb_radius_m = 0.010;         // the same for the thumb (an adult's is ~2 cm wide)
   double palm_half_thickness_m = 0.015;  // skin to the palm's mid-plane
   double depth_window_m = 0.012;         // side of the window depth is sampled in
+  // Surfaces apart: a step in depth larger than this between neighbouring
+  // pixels separates them (a hand from a surface far behind its edge; fingers
+  // curled in front of the palm stand nearer than this).
+  double depth_edge_m = 0.06;
+  // What makes a blob a hand, in metric units (else the frame is no_hand and
+  // the next nearest blob is tried, up to max_blobs):
+  double min_hand_area_m2 = 0.003;    // its surface seen at its depth: a hand end-on ...
+  double max_hand_area_m2 = 0.08;     // ... up to a hand and its forearm in the band
+  double min_finger_width_m = 0.010;  // thumb or index at its end (the cap's width)
+  double max_tip_width_m = 0.025;
+  double min_tip_reach_m = 0.035;    // a fingertip is at least this far from the palm centre (3D)
+  double max_band_cut_share = 0.35;  // of the outline ending where the band does (a
+                                     // table's slice); a forearm leaving the band is less
+  int max_blobs = 3;
 
   bool Check(std::string* error) const;
-};
-
-// Thumb and index as the tracker last saw them (pixel positions), to keep
-// identities over time.
-struct IdentityHint {
-  cv::Point2f thumb, index;
 };
 
 class HandDetector {
@@ -76,7 +84,8 @@ class HandDetector {
   };
   struct TipCandidate {
     cv::Point2f p;
-    double valley = 0;  // deepest adjacent valley, metres
+    double valley = 0;       // deepest adjacent valley, metres
+    int outline_index = -1;  // the finger's end on the outline (-1: not on it)
   };
   struct Valley {
     int a, b;  // the candidates at its two ends
@@ -94,20 +103,39 @@ class HandDetector {
     std::optional<bool> hinted_a_is_thumb;
   };
   HandObservation DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const;
-  // The nearest significant blob at half resolution and its depth band.
+  // The steps on one blob: a hand with thumb and index; a palm whose fingers
+  // were not found; something in front that may hide a hand; or no hand
+  // (obs->rejected says why). The next nearest blob is tried after the middle two.
+  enum class BlobVerdict { kHand, kMaybeHand, kOccluder, kNotHand };
+  BlobVerdict DetectInBlob(const DepthInput& in, const NearestBlob& blob,
+                           const std::optional<IdentityHint>& hint, HandObservation* obs) const;
+  // The nearest significant blob at half resolution and its depth band, among
+  // pixels not in buffers_.excluded.
   std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, HandFeatures* f) const;
+  // Sets a blob that is no hand aside for the next search (buffers_.excluded).
+  void ExcludeBlob(const NearestBlob& blob) const;
+  // Clears `mask` where a pixel is further than one of its 8 neighbours by more
+  // than depth_edge_m: surfaces apart in depth are apart in the mask.
+  void CutDepthEdges(const cv::Mat1f& z, cv::Mat1b* mask) const;
+  // The share of the hand's outline (buffers_.outline) where the surface goes
+  // on beyond the band's far end.
+  double BandCutShare(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob) const;
+  // The mask's surface at its depth (m^2), from every second pixel.
+  double HandArea(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi) const;
   // The hand's full-resolution mask (buffers_.mask) inside the blob's box.
   bool ExtractHandMask(const DepthInput& in, const NearestBlob& blob) const;
   void HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
                HandFeatures* f) const;
   // Contour, hull, convexity defects and enclosing shapes; false for no usable contour.
-  static bool ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f);
+  // `outline`: the largest contour, every pixel.
+  static bool ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f,
+                              std::vector<cv::Point>* outline);
   // The centre and radius of the largest inscribed circle.
   static void FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f);
   // The palm's depth and scale; none without depth there, and `hand_shaped`
-  // false when its size is not a palm's.
+  // false when its size is not a palm's (`narrow`: smaller).
   std::optional<Palm> MeasurePalm(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
-                                  bool* hand_shaped) const;
+                                  bool* hand_shaped, bool* narrow) const;
   // Fingertip candidates: the ends of the valleys between fingers.
   Fingertips FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
                                  const Palm& palm) const;
@@ -118,12 +146,15 @@ class HandDetector {
   WebChoice ChooseWeb(const Fingertips& tips, const std::optional<IdentityHint>& hint,
                       double px_per_m) const;
   // A tip's 3D point (one finger radius behind the skin) and the pixel it is sampled at.
+  // `width_m`, if given: the finger's width at its end, NaN when its outline
+  // has no round cap there or no finger behind the cap (a wedge widening at
+  // once, as a table's corner does).
   std::optional<PointObservation> LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                            const HandFeatures& f, cv::Point2f tip,
-                                            int window) const;
+                                            const HandFeatures& f, const TipCandidate& tip,
+                                            int window, double* width_m) const;
   bool AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
                            const Fingertips& tips, const WebChoice& web, int window,
-                           HandObservation* obs) const;
+                           HandObservation* obs, std::pair<double, double>* widths) const;
   void NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
                         const Fingertips& tips, const WebChoice& web, int window,
                         HandObservation* obs) const;
@@ -134,8 +165,11 @@ class HandDetector {
     cv::Mat1f z;  // metric depth of the raw path, valid in the hand's region only
     cv::Mat1f zh;
     cv::Mat1b valid, band, mask;
+    cv::Mat1b excluded;  // half resolution: blobs already found not to be a hand
+    cv::Mat1f edge_z, edge_min;
     cv::Mat labels, sub_labels;
-    cv::Rect mask_roi;  // where `mask` may be non-zero
+    cv::Rect mask_roi;               // where `mask` may be non-zero
+    std::vector<cv::Point> outline;  // the hand's contour, every pixel
   };
   mutable Buffers buffers_;
   PinholeCamera camera_;

@@ -15,12 +15,6 @@ constexpr size_t kNoiseMinSamples = 5;
 // For white noise of sigma per axis, |z[t+1] - 2 z[t] + z[t-1]| is sqrt(6) sigma
 // times a chi variable with 3 degrees of freedom, whose median is 1.538.
 constexpr double kMedianSecondDifferencePerSigma = 3.768;
-// A tracked point's error is partly the same from one frame to the next (a
-// tip found on the same wrong pixel), which second differences do not see.
-// On the synthetic sequences the tips' error is 0.6-3.4 times what they show,
-// by tracker and scene; 3 keeps the jitter at rest under half the raw jitter
-// on all of them, at the cost of up to 0.3 mm of median in the wave's sweep.
-constexpr double kCorrelatedErrorFactor = 3.0;
 constexpr double kMinSigmaM = 0.0005, kMaxSigmaM = 0.03;
 
 cv::Vec3d Head(const cv::Mat& state) {
@@ -35,10 +29,7 @@ cv::Vec3d Tail(const cv::Mat& state) {
 bool KalmanOptions::Check(std::string* error) const {
   return OptionCheck("kalman", error)
       .Gt("accel_noise", accel_noise, 0.0)
-      .Ge("manoeuvre_accel_noise", manoeuvre_accel_noise, 0.0)
-      .That(manoeuvre_accel_noise == 0 || manoeuvre_accel_noise > accel_noise,
-            "manoeuvre_accel_noise", manoeuvre_accel_noise,
-            "expected 0 (one model) or more than accel_noise")
+      .Ge("manoeuvre_jerk_noise", manoeuvre_jerk_noise, 0.0)
       .Gt("switch_probability", switch_probability, 0.0)
       .That(switch_probability < 0.5, "switch_probability", switch_probability, "must be < 0.5")
       .Gt("measurement_sigma_m", measurement_sigma_m, 0.0)
@@ -46,15 +37,17 @@ bool KalmanOptions::Check(std::string* error) const {
       .Ge("max_coast_s", max_coast_s, 0.0)
       .Gt("max_coast_sigma_m", max_coast_sigma_m, 0.0)
       .Gt("gate_m", gate_m, 0.0)
+      .Gt("max_speed_m_s", max_speed_m_s, 0.0)
+      .Ge("coast_slack_m", coast_slack_m, 0.0)
       .ok();
 }
 
 PointKalman::PointKalman(const KalmanOptions& options) : options_(options) {
   q_ = {options.accel_noise};
-  if (options.manoeuvre_accel_noise > 0) q_.push_back(options.manoeuvre_accel_noise);
+  if (options.manoeuvre_jerk_noise > 0) q_.push_back(options.manoeuvre_jerk_noise);
   for (size_t j = 0; j < q_.size(); ++j) {
-    cv::KalmanFilter kf(6, 3, 0, CV_64F);
-    kf.measurementMatrix = cv::Mat::zeros(3, 6, CV_64F);
+    cv::KalmanFilter kf(9, 3, 0, CV_64F);
+    kf.measurementMatrix = cv::Mat::zeros(3, 9, CV_64F);
     for (int i = 0; i < 3; ++i) kf.measurementMatrix.at<double>(i, i) = 1.0;
     models_.push_back(kf);
   }
@@ -63,16 +56,37 @@ PointKalman::PointKalman(const KalmanOptions& options) : options_(options) {
   SetMeasurementNoise();
 }
 
-void PointKalman::SetTransition(cv::KalmanFilter* kf, double q, double dt) const {
-  kf->transitionMatrix = cv::Mat::eye(6, 6, CV_64F);
-  for (int i = 0; i < 3; ++i) kf->transitionMatrix.at<double>(i, i + 3) = dt;
-  // Discrete white-noise acceleration: Q = q [dt^3/3, dt^2/2; dt^2/2, dt] per axis.
-  kf->processNoiseCov = cv::Mat::zeros(6, 6, CV_64F);
+void PointKalman::SetTransition(size_t model, double dt) {
+  // State: position, velocity, acceleration. Model 0 is constant velocity
+  // (acceleration held at zero), the manoeuvre model constant acceleration.
+  cv::KalmanFilter* kf = &models_[model];
+  const double q = q_[model];
+  const bool ca = model > 0;
+  kf->transitionMatrix = cv::Mat::eye(9, 9, CV_64F);
+  cv::Mat& F = kf->transitionMatrix;
+  cv::Mat& Q = kf->processNoiseCov;
+  Q = cv::Mat::zeros(9, 9, CV_64F);
   for (int i = 0; i < 3; ++i) {
-    kf->processNoiseCov.at<double>(i, i) = q * dt * dt * dt / 3;
-    kf->processNoiseCov.at<double>(i, i + 3) = kf->processNoiseCov.at<double>(i + 3, i) =
-        q * dt * dt / 2;
-    kf->processNoiseCov.at<double>(i + 3, i + 3) = q * dt;
+    F.at<double>(i, i + 3) = dt;
+    if (ca) {
+      F.at<double>(i, i + 6) = dt * dt / 2;
+      F.at<double>(i + 3, i + 6) = dt;
+      // Discrete white-noise jerk.
+      const double d[3] = {dt * dt * dt * dt * dt / 20, dt * dt * dt / 3, dt};
+      const double x01 = dt * dt * dt * dt / 8, x02 = dt * dt * dt / 6, x12 = dt * dt / 2;
+      Q.at<double>(i, i) = q * d[0];
+      Q.at<double>(i + 3, i + 3) = q * d[1];
+      Q.at<double>(i + 6, i + 6) = q * d[2];
+      Q.at<double>(i, i + 3) = Q.at<double>(i + 3, i) = q * x01;
+      Q.at<double>(i, i + 6) = Q.at<double>(i + 6, i) = q * x02;
+      Q.at<double>(i + 3, i + 6) = Q.at<double>(i + 6, i + 3) = q * x12;
+    } else {
+      F.at<double>(i + 6, i + 6) = 0;
+      // Discrete white-noise acceleration: Q = q [dt^3/3, dt^2/2; dt^2/2, dt] per axis.
+      Q.at<double>(i, i) = q * dt * dt * dt / 3;
+      Q.at<double>(i, i + 3) = Q.at<double>(i + 3, i) = q * dt * dt / 2;
+      Q.at<double>(i + 3, i + 3) = q * dt;
+    }
   }
 }
 
@@ -90,8 +104,7 @@ void PointKalman::ObserveNoise(const cv::Vec3d& z, bool consecutive) {
   second_differences_.push_back(cv::norm(recent_[2] - 2.0 * recent_[1] + recent_[0]));
   if (second_differences_.size() > kNoiseWindow) second_differences_.pop_front();
   if (second_differences_.size() < kNoiseMinSamples) return;
-  const double sigma = kCorrelatedErrorFactor *
-                       Percentile({second_differences_.begin(), second_differences_.end()}, 0.5) /
+  const double sigma = Percentile({second_differences_.begin(), second_differences_.end()}, 0.5) /
                        kMedianSecondDifferencePerSigma;
   sigma_m_ = std::clamp(sigma, kMinSigmaM, kMaxSigmaM);
   SetMeasurementNoise();
@@ -100,11 +113,12 @@ void PointKalman::ObserveNoise(const cv::Vec3d& z, bool consecutive) {
 void PointKalman::Reset(double t_s, const cv::Vec3d& p) {
   const double r2 = sigma_m_ * sigma_m_;
   for (auto& kf : models_) {
-    kf.statePost = (cv::Mat_<double>(6, 1) << p[0], p[1], p[2], 0, 0, 0);
-    kf.errorCovPost = cv::Mat::zeros(6, 6, CV_64F);
+    kf.statePost = (cv::Mat_<double>(9, 1) << p[0], p[1], p[2], 0, 0, 0, 0, 0, 0);
+    kf.errorCovPost = cv::Mat::zeros(9, 9, CV_64F);
     for (int i = 0; i < 3; ++i) {
       kf.errorCovPost.at<double>(i, i) = r2;
       kf.errorCovPost.at<double>(i + 3, i + 3) = 1.0;  // (1 m/s)^2: velocity unknown
+      kf.errorCovPost.at<double>(i + 6, i + 6) = 4.0;  // (2 m/s^2)^2: acceleration unknown
     }
   }
   mu_.assign(models_.size(), 1.0 / static_cast<double>(models_.size()));
@@ -113,6 +127,7 @@ void PointKalman::Reset(double t_s, const cv::Vec3d& p) {
   initialised_ = true;
   coasting_ = false;
   t_ = last_measured_t_ = t_s;
+  last_measured_ = p;
 }
 
 void PointKalman::Mix() {
@@ -125,8 +140,8 @@ void PointKalman::Mix() {
     for (size_t i = 0; i < m; ++i) c[j] += (i == j ? stay : move) * mu_[i];
   std::vector<cv::Mat> x(m), P(m);
   for (size_t j = 0; j < m; ++j) {
-    x[j] = cv::Mat::zeros(6, 1, CV_64F);
-    P[j] = cv::Mat::zeros(6, 6, CV_64F);
+    x[j] = cv::Mat::zeros(9, 1, CV_64F);
+    P[j] = cv::Mat::zeros(9, 9, CV_64F);
     for (size_t i = 0; i < m; ++i)
       x[j] += ((i == j ? stay : move) * mu_[i] / c[j]) * models_[i].statePost;
     for (size_t i = 0; i < m; ++i) {
@@ -161,7 +176,7 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
   Mix();
   cv::Vec3d predicted(0, 0, 0);
   for (size_t j = 0; j < models_.size(); ++j) {
-    SetTransition(&models_[j], q_[j], dt);
+    SetTransition(j, dt);
     predicted += mu_[j] * Head(models_[j].predict());
   }
   t_ = t_s;
@@ -191,6 +206,7 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     ObserveNoise(*z, consecutive);
     Correct(*z);
     last_measured_t_ = t_s;
+    last_measured_ = position_;
     coasting_ = false;
     return position_;
   }
@@ -229,8 +245,13 @@ std::optional<cv::Vec3d> PointKalman::Coast(double t_s, bool measured) {
   // longer than max_coast_s and, with nothing measured, not once its own
   // uncertainty (after a manoeuvre, or a restart whose velocity is unknown)
   // exceeds max_coast_sigma_m. A measurement held back is further off still.
-  if (t_s - last_measured_t_ > options_.max_coast_s ||
-      (!measured && PositionSigma() > options_.max_coast_sigma_m)) {
+  // Nor once it is further from the last measured state than a hand moving at
+  // its fastest could be, plus coast_slack_m: a prediction that says more than
+  // physics allows is no measurement's worth.
+  const double since = t_s - last_measured_t_;
+  if (since > options_.max_coast_s || (!measured && PositionSigma() > options_.max_coast_sigma_m) ||
+      cv::norm(position_ - last_measured_) >
+          options_.max_speed_m_s * since + options_.coast_slack_m) {
     initialised_ = false;
     coasting_ = false;
     return std::nullopt;

@@ -1,11 +1,14 @@
 // The tracker's filter per 3D point: an interacting-multiple-model (IMM)
-// estimator over two constant-velocity Kalman filters (cv::KalmanFilter), one
-// for a hand that holds still or moves steadily (low process noise) and one for
-// a manoeuvre (high process noise), mixed every frame by how well each predicted
-// the measurement. The measurement noise is estimated from the data: the robust
-// spread of the measurements' second differences over the last second. dt comes
-// from the recording's clock; the filter coasts through short losses and resets
-// after long ones or after a jump beyond the gate.
+// estimator over two Kalman filters (cv::KalmanFilter) on position, velocity
+// and acceleration: a constant-velocity model with little process noise, for
+// a hand that holds still or moves steadily, and a constant-acceleration model
+// with white jerk, for a manoeuvre. They are mixed every frame by how well each
+// predicted the measurement, so the filter smooths at rest and follows without
+// lag in motion. The measurement noise is estimated from the data: the robust
+// spread of the measurements' second differences over the last second. dt
+// comes from the recording's clock; the filter coasts through short losses
+// while its prediction is physically possible, and resets after long losses or
+// after a jump beyond the gate.
 #pragma once
 
 #include <cstdint>
@@ -20,17 +23,20 @@
 namespace depthgrasp {
 
 struct KalmanOptions {
-  double accel_noise = 0.05;  // q of the steady model: white-acceleration density, m^2/s^3
-  double manoeuvre_accel_noise = 20.0;  // q of the manoeuvre model; 0 = the steady model alone
-  double switch_probability = 0.05;     // chance per frame that the motion changes model
-  double measurement_sigma_m = 0.004;   // R = sigma^2 I per axis: the start, or fixed (below)
-  bool adaptive_noise = true;           // R from the measurements' own scatter
-  double max_accel_m_s2 = 20.0;      // a hand's peak acceleration: a measurement further from the
-                                     // prediction than this allows is held back until the next
-                                     // agrees with it (0 = every measurement is taken)
-  double max_coast_s = 0.2;          // predict without measurements up to this long,
+  double accel_noise = 0.0005;         // q of the steady model: white-acceleration density, m^2/s^3
+  double manoeuvre_jerk_noise = 20.0;  // q of the manoeuvre model: white-jerk density, m^2/s^5;
+                                       // 0 = the steady model alone
+  double switch_probability = 0.02;    // chance per frame that the motion changes model
+  double measurement_sigma_m = 0.004;  // R = sigma^2 I per axis: the start, or fixed (below)
+  bool adaptive_noise = true;          // R from the measurements' own scatter
+  double max_accel_m_s2 = 20.0;        // a hand's peak acceleration: a measurement further from the
+                                       // prediction than this allows is held back until the next
+                                       // agrees with it (0 = every measurement is taken)
+  double max_coast_s = 0.2;            // predict without measurements up to this long,
   double max_coast_sigma_m = 0.015;  // and while the prediction's sigma (worst axis) is under this
   double gate_m = 0.12;  // a measurement further than this from the prediction restarts the filter
+  double max_speed_m_s = 3.0;    // a hand's top speed: a coasted point is reported only within
+  double coast_slack_m = 0.015;  // max_speed_m_s * time since measured + this of the last state
 
   bool Check(std::string* error) const;
 };
@@ -52,7 +58,7 @@ class PointKalman {
  private:
   void Reset(double t_s, const cv::Vec3d& p);
   void Mix();  // IMM step 1: each model starts from the probability-weighted mixture
-  void SetTransition(cv::KalmanFilter* kf, double q, double dt) const;
+  void SetTransition(size_t model, double dt);
   void SetMeasurementNoise();
   void ObserveNoise(const cv::Vec3d& z, bool consecutive);
   void Combine();  // the output: the models' states weighted by their probabilities
@@ -63,7 +69,7 @@ class PointKalman {
   double PositionSigma() const;  // of the combined state, worst axis (m)
   KalmanOptions options_;
   std::vector<double> q_;                  // process noise per model
-  std::vector<cv::KalmanFilter> models_;   // constant velocity, 6 states, 3 measurements
+  std::vector<cv::KalmanFilter> models_;   // 9 states (p, v, a), 3 measurements
   std::vector<double> mu_;                 // model probabilities
   cv::Vec3d position_, velocity_;          // the combined state
   std::deque<cv::Vec3d> recent_;           // last measurements of consecutive frames
@@ -73,6 +79,7 @@ class PointKalman {
   int64_t held_back_ = 0;
   bool initialised_ = false, coasting_ = false;
   double t_ = 0, last_measured_t_ = 0;
+  cv::Vec3d last_measured_{0, 0, 0};  // the combined state at the last measurement
 };
 
 // A filter's state after a frame: position and velocity (camera frame).

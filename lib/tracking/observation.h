@@ -40,12 +40,19 @@ struct HandFeatures {
   cv::Vec3d box_min_m{0, 0, 0}, box_max_m{0, 0, 0};  // the hand's 3D bounding box (camera frame)
 };
 
+// Thumb and index as the tracker last saw them (the ends of their outlines,
+// pixels), to keep identities over time.
+struct IdentityHint {
+  cv::Point2f thumb, index;
+};
+
 struct HandObservation {
   bool hand_found = false;
   // Why no thumb and index were found (empty when they were): the first test
   // the frame failed, e.g. "no palm-sized region" for a table edge or a body.
   std::string rejected;
   std::map<std::string, PointObservation> points;  // only points that were found
+  std::optional<IdentityHint> identity;            // with thumb and index
   HandFeatures features;
 };
 

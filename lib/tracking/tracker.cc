@@ -96,13 +96,15 @@ class HandTrackerImpl : public Tracker {
     const bool have_filtered = filtered.count("thumb_tip") && filtered.count("index_tip");
     if (tips) {
       out.status = TrackStatus::kTracked;
-      hint_ = IdentityHint{obs_.points["thumb_tip"].pixel, obs_.points["index_tip"].pixel};
+      hint_ = obs_.identity;
       was_tracking_ = true;
     } else if (have_filtered) {
       out.status = TrackStatus::kCoasting;
     } else {
       // Lost: a hand was being tracked and is gone; no hand: nothing hand-like has been seen since.
       out.status = was_tracking_ && obs_.hand_found ? TrackStatus::kLost : TrackStatus::kNoHand;
+      // A point still coasting on its own is no hand's: nothing is reported.
+      for (auto& [name, tp] : out.points) tp.filtered_m.reset(), tp.velocity_m_s.reset();
       if (!obs_.hand_found) was_tracking_ = false;
       hint_.reset();
     }
@@ -227,44 +229,56 @@ bool TrackerOptions::Check(std::string* error) const {
 nlohmann::json TrackerOptions::ToJson() const {
   const auto& d = detector;
   const auto& k = kalman;
-  return {{"kind", kind},
-          {"closest_pixels", closest_pixels},
-          {"closest_min_blob_m2", closest_min_blob_m2},
-          {"background", background.ToJson()},
-          {"detector",
-           {{"near_m", d.near_m},
-            {"far_m", d.far_m},
-            {"band_m", d.band_m},
-            {"min_blob_px", d.min_blob_px},
-            {"morphology_px", d.morphology_px},
-            {"min_defect_depth_m", d.min_defect_depth_m},
-            {"finger_radius_m", d.finger_radius_m},
-            {"thumb_radius_m", d.thumb_radius_m},
-            {"tip",
-             "centre of the circle fitted to the silhouette's cap, depth sampled there, "
-             "one radius behind the skin"},
-            {"palm_half_thickness_m", d.palm_half_thickness_m},
-            {"depth_window_m", d.depth_window_m}}},
-          {"kalman",
-           {{"model", k.manoeuvre_accel_noise > 0
-                          ? "IMM of two constant-velocity models (steady, manoeuvre)"
-                          : "constant velocity"},
-            {"accel_noise", k.accel_noise},
-            {"manoeuvre_accel_noise", k.manoeuvre_accel_noise},
-            {"switch_probability", k.switch_probability},
-            {"measurement_sigma_m", k.measurement_sigma_m},
-            {"measurement_noise",
-             k.adaptive_noise ? "estimated per point from the scatter of its last second of "
-                                "measurements, starting at measurement_sigma_m"
-                              : "fixed at measurement_sigma_m"},
-            {"max_accel_m_s2", k.max_accel_m_s2},
-            {"max_coast_s", k.max_coast_s},
-            {"max_coast_sigma_m", k.max_coast_sigma_m},
-            {"gate_m", k.gate_m}}},
-          {"clock",
-           "device_ts unwrapped, in seconds from the first frame (t_s); host_s where the device "
-           "clock stalls or "
-           "jumps by more than 1 s"}};
+  return {
+      {"kind", kind},
+      {"closest_pixels", closest_pixels},
+      {"closest_min_blob_m2", closest_min_blob_m2},
+      {"background", background.ToJson()},
+      {"detector",
+       {{"near_m", d.near_m},
+        {"far_m", d.far_m},
+        {"band_m", d.band_m},
+        {"min_blob_px", d.min_blob_px},
+        {"morphology_px", d.morphology_px},
+        {"min_defect_depth_m", d.min_defect_depth_m},
+        {"finger_radius_m", d.finger_radius_m},
+        {"thumb_radius_m", d.thumb_radius_m},
+        {"tip",
+         "centre of the circle fitted to the silhouette's cap, depth sampled there, "
+         "one radius behind the skin"},
+        {"palm_half_thickness_m", d.palm_half_thickness_m},
+        {"depth_window_m", d.depth_window_m},
+        {"depth_edge_m", d.depth_edge_m},
+        {"hand_check",
+         {{"min_hand_area_m2", d.min_hand_area_m2},
+          {"max_hand_area_m2", d.max_hand_area_m2},
+          {"min_finger_width_m", d.min_finger_width_m},
+          {"max_tip_width_m", d.max_tip_width_m},
+          {"min_tip_reach_m", d.min_tip_reach_m},
+          {"max_band_cut_share", d.max_band_cut_share},
+          {"max_blobs", d.max_blobs}}}}},
+      {"kalman",
+       {{"model", k.manoeuvre_jerk_noise > 0 ? "IMM of a constant-velocity model (steady) and a "
+                                               "constant-acceleration model (manoeuvre)"
+                                             : "constant velocity"},
+        {"accel_noise", k.accel_noise},
+        {"manoeuvre_jerk_noise", k.manoeuvre_jerk_noise},
+        {"switch_probability", k.switch_probability},
+        {"measurement_sigma_m", k.measurement_sigma_m},
+        {"measurement_noise", k.adaptive_noise
+                                  ? "estimated per point from the scatter of its last second of "
+                                    "measurements, starting at measurement_sigma_m"
+                                  : "fixed at measurement_sigma_m"},
+        {"max_accel_m_s2", k.max_accel_m_s2},
+        {"max_coast_s", k.max_coast_s},
+        {"max_coast_sigma_m", k.max_coast_sigma_m},
+        {"max_speed_m_s", k.max_speed_m_s},
+        {"coast_slack_m", k.coast_slack_m},
+        {"gate_m", k.gate_m}}},
+      {"clock",
+       "device_ts unwrapped, in seconds from the first frame (t_s); host_s where the device "
+       "clock stalls or "
+       "jumps by more than 1 s"}};
 }
 
 std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration,

@@ -14,6 +14,7 @@
 #include "pipeline/pen.h"
 #include "pipeline/simulate.h"
 #include "pipeline/track.h"
+#include "synth/recording.h"
 #include "test_util.h"
 
 namespace depthgrasp {
@@ -192,12 +193,17 @@ TEST(Live, ApplicationsWriteTheOfflineRowsAndBytes) {
   if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
-  auto live = [&](const std::string& name, const std::string& args) {
-    const auto r = RunOnFakenect(rec, "live --headless -c preset:rgbdemo --frames 80 -o '" +
-                                          (dir / name).string() + "' --record '" +
-                                          (dir / (name + "-rec")).string() + "' " + args);
+  auto live_on = [&](const std::filesystem::path& recording, const std::string& calibration,
+                     int frames, const std::string& name, const std::string& args) {
+    const auto r = RunOnFakenect(recording, "live --headless -c " + calibration + " --frames " +
+                                                std::to_string(frames) + " -o '" +
+                                                (dir / name).string() + "' --record '" +
+                                                (dir / (name + "-rec")).string() + "' " + args);
     EXPECT_EQ(r.code, 0) << r.out;
     return ReadJson(dir / name / "summary.json")["summary"];
+  };
+  auto live = [&](const std::string& name, const std::string& args) {
+    return live_on(rec, "preset:rgbdemo", 80, name, args);
   };
   auto same_file = [&](const std::string& a, const std::string& b, const std::string& file) {
     const std::string x = FileText(dir / a / file), y = FileText(dir / b / file);
@@ -218,12 +224,20 @@ TEST(Live, ApplicationsWriteTheOfflineRowsAndBytes) {
     EXPECT_EQ(s["app"]["strokes"], off.strokes);
     EXPECT_EQ(ReadJson(dir / "pen" / "summary.json")["options"]["tracker"]["kind"], "closest");
   }
-  {  // Gestures, commanding an NXT on a pseudo-terminal.
+  {  // Gestures, commanding an NXT on a pseudo-terminal, over the first 130
+     // frames of the synthetic gestures scene (the real recording shows no
+     // hand, only a table's corner): its first command ends at frame 111.
+    synth::SynthOptions so;
+    so.scene = "gestures";
+    so.take = 130;
+    so.output = dir / "synth-gestures";
+    synth::RunSynth(so);
     test::PtyReader nxt_live, nxt_offline;
-    const nlohmann::json s = live("gestures", "--app gestures --nxt " + nxt_live.name());
+    const nlohmann::json s = live_on(so.output, "preset:kinect-synth", 130, "gestures",
+                                     "--app gestures --nxt " + nxt_live.name());
     GesturesRunOptions o;
     o.input = dir / "gestures-rec";
-    o.calibration = "preset:rgbdemo";
+    o.calibration = "preset:kinect-synth";
     o.output = dir / "gestures-offline";
     o.nxt = nxt_offline.name();
     const GesturesSummary off = RunGestures(o);

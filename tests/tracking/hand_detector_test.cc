@@ -101,7 +101,36 @@ TEST(HandDetector, ATableEdgeIsNotAHand) {
   const HandObservation obs = det.Detect(z);
   EXPECT_FALSE(obs.hand_found);
   EXPECT_TRUE(obs.points.empty());
-  EXPECT_EQ(obs.rejected, "no palm-sized region");
+  EXPECT_EQ(obs.rejected, "larger than a hand and forearm");
+}
+
+// A bar nearer than the hand (an occluder, a pen held in front) is set aside:
+// the hand behind it is found, thumb and index where they are.
+TEST(HandDetector, FindsTheHandBehindAnOccluder) {
+  FlatHand h = MakeFlatHand();
+  h.z(cv::Rect(140, 150, 30, 120)).setTo(0.50f);  // 1.5 x 6 cm at 0.5 m, beside the hand
+  const HandDetector det(Camera(), {});
+  const HandObservation obs = det.Detect(h.z);
+  ASSERT_TRUE(obs.hand_found) << obs.rejected;
+  ASSERT_TRUE(obs.points.count("index_tip"));
+  EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - h.index_tip), 10.0);
+  EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), 10.0);
+  EXPECT_NEAR(obs.features.band_near_m, h.depth, 0.002);
+}
+
+// A table's corner, the nearest thing, with its two edges meeting at a right
+// angle and a wedge between them: its points are no fingers, and nothing
+// behind a surface that wide is searched.
+TEST(HandDetector, ATableCornerIsNotAHand) {
+  cv::Mat1f z(480, 640, 2.0f);
+  std::vector<cv::Point> corner = {{0, 250}, {170, 330}, {90, 479}, {0, 479}};
+  cv::Mat1b mask(480, 640, uchar(0));
+  cv::fillConvexPoly(mask, corner, 255);
+  z.setTo(0.65f, mask);
+  const HandDetector det(Camera(), {});
+  const HandObservation obs = det.Detect(z);
+  EXPECT_FALSE(obs.points.count("thumb_tip")) << obs.rejected;
+  EXPECT_FALSE(obs.rejected.empty());
 }
 
 TEST(HandDetector, HintKeepsIdentities) {

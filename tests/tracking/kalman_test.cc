@@ -132,7 +132,7 @@ TEST(Kalman, AnImplausibleJumpWaitsForASecondMeasurement) {
 TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {
   // One steady model: its prediction stays certain, so max_coast_s decides.
   KalmanOptions o;
-  o.manoeuvre_accel_noise = 0;
+  o.manoeuvre_jerk_noise = 0;
   o.max_coast_s = 0.2;
   PointKalman kf(o);
   const cv::Vec3d v(0.2, 0, 0);
@@ -155,21 +155,43 @@ TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {
   EXPECT_EQ(*q, cv::Vec3d(1, 2, 3));
 }
 
-// With the manoeuvre model a hand may have turned during a gap: the prediction
-// is given while its sigma is under max_coast_sigma_m (15 mm), a frame or two.
+// A steady path is predicted through a gap for up to max_coast_s (0.2 s, six
+// frames), on the path; then the filter lets go.
 TEST(Kalman, CoastsWhileThePredictionIsCertain) {
   PointKalman kf{KalmanOptions{}};
   const cv::Vec3d v(0.2, 0, 0);
   for (int i = 0; i < 60; ++i) kf.Update(i / 30.0, cv::Vec3d(0, 0, 1) + v * (i / 30.0));
   int coasted = 0;
-  for (int i = 60; i < 66; ++i) {
+  for (int i = 60; i < 70; ++i) {
     const auto p = kf.Update(i / 30.0, std::nullopt);
     if (!p) break;
     EXPECT_NEAR((*p)[0], 0.2 * i / 30.0, 0.003);
     ++coasted;
   }
-  EXPECT_GE(coasted, 1);
-  EXPECT_LE(coasted, 3);
+  EXPECT_EQ(coasted, 6);
+  EXPECT_FALSE(kf.initialised());
+}
+
+// A coasted point is never further from the last measured state than the
+// hand's top speed allows plus coast_slack_m: here the path moves at twice the
+// top speed, so the prediction leaves the allowed sphere after 0.15 s
+// (0.2 t > 0.1 t + 0.015) and the point is lost, not reported.
+TEST(Kalman, CoastingStaysWithinAHandsSpeed) {
+  KalmanOptions o;
+  o.max_speed_m_s = 0.1;
+  PointKalman kf{o};
+  const cv::Vec3d v(0.2, 0, 0), start(0, 0, 1);
+  for (int i = 0; i < 60; ++i) kf.Update(i / 30.0, start + v * (i / 30.0));
+  const cv::Vec3d last = start + v * (59 / 30.0);
+  int coasted = 0;
+  for (int i = 60; i < 70; ++i) {
+    const auto p = kf.Update(i / 30.0, std::nullopt);
+    if (!p) break;
+    const double since = (i - 59) / 30.0;
+    EXPECT_LE(cv::norm(*p - last), o.max_speed_m_s * since + o.coast_slack_m) << i;
+    ++coasted;
+  }
+  EXPECT_EQ(coasted, 4);  // 4/30 s: 0.0267 m <= 0.0283 m; 5/30 s: 0.0333 m > 0.0317 m
   EXPECT_FALSE(kf.initialised());
 }
 
