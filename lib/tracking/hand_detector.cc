@@ -37,7 +37,6 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .Ge("finger_radius_m", finger_radius_m, 0.0)
       .Ge("thumb_radius_m", thumb_radius_m, 0.0)
       .Gt("depth_window_m", depth_window_m, 0.0)
-      .Gt("depth_edge_m", depth_edge_m, 0.0)
       .Gt("min_hand_area_m2", min_hand_area_m2, 0.0)
       .That(max_hand_area_m2 > min_hand_area_m2, "max_hand_area_m2", max_hand_area_m2,
             "must be > min_hand_area_m2")
@@ -298,7 +297,6 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
     uchar* b = band.ptr<uchar>(v);
     for (int u = 0; u < zh.cols; ++u) b[u] = (m[u] && h[u] <= back) ? 255 : 0;
   }
-  CutDepthEdges(zh, &band);
   // Labels only (OpenCV's statistics pass costs more than the labelling); each
   // blob's area, bounding box and nearest-surface count in one pass here.
   cv::Mat& labels = w.labels;
@@ -364,7 +362,6 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
     for (int u = 0; u < roi.width; ++u)
       m[u] = (zr[u] >= o.near_m && zr[u] <= blob.back_m) ? 255 : 0;
   }
-  CutDepthEdges(z(roi), &sub);
   if (o.morphology_px > 0)
     cv::morphologyEx(sub, sub, cv::MORPH_OPEN,
                      cv::getStructuringElement(cv::MORPH_ELLIPSE,
@@ -396,27 +393,6 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
   }
   cv::morphologyEx(dst, dst, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   return true;
-}
-
-void HandDetector::CutDepthEdges(const cv::Mat1f& z, cv::Mat1b* mask) const {
-  Buffers& w = buffers_;
-  w.edge_z.create(z.size());
-  constexpr float kFar = 1e6f;
-  for (int v = 0; v < z.rows; ++v) {
-    const float* zr = z.ptr<float>(v);
-    const uchar* m = mask->ptr<uchar>(v);
-    float* e = w.edge_z.ptr<float>(v);
-    for (int u = 0; u < z.cols; ++u) e[u] = m[u] ? zr[u] : kFar;
-  }
-  cv::erode(w.edge_z, w.edge_min, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-  const float step = static_cast<float>(options_.depth_edge_m);
-  for (int v = 0; v < z.rows; ++v) {
-    const float* e = w.edge_z.ptr<float>(v);
-    const float* n = w.edge_min.ptr<float>(v);
-    uchar* m = mask->ptr<uchar>(v);
-    for (int u = 0; u < z.cols; ++u)
-      if (m[u] && e[u] - n[u] > step) m[u] = 0;
-  }
 }
 
 double HandDetector::BandCutShare(const cv::Mat1f& z, const cv::Mat1b& mask,

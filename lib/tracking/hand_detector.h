@@ -34,10 +34,6 @@ struct HandDetectorOptions {
   double thumb_radius_m = 0.010;         // the same for the thumb (an adult's is ~2 cm wide)
   double palm_half_thickness_m = 0.015;  // skin to the palm's mid-plane
   double depth_window_m = 0.012;         // side of the window depth is sampled in
-  // Surfaces apart: a step in depth larger than this between neighbouring
-  // pixels separates them (a hand from a surface far behind its edge; fingers
-  // curled in front of the palm stand nearer than this).
-  double depth_edge_m = 0.06;
   // What makes a blob a hand, in metric units (else the frame is no_hand and
   // the next nearest blob is tried, up to max_blobs):
   double min_hand_area_m2 = 0.003;    // its surface seen at its depth: a hand end-on ...
@@ -114,9 +110,6 @@ class HandDetector {
   std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, HandFeatures* f) const;
   // Sets a blob that is no hand aside for the next search (buffers_.excluded).
   void ExcludeBlob(const NearestBlob& blob) const;
-  // Clears `mask` where a pixel is further than one of its 8 neighbours by more
-  // than depth_edge_m: surfaces apart in depth are apart in the mask.
-  void CutDepthEdges(const cv::Mat1f& z, cv::Mat1b* mask) const;
   // The share of the hand's outline (buffers_.outline) where the surface goes
   // on beyond the band's far end.
   double BandCutShare(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob) const;
@@ -166,7 +159,6 @@ class HandDetector {
     cv::Mat1f zh;
     cv::Mat1b valid, band, mask;
     cv::Mat1b excluded;  // half resolution: blobs already found not to be a hand
-    cv::Mat1f edge_z, edge_min;
     cv::Mat labels, sub_labels;
     cv::Rect mask_roi;               // where `mask` may be non-zero
     std::vector<cv::Point> outline;  // the hand's contour, every pixel

@@ -248,7 +248,6 @@ nlohmann::json TrackerOptions::ToJson() const {
          "one radius behind the skin"},
         {"palm_half_thickness_m", d.palm_half_thickness_m},
         {"depth_window_m", d.depth_window_m},
-        {"depth_edge_m", d.depth_edge_m},
         {"hand_check",
          {{"min_hand_area_m2", d.min_hand_area_m2},
           {"max_hand_area_m2", d.max_hand_area_m2},
