@@ -244,8 +244,8 @@ nlohmann::json TrackerOptions::ToJson() const {
         {"finger_radius_m", d.finger_radius_m},
         {"thumb_radius_m", d.thumb_radius_m},
         {"tip",
-         "centre of the circle fitted to the silhouette's cap, depth sampled there, "
-         "one radius behind the skin"},
+         "centre of the circle fitted to the finger's round end (the outline within 1.4 radii "
+         "of the end), depth sampled there, one radius behind the skin"},
         {"palm_half_thickness_m", d.palm_half_thickness_m},
         {"depth_window_m", d.depth_window_m},
         {"hand_check",
