@@ -216,8 +216,8 @@ namespace {
 
 // OpenCV 4.6's YAML reader never returns on some malformed text (found by the
 // calibration fuzz target: a bad or repeated %YAML directive, a stray list
-// item), so the text is checked against the layout OpenCV writes first: an
-// optional %YAML:1.x directive on line 1 and "---", then "key: value" lines
+// item, a lone "-" as a value after a shallower key), so the text is checked against the layout
+// OpenCV writes first: an optional %YAML:1.x directive on line 1 and "---", then "key: value" lines
 // nested by indentation, values that are plain, quoted or [ flow ] lists of
 // numbers (continued over lines), and comments; no control characters.
 void CheckCalibrationText(const std::string& text, const std::string& file) {
@@ -266,8 +266,9 @@ void CheckCalibrationText(const std::string& text, const std::string& file) {
     } else if (value[0] == '"') {
       if (value.size() < 2 || value.find('"', 1) != value.size() - 1)
         throw bad("expected a quoted string on one line");
-    } else if (value[0] == '-' && value.size() > 1 &&
-               !std::isdigit(static_cast<unsigned char>(value[1])) && value[1] != '.') {
+    } else if (value[0] == '-' &&
+               (value.size() == 1 ||
+                (!std::isdigit(static_cast<unsigned char>(value[1])) && value[1] != '.'))) {
       throw bad("expected a value, not a list item");
     } else if (value[0] == '{' || value[0] == '%' || value[0] == '&' || value[0] == '*' ||
                value[0] == '|' || value[0] == '>') {

@@ -372,6 +372,9 @@ TEST(Calibration, RefusesBadFilesNamingTheField) {
   ExpectThrowWith<DataError>(
       [&] { ReadCalibration(variant("y5.yaml", "%YAML:1.0\na: [ 1, 2,\n   x ]\n")); },
       {"y5.yaml", "line 3", "expected numbers continuing a [ list ]"});
+  ExpectThrowWith<DataError>(
+      [&] { ReadCalibration(variant("y6.yaml", "%YAML:1.0\n  aa: 1\n aa: -\n")); },
+      {"y6.yaml", "line 3", "expected a value, not a list item"});
   // Not a calibration at all, and absent.
   ExpectThrowWith<DataError>(
       [&] { ReadCalibration(variant("e.yaml", "%YAML:1.0\n---\nfoo: 1\n")); },
