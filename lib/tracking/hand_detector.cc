@@ -90,26 +90,11 @@ namespace {
 
 double Dist(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
-// The mask's width (m) 2 cm in from a tip, across the direction to the palm;
-// at most 10 cm is measured.
-double WidthBehindTip(const cv::Mat1b& mask, cv::Point2f tip, cv::Point2f palm, double px_per_m) {
-  cv::Point2f in = palm - tip;
-  in *= 1.0f / std::max(1e-3f, std::hypot(in.x, in.y));
-  const cv::Point2f q = tip + in * static_cast<float>(0.02 * px_per_m), across(-in.y, in.x);
-  float width = 0;
-  for (float sign : {1.0f, -1.0f})
-    for (float t = 0; t < 0.1 * px_per_m; t += 1.0f) {
-      const cv::Point2f r = q + across * (sign * t);
-      const int u = static_cast<int>(std::lround(r.x)), v = static_cast<int>(std::lround(r.y));
-      if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) break;
-      width += 1.0f;
-    }
-  return width / px_per_m;
-}
-
-// The mask's width (pixels) through `q` across the unit direction `axis`, out
-// to `limit` pixels either side (0 if q is outside the mask).
-float WidthAcross(const cv::Mat1b& mask, cv::Point2f q, cv::Point2f axis, float limit) {
+// The mask's run (pixels) along the line through `q` across the unit direction
+// `axis`: from q out to one side (q included), then from q's neighbour out to
+// the other, each up to `limit` pixels, each ending at the first pixel off the
+// mask.
+float WidthAcross(const cv::Mat1b& mask, cv::Point2f q, cv::Point2f axis, double limit) {
   const cv::Point2f across(-axis.y, axis.x);
   float width = 0;
   for (float sign : {1.0f, -1.0f})
@@ -120,6 +105,31 @@ float WidthAcross(const cv::Mat1b& mask, cv::Point2f q, cv::Point2f axis, float 
       width += 1.0f;
     }
   return width;
+}
+
+// The mask's width (m) 2 cm in from a tip, across the direction to the palm;
+// at most 10 cm is measured (the pixel on the line counted on both sides).
+double WidthBehindTip(const cv::Mat1b& mask, cv::Point2f tip, cv::Point2f palm, double px_per_m) {
+  cv::Point2f in = palm - tip;
+  in *= 1.0f / std::max(1e-3f, std::hypot(in.x, in.y));
+  const cv::Point2f q = tip + in * static_cast<float>(0.02 * px_per_m);
+  const int u = static_cast<int>(std::lround(q.x)), v = static_cast<int>(std::lround(q.y));
+  if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) return 0;
+  return (WidthAcross(mask, q, in, 0.1 * px_per_m) + 1.0f) / px_per_m;
+}
+
+// A finger stays about as wide as its round end (`diameter` pixels, ending at
+// `apex`, centred at `centre`) a diameter behind it, two fingers side by side
+// twice that; a wedge (a table's corner) widens at once. Told apart where the
+// cap is resolved: 12 pixels across or more (nearer than about 0.9 m for an
+// index); an unresolved cap counts as a finger.
+bool StaysFingerWide(const cv::Mat1b& mask, cv::Point2f apex, cv::Point2f centre, float diameter) {
+  cv::Point2f axis = centre - apex;
+  const float al = std::hypot(axis.x, axis.y);
+  if (diameter < 12.0f || al <= 0.1f) return true;
+  axis *= 1.0f / al;
+  const float w = WidthAcross(mask, apex + axis * diameter, axis, 4 * diameter);
+  return w > 0 && w <= 2.2f * diameter + 4.0f;
 }
 
 // Least-squares circle through points (Kasa's algebraic fit): centre and radius.
@@ -616,20 +626,7 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
   if (tip.outline_index >= 0)
     if (const auto cap = TipCapCentre(buffers_.outline, tip.outline_index, shift)) {
       c = cap->first;
-      // A finger stays about as wide as its cap a diameter behind it (two
-      // fingers side by side, twice that); a wedge (a table's corner) widens at
-      // once. Told apart where the cap is resolved: 12 pixels across or more
-      // (nearer than about 0.9 m for an index).
-      const cv::Point2f apex = tip.p;
-      cv::Point2f axis = cap->first - apex;
-      const float al = std::hypot(axis.x, axis.y);
-      const float diameter = 2 * cap->second;
-      bool elongated = true;
-      if (diameter >= 12.0f && al > 0.1f) {
-        axis *= 1.0f / al;
-        const float w = WidthAcross(mask, apex + axis * diameter, axis, 4 * diameter);
-        elongated = w > 0 && w <= 2.2f * diameter + 4.0f;
-      }
+      const bool elongated = StaysFingerWide(mask, tip.p, cap->first, 2 * cap->second);
       if (width_m && elongated) *width_m = 2.0 * cap->second * zs0 / camera_.fx;
     }
   const double zs = SampleDepth(z, mask, c, window, kTipQuantile);
