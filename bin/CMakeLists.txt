@@ -9,7 +9,7 @@ target_link_libraries(dg_cli PUBLIC dg_tracking CLI11::CLI11)
 depthgrasp_target_defaults(dg_cli)
 
 add_executable(depthgrasp ${DEPTHGRASP_COMMANDS})
-add_dependencies(depthgrasp dg_media)
+add_dependencies(depthgrasp dg_media dg_pcl)
 target_include_directories(depthgrasp PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(depthgrasp PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(depthgrasp PRIVATE dg_cli dg_pipeline dg_synth CLI11::CLI11)
@@ -19,7 +19,7 @@ if(DEPTHGRASP_LIVE)
 endif()
 depthgrasp_target_defaults(depthgrasp)
 
-# `cmake --install build`: the command and its media plugin (../lib, where it looks).
+# `cmake --install build`: the command and its plugins (../lib, where it looks).
 install(TARGETS depthgrasp RUNTIME DESTINATION bin)
-install(TARGETS dg_media LIBRARY DESTINATION lib)
+install(TARGETS dg_media dg_pcl LIBRARY DESTINATION lib)
 install(FILES ${PROJECT_SOURCE_DIR}/notebooks-export/calibration_report.py DESTINATION share/depthgrasp)

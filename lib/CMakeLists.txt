@@ -9,12 +9,12 @@ endfunction()
 
 depthgrasp_module(core
   SOURCES core/error.cc core/progress.cc core/output.cc core/parallel.cc core/interrupt.cc core/csv.cc core/stats.cc
-          core/media.cc core/files.cc core/serial.cc core/plot.cc
+          core/media.cc core/plugin.cc core/files.cc core/serial.cc core/plot.cc
   PUBLIC_DEPS opencv_core nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE_DEPS ${CMAKE_DL_LIBS} opencv_imgproc)
 
 # OpenCV's imgcodecs, videoio and highgui, loaded by core/media.cc on first use:
-# a plugin beside the depthgrasp binary (see core/media.h for why).
+# a plugin beside the depthgrasp binary (see core/media.h for why; core/plugin.h loads it).
 add_library(dg_media MODULE media/opencv_media.cc)
 set_target_properties(dg_media PROPERTIES OUTPUT_NAME depthgrasp_media PREFIX lib
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -26,10 +26,21 @@ add_dependencies(dg_core dg_media)
 
 depthgrasp_module(io
   SOURCES io/pnm.cc io/fakenect.cc io/pgm_source.cc io/raw_stream.cc io/png_source.cc
-          io/open_recording.cc io/cloud_writers.cc io/frame_source.cc
+          io/open_recording.cc io/cloud_writers.cc io/pcl_clouds.cc io/frame_source.cc
   PUBLIC_DEPS dg_core
-  PRIVATE_DEPS ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} OpenEXR::OpenEXR)
-target_include_directories(dg_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  PRIVATE_DEPS OpenEXR::OpenEXR)
+
+# ASCII clouds through PCL, loaded by io/pcl_clouds.cc on first use: libpcl_io
+# brings VTK, about half the libraries the program would load (io/pcl_clouds.h).
+add_library(dg_pcl MODULE media/pcl_clouds_plugin.cc)
+set_target_properties(dg_pcl PROPERTIES OUTPUT_NAME depthgrasp_pcl PREFIX lib
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+target_include_directories(dg_pcl PRIVATE ${PROJECT_SOURCE_DIR}/lib)
+target_include_directories(dg_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(dg_pcl PRIVATE ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} opencv_core)
+depthgrasp_target_defaults(dg_pcl)
+target_compile_definitions(dg_io PRIVATE DEPTHGRASP_PCL_BUILD_PATH="$<TARGET_FILE:dg_pcl>")
+add_dependencies(dg_io dg_pcl)
 
 depthgrasp_module(camera
   SOURCES camera/depth_model.cc camera/pinhole.cc camera/back_projector.cc camera/registration.cc

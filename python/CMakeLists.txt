@@ -8,7 +8,7 @@ set_target_properties(dg_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/depthgrasp)
 target_link_libraries(dg_python PRIVATE dg_cli dg_pipeline dg_synth)
 depthgrasp_target_defaults(dg_python)
-add_dependencies(dg_python dg_media)
+add_dependencies(dg_python dg_media dg_pcl)
 
 set(DEPTHGRASP_PY_SOURCES __init__.py readers.py notebook.py)
 set(copied)
@@ -24,4 +24,4 @@ add_dependencies(dg_python dg_python_sources)
 
 install(TARGETS dg_python LIBRARY DESTINATION ${DEPTHGRASP_PYTHON_SITE}/depthgrasp)
 install(FILES ${copied} DESTINATION ${DEPTHGRASP_PYTHON_SITE}/depthgrasp)
-install(TARGETS dg_media LIBRARY DESTINATION ${DEPTHGRASP_PYTHON_SITE}/depthgrasp)
+install(TARGETS dg_media dg_pcl LIBRARY DESTINATION ${DEPTHGRASP_PYTHON_SITE}/depthgrasp)

@@ -1,64 +1,20 @@
 #include "core/media.h"
 
-#include <dlfcn.h>
-#include <unistd.h>
-
-#include <climits>
-#include <cstdlib>
-#include <mutex>
-#include <vector>
-
-#include "core/error.h"
-#include "core/files.h"
+#include "core/plugin.h"
 
 namespace depthgrasp::media {
 namespace {
 
-constexpr char kPlugin[] = "libdepthgrasp_media.so";
-
-// Where the plugin may be: $DEPTHGRASP_MEDIA_LIBRARY, beside the running
-// program, the build tree it was built in, ../lib of the program, then the
-// loader's own search path (an installed copy).
-std::vector<std::string> Candidates() {
-  std::vector<std::string> out;
-  if (const char* env = std::getenv("DEPTHGRASP_MEDIA_LIBRARY")) out.emplace_back(env);
-  if (const std::filesystem::path dir = ProgramDir(); !dir.empty()) {
-    out.push_back((dir / kPlugin).string());
-    out.push_back((dir.parent_path() / "lib" / kPlugin).string());
-  }
-#ifdef DEPTHGRASP_MEDIA_BUILD_PATH
-  out.emplace_back(DEPTHGRASP_MEDIA_BUILD_PATH);
-#endif
-  out.emplace_back(kPlugin);
-  return out;
-}
-
 const Api& Plugin() {
-  static std::once_flag once;
-  static const Api* api = nullptr;
-  static std::string failure;
-  std::call_once(once, [] {
-    std::string tried;
-    for (const std::string& path : Candidates()) {
-      if (path.find('/') != std::string::npos && !std::filesystem::exists(path)) continue;
-      void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-      if (!handle) {
-        tried += (tried.empty() ? "" : "; ") + std::string(dlerror());
-        continue;
-      }
-      auto* entry = reinterpret_cast<const Api* (*)()>(dlsym(handle, "depthgrasp_media_api"));
-      const Api* a = entry ? entry() : nullptr;
-      if (a && a->version == kApiVersion) {
-        api = a;
-        return;
-      }
-      tried +=
-          (tried.empty() ? "" : "; ") + path + ": not a depthgrasp media plugin of this version";
-    }
-    failure = std::string(kPlugin) + " (images, video, windows) could not be loaded: " +
-              (tried.empty() ? "not found beside the program or in the build tree" : tried);
-  });
-  if (!api) throw IoError(failure);
+#ifdef DEPTHGRASP_MEDIA_BUILD_PATH
+  constexpr const char* kBuildPath = DEPTHGRASP_MEDIA_BUILD_PATH;
+#else
+  constexpr const char* kBuildPath = nullptr;
+#endif
+  // Loaded once; a failure is thrown again at the next use.
+  static const Api* api = static_cast<const Api*>(
+      LoadPlugin({"libdepthgrasp_media.so", "DEPTHGRASP_MEDIA_LIBRARY", "depthgrasp_media_api",
+                  kApiVersion, kBuildPath, "images, video, windows"}));
   return *api;
 }
 

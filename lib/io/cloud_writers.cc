@@ -3,22 +3,24 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
-#include <pcl/io/pcd_io.h>
-#include <pcl/io/ply_io.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
 
 #include "core/error.h"
+#include "io/pcl_clouds.h"
 
 namespace depthgrasp {
 
@@ -53,72 +55,51 @@ CloudFormat ParseCloudFormat(const std::string& text) {
   throw UsageError("format '" + text + "': expected pcd, ply or exr");
 }
 
+CloudStats MeasureCloud(const cv::Mat3f& xyz) {
+  DG_CHECK(xyz.isContinuous());
+  const float* p = xyz.ptr<float>(0);
+  const size_t n = xyz.total();  // out of line in OpenCV: not once per pixel
+  CloudStats st;
+  size_t i = 0;
+#if defined(__SSE2__)
+  // Four points are three vectors [x0 y0 z0 x1] [y1 z1 x2 y2] [z2 x3 y3 z3];
+  // z is finite where z - z == 0 (NaN and infinities give NaN).
+  const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const __m128 ninf = _mm_set1_ps(-std::numeric_limits<float>::infinity());
+  __m128 lo = inf, hi = ninf;
+  __m128i count = _mm_setzero_si128();
+  for (; i + 4 <= n; i += 4, p += 12) {
+    const __m128 v0 = _mm_loadu_ps(p), v1 = _mm_loadu_ps(p + 4), v2 = _mm_loadu_ps(p + 8);
+    const __m128 z01 = _mm_shuffle_ps(v0, v1, _MM_SHUFFLE(1, 1, 2, 2));  // z0 z0 z1 z1
+    const __m128 z23 = _mm_shuffle_ps(v2, v2, _MM_SHUFFLE(3, 3, 0, 0));  // z2 z2 z3 z3
+    const __m128 z = _mm_shuffle_ps(z01, z23, _MM_SHUFFLE(2, 0, 2, 0));  // z0 z1 z2 z3
+    const __m128 ok = _mm_cmpeq_ps(_mm_sub_ps(z, z), _mm_setzero_ps());
+    count = _mm_sub_epi32(count, _mm_castps_si128(ok));
+    lo = _mm_min_ps(lo, _mm_or_ps(_mm_and_ps(ok, z), _mm_andnot_ps(ok, inf)));
+    hi = _mm_max_ps(hi, _mm_or_ps(_mm_and_ps(ok, z), _mm_andnot_ps(ok, ninf)));
+  }
+  alignas(16) float l[4], h[4];
+  alignas(16) int32_t c[4];
+  _mm_store_ps(l, lo);
+  _mm_store_ps(h, hi);
+  _mm_store_si128(reinterpret_cast<__m128i*>(c), count);
+  for (int k = 0; k < 4; ++k) {
+    st.valid += c[k];
+    st.z_min = std::min(st.z_min, l[k]);
+    st.z_max = std::max(st.z_max, h[k]);
+  }
+#endif
+  for (; i < n; ++i, p += 3) {
+    const float z = p[2];
+    if (!std::isfinite(z)) continue;
+    ++st.valid;
+    st.z_min = std::min(st.z_min, z);
+    st.z_max = std::max(st.z_max, z);
+  }
+  return st;
+}
+
 namespace {
-
-template <typename PointT>
-void FillPoint(PointT* p, const cv::Vec3f& v) {
-  p->x = v[0];
-  p->y = v[1];
-  p->z = v[2];
-}
-
-template <typename PointT>
-pcl::PointCloud<PointT> MakeCloud(const cv::Mat3f& xyz, const cv::Mat3b& rgb, bool organized) {
-  pcl::PointCloud<PointT> cloud;
-  if (organized) {
-    cloud.width = static_cast<uint32_t>(xyz.cols);
-    cloud.height = static_cast<uint32_t>(xyz.rows);
-    cloud.is_dense = false;
-    cloud.points.resize(xyz.total());
-  } else {
-    cloud.points.reserve(xyz.total());
-  }
-  size_t k = 0;
-  for (int v = 0; v < xyz.rows; ++v) {
-    const cv::Vec3f* row = xyz.ptr<cv::Vec3f>(v);
-    const cv::Vec3b* crow = rgb.empty() ? nullptr : rgb.ptr<cv::Vec3b>(v);
-    for (int u = 0; u < xyz.cols; ++u) {
-      const bool valid = std::isfinite(row[u][2]);
-      if (!organized && !valid) continue;
-      PointT p;
-      FillPoint(&p, row[u]);
-      if constexpr (std::is_same_v<PointT, pcl::PointXYZRGB>) {
-        p.r = crow[u][0];
-        p.g = crow[u][1];
-        p.b = crow[u][2];
-      }
-      if (organized) {
-        cloud.points[k++] = p;
-      } else {
-        cloud.points.push_back(p);
-      }
-    }
-  }
-  if (!organized) {
-    cloud.width = static_cast<uint32_t>(cloud.points.size());
-    cloud.height = 1;
-    cloud.is_dense = true;
-  }
-  return cloud;
-}
-
-template <typename PointT>
-int64_t WritePcl(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
-                 const cv::Mat3b& rgb, const CloudWriteOptions& options) {
-  const pcl::PointCloud<PointT> cloud = MakeCloud<PointT>(xyz, rgb, options.organized);
-  int rc = 0;
-  if (format == CloudFormat::kPcd) {
-    pcl::PCDWriter writer;
-    rc = writer.write(path.string(), cloud, options.binary);
-  } else {
-    pcl::PLYWriter writer;
-    rc = writer.write(path.string(), cloud, options.binary, /*use_camera=*/false);
-  }
-  if (rc != 0) throw IoError(path.string() + ": PCL could not write the cloud");
-  int64_t valid = 0;
-  for (const auto& p : cloud.points) valid += std::isfinite(p.z) ? 1 : 0;
-  return valid;
-}
 
 // Writes `bytes` to `path` with one write() per block: no mmap, so no page
 // faults on the output (PCL's writer maps the file and faults on every page).
@@ -143,25 +124,14 @@ void WriteBytes(const std::filesystem::path& path, const std::string& header, co
   if (::close(fd) != 0) throw IoError(path.string() + ": write failed: " + std::strerror(errno));
 }
 
-// Points with depth in a continuous XYZ image (z NaN: none).
-int64_t CountValid(const cv::Mat3f& xyz) {
-  DG_CHECK(xyz.isContinuous());
-  const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
-  const size_t n = xyz.total();  // out of line in OpenCV: not once per pixel
-  int64_t valid = 0;
-  for (size_t i = 0; i < n; ++i) valid += std::isfinite(pts[i][2]) ? 1 : 0;
-  return valid;
-}
-
 // Binary PCD v0.7 byte for byte as PCL's PCDWriter::writeBinary writes a
 // pcl::PointCloud<PointXYZ> or <PointXYZRGB> (header, then the fields packed:
 // x y z floats and for colour the packed rgb, alpha 255). An organised cloud
 // without colour is the depth frame's own XYZ image, written without a copy.
-int64_t WritePcdBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
-                       const cv::Mat3b& rgb, bool organized) {
+void WritePcdBinary(const std::filesystem::path& path, const cv::Mat3f& xyz, const cv::Mat3b& rgb,
+                    bool organized, int64_t valid) {
   const size_t n = xyz.total();
   const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
-  const int64_t valid = CountValid(xyz);
   const bool color = !rgb.empty();
   const size_t stride = color ? 16 : 12;
   const size_t points = organized ? n : static_cast<size_t>(valid);
@@ -173,7 +143,7 @@ int64_t WritePcdBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
             std::to_string(points) + "\nDATA binary\n";
   if (organized && !color) {
     WriteBytes(path, header, reinterpret_cast<const char*>(pts), n * sizeof(cv::Vec3f));
-    return valid;
+    return;
   }
   thread_local std::vector<char> buffer;
   buffer.resize(points * stride);
@@ -190,18 +160,16 @@ int64_t WritePcdBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
     out += stride;
   }
   WriteBytes(path, header, buffer.data(), buffer.size());
-  return valid;
 }
 
 // Binary little-endian PLY byte for byte as PCL's PLYWriter writes it (without
 // camera): its obj_info header, the valid points (x y z floats, then red green
 // blue bytes), and for an organised cloud the range grid (per pixel a count 0
 // or 1 and the point's index).
-int64_t WritePlyBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
-                       const cv::Mat3b& rgb, bool organized) {
+void WritePlyBinary(const std::filesystem::path& path, const cv::Mat3f& xyz, const cv::Mat3b& rgb,
+                    bool organized, int64_t valid) {
   const size_t n = xyz.total();
   const cv::Vec3f* pts = xyz.ptr<cv::Vec3f>(0);
-  const int64_t valid = CountValid(xyz);
   const bool color = !rgb.empty();
   const size_t stride = color ? 15 : 12;
   const int64_t cols = organized ? xyz.cols : valid, rows = organized ? xyz.rows : 1;
@@ -242,10 +210,9 @@ int64_t WritePlyBinary(const std::filesystem::path& path, const cv::Mat3f& xyz,
     vertex += stride, ++index;
   }
   WriteBytes(path, header, buffer.data(), buffer.size());
-  return valid;
 }
 
-int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool zip) {
+void WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool zip) {
   DG_CHECK(xyz.isContinuous());
   const int w = xyz.cols, h = xyz.rows;
   Imf::Header header(w, h);
@@ -269,20 +236,25 @@ int64_t WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool z
   } catch (const std::exception& e) {
     throw IoError(path.string() + ": OpenEXR could not write: " + e.what());
   }
-  return CountValid(xyz);
 }
 
 }  // namespace
 
-int64_t WriteCloud(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
-                   const cv::Mat3b& rgb, const CloudWriteOptions& options) {
-  if (format == CloudFormat::kExr) return WriteExr(path, xyz, options.exr_zip);
-  if (format == CloudFormat::kPcd && options.binary)
-    return WritePcdBinary(path, xyz, rgb, options.organized);
-  if (format == CloudFormat::kPly && options.binary)
-    return WritePlyBinary(path, xyz, rgb, options.organized);
-  if (!rgb.empty()) return WritePcl<pcl::PointXYZRGB>(path, format, xyz, rgb, options);
-  return WritePcl<pcl::PointXYZ>(path, format, xyz, rgb, options);
+CloudStats WriteCloud(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
+                      const cv::Mat3b& rgb, const CloudWriteOptions& options) {
+  const CloudStats stats = MeasureCloud(xyz);
+  if (format == CloudFormat::kExr) {
+    WriteExr(path, xyz, options.exr_zip);
+  } else if (format == CloudFormat::kPcd && options.binary) {
+    WritePcdBinary(path, xyz, rgb, options.organized, stats.valid);
+  } else if (format == CloudFormat::kPly && options.binary) {
+    WritePlyBinary(path, xyz, rgb, options.organized, stats.valid);
+  } else {
+    const int64_t valid =
+        pcl_clouds::WriteAscii(path, format == CloudFormat::kPly, xyz, rgb, options.organized);
+    DG_CHECK(valid == stats.valid);
+  }
+  return stats;
 }
 
 cv::Mat1f ReadExrChannel(const std::filesystem::path& path, const std::string& name) {

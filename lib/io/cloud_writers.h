@@ -2,7 +2,9 @@
 // metres (NaN where there is no depth), optionally with RGB colours.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -20,12 +22,21 @@ struct CloudWriteOptions {
   bool exr_zip = true;     // EXR with ZIP compression (zlib's fastest level); none when false
 };
 
+// An XYZ image's points with depth (z finite) and their depth range.
+struct CloudStats {
+  int64_t valid = 0;
+  float z_min = std::numeric_limits<float>::infinity();   // +inf when none is valid
+  float z_max = -std::numeric_limits<float>::infinity();  // -inf when none is valid
+};
+// One pass over a continuous XYZ image, four points at a time.
+CloudStats MeasureCloud(const cv::Mat3f& xyz);
+
 // `rgb` may be empty (XYZ only); otherwise it is the colour of each pixel (RGB order).
 // Binary PCD and PLY are written here byte for byte as PCL writes them; ASCII goes through PCL,
 // EXR through OpenEXR (float channels depth, X, Y, Z).
-// Returns the number of points written (valid points for unorganized clouds).
-int64_t WriteCloud(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
-                   const cv::Mat3b& rgb, const CloudWriteOptions& options);
+// Returns the cloud's MeasureCloud (its valid points are those an unorganized cloud holds).
+CloudStats WriteCloud(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
+                      const cv::Mat3b& rgb, const CloudWriteOptions& options);
 
 // EXR reader for tests and tools: channels named `name` as a float image.
 cv::Mat1f ReadExrChannel(const std::filesystem::path& path, const std::string& name);

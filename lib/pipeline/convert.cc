@@ -143,16 +143,6 @@ FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib,
   }
   FrameStats st;
   st.pixels = static_cast<int64_t>(xyz.total());
-  const cv::Vec3f* p = xyz.ptr<cv::Vec3f>(0);
-  for (int64_t i = 0; i < st.pixels; ++i) {
-    const float z = p[i][2];
-    if (std::isfinite(z)) {
-      st.zmin = std::min(st.zmin, z);
-      st.zmax = std::max(st.zmax, z);
-    } else {
-      ++st.invalid;
-    }
-  }
   cv::Mat3b colors;
   if (options.color && !frame.rgb.empty()) {
     const ColorizeResult c = ColorizeCloud(xyz, frame.rgb, *calib.rgb_camera, calib.depth_camera,
@@ -163,8 +153,13 @@ FrameStats ConvertOne(const RawFrame& frame, const Calibration& calib,
   char name[64];
   std::snprintf(name, sizeof name, "frame_%06lld%s", static_cast<long long>(frame.index),
                 Extension(options.format));
-  st.points = WriteCloud(dir / name, options.format, xyz, colors,
-                         {options.organized, options.binary, options.exr_compression == "zip"});
+  const CloudStats cloud =
+      WriteCloud(dir / name, options.format, xyz, colors,
+                 {options.organized, options.binary, options.exr_compression == "zip"});
+  st.points = cloud.valid;
+  st.invalid = st.pixels - cloud.valid;
+  st.zmin = cloud.z_min;
+  st.zmax = cloud.z_max;
   return st;
 }
 }  // namespace

@@ -15,10 +15,12 @@ IoError (an output could not be written), with the command line's messages.
 import os as _os
 
 _here = _os.path.dirname(__file__)
-# An installed package carries the image/video plugin beside the extension.
-if "DEPTHGRASP_MEDIA_LIBRARY" not in _os.environ and _os.path.exists(
-        _os.path.join(_here, "libdepthgrasp_media.so")):
-    _os.environ["DEPTHGRASP_MEDIA_LIBRARY"] = _os.path.join(_here, "libdepthgrasp_media.so")
+# An installed package carries the plugins (images and video; ASCII clouds
+# through PCL) beside the extension.
+for _var, _file in (("DEPTHGRASP_MEDIA_LIBRARY", "libdepthgrasp_media.so"),
+                    ("DEPTHGRASP_PCL_LIBRARY", "libdepthgrasp_pcl.so")):
+    if _var not in _os.environ and _os.path.exists(_os.path.join(_here, _file)):
+        _os.environ[_var] = _os.path.join(_here, _file)
 
 from ._core import (  # noqa: E402
     __version__,

@@ -138,19 +138,27 @@ std::string LoadedLibraries(const std::string& args) {
   return test::RunCommand(std::string("LD_DEBUG=files '") + DEPTHGRASP_BIN + "' " + args).out;
 }
 
-// Converting depth to clouds touches no image, video or window: OpenCV's
-// imgcodecs, videoio and highgui (and their ~250 libraries) stay unloaded until
-// a command needs them, and then come from the media plugin.
+// Converting depth to binary clouds touches no image, video or window, and no
+// PCL: OpenCV's imgcodecs, videoio and highgui (and their ~250 libraries) and
+// libpcl_io with VTK stay unloaded until a command needs them, and then come
+// from the media and PCL plugins.
 TEST(Cli, MediaLibrariesLoadOnlyWhenUsed) {
   DG_REQUIRE_DATASET(rec, "fakenect-office-planes");
   TempDir dir;
   const std::string convert =
       LoadedLibraries("convert -i '" + rec.string() + "' -c preset:paper --frames 0:2 -o '" +
                       (dir / "clouds").string() + "'");
-  EXPECT_NE(convert.find("libpcl_io"), std::string::npos) << "LD_DEBUG gave no library list";
+  EXPECT_NE(convert.find("libopencv_core"), std::string::npos) << "LD_DEBUG gave no library list";
   for (const char* lib :
-       {"libopencv_imgcodecs", "libopencv_videoio", "libopencv_highgui", "libdepthgrasp_media"})
+       {"libopencv_imgcodecs", "libopencv_videoio", "libopencv_highgui", "libdepthgrasp_media",
+        "libpcl_io", "libvtkCommonCore", "libdepthgrasp_pcl"})
     EXPECT_EQ(convert.find(lib), std::string::npos) << lib << " loaded by convert";
+  const std::string ascii = LoadedLibraries("convert -i '" + rec.string() +
+                                            "' -c preset:paper --frames 0:1 --ascii -o '" +
+                                            (dir / "ascii").string() + "'");
+  EXPECT_NE(ascii.find("libdepthgrasp_pcl"), std::string::npos);
+  EXPECT_NE(ascii.find("libpcl_io"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "ascii" / "frame_000000.pcd"));
   const std::string synth =
       LoadedLibraries("synth --scene chessboard --frames 1 -o '" + (dir / "cb").string() + "'");
   EXPECT_NE(synth.find("libdepthgrasp_media"), std::string::npos);

@@ -134,7 +134,7 @@ TEST(CloudWriters, BinaryPcdAndPlyArePclsByteForByte) {
         const std::string name =
             std::string(organized ? "o" : "u") + (color ? "rgb" : "xyz") + Extension(format);
         const auto ours = dir / name, pcls = dir / ("pcl-" + name);
-        EXPECT_EQ(WriteCloud(ours, format, xyz, color ? rgb : cv::Mat3b(), {organized, true}),
+        EXPECT_EQ(WriteCloud(ours, format, xyz, color ? rgb : cv::Mat3b(), {organized, true}).valid,
                   valid)
             << name;
         const int rc =
@@ -147,6 +147,79 @@ TEST(CloudWriters, BinaryPcdAndPlyArePclsByteForByte) {
       }
     }
   }
+}
+
+// ASCII clouds come from PCL's own writers through the plugin; PCL reads
+// them back to the points within the digits it prints (six significant ones
+// in PLY).
+template <typename PointT>
+void ExpectAsciiReadsBack(const std::filesystem::path& path, CloudFormat format,
+                          const cv::Mat3f& xyz, const cv::Mat3b& rgb, int64_t valid) {
+  EXPECT_NE(FileBytes(path).find(format == CloudFormat::kPcd ? "DATA ascii" : "format ascii"),
+            std::string::npos);
+  pcl::PointCloud<PointT> cloud;
+  ASSERT_EQ(format == CloudFormat::kPcd ? pcl::io::loadPCDFile(path.string(), cloud)
+                                        : pcl::io::loadPLYFile(path.string(), cloud),
+            0);
+  ASSERT_EQ(static_cast<int64_t>(cloud.size()), valid);
+  size_t k = 0;
+  for (int i = 0; i < xyz.rows * xyz.cols; ++i) {
+    if (std::isnan(xyz(i)[2])) continue;
+    const PointT& q = cloud.points[k++];
+    for (int c = 0; c < 3; ++c)
+      ASSERT_NEAR(q.data[c], xyz(i)[c], 1e-5 * std::max(1.0f, std::abs(xyz(i)[c]))) << path;
+    if constexpr (std::is_same_v<PointT, pcl::PointXYZRGB>) {
+      ASSERT_EQ(q.r, rgb(i)[0]) << path;
+      ASSERT_EQ(q.b, rgb(i)[2]) << path;
+    }
+  }
+}
+
+TEST(CloudWriters, AsciiPcdAndPlyThroughPcl) {
+  TempDir dir;
+  const cv::Mat3f xyz = RandomCloud(6);
+  cv::Mat3b rgb(480, 640);
+  cv::randu(rgb, 0, 255);
+  const CloudStats truth = MeasureCloud(xyz);
+  for (CloudFormat format : {CloudFormat::kPcd, CloudFormat::kPly}) {
+    for (bool color : {false, true}) {
+      const auto path = dir / (std::string(color ? "rgb" : "xyz") + Extension(format));
+      const CloudStats st =
+          WriteCloud(path, format, xyz, color ? rgb : cv::Mat3b(), {false, /*binary=*/false});
+      EXPECT_EQ(st.valid, truth.valid);
+      if (color) {
+        ExpectAsciiReadsBack<pcl::PointXYZRGB>(path, format, xyz, rgb, truth.valid);
+      } else {
+        ExpectAsciiReadsBack<pcl::PointXYZ>(path, format, xyz, rgb, truth.valid);
+      }
+    }
+  }
+}
+
+// MeasureCloud's four-at-a-time pass against a plain loop, with infinities,
+// NaN x or y beside a finite z, and a tail of fewer than four points.
+TEST(CloudWriters, MeasureCloudCountsAndBoundsTheDepth) {
+  for (int cols : {640, 7, 1}) {
+    cv::Mat3f xyz = RandomCloud(7)(cv::Rect(0, 0, cols, 3)).clone();
+    xyz(0, 0)[2] = std::numeric_limits<float>::infinity();
+    if (cols > 2) xyz(1, 2)[2] = -std::numeric_limits<float>::infinity();
+    if (cols > 3) xyz(2, 3) = cv::Vec3f(NAN, 1.0f, 9.5f);
+    int64_t valid = 0;
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    for (const cv::Vec3f& p : cv::Mat_<cv::Vec3f>(xyz)) {
+      if (!std::isfinite(p[2])) continue;
+      ++valid;
+      lo = std::min(lo, p[2]);
+      hi = std::max(hi, p[2]);
+    }
+    const CloudStats st = MeasureCloud(xyz);
+    EXPECT_EQ(st.valid, valid) << cols;
+    EXPECT_EQ(st.z_min, lo) << cols;
+    EXPECT_EQ(st.z_max, hi) << cols;
+  }
+  const cv::Mat3f none(2, 5, cv::Vec3f(NAN, NAN, NAN));
+  EXPECT_EQ(MeasureCloud(none).valid, 0);
+  EXPECT_TRUE(std::isinf(MeasureCloud(none).z_min));
 }
 
 TEST(CloudWriters, WriteFailureNamesTheFile) {
