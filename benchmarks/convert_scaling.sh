@@ -20,10 +20,14 @@ for f in "$bin" "$peer"; do [ -x "$f" ] || { echo "convert_scaling: $f is not bu
 tmp=${TMPDIR_BENCH:-$(mktemp -d -p "$(dirname "$(readlink -f "$bin")")")}  # the outputs' filesystem
 trap 'rm -rf "$tmp"' EXIT
 
-# One timed run: prints "wall_s cpu_s peak_kb".
+# One timed run: prints "wall_s cpu_s peak_kb". Wall time from the shell's
+# microsecond clock around the run; CPU time (10 ms resolution) and peak
+# resident memory from /usr/bin/time.
 timed() {
-  /usr/bin/time -f '%e %U %S %M' -o "$tmp/time" "$@" >/dev/null 2>"$tmp/err" || { cat "$tmp/err" >&2; exit 1; }
-  awk '{ printf "%.3f %.3f %d\n", $1, $2 + $3, $4 }' "$tmp/time"
+  local t0=$EPOCHREALTIME
+  /usr/bin/time -f '%U %S %M' -o "$tmp/time" "$@" >/dev/null 2>"$tmp/err" || { cat "$tmp/err" >&2; exit 1; }
+  local t1=$EPOCHREALTIME
+  awk -v a="$t0" -v b="$t1" '{ printf "%.4f %.3f %d\n", b - a, $1 + $2, $3 }' "$tmp/time"
 }
 median() { sort -g | awk '{ a[NR] = $1 } END { print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2 }'; }
 
@@ -35,7 +39,9 @@ run_set() {
   for n in "${names[@]}"; do : >"$tmp/$n.runs"; done
   for _ in $(seq 1 "$repeats"); do
     for i in "${!names[@]}"; do
-      rm -rf "$tmp/out"; mkdir -p "$tmp/out"
+      # The previous run's files deleted and the deletion on disk before the
+      # next run starts (this filesystem discards freed blocks at commit).
+      rm -rf "$tmp/out"; mkdir -p "$tmp/out"; sync
       # shellcheck disable=SC2086
       timed ${cmds[$i]//@IN@/$input} >>"$tmp/${names[$i]}.runs"
     done
@@ -45,7 +51,7 @@ run_set() {
   done
   printf '%-14s %9s %9s %9s %10s %12s\n' run wall_s cpu_s peak_MB ms/frame "peer/this"
   for n in "${names[@]}"; do
-    printf '%-14s %9.3f %9.3f %9.1f %10.2f %12.2f\n' "$n" "$(cat $tmp/$n.1)" "$(cat $tmp/$n.2)" \
+    printf '%-14s %9.4f %9.3f %9.1f %10.2f %12.2f\n' "$n" "$(cat $tmp/$n.1)" "$(cat $tmp/$n.2)" \
       "$(awk '{ print $1 / 1024 }' $tmp/$n.3)" "$(awk -v f=$frames '{ print 1000 * $1 / f }' $tmp/$n.1)" \
       "$(awk -v p="$(cat $tmp/peer.1)" '{ print p / $1 }' $tmp/$n.1)"
   done
@@ -69,6 +75,14 @@ frames=$(find "$rec" -name 'd-*.pgm' | wc -l)
 echo "== $rec ($frames frames), medians of $repeats alternating runs"
 run_set "$rec" "$frames"
 sets=("$(json_set "$(basename "$rec")" "$frames")")
+# Each output's time against PCD's, and each run's peak memory above the
+# peer's in frames (a frame: the 640x480 XYZ image, 3.5 MiB).
+ratio() { awk -v a="$(cat "$tmp/$1.1")" -v b="$(cat "$tmp/$2.1")" 'BEGIN { printf "%.2f", a / b }'; }
+frames_over() { awk -v a="$(cat "$tmp/$1.3")" -v b="$(cat "$tmp/peer.3")" 'BEGIN { printf "%.2f", (a - b) / (640 * 480 * 12 / 1024) }'; }
+printf 'time / PCD time (jobs 1): PLY %s, EXR ZIP %s, EXR none %s\n' "$(ratio ply_jobs1 jobs1)" "$(ratio exr_jobs1 jobs1)" "$(ratio exr_none_jobs1 jobs1)"
+printf 'peak memory above the peer, in frames: jobs1 %s, jobs2 %s, PLY %s, EXR %s\n' "$(frames_over jobs1)" "$(frames_over jobs2)" "$(frames_over ply_jobs1)" "$(frames_over exr_jobs1)"
+over_pcd="{\"ply\": $(ratio ply_jobs1 jobs1), \"exr_zip\": $(ratio exr_jobs1 jobs1), \"exr_none\": $(ratio exr_none_jobs1 jobs1)}"
+mem_frames="{\"jobs1\": $(frames_over jobs1), \"jobs2\": $(frames_over jobs2), \"ply_jobs1\": $(frames_over ply_jobs1), \"exr_jobs1\": $(frames_over exr_jobs1)}"
 
 # The I/O floor: the same input bytes read (cat, one process) and the same
 # output bytes written as the same number of files (dd, one process: a file per
@@ -105,5 +119,5 @@ sets+=("$(json_set "synth open-hand" "$long")")
 repeats=$saved
 
 mkdir -p benchmarks/results
-echo "{\"benchmark\": \"convert to organised binary PCD against plain_pcl_convert\", \"repeats\": $repeats, \"cores\": $(nproc), \"io_floor_s\": $floor, \"sets\": [$(IFS=,; echo "${sets[*]}")]}" >benchmarks/results/convert_scaling.json
+echo "{\"benchmark\": \"convert to organised binary PCD against plain_pcl_convert\", \"repeats\": $repeats, \"cores\": $(nproc), \"io_floor_s\": $floor, \"time_over_pcd\": $over_pcd, \"memory_above_peer_frames\": $mem_frames, \"sets\": [$(IFS=,; echo "${sets[*]}")]}" >benchmarks/results/convert_scaling.json
 echo "wrote benchmarks/results/convert_scaling.json"

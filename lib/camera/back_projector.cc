@@ -17,8 +17,12 @@ namespace depthgrasp {
 
 namespace {
 cv::Mat3f WithUnitZ(const cv::Mat2f& rays) {
+  DG_CHECK(rays.isContinuous());
   cv::Mat3f out(rays.size());
-  for (int i = 0; i < rays.rows * rays.cols; ++i) out(i) = cv::Vec3f(rays(i)[0], rays(i)[1], 1.0f);
+  const cv::Vec2f* in = rays.ptr<cv::Vec2f>(0);
+  cv::Vec3f* o = out.ptr<cv::Vec3f>(0);
+  const size_t n = rays.total();
+  for (size_t i = 0; i < n; ++i) o[i] = cv::Vec3f(in[i][0], in[i][1], 1.0f);
   return out;
 }
 }  // namespace
@@ -26,10 +30,14 @@ cv::Mat3f WithUnitZ(const cv::Mat2f& rays) {
 BackProjector::BackProjector(const PinholeCamera& camera) : camera_(camera) {
   rays_.create(camera.height, camera.width);
   if (!camera.HasDistortion()) {
-    for (int v = 0; v < camera.height; ++v)
-      for (int u = 0; u < camera.width; ++u)
-        rays_(v, u) = cv::Vec2f(static_cast<float>((u - camera.cx) / camera.fx),
-                                static_cast<float>((v - camera.cy) / camera.fy));
+    // x depends on the column only, y on the row only.
+    std::vector<float> xs(static_cast<size_t>(camera.width));
+    for (int u = 0; u < camera.width; ++u) xs[u] = static_cast<float>((u - camera.cx) / camera.fx);
+    for (int v = 0; v < camera.height; ++v) {
+      const float y = static_cast<float>((v - camera.cy) / camera.fy);
+      cv::Vec2f* row = rays_.ptr<cv::Vec2f>(v);
+      for (int u = 0; u < camera.width; ++u) row[u] = cv::Vec2f(xs[u], y);
+    }
     rays3_ = WithUnitZ(rays_);
     return;
   }

@@ -1,7 +1,7 @@
 #include "camera/calibration.h"
 
 #include <cmath>
-#include <regex>
+#include <string_view>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -220,6 +220,47 @@ namespace {
 // OpenCV writes first: an optional %YAML:1.x directive on line 1 and "---", then "key: value" lines
 // nested by indentation, values that are plain, quoted or [ flow ] lists of
 // numbers (continued over lines), and comments; no control characters.
+// The line patterns of CheckCalibrationText, matched by hand (std::regex
+// took a sixth of a short command's start): whitespace as in a regex's \s.
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r';
+}
+bool IsAlpha(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; }
+bool IsDigit(char c) { return c >= '0' && c <= '9'; }
+bool AllSpace(const std::string& s, size_t from) {
+  for (size_t i = from; i < s.size(); ++i)
+    if (!IsSpace(s[i])) return false;
+  return true;
+}
+// %YAML[: ]1\.[0-9]+\s*
+bool IsDirective(const std::string& l) {
+  if (l.size() < 9 || l.compare(0, 5, "%YAML") != 0 || (l[5] != ':' && l[5] != ' ') ||
+      l[6] != '1' || l[7] != '.' || !IsDigit(l[8]))
+    return false;
+  size_t i = 9;
+  while (i < l.size() && IsDigit(l[i])) ++i;
+  return AllSpace(l, i);
+}
+// \s*[A-Za-z_][A-Za-z0-9_]*:(\s.*)?  (the regex's '.' takes no line end)
+bool IsKeyValue(const std::string& l) {
+  size_t i = 0;
+  while (i < l.size() && IsSpace(l[i])) ++i;
+  if (i == l.size() || !IsAlpha(l[i])) return false;
+  while (i < l.size() && (IsAlpha(l[i]) || IsDigit(l[i]))) ++i;
+  if (i == l.size() || l[i] != ':') return false;
+  if (++i == l.size()) return true;
+  if (!IsSpace(l[i])) return false;
+  return l.find_first_of("\r\n", i + 1) == std::string::npos;
+}
+// [-+0-9.eEaANnIiFf,\s]*\]?\s*
+bool IsNumbers(const std::string& l, size_t from) {
+  static constexpr std::string_view kNumberChars = "-+0123456789.eEaANnIiFf,";
+  size_t i = from;
+  while (i < l.size() && (kNumberChars.find(l[i]) != std::string_view::npos || IsSpace(l[i]))) ++i;
+  if (i < l.size() && l[i] == ']') ++i;
+  return AllSpace(l, i);
+}
+
 void CheckCalibrationText(const std::string& text, const std::string& file) {
   for (size_t i = 0; i < text.size(); ++i) {
     const unsigned char ch = static_cast<unsigned char>(text[i]);
@@ -227,9 +268,6 @@ void CheckCalibrationText(const std::string& text, const std::string& file) {
       throw DataError({file, std::nullopt, static_cast<int64_t>(i)},
                       "control character " + std::to_string(ch) + ": expected YAML text");
   }
-  static const std::regex directive(R"(%YAML[: ]1\.[0-9]+\s*)");
-  static const std::regex key_value(R"(\s*[A-Za-z_][A-Za-z0-9_]*:(\s.*)?)");
-  static const std::regex numbers(R"([-+0-9.eEaANnIiFf,\s]*\]?\s*)");
   bool in_flow = false;
   size_t at = 0;
   for (int line = 1; at <= text.size(); ++line) {
@@ -243,25 +281,25 @@ void CheckCalibrationText(const std::string& text, const std::string& file) {
                        "line " + std::to_string(line) + ": '" + l.substr(0, 40) + "': " + why);
     };
     if (in_flow) {
-      if (!std::regex_match(l, numbers)) throw bad("expected numbers continuing a [ list ]");
+      if (!IsNumbers(l, 0)) throw bad("expected numbers continuing a [ list ]");
       in_flow = l.find(']') == std::string::npos;
       continue;
     }
     const size_t first = l.find_first_not_of(" \t");
     if (first == std::string::npos || l[first] == '#') continue;
     if (l.rfind("%YAML", 0) == 0) {
-      if (line != 1 || !std::regex_match(l, directive))
+      if (line != 1 || !IsDirective(l))
         throw bad("expected the directive %YAML:1.0, on line 1 only");
       continue;
     }
     if (l == "---" || l == "...") continue;
-    if (!std::regex_match(l, key_value)) throw bad("expected key: value");
+    if (!IsKeyValue(l)) throw bad("expected key: value");
     const size_t colon = l.find(':');
     const size_t v = l.find_first_not_of(" \t", colon + 1);
     if (v == std::string::npos) continue;
     const std::string value = l.substr(v);
     if (value[0] == '[') {
-      if (!std::regex_match(value.substr(1), numbers)) throw bad("expected a [ list ] of numbers");
+      if (!IsNumbers(value, 1)) throw bad("expected a [ list ] of numbers");
       in_flow = value.find(']') == std::string::npos;
     } else if (value[0] == '"') {
       if (value.size() < 2 || value.find('"', 1) != value.size() - 1)

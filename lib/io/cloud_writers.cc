@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <vector>
 
 #if defined(__SSE2__)
@@ -16,6 +17,7 @@
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
 
@@ -55,6 +57,31 @@ CloudFormat ParseCloudFormat(const std::string& text) {
   throw UsageError("format '" + text + "': expected pcd, ply or exr");
 }
 
+namespace {
+#if defined(__SSE2__)
+// The z of four XYZ points, from their three vectors [x0 y0 z0 x1]
+// [y1 z1 x2 y2] [z2 x3 y3 z3].
+inline __m128 Z4(const float* p) {
+  const __m128 v0 = _mm_loadu_ps(p), v1 = _mm_loadu_ps(p + 4), v2 = _mm_loadu_ps(p + 8);
+  const __m128 z01 = _mm_shuffle_ps(v0, v1, _MM_SHUFFLE(1, 1, 2, 2));  // z0 z0 z1 z1
+  const __m128 z23 = _mm_shuffle_ps(v2, v2, _MM_SHUFFLE(3, 3, 0, 0));  // z2 z2 z3 z3
+  return _mm_shuffle_ps(z01, z23, _MM_SHUFFLE(2, 0, 2, 0));            // z0 z1 z2 z3
+}
+// All ones where z is finite: z - z == 0 (NaN and infinities give NaN).
+inline __m128 Finite(__m128 z) { return _mm_cmpeq_ps(_mm_sub_ps(z, z), _mm_setzero_ps()); }
+#endif
+// Bit k set where point k of the four at `p` has a finite z.
+inline int FiniteMask4(const float* p) {
+#if defined(__SSE2__)
+  return _mm_movemask_ps(Finite(Z4(p)));
+#else
+  int m = 0;
+  for (int k = 0; k < 4; ++k) m |= std::isfinite(p[3 * k + 2]) ? 1 << k : 0;
+  return m;
+#endif
+}
+}  // namespace
+
 CloudStats MeasureCloud(const cv::Mat3f& xyz) {
   DG_CHECK(xyz.isContinuous());
   const float* p = xyz.ptr<float>(0);
@@ -62,18 +89,13 @@ CloudStats MeasureCloud(const cv::Mat3f& xyz) {
   CloudStats st;
   size_t i = 0;
 #if defined(__SSE2__)
-  // Four points are three vectors [x0 y0 z0 x1] [y1 z1 x2 y2] [z2 x3 y3 z3];
-  // z is finite where z - z == 0 (NaN and infinities give NaN).
   const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
   const __m128 ninf = _mm_set1_ps(-std::numeric_limits<float>::infinity());
   __m128 lo = inf, hi = ninf;
   __m128i count = _mm_setzero_si128();
   for (; i + 4 <= n; i += 4, p += 12) {
-    const __m128 v0 = _mm_loadu_ps(p), v1 = _mm_loadu_ps(p + 4), v2 = _mm_loadu_ps(p + 8);
-    const __m128 z01 = _mm_shuffle_ps(v0, v1, _MM_SHUFFLE(1, 1, 2, 2));  // z0 z0 z1 z1
-    const __m128 z23 = _mm_shuffle_ps(v2, v2, _MM_SHUFFLE(3, 3, 0, 0));  // z2 z2 z3 z3
-    const __m128 z = _mm_shuffle_ps(z01, z23, _MM_SHUFFLE(2, 0, 2, 0));  // z0 z1 z2 z3
-    const __m128 ok = _mm_cmpeq_ps(_mm_sub_ps(z, z), _mm_setzero_ps());
+    const __m128 z = Z4(p);
+    const __m128 ok = Finite(z);
     count = _mm_sub_epi32(count, _mm_castps_si128(ok));
     lo = _mm_min_ps(lo, _mm_or_ps(_mm_and_ps(ok, z), _mm_andnot_ps(ok, inf)));
     hi = _mm_max_ps(hi, _mm_or_ps(_mm_and_ps(ok, z), _mm_andnot_ps(ok, ninf)));
@@ -101,28 +123,103 @@ CloudStats MeasureCloud(const cv::Mat3f& xyz) {
 
 namespace {
 
-// Writes `bytes` to `path` with one write() per block: no mmap, so no page
-// faults on the output (PCL's writer maps the file and faults on every page).
-void WriteBytes(const std::filesystem::path& path, const std::string& header, const char* data,
-                size_t size) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw IoError(path.string() + ": cannot open for writing: " + std::strerror(errno));
-  auto put = [&](const char* p, size_t n) {
-    while (n > 0) {
-      const ssize_t w = ::write(fd, p, n);
-      if (w < 0 && errno == EINTR) continue;
-      if (w <= 0) {
-        const std::string why = std::strerror(errno);
-        ::close(fd);
-        throw IoError(path.string() + ": write failed: " + why);
-      }
-      p += w, n -= static_cast<size_t>(w);
+// A file written with pwrite() from a block buffer (no mmap, so no page
+// faults on the output: PCL's writer maps the file and faults on every page).
+// Bytes packed point by point go through the block; a large contiguous run
+// goes to the file as it is. A cloud's file costs a block of memory, not a
+// frame-sized copy. A second BlockFile on the same file writes from its own
+// offset on, so two parts of a file can be filled in one pass.
+class BlockFile {
+ public:
+  static constexpr size_t kBlock = 256 * 1024;
+
+  explicit BlockFile(const std::filesystem::path& path) : path_(path), owner_(true) {
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0)
+      throw IoError(path.string() + ": cannot open for writing: " + std::strerror(errno));
+    block_ = Block(0);
+  }
+  // The same file from `at` bytes in, with a block of its own.
+  BlockFile(const BlockFile& file, uint64_t at)
+      : path_(file.path_), fd_(file.fd_), owner_(false), block_(Block(1)), offset_(at) {}
+  ~BlockFile() {
+    if (owner_ && fd_ >= 0) ::close(fd_);
+  }
+  BlockFile(const BlockFile&) = delete;
+  BlockFile& operator=(const BlockFile&) = delete;
+
+  // Room for n <= kBlock bytes at the returned pointer; Advance(n) keeps them.
+  char* Room(size_t n) {
+    if (used_ + n > kBlock) Flush();
+    return block_ + used_;
+  }
+  void Advance(size_t n) { used_ += n; }
+  void Append(const void* data, size_t n) {
+    if (n <= kBlock - used_) {
+      std::memcpy(block_ + used_, data, n);
+      used_ += n;
+      return;
     }
-  };
-  put(header.data(), header.size());
-  put(data, size);
-  if (::close(fd) != 0) throw IoError(path.string() + ": write failed: " + std::strerror(errno));
-}
+    Flush();
+    Write(static_cast<const char*>(data), n);
+  }
+  // The write position, and a move of it (OpenEXR writes its line offsets
+  // last, at the front).
+  uint64_t Tell() const { return offset_ + used_; }
+  void Seek(uint64_t position) {
+    Flush();
+    offset_ = position;
+  }
+  // Writes what is left; the file's owner closes it.
+  void Close() {
+    Flush();
+    if (!owner_) return;
+    const int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0) throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
+  }
+
+ private:
+  // Two blocks per thread: a file's and a second position's in it.
+  static char* Block(int slot) {
+    thread_local std::vector<char> blocks(2 * kBlock);
+    return blocks.data() + static_cast<size_t>(slot) * kBlock;
+  }
+  void Flush() {
+    Write(block_, used_);
+    used_ = 0;
+  }
+  void Write(const char* p, size_t n) {
+    while (n > 0) {
+      const ssize_t w = ::pwrite(fd_, p, n, static_cast<off_t>(offset_));
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
+      p += w, n -= static_cast<size_t>(w), offset_ += static_cast<uint64_t>(w);
+    }
+  }
+
+  std::filesystem::path path_;
+  int fd_ = -1;
+  bool owner_;
+  char* block_ = nullptr;
+  size_t used_ = 0;
+  uint64_t offset_ = 0;  // where the block's first byte goes
+};
+
+// OpenEXR's output through a BlockFile: its ~500 writes of a scanline or a
+// line block per frame become a few block-sized write()s.
+class ExrBlockStream : public Imf::OStream {
+ public:
+  explicit ExrBlockStream(const std::filesystem::path& path)
+      : Imf::OStream(path.c_str()), file_(path) {}
+  void write(const char c[], int n) override { file_.Append(c, static_cast<size_t>(n)); }
+  uint64_t tellp() override { return file_.Tell(); }
+  void seekp(uint64_t position) override { file_.Seek(position); }
+  void Close() { file_.Close(); }
+
+ private:
+  BlockFile file_;
+};
 
 // Binary PCD v0.7 byte for byte as PCL's PCDWriter::writeBinary writes a
 // pcl::PointCloud<PointXYZ> or <PointXYZRGB> (header, then the fields packed:
@@ -141,25 +238,26 @@ void WritePcdBinary(const std::filesystem::path& path, const cv::Mat3f& xyz, con
   header += "WIDTH " + std::to_string(organized ? xyz.cols : points) + "\nHEIGHT " +
             std::to_string(organized ? xyz.rows : 1) + "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " +
             std::to_string(points) + "\nDATA binary\n";
+  BlockFile file(path);
+  file.Append(header.data(), header.size());
   if (organized && !color) {
-    WriteBytes(path, header, reinterpret_cast<const char*>(pts), n * sizeof(cv::Vec3f));
+    file.Append(pts, n * sizeof(cv::Vec3f));
+    file.Close();
     return;
   }
-  thread_local std::vector<char> buffer;
-  buffer.resize(points * stride);
-  char* out = buffer.data();
   const cv::Vec3b* colors = color ? rgb.ptr<cv::Vec3b>(0) : nullptr;
   for (size_t i = 0; i < n; ++i) {
     if (!organized && !std::isfinite(pts[i][2])) continue;
+    char* out = file.Room(stride);
     std::memcpy(out, &pts[i], 12);
     if (color) {
       const uint32_t packed = 0xff000000u | (uint32_t(colors[i][0]) << 16) |
                               (uint32_t(colors[i][1]) << 8) | uint32_t(colors[i][2]);
       std::memcpy(out + 12, &packed, 4);
     }
-    out += stride;
+    file.Advance(stride);
   }
-  WriteBytes(path, header, buffer.data(), buffer.size());
+  file.Close();
 }
 
 // Binary little-endian PLY byte for byte as PCL's PLYWriter writes it (without
@@ -190,26 +288,53 @@ void WritePlyBinary(const std::filesystem::path& path, const cv::Mat3f& xyz, con
     header +=
         "element range_grid " + std::to_string(n) + "\nproperty list uchar int vertex_indices\n";
   header += "end_header\n";
-  // One pass fills both blocks: the vertices, then (organised) the range grid.
-  thread_local std::vector<char> buffer;
-  const size_t vertex_bytes = static_cast<size_t>(valid) * stride;
-  buffer.resize(vertex_bytes + (organized ? n + 4 * static_cast<size_t>(valid) : 0));
-  char* vertex = buffer.data();
-  char* grid = buffer.data() + vertex_bytes;
+  // One pass: the vertices from the header on, the range grid (organised)
+  // from behind the last vertex on, each through its own block.
+  BlockFile file(path);
+  file.Append(header.data(), header.size());
+  std::optional<BlockFile> grid;
+  if (organized) grid.emplace(file, header.size() + static_cast<uint64_t>(valid) * stride);
   const cv::Vec3b* colors = color ? rgb.ptr<cv::Vec3b>(0) : nullptr;
   int32_t index = 0;
-  for (size_t i = 0; i < n; ++i) {
+  auto one = [&](size_t i) {
     const bool ok = std::isfinite(pts[i][2]);
-    if (organized) {
-      *grid++ = ok ? 1 : 0;
-      if (ok) std::memcpy(grid, &index, 4), grid += 4;
+    if (ok) {
+      char* out = file.Room(stride);
+      std::memcpy(out, &pts[i], 12);
+      if (color) std::memcpy(out + 12, &colors[i], 3);
+      file.Advance(stride);
     }
-    if (!ok) continue;
-    std::memcpy(vertex, &pts[i], 12);
-    if (color) std::memcpy(vertex + 12, &colors[i], 3);
-    vertex += stride, ++index;
+    if (grid) {
+      char* out = grid->Room(5);
+      out[0] = ok ? 1 : 0;
+      std::memcpy(out + 1, &index, 4);  // kept only where ok
+      grid->Advance(ok ? 5 : 1);
+    }
+    index += ok ? 1 : 0;
+  };
+  // Four points at a time where all four have depth (most of a frame).
+  const float* xyz_floats = reinterpret_cast<const float*>(pts);
+  size_t i = 0;
+  if (!color) {
+    for (; i + 4 <= n; i += 4) {
+      if (FiniteMask4(xyz_floats + 3 * i) != 15) {
+        for (size_t k = i; k < i + 4; ++k) one(k);
+        continue;
+      }
+      file.Append(&pts[i], 48);
+      if (grid) {
+        char* out = grid->Room(20);
+        for (int k = 0; k < 4; ++k, ++index) {
+          out[5 * k] = 1;
+          std::memcpy(out + 5 * k + 1, &index, 4);
+        }
+        grid->Advance(20);
+      }
+    }
   }
-  WriteBytes(path, header, buffer.data(), buffer.size());
+  for (; i < n; ++i) one(i);
+  if (grid) grid->Close();
+  file.Close();
 }
 
 void WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool zip) {
@@ -229,10 +354,16 @@ void WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool zip)
   fb.insert("X", Imf::Slice(Imf::FLOAT, const_cast<char*>(base), xs, ys));
   fb.insert("Y", Imf::Slice(Imf::FLOAT, const_cast<char*>(base + sizeof(float)), xs, ys));
   fb.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(base + 2 * sizeof(float)), xs, ys));
+  ExrBlockStream stream(path);  // throws IoError naming the file
   try {
-    Imf::OutputFile file(path.string().c_str(), header);
-    file.setFrameBuffer(fb);
-    file.writePixels(h);
+    {
+      Imf::OutputFile file(stream, header);
+      file.setFrameBuffer(fb);
+      file.writePixels(h);
+    }  // the line offsets are written when the file is destroyed
+    stream.Close();
+  } catch (const IoError&) {
+    throw;
   } catch (const std::exception& e) {
     throw IoError(path.string() + ": OpenEXR could not write: " + e.what());
   }
