@@ -1,8 +1,13 @@
 #include "io/pnm.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cstring>
 #include <fstream>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/error.h"
 #include "core/files.h"
@@ -18,15 +23,41 @@ DataLocation Loc(const std::string& file, int64_t frame,
   return where;
 }
 
-// Counts samples above kRawMax when read in `order`; returns the byte offset of
-// the first one in *first (or -1).
-// Samples above 2047 read in each byte order: a sample is above 2047 exactly
-// when its high byte is above 7, so one branch-free pass counts both orders.
-void CountAbove2047(const unsigned char* data, int64_t n, int64_t* big, int64_t* little) {
-  int64_t b = 0, l = 0;
-  for (int64_t i = 0; i < n; ++i) {
+// Decodes the samples big-endian (the PGM standard) into `dst` and counts the
+// samples above 2047 read in each byte order, in one pass: a sample is above
+// 2047 exactly when its high byte is above 7. Eight samples at a time.
+void DecodeBigAndCount(const unsigned char* data, int64_t n, uint16_t* dst, int64_t* big,
+                       int64_t* little) {
+  int64_t b = 0, l = 0, i = 0;
+#if defined(__SSE2__)
+  const __m128i high = _mm_set1_epi16(static_cast<short>(0xF800)), zero = _mm_setzero_si128();
+  while (i + 8 <= n) {
+    // Per 16-bit lane, counts of samples within range (subtracting the all-ones
+    // of a compare), flushed before a lane can overflow.
+    __m128i ok_big = zero, ok_little = zero;
+    const int64_t end = std::min(n, i + 8 * 32768) & ~int64_t{7};
+    int64_t k = i;
+    for (; k + 8 <= end; k += 8) {
+      const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + 2 * k));
+      const __m128i swapped = _mm_or_si128(_mm_slli_epi16(v, 8), _mm_srli_epi16(v, 8));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(dst + k), swapped);
+      ok_big = _mm_sub_epi16(ok_big, _mm_cmpeq_epi16(_mm_and_si128(swapped, high), zero));
+      ok_little = _mm_sub_epi16(ok_little, _mm_cmpeq_epi16(_mm_and_si128(v, high), zero));
+    }
+    alignas(16) uint16_t cb[8], cl[8];
+    _mm_store_si128(reinterpret_cast<__m128i*>(cb), ok_big);
+    _mm_store_si128(reinterpret_cast<__m128i*>(cl), ok_little);
+    int64_t within_big = 0, within_little = 0;
+    for (int j = 0; j < 8; ++j) within_big += cb[j], within_little += cl[j];
+    b += (k - i) - within_big;
+    l += (k - i) - within_little;
+    i = k;
+  }
+#endif
+  for (; i < n; ++i) {
     b += data[2 * i] > 7;
     l += data[2 * i + 1] > 7;
+    dst[i] = static_cast<uint16_t>(data[2 * i] << 8 | data[2 * i + 1]);
   }
   *big = b, *little = l;
 }
@@ -121,8 +152,12 @@ DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOr
         "truncated: " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(need));
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data() + h.data_offset);
 
+  DepthPgm out;
+  out.maxval = h.maxval;
+  out.depth.create(h.height, h.width);
+  uint16_t* dst = out.depth.ptr<uint16_t>();
   int64_t bad_big = 0, bad_little = 0;
-  CountAbove2047(data, n, &bad_big, &bad_little);
+  DecodeBigAndCount(data, n, dst, &bad_big, &bad_little);
   ByteOrder order;
   if (mode == ByteOrderMode::kBig || mode == ByteOrderMode::kLittle) {
     order = mode == ByteOrderMode::kBig ? ByteOrder::kBig : ByteOrder::kLittle;
@@ -138,15 +173,8 @@ DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOr
                     "sample value " + std::to_string(v) + " above 2047 (" + ToString(order) +
                         "-endian); not 11-bit raw depth");
   }
-  DepthPgm out;
   out.order = order;
-  out.maxval = h.maxval;
-  out.depth.create(h.height, h.width);
-  uint16_t* dst = out.depth.ptr<uint16_t>();
-  if (order == ByteOrder::kBig) {
-    for (int64_t i = 0; i < n; ++i)
-      dst[i] = static_cast<uint16_t>(data[2 * i] << 8 | data[2 * i + 1]);
-  } else {
+  if (order == ByteOrder::kLittle) {  // decoded big-endian above: again, the other way round
     for (int64_t i = 0; i < n; ++i)
       dst[i] = static_cast<uint16_t>(data[2 * i + 1] << 8 | data[2 * i]);
   }

@@ -30,6 +30,31 @@ TEST(Pnm, DepthRoundTripBothByteOrders) {
   }
 }
 
+// Decoding runs eight samples at a time with a one-by-one tail: sizes that are
+// not a multiple of eight, both orders, and a bad sample in the tail.
+TEST(Pnm, OddSizesDecodeAndCountInTheTail) {
+  TempDir dir;
+  cv::RNG rng(4);
+  for (const cv::Size size : {cv::Size(13, 7), cv::Size(3, 1), cv::Size(17, 1)}) {
+    cv::Mat1w raw(size);
+    rng.fill(raw, cv::RNG::UNIFORM, 0, 2048);
+    for (ByteOrder order : {ByteOrder::kBig, ByteOrder::kLittle}) {
+      const auto path = dir / (std::string("odd-") + ToString(order) + ".pgm");
+      WriteDepthPgm(path, raw, order, 65535);
+      const DepthPgm read = ReadDepthPgm(path, ByteOrderMode::kAuto, 0, false);
+      EXPECT_EQ(read.order, order) << size;
+      EXPECT_TRUE(test::SameMat(read.depth, raw)) << size;
+    }
+  }
+  cv::Mat1w raw(7, 13, uint16_t(700));
+  raw(6, 12) = 2100;  // the last sample, 90: byte offset 180 past the header
+  WriteDepthPgm(dir / "tail.pgm", raw, ByteOrder::kBig, 65535);
+  const std::string header = "P5 13 7 65535\n";
+  ExpectThrowWith<DataError>(
+      [&] { ReadDepthPgm(dir / "tail.pgm", ByteOrderMode::kBig, 0, false); },
+      {"tail.pgm", "byte " + std::to_string(header.size() + 180), "2100"});
+}
+
 TEST(Pnm, HeaderBytesMatchFakenectAndStandardLayout) {
   TempDir dir;
   WriteDepthPgm(dir / "a.pgm", cv::Mat1w(480, 640, uint16_t(0x0102)), ByteOrder::kBig, 2048);
