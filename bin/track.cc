@@ -41,18 +41,29 @@ Command TrackCommand() {
 Command EvaluateCommand() {
   return {
       "evaluate",
-      "Score a track against groundtruth.csv: 3D/2D errors, detection, swaps, jitter, lag",
+      "Score a track against groundtruth.csv or 2D pixel labels: 3D/2D errors, detection, swaps, "
+      "jitter, lag",
       [](CLI::App* app) -> std::function<int()> {
         auto o = std::make_shared<EvaluateOptions>();
         app->add_option("--track,-t", o->track, "folder written by depthgrasp track")->required();
-        app->add_option("--groundtruth,-g", o->groundtruth, "groundtruth.csv of the recording")
-            ->required();
+        auto* gt = app->add_option("--groundtruth,-g", o->groundtruth,
+                                   "groundtruth.csv of the recording (3D truth)");
+        auto* labels = app->add_option(
+            "--labels,-l", o->labels,
+            "labels.csv: 2D pixel labels (frame,point,u,v; point 'none': no hand), scored in "
+            "pixels and in 3D through the depth at the labelled pixel");
+        gt->excludes(labels);
+        app->add_option("--input,-i", o->input,
+                        "with --labels: the recording (default: the one the track was made from)");
         app->add_option("--output,-o", o->output, "output folder (evaluation.json, errors.csv)")
             ->required();
         app->add_flag("--overwrite", o->overwrite, "replace an existing output folder");
         return [o] {
-          const Evaluation ev = RunEvaluate(*o);
-          std::printf("%s\nwrote %s\n", ev.BriefReport().c_str(), o->output.string().c_str());
+          LabelScore labels;
+          const Evaluation ev = RunEvaluate(*o, &labels);
+          std::printf("%s\n", ev.BriefReport().c_str());
+          if (!o->labels.empty()) std::printf("%s\n", labels.BriefReport().c_str());
+          std::printf("wrote %s\n", o->output.string().c_str());
           return 0;
         };
       }};

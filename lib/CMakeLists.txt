@@ -54,7 +54,7 @@ depthgrasp_module(calibration
 
 depthgrasp_module(tracking
   SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
-          tracking/session.cc tracking/background.cc
+          tracking/session.cc tracking/background.cc tracking/labels.cc
   PUBLIC_DEPS dg_camera dg_io opencv_video opencv_imgproc)
 
 depthgrasp_module(haptics

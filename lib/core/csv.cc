@@ -20,11 +20,15 @@ std::vector<std::string> Split(const std::string& line) {
 }  // namespace
 
 CsvTable CsvTable::Read(const std::filesystem::path& path) {
+  return Parse(ReadFileBytes(path), path.string());
+}
+
+CsvTable CsvTable::Parse(const std::string& text, const std::string& path) {
   CsvTable t;
-  t.path_ = path.string();
-  std::istringstream in(ReadFileBytes(path));
+  t.path_ = path;
+  std::istringstream in(text);
   std::string line;
-  if (!std::getline(in, line)) throw DataError({path.string()}, "empty CSV file (no header)");
+  if (!std::getline(in, line)) throw DataError({path}, "empty CSV file (no header)");
   if (!line.empty() && line.back() == '\r') line.pop_back();
   t.header_ = Split(line);
   for (size_t i = 0; i < t.header_.size(); ++i) t.index_[t.header_[i]] = static_cast<int>(i);
@@ -35,9 +39,9 @@ CsvTable CsvTable::Read(const std::filesystem::path& path) {
     if (line.empty()) continue;
     auto cells = Split(line);
     if (cells.size() != t.header_.size())
-      throw DataError({path.string()},
-                      "line " + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
-                          " cells, the header has " + std::to_string(t.header_.size()));
+      throw DataError({path}, "line " + std::to_string(line_no) + ": " +
+                                  std::to_string(cells.size()) + " cells, the header has " +
+                                  std::to_string(t.header_.size()));
     t.cells_.push_back(std::move(cells));
   }
   return t;

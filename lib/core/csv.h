@@ -18,6 +18,8 @@ class CsvTable {
  public:
   // Throws DataError naming the file and line for a missing file or a ragged row.
   static CsvTable Read(const std::filesystem::path& path);
+  // The same from text in memory; `path` names it in errors.
+  static CsvTable Parse(const std::string& text, const std::string& path);
   const std::vector<std::string>& header() const { return header_; }
   size_t rows() const { return cells_.size(); }
   bool Has(const std::string& column) const { return index_.count(column) > 0; }

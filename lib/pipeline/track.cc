@@ -5,9 +5,11 @@
 #include <cstdio>
 #include <fstream>
 
+#include "camera/back_projector.h"
 #include "camera/calibration.h"
 #include "core/check.h"
 #include "core/error.h"
+#include "core/files.h"
 #include "core/output.h"
 #include "tracking/overlay.h"
 
@@ -61,20 +63,64 @@ TrackSummary RunTrack(const TrackOptions& o) {
 bool EvaluateOptions::Check(std::string* error) const {
   return OptionCheck("evaluate", error)
       .Required("track", track.string())
-      .Required("groundtruth", groundtruth.string())
+      .That(groundtruth.empty() != labels.empty(), "groundtruth",
+            groundtruth.string() + (labels.empty() ? "" : " and labels " + labels.string()),
+            "expected one of groundtruth (3D truth) and labels (2D pixel labels)")
+      .That(input.empty() || !labels.empty(), "input", input.string(),
+            "the recording is read only with labels")
       .Required("output", output.string())
       .That(fs::absolute(output) != fs::absolute(track), "output", output.string(),
             "must differ from the track folder")
       .ok();
 }
 
-Evaluation RunEvaluate(const EvaluateOptions& o) {
+namespace {
+
+// The labels scored in pixels, and as a ground-truth table through the depth
+// at the labelled pixels of the recording the track was made from.
+CsvTable LabelsAsGroundTruth(const EvaluateOptions& o, const CsvTable& track,
+                             const Calibration& calib, LabelScore* score) {
+  const PixelLabels labels = PixelLabels::Read(o.labels);
+  fs::path input = o.input;
+  if (input.empty()) {
+    const fs::path summary = o.track / "summary.json";
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(ReadFileBytes(summary));
+      input = j.at("options").at("input").get<std::string>();
+    } catch (const nlohmann::json::exception& e) {
+      throw DataError({summary.string()},
+                      std::string("options.input (the recording): ") + e.what() + "; give --input");
+    }
+  }
+  const std::unique_ptr<FrameSource> source = OpenRecording(input, RecordingOptions());
+  if (!source->SupportsRandomAccess())
+    throw UsageError("input: " + input.string() +
+                     " cannot be read frame by frame; labels need a fakenect or PGM recording");
+  const DepthTable table = MakeDepthTable(calib);
+  std::string text;
+  *score = ScoreLabels(
+      track, labels, calib.depth_camera,
+      [&](int64_t frame) {
+        cv::Mat1f z;
+        BackProjector::FrameToDepth(source->Read(frame), table, &z);
+        return z;
+      },
+      &text);
+  return CsvTable::Parse(text, o.labels.string() + " (through the depth at the labels)");
+}
+
+}  // namespace
+
+Evaluation RunEvaluate(const EvaluateOptions& o, LabelScore* labels_score) {
   std::string why;
   if (!o.Check(&why)) throw UsageError(why);
   CheckOutputFree(o.output, o.overwrite);
   const CsvTable track = CsvTable::Read(o.track / "track.csv");
-  const CsvTable gt = CsvTable::Read(o.groundtruth);
   const Calibration calib = ReadCalibration(o.track / "calibration.yaml");
+  LabelScore label_score;
+  const CsvTable gt = o.labels.empty() ? CsvTable::Read(o.groundtruth)
+                                       : LabelsAsGroundTruth(o, track, calib, &label_score);
   std::vector<ErrorRow> rows;
   const Evaluation ev = EvaluateTrack(track, gt, calib.depth_camera, &rows);
   StagedOutputDir out(o.output, o.overwrite);
@@ -88,9 +134,15 @@ Evaluation RunEvaluate(const EvaluateOptions& o) {
   }
   if (!media::WriteImage(out.staging() / "errors.png", DrawErrorTraces(rows, ev.frames)))
     throw IoError((o.output / "errors.png").string() + ": cannot write PNG");
-  nlohmann::json j = SummaryHeader(
-      "evaluate", {{"track", o.track.string()}, {"groundtruth", o.groundtruth.string()}});
+  nlohmann::json j = SummaryHeader("evaluate", {{"track", o.track.string()},
+                                                {"groundtruth", o.groundtruth.string()},
+                                                {"labels", o.labels.string()},
+                                                {"input", o.input.string()}});
   j["evaluation"] = ev.ToJson();
+  if (!o.labels.empty()) {
+    j["labels"] = label_score.ToJson();
+    if (labels_score) *labels_score = label_score;
+  }
   WriteJsonAtomic(out.staging() / "evaluation.json", j);
   out.Commit();
   return ev;

@@ -12,6 +12,7 @@
 #include "camera/depth_model.h"
 #include "io/open_recording.h"
 #include "tracking/evaluation.h"
+#include "tracking/labels.h"
 #include "tracking/session.h"
 #include "tracking/tracker.h"
 
@@ -35,12 +36,16 @@ TrackSummary RunTrack(const TrackOptions& options);
 
 struct EvaluateOptions {
   std::filesystem::path track;        // folder written by track
-  std::filesystem::path groundtruth;  // groundtruth.csv
+  std::filesystem::path groundtruth;  // groundtruth.csv (3D truth) ...
+  std::filesystem::path labels;       // ... or labels.csv (2D pixel labels, tracking/labels.h)
+  std::filesystem::path input;        // with labels: the recording (default: the track's own input)
   std::filesystem::path output;       // evaluation.json, errors.csv
   bool overwrite = false;
   bool Check(std::string* error) const;
 };
 
-Evaluation RunEvaluate(const EvaluateOptions& options);
+// With labels, their score goes to *labels_score (if given) and evaluation.json
+// "labels"; the 3D errors are through the depth at the labelled pixels.
+Evaluation RunEvaluate(const EvaluateOptions& options, LabelScore* labels_score = nullptr);
 
 }  // namespace depthgrasp

@@ -50,9 +50,8 @@ TEST(Pnm, OddSizesDecodeAndCountInTheTail) {
   raw(6, 12) = 2100;  // the last sample, 90: byte offset 180 past the header
   WriteDepthPgm(dir / "tail.pgm", raw, ByteOrder::kBig, 65535);
   const std::string header = "P5 13 7 65535\n";
-  ExpectThrowWith<DataError>(
-      [&] { ReadDepthPgm(dir / "tail.pgm", ByteOrderMode::kBig, 0, false); },
-      {"tail.pgm", "byte " + std::to_string(header.size() + 180), "2100"});
+  ExpectThrowWith<DataError>([&] { ReadDepthPgm(dir / "tail.pgm", ByteOrderMode::kBig, 0, false); },
+                             {"tail.pgm", "byte " + std::to_string(header.size() + 180), "2100"});
 }
 
 TEST(Pnm, HeaderBytesMatchFakenectAndStandardLayout) {

@@ -1,0 +1,142 @@
+// 2D pixel labels: read with their errors, and a track scored against labels
+// made from the synthetic ground truth, which evaluate also scores in 3D.
+#include "tracking/labels.h"
+
+#include <fstream>
+
+#include "core/error.h"
+#include "pipeline/track.h"
+#include "synth/recording.h"
+#include "test_util.h"
+#include "tracking/hand_detector.h"
+
+namespace depthgrasp {
+namespace {
+
+using test::ExpectThrowWith;
+using test::TempDir;
+
+void WriteText(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
+
+TEST(Labels, ReadAndRefuseNamingTheLine) {
+  TempDir dir;
+  WriteText(dir / "ok.csv",
+            "frame,point,u,v\n3,none,,\n5,index_tip,10.5,20\n5,palm_center,30,40\n");
+  const PixelLabels l = PixelLabels::Read(dir / "ok.csv");
+  ASSERT_EQ(l.frames.size(), 2u);
+  EXPECT_TRUE(l.frames.at(3).empty());
+  EXPECT_EQ(l.frames.at(5).at("index_tip"), cv::Point2d(10.5, 20));
+  WriteText(dir / "name.csv", "frame,point,u,v\n1,knuckle,1,2\n");
+  ExpectThrowWith<DataError>([&] { PixelLabels::Read(dir / "name.csv"); },
+                             {"name.csv", "line 2", "knuckle", "thumb_tip"});
+  WriteText(dir / "both.csv", "frame,point,u,v\n1,thumb_tip,1,2\n1,none,,\n");
+  ExpectThrowWith<DataError>([&] { PixelLabels::Read(dir / "both.csv"); },
+                             {"both.csv", "line 3", "none"});
+  WriteText(dir / "twice.csv", "frame,point,u,v\n1,thumb_tip,1,2\n1,thumb_tip,3,4\n");
+  ExpectThrowWith<DataError>([&] { PixelLabels::Read(dir / "twice.csv"); },
+                             {"twice.csv", "line 3", "twice"});
+  WriteText(dir / "uv.csv", "frame,point,u,v\n1,thumb_tip,,4\n");
+  ExpectThrowWith<DataError>([&] { PixelLabels::Read(dir / "uv.csv"); }, {"uv.csv", "line 2"});
+}
+
+TEST(Labels, DepthNearPixelTakesTheFrontSurface) {
+  cv::Mat1f z(10, 10, 2.0f);
+  z(5, 5) = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 3; v <= 7; ++v) z(v, 3) = z(v, 4) = 0.5f;  // an edge: the hand in front
+  EXPECT_FLOAT_EQ(DepthNearPixel(z, {5, 5}), 0.5f);       // 10 of 24 valid are the hand
+  EXPECT_FLOAT_EQ(DepthNearPixel(z, {8.4, 8.4}), 2.0f);
+  cv::Mat1f none(4, 4, std::numeric_limits<float>::quiet_NaN());
+  EXPECT_TRUE(std::isnan(DepthNearPixel(none, {1, 1})));
+}
+
+// Labels are the true points projected to pixels (every third frame), and five
+// frames are labelled without a hand though one is there: the pixel error is
+// the 2D error of the 3D evaluation, the 3D error through the depth at the
+// labels is close to the true 3D error, and the five are false hands.
+TEST(Labels, ScoreAgreesWithTheGroundTruthOnASyntheticHand) {
+  TempDir dir;
+  synth::SynthOptions s;
+  s.scene = "open-hand";
+  s.take = 90;
+  s.output = dir / "rec";
+  synth::RunSynth(s);
+  TrackOptions t;
+  t.input = s.output;
+  t.calibration = (s.output / "calibration.yaml").string();
+  t.output = dir / "track";
+  RunTrack(t);
+  const Calibration calib = ReadCalibration(t.output / "calibration.yaml");
+  const CsvTable gt = CsvTable::Read(s.output / "groundtruth.csv");
+  std::ofstream labels(dir / "labels.csv");
+  labels << "frame,point,u,v\n";
+  labels.precision(10);
+  int labelled = 0;
+  for (size_t r = 0; r < gt.rows(); r += 3) {
+    const int64_t frame = gt.Integer(r, gt.Column("frame"), 0, kMaxFrame);
+    if (r >= 75) {  // the last five labelled frames: "no hand"
+      labels << frame << ",none,,\n";
+      continue;
+    }
+    for (const char* name : {"thumb_tip", "index_tip", "palm_center"}) {
+      const auto p = gt.Point3(r, name);
+      if (!p || gt.Number(r, gt.Column(std::string(name) + "_visible")) != 1.0) continue;
+      const cv::Point2d px = calib.depth_camera.Project({(*p)[0], (*p)[1], (*p)[2]});
+      labels << frame << "," << name << "," << px.x << "," << px.y << "\n";
+      labelled += name == std::string("index_tip");
+    }
+  }
+  labels.close();
+  ASSERT_GE(labelled, 20);
+
+  EvaluateOptions e3;
+  e3.track = t.output;
+  e3.groundtruth = s.output / "groundtruth.csv";
+  e3.output = dir / "eval-3d";
+  const Evaluation truth = RunEvaluate(e3);
+  EvaluateOptions e2;
+  e2.track = t.output;
+  e2.labels = dir / "labels.csv";
+  e2.output = dir / "eval-labels";
+  LabelScore score;
+  const Evaluation through_depth = RunEvaluate(e2, &score);
+
+  EXPECT_EQ(score.none_frames, 5);
+  EXPECT_EQ(score.false_hands, 5);
+  EXPECT_EQ(score.hand_frames, 25);
+  EXPECT_GE(score.hand_frames_tracked, 24);  // the tracker's first frame may precede its lock
+  for (const char* name : {"thumb_tip", "index_tip"}) {
+    const LabelPointScore& p = score.points.at(name);
+    EXPECT_GE(p.reported, p.labelled - 1) << name;
+    // The tracker's pixel against the projected truth: the evaluation's 2D
+    // error over all frames, sampled every third.
+    EXPECT_NEAR(p.error_px.median, truth.points.at(name).error_2d_px.median, 1.0) << name;
+    EXPECT_LT(p.error_px.median, 3.0) << name;
+    // In 3D through the depth at the labelled pixel: the fingertip's skin,
+    // which the tracker's tip is a finger's radius behind (as the truth's is):
+    // the error grows by up to that radius, and no more.
+    EXPECT_EQ(p.with_depth, p.labelled) << name;
+    const double radius_mm =
+        1e3 * (name == std::string("thumb_tip") ? HandDetectorOptions().thumb_radius_m
+                                                : HandDetectorOptions().finger_radius_m);
+    EXPECT_GE(through_depth.points.at(name).error_3d_mm.median,
+              truth.points.at(name).error_3d_mm.median - 1.0)
+        << name;
+    EXPECT_LE(through_depth.points.at(name).error_3d_mm.median,
+              truth.points.at(name).error_3d_mm.median + radius_mm + 1.0)
+        << name;
+  }
+  std::ifstream in(dir / "eval-labels" / "evaluation.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["labels"]["false_hands"], 5);
+  EXPECT_EQ(j["options"]["labels"], (dir / "labels.csv").string());
+
+  EvaluateOptions bad = e2;
+  bad.groundtruth = e3.groundtruth;
+  bad.output = dir / "eval-bad";
+  ExpectThrowWith<UsageError>([&] { RunEvaluate(bad); }, {"groundtruth", "labels"});
+}
+
+}  // namespace
+}  // namespace depthgrasp
