@@ -37,3 +37,8 @@ if(EXISTS "${DEPTHGRASP_ANCHORS}/plain_pcl_convert.cc")
   target_include_directories(plain_pcl_convert SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(plain_pcl_convert PRIVATE ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
 endif()
+
+add_executable(cloud_writer_benchmark cloud_writer_benchmark.cc)
+target_compile_definitions(cloud_writer_benchmark PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(cloud_writer_benchmark PRIVATE dg_camera dg_io dg_synth OpenEXR::OpenEXR benchmark::benchmark)
+depthgrasp_target_defaults(cloud_writer_benchmark)

@@ -229,8 +229,14 @@ TEST(Track, OptionChecksNameTheField) {
   e.output = "e";
   std::string why;
   EXPECT_FALSE(e.Check(&why));
-  EXPECT_EQ(why, "evaluate.groundtruth = '': required");
+  EXPECT_EQ(why,
+            "evaluate.groundtruth = '': expected one of groundtruth (3D truth) and labels (2D "
+            "pixel labels)");
+  e.input = "rec";
   e.groundtruth = "g.csv";
+  EXPECT_FALSE(e.Check(&why));
+  EXPECT_EQ(why, "evaluate.input = 'rec': the recording is read only with labels");
+  e.input.clear();
   e.output = "t";
   EXPECT_FALSE(e.Check(&why));
   EXPECT_NE(why.find("must differ from the track folder"), std::string::npos) << why;
