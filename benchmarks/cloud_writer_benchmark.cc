@@ -55,6 +55,14 @@ const Fixture& Data() {
   return f;
 }
 
+// Each iteration writes a new file, as convert does (the last one removed
+// untimed): rewriting a file in place makes ext4 start its writeback at close.
+void Fresh(benchmark::State& state, const fs::path& file) {
+  state.PauseTiming();
+  fs::remove(file);
+  state.ResumeTiming();
+}
+
 void Finish(benchmark::State& state, const fs::path& file) {
   const auto bytes = static_cast<int64_t>(fs::file_size(file));
   state.SetBytesProcessed(state.iterations() * bytes);
@@ -66,6 +74,7 @@ void WriteAs(benchmark::State& state, CloudFormat format, bool organized, bool e
   const Fixture& d = Data();
   const fs::path file = d.dir / (std::string("c") + Extension(format));
   for (auto _ : state) {
+    Fresh(state, file);
     const CloudStats st = WriteCloud(file, format, d.xyz, cv::Mat3b(), {organized, true, exr_zip});
     benchmark::DoNotOptimize(st.valid);
   }
@@ -92,6 +101,7 @@ void BM_OpenExr(benchmark::State& state, Imf::Compression compression, int zip_l
   const char* base = reinterpret_cast<const char*>(d.xyz.ptr<cv::Vec3f>(0));
   const size_t xs = sizeof(cv::Vec3f), ys = xs * static_cast<size_t>(w);
   for (auto _ : state) {
+    Fresh(state, file);
     Imf::Header header(w, h);
     for (const char* name : {"depth", "X", "Y", "Z"})
       header.channels().insert(name, Imf::Channel(Imf::FLOAT));
