@@ -18,8 +18,7 @@
 #include "camera/back_projector.h"
 #include "camera/calibration.h"
 #include "io/cloud_writers.h"
-#include "io/fakenect.h"
-#include "synth/recording.h"
+#include "office_frame.h"
 
 namespace {
 
@@ -32,17 +31,7 @@ struct Fixture {
   fs::path dir;
   Fixture() {
     const Calibration calib = PresetCalibration("paper");
-    const fs::path rec =
-        fs::path(DEPTHGRASP_SOURCE_DIR) / ".." / "shared" / "datasets" / "fakenect-office-planes";
-    cv::Mat1w raw;
-    if (fs::exists(rec)) {
-      raw = FakenectSource(rec).Read(0).depth;
-      source = "fakenect-office-planes frame 0";
-    } else {
-      const synth::KinectSensor sensor(calib, {});
-      raw = sensor.RenderDepth(synth::MakeSequence("planes")->Frame(0, 1).scene, 1).raw;
-      source = "synthetic planes scene";
-    }
+    const cv::Mat1w raw = bench::OfficeFrame(calib, &source);
     BackProjector(calib.depth_camera).RawToXyz(raw, DepthTable(*calib.depth_model), &xyz);
     dir = fs::temp_directory_path() / ("depthgrasp-writer-bench-" + std::to_string(::getpid()));
     fs::create_directories(dir);

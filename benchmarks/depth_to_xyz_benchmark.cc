@@ -15,8 +15,7 @@
 
 #include "camera/back_projector.h"
 #include "camera/calibration.h"
-#include "io/fakenect.h"
-#include "synth/recording.h"
+#include "office_frame.h"
 
 namespace {
 
@@ -26,18 +25,7 @@ struct Fixture {
   Calibration calib = PresetCalibration("paper");
   cv::Mat1w raw;
   std::string source;
-  Fixture() {
-    const std::filesystem::path rec = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / ".." /
-                                      "shared" / "datasets" / "fakenect-office-planes";
-    if (std::filesystem::exists(rec)) {
-      raw = FakenectSource(rec).Read(0).depth;
-      source = "fakenect-office-planes frame 0";
-    } else {
-      const synth::KinectSensor sensor(calib, {});
-      raw = sensor.RenderDepth(synth::MakeSequence("planes")->Frame(0, 1).scene, 1).raw;
-      source = "synthetic planes scene";
-    }
-  }
+  Fixture() { raw = bench::OfficeFrame(calib, &source); }
 };
 
 const Fixture& Data() {

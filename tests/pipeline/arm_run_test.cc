@@ -12,6 +12,7 @@
 #include "pipeline/arm.h"
 #include "pipeline/track.h"
 #include "synth/recording.h"
+#include "synth_track.h"
 #include "test_util.h"
 
 namespace depthgrasp {
@@ -23,14 +24,7 @@ std::filesystem::path Track(const TempDir& dir) {
   synth::SynthOptions s;
   s.scene = "open-hand";
   s.frames = 45;
-  s.output = dir / "rec";
-  synth::RunSynth(s);
-  TrackOptions t;
-  t.input = s.output;
-  t.calibration = (s.output / "calibration.yaml").string();
-  t.output = dir / "track";
-  RunTrack(t);
-  return t.output;
+  return test::SynthAndTrack(s, dir.path()).output;
 }
 
 // A skeleton whose arm takes the given (shoulder, elbow) angles, one row per

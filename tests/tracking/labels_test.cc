@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "pipeline/track.h"
 #include "synth/recording.h"
+#include "synth_track.h"
 #include "test_util.h"
 #include "tracking/hand_detector.h"
 
@@ -60,15 +61,9 @@ TEST(Labels, ScoreAgreesWithTheGroundTruthOnASyntheticHand) {
   synth::SynthOptions s;
   s.scene = "open-hand";
   s.take = 90;
-  s.output = dir / "rec";
-  synth::RunSynth(s);
-  TrackOptions t;
-  t.input = s.output;
-  t.calibration = (s.output / "calibration.yaml").string();
-  t.output = dir / "track";
-  RunTrack(t);
+  const TrackOptions t = test::SynthAndTrack(s, dir.path());
   const Calibration calib = ReadCalibration(t.output / "calibration.yaml");
-  const CsvTable gt = CsvTable::Read(s.output / "groundtruth.csv");
+  const CsvTable gt = CsvTable::Read(t.input / "groundtruth.csv");
   std::ofstream labels(dir / "labels.csv");
   labels << "frame,point,u,v\n";
   labels.precision(10);
@@ -92,7 +87,7 @@ TEST(Labels, ScoreAgreesWithTheGroundTruthOnASyntheticHand) {
 
   EvaluateOptions e3;
   e3.track = t.output;
-  e3.groundtruth = s.output / "groundtruth.csv";
+  e3.groundtruth = t.input / "groundtruth.csv";
   e3.output = dir / "eval-3d";
   const Evaluation truth = RunEvaluate(e3);
   EvaluateOptions e2;
