@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -180,10 +181,13 @@ class BlockFile {
   }
 
  private:
-  // Two blocks per thread: a file's and a second position's in it.
+  // Two blocks per thread, a file's and a second position's in it, each
+  // allocated on first use and left uninitialised (pages never written are
+  // never resident).
   static char* Block(int slot) {
-    thread_local std::vector<char> blocks(2 * kBlock);
-    return blocks.data() + static_cast<size_t>(slot) * kBlock;
+    thread_local std::unique_ptr<char[]> blocks[2];
+    if (!blocks[slot]) blocks[slot].reset(new char[kBlock]);
+    return blocks[slot].get();
   }
   void Flush() {
     Write(block_, used_);
