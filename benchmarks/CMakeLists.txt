@@ -42,3 +42,7 @@ add_executable(cloud_writer_benchmark cloud_writer_benchmark.cc)
 target_compile_definitions(cloud_writer_benchmark PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(cloud_writer_benchmark PRIVATE dg_camera dg_io dg_synth OpenEXR::OpenEXR benchmark::benchmark)
 depthgrasp_target_defaults(cloud_writer_benchmark)
+
+# The I/O floor of convert_scaling.sh: the same reads and writes, nothing else.
+add_executable(io_floor io_floor.cc)
+depthgrasp_target_defaults(io_floor)

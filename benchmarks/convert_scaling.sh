@@ -5,8 +5,9 @@
 # PCD. Alternates peer, --jobs 1 and --jobs 2 REPEATS times (default 5) and reports
 # medians of wall time, CPU time and peak memory, with ratios; then PLY and EXR at
 # --jobs 1, a synthetic recording of LONG frames (default 1000) for the cost per
-# frame at scale, and the I/O floor (reading the input bytes, writing the output
-# bytes with dd). Writes benchmarks/results/convert_scaling.json.
+# frame at scale; in both sets the I/O floor (io_floor.cc: reading the input
+# files and writing the output's bytes, a file per frame, in one process)
+# alternating with the others. Writes benchmarks/results/convert_scaling.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${BIN:-build/bin/depthgrasp}
@@ -15,7 +16,7 @@ rec=${REC:-../shared/datasets/fakenect-office-planes}
 repeats=${REPEATS:-5}
 long=${LONG:-1000}
 calib=calibration/paper.yaml
-for f in "$bin" "$peer"; do [ -x "$f" ] || { echo "convert_scaling: $f is not built" >&2; exit 1; }; done
+for f in "$bin" "$peer" "${FLOOR:-build/benchmarks/io_floor}"; do [ -x "$f" ] || { echo "convert_scaling: $f is not built" >&2; exit 1; }; done
 [ -d "$rec" ] || { echo "convert_scaling: $rec is absent" >&2; exit 1; }
 tmp=${TMPDIR_BENCH:-$(mktemp -d -p "$(dirname "$(readlink -f "$bin")")")}  # the outputs' filesystem
 trap 'rm -rf "$tmp"' EXIT
@@ -44,10 +45,19 @@ run_set() {
       rm -rf "$tmp/out"; mkdir -p "$tmp/out"; sync
       # shellcheck disable=SC2086
       timed ${cmds[$i]//@IN@/$input} >>"$tmp/${names[$i]}.runs"
+      # On this VM the first process to write after the peer's memory-mapped
+      # files are freed pays up to 5x for its page cache, whoever it is: an
+      # untimed run of the floor's writer takes that after each peer run.
+      if [ "${names[$i]}" = peer ]; then
+        rm -rf "$tmp/out"; sync
+        # shellcheck disable=SC2086
+        ${floor_cmd//@IN@/$input} && rm -rf "$tmp/out" && sync
+      fi
     done
   done
   for n in "${names[@]}"; do
     for k in 1 2 3; do awk -v k=$k '{ print $k }' "$tmp/$n.runs" | median >"$tmp/$n.$k"; done
+    awk '{ print $1 }' "$tmp/$n.runs" | sort -g | head -1 >"$tmp/$n.min"  # the fastest run's wall time
   done
   printf '%-14s %9s %9s %9s %10s %12s\n' run wall_s cpu_s peak_MB ms/frame "peer/this"
   for n in "${names[@]}"; do
@@ -65,7 +75,9 @@ json_set() {
 }
 
 ours="$bin convert -i @IN@ -c $calib -o $tmp/out/c --format"
+floor_cmd="${FLOOR:-build/benchmarks/io_floor} @IN@ $tmp/out/c $((640 * 480 * 12 + 173))"
 add peer "$peer @IN@ $tmp/out"
+add floor "$floor_cmd"
 add jobs1 "$ours pcd --organized --jobs 1"
 add jobs2 "$ours pcd --organized --jobs 2"
 add ply_jobs1 "$ours ply --organized --jobs 1"
@@ -84,24 +96,17 @@ printf 'peak memory above the peer, in frames: jobs1 %s, jobs2 %s, PLY %s, EXR %
 over_pcd="{\"ply\": $(ratio ply_jobs1 jobs1), \"exr_zip\": $(ratio exr_jobs1 jobs1), \"exr_none\": $(ratio exr_none_jobs1 jobs1)}"
 mem_frames="{\"jobs1\": $(frames_over jobs1), \"jobs2\": $(frames_over jobs2), \"ply_jobs1\": $(frames_over ply_jobs1), \"exr_jobs1\": $(frames_over exr_jobs1)}"
 
-# The I/O floor: the same input bytes read (cat, one process) and the same
-# output bytes written as the same number of files (dd, one process: a file per
-# output block), to the outputs' filesystem. Median of REPEATS.
-in_bytes=$(find "$rec" -name 'd-*.pgm' -printf '%s\n' | awk '{ s += $1 } END { print s }')
-out_file=$((640 * 480 * 12 + 173))
-out_bytes=$((frames * out_file))
-: >"$tmp/floor.runs"
-for _ in $(seq 1 "$repeats"); do
-  rm -f "$tmp"/floor_*
-  floor_start=$(date +%s.%N)
-  find "$rec" -name 'd-*.pgm' -exec cat {} + >/dev/null
-  dd if=/dev/zero of="$tmp/floor_all" bs="$out_file" count="$frames" status=none
-  awk -v a="$floor_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.3f\n", b - a }' >>"$tmp/floor.runs"
-done
-floor=$(median <"$tmp/floor.runs")
-rm -f "$tmp"/floor_*
-printf 'I/O floor (read %d bytes, write %d bytes in blocks of %d files): %.3f s; jobs1 is %.2fx and jobs2 %.2fx the floor\n' \
-  "$in_bytes" "$out_bytes" "$frames" "$floor" "$(awk -v f=$floor '{ print $1 / f }' $tmp/jobs1.1)" "$(awk -v f=$floor '{ print $1 / f }' $tmp/jobs2.1)"
+# The I/O floor ran alternating with the others (io_floor.cc: every input
+# frame read, the same number of files of the organised PCD's size written, one
+# process), taken as its fastest run (a floor; this VM's page-cache writes vary
+# by up to 5x between runs): each run's median against it.
+floor_ratio() { awk -v a="$(cat "$tmp/$1.1")" -v b="$(cat "$tmp/floor.min")" 'BEGIN { printf "%.2f", a / b }'; }
+floor_line() {
+  printf 'I/O floor (fastest run) %.3f s: jobs1 %sx and jobs2 %sx of it (their fastest: %.3f s, %.3f s)\n' \
+    "$(cat $tmp/floor.min)" "$(floor_ratio jobs1)" "$(floor_ratio jobs2)" "$(cat $tmp/jobs1.min)" "$(cat $tmp/jobs2.min)"
+}
+floor_line
+floor=$(cat "$tmp/floor.min")
 
 # At scale: a long synthetic recording (cached between runs in LONG_REC).
 long_rec=${LONG_REC:-/tmp/depthgrasp-convert-bench-$long}
@@ -110,14 +115,17 @@ if [ ! -f "$long_rec/INDEX.txt" ]; then
 fi
 names=(); cmds=()
 add peer "$peer @IN@ $tmp/out"
+add floor "$floor_cmd"
 add jobs1 "$ours pcd --organized --jobs 1"
 add jobs2 "$ours pcd --organized --jobs 2"
 saved=$repeats; repeats=${LONG_REPEATS:-3}
 echo "== synthetic open-hand ($long frames), medians of $repeats alternating runs"
 run_set "$long_rec" "$long"
 sets+=("$(json_set "synth open-hand" "$long")")
+floor_line
+long_floor=$(cat "$tmp/floor.min")
 repeats=$saved
 
 mkdir -p benchmarks/results
-echo "{\"benchmark\": \"convert to organised binary PCD against plain_pcl_convert\", \"repeats\": $repeats, \"cores\": $(nproc), \"io_floor_s\": $floor, \"time_over_pcd\": $over_pcd, \"memory_above_peer_frames\": $mem_frames, \"sets\": [$(IFS=,; echo "${sets[*]}")]}" >benchmarks/results/convert_scaling.json
+echo "{\"benchmark\": \"convert to organised binary PCD against plain_pcl_convert\", \"repeats\": $repeats, \"cores\": $(nproc), \"io_floor_s\": $floor, \"io_floor_long_s\": $long_floor, \"time_over_pcd\": $over_pcd, \"memory_above_peer_frames\": $mem_frames, \"sets\": [$(IFS=,; echo "${sets[*]}")]}" >benchmarks/results/convert_scaling.json
 echo "wrote benchmarks/results/convert_scaling.json"
