@@ -12,9 +12,9 @@ const Api& Plugin() {
   constexpr const char* kBuildPath = nullptr;
 #endif
   // Loaded once; a failure is thrown again at the next use.
-  static const Api* api = static_cast<const Api*>(
-      LoadPlugin({"libdepthgrasp_media.so", "DEPTHGRASP_MEDIA_LIBRARY", "depthgrasp_media_api",
-                  kApiVersion, kBuildPath, "images, video, windows"}));
+  static const Api* api = LoadPluginApi<Api>({"libdepthgrasp_media.so", "DEPTHGRASP_MEDIA_LIBRARY",
+                                              "depthgrasp_media_api", kApiVersion, kBuildPath,
+                                              "images, video, windows"});
   return *api;
 }
 

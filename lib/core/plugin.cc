@@ -12,7 +12,7 @@
 
 namespace depthgrasp {
 
-const void* LoadPlugin(const PluginSpec& spec) {
+const void* LoadPlugin(const PluginSpec& spec, const void* (*call)(void* entry)) {
   std::vector<std::string> candidates;
   if (const char* env = std::getenv(spec.env)) candidates.emplace_back(env);
   if (const std::filesystem::path dir = ProgramDir(); !dir.empty()) {
@@ -29,8 +29,8 @@ const void* LoadPlugin(const PluginSpec& spec) {
       tried += (tried.empty() ? "" : "; ") + std::string(dlerror());
       continue;
     }
-    auto* entry = reinterpret_cast<const void* (*)()>(dlsym(handle, spec.entry));
-    const void* api = entry ? entry() : nullptr;
+    void* entry = dlsym(handle, spec.entry);
+    const void* api = entry ? call(entry) : nullptr;
     if (api && *static_cast<const int*>(api) == spec.version) return api;
     tried += (tried.empty() ? "" : "; ") + path + ": not a depthgrasp plugin of this version";
   }

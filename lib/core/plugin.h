@@ -16,8 +16,17 @@ struct PluginSpec {
 };
 
 // The plugin's Api, looked for at $env, beside the running program, in ../lib
-// of the program, at build_path, then on the loader's own search path. Throws
-// IoError naming what it tried.
-const void* LoadPlugin(const PluginSpec& spec);
+// of the program, at build_path, then on the loader's own search path. `call`
+// calls the entry found (dlsym's address) through its own type and returns its
+// Api. Throws IoError naming what it tried.
+const void* LoadPlugin(const PluginSpec& spec, const void* (*call)(void* entry));
+
+// LoadPlugin for an entry `const Api* entry()`.
+template <typename Api>
+const Api* LoadPluginApi(const PluginSpec& spec) {
+  return static_cast<const Api*>(LoadPlugin(spec, [](void* entry) -> const void* {
+    return reinterpret_cast<const Api* (*)()>(entry)();
+  }));
+}
 
 }  // namespace depthgrasp

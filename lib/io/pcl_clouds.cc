@@ -14,9 +14,9 @@ int64_t WriteAscii(const std::filesystem::path& path, bool ply, const cv::Mat3f&
 #else
   constexpr const char* kBuildPath = nullptr;
 #endif
-  static const Api* api = static_cast<const Api*>(
-      LoadPlugin({"libdepthgrasp_pcl.so", "DEPTHGRASP_PCL_LIBRARY", "depthgrasp_pcl_api",
-                  kApiVersion, kBuildPath, "ASCII PCD and PLY through PCL"}));
+  static const Api* api =
+      LoadPluginApi<Api>({"libdepthgrasp_pcl.so", "DEPTHGRASP_PCL_LIBRARY", "depthgrasp_pcl_api",
+                          kApiVersion, kBuildPath, "ASCII PCD and PLY through PCL"});
   char error[512] = "";
   const int64_t valid =
       api->write_ascii(path.c_str(), ply, xyz, rgb, organized, error, sizeof error);
