@@ -9,6 +9,7 @@
 #include "core/frame.h"
 #include "core/plot.h"
 #include "core/stats.h"
+#include "tracking/observation.h"
 
 namespace depthgrasp {
 
@@ -76,9 +77,7 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
   }
   Evaluation ev;
   ev.frames = static_cast<int64_t>(track.rows());
-  const std::vector<std::string> names = {"thumb_tip",    "index_tip",  "middle_tip",
-                                          "ring_tip",     "pinky_tip",  "palm_center",
-                                          "wrist_radial", "wrist_ulnar"};
+  const std::vector<std::string>& names = HandPointNames();
   std::vector<double> tips_err;
   std::vector<std::pair<double, double>> tips_by_z;
   const int status_col = track.Column("status");

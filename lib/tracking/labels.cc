@@ -9,15 +9,18 @@
 
 #include "core/error.h"
 #include "core/stats.h"
+#include "tracking/observation.h"
 
 namespace depthgrasp {
 namespace {
 
-const std::vector<std::string>& PointNames() {
-  static const std::vector<std::string> names = {"thumb_tip",    "index_tip",  "middle_tip",
-                                                 "ring_tip",     "pinky_tip",  "palm_center",
-                                                 "wrist_radial", "wrist_ulnar"};
-  return names;
+// "thumb_tip, index_tip, ... or wrist_ulnar", for the error naming a bad point.
+std::string PointNameList() {
+  const auto& names = HandPointNames();
+  std::string out;
+  for (size_t i = 0; i < names.size(); ++i)
+    out += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  return out;
 }
 
 }  // namespace
@@ -38,11 +41,10 @@ PixelLabels PixelLabels::Read(const std::filesystem::path& path) {
                                              " is labelled 'none' and also has points");
       continue;
     }
-    if (std::find(PointNames().begin(), PointNames().end(), point) == PointNames().end())
-      throw DataError({path.string()}, line + "point '" + point +
-                                           "': expected none, thumb_tip, index_tip, middle_tip, "
-                                           "ring_tip, pinky_tip, palm_center, wrist_radial or "
-                                           "wrist_ulnar");
+    if (std::find(HandPointNames().begin(), HandPointNames().end(), point) ==
+        HandPointNames().end())
+      throw DataError({path.string()},
+                      line + "point '" + point + "': expected none, " + PointNameList());
     if (none.count(frame))
       throw DataError({path.string()}, line + "frame " + std::to_string(frame) +
                                            " is labelled 'none' and also has points");
@@ -120,12 +122,12 @@ LabelScore ScoreLabels(const CsvTable& track, const PixelLabels& labels,
   std::ostringstream csv;
   csv.precision(9);
   csv << "frame";
-  for (const auto& name : PointNames())
+  for (const auto& name : HandPointNames())
     csv << "," << name << "_x," << name << "_y," << name << "_z," << name << "_visible";
   csv << "\n";
   for (size_t r = 0; r < track.rows(); ++r) {
     csv << track.Text(r, fc);
-    for (const auto& name : PointNames()) {
+    for (const auto& name : HandPointNames()) {
       const auto p = truth[r].find(name);
       if (p == truth[r].end()) {
         csv << ",,,,0";

@@ -13,6 +13,15 @@
 
 namespace depthgrasp {
 
+// The hand's named points, in the order the track, the evaluation and the
+// labels list them.
+inline const std::vector<std::string>& HandPointNames() {
+  static const std::vector<std::string> names = {"thumb_tip",    "index_tip",  "middle_tip",
+                                                 "ring_tip",     "pinky_tip",  "palm_center",
+                                                 "wrist_radial", "wrist_ulnar"};
+  return names;
+}
+
 enum class TrackStatus {
   kTracked,   // measured this frame
   kCoasting,  // not measured this frame; filtered points are predictions

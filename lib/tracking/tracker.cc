@@ -50,13 +50,6 @@ bool ForegroundDepth(const RawFrame& frame, const DepthTable& table, BackgroundM
 
 const cv::Mat1f kNoDepth;
 
-const std::vector<std::string>& HandNames() {
-  static const std::vector<std::string> n = {"thumb_tip",    "index_tip",  "middle_tip",
-                                             "ring_tip",     "pinky_tip",  "palm_center",
-                                             "wrist_radial", "wrist_ulnar"};
-  return n;
-}
-
 class HandTrackerImpl : public Tracker {
  public:
   HandTrackerImpl(const Calibration& c, const TrackerOptions& o)
@@ -64,7 +57,7 @@ class HandTrackerImpl : public Tracker {
         detector_(c.depth_camera, o.detector),
         smoother_(o.kalman),
         background_(o.background) {}
-  std::vector<std::string> PointNames() const override { return HandNames(); }
+  std::vector<std::string> PointNames() const override { return HandPointNames(); }
   const HandObservation& last_observation() const override { return obs_; }
   const cv::Mat1f& last_depth() const override { return searched_ ? z_ : kNoDepth; }
 
@@ -83,8 +76,8 @@ class HandTrackerImpl : public Tracker {
     std::map<std::string, cv::Vec3d> measured;
     for (const auto& [name, p] : obs_.points) measured[name] = p.position_m;
     const bool tips = obs_.points.count("thumb_tip") && obs_.points.count("index_tip");
-    const auto filtered = smoother_.Update(out.t_s, measured, HandNames());
-    for (const auto& name : HandNames()) {
+    const auto filtered = smoother_.Update(out.t_s, measured, HandPointNames());
+    for (const auto& name : HandPointNames()) {
       TrackedPoint tp;
       if (const auto it = filtered.find(name); it != filtered.end()) SetFiltered(it->second, &tp);
       if (const auto it = obs_.points.find(name); it != obs_.points.end()) {
