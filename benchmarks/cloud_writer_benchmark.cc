@@ -81,8 +81,8 @@ BENCHMARK(BM_WriteCloud_PlyOrganized)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WriteCloud_ExrNone)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WriteCloud_ExrZip)->Unit(benchmark::kMillisecond);
 
-// OpenEXR's own file writer with the writer's four float channels (depth,
-// X, Y, Z from the interleaved image) and each lossless compression.
+// OpenEXR's own file writer with the writer's three float channels (X, Y,
+// Z from the interleaved image) and each lossless compression.
 void BM_OpenExr(benchmark::State& state, Imf::Compression compression, int zip_level) {
   const Fixture& d = Data();
   const fs::path file = d.dir / "openexr.exr";
@@ -92,12 +92,11 @@ void BM_OpenExr(benchmark::State& state, Imf::Compression compression, int zip_l
   for (auto _ : state) {
     Fresh(state, file);
     Imf::Header header(w, h);
-    for (const char* name : {"depth", "X", "Y", "Z"})
+    for (const char* name : {"X", "Y", "Z"})
       header.channels().insert(name, Imf::Channel(Imf::FLOAT));
     header.compression() = compression;
     if (zip_level > 0) header.zipCompressionLevel() = zip_level;
     Imf::FrameBuffer fb;
-    fb.insert("depth", Imf::Slice(Imf::FLOAT, const_cast<char*>(base + 8), xs, ys));
     fb.insert("X", Imf::Slice(Imf::FLOAT, const_cast<char*>(base), xs, ys));
     fb.insert("Y", Imf::Slice(Imf::FLOAT, const_cast<char*>(base + 4), xs, ys));
     fb.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(base + 8), xs, ys));

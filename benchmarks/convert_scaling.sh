@@ -82,7 +82,7 @@ add jobs1 "$ours pcd --organized --jobs 1"
 add jobs2 "$ours pcd --organized --jobs 2"
 add ply_jobs1 "$ours ply --organized --jobs 1"
 add exr_jobs1 "$ours exr --jobs 1"
-add exr_none_jobs1 "$ours exr --exr-compression none --jobs 1"
+add exr_zip_jobs1 "$ours exr --exr-compression zip --jobs 1"
 frames=$(find "$rec" -name 'd-*.pgm' | wc -l)
 echo "== $rec ($frames frames), medians of $repeats alternating runs"
 run_set "$rec" "$frames"
@@ -91,9 +91,9 @@ sets=("$(json_set "$(basename "$rec")" "$frames")")
 # peer's in frames (a frame: the 640x480 XYZ image, 3.5 MiB).
 ratio() { awk -v a="$(cat "$tmp/$1.1")" -v b="$(cat "$tmp/$2.1")" 'BEGIN { printf "%.2f", a / b }'; }
 frames_over() { awk -v a="$(cat "$tmp/$1.3")" -v b="$(cat "$tmp/peer.3")" 'BEGIN { printf "%.2f", (a - b) / (640 * 480 * 12 / 1024) }'; }
-printf 'time / PCD time (jobs 1): PLY %s, EXR ZIP %s, EXR none %s\n' "$(ratio ply_jobs1 jobs1)" "$(ratio exr_jobs1 jobs1)" "$(ratio exr_none_jobs1 jobs1)"
+printf 'time / PCD time (jobs 1): PLY %s, EXR %s, EXR ZIP %s\n' "$(ratio ply_jobs1 jobs1)" "$(ratio exr_jobs1 jobs1)" "$(ratio exr_zip_jobs1 jobs1)"
 printf 'peak memory above the peer, in frames: jobs1 %s, jobs2 %s, PLY %s, EXR %s\n' "$(frames_over jobs1)" "$(frames_over jobs2)" "$(frames_over ply_jobs1)" "$(frames_over exr_jobs1)"
-over_pcd="{\"ply\": $(ratio ply_jobs1 jobs1), \"exr_zip\": $(ratio exr_jobs1 jobs1), \"exr_none\": $(ratio exr_none_jobs1 jobs1)}"
+over_pcd="{\"ply\": $(ratio ply_jobs1 jobs1), \"exr\": $(ratio exr_jobs1 jobs1), \"exr_zip\": $(ratio exr_zip_jobs1 jobs1)}"
 mem_frames="{\"jobs1\": $(frames_over jobs1), \"jobs2\": $(frames_over jobs2), \"ply_jobs1\": $(frames_over ply_jobs1), \"exr_jobs1\": $(frames_over exr_jobs1)}"
 
 # The I/O floor ran alternating with the others (io_floor.cc: every input

@@ -38,8 +38,9 @@ Command ConvertCommand() {
                           "XYZRGB coloured from the RGB image (calibration needs rgb_camera)");
             app->add_flag("--ascii", f->ascii, "ASCII PCD/PLY instead of binary");
             app->add_option("--exr-compression", f->o.exr_compression,
-                            "EXR: zip (smaller) or none (as fast as PCD)")
-                ->check(CLI::IsMember({"zip", "none"}))
+                            "EXR: none (the default, as fast as PCD) or zip (a third of the "
+                            "bytes, 16x the time)")
+                ->check(CLI::IsMember({"none", "zip"}))
                 ->capture_default_str();
             app->add_option("--jobs,-j", f->o.jobs, "worker threads (0 = all cores)")
                 ->capture_default_str();

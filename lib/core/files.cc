@@ -21,35 +21,51 @@ std::optional<int64_t> Frame(int64_t frame) {
 
 }  // namespace
 
-std::string ReadFileBytes(const std::filesystem::path& path, int64_t frame) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
+InputFile::InputFile(const std::filesystem::path& path, int64_t frame)
+    : path_(path), frame_(frame) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0)
     throw DataError(DataLocation(path.string(), Frame(frame)),
                     "cannot open file (missing or unreadable)");
   struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
+  if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd_);
     throw DataError(DataLocation(path.string(), Frame(frame)),
                     S_ISDIR(st.st_mode) ? "is a directory, expected a file" : "not a regular file");
   }
-  // One read of the file's size (and on for a file that grew meanwhile).
-  std::string bytes(static_cast<size_t>(st.st_size), '\0');
-  size_t got = 0;
-  for (;;) {
-    if (got == bytes.size()) bytes.resize(bytes.size() + 4096);
-    const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const std::string why = std::strerror(errno);
-      ::close(fd);
-      throw DataError(DataLocation(path.string(), Frame(frame), static_cast<int64_t>(got)),
-                      "read error: " + why);
-    }
-    if (n == 0) break;
-    got += static_cast<size_t>(n);
+  size_ = static_cast<int64_t>(st.st_size);
+}
+
+InputFile::~InputFile() { ::close(fd_); }
+
+int64_t InputFile::ReadAt(int64_t offset, void* dst, int64_t n) const {
+  int64_t got = 0;
+  while (got < n) {
+    const ssize_t r =
+        ::pread(fd_, static_cast<char*>(dst) + got, static_cast<size_t>(n - got), offset + got);
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0)
+      throw DataError(DataLocation(path_.string(), Frame(frame_), offset + got),
+                      std::string("read error: ") + std::strerror(errno));
+    if (r == 0) break;
+    got += r;
   }
-  ::close(fd);
-  bytes.resize(got);
+  return got;
+}
+
+std::string ReadFileBytes(const std::filesystem::path& path, int64_t frame) {
+  const InputFile file(path, frame);
+  // One read of the file's size (and on for a file that grew meanwhile).
+  std::string bytes(static_cast<size_t>(file.size()), '\0');
+  int64_t got = 0;
+  for (;;) {
+    if (got == static_cast<int64_t>(bytes.size())) bytes.resize(bytes.size() + 4096);
+    const int64_t n =
+        file.ReadAt(got, bytes.data() + got, static_cast<int64_t>(bytes.size()) - got);
+    got += n;
+    if (got < static_cast<int64_t>(bytes.size())) break;
+  }
+  bytes.resize(static_cast<size_t>(got));
   return bytes;
 }
 

@@ -345,8 +345,9 @@ void WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool zip)
   DG_CHECK(xyz.isContinuous());
   const int w = xyz.cols, h = xyz.rows;
   Imf::Header header(w, h);
-  for (const char* name : {"depth", "X", "Y", "Z"})
-    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+  // X, Y, Z: Z is the depth along the optical axis, OpenEXR's name for a
+  // depth channel.
+  for (const char* name : {"X", "Y", "Z"}) header.channels().insert(name, Imf::Channel(Imf::FLOAT));
   header.compression() = zip ? Imf::ZIP_COMPRESSION : Imf::NO_COMPRESSION;
   // zlib's fastest level: still ZIP for every reader, a fifth less time than
   // its default level (benchmarks/README.md).
@@ -354,7 +355,6 @@ void WriteExr(const std::filesystem::path& path, const cv::Mat3f& xyz, bool zip)
   const char* base = reinterpret_cast<const char*>(xyz.ptr<cv::Vec3f>(0));
   const size_t xs = sizeof(cv::Vec3f), ys = xs * static_cast<size_t>(w);
   Imf::FrameBuffer fb;
-  fb.insert("depth", Imf::Slice(Imf::FLOAT, const_cast<char*>(base + 2 * sizeof(float)), xs, ys));
   fb.insert("X", Imf::Slice(Imf::FLOAT, const_cast<char*>(base), xs, ys));
   fb.insert("Y", Imf::Slice(Imf::FLOAT, const_cast<char*>(base + sizeof(float)), xs, ys));
   fb.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(base + 2 * sizeof(float)), xs, ys));

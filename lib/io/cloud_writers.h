@@ -19,7 +19,7 @@ CloudFormat ParseCloudFormat(const std::string& text);  // throws UsageError
 struct CloudWriteOptions {
   bool organized = false;  // keep 640x480 with NaN points (PCD/PLY); EXR is always organized
   bool binary = true;      // binary PCD/PLY (ASCII when false)
-  bool exr_zip = true;     // EXR with ZIP compression (zlib's fastest level); none when false
+  bool exr_zip = false;    // EXR with ZIP compression (zlib's fastest level); none when false
 };
 
 // An XYZ image's points with depth (z finite) and their depth range.
@@ -33,7 +33,7 @@ CloudStats MeasureCloud(const cv::Mat3f& xyz);
 
 // `rgb` may be empty (XYZ only); otherwise it is the colour of each pixel (RGB order).
 // Binary PCD and PLY are written here byte for byte as PCL writes them; ASCII goes through PCL,
-// EXR through OpenEXR (float channels depth, X, Y, Z).
+// EXR through OpenEXR (float channels X, Y, Z; Z is the depth, metres).
 // Returns the cloud's MeasureCloud (its valid points are those an unorganized cloud holds).
 CloudStats WriteCloud(const std::filesystem::path& path, CloudFormat format, const cv::Mat3f& xyz,
                       const cv::Mat3b& rgb, const CloudWriteOptions& options);

@@ -132,9 +132,11 @@ PnmHeader ParsePnmHeader(const std::string& bytes, const std::string& file, int6
   return h;
 }
 
-DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOrderMode mode,
-                       int64_t frame, bool expect_kinect_size) {
-  const PnmHeader h = ParsePnmHeader(bytes, file, frame);
+namespace {
+
+// The checks of a depth PGM's header against the file's size; the sample count.
+int64_t CheckDepthHeader(const PnmHeader& h, int64_t file_size, const std::string& file,
+                         int64_t frame, bool expect_kinect_size) {
   if (h.kind != '5')
     throw DataError(Loc(file, frame, 0), "expected a PGM depth image (P5), found P6");
   if (expect_kinect_size && (h.width != kDepthWidth || h.height != kDepthHeight))
@@ -146,16 +148,18 @@ DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOr
                                           " cannot hold 11-bit raw depth (expected 2047..65535)");
   const int64_t n = static_cast<int64_t>(h.width) * h.height;
   const int64_t need = h.data_offset + 2 * n;
-  if (static_cast<int64_t>(bytes.size()) < need)
-    throw DataError(
-        Loc(file, frame, static_cast<int64_t>(bytes.size())),
-        "truncated: " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(need));
-  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data() + h.data_offset);
+  if (file_size < need)
+    throw DataError(Loc(file, frame, file_size), "truncated: " + std::to_string(file_size) +
+                                                     " bytes, expected " + std::to_string(need));
+  return n;
+}
 
-  DepthPgm out;
-  out.maxval = h.maxval;
-  out.depth.create(h.height, h.width);
-  uint16_t* dst = out.depth.ptr<uint16_t>();
+// Decodes the n samples at `data` into `out.depth` (already n samples). `data`
+// may be the image's own memory (the file read straight into it).
+void DecodeDepthSamples(const unsigned char* data, int64_t n, const PnmHeader& h,
+                        ByteOrderMode mode, const std::string& file, int64_t frame, DepthPgm* out) {
+  uint16_t* dst = out->depth.ptr<uint16_t>();
+  const bool in_place = data == reinterpret_cast<const unsigned char*>(dst);
   int64_t bad_big = 0, bad_little = 0;
   DecodeBigAndCount(data, n, dst, &bad_big, &bad_little);
   ByteOrder order;
@@ -165,7 +169,12 @@ DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOr
     // Samples valid in both orders are rare (both bytes <= 7); ties keep the PGM standard.
     order = bad_little < bad_big ? ByteOrder::kLittle : ByteOrder::kBig;
   }
-  if ((order == ByteOrder::kBig ? bad_big : bad_little) > 0) {
+  const bool bad = (order == ByteOrder::kBig ? bad_big : bad_little) > 0;
+  if (in_place && (bad || order == ByteOrder::kLittle)) {
+    // The file's bytes again: each decoded sample's two bytes the other way round.
+    for (int64_t i = 0; i < n; ++i) dst[i] = static_cast<uint16_t>(dst[i] << 8 | dst[i] >> 8);
+  }
+  if (bad) {
     const int64_t first_bad = FirstAbove2047(data, n, order);
     const auto* s = data + first_bad;
     const unsigned v = order == ByteOrder::kBig ? (s[0] << 8 | s[1]) : (s[1] << 8 | s[0]);
@@ -173,17 +182,56 @@ DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOr
                     "sample value " + std::to_string(v) + " above 2047 (" + ToString(order) +
                         "-endian); not 11-bit raw depth");
   }
-  out.order = order;
+  out->order = order;
   if (order == ByteOrder::kLittle) {  // decoded big-endian above: again, the other way round
     for (int64_t i = 0; i < n; ++i)
       dst[i] = static_cast<uint16_t>(data[2 * i + 1] << 8 | data[2 * i]);
   }
+}
+
+}  // namespace
+
+DepthPgm ParseDepthPgm(const std::string& bytes, const std::string& file, ByteOrderMode mode,
+                       int64_t frame, bool expect_kinect_size) {
+  const PnmHeader h = ParsePnmHeader(bytes, file, frame);
+  const int64_t n =
+      CheckDepthHeader(h, static_cast<int64_t>(bytes.size()), file, frame, expect_kinect_size);
+  DepthPgm out;
+  out.maxval = h.maxval;
+  out.depth.create(h.height, h.width);
+  DecodeDepthSamples(reinterpret_cast<const unsigned char*>(bytes.data() + h.data_offset), n, h,
+                     mode, file, frame, &out);
   return out;
 }
 
 DepthPgm ReadDepthPgm(const std::filesystem::path& path, ByteOrderMode mode, int64_t frame,
                       bool expect_kinect_size) {
-  return ParseDepthPgm(ReadFileBytes(path, frame), path.string(), mode, frame, expect_kinect_size);
+  // The header from the file's first bytes, then the samples read straight
+  // into the image and decoded there: no copy of the file in memory.
+  const InputFile in(path, frame);
+  std::string head(static_cast<size_t>(std::min<int64_t>(in.size(), 4096)), '\0');
+  head.resize(static_cast<size_t>(in.ReadAt(0, head.data(), static_cast<int64_t>(head.size()))));
+  const std::string file = path.string();
+  PnmHeader h;
+  try {
+    h = ParsePnmHeader(head, file, frame);
+  } catch (const DataError&) {
+    if (static_cast<int64_t>(head.size()) == in.size()) throw;
+    // A header longer than the first bytes (long comments): the whole file.
+    return ParseDepthPgm(ReadFileBytes(path, frame), file, mode, frame, expect_kinect_size);
+  }
+  const int64_t n = CheckDepthHeader(h, in.size(), file, frame, expect_kinect_size);
+  DepthPgm out;
+  out.maxval = h.maxval;
+  out.depth.create(h.height, h.width);
+  auto* data = reinterpret_cast<unsigned char*>(out.depth.ptr<uint16_t>());
+  const int64_t got = in.ReadAt(h.data_offset, data, 2 * n);
+  if (got < 2 * n)  // the file shrank since it was opened
+    throw DataError(Loc(file, frame, h.data_offset + got),
+                    "truncated: " + std::to_string(h.data_offset + got) + " bytes, expected " +
+                        std::to_string(h.data_offset + 2 * n));
+  DecodeDepthSamples(data, n, h, mode, file, frame, &out);
+  return out;
 }
 
 void WriteDepthPgm(const std::filesystem::path& path, const cv::Mat1w& depth, ByteOrder order,

@@ -19,16 +19,16 @@ struct ConvertOptions {
   std::string calibration;       // calibration YAML, or preset:paper / preset:rgbdemo
   std::filesystem::path output;  // output folder (created; refused if it holds results)
   CloudFormat format = CloudFormat::kPcd;
-  int64_t first_frame = 0;              // first frame to convert (0-based)
-  int64_t end_frame = -1;               // one past the last frame; -1 = to the end
-  bool organized = false;               // keep 640x480 layout with NaN points
-  bool color = false;                   // XYZRGB from the RGB image (needs rgb_camera)
-  bool binary = true;                   // binary PCD/PLY
-  std::string exr_compression = "zip";  // zip (zlib's fastest level) or none
-  int jobs = 1;                         // worker threads; 0 = all cores
-  bool overwrite = false;               // replace an existing output folder
-  bool skip_bad_frames = false;         // record bad frames in the summary and go on
-  RecordingOptions recording;           // reader options (byte order, raw layout, fps)
+  int64_t first_frame = 0;               // first frame to convert (0-based)
+  int64_t end_frame = -1;                // one past the last frame; -1 = to the end
+  bool organized = false;                // keep 640x480 layout with NaN points
+  bool color = false;                    // XYZRGB from the RGB image (needs rgb_camera)
+  bool binary = true;                    // binary PCD/PLY
+  std::string exr_compression = "none";  // none (as fast as PCD) or zip (zlib's fastest level)
+  int jobs = 1;                          // worker threads; 0 = all cores
+  bool overwrite = false;                // replace an existing output folder
+  bool skip_bad_frames = false;          // record bad frames in the summary and go on
+  RecordingOptions recording;            // reader options (byte order, raw layout, fps)
 
   // False with "<field> = <value>: <rule>".
   bool Check(std::string* error) const;

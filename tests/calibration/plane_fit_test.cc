@@ -120,9 +120,11 @@ TEST(PlaneFit, HerreraCapturesMatchTheKinectsGeometry) {
     EXPECT_LT(b["rms_m"].get<double>(), 1.25 * synth::AxialNoiseSigma(z)) << "at " << z << " m";
   }
   EXPECT_GE(bins, 8);
-  for (const auto& b : v["held_out"]["without_distortion"]["rms_by_distance"])
-    if (b["z_m"].get<double>() < 1.0)
+  for (const auto& b : v["held_out"]["without_distortion"]["rms_by_distance"]) {
+    if (b["z_m"].get<double>() < 1.0) {
       EXPECT_GT(b["rms_m"].get<double>(), 1.5 * synth::AxialNoiseSigma(b["z_m"].get<double>()));
+    }
+  }
   // Overall, clearly below the 7.4 mm of the model alone on the board views.
   EXPECT_LT((*r.depth)["rms_m"].get<double>(), 0.006);
 }

@@ -239,28 +239,27 @@ TEST(CloudWriters, ExrChannelsReadBack) {
     CloudWriteOptions o;
     o.exr_zip = zip;
     WriteCloud(dir / "d.exr", CloudFormat::kExr, xyz, cv::Mat3b(), o);
-    // Uncompressed: four float channels and the header; compressed: smaller.
+    // Uncompressed: three float channels and the header; compressed: smaller.
     const auto size = std::filesystem::file_size(dir / "d.exr");
     if (zip)
-      EXPECT_LT(size, 4u * 4 * 640 * 480);
+      EXPECT_LT(size, 3u * 4 * 640 * 480);
     else
-      EXPECT_GT(size, 4u * 4 * 640 * 480);
-    const cv::Mat1f depth = ReadExrChannel(dir / "d.exr", "depth");
+      EXPECT_GT(size, 3u * 4 * 640 * 480);
     const cv::Mat1f X = ReadExrChannel(dir / "d.exr", "X");
     const cv::Mat1f Y = ReadExrChannel(dir / "d.exr", "Y");
     const cv::Mat1f Z = ReadExrChannel(dir / "d.exr", "Z");
     for (int i = 0; i < xyz.rows * xyz.cols; ++i) {
       const cv::Vec3f p = xyz(i);
       if (std::isnan(p[2])) {
-        ASSERT_TRUE(std::isnan(depth(i)));
+        ASSERT_TRUE(std::isnan(Z(i)));
         continue;
       }
-      ASSERT_EQ(depth(i), p[2]);
       ASSERT_EQ(X(i), p[0]);
       ASSERT_EQ(Y(i), p[1]);
       ASSERT_EQ(Z(i), p[2]);
     }
     EXPECT_THROW(ReadExrChannel(dir / "d.exr", "R"), DataError);
+    EXPECT_THROW(ReadExrChannel(dir / "d.exr", "depth"), DataError);  // Z is the depth
   }
 }
 

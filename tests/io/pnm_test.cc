@@ -119,6 +119,36 @@ TEST(Pnm, HeaderCommentsAreSkipped) {
   EXPECT_EQ(ReadDepthPgm(dir / "c.pgm", ByteOrderMode::kAuto, 0).depth(0, 0), 0);
 }
 
+// The file is read straight into the image after its header's first 4 KB; a
+// header longer than that is read with the whole file, to the same image; the
+// two readers agree on every file, in both byte orders.
+TEST(Pnm, LongHeaderAndInMemoryParseAgree) {
+  TempDir dir;
+  const cv::Mat1w raw = test::RandomRaw(5);
+  for (ByteOrder order : {ByteOrder::kBig, ByteOrder::kLittle}) {
+    WriteDepthPgm(dir / "d.pgm", raw, order, 65535);
+    const std::string bytes = ReadFileBytes(dir / "d.pgm");
+    const std::string samples = bytes.substr(bytes.size() - 614400);
+    const std::string long_header = "P5\n#" + std::string(6000, 'c') + "\n640 480 65535\n";
+    WriteText(dir / "long.pgm", long_header + samples);
+    for (const char* name : {"d.pgm", "long.pgm"}) {
+      const DepthPgm read = ReadDepthPgm(dir / name, ByteOrderMode::kAuto, 0);
+      const DepthPgm parsed =
+          ParseDepthPgm(ReadFileBytes(dir / name), name, ByteOrderMode::kAuto, 0);
+      EXPECT_EQ(read.order, order) << name;
+      EXPECT_TRUE(test::SameMat(read.depth, raw)) << name;
+      EXPECT_TRUE(test::SameMat(parsed.depth, raw)) << name;
+    }
+    // A bad sample after a long header: its offset counts the header.
+    std::string bad = samples;
+    bad[2 * 1000 + (order == ByteOrder::kBig ? 0 : 1)] = '\x09';
+    WriteText(dir / "bad.pgm", long_header + bad);
+    ExpectThrowWith<DataError>(
+        [&] { ReadDepthPgm(dir / "bad.pgm", ByteOrderMode::kAuto, 1); },
+        {"bad.pgm", "frame 1", "byte " + std::to_string(long_header.size() + 2000), "above 2047"});
+  }
+}
+
 TEST(Pnm, PpmRoundTrip) {
   TempDir dir;
   cv::Mat3b rgb(480, 640);

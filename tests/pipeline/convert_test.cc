@@ -92,7 +92,7 @@ TEST(Convert, PlyAndExrReadBack) {
 
   ConvertOptions e = Options(rec, dir / "exr", CloudFormat::kExr);
   RunConvert(e);
-  const cv::Mat1f depth = ReadExrChannel(dir / "exr" / "frame_000000.exr", "depth");
+  const cv::Mat1f depth = ReadExrChannel(dir / "exr" / "frame_000000.exr", "Z");
   const Calibration calib = ReadCalibration(rec / "calibration.yaml");
   const DepthTable table(*calib.depth_model);
   const RawFrame f = FakenectSource(rec).Read(0);
