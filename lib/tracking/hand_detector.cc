@@ -34,6 +34,8 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .Ge("min_blob_px", min_blob_px, 1)
       .Ge("morphology_px", morphology_px, 0)
       .Gt("min_defect_depth_m", min_defect_depth_m, 0.0)
+      .That(min_notch_depth_m > 0 && min_notch_depth_m <= min_defect_depth_m, "min_notch_depth_m",
+            min_notch_depth_m, "must be > 0 and <= min_defect_depth_m")
       .Ge("finger_radius_m", finger_radius_m, 0.0)
       .Ge("thumb_radius_m", thumb_radius_m, 0.0)
       .Gt("depth_window_m", depth_window_m, 0.0)
@@ -185,9 +187,11 @@ std::optional<std::pair<cv::Point2f, float>> TipCapCentre(const std::vector<cv::
 // ways from it, up to `reach` pixels away, the point furthest from the palm
 // centre. A walk stops where the outline turns back towards the palm by more
 // than `descent` pixels (into the valley before the next finger). Hull points
-// bracketing a valley sit anywhere on the finger's end or side.
+// bracketing a valley sit anywhere on the finger's end or side. Nor does a
+// walk cross a `notch` (the bottom of a shallower valley: a shorter finger's
+// end beside a longer one, the fingers closed).
 int FingerEnd(const std::vector<cv::Point>& outline, int start, cv::Point2f palm, double reach,
-              double descent) {
+              double descent, const std::vector<int>& notches) {
   const int n = static_cast<int>(outline.size());
   const cv::Point2f s = outline[static_cast<size_t>(start)];
   int best = start;
@@ -198,6 +202,7 @@ int FingerEnd(const std::vector<cv::Point>& outline, int start, cv::Point2f palm
       const int i = ((start + dir * k) % n + n) % n;
       const cv::Point2f q = outline[static_cast<size_t>(i)];
       if (Dist(q, s) > reach) break;
+      if (std::find(notches.begin(), notches.end(), i) != notches.end()) break;
       const double d = Dist(q, palm);
       if (d < walk_best - descent) break;
       walk_best = std::max(walk_best, d);
@@ -205,6 +210,56 @@ int FingerEnd(const std::vector<cv::Point>& outline, int start, cv::Point2f palm
     }
   }
   return best;
+}
+
+// Where the outline from a valley's bottom (`far`) to the hull point beyond it
+// (`end`, walked in direction `dir`) passes the end of a shorter finger first:
+// closed fingers side by side, the hull running over the shorter one's end to
+// the longer one's. That finger's end is the hull point of the walk before
+// its first notch (a dip of `min_px` to `max_px` below the walk's own hull, its
+// bottom beyond `beyond` pixels from the palm centre); the notch's bottom is
+// added to `notches`. Nothing when the walk passes no such notch.
+std::optional<int> ShorterFingerEnd(const std::vector<cv::Point>& outline, int far, int end,
+                                    int dir, cv::Point2f palm, double beyond, double min_px,
+                                    double max_px, std::vector<int>* notches) {
+  const int n = static_cast<int>(outline.size());
+  thread_local std::vector<cv::Point> walk;
+  thread_local std::vector<int> walk_index, hull;
+  walk.clear();
+  walk_index.clear();
+  for (int k = 0, i = far; k < n; ++k, i = ((i + dir) % n + n) % n) {
+    walk.push_back(outline[static_cast<size_t>(i)]);
+    walk_index.push_back(i);
+    if (i == end) break;
+  }
+  if (walk.size() < 8 || walk_index.back() != end) return std::nullopt;
+  // The walk's hull points in the walk's order; the dip between two
+  // neighbours is the walk's furthest point from the line joining them.
+  cv::convexHull(walk, hull, false, false);
+  std::sort(hull.begin(), hull.end());
+  std::optional<std::pair<int, int>> first;  // the hull point before the dip, its bottom
+  for (size_t h = 1; h < hull.size() && !first; ++h) {
+    const int i0 = hull[h - 1], i1 = hull[h];
+    if (i0 == 0 || i1 - i0 < 2) continue;  // the valley's own side; no dip
+    const cv::Point2f p0 = walk[static_cast<size_t>(i0)], p1 = walk[static_cast<size_t>(i1)];
+    const cv::Point2f chord = p1 - p0;
+    const float len = std::hypot(chord.x, chord.y);
+    if (len < 1) continue;
+    double depth = 0;
+    int bottom = i0;
+    for (int k = i0 + 1; k < i1; ++k) {
+      const cv::Point2f q = cv::Point2f(walk[static_cast<size_t>(k)]) - p0;
+      const double dist = std::abs(chord.x * q.y - chord.y * q.x) / len;
+      if (dist > depth) depth = dist, bottom = k;
+    }
+    if (depth < min_px || depth >= max_px) continue;
+    if (Dist(walk[static_cast<size_t>(bottom)], palm) <= beyond || Dist(p0, palm) <= beyond)
+      continue;
+    first = std::make_pair(i0, bottom);
+  }
+  if (!first) return std::nullopt;
+  notches->push_back(walk_index[static_cast<size_t>(first->second)]);
+  return walk_index[static_cast<size_t>(first->first)];
 }
 
 // The index on the outline of a point of its simplified polygon.
@@ -372,10 +427,18 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
     for (int u = 0; u < roi.width; ++u)
       m[u] = (zr[u] >= o.near_m && zr[u] <= blob.back_m) ? 255 : 0;
   }
-  if (o.morphology_px > 0)
-    cv::morphologyEx(sub, sub, cv::MORPH_OPEN,
-                     cv::getStructuringElement(cv::MORPH_ELLIPSE,
-                                               {2 * o.morphology_px + 1, 2 * o.morphology_px + 1}));
+  if (o.morphology_px > 0) {
+    // The opening removes speckle and cuts thin bridges; the closing after it,
+    // inside the band, restores the short necks it cut within the hand: a
+    // fingertip pointing at the camera joins its finger across the sensor's
+    // shadow by a neck a few pixels wide.
+    const cv::Mat1b band = sub.clone();
+    const cv::Mat disc = cv::getStructuringElement(
+        cv::MORPH_ELLIPSE, {2 * o.morphology_px + 1, 2 * o.morphology_px + 1});
+    cv::morphologyEx(sub, sub, cv::MORPH_OPEN, disc);
+    cv::morphologyEx(sub, sub, cv::MORPH_CLOSE, disc);
+    cv::bitwise_and(sub, band, sub);
+  }
   // Keep the full-resolution component that overlaps the chosen blob most.
   const cv::Mat& labels = w.labels;
   cv::Mat& sub_labels = w.sub_labels;
@@ -542,10 +605,21 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
   std::vector<TipCandidate>& cands = out.candidates;
   const float R = f.palm_radius_px;
   const std::vector<cv::Point>& outline = buffers_.outline;
-  auto add_candidate = [&](int hull_vertex, double valley) {
-    const int end =
-        FingerEnd(outline, OutlineIndex(outline, f.contour[static_cast<size_t>(hull_vertex)]),
-                  f.palm_pixel, o.tip_merge_m * px_per_m, o.finger_radius_m * px_per_m);
+  // The bottoms of valleys too shallow to count between fingers, beyond the
+  // palm: where two closed fingers' ends meet. At least 3 pixels deep, above
+  // the steps of the outline's pixels (and the sensor's edge noise).
+  const double notch_px = std::max(3.0, o.min_notch_depth_m * px_per_m);
+  std::vector<int> notches;
+  for (const cv::Vec4i& d : f.defects) {
+    const double depth_m = d[3] / 256.0 / px_per_m;
+    const cv::Point far = f.contour[static_cast<size_t>(d[2])];
+    if (d[3] / 256.0 >= notch_px && depth_m < o.min_defect_depth_m &&
+        Dist(far, f.palm_pixel) > 1.3 * R)
+      notches.push_back(OutlineIndex(outline, far));
+  }
+  auto add_candidate = [&](int start, double valley) {
+    const int end = FingerEnd(outline, start, f.palm_pixel, o.tip_merge_m * px_per_m,
+                              o.finger_radius_m * px_per_m, notches);
     const cv::Point2f p = outline[static_cast<size_t>(end)];
     if (Dist(p, f.palm_pixel) < 1.3 * R) return -1;  // not beyond the palm: no finger
     // Where the blob is cut by the image border it is not a fingertip.
@@ -570,8 +644,18 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
     if (depth_m < o.min_defect_depth_m) continue;
     if (Dist(far, f.palm_pixel) > 2.5 * R)
       continue;  // a valley far from the palm is not between fingers
-    const int a = add_candidate(d[0], depth_m);
-    const int b = add_candidate(d[1], depth_m);
+    // Each side's finger: the hull point, or a shorter finger's end the
+    // outline passes on its way there.
+    const int far_i = OutlineIndex(outline, f.contour[static_cast<size_t>(d[2])]);
+    int side[2];
+    for (int k = 0; k < 2; ++k) {
+      const int hull_i = OutlineIndex(outline, f.contour[static_cast<size_t>(d[k])]);
+      side[k] = ShorterFingerEnd(outline, far_i, hull_i, k == 0 ? -1 : 1, f.palm_pixel, 1.3 * R,
+                                 notch_px, o.min_defect_depth_m * px_per_m, &notches)
+                    .value_or(hull_i);
+    }
+    const int a = add_candidate(side[0], depth_m);
+    const int b = add_candidate(side[1], depth_m);
     if (a >= 0 && b >= 0 && a != b) out.valleys.push_back({a, b, depth_m, far});
   }
   return out;
@@ -599,6 +683,7 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips,
         best_cost = std::min(keep, swap);
         c.valley = i;
         c.hinted_a_is_thumb = keep <= swap;
+        c.contradicted = hint->contradicted;
       }
     }
   }
@@ -623,8 +708,17 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
   // in from the end, towards the palm.
   cv::Point2f c = tip.p + inward * (shift / len);
   if (width_m) *width_m = NAN;
+  // A cap's centre lies inside the silhouette, behind its end: a circle fitted
+  // to an end that is no round cap (two fingers' ends side by side, a notch)
+  // can have its centre outside.
+  auto inside = [&](cv::Point2f q) {
+    const cv::Point qi(cvRound(q.x), cvRound(q.y));
+    return qi.x >= 0 && qi.y >= 0 && qi.x < mask.cols && qi.y < mask.rows && mask(qi) != 0 &&
+           (q - tip.p).dot(inward) > 0;
+  };
   if (tip.outline_index >= 0)
-    if (const auto cap = TipCapCentre(buffers_.outline, tip.outline_index, shift)) {
+    if (const auto cap = TipCapCentre(buffers_.outline, tip.outline_index, shift);
+        cap && inside(cap->first)) {
       c = cap->first;
       const bool elongated = StaysFingerWide(mask, tip.p, cap->first, 2 * cap->second);
       if (width_m && elongated) *width_m = 2.0 * cap->second * zs0 / camera_.fx;
@@ -651,17 +745,31 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   // 4-5 cm beyond it: the thumb's tip is the nearer one to the web.
   const double zw = SampleDepth(z, mask, valley.bottom, window);
   bool a_is_thumb = true;
+  double margin_m = 0;  // how much nearer the web the thumb is
   if (std::isfinite(zw)) {
     const cv::Vec3d web3 = BackProject(valley.bottom, zw);
-    a_is_thumb = cv::norm(a3->position_m - web3) < cv::norm(b3->position_m - web3);
+    const double da = cv::norm(a3->position_m - web3), db = cv::norm(b3->position_m - web3);
+    a_is_thumb = da < db;
+    margin_m = std::abs(da - db);
   }
-  if (web.hinted_a_is_thumb)
-    a_is_thumb = *web.hinted_a_is_thumb;  // identities kept from the last frame
+  // Identities are kept from the last frame, unless the shape has clearly said
+  // the other way round for kIdentityFrames frames in a row.
+  constexpr int kIdentityFrames = 3;
+  int contradicted = 0;
+  if (web.hinted_a_is_thumb) {
+    if (*web.hinted_a_is_thumb != a_is_thumb && margin_m > options_.identity_margin_m)
+      contradicted = web.contradicted + 1;
+    if (contradicted < kIdentityFrames)
+      a_is_thumb = *web.hinted_a_is_thumb;
+    else
+      contradicted = 0;
+  }
   obs->points["thumb_tip"] = a_is_thumb ? *a3 : *b3;
   obs->points["index_tip"] = a_is_thumb ? *b3 : *a3;
   const cv::Point2f pa = tips.candidates[static_cast<size_t>(valley.a)].p,
                     pb = tips.candidates[static_cast<size_t>(valley.b)].p;
-  obs->identity = a_is_thumb ? IdentityHint{pa, pb} : IdentityHint{pb, pa};
+  obs->identity =
+      a_is_thumb ? IdentityHint{pa, pb, contradicted} : IdentityHint{pb, pa, contradicted};
   if (!a_is_thumb) std::swap(widths->first, widths->second);
   // The thumb is thicker than the fingers: its centre lies further behind the skin.
   cv::Vec3d& thumb = obs->points["thumb_tip"].position_m;

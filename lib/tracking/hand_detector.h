@@ -25,6 +25,9 @@ struct HandDetectorOptions {
   int morphology_px = 2;              // opening radius that removes speckle
   double min_defect_depth_m = 0.018;  // valleys between fingers at least this deep
   double tip_merge_m = 0.015;         // candidate tips closer than this are one
+  double min_notch_depth_m = 0.0045;  // a shallower valley's bottom that ends a finger's end
+  double identity_margin_m = 0.02;    // the thumb this much nearer the web than the index
+                                      // (3D) overrules the last frame's identities, in time
   double max_finger_reach_m = 0.17;   // fingertips lie within this of the palm centre (3D)
   double max_finger_width_m =
       0.08;  // a tip candidate must be a protrusion at most four fingers wide
@@ -97,6 +100,7 @@ class HandDetector {
   struct WebChoice {
     size_t valley = 0;
     std::optional<bool> hinted_a_is_thumb;
+    int contradicted = 0;  // the hint's count of frames the shape said otherwise
   };
   HandObservation DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const;
   // The steps on one blob: a hand with thumb and index; a palm whose fingers

@@ -16,6 +16,7 @@ constexpr size_t kNoiseMinSamples = 5;
 // times a chi variable with 3 degrees of freedom, whose median is 1.538.
 constexpr double kMedianSecondDifferencePerSigma = 3.768;
 constexpr double kMinSigmaM = 0.0005, kMaxSigmaM = 0.03;
+constexpr double kOutlierVolumeM3 = 0.1 * 0.1 * 0.1;  // where an outlier may fall
 
 cv::Vec3d Head(const cv::Mat& state) {
   return {state.at<double>(0), state.at<double>(1), state.at<double>(2)};
@@ -37,6 +38,8 @@ bool KalmanOptions::Check(std::string* error) const {
       .Ge("max_coast_s", max_coast_s, 0.0)
       .Gt("max_coast_sigma_m", max_coast_sigma_m, 0.0)
       .Gt("gate_m", gate_m, 0.0)
+      .That(outlier_probability >= 0 && outlier_probability < 1, "outlier_probability",
+            outlier_probability, "must be in [0, 1)")
       .Gt("max_speed_m_s", max_speed_m_s, 0.0)
       .Ge("coast_slack_m", coast_slack_m, 0.0)
       .ok();
@@ -110,20 +113,22 @@ void PointKalman::ObserveNoise(const cv::Vec3d& z, bool consecutive) {
   SetMeasurementNoise();
 }
 
-void PointKalman::Reset(double t_s, const cv::Vec3d& p) {
+void PointKalman::Reset(double t_s, const cv::Vec3d& p, const cv::Vec3d& v, double dt_s) {
   const double r2 = sigma_m_ * sigma_m_;
+  // A velocity from two measurements dt_s apart has 2 r2 / dt_s^2 variance.
+  const double v2 = dt_s > 0 ? 2.0 * r2 / (dt_s * dt_s) : 1.0;  // else (1 m/s)^2: unknown
   for (auto& kf : models_) {
-    kf.statePost = (cv::Mat_<double>(9, 1) << p[0], p[1], p[2], 0, 0, 0, 0, 0, 0);
+    kf.statePost = (cv::Mat_<double>(9, 1) << p[0], p[1], p[2], v[0], v[1], v[2], 0, 0, 0);
     kf.errorCovPost = cv::Mat::zeros(9, 9, CV_64F);
     for (int i = 0; i < 3; ++i) {
       kf.errorCovPost.at<double>(i, i) = r2;
-      kf.errorCovPost.at<double>(i + 3, i + 3) = 1.0;  // (1 m/s)^2: velocity unknown
+      kf.errorCovPost.at<double>(i + 3, i + 3) = v2;
       kf.errorCovPost.at<double>(i + 6, i + 6) = 4.0;  // (2 m/s^2)^2: acceleration unknown
     }
   }
   mu_.assign(models_.size(), 1.0 / static_cast<double>(models_.size()));
   position_ = p;
-  velocity_ = cv::Vec3d(0, 0, 0);
+  velocity_ = v;
   initialised_ = true;
   coasting_ = false;
   t_ = last_measured_t_ = t_s;
@@ -189,16 +194,23 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     }
     // Further from the prediction than a hand can accelerate in dt (with the
     // noise's 99 % bound for three axes): held back, unless the measurement
-    // before was held back too and this one agrees with it.
+    // before was held back too and this one follows it at no more than a
+    // hand's speed. Then the prediction was wrong (a bad measurement before
+    // spoilt its velocity), and the filter starts again from the two, with
+    // their velocity.
     const double allowed = 0.5 * options_.max_accel_m_s2 * dt * dt + 3.37 * sigma_m_;
     if (options_.max_accel_m_s2 > 0 && miss > allowed) {
-      if (held_ && cv::norm(*z - *held_) <= allowed) {
+      const double held_dt = t_s - held_t_;
+      if (held_ && held_dt > 0 &&
+          cv::norm(*z - *held_) <= options_.max_speed_m_s * held_dt + 3.37 * sigma_m_) {
+        const cv::Vec3d v = (*z - *held_) / held_dt;
         held_.reset();
         ObserveNoise(*z, false);
-        Reset(t_s, *z);
+        Reset(t_s, *z, v, held_dt);
         return *z;
       }
       held_ = *z;
+      held_t_ = t_s;
       ++held_back_;
       return Coast(t_s, /*measured=*/true);
     }
@@ -225,6 +237,16 @@ void PointKalman::Correct(const cv::Vec3d& z) {
     const cv::Mat y = zm - kf.measurementMatrix * kf.statePre;
     const double d2 = cv::Mat(y.t() * S.inv(cv::DECOMP_CHOLESKY) * y).at<double>(0);
     log_l[j] = -0.5 * (d2 + std::log(cv::determinant(S)));
+    // Mixed with the chance that the measurement is an outlier (uniform over
+    // a 10 cm cube): a single bad measurement is then about as likely under
+    // both models and does not switch the filter to the manoeuvre model.
+    const double eps = options_.outlier_probability;
+    if (eps > 0) {
+      const double gauss = log_l[j] - 1.5 * std::log(2 * M_PI) + std::log(1 - eps);
+      const double outlier = std::log(eps / kOutlierVolumeM3);
+      const double hi = std::max(gauss, outlier);
+      log_l[j] = hi + std::log(std::exp(gauss - hi) + std::exp(outlier - hi));
+    }
     kf.correct(zm);
   }
   const double best = *std::max_element(log_l.begin(), log_l.end());

@@ -27,6 +27,8 @@ struct KalmanOptions {
   double manoeuvre_jerk_noise = 20.0;  // q of the manoeuvre model: white-jerk density, m^2/s^5;
                                        // 0 = the steady model alone
   double switch_probability = 0.02;    // chance per frame that the motion changes model
+  double outlier_probability = 0.05;   // chance that a measurement is an outlier (the
+                                       // models' likelihoods of it are mixed with it)
   double measurement_sigma_m = 0.004;  // R = sigma^2 I per axis: the start, or fixed (below)
   bool adaptive_noise = true;          // R from the measurements' own scatter
   double max_accel_m_s2 = 20.0;        // a hand's peak acceleration: a measurement further from the
@@ -56,7 +58,8 @@ class PointKalman {
   int64_t held_back() const { return held_back_; }
 
  private:
-  void Reset(double t_s, const cv::Vec3d& p);
+  // Starts again at p; with a velocity v measured over dt_s when given.
+  void Reset(double t_s, const cv::Vec3d& p, const cv::Vec3d& v = {0, 0, 0}, double dt_s = 0);
   void Mix();  // IMM step 1: each model starts from the probability-weighted mixture
   void SetTransition(size_t model, double dt);
   void SetMeasurementNoise();
@@ -76,6 +79,7 @@ class PointKalman {
   std::deque<double> second_differences_;  // |z[t+1] - 2 z[t] + z[t-1]|, last second
   double sigma_m_ = 0;
   std::optional<cv::Vec3d> held_;  // the last measurement, if it was held back
+  double held_t_ = 0;              // and its time
   int64_t held_back_ = 0;
   bool initialised_ = false, coasting_ = false;
   double t_ = 0, last_measured_t_ = 0;

@@ -53,6 +53,9 @@ struct HandFeatures {
 // pixels), to keep identities over time.
 struct IdentityHint {
   cv::Point2f thumb, index;
+  // Frames in a row that the hand's shape has clearly said the other way round
+  // (a wrong start, kept since): after a few, the shape wins.
+  int contradicted = 0;
 };
 
 struct HandObservation {

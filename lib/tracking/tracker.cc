@@ -234,11 +234,13 @@ nlohmann::json TrackerOptions::ToJson() const {
         {"min_blob_px", d.min_blob_px},
         {"morphology_px", d.morphology_px},
         {"min_defect_depth_m", d.min_defect_depth_m},
+        {"min_notch_depth_m", d.min_notch_depth_m},
         {"finger_radius_m", d.finger_radius_m},
         {"thumb_radius_m", d.thumb_radius_m},
         {"tip",
          "centre of the circle fitted to the finger's round end (the outline within 1.4 radii "
-         "of the end), depth sampled there, one radius behind the skin"},
+         "of the end, inside the silhouette), depth sampled there, one radius behind the skin; a "
+         "finger's end never crosses a notch between closed fingers"},
         {"palm_half_thickness_m", d.palm_half_thickness_m},
         {"depth_window_m", d.depth_window_m},
         {"hand_check",
@@ -256,6 +258,7 @@ nlohmann::json TrackerOptions::ToJson() const {
         {"accel_noise", k.accel_noise},
         {"manoeuvre_jerk_noise", k.manoeuvre_jerk_noise},
         {"switch_probability", k.switch_probability},
+        {"outlier_probability", k.outlier_probability},
         {"measurement_sigma_m", k.measurement_sigma_m},
         {"measurement_noise", k.adaptive_noise
                                   ? "estimated per point from the scatter of its last second of "

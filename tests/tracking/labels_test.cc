@@ -100,10 +100,13 @@ TEST(Labels, ScoreAgreesWithTheGroundTruthOnASyntheticHand) {
   EXPECT_EQ(score.none_frames, 5);
   EXPECT_EQ(score.false_hands, 5);
   EXPECT_EQ(score.hand_frames, 25);
-  EXPECT_GE(score.hand_frames_tracked, 24);  // the tracker's first frame may precede its lock
+  // The sequence starts with the hand at its nearest (the thumb at 0.50 m),
+  // where the tracker finds it from the fifth frame on: two labelled frames
+  // may be missed.
+  EXPECT_GE(score.hand_frames_tracked, 23);
   for (const char* name : {"thumb_tip", "index_tip"}) {
     const LabelPointScore& p = score.points.at(name);
-    EXPECT_GE(p.reported, p.labelled - 1) << name;
+    EXPECT_GE(p.reported, p.labelled - 2) << name;
     // The tracker's pixel against the projected truth: the evaluation's 2D
     // error over all frames, sampled every third.
     EXPECT_NEAR(p.error_px.median, truth.points.at(name).error_2d_px.median, 1.0) << name;

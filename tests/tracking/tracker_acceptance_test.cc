@@ -62,13 +62,15 @@ TEST(TrackerAcceptance, OpenHand) {
   TempDir dir;
   const Evaluation ev = TrackAndScore("open-hand", dir);
   ExpectAcceptance(ev, "open-hand");
-  // The index's p95 is the finger curled towards the camera, whose silhouette
-  // ends on the knuckle: the filter follows those measurements a frame longer.
-  ExpectFilterHelps(ev, "open-hand", 0.0, 6.0);
+  ExpectFilterHelps(ev, "open-hand");
   // Precision where the view is easy: the measured thumb (1.6 mm here) within
-  // 2 mm (median), the index (3.4 mm, the curled frames included) within 3.6 mm.
+  // 2 mm (median), the index (2.6 mm, its frames with the fingers closed and
+  // curled included) within 3 mm.
   EXPECT_LE(ev.points.at("thumb_tip").raw_error_3d_mm.median, 2.0);
-  EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.median, 3.6);
+  EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.median, 3.0);
+  // Closed fingers: the index's end beside the longer middle finger's (10 mm
+  // at the p95 here, 21 mm when the middle's end was taken for it).
+  EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.p95, 12.0);
 }
 
 // Fast motion between rests: the filter must not lag, nor be worse than the
@@ -84,15 +86,24 @@ TEST(TrackerAcceptance, Wave) {
 TEST(TrackerAcceptance, Pinch) {
   TempDir dir;
   nlohmann::json summary;
-  ExpectAcceptance(TrackAndScore("pinch", dir, &summary), "pinch");
+  const Evaluation ev = TrackAndScore("pinch", dir, &summary);
+  ExpectAcceptance(ev, "pinch");
   EXPECT_EQ(summary["frames"], 210);
+  // The index tip, a sphere in front of its finger, joins the finger's
+  // silhouette across the sensor's shadow (3 mm at the p95; 39 mm when the
+  // shadow cut it off and the finger's end was taken for the tip).
+  EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.p95, 5.0);
+  // The thumb's filtered median and p95 are within 0.05 mm of its
+  // measurements' (1.5 and 3.5 mm), as on the fast pinch.
+  ExpectFilterHelps(ev, "pinch", 0.3, 1.0);
 }
 
 // The pinch in half the time, and with the index bending towards the sensor
 // while carrying: thumb and index found in every frame, without swaps, the
-// thumb within millimetres. The index's p95 (36 mm on both) is its outline
-// ending on the middle joint when it curls towards the camera: held here, the
-// target is 25 mm as for the pinch.
+// thumb within millimetres. The fast pinch's index is within 5 mm at the p95
+// (2 mm here). Curled towards the camera, the index's outline ends on its
+// middle joint and the tip is reported there (35 mm at the p95): held here,
+// the target is 25 mm as for the pinch.
 TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
   for (const char* scene : {"pinch-fast", "pinch-toward"}) {
     TempDir dir;
@@ -101,7 +112,9 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
     EXPECT_EQ(ev.identity_swaps, 0) << scene;
     EXPECT_LE(ev.tips_3d_mm.median, 3.0) << scene;
     EXPECT_LE(ev.points.at("thumb_tip").error_3d_mm.p95, 5.0) << scene;
-    EXPECT_LE(ev.points.at("index_tip").error_3d_mm.p95, 45.0) << scene;
+    EXPECT_LE(ev.points.at("index_tip").error_3d_mm.p95,
+              scene == std::string("pinch-fast") ? 5.0 : 40.0)
+        << scene;
     ExpectFilterHelps(ev, scene, 0.3, 1.0);
   }
 }
