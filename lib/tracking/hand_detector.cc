@@ -36,6 +36,7 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .Gt("min_defect_depth_m", min_defect_depth_m, 0.0)
       .That(min_notch_depth_m > 0 && min_notch_depth_m <= min_defect_depth_m, "min_notch_depth_m",
             min_notch_depth_m, "must be > 0 and <= min_defect_depth_m")
+      .Ge("identity_margin_m", identity_margin_m, 0.0)
       .Ge("finger_radius_m", finger_radius_m, 0.0)
       .Ge("thumb_radius_m", thumb_radius_m, 0.0)
       .Gt("depth_window_m", depth_window_m, 0.0)

@@ -235,6 +235,7 @@ nlohmann::json TrackerOptions::ToJson() const {
         {"morphology_px", d.morphology_px},
         {"min_defect_depth_m", d.min_defect_depth_m},
         {"min_notch_depth_m", d.min_notch_depth_m},
+        {"identity_margin_m", d.identity_margin_m},
         {"finger_radius_m", d.finger_radius_m},
         {"thumb_radius_m", d.thumb_radius_m},
         {"tip",

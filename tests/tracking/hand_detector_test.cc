@@ -142,6 +142,47 @@ TEST(HandDetector, HintKeepsIdentities) {
   EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.index_tip), 15);
 }
 
+// A wrong identity kept from the last frame is overruled once the hand's
+// shape has said the other way round for three frames in a row.
+TEST(HandDetector, TheShapeOverrulesAWrongHintInTime) {
+  const FlatHand h = MakeFlatHand();
+  const HandDetector det(Camera(), {});
+  std::optional<IdentityHint> hint = IdentityHint{h.index_tip, h.thumb_tip};
+  std::vector<double> thumb_off;
+  for (int frame = 0; frame < 4; ++frame) {
+    const HandObservation obs = det.Detect(h.z, hint);
+    ASSERT_TRUE(obs.points.count("thumb_tip")) << frame;
+    thumb_off.push_back(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip));
+    hint = obs.identity;
+  }
+  EXPECT_GT(thumb_off[0], 50);  // the hint is followed at first
+  EXPECT_GT(thumb_off[1], 50);
+  EXPECT_LT(thumb_off[2], 15);  // the third contradiction turns it round
+  EXPECT_LT(thumb_off[3], 15);  // and the right identities are kept
+}
+
+// A fingertip in front of its finger joins it by a neck of 4 pixels (the
+// sensor's shadow takes the rest of the seam): the opening would cut it off,
+// and the tip would be read at the finger's cut end; it is read at the tip.
+TEST(HandDetector, AFingertipJoinsItsFingerAcrossTheShadow) {
+  FlatHand h = MakeFlatHand();
+  // The index's end sphere 2 cm nearer, its seam with the finger without depth
+  // but for a neck at its middle.
+  cv::Mat1b tip(480, 640, uchar(0));
+  const cv::Point centre(335, 187);
+  cv::circle(tip, centre, 10, 255, -1);
+  h.z.setTo(0.68f, tip);
+  for (int u = 320; u <= 350; ++u)
+    for (int v = 196; v <= 199; ++v)
+      if (std::abs(u - centre.x) > 1) h.z(v, u) = 0.0f;  // no depth
+  HandDetectorOptions o;
+  const HandDetector det(Camera(), o);
+  const HandObservation obs = det.Detect(h.z);
+  ASSERT_TRUE(obs.points.count("index_tip"));
+  EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - cv::Point2f(centre)), 5);
+  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], 0.68 + o.finger_radius_m, 0.003);
+}
+
 TEST(HandDetector, SampleDepthUsesTheMedianInsideTheMask) {
   cv::Mat1f z(10, 10, 1.0f);
   cv::Mat1b mask(10, 10, uchar(255));
