@@ -38,7 +38,7 @@ Command ConvertCommand() {
                           "XYZRGB coloured from the RGB image (calibration needs rgb_camera)");
             app->add_flag("--ascii", f->ascii, "ASCII PCD/PLY instead of binary");
             app->add_option("--exr-compression", f->o.exr_compression,
-                            "EXR: none (the default, as fast as PCD) or zip (a third of the "
+                            "EXR: none (the default, near PCD's time) or zip (a third of the "
                             "bytes, 16x the time)")
                 ->check(CLI::IsMember({"none", "zip"}))
                 ->capture_default_str();

@@ -226,10 +226,8 @@ DepthPgm ReadDepthPgm(const std::filesystem::path& path, ByteOrderMode mode, int
   out.depth.create(h.height, h.width);
   auto* data = reinterpret_cast<unsigned char*>(out.depth.ptr<uint16_t>());
   const int64_t got = in.ReadAt(h.data_offset, data, 2 * n);
-  if (got < 2 * n)  // the file shrank since it was opened
-    throw DataError(Loc(file, frame, h.data_offset + got),
-                    "truncated: " + std::to_string(h.data_offset + got) + " bytes, expected " +
-                        std::to_string(h.data_offset + 2 * n));
+  // A file that shrank since it was opened: truncated at what was read.
+  if (got < 2 * n) CheckDepthHeader(h, h.data_offset + got, file, frame, expect_kinect_size);
   DecodeDepthSamples(data, n, h, mode, file, frame, &out);
   return out;
 }

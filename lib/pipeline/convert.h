@@ -24,7 +24,7 @@ struct ConvertOptions {
   bool organized = false;                // keep 640x480 layout with NaN points
   bool color = false;                    // XYZRGB from the RGB image (needs rgb_camera)
   bool binary = true;                    // binary PCD/PLY
-  std::string exr_compression = "none";  // none (as fast as PCD) or zip (zlib's fastest level)
+  std::string exr_compression = "none";  // none (near PCD's time) or zip (zlib's fastest level)
   int jobs = 1;                          // worker threads; 0 = all cores
   bool overwrite = false;                // replace an existing output folder
   bool skip_bad_frames = false;          // record bad frames in the summary and go on

@@ -236,6 +236,9 @@ std::optional<int> ShorterFingerEnd(const std::vector<cv::Point>& outline, int f
   if (walk.size() < 8 || walk_index.back() != end) return std::nullopt;
   // The walk's hull points in the walk's order; the dip between two
   // neighbours is the walk's furthest point from the line joining them.
+  // (cv::convexityDefects refuses most walks: closed by the line from their
+  // end back to the valley, they cross themselves, and its hull indices are
+  // then not monotonous.)
   cv::convexHull(walk, hull, false, false);
   std::sort(hull.begin(), hull.end());
   std::optional<std::pair<int, int>> first;  // the hull point before the dip, its bottom

@@ -17,6 +17,9 @@ constexpr size_t kNoiseMinSamples = 5;
 constexpr double kMedianSecondDifferencePerSigma = 3.768;
 constexpr double kMinSigmaM = 0.0005, kMaxSigmaM = 0.03;
 constexpr double kOutlierVolumeM3 = 0.1 * 0.1 * 0.1;  // where an outlier may fall
+// The 99 % bound of a 3D Gaussian's distance from its mean, in sigmas
+// (sqrt of chi-square's 99 % point with 3 degrees of freedom, 11.34).
+constexpr double kBound99Sigmas = 3.37;
 
 cv::Vec3d Head(const cv::Mat& state) {
   return {state.at<double>(0), state.at<double>(1), state.at<double>(2)};
@@ -198,11 +201,11 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     // hand's speed. Then the prediction was wrong (a bad measurement before
     // spoilt its velocity), and the filter starts again from the two, with
     // their velocity.
-    const double allowed = 0.5 * options_.max_accel_m_s2 * dt * dt + 3.37 * sigma_m_;
+    const double allowed = 0.5 * options_.max_accel_m_s2 * dt * dt + kBound99Sigmas * sigma_m_;
     if (options_.max_accel_m_s2 > 0 && miss > allowed) {
       const double held_dt = t_s - held_t_;
       if (held_ && held_dt > 0 &&
-          cv::norm(*z - *held_) <= options_.max_speed_m_s * held_dt + 3.37 * sigma_m_) {
+          cv::norm(*z - *held_) <= options_.max_speed_m_s * held_dt + kBound99Sigmas * sigma_m_) {
         const cv::Vec3d v = (*z - *held_) / held_dt;
         held_.reset();
         ObserveNoise(*z, false);

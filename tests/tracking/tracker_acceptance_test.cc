@@ -11,23 +11,35 @@ namespace {
 
 using test::TempDir;
 
-Evaluation TrackAndScore(const std::string& scene, const TempDir& dir,
-                         nlohmann::json* summary = nullptr) {
+// The synthetic scene `scene` (seed 1) rendered into dir/scene.
+std::filesystem::path Render(const std::string& scene, const TempDir& dir) {
   synth::SynthOptions s;
   s.scene = scene;
   s.output = dir / scene;
   synth::RunSynth(s);
+  return s.output;
+}
+
+// The recording `rec` tracked with the defaults into dir/track-`tag` and
+// scored against its ground truth into dir/eval-`tag`.
+Evaluation TrackAndScoreRecording(const std::filesystem::path& rec, const TempDir& dir,
+                                  const std::string& tag, nlohmann::json* summary = nullptr) {
   TrackOptions t;
-  t.input = s.output;
-  t.calibration = (s.output / "calibration.yaml").string();
-  t.output = dir / ("track-" + scene);
+  t.input = rec;
+  t.calibration = (rec / "calibration.yaml").string();
+  t.output = dir / ("track-" + tag);
   const TrackSummary ts = RunTrack(t);
   if (summary) *summary = ts.ToJson();
   EvaluateOptions e;
   e.track = t.output;
-  e.groundtruth = s.output / "groundtruth.csv";
-  e.output = dir / ("eval-" + scene);
+  e.groundtruth = rec / "groundtruth.csv";
+  e.output = dir / ("eval-" + tag);
   return RunEvaluate(e);
+}
+
+Evaluation TrackAndScore(const std::string& scene, const TempDir& dir,
+                         nlohmann::json* summary = nullptr) {
+  return TrackAndScoreRecording(Render(scene, dir), dir, scene, summary);
 }
 
 void ExpectAcceptance(const Evaluation& ev, const std::string& scene, double p95_mm = 25.0) {
@@ -162,25 +174,12 @@ void RoundDeviceClock(const std::filesystem::path& from, const std::filesystem::
 // 10 % (26.6, 26.7 and 25.8 mm here).
 TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
   TempDir dir;
-  synth::SynthOptions s;
-  s.scene = "hard-cases";
-  s.output = dir / "rec";
-  synth::RunSynth(s);
+  const std::filesystem::path exact = Render("hard-cases", dir);
   std::vector<double> p95;
   for (const int64_t ticks : {int64_t{0}, int64_t{60000}, int64_t{600000}}) {
-    const std::filesystem::path rec =
-        ticks == 0 ? s.output : dir / ("rec-" + std::to_string(ticks));
-    if (ticks > 0) RoundDeviceClock(s.output, rec, ticks);
-    TrackOptions t;
-    t.input = rec;
-    t.calibration = (rec / "calibration.yaml").string();
-    t.output = dir / ("track-" + std::to_string(ticks));
-    RunTrack(t);
-    EvaluateOptions e;
-    e.track = t.output;
-    e.groundtruth = rec / "groundtruth.csv";
-    e.output = dir / ("eval-" + std::to_string(ticks));
-    p95.push_back(RunEvaluate(e).tips_3d_mm.p95);
+    const std::filesystem::path rec = ticks == 0 ? exact : dir / ("rec-" + std::to_string(ticks));
+    if (ticks > 0) RoundDeviceClock(exact, rec, ticks);
+    p95.push_back(TrackAndScoreRecording(rec, dir, std::to_string(ticks)).tips_3d_mm.p95);
   }
   for (size_t i = 1; i < p95.size(); ++i)
     EXPECT_NEAR(p95[i], p95[0], 0.1 * p95[0]) << "rounding " << i << ": " << p95[i] << " mm";
