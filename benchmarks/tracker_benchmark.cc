@@ -1,5 +1,5 @@
 // Whole hand-tracker CPU time per 640x480 frame on one core (raw frame in, filtered
-// thumb/index/palm/wrist out), over the synthetic pinch and open-hand sequences:
+// thumb/index/palm/wrist out), over the synthetic pinch, open-hand and hard-cases sequences:
 // median and 99th percentile, against the source paper's 30 ms per frame.
 #include <benchmark/benchmark.h>
 
@@ -71,6 +71,11 @@ BENCHMARK_CAPTURE(BM_HandTracker, open_hand, std::string("open-hand"), TrackerOp
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 BENCHMARK_CAPTURE(BM_HandTracker, open_hand_one_model, std::string("open-hand"), OneModel())
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+// Fingers at the camera, an occluder, the body behind the palm, a table under
+// the hand: the detector's searches beyond the nearest blob.
+BENCHMARK_CAPTURE(BM_HandTracker, hard_cases, std::string("hard-cases"), TrackerOptions{})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 

@@ -55,7 +55,9 @@ depthgrasp_module(calibration
 depthgrasp_module(tracking
   SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
           tracking/session.cc tracking/background.cc tracking/labels.cc
-  PUBLIC_DEPS dg_camera dg_io opencv_video opencv_imgproc)
+  PUBLIC_DEPS dg_camera dg_io opencv_video opencv_imgproc
+  PRIVATE_DEPS ${PCL_SAMPLE_CONSENSUS_LIBRARIES})
+target_include_directories(dg_tracking SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 depthgrasp_module(haptics
   SOURCES haptics/proxy.cc haptics/simulation.cc haptics/sinks.cc haptics/driver.cc

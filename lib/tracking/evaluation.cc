@@ -88,7 +88,7 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
   for (const auto& name : names) {
     if (!track.Has(name + "_x") || !gt.Has(name + "_x")) continue;
     PointEvaluation pe;
-    std::vector<double> e3, e2, raw3;
+    std::vector<double> e3, e2, raw3, measured3;
     std::vector<std::optional<cv::Vec3d>> filt, raw, truth;
     const int vis_col = gt.Column(name + "_visible");
     for (size_t r = 0; r < track.rows(); ++r) {
@@ -110,7 +110,7 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
       const double err2 = cv::norm(pf - pg);
       e3.push_back(err);
       e2.push_back(err2);
-      if (w) raw3.push_back(cv::norm(*w - *g) * 1e3);
+      if (w) raw3.push_back(cv::norm(*w - *g) * 1e3), measured3.push_back(err);
       if (name == "thumb_tip" || name == "index_tip") {
         tips_err.push_back(err);
         tips_by_z.emplace_back((*g)[2], err);
@@ -121,6 +121,7 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
     pe.error_3d_mm = ErrorStats::Of(e3);
     pe.error_2d_px = ErrorStats::Of(e2);
     pe.raw_error_3d_mm = ErrorStats::Of(raw3);
+    pe.measured_frames_error_3d_mm = ErrorStats::Of(measured3);
     const ErrorStats jr = JitterMm(raw), jf = JitterMm(filt);
     pe.jitter_raw_mm = jr.median;
     pe.jitter_filtered_mm = jf.median;
@@ -189,6 +190,7 @@ nlohmann::json Evaluation::ToJson() const {
     pts[name] = {
         {"error_3d_mm", p.error_3d_mm.ToJson()},
         {"raw_error_3d_mm", p.raw_error_3d_mm.ToJson()},
+        {"measured_frames_error_3d_mm", p.measured_frames_error_3d_mm.ToJson()},
         {"error_2d_px", p.error_2d_px.ToJson()},
         {"frames_visible", p.frames_visible},
         {"frames_detected", p.frames_detected},

@@ -23,6 +23,9 @@ struct ErrorStats {
 
 struct PointEvaluation {
   ErrorStats error_3d_mm, error_2d_px, raw_error_3d_mm;
+  // The filtered error on the frames with a measurement: like for like with
+  // raw_error_3d_mm (error_3d_mm also holds the frames the filter coasts through).
+  ErrorStats measured_frames_error_3d_mm;
   int64_t frames_visible = 0, frames_detected = 0;
   double jitter_raw_mm = 0,
          jitter_filtered_mm = 0;  // median |p[t+1] - 2 p[t] + p[t-1]| (robust to jumps)

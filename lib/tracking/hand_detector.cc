@@ -6,9 +6,14 @@
 #include <limits>
 #include <numeric>
 
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_plane.h>
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "tracking/background.h"
 
 namespace depthgrasp {
 
@@ -47,8 +52,14 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .That(max_tip_width_m > min_finger_width_m, "max_tip_width_m", max_tip_width_m,
             "must be > min_finger_width_m")
       .Ge("min_tip_reach_m", min_tip_reach_m, 0.0)
+      .Gt("max_cut_step_m", max_cut_step_m, 0.0)
+      .Gt("curl_reach_m", curl_reach_m, 0.0)
+      .Gt("curl_edge_step_m", curl_edge_step_m, 0.0)
       .Ge("max_blobs", max_blobs, 1)
       .Gt("max_band_cut_share", max_band_cut_share, 0.0)
+      .Gt("support_plane_tol_m", support_plane_tol_m, 0.0)
+      .Gt("support_fit_tol_m", support_fit_tol_m, 0.0)
+      .Gt("min_support_area_m2", min_support_area_m2, 0.0)
       .ok();
 }
 
@@ -266,6 +277,32 @@ std::optional<int> ShorterFingerEnd(const std::vector<cv::Point>& outline, int f
   return walk_index[static_cast<size_t>(first->first)];
 }
 
+// Whether the surface goes on beyond an end of the mask at `p` (depth `zp`),
+// away from `palm`: three quarters of the pixels off the mask beyond it, over
+// a finger's width (`width_px`, the first two left out: the mask's cleaning
+// takes a pixel or two off a finger's end), have depth within `max_step` of
+// zp. A finger's end is a step in depth to what lies behind it, or the
+// sensor's shadow; a finger's end the cleaning took off (thin, next to the
+// shadow) goes on for less than its width.
+bool SurfaceGoesOn(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p, cv::Point2f palm,
+                   double zp, double max_step, double width_px) {
+  const cv::Point2f d = (p - palm) / std::max(1e-3, Dist(p, palm));
+  const int n = std::max(6, cvRound(width_px));
+  int off = 0, near = 0;
+  for (int k = 1; k <= 3 * n && off < n + 2; ++k) {
+    const cv::Point q(cvRound(p.x + k * d.x), cvRound(p.y + k * d.y));
+    if (q.x < 0 || q.y < 0 || q.x >= z.cols || q.y >= z.rows) return false;
+    if (mask(q)) continue;
+    if (++off > 2) near += std::abs(z(q) - zp) < max_step;  // NaN: no
+  }
+  return 4 * near >= 3 * n;
+}
+
+// A tip's depth window may also hold the finger's middle segment or the palm
+// behind it (a finger bent towards the camera): its depth is the front
+// surface, a low quantile.
+constexpr double kTipQuantile = 0.2;
+
 // The index on the outline of a point of its simplified polygon.
 int OutlineIndex(const std::vector<cv::Point>& outline, cv::Point p) {
   int best = 0;
@@ -302,6 +339,7 @@ HandObservation HandDetector::Detect(const cv::Mat1w& raw, const DepthTable& tab
 }
 
 std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const DepthInput& in,
+                                                                       double band_m,
                                                                        HandFeatures* f) const {
   const HandDetectorOptions& o = options_;
   const cv::Mat1f& z = in.z;
@@ -334,6 +372,11 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
       m[u] = (h[u] >= o.near_m && h[u] <= o.far_m) ? 255 : 0;  // NaN fails both
     if (x)
       for (int u = 0; u < zh.cols; ++u) m[u] &= static_cast<uchar>(~x[u]);
+    if (!w.planes.empty()) {
+      const cv::Vec2f* ray = projector_.rays().ptr<cv::Vec2f>(2 * v);
+      for (int u = 0; u < zh.cols; ++u)
+        if (m[u] && OnSupportPlane({ray[2 * u][0] * h[u], ray[2 * u][1] * h[u], h[u]})) m[u] = 0;
+    }
   }
   const int min_blob_half = std::max(1, o.min_blob_px / 4);
   if (o.morphology_px > 0) {
@@ -355,7 +398,7 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
   size_t bin = 0;
   while (bin + 1 < hist.size() && cum + hist[bin] <= k) cum += hist[bin++];
   const double front = o.near_m + (bin + 0.5) * kBin;
-  const double back = front + o.band_m;
+  const double back = front + band_m;
   f->band_near_m = front;
   f->band_far_m = back;
   w.band.create(zh.size());
@@ -430,6 +473,11 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
     uchar* m = sub.ptr<uchar>(v);
     for (int u = 0; u < roi.width; ++u)
       m[u] = (zr[u] >= o.near_m && zr[u] <= blob.back_m) ? 255 : 0;
+    if (!w.planes.empty()) {
+      const cv::Vec2f* ray = projector_.rays().ptr<cv::Vec2f>(roi.y + v) + roi.x;
+      for (int u = 0; u < roi.width; ++u)
+        if (m[u] && OnSupportPlane({ray[u][0] * zr[u], ray[u][1] * zr[u], zr[u]})) m[u] = 0;
+    }
   }
   if (o.morphology_px > 0) {
     // The opening removes speckle and cuts thin bridges; the closing after it,
@@ -634,6 +682,11 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
       return -1;
     // A finger: 2 cm in from the tip, the mask is at most a finger wide.
     if (WidthBehindTip(mask, p, f.palm_pixel, px_per_m) > o.max_finger_width_m) return -1;
+    // Where the mask ends but the surface goes on (cut by the band, or where it
+    // meets a surface set aside: a forearm on a table) it is not a fingertip.
+    if (SurfaceGoesOn(z, mask, p, f.palm_pixel, zp, o.max_cut_step_m,
+                      2 * o.finger_radius_m * px_per_m))
+      return -1;
     for (size_t i = 0; i < cands.size(); ++i)
       if (Dist(cands[i].p, p) < o.tip_merge_m * px_per_m) {
         cands[i].valley = std::max(cands[i].valley, valley);
@@ -698,11 +751,8 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
                                                         const HandFeatures& f,
                                                         const TipCandidate& tip, int window,
                                                         double* width_m) const {
-  // A tip's window may also hold the finger's middle segment or the palm behind
-  // it (a finger bent towards the camera): its depth is the front surface, a
-  // low quantile. The end sphere's centre lies one radius inside the silhouette
-  // and one radius behind the skin.
-  constexpr double kTipQuantile = 0.2;
+  // The end sphere's centre lies one radius inside the silhouette and one
+  // radius behind the skin (TipAt).
   const cv::Point2f inward = f.palm_pixel - tip.p;
   const float len = std::max(1e-3f, std::hypot(inward.x, inward.y));
   const double zs0 = SampleDepth(z, mask, tip.p, window, kTipQuantile);
@@ -727,10 +777,118 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
       const bool elongated = StaysFingerWide(mask, tip.p, cap->first, 2 * cap->second);
       if (width_m && elongated) *width_m = 2.0 * cap->second * zs0 / camera_.fx;
     }
+  return TipAt(z, mask, c, window);
+}
+
+std::optional<PointObservation> HandDetector::TipAt(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                                    cv::Point2f c, int window) const {
   const double zs = SampleDepth(z, mask, c, window, kTipQuantile);
   if (!std::isfinite(zs)) return std::nullopt;
   const cv::Vec3d skin = BackProject(c, zs);
   return PointObservation{c, skin + options_.finger_radius_m * cv::normalize(skin)};
+}
+
+std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                                   cv::Point2f end, cv::Point2f palm,
+                                                   int window) const {
+  const HandDetectorOptions& o = options_;
+  const double z_end = SampleDepth(z, mask, end, window);
+  if (!std::isfinite(z_end)) return std::nullopt;
+  const double px_per_m = camera_.fx / z_end;
+  const double r = o.finger_radius_m * px_per_m;
+  const int reach = std::max(4, cvRound(o.curl_reach_m * px_per_m));
+  const cv::Point c0(cvRound(end.x), cvRound(end.y));
+  const cv::Rect box = cv::Rect(c0.x - reach, c0.y - reach, 2 * reach + 1, 2 * reach + 1) &
+                       cv::Rect(0, 0, z.cols, z.rows);
+  if (!box.contains(c0) || !mask(c0) || !std::isfinite(z(c0))) return std::nullopt;
+  // The surface that goes on from the end without a step (4-neighbours within
+  // kStep of each other), within `reach` of it: the finger, and what it
+  // touches.
+  constexpr float kStep = 0.006f;
+  std::vector<uchar>& in = curl_region_;
+  in.assign(static_cast<size_t>(box.area()), 0);
+  std::vector<cv::Point>& todo = curl_todo_;
+  todo.assign(1, c0);
+  in[static_cast<size_t>((c0.y - box.y) * box.width + c0.x - box.x)] = 1;
+  std::vector<float>& depths = curl_depths_;
+  depths.clear();
+  const int reach2 = reach * reach;
+  for (size_t k = 0; k < todo.size(); ++k) {
+    const cv::Point p = todo[k];
+    const float zp = z(p);
+    depths.push_back(zp);
+    for (const cv::Point d :
+         {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+      const cv::Point q = p + d;
+      if (!box.contains(q) || (q - c0).dot(q - c0) > reach2) continue;
+      uchar& seen = in[static_cast<size_t>((q.y - box.y) * box.width + q.x - box.x)];
+      if (seen || !mask(q) || !(std::abs(z(q) - zp) <= kStep)) continue;
+      seen = 1;
+      todo.push_back(q);
+    }
+  }
+  // Curled: the silhouette's end lies behind the finger's front (a bent
+  // joint) by more than a finger's width.
+  const size_t k2 = depths.size() / 50;
+  std::nth_element(depths.begin(), depths.begin() + static_cast<std::ptrdiff_t>(k2), depths.end());
+  if (z_end - depths[k2] <= 2 * o.finger_radius_m) return std::nullopt;
+  // Its tip's edge: where that surface steps back to the hand behind it, more
+  // than a finger's radius from the end and towards the palm. Each edge pixel
+  // votes for the tip's centre one radius inside, away from the step.
+  std::vector<cv::Point2f>& votes = curl_votes_;
+  votes.clear();
+  const cv::Point2f to_palm = palm - end;
+  for (const cv::Point p : todo) {
+    const cv::Point2f pf(static_cast<float>(p.x), static_cast<float>(p.y));
+    if (Dist(pf, end) <= 2 * r || (pf - end).dot(to_palm) <= 0) continue;
+    // The edge's normal: towards the neighbours (of 8) it steps back to.
+    cv::Point2f n(0, 0);
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du) {
+        const cv::Point q(p.x + du, p.y + dv);
+        if ((du == 0 && dv == 0) || q.x < 0 || q.y < 0 || q.x >= z.cols || q.y >= z.rows ||
+            !mask(q) || !(z(q) - z(p) > o.curl_edge_step_m))
+          continue;
+        n += cv::Point2f(static_cast<float>(du), static_cast<float>(dv)) /
+             std::hypot(static_cast<float>(du), static_cast<float>(dv));
+      }
+    const float len = std::hypot(n.x, n.y);
+    // A tip's edge faces away from the silhouette's end.
+    if (len < 0.5f || (pf - end).dot(n) <= 0) continue;
+    votes.push_back(pf - static_cast<float>(r) * n / len);
+  }
+  // The votes' clusters (at least kMinVotes within 0.6 radii), densest first;
+  // the tip is the one furthest from the palm (the others: the ends and sides
+  // of the fingers curled beside it).
+  constexpr int kMinVotes = 4;
+  const float near = static_cast<float>(0.6 * r), apart = static_cast<float>(1.2 * r);
+  std::vector<int> count(votes.size(), 0);
+  for (size_t i = 0; i < votes.size(); ++i)
+    for (size_t j = 0; j < votes.size(); ++j) count[i] += Dist(votes[i], votes[j]) < near;
+  std::vector<size_t> order(votes.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return count[a] > count[b]; });
+  std::vector<uchar> used(votes.size(), 0);
+  std::optional<cv::Point2f> best;
+  double best_palm = -1;
+  for (const size_t i : order) {
+    if (used[i] || count[i] < kMinVotes) continue;
+    cv::Point2f sum(0, 0);
+    int n = 0;
+    for (size_t j = 0; j < votes.size(); ++j) {
+      const float d = Dist(votes[i], votes[j]);
+      if (d < near && !used[j]) sum += votes[j], ++n;
+      if (d < apart) used[j] = 1;
+    }
+    const cv::Point2f centre = sum / std::max(1, n);
+    if (Dist(centre, palm) > best_palm) best_palm = Dist(centre, palm), best = centre;
+  }
+  // A curled finger's tip folds back to about its joint's depth: within a
+  // finger's width of its front (an edge further back is another finger's).
+  if (!best || !(SampleDepth(z, mask, *best, 2, 0.2) - depths[k2] <= 2 * o.finger_radius_m))
+    return std::nullopt;
+  return best;
 }
 
 bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
@@ -768,8 +926,15 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
     else
       contradicted = 0;
   }
-  obs->points["thumb_tip"] = a_is_thumb ? *a3 : *b3;
-  obs->points["index_tip"] = a_is_thumb ? *b3 : *a3;
+  // Named by the silhouette's ends; then a finger curled towards the camera
+  // is located at its tip.
+  const auto uncurled = [&](const PointObservation& p) {
+    if (const auto c = CurledTip(z, mask, p.pixel, f.palm_pixel, window))
+      if (const auto t = TipAt(z, mask, *c, window)) return *t;
+    return p;
+  };
+  obs->points["thumb_tip"] = uncurled(a_is_thumb ? *a3 : *b3);
+  obs->points["index_tip"] = uncurled(a_is_thumb ? *b3 : *a3);
   const cv::Point2f pa = tips.candidates[static_cast<size_t>(valley.a)].p,
                     pb = tips.candidates[static_cast<size_t>(valley.b)].p;
   obs->identity =
@@ -873,12 +1038,15 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
                                          const std::optional<IdentityHint>& hint) const {
   Buffers& w = buffers_;
   w.excluded.release();
+  w.planes.clear();
   // If no blob is a hand: the nearest one that may be (a palm without fingers
   // this frame), else the nearest blob's result.
   std::optional<HandObservation> nearest, maybe;
-  for (int attempt = 0; attempt < options_.max_blobs; ++attempt) {
+  double band_m = options_.band_m;
+  int planes = 0;
+  for (int attempt = 0; attempt < options_.max_blobs;) {
     HandObservation obs;
-    const std::optional<NearestBlob> blob = FindNearestBlob(in, &obs.features);
+    const std::optional<NearestBlob> blob = FindNearestBlob(in, band_m, &obs.features);
     if (!blob || !ExtractHandMask(in, *blob)) {
       obs.rejected = "nothing in the depth range";
       if (!nearest) nearest = obs;
@@ -889,9 +1057,100 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
     if (verdict == BlobVerdict::kMaybeHand && !maybe) maybe = obs;
     if (!nearest) nearest = obs;
     if (verdict == BlobVerdict::kNotHand) break;
+    // A hand held over a surface is seen once the surface is set aside (the
+    // blob too wide for a hand, or a palm whose fingers the surface joins).
+    // Up to two planes for a surface (a table's top and front), one for a
+    // palm without fingers.
+    if (planes < (verdict == BlobVerdict::kSurface     ? 2
+                  : verdict == BlobVerdict::kMaybeHand ? 1
+                                                       : 0) &&
+        ExcludeSupportPlane(*blob)) {
+      ++planes;
+      continue;
+    }
+    if (verdict == BlobVerdict::kSurface) {
+      // A hand reaching away from the camera, deeper than the band.
+      if (band_m > options_.band_m) break;
+      band_m = 2 * options_.band_m;
+      continue;
+    }
     ExcludeBlob(*blob);
+    ++attempt;
   }
   return maybe ? *maybe : *nearest;
+}
+
+bool HandDetector::OnSupportPlane(const cv::Vec3f& p) const {
+  for (const cv::Vec4f& q : buffers_.planes)
+    if (q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] < options_.support_plane_tol_m) return true;
+  return false;
+}
+
+bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob) const {
+  Buffers& w = buffers_;
+  // The blob's half-resolution pixels as points, at most about 500 of them:
+  // enough for a plane, and RANSAC's cost is linear in them.
+  int count = 0;
+  for (int v = 0; v < w.labels.rows; ++v) {
+    const int* l = w.labels.ptr<int>(v);
+    for (int u = 0; u < w.labels.cols; ++u) count += l[u] == blob.label;
+  }
+  constexpr int kMaxPoints = 500;
+  const int step = std::max(1, count / kMaxPoints);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->reserve(static_cast<size_t>(count / step + 1));
+  const cv::Mat2f& rays = projector_.rays();
+  int seen = 0;
+  for (int v = 0; v < w.labels.rows; ++v) {
+    const int* l = w.labels.ptr<int>(v);
+    const float* h = w.zh.ptr<float>(v);
+    const cv::Vec2f* ray = rays.ptr<cv::Vec2f>(2 * v);
+    for (int u = 0; u < w.labels.cols; ++u)
+      if (l[u] == blob.label && seen++ % step == 0)
+        cloud->push_back({ray[2 * u][0] * h[u], ray[2 * u][1] * h[u], h[u]});
+  }
+  if (cloud->size() < 3) return false;
+  // Each point stands for `step` half-resolution pixels of (2 z / f)^2: a blob
+  // smaller than a support plane holds none.
+  const auto area_of = [&](const auto& points) {
+    double sum = 0;
+    for (const auto& p : points) sum += static_cast<double>(p.z) * p.z;
+    return sum * 4.0 * step / (camera_.fx * camera_.fy);
+  };
+  if (area_of(*cloud) < options_.min_support_area_m2) return false;
+  // Fitted to the sensor's noise (three sigmas at the blob's median depth, at
+  // least support_fit_tol_m): a looser fit tilts towards the noisier far part
+  // of a surface seen at a grazing angle, and into a hand held over it.
+  std::vector<float> zs(cloud->size());
+  for (size_t i = 0; i < zs.size(); ++i) zs[i] = (*cloud)[i].z;
+  std::nth_element(zs.begin(), zs.begin() + static_cast<std::ptrdiff_t>(zs.size() / 2), zs.end());
+  const double fit_tol =
+      std::max(options_.support_fit_tol_m, 3 * KinectDepthSigmaM(zs[zs.size() / 2]));
+  // PCL's fixed seeds and one thread: the same frame gives the same plane.
+  pcl::SampleConsensusModelPlane<pcl::PointXYZ>::Ptr model(
+      new pcl::SampleConsensusModelPlane<pcl::PointXYZ>(cloud, false));
+  pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, fit_tol);
+  ransac.setMaxIterations(100);  // a plane holding 40 % of the blob: found with 99.8 % probability
+  ransac.setNumberOfThreads(1);
+  if (!ransac.computeModel()) return false;
+  pcl::Indices inliers;
+  ransac.getInliers(inliers);
+  if (area_of(pcl::PointCloud<pcl::PointXYZ>(*cloud, inliers)) < options_.min_support_area_m2)
+    return false;
+  // Refitted to its inliers by least squares, twice: the plane the surface's
+  // points agree on, whichever sample RANSAC drew it from.
+  Eigen::VectorXf c, refined;
+  ransac.getModelCoefficients(c);
+  for (int pass = 0; pass < 2; ++pass) {
+    model->optimizeModelCoefficients(inliers, c, refined);
+    if (refined.size() != 4) break;
+    c = refined;
+    model->selectWithinDistance(c, fit_tol, inliers);
+  }
+  // Normal towards the camera: the origin on the positive side.
+  const float sign = c[3] >= 0 ? 1.0f : -1.0f;
+  w.planes.push_back({sign * c[0], sign * c[1], sign * c[2], sign * c[3]});
+  return true;
 }
 
 void HandDetector::ExcludeBlob(const NearestBlob& blob) const {
@@ -922,6 +1181,10 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
     obs.identity.reset();
     return behind ? BlobVerdict::kOccluder : BlobVerdict::kNotHand;
   };
+  const auto surface = [&](const char* why) {
+    not_a_hand(why);
+    return BlobVerdict::kSurface;
+  };
   // A palm whose fingers cannot be found this frame: a hand unless a blob
   // behind it is a better one.
   const auto rejected = [&](const char* why) {
@@ -933,10 +1196,10 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   HandBox(z, mask, blob.roi, &f);
   if (!ContourFeatures(mask, blob.roi, &f, &buffers_.outline)) return not_a_hand("no outline");
   if (BandCutShare(z, mask, blob) > o.max_band_cut_share)
-    return not_a_hand("a surface cut by the depth band");
+    return surface("a surface cut by the depth band");
   const double area = HandArea(z, mask, blob.roi);
   if (area < o.min_hand_area_m2) return not_a_hand("smaller than a hand", true);
-  if (area > o.max_hand_area_m2) return not_a_hand("larger than a hand and forearm");
+  if (area > o.max_hand_area_m2) return surface("larger than a hand and forearm");
   obs.hand_found = true;
   FindPalm(mask, blob.roi, &f);
   bool narrow = false;

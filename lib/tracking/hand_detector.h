@@ -43,10 +43,24 @@ struct HandDetectorOptions {
   double max_hand_area_m2 = 0.08;     // ... up to a hand and its forearm in the band
   double min_finger_width_m = 0.010;  // thumb or index at its end (the cap's width)
   double max_tip_width_m = 0.025;
+  double curl_reach_m = 0.05;       // a curled finger's tip within this of its silhouette's end
+  double curl_edge_step_m = 0.025;  // ... where its surface steps back this much to the hand
+  double max_cut_step_m =
+      0.025;  // a fingertip's end steps back more than this to what is beyond it
   double min_tip_reach_m = 0.035;    // a fingertip is at least this far from the palm centre (3D)
   double max_band_cut_share = 0.35;  // of the outline ending where the band does (a
                                      // table's slice); a forearm leaving the band is less
   int max_blobs = 3;
+  // A blob too wide for a hand, or cut by the band, may be a surface a hand
+  // is held over (a table, a wall): the plane that holds most of it is fitted
+  // (RANSAC) and everything on it, to this distance in front, or behind it is
+  // set aside before the search goes on (up to two planes: a table's top and
+  // its front). One that is no plane may be a hand and forearm reaching away
+  // from the camera, deeper than the band: it is searched again in a band
+  // twice as deep.
+  double support_plane_tol_m = 0.01;
+  double support_fit_tol_m = 0.004;   // the plane's fit: inliers within this (or 3 noise sigmas)
+  double min_support_area_m2 = 0.04;  // the plane's surface in the blob: over a hand and forearm
 
   bool Check(std::string* error) const;
 };
@@ -106,14 +120,22 @@ class HandDetector {
   // The steps on one blob: a hand with thumb and index; a palm whose fingers
   // were not found; something in front that may hide a hand; or no hand
   // (obs->rejected says why). The next nearest blob is tried after the middle two.
-  enum class BlobVerdict { kHand, kMaybeHand, kOccluder, kNotHand };
+  // kSurface: no hand, and wider than one or cut by the band (a surface it may be held over).
+  enum class BlobVerdict { kHand, kMaybeHand, kOccluder, kSurface, kNotHand };
   BlobVerdict DetectInBlob(const DepthInput& in, const NearestBlob& blob,
                            const std::optional<IdentityHint>& hint, HandObservation* obs) const;
   // The nearest significant blob at half resolution and its depth band, among
   // pixels not in buffers_.excluded.
-  std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, HandFeatures* f) const;
+  std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, double band_m,
+                                             HandFeatures* f) const;
   // Sets a blob that is no hand aside for the next search (buffers_.excluded).
   void ExcludeBlob(const NearestBlob& blob) const;
+  // Fits the plane holding most of a blob (its half-resolution pixels) and sets
+  // it, with what lies behind it, aside for the next search (buffers_.planes);
+  // false when no plane holds min_support_area_m2 of the blob.
+  bool ExcludeSupportPlane(const NearestBlob& blob) const;
+  // Whether camera-frame point p lies on or behind a plane set aside.
+  bool OnSupportPlane(const cv::Vec3f& p) const;
   // The share of the hand's outline (buffers_.outline) where the surface goes
   // on beyond the band's far end.
   double BandCutShare(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob) const;
@@ -149,6 +171,15 @@ class HandDetector {
   std::optional<PointObservation> LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
                                             const HandFeatures& f, const TipCandidate& tip,
                                             int window, double* width_m) const;
+  // The tip whose end sphere's centre is seen at pixel `c`.
+  std::optional<PointObservation> TipAt(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f c,
+                                        int window) const;
+  // A finger curled towards the camera: its silhouette ends on a bent joint
+  // (`end`; depth sampled in `window`) and its tip lies inside the silhouette,
+  // in front of the hand. The tip's centre from the edge where it steps back
+  // to the hand, or nothing when the finger is not curled.
+  std::optional<cv::Point2f> CurledTip(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f end,
+                                       cv::Point2f palm, int window) const;
   bool AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
                            const Fingertips& tips, const WebChoice& web, int window,
                            HandObservation* obs, std::pair<double, double>* widths) const;
@@ -163,11 +194,19 @@ class HandDetector {
     cv::Mat1f zh;
     cv::Mat1b valid, band, mask;
     cv::Mat1b excluded;  // half resolution: blobs already found not to be a hand
+    // Planes set aside (n . p + d, n towards the camera): a point with
+    // n . p + d < support_plane_tol_m is on or behind one.
+    std::vector<cv::Vec4f> planes;
     cv::Mat labels, sub_labels;
     cv::Rect mask_roi;               // where `mask` may be non-zero
     std::vector<cv::Point> outline;  // the hand's contour, every pixel
   };
   mutable Buffers buffers_;
+  // CurledTip's working memory.
+  mutable std::vector<uchar> curl_region_;
+  mutable std::vector<cv::Point> curl_todo_;
+  mutable std::vector<float> curl_depths_;
+  mutable std::vector<cv::Point2f> curl_votes_;
   PinholeCamera camera_;
   BackProjector projector_;
   HandDetectorOptions options_;

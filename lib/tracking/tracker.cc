@@ -250,8 +250,18 @@ nlohmann::json TrackerOptions::ToJson() const {
           {"min_finger_width_m", d.min_finger_width_m},
           {"max_tip_width_m", d.max_tip_width_m},
           {"min_tip_reach_m", d.min_tip_reach_m},
+          {"max_cut_step_m", d.max_cut_step_m},
           {"max_band_cut_share", d.max_band_cut_share},
-          {"max_blobs", d.max_blobs}}}}},
+          {"max_blobs", d.max_blobs}}},
+        {"support_plane",
+         {{"model",
+           "a blob too wide for a hand, cut by the band, or a palm without fingers: the plane "
+           "holding most of it (MSAC, inliers within max(fit_tol_m, 3 noise sigmas)) is set aside "
+           "with what lies behind it or within tol_m in front, up to two planes; else the band is "
+           "doubled once"},
+          {"fit_tol_m", d.support_fit_tol_m},
+          {"tol_m", d.support_plane_tol_m},
+          {"min_area_m2", d.min_support_area_m2}}}}},
       {"kalman",
        {{"model", k.manoeuvre_jerk_noise > 0 ? "IMM of a constant-velocity model (steady) and a "
                                                "constant-acceleration model (manoeuvre)"

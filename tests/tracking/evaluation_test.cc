@@ -66,6 +66,42 @@ TEST(Evaluation, KnownOffsetGivesThatError) {
   EXPECT_EQ(ev.points.at("thumb_tip").lag_frames, 0);
 }
 
+// Frames the filter coasts through (no measurement) count in the filtered
+// error, not in the raw one; measured_frames_error_3d_mm compares the two on
+// the same frames.
+TEST(Evaluation, CoastedFramesAreScoredApart) {
+  TempDir dir;
+  WriteTables(dir, 0.003, false, 40, 40);
+  const CsvTable gt = CsvTable::Read(dir / "gt.csv");
+  std::vector<TrackFrame> track;
+  const std::vector<std::string> names = {"thumb_tip", "index_tip"};
+  for (int i = 0; i < 40; ++i) {
+    TrackFrame f;
+    f.frame = i;
+    f.t_s = i / 30.0;
+    const bool coasting = i >= 30;  // the last quarter: 20 mm off, no measurement
+    f.status = coasting ? TrackStatus::kCoasting : TrackStatus::kTracked;
+    for (const auto& name : names) {
+      const cv::Vec3d truth = *gt.Point3(static_cast<size_t>(i), name);
+      f.points[name].filtered_m = truth + cv::Vec3d(coasting ? 0.02 : 0.002, 0, 0);
+      if (!coasting) f.points[name].raw_m = truth + cv::Vec3d(0.003, 0, 0);
+    }
+    track.push_back(f);
+  }
+  {
+    std::ofstream tr(dir / "track.csv");
+    tr << TrackCsvHeader(names);
+    for (const auto& f : track) tr << TrackCsvRow(f, names);
+  }
+  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"), gt, Cam(), nullptr);
+  const PointEvaluation& p = ev.points.at("thumb_tip");
+  EXPECT_NEAR(p.error_3d_mm.p95, 20.0, 1e-6);
+  EXPECT_NEAR(p.raw_error_3d_mm.p95, 3.0, 1e-6);
+  EXPECT_EQ(p.measured_frames_error_3d_mm.count, 30);
+  EXPECT_NEAR(p.measured_frames_error_3d_mm.p95, 2.0, 1e-6);
+  EXPECT_EQ(ev.frames_both_tips_detected, 30);
+}
+
 // Rest jitter counts only the frames where the truth stands still; detection
 // by distance puts every frame in its 25 cm band.
 TEST(Evaluation, RestJitterAndDetectionByDistance) {

@@ -118,9 +118,46 @@ TEST(HandDetector, FindsTheHandBehindAnOccluder) {
   EXPECT_NEAR(obs.features.band_near_m, h.depth, 0.002);
 }
 
+// The flat hand held up over a table whose front comes nearer than the hand
+// (the camera looks down at it): in the depth band the table's front joins
+// the hand, the forearm ends where it meets the table's top. The table's
+// plane is set aside, the hand is found, and the forearm's end on the table is
+// no fingertip.
+TEST(HandDetector, FindsTheHandHeldOverATable) {
+  FlatHand h = MakeFlatHand();
+  const PinholeCamera cam = Camera();
+  const double table_y = 0.25;  // the table's top, below the camera (y down)
+  for (int v = 0; v < h.z.rows; ++v) {
+    const double ray_y = (v - cam.cy) / cam.fy;
+    if (ray_y <= 0) continue;
+    const float table_z = static_cast<float>(table_y / ray_y);
+    if (table_z > 1.6f) continue;
+    for (int u = 0; u < h.z.cols; ++u) h.z(v, u) = std::min(h.z(v, u), table_z);
+  }
+  ASSERT_LT(h.z(479, 320), 0.62f);  // the table's front nearer than the hand
+  HandDetectorOptions o;
+  const HandObservation obs = HandDetector(cam, o).Detect(h.z);
+  ASSERT_TRUE(obs.points.count("thumb_tip") && obs.points.count("index_tip")) << obs.rejected;
+  const double r_px = o.finger_radius_m * 580 / h.depth;
+  EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - h.index_tip), r_px + 4);
+  EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), r_px + 4);
+  EXPECT_LT(cv::norm(obs.features.palm_pixel - h.palm), 6);
+  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], h.depth + o.finger_radius_m, 0.002);
+  // Without setting the table aside no hand is found; without the check that
+  // a fingertip's end steps back in depth, the forearm's end is taken for one.
+  HandDetectorOptions no_plane = o;
+  no_plane.min_support_area_m2 = 1e3;  // no plane is that large
+  EXPECT_FALSE(HandDetector(cam, no_plane).Detect(h.z).points.count("thumb_tip"));
+  HandDetectorOptions no_step = o;
+  no_step.max_cut_step_m = 1e-6;
+  const HandObservation cut = HandDetector(cam, no_step).Detect(h.z);
+  ASSERT_TRUE(cut.points.count("index_tip"));
+  EXPECT_GT(cv::norm(cut.points.at("index_tip").pixel - h.index_tip), 100);
+}
+
 // A table's corner, the nearest thing, with its two edges meeting at a right
-// angle and a wedge between them: its points are no fingers, and nothing
-// behind a surface that wide is searched.
+// angle and a wedge between them: its points are no fingers, and with its
+// plane set aside nothing else is a hand.
 TEST(HandDetector, ATableCornerIsNotAHand) {
   cv::Mat1f z(480, 640, 2.0f);
   std::vector<cv::Point> corner = {{0, 250}, {170, 330}, {90, 479}, {0, 479}};
@@ -181,6 +218,39 @@ TEST(HandDetector, AFingertipJoinsItsFingerAcrossTheShadow) {
   ASSERT_TRUE(obs.points.count("index_tip"));
   EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - cv::Point2f(centre)), 5);
   EXPECT_NEAR(obs.points.at("index_tip").position_m[2], 0.68 + o.finger_radius_m, 0.003);
+}
+
+// The index curled towards the camera, the hand at 0.72 m: its silhouette
+// ends on the back of its bent middle joint (0.70 m), the joint 3.5 cm nearer
+// the camera, and its tip folds back down over the finger's base, 4.5 cm in
+// front of it, with a round end at (335, 226). The tip is found there, not at
+// the silhouette's end.
+TEST(HandDetector, FindsTheTipOfAFingerCurledTowardsTheCamera) {
+  FlatHand h = MakeFlatHand();
+  h.z.setTo(0.72f, h.z < 1.0f);
+  const cv::Point tip(335, 226);
+  for (int v = 180; v <= 250; ++v)
+    for (int u = 327; u <= 343; ++u) {
+      if (h.z(v, u) > 1.0f) continue;  // off the finger's rounded end
+      if (v < 196)
+        h.z(v, u) = 0.70f;  // the joint's back
+      else if (v < 205)
+        h.z(v, u) = static_cast<float>(0.70 - 0.035 * (v - 196) / 9.0);  // over the joint
+      else if (v <= tip.y || std::hypot(u - tip.x, v - tip.y) <= 8)
+        h.z(v, u) = static_cast<float>(0.665 + 0.01 * (v - 205) / 30.0);  // the tip's segments
+    }
+  HandDetectorOptions o;
+  const HandObservation obs = HandDetector(Camera(), o).Detect(h.z);
+  ASSERT_TRUE(obs.points.count("index_tip")) << obs.rejected;
+  EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - cv::Point2f(tip)), 3.0);
+  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], 0.673 + o.finger_radius_m, 0.003);
+  EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), 12.0);
+  // Without the step at the tip's edge, the silhouette's end is all there is.
+  HandDetectorOptions no_edge = o;
+  no_edge.curl_edge_step_m = 1.0;
+  const HandObservation flat = HandDetector(Camera(), no_edge).Detect(h.z);
+  ASSERT_TRUE(flat.points.count("index_tip"));
+  EXPECT_LT(cv::norm(flat.points.at("index_tip").pixel - h.index_tip), 10.0);
 }
 
 TEST(HandDetector, SampleDepthUsesTheMedianInsideTheMask) {

@@ -115,8 +115,9 @@ TEST(TrackerAcceptance, Pinch) {
 // while carrying: thumb and index found in every frame, without swaps, the
 // thumb within millimetres. The fast pinch's index is within 5 mm at the p95
 // (2 mm here). Curled towards the camera, the index's outline ends on its
-// middle joint and the tip is reported there (35 mm at the p95): held here,
-// the target is 25 mm as for the pinch.
+// middle joint; its tip is found inside the silhouette, where it steps back
+// to the hand behind it: within 15 mm at the p95 (9 mm here; 35 mm when it
+// was reported on the joint).
 TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
   for (const char* scene : {"pinch-fast", "pinch-toward"}) {
     TempDir dir;
@@ -126,20 +127,20 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
     EXPECT_LE(ev.tips_3d_mm.median, 3.0) << scene;
     EXPECT_LE(ev.points.at("thumb_tip").error_3d_mm.p95, 5.0) << scene;
     EXPECT_LE(ev.points.at("index_tip").error_3d_mm.p95,
-              scene == std::string("pinch-fast") ? 5.0 : 40.0)
+              scene == std::string("pinch-fast") ? 5.0 : 15.0)
         << scene;
     ExpectFilterHelps(ev, scene, 0.3, 1.0);
   }
 }
 
 // Fingers at the camera, an occluder crossing, the palm near the body, the
-// hand over a table: half the frames that show both tips are tracked (the
-// occluder's and the body's parts almost all, the table's and the
+// hand over a table: 70 % of the frames that show both tips are tracked (74 %
+// here: the occluder's, the body's and the table's parts almost all, the
 // fingers-at-the-camera part a quarter), within 30 mm at the p95.
 TEST(TrackerAcceptance, HardCases) {
   TempDir dir;
   const Evaluation ev = TrackAndScore("hard-cases", dir);
-  EXPECT_GE(ev.frames_both_tips_detected, 0.48 * ev.frames_both_tips_visible);
+  EXPECT_GE(ev.frames_both_tips_detected, 0.70 * ev.frames_both_tips_visible);
   EXPECT_LE(ev.tips_3d_mm.p95, 30.0);
   EXPECT_LE(ev.identity_swaps, 1);
 }
@@ -171,7 +172,7 @@ void RoundDeviceClock(const std::filesystem::path& from, const std::filesystem::
 
 // The hard cases' p95 is not chaotic: with every frame step rounded to 1 ms
 // or to 10 ms (a device clock of coarser resolution), it moves by less than
-// 10 % (26.6, 26.7 and 25.8 mm here).
+// 10 % (18.9, 18.9 and 19.6 mm here).
 TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
   TempDir dir;
   const std::filesystem::path exact = Render("hard-cases", dir);
