@@ -58,6 +58,11 @@ depthgrasp_module(tracking
   PUBLIC_DEPS dg_camera dg_io opencv_video opencv_imgproc
   PRIVATE_DEPS ${PCL_SAMPLE_CONSENSUS_LIBRARIES})
 target_include_directories(dg_tracking SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+# Eigen vectors cross into PCL's libraries (plane coefficients), which use
+# glibc's malloc for them; Eigen switches to its own aligned allocator under
+# AddressSanitizer, and a vector PCL allocated would then be freed here by the
+# other one. glibc's 16-byte alignment is Eigen's need on x86-64 in every build.
+target_compile_definitions(dg_tracking PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 
 depthgrasp_module(haptics
   SOURCES haptics/proxy.cc haptics/simulation.cc haptics/sinks.cc haptics/driver.cc

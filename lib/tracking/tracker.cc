@@ -256,9 +256,9 @@ nlohmann::json TrackerOptions::ToJson() const {
         {"support_plane",
          {{"model",
            "a blob too wide for a hand, cut by the band, or a palm without fingers: the plane "
-           "holding most of it (MSAC, inliers within max(fit_tol_m, 3 noise sigmas)) is set aside "
-           "with what lies behind it or within tol_m in front, up to two planes; else the band is "
-           "doubled once"},
+           "holding most of it (RANSAC, inliers within max(fit_tol_m, 3 noise sigmas)) is set "
+           "aside with what lies behind it or within tol_m in front, up to two planes; else the "
+           "band is doubled once"},
           {"fit_tol_m", d.support_fit_tol_m},
           {"tol_m", d.support_plane_tol_m},
           {"min_area_m2", d.min_support_area_m2}}}}},
