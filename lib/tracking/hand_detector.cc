@@ -298,6 +298,39 @@ bool SurfaceGoesOn(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p, cv:
   return 4 * near >= 3 * n;
 }
 
+// Votes for a fingertip's centre (each `r` pixels inside an edge pixel): their
+// clusters (at least kMinVotes within 0.6 r), densest first, and of those the
+// one furthest from `palm` (the others: the ends and sides of the fingers
+// curled beside it). Nothing without a cluster.
+std::optional<cv::Point2f> FurthestVoteCluster(const std::vector<cv::Point2f>& votes, double r,
+                                               cv::Point2f palm) {
+  constexpr int kMinVotes = 4;
+  const float near = static_cast<float>(0.6 * r), apart = static_cast<float>(1.2 * r);
+  std::vector<int> count(votes.size(), 0);
+  for (size_t i = 0; i < votes.size(); ++i)
+    for (size_t j = 0; j < votes.size(); ++j) count[i] += Dist(votes[i], votes[j]) < near;
+  std::vector<size_t> order(votes.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return count[a] > count[b]; });
+  std::vector<uchar> used(votes.size(), 0);
+  std::optional<cv::Point2f> best;
+  double best_palm = -1;
+  for (const size_t i : order) {
+    if (used[i] || count[i] < kMinVotes) continue;
+    cv::Point2f sum(0, 0);
+    int n = 0;
+    for (size_t j = 0; j < votes.size(); ++j) {
+      const float d = Dist(votes[i], votes[j]);
+      if (d < near && !used[j]) sum += votes[j], ++n;
+      if (d < apart) used[j] = 1;
+    }
+    const cv::Point2f centre = sum / std::max(1, n);
+    if (Dist(centre, palm) > best_palm) best_palm = Dist(centre, palm), best = centre;
+  }
+  return best;
+}
+
 // A tip's depth window may also hold the finger's middle segment or the palm
 // behind it (a finger bent towards the camera): its depth is the front
 // surface, a low quantile.
@@ -857,33 +890,7 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
     if (len < 0.5f || (pf - end).dot(n) <= 0) continue;
     votes.push_back(pf - static_cast<float>(r) * n / len);
   }
-  // The votes' clusters (at least kMinVotes within 0.6 radii), densest first;
-  // the tip is the one furthest from the palm (the others: the ends and sides
-  // of the fingers curled beside it).
-  constexpr int kMinVotes = 4;
-  const float near = static_cast<float>(0.6 * r), apart = static_cast<float>(1.2 * r);
-  std::vector<int> count(votes.size(), 0);
-  for (size_t i = 0; i < votes.size(); ++i)
-    for (size_t j = 0; j < votes.size(); ++j) count[i] += Dist(votes[i], votes[j]) < near;
-  std::vector<size_t> order(votes.size());
-  std::iota(order.begin(), order.end(), size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return count[a] > count[b]; });
-  std::vector<uchar> used(votes.size(), 0);
-  std::optional<cv::Point2f> best;
-  double best_palm = -1;
-  for (const size_t i : order) {
-    if (used[i] || count[i] < kMinVotes) continue;
-    cv::Point2f sum(0, 0);
-    int n = 0;
-    for (size_t j = 0; j < votes.size(); ++j) {
-      const float d = Dist(votes[i], votes[j]);
-      if (d < near && !used[j]) sum += votes[j], ++n;
-      if (d < apart) used[j] = 1;
-    }
-    const cv::Point2f centre = sum / std::max(1, n);
-    if (Dist(centre, palm) > best_palm) best_palm = Dist(centre, palm), best = centre;
-  }
+  const std::optional<cv::Point2f> best = FurthestVoteCluster(votes, r, palm);
   // A curled finger's tip folds back to about its joint's depth: within a
   // finger's width of its front (an edge further back is another finger's).
   if (!best || !(SampleDepth(z, mask, *best, 2, 0.2) - depths[k2] <= 2 * o.finger_radius_m))

@@ -242,6 +242,13 @@ nlohmann::json TrackerOptions::ToJson() const {
          "centre of the circle fitted to the finger's round end (the outline within 1.4 radii "
          "of the end, inside the silhouette), depth sampled there, one radius behind the skin; a "
          "finger's end never crosses a notch between closed fingers"},
+        {"curl",
+         {{"model",
+           "a tip whose surface comes more than two finger radii nearer within reach_m of its "
+           "outline's end is located inside the silhouette, at the edge stepping back "
+           "edge_step_m to the hand"},
+          {"reach_m", d.curl_reach_m},
+          {"edge_step_m", d.curl_edge_step_m}}},
         {"palm_half_thickness_m", d.palm_half_thickness_m},
         {"depth_window_m", d.depth_window_m},
         {"hand_check",
