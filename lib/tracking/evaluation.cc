@@ -233,6 +233,9 @@ nlohmann::json Evaluation::ToJson() const {
 }
 
 std::string Evaluation::BriefReport() const {
+  // Nothing to score (labels of frames without a hand): no errors to report.
+  if (frames_both_tips_visible == 0 && tips_3d_mm.count == 0)
+    return "evaluate: no frame shows both thumb and index tips, so no tip errors";
   char buf[400];
   const auto t = points.count("thumb_tip") ? points.at("thumb_tip") : PointEvaluation();
   const auto i = points.count("index_tip") ? points.at("index_tip") : PointEvaluation();

@@ -4,8 +4,10 @@
 #include <climits>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numeric>
 
+#include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/ransac.h>
@@ -276,6 +278,32 @@ std::optional<int> ShorterFingerEnd(const std::vector<cv::Point>& outline, int f
   notches->push_back(walk_index[static_cast<size_t>(first->second)]);
   return walk_index[static_cast<size_t>(first->first)];
 }
+
+// PCL's console silenced while it lives: RANSAC reports each degenerate
+// sample it draws (three points on a line) as an error, and draws another.
+// Counted, as trackers in several threads may fit planes at once: the first
+// silences the console, the last gives it its level back.
+class QuietPcl {
+ public:
+  QuietPcl() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (users_++ == 0) {
+      level_ = pcl::console::getVerbosityLevel();
+      pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+    }
+  }
+  ~QuietPcl() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (--users_ == 0) pcl::console::setVerbosityLevel(level_);
+  }
+  QuietPcl(const QuietPcl&) = delete;
+  QuietPcl& operator=(const QuietPcl&) = delete;
+
+ private:
+  static inline std::mutex mutex_;
+  static inline int users_ = 0;
+  static inline pcl::console::VERBOSITY_LEVEL level_ = pcl::console::L_INFO;
+};
 
 // Whether the surface goes on beyond an end of the mask at `p` (depth `zp`),
 // away from `palm`: three quarters of the pixels off the mask beyond it, over
@@ -1066,11 +1094,12 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
     if (verdict == BlobVerdict::kNotHand) break;
     // A hand held over a surface is seen once the surface is set aside (the
     // blob too wide for a hand, or a palm whose fingers the surface joins).
-    // Up to two planes for a surface (a table's top and front), one for a
-    // palm without fingers.
-    if (planes < (verdict == BlobVerdict::kSurface     ? 2
-                  : verdict == BlobVerdict::kMaybeHand ? 1
-                                                       : 0) &&
+    // Up to two planes for a surface (a table's top and front) or a blob the
+    // image's border cuts, one for a palm without fingers. A clipped blob
+    // that holds no plane is set aside like an occluder.
+    if (planes < (verdict == BlobVerdict::kSurface || verdict == BlobVerdict::kClipped ? 2
+                  : verdict == BlobVerdict::kMaybeHand                                 ? 1
+                                                                                       : 0) &&
         ExcludeSupportPlane(*blob)) {
       ++planes;
       continue;
@@ -1139,7 +1168,12 @@ bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob) const {
   pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, fit_tol);
   ransac.setMaxIterations(100);  // a plane holding 40 % of the blob: found with 99.8 % probability
   ransac.setNumberOfThreads(1);
-  if (!ransac.computeModel()) return false;
+  bool fitted = false;
+  {
+    const QuietPcl quiet;
+    fitted = ransac.computeModel();
+  }
+  if (!fitted) return false;
   pcl::Indices inliers;
   ransac.getInliers(inliers);
   if (area_of(pcl::PointCloud<pcl::PointXYZ>(*cloud, inliers)) < options_.min_support_area_m2)
@@ -1214,6 +1248,14 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   if (!palm) {
     if (!obs.hand_found) return not_a_hand("no palm-sized region", narrow);
     return rejected("no depth at the palm");
+  }
+  // A palm the image's border cuts may be any size: the largest circle inside
+  // the blob runs out of the image (a head or a shoulder at the image's edge).
+  const float R = f.palm_radius_px;
+  if (f.palm_pixel.x < R || f.palm_pixel.y < R || f.palm_pixel.x > z.cols - 1 - R ||
+      f.palm_pixel.y > z.rows - 1 - R) {
+    not_a_hand("palm cut by the image border");
+    return BlobVerdict::kClipped;
   }
   obs.points["palm_center"] = {
       f.palm_pixel, palm->skin_m + o.palm_half_thickness_m * cv::normalize(palm->skin_m)};

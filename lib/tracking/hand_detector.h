@@ -121,7 +121,9 @@ class HandDetector {
   // were not found; something in front that may hide a hand; or no hand
   // (obs->rejected says why). The next nearest blob is tried after the middle two.
   // kSurface: no hand, and wider than one or cut by the band (a surface it may be held over).
-  enum class BlobVerdict { kHand, kMaybeHand, kOccluder, kSurface, kNotHand };
+  // kClipped: no hand, its palm cut by the image's border (a surface a hand
+  // may be held over, or something at the image's edge in front of one).
+  enum class BlobVerdict { kHand, kMaybeHand, kOccluder, kSurface, kClipped, kNotHand };
   BlobVerdict DetectInBlob(const DepthInput& in, const NearestBlob& blob,
                            const std::optional<IdentityHint>& hint, HandObservation* obs) const;
   // The nearest significant blob at half resolution and its depth band, among

@@ -20,6 +20,8 @@ constexpr double kOutlierVolumeM3 = 0.1 * 0.1 * 0.1;  // where an outlier may fa
 // The 99 % bound of a 3D Gaussian's distance from its mean, in sigmas
 // (sqrt of chi-square's 99 % point with 3 degrees of freedom, 11.34).
 constexpr double kBound99Sigmas = 3.37;
+// Points that must all have moved implausibly far for the hand to have jumped.
+constexpr int kMinPointsForHandJump = 3;
 
 cv::Vec3d Head(const cv::Mat& state) {
   return {state.at<double>(0), state.at<double>(1), state.at<double>(2)};
@@ -63,15 +65,18 @@ PointKalman::PointKalman(const KalmanOptions& options) : options_(options) {
 }
 
 void PointKalman::SetTransition(size_t model, double dt) {
+  Transition(model, dt, &models_[model].transitionMatrix, &models_[model].processNoiseCov);
+}
+
+void PointKalman::Transition(size_t model, double dt, cv::Mat* transition, cv::Mat* noise) const {
   // State: position, velocity, acceleration. Model 0 is constant velocity
   // (acceleration held at zero), the manoeuvre model constant acceleration.
-  cv::KalmanFilter* kf = &models_[model];
   const double q = q_[model];
   const bool ca = model > 0;
-  kf->transitionMatrix = cv::Mat::eye(9, 9, CV_64F);
-  cv::Mat& F = kf->transitionMatrix;
-  cv::Mat& Q = kf->processNoiseCov;
-  Q = cv::Mat::zeros(9, 9, CV_64F);
+  *transition = cv::Mat::eye(9, 9, CV_64F);
+  *noise = cv::Mat::zeros(9, 9, CV_64F);
+  cv::Mat& F = *transition;
+  cv::Mat& Q = *noise;
   for (int i = 0; i < 3; ++i) {
     F.at<double>(i, i + 3) = dt;
     if (ca) {
@@ -182,14 +187,17 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
   const bool consecutive = !coasting_;  // the last frame was measured
   const double dt = std::max(1e-4, t_s - t_);
   Mix();
-  cv::Vec3d predicted(0, 0, 0);
+  std::vector<cv::Vec3d> means(models_.size());
+  std::vector<cv::Mat> covs(models_.size());
   for (size_t j = 0; j < models_.size(); ++j) {
     SetTransition(j, dt);
-    predicted += mu_[j] * Head(models_[j].predict());
+    means[j] = Head(models_[j].predict());
+    covs[j] = models_[j].errorCovPre;
   }
+  const Prediction predicted = Mixture(means, covs);
   t_ = t_s;
   if (z) {
-    const double miss = cv::norm(*z - predicted);
+    const double miss = cv::norm(*z - predicted.mean);
     if (miss > options_.gate_m) {  // a jump: start again from the measurement
       ObserveNoise(*z, false);
       Reset(t_s, *z);
@@ -201,8 +209,7 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     // hand's speed. Then the prediction was wrong (a bad measurement before
     // spoilt its velocity), and the filter starts again from the two, with
     // their velocity.
-    const double allowed = 0.5 * options_.max_accel_m_s2 * dt * dt + kBound99Sigmas * sigma_m_;
-    if (options_.max_accel_m_s2 > 0 && miss > allowed) {
+    if (options_.max_accel_m_s2 > 0 && miss > AllowedMiss(dt, predicted.variance)) {
       const double held_dt = t_s - held_t_;
       if (held_ && held_dt > 0 &&
           cv::norm(*z - *held_) <= options_.max_speed_m_s * held_dt + kBound99Sigmas * sigma_m_) {
@@ -227,6 +234,60 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
   }
   held_.reset();
   return Coast(t_s, /*measured=*/false);
+}
+
+PointKalman::Prediction PointKalman::Mixture(const std::vector<cv::Vec3d>& means,
+                                             const std::vector<cv::Mat>& covs) const {
+  // The models' mixture: the mean weighted by their probabilities; the worst
+  // axis's variance, each model's plus the spread of their means.
+  Prediction out;
+  for (size_t j = 0; j < means.size(); ++j) out.mean += mu_[j] * means[j];
+  for (int i = 0; i < 3; ++i) {
+    double var = 0;
+    for (size_t j = 0; j < means.size(); ++j) {
+      const double d = means[j][i] - out.mean[i];
+      var += mu_[j] * ((covs.empty() ? 0.0 : covs[j].at<double>(i, i)) + d * d);
+    }
+    out.variance = std::max(out.variance, var);
+  }
+  return out;
+}
+
+double PointKalman::AllowedMiss(double dt, double predicted_variance) const {
+  // A hand's acceleration over dt, beyond the 99 % bound of where the
+  // prediction (with its own uncertainty) and the measurement's noise put it.
+  return 0.5 * options_.max_accel_m_s2 * dt * dt +
+         kBound99Sigmas * std::sqrt(sigma_m_ * sigma_m_ + predicted_variance);
+}
+
+bool PointKalman::Implausible(double t_s, const cv::Vec3d& z) const {
+  if (!initialised_ || options_.max_accel_m_s2 <= 0) return false;
+  const double dt = std::max(1e-4, t_s - t_);
+  // Each model's own prediction; the mixing step moves the models' states
+  // towards each other, not their weighted mean.
+  std::vector<cv::Vec3d> means(models_.size());
+  cv::Mat F, Q;
+  for (size_t j = 0; j < models_.size(); ++j) {
+    Transition(j, dt, &F, &Q);
+    means[j] = Head(cv::Mat(F * models_[j].statePost));
+  }
+  const Prediction mean_only = Mixture(means, {});
+  // The prediction's uncertainty only widens the bound: a measurement within
+  // the narrowest one needs no covariances.
+  if (cv::norm(z - mean_only.mean) <= AllowedMiss(dt, 0)) return false;
+  std::vector<cv::Mat> covs(models_.size());
+  for (size_t j = 0; j < models_.size(); ++j) {
+    Transition(j, dt, &F, &Q);
+    covs[j] = F * models_[j].errorCovPost * F.t() + Q;
+  }
+  const Prediction predicted = Mixture(means, covs);
+  return cv::norm(z - predicted.mean) > AllowedMiss(dt, predicted.variance);
+}
+
+void PointKalman::Restart(double t_s, const cv::Vec3d& z) {
+  held_.reset();
+  ObserveNoise(z, false);
+  Reset(t_s, z);
 }
 
 void PointKalman::Correct(const cv::Vec3d& z) {
@@ -308,10 +369,31 @@ std::map<std::string, PointState> KalmanSmoother::Update(double t_s,
                                                          const std::map<std::string, cv::Vec3d>& z,
                                                          const std::vector<std::string>& names) {
   std::map<std::string, PointState> out;
+  // Every point measured further from its prediction than a hand can
+  // accelerate: not one bad measurement (a wrong fingertip is one point) but
+  // the whole hand seen elsewhere, a new hand or a gap in the recording. Each
+  // filter starts again from its measurement rather than hold it back.
+  int implausible = 0;
+  bool all_implausible = true;
+  for (const auto& [name, p] : z) {
+    const auto it = filters_.find(name);
+    if (it == filters_.end() || !it->second.initialised()) continue;
+    if (!it->second.Implausible(t_s, p)) {
+      all_implausible = false;
+      break;
+    }
+    ++implausible;
+  }
+  const bool hand_jumped = all_implausible && implausible >= kMinPointsForHandJump;
   for (const auto& name : names) {
     auto it = filters_.find(name);
     if (it == filters_.end()) it = filters_.emplace(name, PointKalman(options_)).first;
     const auto m = z.find(name);
+    if (hand_jumped && m != z.end() && it->second.initialised()) {
+      it->second.Restart(t_s, m->second);
+      out[name] = {m->second, *it->second.velocity()};
+      continue;
+    }
     const auto p =
         it->second.Update(t_s, m == z.end() ? std::nullopt : std::optional<cv::Vec3d>(m->second));
     if (p) out[name] = {*p, *it->second.velocity()};

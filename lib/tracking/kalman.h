@@ -8,7 +8,9 @@
 // spread of the measurements' second differences over the last second. dt
 // comes from the recording's clock; the filter coasts through short losses
 // while its prediction is physically possible, and resets after long losses or
-// after a jump beyond the gate.
+// after a jump beyond the gate. A measurement a hand could not reach from the
+// prediction is held back; KalmanSmoother restarts every point at once when
+// the whole hand is seen that far away.
 #pragma once
 
 #include <cstdint>
@@ -54,6 +56,11 @@ class PointKalman {
   std::optional<cv::Vec3d> velocity() const;
   // The measurement noise sigma in use (m).
   double measurement_sigma_m() const { return sigma_m_; }
+  // Whether z at t_s is further from the prediction than a hand can accelerate
+  // (Update would hold it back), without advancing the filter.
+  bool Implausible(double t_s, const cv::Vec3d& z) const;
+  // Starts again from the measurement z at t_s.
+  void Restart(double t_s, const cv::Vec3d& z);
   // Measurements held back as physically implausible so far.
   int64_t held_back() const { return held_back_; }
 
@@ -62,6 +69,8 @@ class PointKalman {
   void Reset(double t_s, const cv::Vec3d& p, const cv::Vec3d& v = {0, 0, 0}, double dt_s = 0);
   void Mix();  // IMM step 1: each model starts from the probability-weighted mixture
   void SetTransition(size_t model, double dt);
+  // The model's transition and process noise over dt.
+  void Transition(size_t model, double dt, cv::Mat* transition, cv::Mat* noise) const;
   void SetMeasurementNoise();
   void ObserveNoise(const cv::Vec3d& z, bool consecutive);
   void Combine();  // the output: the models' states weighted by their probabilities
@@ -69,7 +78,17 @@ class PointKalman {
   std::optional<cv::Vec3d> Coast(double t_s, bool measured);
   // IMM steps 3-4: each model corrected, probabilities by likelihood, then combined.
   void Correct(const cv::Vec3d& z);
-  double PositionSigma() const;  // of the combined state, worst axis (m)
+  double PositionSigma() const;
+  // A prediction's mean and its worst axis's variance (m^2); without `covs`,
+  // the variance is the spread of the models' means alone.
+  struct Prediction {
+    cv::Vec3d mean{0, 0, 0};
+    double variance = 0;
+  };
+  Prediction Mixture(const std::vector<cv::Vec3d>& means, const std::vector<cv::Mat>& covs) const;
+  // The furthest a measurement may be from a prediction dt ahead (m).
+  double AllowedMiss(double dt,
+                     double predicted_variance) const;  // of the combined state, worst axis (m)
   KalmanOptions options_;
   std::vector<double> q_;                  // process noise per model
   std::vector<cv::KalmanFilter> models_;   // 9 states (p, v, a), 3 measurements

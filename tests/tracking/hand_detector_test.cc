@@ -170,6 +170,29 @@ TEST(HandDetector, ATableCornerIsNotAHand) {
   EXPECT_FALSE(obs.rejected.empty());
 }
 
+// A palm the image's border cuts cannot be measured (a head or a shoulder at
+// the image's edge has finger-like bumps too): no hand, the reason given. The
+// same hand, upside down (fingers pointing down), found with its palm inside
+// the image, and not with its palm's centre 15 px from the top.
+TEST(HandDetector, APalmCutByTheImageBorderIsNotAHand) {
+  const FlatHand h = MakeFlatHand();
+  cv::Mat1f flipped;
+  cv::flip(h.z, flipped, 0);  // the palm at v = 479 - 300 = 179, the forearm leaving at the top
+  const HandDetector det(Camera(), {});
+  const auto shifted = [&](double dv) {
+    cv::Mat1f out;
+    const cv::Matx23d m(1, 0, 0, 0, 1, dv);
+    cv::warpAffine(flipped, out, m, flipped.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, 2.0);
+    return out;
+  };
+  const HandObservation inside = det.Detect(shifted(0));
+  ASSERT_TRUE(inside.points.count("index_tip")) << inside.rejected;
+  EXPECT_NEAR(inside.features.palm_pixel.y, 179, 4);
+  const HandObservation cut = det.Detect(shifted(15 - 179));
+  EXPECT_FALSE(cut.points.count("index_tip"));
+  EXPECT_EQ(cut.rejected, "palm cut by the image border");
+}
+
 TEST(HandDetector, HintKeepsIdentities) {
   const FlatHand h = MakeFlatHand();
   const HandDetector det(Camera(), {});

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "core/stats.h"
 #include "test_util.h"
@@ -127,6 +130,53 @@ TEST(Kalman, AnImplausibleJumpWaitsForASecondMeasurement) {
   kf.Update(32 / 30.0, away);
   const auto taken = kf.Update(33 / 30.0, away);  // twice: the hand is there
   EXPECT_LT(cv::norm(*taken - away), 1e-9);
+}
+
+// The same 5 cm jump of every point of the hand at once is no wrong fingertip:
+// the hand was seen elsewhere (a new hand, frames missing from the recording),
+// and each point is taken where it was measured in that frame. One point of
+// the three jumping alone is still held back.
+TEST(Kalman, TheWholeHandJumpingIsTakenAtOnce) {
+  const std::vector<std::string> names = {"thumb_tip", "index_tip", "palm_center"};
+  const std::map<std::string, cv::Vec3d> at = {{"thumb_tip", {-0.03, 0, 0.7}},
+                                               {"index_tip", {0.03, -0.05, 0.7}},
+                                               {"palm_center", {0, 0.04, 0.75}}};
+  const cv::Vec3d jump(0.05, 0.02, 0);
+  std::map<std::string, cv::Vec3d> jumped;
+  for (const auto& [name, p] : at) jumped[name] = p + jump;
+  {
+    KalmanSmoother smoother{KalmanOptions{}};
+    for (int i = 0; i < 30; ++i) smoother.Update(i / 30.0, at, names);
+    const auto out = smoother.Update(30 / 30.0, jumped, names);
+    for (const auto& name : names)
+      EXPECT_LT(cv::norm(out.at(name).position_m - jumped.at(name)), 1e-9) << name;
+  }
+  {
+    KalmanSmoother smoother{KalmanOptions{}};
+    for (int i = 0; i < 30; ++i) smoother.Update(i / 30.0, at, names);
+    std::map<std::string, cv::Vec3d> one = at;
+    one["index_tip"] = jumped.at("index_tip");
+    const auto out = smoother.Update(30 / 30.0, one, names);
+    EXPECT_LT(cv::norm(out.at("index_tip").position_m - at.at("index_tip")), 0.002);
+    EXPECT_LT(cv::norm(out.at("thumb_tip").position_m - at.at("thumb_tip")), 0.002);
+  }
+}
+
+// The gate allows for the prediction's own uncertainty: right after a restart
+// from a single measurement the velocity is unknown (1 m/s per axis), so a
+// point 5 cm on one frame later is taken, not held back (a gate of a hand's
+// acceleration and the measurement noise alone is 2.5 cm); once the filter has
+// seen the point at rest for a second, the same 5 cm are held back.
+TEST(Kalman, AnUncertainPredictionWidensTheGate) {
+  const cv::Vec3d at(0, 0, 0.7), on(0.05, 0, 0.7);
+  PointKalman fresh{KalmanOptions{}};
+  fresh.Update(0.0, at);
+  fresh.Update(1 / 30.0, on);
+  EXPECT_EQ(fresh.held_back(), 0);
+  PointKalman settled{KalmanOptions{}};
+  for (int i = 0; i < 30; ++i) settled.Update(i / 30.0, at);
+  settled.Update(30 / 30.0, on);
+  EXPECT_EQ(settled.held_back(), 1);
 }
 
 TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {

@@ -136,5 +136,36 @@ TEST(Labels, ScoreAgreesWithTheGroundTruthOnASyntheticHand) {
   ExpectThrowWith<UsageError>([&] { RunEvaluate(bad); }, {"groundtruth", "labels"});
 }
 
+// The real office recordings, their frames labelled by hand as showing no hand
+// (datasets/labels/README.md): none is reported as a hand, with the
+// detector's range (the walls are 1.8-2.9 m away, beyond it) and with the
+// range opened to 3.5 m, where the hand check itself must say no.
+TEST(Labels, NoHandOnTheLabelledRealOfficeFrames) {
+  DG_RELEASE_ONLY();
+  for (const auto& [name, frames] : std::vector<std::pair<std::string, int>>{
+           {"fakenect-office-planes", 36}, {"fakenect-office-short", 4}}) {
+    DG_REQUIRE_DATASET(rec, name);
+    for (const double far_m : {1.6, 3.5}) {
+      TempDir dir;
+      TrackOptions t;
+      t.input = rec;
+      t.calibration = "preset:paper";
+      t.output = dir / "track";
+      t.tracker.detector.far_m = far_m;
+      RunTrack(t);
+      EvaluateOptions e;
+      e.track = t.output;
+      e.labels =
+          std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "datasets" / "labels" / (name + ".csv");
+      e.output = dir / "eval";
+      LabelScore score;
+      RunEvaluate(e, &score);
+      EXPECT_EQ(score.none_frames, frames) << name;
+      EXPECT_EQ(score.hand_frames, 0) << name;
+      EXPECT_EQ(score.false_hands, 0) << name << " far " << far_m << " m";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace depthgrasp

@@ -58,14 +58,17 @@ void ExpectAcceptance(const Evaluation& ev, const std::string& scene, double p95
 }
 
 // The filter makes no tip's median or p95 worse than its measurements' (within
-// the slacks given), and halves the jitter where the hand is at rest.
+// the slacks given), on the frames that have a measurement (the frames it
+// coasts through have no raw error to compare with), and halves the jitter
+// where the hand is at rest.
 void ExpectFilterHelps(const Evaluation& ev, const std::string& scene, double median_slack_mm = 0.0,
                        double p95_slack_mm = 0.0) {
   for (const char* tip : {"thumb_tip", "index_tip"}) {
     const PointEvaluation& p = ev.points.at(tip);
-    EXPECT_LE(p.error_3d_mm.median, p.raw_error_3d_mm.median + median_slack_mm)
+    EXPECT_LE(p.measured_frames_error_3d_mm.median, p.raw_error_3d_mm.median + median_slack_mm)
         << scene << " " << tip;
-    EXPECT_LE(p.error_3d_mm.p95, p.raw_error_3d_mm.p95 + p95_slack_mm) << scene << " " << tip;
+    EXPECT_LE(p.measured_frames_error_3d_mm.p95, p.raw_error_3d_mm.p95 + p95_slack_mm)
+        << scene << " " << tip;
     if (p.rest_frames < 20) continue;
     EXPECT_LE(p.jitter_rest_filtered_mm, 0.5 * p.jitter_rest_raw_mm) << scene << " " << tip;
   }
@@ -136,13 +139,19 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
 // Fingers at the camera, an occluder crossing, the palm near the body, the
 // hand over a table: 70 % of the frames that show both tips are tracked (74 %
 // here: the occluder's, the body's and the table's parts almost all, the
-// fingers-at-the-camera part a quarter), within 30 mm at the p95.
+// fingers-at-the-camera part a quarter), within 30 mm at the p95. Where the
+// scene cuts from one part to the next the whole hand jumps 10 cm in a frame;
+// the filter takes it there and then (it held every point back for a frame,
+// 100 mm off, when it judged each alone). Its p95 on the measured frames
+// (thumb 13.3, index 24.2 mm) sits within 0.1 mm of the measurements' on
+// frames where the index is off by the same 24 mm for a third of a second.
 TEST(TrackerAcceptance, HardCases) {
   TempDir dir;
   const Evaluation ev = TrackAndScore("hard-cases", dir);
   EXPECT_GE(ev.frames_both_tips_detected, 0.70 * ev.frames_both_tips_visible);
   EXPECT_LE(ev.tips_3d_mm.p95, 30.0);
   EXPECT_LE(ev.identity_swaps, 1);
+  ExpectFilterHelps(ev, "hard-cases", 0.0, 0.3);
 }
 
 // A copy of the fakenect recording `from` in `to` with every device timestamp
@@ -172,7 +181,7 @@ void RoundDeviceClock(const std::filesystem::path& from, const std::filesystem::
 
 // The hard cases' p95 is not chaotic: with every frame step rounded to 1 ms
 // or to 10 ms (a device clock of coarser resolution), it moves by less than
-// 10 % (18.9, 18.9 and 19.6 mm here).
+// 10 % (18.8, 18.8 and 19.5 mm here).
 TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
   TempDir dir;
   const std::filesystem::path exact = Render("hard-cases", dir);
