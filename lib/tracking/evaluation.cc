@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <optional>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/plot.h"
@@ -283,6 +285,9 @@ cv::Mat3b DrawErrorTraces(const std::vector<ErrorRow>& rows, int64_t frames) {
     if (last) plot.XTicks(5, "%.0f");
     plot.Line(x, y, {200, 100, 30}, 1);
   }
+  if (names.empty())
+    cv::putText(img, "no point scored: no frame shows a hand point to score", {20, 80},
+                cv::FONT_HERSHEY_SIMPLEX, 0.6, {60, 60, 60}, 1, cv::LINE_AA);
   return img;
 }
 

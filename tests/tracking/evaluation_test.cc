@@ -144,6 +144,16 @@ TEST(Evaluation, ErrorFigureHasAPanelPerPoint) {
   EXPECT_NEAR(index.front() - 130, 30 + 0.2 * 78, 3);
 }
 
+// Nothing scored (labels of frames without a hand): the figure says so
+// instead of showing an empty page.
+TEST(Evaluation, ErrorFigureWithoutRowsSaysSo) {
+  const cv::Mat3b img = DrawErrorTraces({}, 36);
+  int dark = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) dark += img(y, x)[0] < 128;
+  EXPECT_GT(dark, 200);  // the sentence's strokes
+}
+
 TEST(Evaluation, CountsIdentitySwaps) {
   TempDir dir;
   WriteTables(dir, 0.0, true, 30, 30);
