@@ -399,14 +399,9 @@ HandObservation HandDetector::Detect(const cv::Mat1w& raw, const DepthTable& tab
   return DetectImpl({buffers_.z, &raw, &table}, hint);
 }
 
-std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const DepthInput& in,
-                                                                       double band_m,
-                                                                       HandFeatures* f) const {
+void HandDetector::HalfResolutionValid(const DepthInput& in) const {
   const HandDetectorOptions& o = options_;
   const cv::Mat1f& z = in.z;
-  // Half resolution (a hand is still hundreds of pixels there): valid depth
-  // within the limits, speckle removed, the front of the nearest significant
-  // blob, its band and the component holding most of the nearest surface.
   // Working images live in the detector (allocated once: fresh 300 KB buffers
   // every frame cost page faults).
   Buffers& w = buffers_;
@@ -414,8 +409,6 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
   w.valid.create(w.zh.size());
   cv::Mat1f& zh = w.zh;
   cv::Mat1b& valid = w.valid;
-  constexpr double kBin = 0.002;  // depth histogram bin
-  std::vector<int> hist(static_cast<size_t>((o.far_m - o.near_m) / kBin) + 2, 0);
   const bool exclude = !w.excluded.empty() && w.excluded.size() == zh.size();
   for (int v = 0; v < zh.rows; ++v) {
     float* h = zh.ptr<float>(v);
@@ -439,6 +432,22 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
         if (m[u] && OnSupportPlane({ray[2 * u][0] * h[u], ray[2 * u][1] * h[u], h[u]})) m[u] = 0;
     }
   }
+}
+
+std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const DepthInput& in,
+                                                                       double band_m,
+                                                                       HandFeatures* f) const {
+  const HandDetectorOptions& o = options_;
+  const cv::Mat1f& z = in.z;
+  // Half resolution (a hand is still hundreds of pixels there): valid depth
+  // within the limits, speckle removed, the front of the nearest significant
+  // blob, its band and the component holding most of the nearest surface.
+  HalfResolutionValid(in);
+  Buffers& w = buffers_;
+  const cv::Mat1f& zh = w.zh;
+  cv::Mat1b& valid = w.valid;
+  constexpr double kBin = 0.002;  // depth histogram bin
+  std::vector<int> hist(static_cast<size_t>((o.far_m - o.near_m) / kBin) + 2, 0);
   const int min_blob_half = std::max(1, o.min_blob_px / 4);
   if (o.morphology_px > 0) {
     const int r = std::max(1, o.morphology_px / 2);

@@ -126,6 +126,10 @@ class HandDetector {
   enum class BlobVerdict { kHand, kMaybeHand, kOccluder, kSurface, kClipped, kNotHand };
   BlobVerdict DetectInBlob(const DepthInput& in, const NearestBlob& blob,
                            const std::optional<IdentityHint>& hint, HandObservation* obs) const;
+  // buffers_.zh, the depth at half resolution, and buffers_.valid, its pixels
+  // within near_m..far_m that are neither in buffers_.excluded nor on a plane
+  // set aside.
+  void HalfResolutionValid(const DepthInput& in) const;
   // The nearest significant blob at half resolution and its depth band, among
   // pixels not in buffers_.excluded.
   std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, double band_m,

@@ -266,20 +266,18 @@ bool PointKalman::Implausible(double t_s, const cv::Vec3d& z) const {
   // Each model's own prediction; the mixing step moves the models' states
   // towards each other, not their weighted mean.
   std::vector<cv::Vec3d> means(models_.size());
-  cv::Mat F, Q;
+  std::vector<cv::Mat> F(models_.size()), Q(models_.size());
   for (size_t j = 0; j < models_.size(); ++j) {
-    Transition(j, dt, &F, &Q);
-    means[j] = Head(cv::Mat(F * models_[j].statePost));
+    Transition(j, dt, &F[j], &Q[j]);
+    means[j] = Head(cv::Mat(F[j] * models_[j].statePost));
   }
   const Prediction mean_only = Mixture(means, {});
   // The prediction's uncertainty only widens the bound: a measurement within
   // the narrowest one needs no covariances.
   if (cv::norm(z - mean_only.mean) <= AllowedMiss(dt, 0)) return false;
   std::vector<cv::Mat> covs(models_.size());
-  for (size_t j = 0; j < models_.size(); ++j) {
-    Transition(j, dt, &F, &Q);
-    covs[j] = F * models_[j].errorCovPost * F.t() + Q;
-  }
+  for (size_t j = 0; j < models_.size(); ++j)
+    covs[j] = F[j] * models_[j].errorCovPost * F[j].t() + Q[j];
   const Prediction predicted = Mixture(means, covs);
   return cv::norm(z - predicted.mean) > AllowedMiss(dt, predicted.variance);
 }

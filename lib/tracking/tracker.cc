@@ -262,7 +262,8 @@ nlohmann::json TrackerOptions::ToJson() const {
           {"max_blobs", d.max_blobs}}},
         {"support_plane",
          {{"model",
-           "a blob too wide for a hand, cut by the band, or a palm without fingers: the plane "
+           "a blob too wide for a hand, cut by the band or by the image's border (its palm), or a "
+           "palm without fingers: the plane "
            "holding most of it (RANSAC, inliers within max(fit_tol_m, 3 noise sigmas)) is set "
            "aside with what lies behind it or within tol_m in front, up to two planes; else the "
            "band is doubled once"},
