@@ -31,6 +31,13 @@ elseif(DEPTHGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# Under the sanitizers, the glue (the commands, the stage glue, the tests: CLI11,
+# JSON and GoogleTest templates, no per-pixel loop) builds at -O1. That halves
+# its compile time; the libraries' hot code keeps -O3 for the suite's run time.
+set(DEPTHGRASP_GLUE_OPTIONS "")
+if(DEPTHGRASP_SANITIZE AND NOT DEPTHGRASP_FUZZ)
+  set(DEPTHGRASP_GLUE_OPTIONS -O1)
+endif()
 
 # Warnings apply to the project's own targets only (see depthgrasp_target_defaults).
 function(depthgrasp_target_defaults target)

@@ -1,3 +1,4 @@
+add_compile_options(${DEPTHGRASP_GLUE_OPTIONS})
 set(DEPTHGRASP_COMMANDS main.cc convert.cc synth.cc info.cc preset.cc track.cc simulate.cc demo.cc calibrate.cc pen.cc arm.cc gestures.cc app_flags.cc batch.cc)
 if(DEPTHGRASP_LIVE)
   list(APPEND DEPTHGRASP_COMMANDS live.cc)

@@ -82,6 +82,7 @@ depthgrasp_module(pipeline
   PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth dg_apps
   PRIVATE_DEPS yaml-cpp opencv_imgproc)
 target_compile_definitions(dg_pipeline PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(dg_pipeline PRIVATE ${DEPTHGRASP_GLUE_OPTIONS})
 
 depthgrasp_module(synth
   SOURCES synth/geometry.cc synth/render.cc synth/sensor.cc synth/hand.cc synth/sequences.cc

@@ -1,4 +1,5 @@
 find_package(GTest REQUIRED)
+add_compile_options(${DEPTHGRASP_GLUE_OPTIONS})
 include(GoogleTest)
 
 # Replays recordings through Debian's fakenect (libfreenect's playback), with live mode.

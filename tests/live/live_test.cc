@@ -84,15 +84,20 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   sj["floor"]["point_m"] = {cube[0], cube[1] + 0.05, cube[2]};
   const auto scenario = dir / "scenario.json";
   std::ofstream(scenario) << sj.dump(2);
-  // 80 of the recording's 96 frames: room for frames dropped on a slow machine.
+  // At most 80 of the recording's 96 frames. A tracker slower than the
+  // playback's 30 fps (a sanitized build beside other tests) drops frames and
+  // the recording ends first; everything below holds for the frames received.
   const auto r =
       RunOnFakenect(rec, "live --headless --realtime -c preset:rgbdemo -s '" + scenario.string() +
                              "' --frames 80 -o '" + (dir / "live").string() + "' --record '" +
                              (dir / "session").string() + "'");
   ASSERT_EQ(r.code, 0) << r.out;
   const CsvTable live = CsvTable::Read(dir / "live" / "track.csv");
-  ASSERT_EQ(live.rows(), 80u);
   const nlohmann::json summary = ReadJson(dir / "live" / "summary.json")["summary"];
+  const size_t received = live.rows();
+  ASSERT_EQ(summary["frames"].get<size_t>(), received);
+  ASSERT_LE(received, 80u);
+  ASSERT_GE(received, 40u) << "fewer than half the frames reached the tracker";
   // --realtime: SCHED_FIFO where permitted, and said plainly where not.
   const std::string scheduling = summary["haptic_scheduling"];
   if (scheduling.rfind("SCHED_FIFO priority", 0) != 0) {
@@ -112,10 +117,11 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
     RunTrack(t);
     return CsvTable::Read(dir / name / "track.csv");
   };
-  EXPECT_EQ(ExpectSameTracks(live, offline(dir / "session", "offline-session")), 80u);
+  EXPECT_EQ(ExpectSameTracks(live, offline(dir / "session", "offline-session")), received);
   // With no frame dropped, they are also the original recording's tracks.
   if (dropped == 0) {
-    EXPECT_EQ(ExpectSameTracks(live, offline(rec, "offline-original")), 80u);
+    EXPECT_EQ(received, 80u);
+    EXPECT_EQ(ExpectSameTracks(live, offline(rec, "offline-original")), received);
   }
 
   // The haptic loop ran beside the tracker and wrote the offline files.
@@ -155,7 +161,7 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   // The session's recording reads back as the frames that were received:
   // through the project's reader and through libfreenect (fakenect) alike.
   FakenectSource original(rec), recorded(dir / "session");
-  ASSERT_EQ(*recorded.FrameCount(), 80);
+  ASSERT_EQ(*recorded.FrameCount(), static_cast<int64_t>(received));
   std::map<uint32_t, int64_t> original_by_ts;
   for (int64_t i = 0; i < *original.FrameCount(); ++i)
     original_by_ts[original.Read(i).device_ts] = i;
@@ -262,12 +268,17 @@ TEST(Live, ApplicationsWriteTheOfflineRowsAndBytes) {
     o.arm.workspace_max_m = {-0.33, 0.20, 0.65};
     o.serial = arduino_offline.name();
     const ArmSummary off = RunArm(o);
-    EXPECT_EQ(same_file("arm", "arm-offline", "angles.csv"), 80);
+    // A row and a 2-byte packet per frame received (80 unless the tracker
+    // fell behind the playback and the recording ended first).
+    const int64_t received = s["frames"].get<int64_t>();
+    EXPECT_LE(received, 80);
+    EXPECT_GE(received, 40);
+    EXPECT_EQ(same_file("arm", "arm-offline", "angles.csv"), received);
     EXPECT_EQ(s["app"]["with_point"], off.with_point);
     EXPECT_LT(off.unreachable, off.frames);  // the arm moves, not only clamped
     EXPECT_GT(off.shoulder_max_deg - off.shoulder_min_deg, 2.0);
     const std::vector<uint8_t> sent = arduino_live.Stop();
-    EXPECT_EQ(sent.size(), 160u);  // a 2-byte packet per frame
+    EXPECT_EQ(sent.size(), static_cast<size_t>(2 * received));
     EXPECT_EQ(sent, arduino_offline.Stop());
   }
 }

@@ -75,6 +75,7 @@ void ExpectFilterHelps(const Evaluation& ev, const std::string& scene, double me
 }
 
 TEST(TrackerAcceptance, OpenHand) {
+  DG_RELEASE_ONLY();
   TempDir dir;
   const Evaluation ev = TrackAndScore("open-hand", dir);
   ExpectAcceptance(ev, "open-hand");
@@ -92,6 +93,7 @@ TEST(TrackerAcceptance, OpenHand) {
 // Fast motion between rests: the filter must not lag, nor be worse than the
 // measurements anywhere, and must still halve their jitter at rest.
 TEST(TrackerAcceptance, Wave) {
+  DG_RELEASE_ONLY();
   TempDir dir;
   const Evaluation ev = TrackAndScore("wave", dir);
   ExpectAcceptance(ev, "wave");
@@ -100,6 +102,7 @@ TEST(TrackerAcceptance, Wave) {
 }
 
 TEST(TrackerAcceptance, Pinch) {
+  DG_RELEASE_ONLY();
   TempDir dir;
   nlohmann::json summary;
   const Evaluation ev = TrackAndScore("pinch", dir, &summary);
@@ -122,6 +125,7 @@ TEST(TrackerAcceptance, Pinch) {
 // to the hand behind it: within 15 mm at the p95 (9 mm here; 35 mm when it
 // was reported on the joint).
 TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
+  DG_RELEASE_ONLY();
   for (const char* scene : {"pinch-fast", "pinch-toward"}) {
     TempDir dir;
     const Evaluation ev = TrackAndScore(scene, dir);
@@ -145,6 +149,9 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
 // 100 mm off, when it judged each alone). Its p95 on the measured frames
 // (thumb 13.3, index 24.2 mm) sits within 0.1 mm of the measurements' on
 // frames where the index is off by the same 24 mm for a third of a second.
+// The one acceptance run kept under the sanitizers (the others run in the
+// Release suite): its scene takes every path of the search, occluders,
+// surfaces, losses, the jump and coasting.
 TEST(TrackerAcceptance, HardCases) {
   TempDir dir;
   const Evaluation ev = TrackAndScore("hard-cases", dir);
@@ -183,6 +190,7 @@ void RoundDeviceClock(const std::filesystem::path& from, const std::filesystem::
 // or to 10 ms (a device clock of coarser resolution), it moves by less than
 // 10 % (18.8, 18.8 and 19.5 mm here).
 TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
+  DG_RELEASE_ONLY();
   TempDir dir;
   const std::filesystem::path exact = Render("hard-cases", dir);
   std::vector<double> p95;
@@ -199,6 +207,7 @@ TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
 // Both tips are found in at least 90 % of the frames that show them, in every
 // 25 cm band out to 1.5 m (the detector's far limit is 1.6 m).
 TEST(TrackerAcceptance, DistanceSweep) {
+  DG_RELEASE_ONLY();
   TempDir dir;
   const Evaluation ev = TrackAndScore("distance-sweep", dir);
   int bins = 0;
