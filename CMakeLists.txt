@@ -34,6 +34,10 @@ endif()
 # Under the sanitizers, the glue (the commands, the stage glue, the tests: CLI11,
 # JSON and GoogleTest templates, no per-pixel loop) builds at -O1. That halves
 # its compile time; the libraries' hot code keeps -O3 for the suite's run time.
+# The glue also builds as unity sources, eight files to one translation unit:
+# each file's cost is mostly the same headers (CLI11, JSON, GoogleTest, OpenCV),
+# parsed and instantiated once per unit instead of once per file.
+set(DEPTHGRASP_GLUE_UNITY UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 set(DEPTHGRASP_GLUE_OPTIONS "")
 if(DEPTHGRASP_SANITIZE AND NOT DEPTHGRASP_FUZZ)
   set(DEPTHGRASP_GLUE_OPTIONS -O1)

@@ -19,6 +19,7 @@ if(DEPTHGRASP_LIVE)
   target_compile_definitions(depthgrasp PRIVATE DEPTHGRASP_LIVE=1)
 endif()
 depthgrasp_target_defaults(depthgrasp)
+set_target_properties(depthgrasp PROPERTIES ${DEPTHGRASP_GLUE_UNITY})
 
 # `cmake --install build`: the command and its plugins (../lib, where it looks).
 install(TARGETS depthgrasp RUNTIME DESTINATION bin)

@@ -83,6 +83,7 @@ depthgrasp_module(pipeline
   PRIVATE_DEPS yaml-cpp opencv_imgproc)
 target_compile_definitions(dg_pipeline PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(dg_pipeline PRIVATE ${DEPTHGRASP_GLUE_OPTIONS})
+set_target_properties(dg_pipeline PROPERTIES ${DEPTHGRASP_GLUE_UNITY})
 
 depthgrasp_module(synth
   SOURCES synth/geometry.cc synth/render.cc synth/sensor.cc synth/hand.cc synth/sequences.cc

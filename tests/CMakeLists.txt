@@ -68,6 +68,7 @@ function(depthgrasp_add_test module)
     add_dependencies(${target} arm_sim)
   endif()
   depthgrasp_target_defaults(${target})
+  set_target_properties(${target} PROPERTIES ${DEPTHGRASP_GLUE_UNITY})
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 

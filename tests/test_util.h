@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <regex>
 #include <string>
 
 #include <poll.h>
@@ -136,6 +137,69 @@ inline std::map<uint32_t, cv::Mat1w> Replay(const std::filesystem::path& recordi
     got[static_cast<uint32_t>(std::stoul(line))] = m;
   }
   return got;
+}
+
+// One entry of a fakenect INDEX.txt: kind-wall_time-device_ts.extension.
+struct FakenectEntry {
+  std::string kind, extension;
+  double time_s = 0;
+  int64_t device_ts = 0;
+  std::string Name() const {
+    char t[32];
+    std::snprintf(t, sizeof t, "%.6f", time_s);
+    return kind + "-" + t + "-" + std::to_string(device_ts) + "." + extension;
+  }
+};
+
+// Writes the fakenect folder `to` from `from`: each entry's file hard-linked
+// under the name `rename` gives it (called once per pass for `passes`
+// passes), the calibration and CSV files copied.
+template <class Rename>
+void RewriteFakenect(const std::filesystem::path& from, const std::filesystem::path& to, int passes,
+                     Rename rename) {
+  std::vector<FakenectEntry> entries;
+  std::vector<std::string> names;
+  {
+    std::ifstream in(from / "INDEX.txt");
+    const std::regex pattern(R"(([adr])-([0-9.]+)-([0-9]+)\.(\w+))");
+    std::string line;
+    std::smatch m;
+    while (std::getline(in, line)) {
+      ASSERT_TRUE(std::regex_match(line, m, pattern)) << line;
+      entries.push_back({m[1], m[4], std::stod(m[2]), std::stoll(m[3])});
+      names.push_back(line);
+    }
+  }
+  ASSERT_FALSE(entries.empty()) << from;
+  std::filesystem::create_directories(to);
+  std::ofstream out(to / "INDEX.txt");
+  for (int pass = 0; pass < passes; ++pass)
+    for (size_t i = 0; i < entries.size(); ++i) {
+      const std::string renamed = rename(entries[i], pass, entries).Name();
+      std::filesystem::create_hard_link(from / names[i], to / renamed);
+      out << renamed << "\n";
+    }
+  for (const auto& e : std::filesystem::directory_iterator(from))
+    if (e.path().extension() == ".yaml" || e.path().extension() == ".csv")
+      std::filesystem::copy_file(e.path(), to / e.path().filename());
+}
+
+// The recording `from` played `passes` times over, as one recording in `to`:
+// each pass's wall time and device clock continue from the last one's end,
+// one frame step later. A slow consumer that drops frames still receives as
+// many as it asks for before the recording ends.
+inline void LoopFakenect(const std::filesystem::path& from, const std::filesystem::path& to,
+                         int passes) {
+  RewriteFakenect(
+      from, to, passes, [](FakenectEntry e, int pass, const std::vector<FakenectEntry>& all) {
+        const double span_s = all.back().time_s - all.front().time_s;
+        const int64_t span_ts = all.back().device_ts - all.front().device_ts;
+        const double step_s = span_s / static_cast<double>(all.size());
+        const int64_t step_ts = span_ts / static_cast<int64_t>(all.size());
+        e.time_s += pass * (span_s + 2 * step_s);
+        e.device_ts = (e.device_ts + pass * (span_ts + 2 * step_ts)) % (int64_t{1} << 32);
+        return e;
+      });
 }
 
 // A pseudo-terminal pair whose master side a thread reads into bytes(): the

@@ -363,6 +363,8 @@ std::optional<cv::Point2f> FurthestVoteCluster(const std::vector<cv::Point2f>& v
 // behind it (a finger bent towards the camera): its depth is the front
 // surface, a low quantile.
 constexpr double kTipQuantile = 0.2;
+// What lies this far in front of the palm's plane is not the palm (a finger).
+constexpr double kPalmFrontTrimM = 0.012;
 
 // The index on the outline of a point of its simplified polygon.
 int OutlineIndex(const std::vector<cv::Point>& outline, cv::Point p) {
@@ -697,12 +699,63 @@ void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeat
   f->palm_radius_px = static_cast<float>(fine_max);
 }
 
+double HandDetector::PalmDepth(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f) {
+  // The palm's plane over its inscribed disc (0.8 of its radius, about 200
+  // samples), evaluated at its centre, not a small window there: in a pinch
+  // the curled fingers cross in front of the palm's centre, 4 cm nearer than
+  // its surface. The plane is refitted to the samples less than 12 mm in front
+  // of it (not the fingers), three times.
+  const float r = 0.8f * f.palm_radius_px;
+  const int step = std::max(1, static_cast<int>(r / 8));
+  std::vector<cv::Vec3f> samples;  // offset from the centre (px) and depth
+  const cv::Point2f c = f.palm_pixel;
+  for (int v = std::max(0, static_cast<int>(c.y - r)); v <= std::min(z.rows - 1.0f, c.y + r);
+       v += step)
+    for (int u = std::max(0, static_cast<int>(c.x - r)); u <= std::min(z.cols - 1.0f, c.x + r);
+         u += step) {
+      const float du = static_cast<float>(u) - c.x, dv = static_cast<float>(v) - c.y;
+      if (du * du + dv * dv <= r * r && mask(v, u) && std::isfinite(z(v, u)))
+        samples.push_back({du, dv, z(v, u)});
+    }
+  if (samples.size() < 10) return SampleDepth(z, mask, c, 3);
+  std::vector<float> depths(samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) depths[i] = samples[i][2];
+  std::sort(depths.begin(), depths.end());
+  double at_centre = depths[depths.size() / 2];
+  // The first plane through the far half: the palm's own samples while the
+  // fingers cover less than half the disc (and the palm's plane exactly, from
+  // any part of it, however it is tilted).
+  std::vector<char> keep(samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) keep[i] = samples[i][2] >= at_centre;
+  for (int pass = 0; pass < 4; ++pass) {
+    cv::Matx33d A = cv::Matx33d::zeros();
+    cv::Vec3d b(0, 0, 0);
+    int n = 0;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      if (!keep[i]) continue;
+      const cv::Vec3d x(samples[i][0], samples[i][1], 1.0);
+      A += x * x.t();
+      b += x * static_cast<double>(samples[i][2]);
+      ++n;
+    }
+    cv::Vec3d plane;
+    if (n < 10 || !cv::solve(A, b, plane, cv::DECOMP_CHOLESKY)) break;
+    at_centre = plane[2];
+    for (size_t i = 0; i < samples.size(); ++i)
+      keep[i] = samples[i][2] >=
+                plane[0] * samples[i][0] + plane[1] * samples[i][1] + plane[2] - kPalmFrontTrimM;
+  }
+  // Within the disc's own depths: never extrapolated past them.
+  return std::clamp(at_centre, static_cast<double>(depths[depths.size() / 20]),
+                    static_cast<double>(depths[depths.size() - 1 - depths.size() / 20]));
+}
+
 std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z,
                                                             const cv::Mat1b& mask,
                                                             const HandFeatures& f,
                                                             bool* hand_shaped, bool* narrow) const {
   const HandDetectorOptions& o = options_;
-  const double palm_z = SampleDepth(z, mask, f.palm_pixel, 3);
+  const double palm_z = PalmDepth(z, mask, f);
   if (!std::isfinite(palm_z)) return std::nullopt;
   Palm palm;
   palm.px_per_m = camera_.fx / palm_z;

@@ -47,9 +47,11 @@ struct HandDetectorOptions {
   double curl_edge_step_m = 0.025;  // ... where its surface steps back this much to the hand
   double max_cut_step_m =
       0.025;  // a fingertip's end steps back more than this to what is beyond it
-  double min_tip_reach_m = 0.035;    // a fingertip is at least this far from the palm centre (3D)
-  double max_band_cut_share = 0.35;  // of the outline ending where the band does (a
-                                     // table's slice); a forearm leaving the band is less
+  double min_tip_reach_m = 0.035;  // a fingertip is at least this far from the palm centre (3D)
+  // Of the outline, the share that ends where the band does (a surface's
+  // slice): a forearm leaving the band is 7 cm of a hand's 30 cm (a fist) to
+  // 70 cm (fingers spread), a fifth at most.
+  double max_band_cut_share = 0.25;
   int max_blobs = 3;
   // A blob too wide for a hand, or cut by the band, may be a surface a hand
   // is held over (a table, a wall): the plane that holds most of it is fitted
@@ -80,6 +82,9 @@ class HandDetector {
   // depths in a window, grown when it holds too few (NaN if none).
   static double SampleDepth(const cv::Mat1f& z_m, const cv::Mat1b& mask, cv::Point2f pixel,
                             int half_window, double quantile = 0.5);
+  // The palm's surface depth: the median of the mask's depths over its
+  // inscribed circle (f.palm_pixel, f.palm_radius_px), NaN if none.
+  static double PalmDepth(const cv::Mat1f& z_m, const cv::Mat1b& mask, const HandFeatures& f);
   const HandDetectorOptions& options() const { return options_; }
 
  private:

@@ -62,15 +62,26 @@ size_t ExpectSameTracks(const CsvTable& live, const CsvTable& offline) {
   return compared;
 }
 
+// A synthetic pinch's first 90 frames (a hand, and the accelerometer) as the device.
+std::filesystem::path RenderPinch(const TempDir& dir) {
+  synth::SynthOptions so;
+  so.scene = "pinch";
+  so.take = 90;
+  so.output = dir / "pinch";
+  synth::RunSynth(so);
+  return so.output;
+}
+
 TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   if (!test::HaveFakenect()) GTEST_SKIP() << "fakenect library absent";
-  DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   TempDir dir;
+  const std::filesystem::path rec = RenderPinch(dir);
+  const std::string calibration = "preset:kinect-synth";
   // The paper's cube, placed where the recording's tracked thumb is (3 cm beside
   // its tip, so the tip is inside): the haptic loop renders contact forces.
   TrackOptions first;
   first.input = rec;
-  first.calibration = "preset:rgbdemo";
+  first.calibration = calibration;
   first.output = dir / "where";
   RunTrack(first);
   const CsvTable where = CsvTable::Read(dir / "where" / "track.csv");
@@ -84,20 +95,20 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   sj["floor"]["point_m"] = {cube[0], cube[1] + 0.05, cube[2]};
   const auto scenario = dir / "scenario.json";
   std::ofstream(scenario) << sj.dump(2);
-  // At most 80 of the recording's 96 frames. A tracker slower than the
-  // playback's 30 fps (a sanitized build beside other tests) drops frames and
-  // the recording ends first; everything below holds for the frames received.
+  // 80 frames of the recording played three times over (270 frames): a
+  // tracker slower than the playback's 30 fps (a sanitized build beside other
+  // tests) drops frames, and still receives 80 before the playback ends.
+  const std::filesystem::path looped = dir / "looped";
+  test::LoopFakenect(rec, looped, 3);
   const auto r =
-      RunOnFakenect(rec, "live --headless --realtime -c preset:rgbdemo -s '" + scenario.string() +
-                             "' --frames 80 -o '" + (dir / "live").string() + "' --record '" +
-                             (dir / "session").string() + "'");
+      RunOnFakenect(looped, "live --headless --realtime -c " + calibration + " -s '" +
+                                scenario.string() + "' --frames 80 -o '" + (dir / "live").string() +
+                                "' --record '" + (dir / "session").string() + "'");
   ASSERT_EQ(r.code, 0) << r.out;
   const CsvTable live = CsvTable::Read(dir / "live" / "track.csv");
   const nlohmann::json summary = ReadJson(dir / "live" / "summary.json")["summary"];
-  const size_t received = live.rows();
-  ASSERT_EQ(summary["frames"].get<size_t>(), received);
-  ASSERT_LE(received, 80u);
-  ASSERT_GE(received, 40u) << "fewer than half the frames reached the tracker";
+  ASSERT_EQ(live.rows(), 80u);
+  ASSERT_EQ(summary["frames"].get<size_t>(), 80u);
   // --realtime: SCHED_FIFO where permitted, and said plainly where not.
   const std::string scheduling = summary["haptic_scheduling"];
   if (scheduling.rfind("SCHED_FIFO priority", 0) != 0) {
@@ -112,16 +123,15 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
   auto offline = [&](const std::filesystem::path& input, const std::string& name) {
     TrackOptions t;
     t.input = input;
-    t.calibration = "preset:rgbdemo";
+    t.calibration = calibration;
     t.output = dir / name;
     RunTrack(t);
     return CsvTable::Read(dir / name / "track.csv");
   };
-  EXPECT_EQ(ExpectSameTracks(live, offline(dir / "session", "offline-session")), received);
-  // With no frame dropped, they are also the original recording's tracks.
+  EXPECT_EQ(ExpectSameTracks(live, offline(dir / "session", "offline-session")), 80u);
+  // With no frame dropped, they are also the played recording's tracks.
   if (dropped == 0) {
-    EXPECT_EQ(received, 80u);
-    EXPECT_EQ(ExpectSameTracks(live, offline(rec, "offline-original")), received);
+    EXPECT_EQ(ExpectSameTracks(live, offline(looped, "offline-original")), 80u);
   }
 
   // The haptic loop ran beside the tracker and wrote the offline files.
@@ -160,8 +170,8 @@ TEST(Live, HeadlessGivesTheOfflineTracksAndRecordsTheSession) {
 
   // The session's recording reads back as the frames that were received:
   // through the project's reader and through libfreenect (fakenect) alike.
-  FakenectSource original(rec), recorded(dir / "session");
-  ASSERT_EQ(*recorded.FrameCount(), static_cast<int64_t>(received));
+  FakenectSource original(looped), recorded(dir / "session");
+  ASSERT_EQ(*recorded.FrameCount(), 80);
   std::map<uint32_t, int64_t> original_by_ts;
   for (int64_t i = 0; i < *original.FrameCount(); ++i)
     original_by_ts[original.Read(i).device_ts] = i;
@@ -208,8 +218,12 @@ TEST(Live, ApplicationsWriteTheOfflineRowsAndBytes) {
     EXPECT_EQ(r.code, 0) << r.out;
     return ReadJson(dir / name / "summary.json")["summary"];
   };
+  // The recordings played over and over (see HeadlessGivesTheOfflineTracks...):
+  // frames a slow tracker drops do not end the playback before it has its 80.
+  const std::filesystem::path looped = dir / "looped";
+  test::LoopFakenect(rec, looped, 3);
   auto live = [&](const std::string& name, const std::string& args) {
-    return live_on(rec, "preset:rgbdemo", 80, name, args);
+    return live_on(looped, "preset:rgbdemo", 80, name, args);
   };
   auto same_file = [&](const std::string& a, const std::string& b, const std::string& file) {
     const std::string x = FileText(dir / a / file), y = FileText(dir / b / file);
@@ -238,9 +252,10 @@ TEST(Live, ApplicationsWriteTheOfflineRowsAndBytes) {
     so.take = 130;
     so.output = dir / "synth-gestures";
     synth::RunSynth(so);
+    test::LoopFakenect(so.output, dir / "synth-gestures-looped", 2);
     test::PtyReader nxt_live, nxt_offline;
-    const nlohmann::json s = live_on(so.output, "preset:kinect-synth", 130, "gestures",
-                                     "--app gestures --nxt " + nxt_live.name());
+    const nlohmann::json s = live_on(dir / "synth-gestures-looped", "preset:kinect-synth", 130,
+                                     "gestures", "--app gestures --nxt " + nxt_live.name());
     GesturesRunOptions o;
     o.input = dir / "gestures-rec";
     o.calibration = "preset:kinect-synth";
@@ -254,31 +269,26 @@ TEST(Live, ApplicationsWriteTheOfflineRowsAndBytes) {
     EXPECT_FALSE(sent.empty());
     EXPECT_EQ(sent, nxt_offline.Stop());
   }
-  {  // The arm, in a workspace around the index fingertip, driving an Arduino on a pty.
+  {  // The arm following the index fingertip of a synthetic pinch, driving an
+     // Arduino on a pty.
+    test::LoopFakenect(RenderPinch(dir), dir / "pinch-looped", 3);
     test::PtyReader arduino_live, arduino_offline;
-    const std::string ws = "--workspace-min=-0.36,0.16,0.60 --workspace-max=-0.33,0.20,0.65";
-    const nlohmann::json s =
-        live("arm", "--app arm --point index_tip " + ws + " --serial " + arduino_live.name());
+    const nlohmann::json s = live_on(dir / "pinch-looped", "preset:kinect-synth", 80, "arm",
+                                     "--app arm --point index_tip --serial " + arduino_live.name());
     ArmRunOptions o;
     o.input = dir / "arm-rec";
-    o.calibration = "preset:rgbdemo";
+    o.calibration = "preset:kinect-synth";
     o.output = dir / "arm-offline";
     o.point = "index_tip";
-    o.arm.workspace_min_m = {-0.36, 0.16, 0.60};
-    o.arm.workspace_max_m = {-0.33, 0.20, 0.65};
     o.serial = arduino_offline.name();
     const ArmSummary off = RunArm(o);
-    // A row and a 2-byte packet per frame received (80 unless the tracker
-    // fell behind the playback and the recording ended first).
-    const int64_t received = s["frames"].get<int64_t>();
-    EXPECT_LE(received, 80);
-    EXPECT_GE(received, 40);
-    EXPECT_EQ(same_file("arm", "arm-offline", "angles.csv"), received);
+    EXPECT_EQ(same_file("arm", "arm-offline", "angles.csv"), 80);
     EXPECT_EQ(s["app"]["with_point"], off.with_point);
+    EXPECT_GT(off.with_point, 70);
     EXPECT_LT(off.unreachable, off.frames);  // the arm moves, not only clamped
     EXPECT_GT(off.shoulder_max_deg - off.shoulder_min_deg, 2.0);
     const std::vector<uint8_t> sent = arduino_live.Stop();
-    EXPECT_EQ(sent.size(), static_cast<size_t>(2 * received));
+    EXPECT_EQ(sent.size(), 160u);  // a 2-byte packet per frame
     EXPECT_EQ(sent, arduino_offline.Stop());
   }
 }

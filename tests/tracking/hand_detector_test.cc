@@ -170,6 +170,19 @@ TEST(HandDetector, ATableCornerIsNotAHand) {
   EXPECT_FALSE(obs.rejected.empty());
 }
 
+// A slab receding from the camera (2 mm per pixel along u, from 0.60 m) is
+// palm-sized where the 15 cm band keeps it, and the band cuts it along a
+// third of its outline: a surface, not a hand, whose forearm leaving the band
+// is a fifth of its outline at most (a fist's 30 cm beside a 7 cm forearm).
+TEST(HandDetector, ASlabTheBandCutsAlongAThirdOfItsOutlineIsASurface) {
+  cv::Mat1f z(480, 640, 2.0f);
+  for (int v = 200; v < 350; ++v)
+    for (int u = 100; u < 400; ++u) z(v, u) = 0.60f + 0.002f * static_cast<float>(u - 100);
+  const HandObservation obs = HandDetector(Camera(), {}).Detect(z);
+  EXPECT_FALSE(obs.hand_found);
+  EXPECT_EQ(obs.rejected, "a surface cut by the depth band");
+}
+
 // A palm the image's border cuts cannot be measured (a head or a shoulder at
 // the image's edge has finger-like bumps too): no hand, the reason given. The
 // same hand, upside down (fingers pointing down), found with its palm inside
@@ -294,6 +307,27 @@ TEST(HandDetector, SampleDepthLowQuantileFindsTheFrontSurface) {
     for (int u = 3; u <= 7; ++u) z(v, u) = 0.70f;
   EXPECT_FLOAT_EQ(static_cast<float>(HandDetector::SampleDepth(z, mask, {5, 5}, 2)), 0.75f);
   EXPECT_FLOAT_EQ(static_cast<float>(HandDetector::SampleDepth(z, mask, {5, 5}, 2, 0.2)), 0.70f);
+}
+
+// A palm (0.75 m, tilted 1 mm per pixel along u) with a curled finger, 20 px
+// wide and 4 cm nearer, crossing its centre, as in a pinch: the small window at
+// the centre sees only the finger; the palm's disc gives the palm's own depth
+// at its centre.
+TEST(HandDetector, PalmDepthIsThePalmsNotTheFingerCrossingIt) {
+  cv::Mat1f z(200, 200, NAN);
+  cv::Mat1b mask(200, 200, uchar(0));
+  const cv::Point c(100, 100);
+  for (int v = 0; v < 200; ++v)
+    for (int u = 0; u < 200; ++u) {
+      if (std::hypot(u - c.x, v - c.y) > 45) continue;
+      mask(v, u) = 255;
+      z(v, u) = std::abs(v - c.y) <= 10 ? 0.71f : 0.75f + 0.001f * static_cast<float>(u - c.x);
+    }
+  HandFeatures f;
+  f.palm_pixel = c;
+  f.palm_radius_px = 40;
+  EXPECT_NEAR(HandDetector::SampleDepth(z, mask, c, 3), 0.71, 1e-6);
+  EXPECT_NEAR(HandDetector::PalmDepth(z, mask, f), 0.75, 0.003);
 }
 
 }  // namespace

@@ -1,7 +1,4 @@
 // The hand tracker on the synthetic sequences, scored against their ground truth.
-#include <fstream>
-#include <regex>
-
 #include "pipeline/track.h"
 #include "synth/recording.h"
 #include "test_util.h"
@@ -112,6 +109,11 @@ TEST(TrackerAcceptance, Pinch) {
   // silhouette across the sensor's shadow (3 mm at the p95; 39 mm when the
   // shadow cut it off and the finger's end was taken for the tip).
   EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.p95, 5.0);
+  // The palm centre's depth from its whole inscribed disc: within 25 mm at
+  // the p95 (21 mm measured, 17 mm filtered; 44 mm when it was sampled at the
+  // disc's centre, where the curled fingers cross in front of the palm).
+  EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 25.0);
+  EXPECT_LE(ev.points.at("palm_center").error_3d_mm.p95, 25.0);
   // The thumb's filtered median and p95 are within 0.05 mm of its
   // measurements' (1.5 and 3.5 mm), as on the fast pinch.
   ExpectFilterHelps(ev, "pinch", 0.3, 1.0);
@@ -166,24 +168,10 @@ TEST(TrackerAcceptance, HardCases) {
 // that jitter by up to that much. The files are linked, renamed.
 void RoundDeviceClock(const std::filesystem::path& from, const std::filesystem::path& to,
                       int64_t ticks) {
-  std::filesystem::create_directories(to);
-  std::ifstream in(from / "INDEX.txt");
-  std::ofstream out(to / "INDEX.txt");
-  const std::regex name(R"(([adr])-([0-9.]+)-([0-9]+)\.(\w+))");
-  std::string line;
-  std::smatch m;
-  while (std::getline(in, line)) {
-    ASSERT_TRUE(std::regex_match(line, m, name)) << line;
-    const int64_t ts = std::stoll(m[3]);
-    const int64_t rounded = (ts + ticks / 2) / ticks * ticks;
-    const std::string renamed =
-        m[1].str() + "-" + m[2].str() + "-" + std::to_string(rounded) + "." + m[4].str();
-    std::filesystem::create_hard_link(from / line, to / renamed);
-    out << renamed << "\n";
-  }
-  for (const auto& e : std::filesystem::directory_iterator(from))
-    if (e.path().extension() == ".yaml" || e.path().extension() == ".csv")
-      std::filesystem::copy_file(e.path(), to / e.path().filename());
+  test::RewriteFakenect(from, to, 1, [&](test::FakenectEntry e, int, const auto&) {
+    e.device_ts = (e.device_ts + ticks / 2) / ticks * ticks;
+    return e;
+  });
 }
 
 // The hard cases' p95 is not chaotic: with every frame step rounded to 1 ms
