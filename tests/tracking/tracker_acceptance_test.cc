@@ -143,14 +143,15 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
 }
 
 // Fingers at the camera, an occluder crossing, the palm near the body, the
-// hand over a table: 70 % of the frames that show both tips are tracked (74 %
+// hand over a table: 70 % of the frames that show both tips are tracked (76 %
 // here: the occluder's, the body's and the table's parts almost all, the
 // fingers-at-the-camera part a quarter), within 30 mm at the p95. Where the
 // scene cuts from one part to the next the whole hand jumps 10 cm in a frame;
 // the filter takes it there and then (it held every point back for a frame,
 // 100 mm off, when it judged each alone). Its p95 on the measured frames
-// (thumb 13.3, index 24.2 mm) sits within 0.1 mm of the measurements' on
-// frames where the index is off by the same 24 mm for a third of a second.
+// (thumb 13.2, index 24.6 mm) is within 0.3 mm of the measurements' (13.9 and
+// 24.6 mm here) on frames where the index is off by the same 24 mm for a
+// third of a second.
 // The one acceptance run kept under the sanitizers (the others run in the
 // Release suite): its scene takes every path of the search, occluders,
 // surfaces, losses, the jump and coasting.
@@ -176,7 +177,7 @@ void RoundDeviceClock(const std::filesystem::path& from, const std::filesystem::
 
 // The hard cases' p95 is not chaotic: with every frame step rounded to 1 ms
 // or to 10 ms (a device clock of coarser resolution), it moves by less than
-// 10 % (18.8, 18.8 and 19.5 mm here).
+// 10 % (20.3, 20.3 and 20.8 mm here).
 TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
   DG_RELEASE_ONLY();
   TempDir dir;
