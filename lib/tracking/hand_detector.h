@@ -82,8 +82,9 @@ class HandDetector {
   // depths in a window, grown when it holds too few (NaN if none).
   static double SampleDepth(const cv::Mat1f& z_m, const cv::Mat1b& mask, cv::Point2f pixel,
                             int half_window, double quantile = 0.5);
-  // The palm's surface depth: the median of the mask's depths over its
-  // inscribed circle (f.palm_pixel, f.palm_radius_px), NaN if none.
+  // The palm's surface depth at its inscribed circle's centre (f.palm_pixel,
+  // f.palm_radius_px): the plane fitted to the mask's depths in the circle,
+  // what lies in front of it (fingers) left out; NaN if there are none.
   static double PalmDepth(const cv::Mat1f& z_m, const cv::Mat1b& mask, const HandFeatures& f);
   const HandDetectorOptions& options() const { return options_; }
 
