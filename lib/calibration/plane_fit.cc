@@ -38,16 +38,24 @@ struct Sample {
   DisparityDistortion::Weights w;
 };
 
+// The code corrected by D: the four nodes around the pixel, decaying with alpha1.
+template <typename T>
+T CorrectedCode(const Sample& s, const T* alpha, const T* const* nodes) {
+  const T dist = T(s.w.w00) * *nodes[0] + T(s.w.w01) * *nodes[1] + T(s.w.w10) * *nodes[2] +
+                 T(s.w.w11) * *nodes[3];
+  return T(s.raw) + dist * exp(-alpha[0] * (T(s.raw) - T(kReferenceCode)));
+}
+
+// The depth along the ray of a (corrected) code.
+template <typename T>
+T DepthOfCode(const T* model, const T& code) {
+  return T(1) / (model[1] * code + model[0]);
+}
+
 // The corrected code and the depth along the ray.
 template <typename T>
 T DepthOf(const Sample& s, const T* model, const T* alpha, const T* const* nodes) {
-  T code = T(s.raw);
-  if (nodes) {
-    const T dist = T(s.w.w00) * *nodes[0] + T(s.w.w01) * *nodes[1] + T(s.w.w10) * *nodes[2] +
-                   T(s.w.w11) * *nodes[3];
-    code += dist * exp(-alpha[0] * (T(s.raw) - T(kReferenceCode)));
-  }
-  return T(1) / (model[1] * code + model[0]);
+  return DepthOfCode(model, nodes ? CorrectedCode(s, alpha, nodes) : T(s.raw));
 }
 
 // Signed distance of a depth pixel, back-projected and moved into the RGB
@@ -57,17 +65,20 @@ struct BoardResidual {
   BoardResidual(const Sample& s, bool with_d) : s_(s), with_d_(with_d) {}
   template <typename T>
   bool operator()(T const* const* p, T* r) const {
-    const T* intr = p[0];
-    const T* pose = p[1];
     const T* const nodes[4] = {with_d_ ? p[4] : nullptr, with_d_ ? p[5] : nullptr,
                                with_d_ ? p[6] : nullptr, with_d_ ? p[7] : nullptr};
-    const T z = DepthOf(s_, p[2], with_d_ ? p[3] : nullptr, with_d_ ? nodes : nullptr);
+    r[0] = AtCode(p[0], p[1], p[2], with_d_ ? CorrectedCode(s_, p[3], nodes) : T(s_.raw));
+    return true;
+  }
+  // The same for a given (corrected) code.
+  template <typename T>
+  T AtCode(const T* intr, const T* pose, const T* model, const T& code) const {
+    const T z = DepthOfCode(model, code);
     const T xd[3] = {(T(s_.u) - intr[2]) / intr[0] * z, (T(s_.v) - intr[3]) / intr[1] * z, z};
     T xc[3];
     ceres::AngleAxisRotatePoint(pose, xd, xc);
     for (int k = 0; k < 3; ++k) xc[k] += pose[3 + k];
-    r[0] = T(s_.n[0]) * xc[0] + T(s_.n[1]) * xc[1] + T(s_.n[2]) * xc[2] - T(s_.d);
-    return true;
+    return T(s_.n[0]) * xc[0] + T(s_.n[1]) * xc[1] + T(s_.n[2]) * xc[2] - T(s_.d);
   }
   Sample s_;
   bool with_d_;
@@ -80,18 +91,77 @@ struct FreePlaneResidual {
   FreePlaneResidual(const Sample& s, bool with_d) : s_(s), with_d_(with_d) {}
   template <typename T>
   bool operator()(T const* const* p, T* r) const {
-    const T* intr = p[0];
-    const T* plane = p[2];
     const T* const nodes[4] = {with_d_ ? p[4] : nullptr, with_d_ ? p[5] : nullptr,
                                with_d_ ? p[6] : nullptr, with_d_ ? p[7] : nullptr};
-    const T z = DepthOf(s_, p[1], with_d_ ? p[3] : nullptr, with_d_ ? nodes : nullptr);
-    const T x = (T(s_.u) - intr[2]) / intr[0] * z, y = (T(s_.v) - intr[3]) / intr[1] * z;
-    r[0] = (plane[0] * x + plane[1] * y + plane[2] - z) /
-           sqrt(plane[0] * plane[0] + plane[1] * plane[1] + T(1));
+    r[0] = AtCode(p[0], p[1], p[2], with_d_ ? CorrectedCode(s_, p[3], nodes) : T(s_.raw));
     return true;
+  }
+  // The same for a given (corrected) code.
+  template <typename T>
+  T AtCode(const T* intr, const T* model, const T* plane, const T& code) const {
+    const T z = DepthOfCode(model, code);
+    const T x = (T(s_.u) - intr[2]) / intr[0] * z, y = (T(s_.v) - intr[3]) / intr[1] * z;
+    return (plane[0] * x + plane[1] * y + plane[2] - z) /
+           sqrt(plane[0] * plane[0] + plane[1] * plane[1] + T(1));
   }
   Sample s_;
   bool with_d_;
+};
+
+// Without D: a residual's three parameter blocks as fixed-size automatic
+// differentiation takes them (one pass of Jets, no allocation per call).
+template <typename Residual>
+struct ThreeBlocks {
+  explicit ThreeBlocks(const Residual& r) : r_(r) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, T* out) const {
+    const T* const p[3] = {a, b, c};
+    return r_(p, out);
+  }
+  Residual r_;
+};
+
+// With D: the derivatives by the chain rule through the corrected code. One
+// pass of automatic differentiation over the three blocks and the code (at
+// most 16 lanes: whole SIMD packets, where 17 parameters would not be), then
+// alpha1's and the nodes' from the code's. Parameters: the three blocks (A, B
+// and C long), alpha1, the four nodes around the pixel.
+template <typename Residual, int A, int B, int C>
+class DistortedCost : public ceres::SizedCostFunction<1, A, B, C, 1, 1, 1, 1, 1> {
+ public:
+  static_assert(A + B + C + 1 <= 16);
+  explicit DistortedCost(const Residual& r) : r_(r) {}
+  bool Evaluate(double const* const* p, double* residual, double** jacobians) const override {
+    const Sample& s = r_.s_;
+    const double decay = std::exp(-p[3][0] * (s.raw - kReferenceCode));
+    const double w[4] = {s.w.w00, s.w.w01, s.w.w10, s.w.w11};
+    double dist = 0;
+    for (int k = 0; k < 4; ++k) dist += w[k] * p[4 + k][0];
+    const double code = s.raw + dist * decay;
+    if (!jacobians) {
+      residual[0] = r_.AtCode(p[0], p[1], p[2], code);
+      return true;
+    }
+    using J = ceres::Jet<double, 16>;
+    J a[A], b[B], c[C];
+    for (int i = 0; i < A; ++i) a[i] = J(p[0][i], i);
+    for (int i = 0; i < B; ++i) b[i] = J(p[1][i], A + i);
+    for (int i = 0; i < C; ++i) c[i] = J(p[2][i], A + B + i);
+    const J r = r_.AtCode(a, b, c, J(code, A + B + C));
+    residual[0] = r.a;
+    const int first[3] = {0, A, A + B}, size[3] = {A, B, C};
+    for (int block = 0; block < 3; ++block)
+      if (jacobians[block])
+        for (int i = 0; i < size[block]; ++i) jacobians[block][i] = r.v[first[block] + i];
+    const double dr_dcode = r.v[A + B + C];
+    if (jacobians[3]) jacobians[3][0] = -dr_dcode * dist * decay * (s.raw - kReferenceCode);
+    for (int k = 0; k < 4; ++k)
+      if (jacobians[4 + k]) jacobians[4 + k][0] = dr_dcode * w[k] * decay;
+    return true;
+  }
+
+ private:
+  Residual r_;
 };
 
 // Second difference of three neighbouring nodes, in metres per code.
@@ -433,33 +503,28 @@ std::unique_ptr<Problem> Fit(const std::vector<PlaneView>& views, const std::vec
       const double* nodes[4];
       const double* const* np = NodePointers(s, st, nodes);
       std::vector<double*> blocks;
-      ceres::DynamicAutoDiffCostFunction<BoardResidual, 8>* board_cost = nullptr;
-      ceres::DynamicAutoDiffCostFunction<FreePlaneResidual, 8>* wall_cost = nullptr;
-      ceres::DynamicCostFunction* cost;
+      ceres::CostFunction* cost;
       if (s.plane < 0) {
-        board_cost =
-            new ceres::DynamicAutoDiffCostFunction<BoardResidual, 8>(new BoardResidual(s, with_d));
-        board_cost->AddParameterBlock(4), board_cost->AddParameterBlock(6),
-            board_cost->AddParameterBlock(2);
+        const BoardResidual r(s, with_d);
         blocks = {st.intr, st.pose, st.model};
-        cost = board_cost;
+        if (np)
+          cost = new DistortedCost<BoardResidual, 4, 6, 2>(r);
+        else
+          cost = new ceres::AutoDiffCostFunction<ThreeBlocks<BoardResidual>, 1, 4, 6, 2>(
+              new ThreeBlocks<BoardResidual>(r));
       } else {
-        wall_cost = new ceres::DynamicAutoDiffCostFunction<FreePlaneResidual, 8>(
-            new FreePlaneResidual(s, with_d));
-        wall_cost->AddParameterBlock(4), wall_cost->AddParameterBlock(2),
-            wall_cost->AddParameterBlock(3);
+        const FreePlaneResidual r(s, with_d);
         blocks = {st.intr, st.model, st.planes[static_cast<size_t>(s.plane)].data()};
-        cost = wall_cost;
+        if (np)
+          cost = new DistortedCost<FreePlaneResidual, 4, 2, 3>(r);
+        else
+          cost = new ceres::AutoDiffCostFunction<ThreeBlocks<FreePlaneResidual>, 1, 4, 2, 3>(
+              new ThreeBlocks<FreePlaneResidual>(r));
       }
       if (np) {
-        cost->AddParameterBlock(1);
         blocks.push_back(st.alpha);
-        for (int k = 0; k < 4; ++k) {
-          cost->AddParameterBlock(1);
-          blocks.push_back(const_cast<double*>(np[k]));
-        }
+        for (int k = 0; k < 4; ++k) blocks.push_back(const_cast<double*>(np[k]));
       }
-      cost->SetNumResiduals(1);
       P.sample_ids.push_back(pr.AddResidualBlock(cost, new ceres::HuberLoss(kHuberM), blocks));
     }
     if (with_d) {
