@@ -58,19 +58,11 @@ T DepthOf(const Sample& s, const T* model, const T* alpha, const T* const* nodes
   return DepthOfCode(model, nodes ? CorrectedCode(s, alpha, nodes) : T(s.raw));
 }
 
-// Signed distance of a depth pixel, back-projected and moved into the RGB
-// frame, from its view's board plane. Parameters: intrinsics, rgb_from_depth,
-// model, then (with D) alpha1 and the four nodes around the pixel.
+// Signed distance of a depth pixel, back-projected with its (corrected) code
+// and moved into the RGB frame, from its view's board plane. Parameters:
+// intrinsics, rgb_from_depth, model.
 struct BoardResidual {
-  BoardResidual(const Sample& s, bool with_d) : s_(s), with_d_(with_d) {}
-  template <typename T>
-  bool operator()(T const* const* p, T* r) const {
-    const T* const nodes[4] = {with_d_ ? p[4] : nullptr, with_d_ ? p[5] : nullptr,
-                               with_d_ ? p[6] : nullptr, with_d_ ? p[7] : nullptr};
-    r[0] = AtCode(p[0], p[1], p[2], with_d_ ? CorrectedCode(s_, p[3], nodes) : T(s_.raw));
-    return true;
-  }
-  // The same for a given (corrected) code.
+  explicit BoardResidual(const Sample& s) : s_(s) {}
   template <typename T>
   T AtCode(const T* intr, const T* pose, const T* model, const T& code) const {
     const T z = DepthOfCode(model, code);
@@ -81,22 +73,13 @@ struct BoardResidual {
     return T(s_.n[0]) * xc[0] + T(s_.n[1]) * xc[1] + T(s_.n[2]) * xc[2] - T(s_.d);
   }
   Sample s_;
-  bool with_d_;
 };
 
-// Distance of a depth pixel from its view's own plane z = a x + b y + c in the
-// depth camera's frame. Parameters: intrinsics, model, plane, then (with D)
-// alpha1 and the four nodes.
+// Distance of a depth pixel, back-projected with its (corrected) code, from
+// its view's own plane z = a x + b y + c in the depth camera's frame.
+// Parameters: intrinsics, model, plane.
 struct FreePlaneResidual {
-  FreePlaneResidual(const Sample& s, bool with_d) : s_(s), with_d_(with_d) {}
-  template <typename T>
-  bool operator()(T const* const* p, T* r) const {
-    const T* const nodes[4] = {with_d_ ? p[4] : nullptr, with_d_ ? p[5] : nullptr,
-                               with_d_ ? p[6] : nullptr, with_d_ ? p[7] : nullptr};
-    r[0] = AtCode(p[0], p[1], p[2], with_d_ ? CorrectedCode(s_, p[3], nodes) : T(s_.raw));
-    return true;
-  }
-  // The same for a given (corrected) code.
+  explicit FreePlaneResidual(const Sample& s) : s_(s) {}
   template <typename T>
   T AtCode(const T* intr, const T* model, const T* plane, const T& code) const {
     const T z = DepthOfCode(model, code);
@@ -105,7 +88,6 @@ struct FreePlaneResidual {
            sqrt(plane[0] * plane[0] + plane[1] * plane[1] + T(1));
   }
   Sample s_;
-  bool with_d_;
 };
 
 // Without D: a residual's three parameter blocks as fixed-size automatic
@@ -115,8 +97,8 @@ struct ThreeBlocks {
   explicit ThreeBlocks(const Residual& r) : r_(r) {}
   template <typename T>
   bool operator()(const T* a, const T* b, const T* c, T* out) const {
-    const T* const p[3] = {a, b, c};
-    return r_(p, out);
+    out[0] = r_.AtCode(a, b, c, T(r_.s_.raw));
+    return true;
   }
   Residual r_;
 };
@@ -242,19 +224,40 @@ const double* const* NodePointers(const Sample& s, const State& st, const double
 double Residual(const Sample& s, const State& st) {
   const double* nodes[4];
   const double* const* np = NodePointers(s, st, nodes);
-  double r = 0;
+  const double code = np ? CorrectedCode(s, st.alpha, np) : s.raw;
+  if (s.plane < 0) return BoardResidual(s).AtCode(st.intr, st.pose, st.model, code);
+  return FreePlaneResidual(s).AtCode(st.intr, st.model,
+                                     st.planes[static_cast<size_t>(s.plane)].data(), code);
+}
+
+// The sample's cost function in the fit and its parameter blocks: the
+// residual's three, then (with D) alpha1 and the four nodes around the pixel.
+ceres::CostFunction* SampleCost(const Sample& s, State& st, std::vector<double*>* blocks) {
+  const double* nodes[4];
+  const double* const* np = NodePointers(s, st, nodes);
+  ceres::CostFunction* cost;
   if (s.plane < 0) {
-    const double* p[8] = {st.intr, st.pose, st.model, st.alpha, nullptr, nullptr, nullptr, nullptr};
-    if (np) std::copy(np, np + 4, p + 4);
-    BoardResidual(s, st.with_d)(p, &r);
+    const BoardResidual r(s);
+    *blocks = {st.intr, st.pose, st.model};
+    if (np)
+      cost = new DistortedCost<BoardResidual, 4, 6, 2>(r);
+    else
+      cost = new ceres::AutoDiffCostFunction<ThreeBlocks<BoardResidual>, 1, 4, 6, 2>(
+          new ThreeBlocks<BoardResidual>(r));
   } else {
-    const double* p[8] = {st.intr,  st.model, st.planes[static_cast<size_t>(s.plane)].data(),
-                          st.alpha, nullptr,  nullptr,
-                          nullptr,  nullptr};
-    if (np) std::copy(np, np + 4, p + 4);
-    FreePlaneResidual(s, st.with_d)(p, &r);
+    const FreePlaneResidual r(s);
+    *blocks = {st.intr, st.model, st.planes[static_cast<size_t>(s.plane)].data()};
+    if (np)
+      cost = new DistortedCost<FreePlaneResidual, 4, 2, 3>(r);
+    else
+      cost = new ceres::AutoDiffCostFunction<ThreeBlocks<FreePlaneResidual>, 1, 4, 2, 3>(
+          new ThreeBlocks<FreePlaneResidual>(r));
   }
-  return r;
+  if (np) {
+    blocks->push_back(st.alpha);
+    for (int k = 0; k < 4; ++k) blocks->push_back(const_cast<double*>(np[k]));
+  }
+  return cost;
 }
 
 double DepthAt(const Sample& s, const State& st) {
@@ -500,31 +503,8 @@ std::unique_ptr<Problem> Fit(const std::vector<PlaneView>& views, const std::vec
     P.sample_ids.clear();
     ceres::Problem& pr = *P.problem;
     for (const Sample& s : samples) {
-      const double* nodes[4];
-      const double* const* np = NodePointers(s, st, nodes);
       std::vector<double*> blocks;
-      ceres::CostFunction* cost;
-      if (s.plane < 0) {
-        const BoardResidual r(s, with_d);
-        blocks = {st.intr, st.pose, st.model};
-        if (np)
-          cost = new DistortedCost<BoardResidual, 4, 6, 2>(r);
-        else
-          cost = new ceres::AutoDiffCostFunction<ThreeBlocks<BoardResidual>, 1, 4, 6, 2>(
-              new ThreeBlocks<BoardResidual>(r));
-      } else {
-        const FreePlaneResidual r(s, with_d);
-        blocks = {st.intr, st.model, st.planes[static_cast<size_t>(s.plane)].data()};
-        if (np)
-          cost = new DistortedCost<FreePlaneResidual, 4, 2, 3>(r);
-        else
-          cost = new ceres::AutoDiffCostFunction<ThreeBlocks<FreePlaneResidual>, 1, 4, 2, 3>(
-              new ThreeBlocks<FreePlaneResidual>(r));
-      }
-      if (np) {
-        blocks.push_back(st.alpha);
-        for (int k = 0; k < 4; ++k) blocks.push_back(const_cast<double*>(np[k]));
-      }
+      ceres::CostFunction* cost = SampleCost(s, st, &blocks);
       P.sample_ids.push_back(pr.AddResidualBlock(cost, new ceres::HuberLoss(kHuberM), blocks));
     }
     if (with_d) {
