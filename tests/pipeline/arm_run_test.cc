@@ -200,8 +200,12 @@ TEST(Arm, FirmwareInSimavrDrivesTheServosToTheCommandedAngles) {
   }
   pclose(sim);
   // The pins carry the start-up command (90, 90) as (OCR1x + 1) half-microsecond ticks.
+  // simavr changes a pin at the end of the instruction in progress, and the
+  // firmware's longest (call, ret) take 4 cycles, so each edge is up to 3
+  // cycles late: a width is within 3 cycles (0.1875 us), which still tells
+  // OCR1x + 1 ticks from OCR1x (0.5 us apart).
   ASSERT_GE(pin.size(), 2u);
-  for (const auto& [p, us] : pin) EXPECT_NEAR(us, 1472.5, 0.1) << p;
+  for (const auto& [p, us] : pin) EXPECT_NEAR(us, 1472.5, 3.0 / 16 + 1e-6) << p;
   // The timer reports each pin's compare register whenever either is written:
   // the commands are each pin's successive distinct values after the start-up one.
   std::vector<double> shoulder, elbow;
