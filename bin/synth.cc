@@ -27,6 +27,10 @@ Command SynthCommand() {
         app->add_option("--seed", f->o.seed,
                         "random seed; the same seed gives byte-identical output")
             ->capture_default_str();
+        app->add_option("--hand-scale", f->o.hand_scale,
+                        "the hand's size: every length of the default hand times this, 0.6-1.5 "
+                        "(0 = the scene's own; gestures: 0.85-1.15 from the seed)")
+            ->capture_default_str();
         app->add_option("--frames,-n", f->o.frames,
                         "depth frames at 30 fps (chessboard: views); 0 = the scene's own length")
             ->capture_default_str();

@@ -623,9 +623,10 @@ void BindSynthAndCalibrate(py::module_& m) {
   m.def(
       "synth",
       [](const std::string& scene, uint64_t seed, int64_t frames, const fs::path& out,
-         bool overwrite, bool rgb, int jobs, const std::string& calibration) {
+         bool overwrite, bool rgb, int jobs, const std::string& calibration, double hand_scale) {
         synth::SynthOptions o;
         o.scene = scene, o.seed = seed, o.frames = frames, o.output = out;
+        o.hand_scale = hand_scale;
         o.overwrite = overwrite, o.rgb = rgb, o.jobs = jobs, o.calibration = calibration;
         const synth::SynthSummary s = Interruptible([&] { return synth::RunSynth(o); });
         py::dict d;
@@ -635,7 +636,7 @@ void BindSynthAndCalibrate(py::module_& m) {
       },
       py::arg("scene"), py::arg("seed") = 1, py::arg("frames") = 0, py::arg("out"),
       py::arg("overwrite") = false, py::arg("rgb") = false, py::arg("jobs") = 0,
-      py::arg("calibration") = "preset:kinect-synth",
+      py::arg("calibration") = "preset:kinect-synth", py::arg("hand_scale") = 0.0,
       "Renders a synthetic recording with ground truth (as `depthgrasp synth`)");
   m.def("scenes", &synth::SequenceNames, "The synthetic scenes synth renders (and 'chessboard')");
 

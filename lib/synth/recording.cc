@@ -82,6 +82,8 @@ bool SynthOptions::Check(std::string* error) const {
       .Ge("take", take, static_cast<decltype(take)>(0))
       .Required("output", output.string())
       .Ge("jobs", jobs, 0)
+      .That(hand_scale == 0 || (hand_scale >= 0.6 && hand_scale <= 1.5), "hand_scale", hand_scale,
+            "must be 0 (the scene's own) or 0.6-1.5")
       .Nested(c.ok() && sensor.Check(error))
       .Nested(c.ok() && (scene != "chessboard" || board.Check(error)));
   return c.ok();
@@ -89,11 +91,8 @@ bool SynthOptions::Check(std::string* error) const {
 
 nlohmann::json SynthOptions::ToJson() const {
   // The output folder is left out: it is the folder itself, and copies must compare equal.
-  nlohmann::json j = {{"scene", scene},
-                      {"seed", seed},
-                      {"frames", frames},
-                      {"take", take},
-                      {"calibration", calibration},
+  nlohmann::json j = {{"scene", scene},   {"seed", seed}, {"hand_scale", hand_scale},
+                      {"frames", frames}, {"take", take}, {"calibration", calibration},
                       {"rgb", rgb}};
   j["sensor"] = {{"baseline_m", sensor.baseline_m},
                  {"noise", sensor.noise},
@@ -202,7 +201,7 @@ struct RenderedFrame {
 };
 
 SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, const fs::path& dir) {
-  const auto seq = MakeSequence(o.scene, o.seed);
+  const auto seq = MakeSequence(o.scene, o.seed, o.hand_scale);
   // `n` frames make the scene's timing; the first `m` of them are written.
   const int64_t n = o.frames > 0 ? o.frames : seq->NaturalFrames();
   const int64_t m = o.take > 0 ? std::min(o.take, n) : n;
@@ -362,7 +361,7 @@ SynthSummary RunSynth(const SynthOptions& options) {
   std::string description = "chessboard capture set";
   nlohmann::json facts = nlohmann::json::object();
   if (options.scene != "chessboard") {
-    const auto seq = MakeSequence(options.scene, options.seed);
+    const auto seq = MakeSequence(options.scene, options.seed, options.hand_scale);
     description = seq->Description();
     facts = seq->Facts();
   }

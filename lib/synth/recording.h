@@ -18,7 +18,8 @@ namespace depthgrasp::synth {
 struct SynthOptions {
   std::string scene = "planes";  // a SequenceNames() entry or "chessboard"
   uint64_t seed = 1;             // same seed -> byte-identical output
-  int64_t frames = 0;            // depth frames (chessboard: views); 0 = the script's own length
+  double hand_scale = 0;  // the hand's size, 0.6-1.5 times the default's (0 = the scene's own)
+  int64_t frames = 0;     // depth frames (chessboard: views); 0 = the script's own length
   int64_t take = 0;  // write only the first `take` of those frames, at the same timing (0 = all)
   std::string calibration =
       "preset:kinect-synth";     // calibration YAML or preset:NAME to render through

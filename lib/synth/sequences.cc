@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "core/error.h"
@@ -31,12 +32,6 @@ void AddRoom(Scene* scene, double back_wall_z, double floor_y) {
       Labeled(Shape::Plane({0, 0, back_wall_z}, {0, 0, -1}), kWallPart, {200, 200, 190}, 0.7f));
   scene->shapes.push_back(
       Labeled(Shape::Plane({0, floor_y, 0}, {0, -1, 0}), kWallPart, {120, 110, 100}, 0.5f));
-}
-
-void AddHand(SequenceFrame* f, const HandPose& pose) {
-  HandModel hand = BuildHand(pose);
-  for (const Shape& s : hand.shapes) f->scene.shapes.push_back(s);
-  f->hand = std::move(hand);
 }
 
 HandPose OpenHand(const cv::Vec3d& wrist, const cv::Matx33d& R, double curl, double spread) {
@@ -97,17 +92,24 @@ class PlanesSequence : public Sequence {
 class PinchSequence : public Sequence {
  public:
   enum class Variant { kPlain, kFast, kIndexToward };
-  explicit PinchSequence(Variant variant = Variant::kPlain) : variant_(variant) {
+  PinchSequence(Variant variant, const HandDimensions& hand) : Sequence(hand), variant_(variant) {
     // Thumb flexion that closes the pads to a cube edge less two squeezes: users
     // press into the virtual cube so the 60 N/m springs hold it.
     auto gap = [&](double s) {
-      const HandModel m = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), s));
+      const HandModel m = Hand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), s));
       return cv::norm(m.points.at("thumb_tip") - m.points.at("index_tip")) -
              m.tip_radius_m[kThumb] - m.tip_radius_m[kIndex];
     };
     // Negative scales extend the thumb beyond its rest pose to open the hand wider.
     double lo = -2.0, hi = 1.0;
-    DG_CHECK(gap(lo) > kCubeEdgeM && gap(hi) < kCubeEdgeM - 2 * kPinchSqueezeM);
+    if (!(gap(lo) > kCubeEdgeM && gap(hi) < kCubeEdgeM - 2 * kPinchSqueezeM)) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "hand scale %g: that hand cannot open over the 10 cm cube and close its "
+                    "thumb onto it (0.75-1.1 can)",
+                    hand.scale);
+      throw UsageError(buf);
+    }
     for (int it = 0; it < 60; ++it) {
       const double mid = 0.5 * (lo + hi);
       (gap(mid) > kCubeEdgeM - 2 * kPinchSqueezeM ? lo : hi) = mid;
@@ -116,10 +118,10 @@ class PinchSequence : public Sequence {
     open_scale_ = -1.0;  // with the thumb swung out (below): pads well over a cube edge apart
     // Pinch axis along the camera's -x (index to thumb), fingers up and leaning
     // towards the sensor, palm to the camera: the C of thumb and index faces the sensor.
-    const HandModel m0 = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), grasp_scale_));
+    const HandModel m0 = Hand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), grasp_scale_));
     const cv::Vec3d axis = m0.points.at("index_tip") - m0.points.at("thumb_tip");
     R_ = AlignTwoVectors(axis, cv::Vec3d(0, 1, 0), cv::Vec3d(-1, 0, 0), cv::Vec3d(0, -1, 0));
-    const HandModel m1 = BuildHand(GraspPose(cv::Vec3d(0, 0, 0), R_, grasp_scale_));
+    const HandModel m1 = Hand(GraspPose(cv::Vec3d(0, 0, 0), R_, grasp_scale_));
     const cv::Vec3d mid = 0.5 * (m1.points.at("index_tip") + m1.points.at("thumb_tip"));
     wrist_at_grasp_ = cube_rest_ - mid;
   }
@@ -205,6 +207,7 @@ class PinchSequence : public Sequence {
 
 class OpenHandSequence : public Sequence {
  public:
+  explicit OpenHandSequence(const HandDimensions& hand) : Sequence(hand) {}
   std::string Name() const override { return "open-hand"; }
   std::string Description() const override {
     return "an open right hand, palm to the camera, moving freely at 0.55-1.2 m in front of a body";
@@ -235,6 +238,7 @@ class OpenHandSequence : public Sequence {
 // palm close to the body, the hand just above a table.
 class HardCasesSequence : public Sequence {
  public:
+  explicit HardCasesSequence(const HandDimensions& hand) : Sequence(hand) {}
   std::string Name() const override { return "hard-cases"; }
   std::string Description() const override {
     return "fingers pointing at the camera; partial occlusion; hand near the body; hand near the "
@@ -293,6 +297,7 @@ class HardCasesSequence : public Sequence {
 
 class DistanceSweepSequence : public Sequence {
  public:
+  explicit DistanceSweepSequence(const HandDimensions& hand) : Sequence(hand) {}
   std::string Name() const override { return "distance-sweep"; }
   std::string Description() const override {
     return "an open hand, palm to the camera, from 0.45 m to 2.0 m and back";
@@ -316,6 +321,7 @@ class DistanceSweepSequence : public Sequence {
 // again for 1 s. 5 s.
 class WaveSequence : public Sequence {
  public:
+  explicit WaveSequence(const HandDimensions& hand) : Sequence(hand) {}
   std::string Name() const override { return "wave"; }
   std::string Description() const override {
     return "an open hand at rest, then sweeping 24 cm across and back in 3 s while it rocks and "
@@ -349,7 +355,7 @@ class WaveSequence : public Sequence {
 // writing distance (0.6-1.2 m), the shapes' size and the writing speed. 10 s.
 class PenSequence : public Sequence {
  public:
-  explicit PenSequence(uint64_t seed) {
+  PenSequence(uint64_t seed, const HandDimensions& hand) : Sequence(hand) {
     std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 17);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     depth_m_ = 0.6 + 0.6 * unit(rng);
@@ -358,7 +364,7 @@ class PenSequence : public Sequence {
     // Fingers at the camera (hand y = -camera z), palm down, tilted 10 degrees
     // up so that the curled fingers stay behind the index.
     R_ = RotX(-0.17) * cv::Matx33d(1, 0, 0, 0, 0, 1, 0, -1, 0);
-    const HandModel m = BuildHand(Pose({0, 0, 0}));
+    const HandModel m = Hand(Pose({0, 0, 0}));
     tip_from_wrist_ = Front(m) - cv::Vec3d(0, 0, 0);
   }
   std::string Name() const override { return "pen"; }
@@ -449,11 +455,12 @@ class PenSequence : public Sequence {
 // The seed picks the order, sizes, speeds, places and the hand's size.
 class GesturesSequence : public Sequence {
  public:
-  explicit GesturesSequence(uint64_t seed) {
+  GesturesSequence(uint64_t seed, double hand_scale) {
     std::mt19937_64 rng(seed * 0xD1B54A32D192ED03ULL + 5);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     auto uni = [&](double a, double b) { return a + (b - a) * unit(rng); };
-    dims_.scale = uni(0.85, 1.15);
+    hand_.scale = uni(0.85, 1.15);  // drawn either way: the rest of the script stays the same
+    if (hand_scale > 0) hand_.scale = hand_scale;
     std::vector<std::string> kinds;
     for (const char* c : {"forward", "backward", "rotate_cw", "rotate_ccw", "stop"})
       for (int k = 0; k < 2; ++k) kinds.push_back(c);
@@ -512,7 +519,7 @@ class GesturesSequence : public Sequence {
     return static_cast<int64_t>(std::ceil(duration_s_ * 30.0)) + 1;
   }
   nlohmann::json Facts() const override {
-    return {{"duration_s", duration_s_}, {"hand_scale", dims_.scale}};
+    return {{"duration_s", duration_s_}, {"hand_scale", hand_.scale}};
   }
   std::vector<GestureLabel> GestureLabels(int64_t n) const override {
     std::vector<GestureLabel> out;
@@ -537,12 +544,9 @@ class GesturesSequence : public Sequence {
     double curl = 0.1;
     if (s.kind == "none" && s.variant == 1) curl = 0.9 * std::sin(M_PI * Phase(s, t));  // reach
     const HandPose pose = OpenHand({0, 0, 0}, PalmFacing(0.08, 0.0, 0.05), curl, 0.15);
-    const HandModel m = BuildHand(pose, dims_);
     HandPose placed = pose;
-    placed.wrist_m = palm - m.points.at("palm_center");
-    HandModel hand = BuildHand(placed, dims_);
-    for (const Shape& shape : hand.shapes) f.scene.shapes.push_back(shape);
-    f.hand = std::move(hand);
+    placed.wrist_m = palm - Hand(pose).points.at("palm_center");
+    AddHand(&f, placed);
     return f;
   }
 
@@ -595,30 +599,38 @@ class GesturesSequence : public Sequence {
     return s.from;  // rest
   }
 
-  HandDimensions dims_;
   std::vector<Segment> segments_;
   double duration_s_ = 0;
 };
 
 }  // namespace
 
+void Sequence::AddHand(SequenceFrame* f, const HandPose& pose) const {
+  HandModel hand = Hand(pose);
+  for (const Shape& s : hand.shapes) f->scene.shapes.push_back(s);
+  f->hand = std::move(hand);
+}
+
 std::vector<std::string> SequenceNames() {
   return {"planes",     "pinch",          "pinch-fast", "pinch-toward", "open-hand",
           "hard-cases", "distance-sweep", "wave",       "pen",          "gestures"};
 }
 
-std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed) {
-  if (name == "pen") return std::make_unique<PenSequence>(seed);
-  if (name == "gestures") return std::make_unique<GesturesSequence>(seed);
+std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed, double hand_scale) {
+  HandDimensions hand;
+  if (hand_scale > 0) hand.scale = hand_scale;
+  if (name == "pen") return std::make_unique<PenSequence>(seed, hand);
+  if (name == "gestures") return std::make_unique<GesturesSequence>(seed, hand_scale);
   if (name == "planes") return std::make_unique<PlanesSequence>();
-  if (name == "pinch") return std::make_unique<PinchSequence>();
-  if (name == "pinch-fast") return std::make_unique<PinchSequence>(PinchSequence::Variant::kFast);
+  if (name == "pinch") return std::make_unique<PinchSequence>(PinchSequence::Variant::kPlain, hand);
+  if (name == "pinch-fast")
+    return std::make_unique<PinchSequence>(PinchSequence::Variant::kFast, hand);
   if (name == "pinch-toward")
-    return std::make_unique<PinchSequence>(PinchSequence::Variant::kIndexToward);
-  if (name == "open-hand") return std::make_unique<OpenHandSequence>();
-  if (name == "hard-cases") return std::make_unique<HardCasesSequence>();
-  if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>();
-  if (name == "wave") return std::make_unique<WaveSequence>();
+    return std::make_unique<PinchSequence>(PinchSequence::Variant::kIndexToward, hand);
+  if (name == "open-hand") return std::make_unique<OpenHandSequence>(hand);
+  if (name == "hard-cases") return std::make_unique<HardCasesSequence>(hand);
+  if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>(hand);
+  if (name == "wave") return std::make_unique<WaveSequence>(hand);
   throw UsageError("scene '" + name +
                    "': expected planes, pinch, pinch-fast, pinch-toward, open-hand, hard-cases, "
                    "distance-sweep, wave, pen, gestures or chessboard");

@@ -53,6 +53,15 @@ class Sequence {
   virtual nlohmann::json Facts() const { return nlohmann::json::object(); }
   // Frame i of a rendering of n frames (the script's time i / (n - 1) of the way through).
   virtual SequenceFrame Frame(int64_t i, int64_t n) const = 0;
+  // The hand's size: every length of the default hand times this.
+  double hand_scale() const { return hand_.scale; }
+
+ protected:
+  explicit Sequence(const HandDimensions& hand = {}) : hand_(hand) {}
+  // The hand in `pose`, at this sequence's size: its shapes and ground truth.
+  void AddHand(SequenceFrame* f, const HandPose& pose) const;
+  HandModel Hand(const HandPose& pose) const { return BuildHand(pose, hand_); }
+  HandDimensions hand_;
 };
 
 // "planes", "pinch", "pinch-fast", "pinch-toward", "open-hand", "hard-cases",
@@ -60,7 +69,10 @@ class Sequence {
 std::vector<std::string> SequenceNames();
 // Throws UsageError for an unknown name. The seed varies the scripts that
 // have variants (the pen's distance, size and speed); the others ignore it.
-std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed = 1);
+// hand_scale > 0 scales the hand (0: the scene's own, 1 but for `gestures`,
+// where the seed picks 0.85-1.15).
+std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed = 1,
+                                       double hand_scale = 0);
 
 // The pinch experiment's virtual cube: 10 cm edge.
 inline constexpr double kCubeEdgeM = 0.10;

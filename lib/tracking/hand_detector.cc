@@ -366,6 +366,26 @@ constexpr double kTipQuantile = 0.2;
 // What lies this far in front of the palm's plane is not the palm (a finger).
 constexpr double kPalmFrontTrimM = 0.012;
 
+// The centroid of the mask's pixels within `radius` of p whose depth is in
+// [z_lo, z_hi], if there are a few.
+std::optional<cv::Point2f> SurfaceCentre(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p,
+                                         float radius, double z_lo, double z_hi) {
+  cv::Point2f sum(0, 0);
+  int n = 0;
+  const int r = static_cast<int>(std::ceil(radius));
+  for (int v = std::max(0, cvRound(p.y) - r); v <= std::min(z.rows - 1, cvRound(p.y) + r); ++v)
+    for (int u = std::max(0, cvRound(p.x) - r); u <= std::min(z.cols - 1, cvRound(p.x) + r); ++u) {
+      const float du = static_cast<float>(u) - p.x, dv = static_cast<float>(v) - p.y;
+      if (du * du + dv * dv > radius * radius || !mask(v, u) || !(z(v, u) >= z_lo) ||
+          !(z(v, u) <= z_hi))
+        continue;
+      sum += cv::Point2f(static_cast<float>(u), static_cast<float>(v));
+      ++n;
+    }
+  if (n < 5) return std::nullopt;
+  return sum / n;
+}
+
 // The index on the outline of a point of its simplified polygon.
 int OutlineIndex(const std::vector<cv::Point>& outline, cv::Point p) {
   int best = 0;
@@ -893,13 +913,22 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
     return qi.x >= 0 && qi.y >= 0 && qi.x < mask.cols && qi.y < mask.rows && mask(qi) != 0 &&
            (q - tip.p).dot(inward) > 0;
   };
+  bool capped = false;
   if (tip.outline_index >= 0)
     if (const auto cap = TipCapCentre(buffers_.outline, tip.outline_index, shift);
         cap && inside(cap->first)) {
       c = cap->first;
+      capped = true;
       const bool elongated = StaysFingerWide(mask, tip.p, cap->first, 2 * cap->second);
       if (width_m && elongated) *width_m = 2.0 * cap->second * zs0 / camera_.fx;
     }
+  // A bent finger's end need not face the palm: the step towards the palm can
+  // leave the silhouette, or land on the hand behind the finger (more than a
+  // finger's width behind the end). Then the centre is that of the end's own
+  // surface within two radii of it.
+  const double finger_m = 2 * options_.finger_radius_m;
+  if ((!capped && !inside(c)) || SampleDepth(z, mask, c, window, kTipQuantile) - zs0 > finger_m)
+    c = SurfaceCentre(z, mask, tip.p, 2 * shift, zs0 - finger_m / 2, zs0 + finger_m).value_or(c);
   return TipAt(z, mask, c, window);
 }
 

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.h"
 #include "io/fakenect.h"
 #include "io/pnm.h"
 #include "synth/recording.h"
@@ -234,6 +235,43 @@ TEST(Sensor, PinchScriptLiftsAndCarriesTheCube) {
   const cv::Vec3d mid = 0.5 * (h.points.at("thumb_tip") + h.points.at("index_tip"));
   EXPECT_LT(cv::norm(mid - *carried.object_centre_m), 1e-6);
   EXPECT_NEAR(rest.object_centre_m->val[2], 0.70, 0.05);  // the paper works at about 70 cm
+}
+
+// A scaled hand: every distance between its points relative to the wrist
+// scales with it (the wrist is where the script puts it), and the pinch still
+// squeezes the cube by the same depth; a hand that cannot span the cube is a
+// usage error.
+TEST(Sensor, HandScaleScalesTheHandAndKeepsTheScript) {
+  for (const char* name : {"open-hand", "wave", "pinch"}) {
+    const auto unit = MakeSequence(name), big = MakeSequence(name, 1, 1.1);
+    EXPECT_DOUBLE_EQ(big->hand_scale(), 1.1);
+    const int64_t n = unit->NaturalFrames();
+    for (int64_t i : {int64_t{0}, n / 2}) {
+      const HandModel a = *unit->Frame(i, n).hand, b = *big->Frame(i, n).hand;
+      for (const char* tip : {"thumb_tip", "index_tip", "pinky_tip"}) {
+        const double da = cv::norm(a.points.at(tip) - a.points.at("palm_center")),
+                     db = cv::norm(b.points.at(tip) - b.points.at("palm_center"));
+        if (std::string(name) != "pinch") {
+          EXPECT_NEAR(db / da, 1.1, 1e-9) << name << " " << tip;
+        }
+      }
+      EXPECT_NEAR(b.tip_radius_m[kIndex] / a.tip_radius_m[kIndex], 1.1, 1e-12);
+    }
+  }
+  const auto pinch = MakeSequence("pinch", 1, 0.8);
+  const SequenceFrame carried =
+      pinch->Frame(pinch->NaturalFrames() * 3 / 5, pinch->NaturalFrames());
+  const HandModel& h = *carried.hand;
+  const double gap = cv::norm(h.points.at("thumb_tip") - h.points.at("index_tip")) -
+                     h.tip_radius_m[kThumb] - h.tip_radius_m[kIndex];
+  EXPECT_NEAR(gap, kCubeEdgeM - 2 * kPinchSqueezeM, 1e-3);
+  EXPECT_THROW(MakeSequence("pinch", 1, 1.3), UsageError);
+  // The gesture scene's seed picks the size unless it is given; the script stays the same.
+  const auto g = MakeSequence("gestures", 3), g9 = MakeSequence("gestures", 3, 0.9);
+  EXPECT_GE(g->hand_scale(), 0.85);
+  EXPECT_LE(g->hand_scale(), 1.15);
+  EXPECT_DOUBLE_EQ(g9->hand_scale(), 0.9);
+  EXPECT_EQ(g->NaturalFrames(), g9->NaturalFrames());
 }
 
 TEST(Sensor, ChessboardCornersFoundWhereTheTruthProjectsThem) {

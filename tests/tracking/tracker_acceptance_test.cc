@@ -8,11 +8,13 @@ namespace {
 
 using test::TempDir;
 
-// The synthetic scene `scene` (seed 1) rendered into dir/scene.
-std::filesystem::path Render(const std::string& scene, const TempDir& dir) {
+// The synthetic scene `scene` (seed 1) rendered into dir/scene, with the
+// hand at hand_scale times the default's size (0: the scene's own).
+std::filesystem::path Render(const std::string& scene, const TempDir& dir, double hand_scale = 0) {
   synth::SynthOptions s;
   s.scene = scene;
-  s.output = dir / scene;
+  s.hand_scale = hand_scale;
+  s.output = dir / (hand_scale > 0 ? scene + "-" + std::to_string(hand_scale) : scene);
   synth::RunSynth(s);
   return s.output;
 }
@@ -139,6 +141,39 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
               scene == std::string("pinch-fast") ? 5.0 : 15.0)
         << scene;
     ExpectFilterHelps(ev, scene, 0.3, 1.0);
+  }
+}
+
+// Hands from small to large: the detector's anatomical limits (finger and
+// palm widths, reach) hold for hands 0.8-1.15 times the default's size. The
+// pinch at both ends of what can pinch the cube (0.8 and 1.1): both tips in
+// 95 % of the frames (96 % at 1.1, where the thumb's side shows a bump the
+// outline takes for a shorter finger's end in 8 frames), no swaps, the index
+// within 8 mm at the p95 (6.6 mm at 0.8: the finger's radius, 9 mm in the
+// detector, is 7 mm there). At 1.1 the index's bent end does not face the
+// palm: the step from it towards the palm left the finger (160 mm p95 and
+// the tips swapped for the last 2 s before its end's own surface was taken).
+// The open hand at 0.55-1.2 m: both tips in 90 % of the frames that show
+// them (the large hand's fingers leave the image at 0.55 m), without swaps.
+TEST(TrackerAcceptance, HandSizes) {
+  DG_RELEASE_ONLY();
+  struct Case {
+    const char* scene;
+    double scale, detection, median_mm, p95_mm, index_raw_p95_mm;
+  };
+  for (const Case& c :
+       {Case{"pinch", 0.8, 0.95, 3.0, 10.0, 8.0}, Case{"pinch", 1.1, 0.95, 3.0, 10.0, 8.0},
+        Case{"open-hand", 0.85, 0.9, 4.0, 25.0, 25.0},
+        Case{"open-hand", 1.15, 0.9, 4.0, 25.0, 25.0}}) {
+    TempDir dir;
+    const std::string tag = std::string(c.scene) + " at hand scale " + std::to_string(c.scale);
+    const Evaluation ev = TrackAndScoreRecording(Render(c.scene, dir, c.scale), dir, c.scene);
+    EXPECT_GE(ev.frames_both_tips_detected, c.detection * ev.frames_both_tips_visible) << tag;
+    EXPECT_GT(ev.frames_both_tips_visible, 200) << tag;
+    EXPECT_EQ(ev.identity_swaps, 0) << tag;
+    EXPECT_LE(ev.tips_3d_mm.median, c.median_mm) << tag;
+    EXPECT_LE(ev.tips_3d_mm.p95, c.p95_mm) << tag;
+    EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.p95, c.index_raw_p95_mm) << tag;
   }
 }
 
