@@ -38,24 +38,26 @@ struct Sample {
   DisparityDistortion::Weights w;
 };
 
-// The code corrected by D: the four nodes around the pixel, decaying with alpha1.
-template <typename T>
-T CorrectedCode(const Sample& s, const T* alpha, const T* const* nodes) {
-  const T dist = T(s.w.w00) * *nodes[0] + T(s.w.w01) * *nodes[1] + T(s.w.w10) * *nodes[2] +
-                 T(s.w.w11) * *nodes[3];
-  return T(s.raw) + dist * exp(-alpha[0] * (T(s.raw) - T(kReferenceCode)));
+// D's correction of a sample's code: the four nodes around the pixel
+// interpolated (`dist`), decaying with alpha1 away from the reference code
+// (`decay`). The corrected code is raw + dist * decay.
+struct CodeCorrection {
+  double dist, decay;
+  double Code(const Sample& s) const { return s.raw + dist * decay; }
+};
+CodeCorrection CorrectionOf(const Sample& s, double alpha1, const double* const* nodes) {
+  return {s.w.w00 * *nodes[0] + s.w.w01 * *nodes[1] + s.w.w10 * *nodes[2] + s.w.w11 * *nodes[3],
+          std::exp(-alpha1 * (s.raw - kReferenceCode))};
+}
+// The code as the fit sees it: corrected when D is fitted (nodes given).
+double CodeOf(const Sample& s, const double* alpha, const double* const* nodes) {
+  return nodes ? CorrectionOf(s, alpha[0], nodes).Code(s) : s.raw;
 }
 
 // The depth along the ray of a (corrected) code.
 template <typename T>
 T DepthOfCode(const T* model, const T& code) {
   return T(1) / (model[1] * code + model[0]);
-}
-
-// The corrected code and the depth along the ray.
-template <typename T>
-T DepthOf(const Sample& s, const T* model, const T* alpha, const T* const* nodes) {
-  return DepthOfCode(model, nodes ? CorrectedCode(s, alpha, nodes) : T(s.raw));
 }
 
 // Signed distance of a depth pixel, back-projected with its (corrected) code
@@ -115,11 +117,8 @@ class DistortedCost : public ceres::SizedCostFunction<1, A, B, C, 1, 1, 1, 1, 1>
   explicit DistortedCost(const Residual& r) : r_(r) {}
   bool Evaluate(double const* const* p, double* residual, double** jacobians) const override {
     const Sample& s = r_.s_;
-    const double decay = std::exp(-p[3][0] * (s.raw - kReferenceCode));
-    const double w[4] = {s.w.w00, s.w.w01, s.w.w10, s.w.w11};
-    double dist = 0;
-    for (int k = 0; k < 4; ++k) dist += w[k] * p[4 + k][0];
-    const double code = s.raw + dist * decay;
+    const CodeCorrection cc = CorrectionOf(s, p[3][0], p + 4);
+    const double code = cc.Code(s);
     if (!jacobians) {
       residual[0] = r_.AtCode(p[0], p[1], p[2], code);
       return true;
@@ -136,9 +135,10 @@ class DistortedCost : public ceres::SizedCostFunction<1, A, B, C, 1, 1, 1, 1, 1>
       if (jacobians[block])
         for (int i = 0; i < size[block]; ++i) jacobians[block][i] = r.v[first[block] + i];
     const double dr_dcode = r.v[A + B + C];
-    if (jacobians[3]) jacobians[3][0] = -dr_dcode * dist * decay * (s.raw - kReferenceCode);
+    if (jacobians[3]) jacobians[3][0] = -dr_dcode * cc.dist * cc.decay * (s.raw - kReferenceCode);
+    const double w[4] = {s.w.w00, s.w.w01, s.w.w10, s.w.w11};
     for (int k = 0; k < 4; ++k)
-      if (jacobians[4 + k]) jacobians[4 + k][0] = dr_dcode * w[k] * decay;
+      if (jacobians[4 + k]) jacobians[4 + k][0] = dr_dcode * w[k] * cc.decay;
     return true;
   }
 
@@ -224,10 +224,19 @@ const double* const* NodePointers(const Sample& s, const State& st, const double
 double Residual(const Sample& s, const State& st) {
   const double* nodes[4];
   const double* const* np = NodePointers(s, st, nodes);
-  const double code = np ? CorrectedCode(s, st.alpha, np) : s.raw;
+  const double code = CodeOf(s, st.alpha, np);
   if (s.plane < 0) return BoardResidual(s).AtCode(st.intr, st.pose, st.model, code);
   return FreePlaneResidual(s).AtCode(st.intr, st.model,
                                      st.planes[static_cast<size_t>(s.plane)].data(), code);
+}
+
+// A residual's cost function: fixed-size automatic differentiation over its
+// three blocks (A, B, C long) without D, DistortedCost with it.
+template <typename Residual, int A, int B, int C>
+ceres::CostFunction* CostOf(const Residual& r, bool distorted) {
+  if (distorted) return new DistortedCost<Residual, A, B, C>(r);
+  return new ceres::AutoDiffCostFunction<ThreeBlocks<Residual>, 1, A, B, C>(
+      new ThreeBlocks<Residual>(r));
 }
 
 // The sample's cost function in the fit and its parameter blocks: the
@@ -237,21 +246,11 @@ ceres::CostFunction* SampleCost(const Sample& s, State& st, std::vector<double*>
   const double* const* np = NodePointers(s, st, nodes);
   ceres::CostFunction* cost;
   if (s.plane < 0) {
-    const BoardResidual r(s);
     *blocks = {st.intr, st.pose, st.model};
-    if (np)
-      cost = new DistortedCost<BoardResidual, 4, 6, 2>(r);
-    else
-      cost = new ceres::AutoDiffCostFunction<ThreeBlocks<BoardResidual>, 1, 4, 6, 2>(
-          new ThreeBlocks<BoardResidual>(r));
+    cost = CostOf<BoardResidual, 4, 6, 2>(BoardResidual(s), np != nullptr);
   } else {
-    const FreePlaneResidual r(s);
     *blocks = {st.intr, st.model, st.planes[static_cast<size_t>(s.plane)].data()};
-    if (np)
-      cost = new DistortedCost<FreePlaneResidual, 4, 2, 3>(r);
-    else
-      cost = new ceres::AutoDiffCostFunction<ThreeBlocks<FreePlaneResidual>, 1, 4, 2, 3>(
-          new ThreeBlocks<FreePlaneResidual>(r));
+    cost = CostOf<FreePlaneResidual, 4, 2, 3>(FreePlaneResidual(s), np != nullptr);
   }
   if (np) {
     blocks->push_back(st.alpha);
@@ -262,7 +261,7 @@ ceres::CostFunction* SampleCost(const Sample& s, State& st, std::vector<double*>
 
 double DepthAt(const Sample& s, const State& st) {
   const double* nodes[4];
-  return DepthOf(s, st.model, st.alpha, NodePointers(s, st, nodes));
+  return DepthOfCode(st.model, CodeOf(s, st.alpha, NodePointers(s, st, nodes)));
 }
 
 DisparityDistortion::Weights NodeWeights(const State& st, int u, int v, cv::Size image) {

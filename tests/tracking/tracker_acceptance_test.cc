@@ -147,8 +147,9 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
 // Hands from small to large: the detector's anatomical limits (finger and
 // palm widths, reach) hold for hands 0.8-1.15 times the default's size. The
 // pinch at both ends of what can pinch the cube (0.8 and 1.1): both tips in
-// 95 % of the frames (96 % at 1.1, where the thumb's side shows a bump the
-// outline takes for a shorter finger's end in 8 frames), no swaps, the index
+// 95 % of the frames (96 % at 1.1: 8 frames with no valley between fingers;
+// in the one looked at, a bump on the thumb's inner side was taken for a
+// shorter finger's end and rejected as no fingertip), no swaps, the index
 // within 8 mm at the p95 (6.6 mm at 0.8: the finger's radius, 9 mm in the
 // detector, is 7 mm there). At 1.1 the index's bent end does not face the
 // palm: the step from it towards the palm left the finger (160 mm p95 and
