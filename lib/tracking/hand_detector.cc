@@ -50,6 +50,8 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .Gt("min_hand_area_m2", min_hand_area_m2, 0.0)
       .That(max_hand_area_m2 > min_hand_area_m2, "max_hand_area_m2", max_hand_area_m2,
             "must be > min_hand_area_m2")
+      .That(max_end_on_area_m2 > min_hand_area_m2, "max_end_on_area_m2", max_end_on_area_m2,
+            "must be > min_hand_area_m2")
       .Gt("min_finger_width_m", min_finger_width_m, 0.0)
       .That(max_tip_width_m > min_finger_width_m, "max_tip_width_m", max_tip_width_m,
             "must be > min_finger_width_m")
@@ -1020,7 +1022,8 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
 bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
                                        const HandFeatures& f, const Fingertips& tips,
                                        const WebChoice& web, int window, HandObservation* obs,
-                                       std::pair<double, double>* widths) const {
+                                       std::pair<double, double>* widths,
+                                       bool* index_curled) const {
   const Valley& valley = tips.valleys[web.valley];
   double wa = NAN, wb = NAN;
   const auto a3 =
@@ -1054,27 +1057,236 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   }
   // Named by the silhouette's ends; then a finger curled towards the camera
   // is located at its tip.
-  const auto uncurled = [&](const PointObservation& p) {
+  const auto uncurled = [&](const PointObservation& p, bool* curled) {
+    *curled = false;
     if (const auto c = CurledTip(z, mask, p.pixel, f.palm_pixel, window))
-      if (const auto t = TipAt(z, mask, *c, window)) return *t;
+      if (const auto t = TipAt(z, mask, *c, window)) return *curled = true, *t;
     return p;
   };
-  obs->points["thumb_tip"] = uncurled(a_is_thumb ? *a3 : *b3);
-  obs->points["index_tip"] = uncurled(a_is_thumb ? *b3 : *a3);
+  bool thumb_curled = false;
+  obs->points["thumb_tip"] = uncurled(a_is_thumb ? *a3 : *b3, &thumb_curled);
+  obs->points["index_tip"] = uncurled(a_is_thumb ? *b3 : *a3, index_curled);
   const cv::Point2f pa = tips.candidates[static_cast<size_t>(valley.a)].p,
                     pb = tips.candidates[static_cast<size_t>(valley.b)].p;
-  obs->identity =
-      a_is_thumb ? IdentityHint{pa, pb, contradicted} : IdentityHint{pb, pa, contradicted};
   if (!a_is_thumb) std::swap(widths->first, widths->second);
   // The thumb is thicker than the fingers: its centre lies further behind the skin.
   cv::Vec3d& thumb = obs->points["thumb_tip"].position_m;
   thumb += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(thumb);
+  obs->identity = a_is_thumb ? IdentityHint{pa, pb, contradicted, thumb[2]}
+                             : IdentityHint{pb, pa, contradicted, thumb[2]};
   return true;
+}
+
+void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
+                             const cv::Rect& search, int margin_px) const {
+  // The depth is read `margin_px` around the search, for the rays from its caps.
+  const cv::Rect roi = search.empty()
+                           ? blob.roi
+                           : cv::Rect(search.x - margin_px, search.y - margin_px,
+                                      search.width + 2 * margin_px, search.height + 2 * margin_px) &
+                                 blob.roi;
+  const cv::Rect caps = search.empty() ? roi : search & roi;
+  Buffers& w = buffers_;
+  std::vector<EndOnTip>& tips = w.end_on;
+  tips.clear();
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  // The mask's depth in the band (its closing adds pixels without), smoothed
+  // over 5x5 pixels of it (the sensor's noise on a flat face is some
+  // millimetres from pixel to pixel).
+  cv::Mat1f& zr = w.end_on_z;
+  cv::Mat1f& weight = w.end_on_min;
+  zr.create(roi.size());
+  weight.create(roi.size());
+  for (int v = 0; v < roi.height; ++v)
+    for (int u = 0; u < roi.width; ++u) {
+      const float d = z(v + roi.y, u + roi.x);
+      const bool in = mask(v + roi.y, u + roi.x) && d >= options_.near_m && d <= blob.back_m;
+      zr(v, u) = in ? d : 0.f;
+      weight(v, u) = in ? 1.f : 0.f;
+    }
+  cv::blur(zr, zr, cv::Size(5, 5));
+  cv::blur(weight, weight, cv::Size(5, 5));
+  float nearest = kNone;
+  for (int v = 0; v < roi.height; ++v)
+    for (int u = 0; u < roi.width; ++u) {
+      const bool in = mask(v + roi.y, u + roi.x) && weight(v, u) > 0.3f;
+      zr(v, u) = in ? zr(v, u) / weight(v, u) : kNone;
+      nearest = std::min(nearest, zr(v, u));
+    }
+  if (!std::isfinite(nearest)) return;
+  const double radius_m = options_.finger_radius_m;
+  // A finger's radius at the nearest depth: the largest a cap is seen.
+  const int r = std::max(1, cvRound(radius_m * camera_.fx / nearest));
+  cv::erode(zr, w.end_on_min,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+  constexpr int kRays = 16;
+  // Whether the surface steps back, or ends, in every direction; `out`: the
+  // directions in which the mask ends.
+  const auto steps_back = [&](int u, int v, float z0, int* out) {
+    *out = 0;
+    const double reach = 2 * radius_m * camera_.fx / z0;
+    for (int k = 0; k < kRays; ++k) {
+      const double a = 2 * M_PI * k / kRays, du = std::cos(a), dv = std::sin(a);
+      bool back = false;
+      for (int s = 1; s <= reach && !back; ++s) {
+        const int qu = u + cvRound(s * du), qv = v + cvRound(s * dv);
+        // Out of the mask, or stepping back (a pixel without depth inside it
+        // is neither).
+        if (qu < 0 || qv < 0 || qu >= roi.width || qv >= roi.height ||
+            !mask(qv + roi.y, qu + roi.x)) {
+          back = true;
+          ++*out;
+        } else {
+          const float zq = zr(qv, qu);
+          back = std::isfinite(zq) && zq - z0 > 0.5 * radius_m;
+        }
+      }
+      if (!back) return false;
+    }
+    return true;
+  };
+  for (int v = caps.y - roi.y; v < caps.y - roi.y + caps.height; ++v)
+    for (int u = caps.x - roi.x; u < caps.x - roi.x + caps.width; ++u) {
+      const float z0 = zr(v, u);
+      int out = 0;
+      if (std::isfinite(z0) && z0 <= w.end_on_min(v, u) && steps_back(u, v, z0, &out))
+        tips.push_back(
+            {cv::Point2f(static_cast<float>(u + roi.x), static_cast<float>(v + roi.y)), z0, out});
+    }
+  // One per cap: the nearest, others within 1.5 radii of it set aside.
+  std::stable_sort(tips.begin(), tips.end(),
+                   [](const EndOnTip& a, const EndOnTip& b) { return a.z < b.z; });
+  size_t kept = 0;
+  for (size_t i = 0; i < tips.size(); ++i) {
+    const double merge = 1.5 * radius_m * camera_.fx / tips[i].z;
+    bool near_kept = false;
+    for (size_t j = 0; j < kept && !near_kept; ++j) near_kept = Dist(tips[i].p, tips[j].p) < merge;
+    if (!near_kept) tips[kept++] = tips[i];
+  }
+  tips.resize(kept);
+}
+
+bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                      const NearestBlob& blob, const IdentityHint& hint,
+                                      HandObservation* obs) const {
+  EndOnTips(z, mask, blob);
+  const std::vector<EndOnTip>& tips = buffers_.end_on;
+  const auto pixel = [&](size_t i) { return tips[i].p; };
+  // The thumb: the tip nearest last frame's, within the reach ChooseWeb allows
+  // a hinted tip, in the image and in depth.
+  const double reach_m = 2 * options_.tip_merge_m;
+  std::optional<size_t> thumb;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t t = 0; t < tips.size(); ++t) {
+    const double d = Dist(pixel(t), hint.thumb);
+    if (d < best && d < reach_m * camera_.fx / tips[t].z &&
+        !(std::abs(tips[t].z - hint.thumb_depth_m) > reach_m)) {
+      best = d;
+      thumb = t;
+    }
+  }
+  // Else the tip standing apart from the others, the fingers side by side (a
+  // finger's width from each other): more than two fingers' widths from any,
+  // and within a finger's reach of last frame's thumb (the same hand).
+  const bool hinted = thumb.has_value();
+  if (!thumb && tips.size() >= 3) {
+    double apart = 2 * options_.max_tip_width_m;
+    const cv::Vec3d last = BackProject(hint.thumb, hint.thumb_depth_m);
+    for (size_t t = 0; t < tips.size(); ++t) {
+      const cv::Vec3d p = BackProject(pixel(t), tips[t].z);
+      if (cv::norm(p - last) > options_.max_finger_reach_m) continue;
+      double nearest = std::numeric_limits<double>::infinity();
+      for (size_t i = 0; i < tips.size(); ++i)
+        if (i != t) nearest = std::min(nearest, cv::norm(BackProject(pixel(i), tips[i].z) - p));
+      if (nearest > apart) {
+        apart = nearest;
+        thumb = t;
+      }
+    }
+  }
+  if (!thumb) return false;
+  // The index: the finger beside the thumb, the tip nearest it.
+  const cv::Vec3d thumb3 = BackProject(pixel(*thumb), tips[*thumb].z);
+  std::optional<size_t> index;
+  best = options_.max_finger_reach_m;
+  for (size_t i = 0; i < tips.size(); ++i) {
+    const double d = cv::norm(BackProject(pixel(i), tips[i].z) - thumb3);
+    if (i != *thumb && d < best) {
+      best = d;
+      index = i;
+    }
+  }
+  if (!index) return false;
+  // Where the thumb is last frame's, so is the index: within a tip's merge
+  // distance of last frame's (an in-plane index is no end-on tip, and the
+  // finger beside it is not the index).
+  if (hinted &&
+      Dist(pixel(*index), hint.index) > options_.tip_merge_m * camera_.fx / tips[*index].z)
+    return false;
+  const int window =
+      std::max(1, static_cast<int>(0.5 * options_.depth_window_m * camera_.fx / tips[*thumb].z));
+  const auto t3 = TipAt(z, mask, pixel(*thumb), window), i3 = TipAt(z, mask, pixel(*index), window);
+  if (!t3 || !i3) return false;
+  obs->points["thumb_tip"] = *t3;
+  obs->points["index_tip"] = *i3;
+  cv::Vec3d& t = obs->points["thumb_tip"].position_m;
+  t += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(t);
+  obs->identity = IdentityHint{pixel(*thumb), pixel(*index), hint.contradicted, t[2]};
+  obs->hand_found = true;
+  obs->rejected.clear();
+  return true;
+}
+
+std::optional<cv::Point2f> HandDetector::HiddenIndexEnd(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                                        const NearestBlob& blob, cv::Point2f palm,
+                                                        cv::Point2f web, const IdentityHint& ends,
+                                                        double px_per_m) const {
+  const double merge_px = options_.tip_merge_m * px_per_m;
+  const double finger_px = 2 * options_.finger_radius_m * px_per_m;
+  // Only within two fingers' widths of the index's end; the depth a finger's
+  // width (twice that, the finger nearer than the palm) further for the rays.
+  const int reach = cvCeil(2 * finger_px);
+  EndOnTips(z, mask, blob,
+            cv::Rect(cvFloor(ends.index.x) - reach, cvFloor(ends.index.y) - reach, 2 * reach + 2,
+                     2 * reach + 2),
+            cvCeil(2 * finger_px) + 3);
+  // The index's end's finger, from the palm centre.
+  const cv::Point2f along = ends.index - palm;
+  const double along_len = std::max(1e-3, static_cast<double>(std::hypot(along.x, along.y)));
+  const double z_end = SampleDepth(
+      z, mask, ends.index, std::max(1, static_cast<int>(0.5 * options_.depth_window_m * px_per_m)));
+  std::optional<cv::Point2f> best;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (const EndOnTip& t : buffers_.end_on) {
+    const cv::Point2f p = t.p;
+    const double to_index = Dist(p, ends.index);
+    // Within two fingers' widths of the index's end: another finger's, a
+    // finger's width to its side, or the index's own front, a finger's
+    // radius nearer (the finger bending towards the camera); between that
+    // end and the thumb (nearer the thumb and the web than it, nearer it
+    // than the thumb), not the thumb; on the silhouette's edge (the mask
+    // ends in 3 of its 16 directions), not a curled finger's in front of the palm.
+    const cv::Point2f d = p - ends.index;
+    const double aside = std::abs(d.x * along.y - d.y * along.x) / along_len;
+    const double to_thumb = Dist(p, ends.thumb);
+    const bool in_front = t.z < z_end - options_.finger_radius_m;
+    if (to_index <= merge_px || to_index > 2 * finger_px || (aside < finger_px && !in_front) ||
+        to_index >= to_thumb || to_thumb <= merge_px || to_thumb >= Dist(ends.index, ends.thumb) ||
+        Dist(p, web) >= Dist(ends.index, web) || t.open_rays < 3)
+      continue;
+    if (to_index < best_d) {
+      best_d = to_index;
+      best = p;
+    }
+  }
+  return best;
 }
 
 void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask,
                                     const HandFeatures& f, const Fingertips& tips,
-                                    const WebChoice& web, int window, HandObservation* obs) const {
+                                    const WebChoice& web, int window,
+                                    const std::optional<PointObservation>& middle,
+                                    HandObservation* obs) const {
   // In order around the palm away from the index.
   const cv::Point2f thumb_px = obs->points["thumb_tip"].pixel,
                     index_px = obs->points["index_tip"].pixel;
@@ -1094,9 +1306,11 @@ void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask,
   std::sort(rest.begin(), rest.end(),
             [](const auto& x, const auto& y) { return x.first < y.first; });
   const char* others[3] = {"middle_tip", "ring_tip", "pinky_tip"};
-  for (size_t i = 0; i < rest.size() && i < 3; ++i)
+  size_t named = 0;
+  if (middle) obs->points[others[named++]] = *middle;
+  for (size_t i = 0; i < rest.size() && named < 3; ++i, ++named)
     if (const auto p = LocateTip(z, mask, f, rest[i].second, window, nullptr))
-      obs->points[others[i]] = *p;
+      obs->points[others[named]] = *p;
 }
 
 void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
@@ -1336,7 +1550,13 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   FindPalm(mask, blob.roi, &f);
   bool narrow = false;
   const std::optional<Palm> palm = MeasurePalm(z, mask, f, &obs.hand_found, &narrow);
+  // Fingers pointing at the camera: no valley between them, the palm behind
+  // them edge-on.
+  const auto end_on = [&]() {
+    return hint && area <= o.max_end_on_area_m2 && EndOnThumbAndIndex(z, mask, blob, *hint, &obs);
+  };
   if (!palm) {
+    if (end_on()) return BlobVerdict::kHand;
     if (!obs.hand_found) return not_a_hand("no palm-sized region", narrow);
     return rejected("no depth at the palm");
   }
@@ -1351,10 +1571,12 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   obs.points["palm_center"] = {
       f.palm_pixel, palm->skin_m + o.palm_half_thickness_m * cv::normalize(palm->skin_m)};
   const Fingertips tips = FingertipCandidates(z, mask, f, *palm);
-  if (tips.valleys.empty()) return rejected("no valley between fingers");
+  if (tips.valleys.empty())
+    return end_on() ? BlobVerdict::kHand : rejected("no valley between fingers");
   const WebChoice web = ChooseWeb(tips, hint, palm->px_per_m);
   std::pair<double, double> widths;
-  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs, &widths))
+  bool index_curled = false;
+  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs, &widths, &index_curled))
     return rejected("no depth at a fingertip");
   // Thumb and index must be fingers: at least one of their outlines ends in a
   // finger-wide round cap, and neither in one wider than two fingers (fingers
@@ -1371,7 +1593,22 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   for (const char* name : {"thumb_tip", "index_tip"})
     if (cv::norm(obs.points[name].position_m - palm->skin_m) < o.min_tip_reach_m)
       return not_a_hand("fingertips too near the palm centre");
-  NameOtherFingers(z, mask, f, tips, web, palm->window, &obs);
+  // The index shorter than the middle finger beside it and pressed to it,
+  // its end inside the hull: the valley's side ends on the middle's. Or the
+  // index bending towards the camera, its front nearer than its outline's
+  // end. (An index located inside the silhouette, curled towards the camera,
+  // is where CurledTip put it.)
+  std::optional<PointObservation> beside;
+  if (const auto end = index_curled ? std::nullopt
+                                    : HiddenIndexEnd(z, mask, blob, f.palm_pixel,
+                                                     tips.valleys[web.valley].bottom, *obs.identity,
+                                                     palm->px_per_m))
+    if (const auto tip = TipAt(z, mask, *end, palm->window)) {
+      beside = obs.points["index_tip"];
+      obs.points["index_tip"] = *tip;
+      obs.identity->index = *end;
+    }
+  NameOtherFingers(z, mask, f, tips, web, palm->window, beside, &obs);
   FindWrist(z, mask, blob.roi, f, palm->window, &obs);
   return BlobVerdict::kHand;
 }

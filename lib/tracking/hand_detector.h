@@ -39,8 +39,11 @@ struct HandDetectorOptions {
   double depth_window_m = 0.012;         // side of the window depth is sampled in
   // What makes a blob a hand, in metric units (else the frame is no_hand and
   // the next nearest blob is tried, up to max_blobs):
-  double min_hand_area_m2 = 0.003;    // its surface seen at its depth: a hand end-on ...
-  double max_hand_area_m2 = 0.08;     // ... up to a hand and its forearm in the band
+  double min_hand_area_m2 = 0.002;  // its surface seen at its depth: a hand end-on (20-35 cm^2) ...
+  double max_hand_area_m2 = 0.08;   // ... up to a hand and its forearm in the band
+  double max_end_on_area_m2 = 0.02;   // fingers seen end-on (no valley, or the palm edge-on)
+                                      // are a hand's only if the blob is no larger than a
+                                      // hand seen face-on
   double min_finger_width_m = 0.010;  // thumb or index at its end (the cap's width)
   double max_tip_width_m = 0.025;
   double curl_reach_m = 0.05;       // a curled finger's tip within this of its silhouette's end
@@ -110,6 +113,11 @@ class HandDetector {
     int a, b;  // the candidates at its two ends
     double depth_m;
     cv::Point2f bottom;
+  };
+  struct EndOnTip {
+    cv::Point2f p;      // the cap's front
+    float z;            // its depth (smoothed)
+    int open_rays = 0;  // of 16 directions, those in which the mask ends
   };
   struct Fingertips {
     std::vector<TipCandidate> candidates;
@@ -192,12 +200,38 @@ class HandDetector {
   // to the hand, or nothing when the finger is not curled.
   std::optional<cv::Point2f> CurledTip(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f end,
                                        cv::Point2f palm, int window) const;
+  // `index_curled`: the index was located inside the silhouette (CurledTip).
   bool AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
                            const Fingertips& tips, const WebChoice& web, int window,
-                           HandObservation* obs, std::pair<double, double>* widths) const;
+                           HandObservation* obs, std::pair<double, double>* widths,
+                           bool* index_curled) const;
+  // Fingertips seen end-on, a finger pointing at the camera, whose outline
+  // shows no valley (or whose palm, edge-on, no palm-sized region): the fronts
+  // of finger-sized caps in the mask. Each is the nearest point within a
+  // finger's radius, and from it the surface steps back by half a radius, or
+  // ends, within two radii in every direction. Nearest first, one per cap.
+  // `search`: only caps there (empty: the blob's box), the depth read
+  // `margin_px` around it.
+  void EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
+                 const cv::Rect& search = cv::Rect(), int margin_px = 0) const;
+  // Thumb and index among the end-on tips: the pair nearest last frame's
+  // thumb and index, within the reach ChooseWeb allows a hinted valley.
+  bool EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
+                          const IdentityHint& hint, HandObservation* obs) const;
+  // An index shorter than the middle finger and pressed to it, or bending
+  // towards the camera: the end-on tip nearest the index's end (`ends.index`)
+  // that is another finger's (beside the line from `palm` to that end) or
+  // that finger's front (a finger's radius nearer than the end), between
+  // that end and the thumb's, and nearer the web than that end.
+  std::optional<cv::Point2f> HiddenIndexEnd(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                            const NearestBlob& blob, cv::Point2f palm,
+                                            cv::Point2f web, const IdentityHint& ends,
+                                            double px_per_m) const;
+  // Middle, ring and pinky from the candidates beyond the index, or from
+  // `middle` on (the valley's end an index hidden beside it left).
   void NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
                         const Fingertips& tips, const WebChoice& web, int window,
-                        HandObservation* obs) const;
+                        const std::optional<PointObservation>& middle, HandObservation* obs) const;
   void FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
                  const HandFeatures& f, int window, HandObservation* obs) const;
   cv::Vec3d BackProject(cv::Point2f pixel, double z) const;
@@ -212,6 +246,8 @@ class HandDetector {
     cv::Mat labels, sub_labels;
     cv::Rect mask_roi;               // where `mask` may be non-zero
     std::vector<cv::Point> outline;  // the hand's contour, every pixel
+    cv::Mat1f end_on_z, end_on_min;  // EndOnTips: the mask's depth and its minimum nearby
+    std::vector<EndOnTip> end_on;    // EndOnTips' result
   };
   mutable Buffers buffers_;
   // CurledTip's working memory.

@@ -4,6 +4,7 @@
 // metres in the depth camera frame, with the definitions of datasets/README.md.
 #pragma once
 
+#include <cmath>
 #include <map>
 #include <optional>
 #include <string>
@@ -56,6 +57,7 @@ struct IdentityHint {
   // Frames in a row that the hand's shape has clearly said the other way round
   // (a wrong start, kept since): after a few, the shape wins.
   int contradicted = 0;
+  double thumb_depth_m = NAN;  // the thumb tip's depth (NaN: not known)
 };
 
 struct HandObservation {

@@ -254,6 +254,7 @@ nlohmann::json TrackerOptions::ToJson() const {
         {"hand_check",
          {{"min_hand_area_m2", d.min_hand_area_m2},
           {"max_hand_area_m2", d.max_hand_area_m2},
+          {"max_end_on_area_m2", d.max_end_on_area_m2},
           {"min_finger_width_m", d.min_finger_width_m},
           {"max_tip_width_m", d.max_tip_width_m},
           {"min_tip_reach_m", d.min_tip_reach_m},

@@ -281,12 +281,16 @@ TEST(HandDetector, FindsTheTipOfAFingerCurledTowardsTheCamera) {
   EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - cv::Point2f(tip)), 3.0);
   EXPECT_NEAR(obs.points.at("index_tip").position_m[2], 0.673 + o.finger_radius_m, 0.003);
   EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), 12.0);
-  // Without the step at the tip's edge, the silhouette's end is all there is.
+  // Without the step at the tip's edge, the curled segment's front (3.5 cm
+  // nearer than the silhouette's end) is taken for the tip seen end-on: nearer
+  // the tip than the silhouette's end is, at the front's depth.
   HandDetectorOptions no_edge = o;
   no_edge.curl_edge_step_m = 1.0;
   const HandObservation flat = HandDetector(Camera(), no_edge).Detect(h.z);
   ASSERT_TRUE(flat.points.count("index_tip"));
-  EXPECT_LT(cv::norm(flat.points.at("index_tip").pixel - h.index_tip), 10.0);
+  const cv::Point2f front = flat.points.at("index_tip").pixel;
+  EXPECT_LT(cv::norm(front - cv::Point2f(tip)), cv::norm(h.index_tip - cv::Point2f(tip)) - 10);
+  EXPECT_NEAR(flat.points.at("index_tip").position_m[2], 0.665 + o.finger_radius_m, 0.003);
 }
 
 TEST(HandDetector, SampleDepthUsesTheMedianInsideTheMask) {

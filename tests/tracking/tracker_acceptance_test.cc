@@ -1,4 +1,7 @@
 // The hand tracker on the synthetic sequences, scored against their ground truth.
+#include <fstream>
+
+#include "camera/calibration.h"
 #include "pipeline/track.h"
 #include "synth/recording.h"
 #include "test_util.h"
@@ -39,6 +42,14 @@ Evaluation TrackAndScoreRecording(const std::filesystem::path& rec, const TempDi
 Evaluation TrackAndScore(const std::string& scene, const TempDir& dir,
                          nlohmann::json* summary = nullptr) {
   return TrackAndScoreRecording(Render(scene, dir), dir, scene, summary);
+}
+
+// The first `n` rows of a CSV file.
+CsvTable FirstRows(const std::filesystem::path& path, size_t n) {
+  std::ifstream in(path);
+  std::string text, line;
+  for (size_t i = 0; i <= n && std::getline(in, line); ++i) text += line + "\n";
+  return CsvTable::Parse(text, path.string());
 }
 
 void ExpectAcceptance(const Evaluation& ev, const std::string& scene, double p95_mm = 25.0) {
@@ -126,8 +137,11 @@ TEST(TrackerAcceptance, Pinch) {
 // thumb within millimetres. The fast pinch's index is within 5 mm at the p95
 // (2 mm here). Curled towards the camera, the index's outline ends on its
 // middle joint; its tip is found inside the silhouette, where it steps back
-// to the hand behind it: within 15 mm at the p95 (9 mm here; 35 mm when it
-// was reported on the joint).
+// to the hand behind it: within 8 mm at the p95 (3.8 mm here; 35 mm when it
+// was reported on the joint). Where it starts and ends its bend its joint is
+// less than a finger's width nearer than the outline's end, and its front,
+// seen end-on, a finger's radius nearer: 9.3 mm before that front was looked
+// for.
 TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
   DG_RELEASE_ONLY();
   for (const char* scene : {"pinch-fast", "pinch-toward"}) {
@@ -138,7 +152,7 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
     EXPECT_LE(ev.tips_3d_mm.median, 3.0) << scene;
     EXPECT_LE(ev.points.at("thumb_tip").error_3d_mm.p95, 5.0) << scene;
     EXPECT_LE(ev.points.at("index_tip").error_3d_mm.p95,
-              scene == std::string("pinch-fast") ? 5.0 : 15.0)
+              scene == std::string("pinch-fast") ? 5.0 : 8.0)
         << scene;
     ExpectFilterHelps(ev, scene, 0.3, 1.0);
   }
@@ -179,15 +193,14 @@ TEST(TrackerAcceptance, HandSizes) {
 }
 
 // Fingers at the camera, an occluder crossing, the palm near the body, the
-// hand over a table: 70 % of the frames that show both tips are tracked (76 %
+// hand over a table: 70 % of the frames that show both tips are tracked (81 %
 // here: the occluder's, the body's and the table's parts almost all, the
-// fingers-at-the-camera part a quarter), within 30 mm at the p95. Where the
+// fingers-at-the-camera part half), within 30 mm at the p95. Where the
 // scene cuts from one part to the next the whole hand jumps 10 cm in a frame;
 // the filter takes it there and then (it held every point back for a frame,
 // 100 mm off, when it judged each alone). Its p95 on the measured frames
-// (thumb 13.2, index 24.6 mm) is within 0.3 mm of the measurements' (13.9 and
-// 24.6 mm here) on frames where the index is off by the same 24 mm for a
-// third of a second.
+// (thumb 12.7, index 16.6 mm) is within 0.3 mm of the measurements' (13.4 and
+// 18.1 mm here).
 // The one acceptance run kept under the sanitizers (the others run in the
 // Release suite): its scene takes every path of the search, occluders,
 // surfaces, losses, the jump and coasting.
@@ -198,6 +211,18 @@ TEST(TrackerAcceptance, HardCases) {
   EXPECT_LE(ev.tips_3d_mm.p95, 30.0);
   EXPECT_LE(ev.identity_swaps, 1);
   ExpectFilterHelps(ev, "hard-cases", 0.0, 0.3);
+  // Its first 2.5 s, the fingers pointing at the camera (75 frames): both
+  // tips in 45 % of the frames (48 % here; 29 % before fingertips seen
+  // end-on, the fronts of finger-sized caps in depth, were looked for where
+  // the outline shows no valley), within 30 mm at the p95 (25 mm; 43 mm
+  // before).
+  const Evaluation at_camera =
+      EvaluateTrack(FirstRows(dir / "track-hard-cases" / "track.csv", 75),
+                    FirstRows(dir / "hard-cases" / "groundtruth.csv", 75),
+                    ReadCalibration(dir / "hard-cases" / "calibration.yaml").depth_camera, nullptr);
+  EXPECT_EQ(at_camera.frames_both_tips_visible, 75);
+  EXPECT_GE(at_camera.frames_both_tips_detected, 0.45 * at_camera.frames_both_tips_visible);
+  EXPECT_LE(at_camera.tips_3d_mm.p95, 30.0);
 }
 
 // A copy of the fakenect recording `from` in `to` with every device timestamp
