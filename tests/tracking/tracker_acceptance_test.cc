@@ -238,7 +238,8 @@ void RoundDeviceClock(const std::filesystem::path& from, const std::filesystem::
 
 // The hard cases' p95 is not chaotic: with every frame step rounded to 1 ms
 // or to 10 ms (a device clock of coarser resolution), it moves by less than
-// 10 % (20.3, 20.3 and 20.8 mm here).
+// 10 % (16.5, 16.5 and 16.7 mm here; 20.3, 20.3 and 20.8 mm before fingertips
+// seen end-on).
 TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
   DG_RELEASE_ONLY();
   TempDir dir;
