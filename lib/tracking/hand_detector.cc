@@ -84,6 +84,10 @@ cv::Vec3d HandDetector::BackProject(cv::Point2f pixel, double z) const {
   return {r[0] * z, r[1] * z, z};
 }
 
+int HandDetector::DepthWindow(double px_per_m) const {
+  return std::max(1, static_cast<int>(0.5 * options_.depth_window_m * px_per_m));
+}
+
 double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p, int half,
                                  double quantile) {
   for (int grow = 0; grow < 3; ++grow, half *= 2) {
@@ -787,7 +791,7 @@ std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z,
     *narrow = palm_radius_m < o.min_palm_radius_m;
     return std::nullopt;
   }
-  palm.window = std::max(1, static_cast<int>(0.5 * o.depth_window_m * palm.px_per_m));
+  palm.window = DepthWindow(palm.px_per_m);
   palm.skin_m = BackProject(f.palm_pixel, palm_z);
   return palm;
 }
@@ -1058,13 +1062,15 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   // Named by the silhouette's ends; then a finger curled towards the camera
   // is located at its tip.
   const auto uncurled = [&](const PointObservation& p, bool* curled) {
-    *curled = false;
     if (const auto c = CurledTip(z, mask, p.pixel, f.palm_pixel, window))
-      if (const auto t = TipAt(z, mask, *c, window)) return *curled = true, *t;
+      if (const auto t = TipAt(z, mask, *c, window)) {
+        if (curled) *curled = true;
+        return *t;
+      }
     return p;
   };
-  bool thumb_curled = false;
-  obs->points["thumb_tip"] = uncurled(a_is_thumb ? *a3 : *b3, &thumb_curled);
+  *index_curled = false;
+  obs->points["thumb_tip"] = uncurled(a_is_thumb ? *a3 : *b3, nullptr);
   obs->points["index_tip"] = uncurled(a_is_thumb ? *b3 : *a3, index_curled);
   const cv::Point2f pa = tips.candidates[static_cast<size_t>(valley.a)].p,
                     pb = tips.candidates[static_cast<size_t>(valley.b)].p;
@@ -1093,10 +1099,11 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
   // The mask's depth in the band (its closing adds pixels without), smoothed
   // over 5x5 pixels of it (the sensor's noise on a flat face is some
   // millimetres from pixel to pixel).
-  cv::Mat1f& zr = w.end_on_z;
-  cv::Mat1f& weight = w.end_on_min;
-  zr.create(roi.size());
-  weight.create(roi.size());
+  for (cv::Mat1f* m : {&w.end_on_z, &w.end_on_weight, &w.end_on_min})
+    if (m->size() != z.size()) m->create(z.size());
+  // Views of frame-sized images kept between frames; the filters treat the
+  // view's border as the image's (BORDER_ISOLATED).
+  cv::Mat1f zr = w.end_on_z(roi), weight = w.end_on_weight(roi), zmin = w.end_on_min(roi);
   for (int v = 0; v < roi.height; ++v)
     for (int u = 0; u < roi.width; ++u) {
       const float d = z(v + roi.y, u + roi.x);
@@ -1104,8 +1111,9 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
       zr(v, u) = in ? d : 0.f;
       weight(v, u) = in ? 1.f : 0.f;
     }
-  cv::blur(zr, zr, cv::Size(5, 5));
-  cv::blur(weight, weight, cv::Size(5, 5));
+  constexpr int kIsolated = cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED;
+  cv::blur(zr, zr, cv::Size(5, 5), cv::Point(-1, -1), kIsolated);
+  cv::blur(weight, weight, cv::Size(5, 5), cv::Point(-1, -1), kIsolated);
   float nearest = kNone;
   for (int v = 0; v < roi.height; ++v)
     for (int u = 0; u < roi.width; ++u) {
@@ -1117,8 +1125,9 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
   const double radius_m = options_.finger_radius_m;
   // A finger's radius at the nearest depth: the largest a cap is seen.
   const int r = std::max(1, cvRound(radius_m * camera_.fx / nearest));
-  cv::erode(zr, w.end_on_min,
-            cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+  cv::erode(zr, zmin, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)),
+            cv::Point(-1, -1), 1, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED,
+            cv::morphologyDefaultBorderValue());
   constexpr int kRays = 16;
   // Whether the surface steps back, or ends, in every direction; `out`: the
   // directions in which the mask ends.
@@ -1149,9 +1158,11 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
     for (int u = caps.x - roi.x; u < caps.x - roi.x + caps.width; ++u) {
       const float z0 = zr(v, u);
       int out = 0;
-      if (std::isfinite(z0) && z0 <= w.end_on_min(v, u) && steps_back(u, v, z0, &out))
-        tips.push_back(
-            {cv::Point2f(static_cast<float>(u + roi.x), static_cast<float>(v + roi.y)), z0, out});
+      if (std::isfinite(z0) && z0 <= zmin(v, u) && steps_back(u, v, z0, &out))
+        tips.push_back({cv::Point2f(static_cast<float>(u + roi.x), static_cast<float>(v + roi.y)),
+                        z0,
+                        out,
+                        {}});
     }
   // One per cap: the nearest, others within 1.5 radii of it set aside.
   std::stable_sort(tips.begin(), tips.end(),
@@ -1164,6 +1175,7 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
     if (!near_kept) tips[kept++] = tips[i];
   }
   tips.resize(kept);
+  for (EndOnTip& t : tips) t.p_m = BackProject(t.p, t.z);
 }
 
 bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
@@ -1171,14 +1183,13 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
                                       HandObservation* obs) const {
   EndOnTips(z, mask, blob);
   const std::vector<EndOnTip>& tips = buffers_.end_on;
-  const auto pixel = [&](size_t i) { return tips[i].p; };
   // The thumb: the tip nearest last frame's, within the reach ChooseWeb allows
   // a hinted tip, in the image and in depth.
   const double reach_m = 2 * options_.tip_merge_m;
   std::optional<size_t> thumb;
   double best = std::numeric_limits<double>::infinity();
   for (size_t t = 0; t < tips.size(); ++t) {
-    const double d = Dist(pixel(t), hint.thumb);
+    const double d = Dist(tips[t].p, hint.thumb);
     if (d < best && d < reach_m * camera_.fx / tips[t].z &&
         !(std::abs(tips[t].z - hint.thumb_depth_m) > reach_m)) {
       best = d;
@@ -1193,11 +1204,10 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
     double apart = 2 * options_.max_tip_width_m;
     const cv::Vec3d last = BackProject(hint.thumb, hint.thumb_depth_m);
     for (size_t t = 0; t < tips.size(); ++t) {
-      const cv::Vec3d p = BackProject(pixel(t), tips[t].z);
-      if (cv::norm(p - last) > options_.max_finger_reach_m) continue;
+      if (cv::norm(tips[t].p_m - last) > options_.max_finger_reach_m) continue;
       double nearest = std::numeric_limits<double>::infinity();
       for (size_t i = 0; i < tips.size(); ++i)
-        if (i != t) nearest = std::min(nearest, cv::norm(BackProject(pixel(i), tips[i].z) - p));
+        if (i != t) nearest = std::min(nearest, cv::norm(tips[i].p_m - tips[t].p_m));
       if (nearest > apart) {
         apart = nearest;
         thumb = t;
@@ -1206,11 +1216,10 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
   }
   if (!thumb) return false;
   // The index: the finger beside the thumb, the tip nearest it.
-  const cv::Vec3d thumb3 = BackProject(pixel(*thumb), tips[*thumb].z);
   std::optional<size_t> index;
   best = options_.max_finger_reach_m;
   for (size_t i = 0; i < tips.size(); ++i) {
-    const double d = cv::norm(BackProject(pixel(i), tips[i].z) - thumb3);
+    const double d = cv::norm(tips[i].p_m - tips[*thumb].p_m);
     if (i != *thumb && d < best) {
       best = d;
       index = i;
@@ -1221,26 +1230,27 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
   // distance of last frame's (an in-plane index is no end-on tip, and the
   // finger beside it is not the index).
   if (hinted &&
-      Dist(pixel(*index), hint.index) > options_.tip_merge_m * camera_.fx / tips[*index].z)
+      Dist(tips[*index].p, hint.index) > options_.tip_merge_m * camera_.fx / tips[*index].z)
     return false;
-  const int window =
-      std::max(1, static_cast<int>(0.5 * options_.depth_window_m * camera_.fx / tips[*thumb].z));
-  const auto t3 = TipAt(z, mask, pixel(*thumb), window), i3 = TipAt(z, mask, pixel(*index), window);
+  const int window = DepthWindow(camera_.fx / tips[*thumb].z);
+  const auto t3 = TipAt(z, mask, tips[*thumb].p, window),
+             i3 = TipAt(z, mask, tips[*index].p, window);
   if (!t3 || !i3) return false;
   obs->points["thumb_tip"] = *t3;
   obs->points["index_tip"] = *i3;
   cv::Vec3d& t = obs->points["thumb_tip"].position_m;
   t += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(t);
-  obs->identity = IdentityHint{pixel(*thumb), pixel(*index), hint.contradicted, t[2]};
+  obs->identity = IdentityHint{tips[*thumb].p, tips[*index].p, hint.contradicted, t[2]};
   obs->hand_found = true;
   obs->rejected.clear();
   return true;
 }
 
-std::optional<cv::Point2f> HandDetector::HiddenIndexEnd(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                                        const NearestBlob& blob, cv::Point2f palm,
-                                                        cv::Point2f web, const IdentityHint& ends,
-                                                        double px_per_m) const {
+std::optional<PointObservation> HandDetector::UncoverIndex(
+    const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob, const HandFeatures& f,
+    cv::Point2f web, const Palm& palm, HandObservation* obs) const {
+  const IdentityHint& ends = *obs->identity;
+  const double px_per_m = palm.px_per_m;
   const double merge_px = options_.tip_merge_m * px_per_m;
   const double finger_px = 2 * options_.finger_radius_m * px_per_m;
   // Only within two fingers' widths of the index's end; the depth a finger's
@@ -1251,10 +1261,9 @@ std::optional<cv::Point2f> HandDetector::HiddenIndexEnd(const cv::Mat1f& z, cons
                      2 * reach + 2),
             cvCeil(2 * finger_px) + 3);
   // The index's end's finger, from the palm centre.
-  const cv::Point2f along = ends.index - palm;
+  const cv::Point2f along = ends.index - f.palm_pixel;
   const double along_len = std::max(1e-3, static_cast<double>(std::hypot(along.x, along.y)));
-  const double z_end = SampleDepth(
-      z, mask, ends.index, std::max(1, static_cast<int>(0.5 * options_.depth_window_m * px_per_m)));
+  const double z_end = SampleDepth(z, mask, ends.index, palm.window);
   std::optional<cv::Point2f> best;
   double best_d = std::numeric_limits<double>::infinity();
   for (const EndOnTip& t : buffers_.end_on) {
@@ -1279,7 +1288,14 @@ std::optional<cv::Point2f> HandDetector::HiddenIndexEnd(const cv::Mat1f& z, cons
       best = p;
     }
   }
-  return best;
+  if (!best) return std::nullopt;
+  const std::optional<PointObservation> tip = TipAt(z, mask, *best, palm.window);
+  if (!tip) return std::nullopt;
+  // The valley's end is the middle finger's.
+  const PointObservation middle = obs->points["index_tip"];
+  obs->points["index_tip"] = *tip;
+  obs->identity->index = *best;
+  return middle;
 }
 
 void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask,
@@ -1598,17 +1614,10 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   // index bending towards the camera, its front nearer than its outline's
   // end. (An index located inside the silhouette, curled towards the camera,
   // is where CurledTip put it.)
-  std::optional<PointObservation> beside;
-  if (const auto end = index_curled ? std::nullopt
-                                    : HiddenIndexEnd(z, mask, blob, f.palm_pixel,
-                                                     tips.valleys[web.valley].bottom, *obs.identity,
-                                                     palm->px_per_m))
-    if (const auto tip = TipAt(z, mask, *end, palm->window)) {
-      beside = obs.points["index_tip"];
-      obs.points["index_tip"] = *tip;
-      obs.identity->index = *end;
-    }
-  NameOtherFingers(z, mask, f, tips, web, palm->window, beside, &obs);
+  const std::optional<PointObservation> middle =
+      index_curled ? std::nullopt
+                   : UncoverIndex(z, mask, blob, f, tips.valleys[web.valley].bottom, *palm, &obs);
+  NameOtherFingers(z, mask, f, tips, web, palm->window, middle, &obs);
   FindWrist(z, mask, blob.roi, f, palm->window, &obs);
   return BlobVerdict::kHand;
 }

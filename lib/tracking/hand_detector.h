@@ -118,6 +118,7 @@ class HandDetector {
     cv::Point2f p;      // the cap's front
     float z;            // its depth (smoothed)
     int open_rays = 0;  // of 16 directions, those in which the mask ends
+    cv::Vec3d p_m;      // the front in the camera frame
   };
   struct Fingertips {
     std::vector<TipCandidate> candidates;
@@ -214,19 +215,24 @@ class HandDetector {
   // `margin_px` around it.
   void EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
                  const cv::Rect& search = cv::Rect(), int margin_px = 0) const;
-  // Thumb and index among the end-on tips: the pair nearest last frame's
-  // thumb and index, within the reach ChooseWeb allows a hinted valley.
+  // Thumb and index among the end-on tips: the thumb the tip nearest last
+  // frame's (within 3 cm, in the image and in depth), else the one standing
+  // more than two fingers' widths apart from the others; the index the tip
+  // nearest the thumb, and within a tip's merge distance of last frame's
+  // index where the thumb was last frame's.
   bool EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
                           const IdentityHint& hint, HandObservation* obs) const;
   // An index shorter than the middle finger and pressed to it, or bending
-  // towards the camera: the end-on tip nearest the index's end (`ends.index`)
-  // that is another finger's (beside the line from `palm` to that end) or
-  // that finger's front (a finger's radius nearer than the end), between
-  // that end and the thumb's, and nearer the web than that end.
-  std::optional<cv::Point2f> HiddenIndexEnd(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                            const NearestBlob& blob, cv::Point2f palm,
-                                            cv::Point2f web, const IdentityHint& ends,
-                                            double px_per_m) const;
+  // towards the camera: the end-on tip nearest the index's end (the valley's,
+  // obs->identity->index) that is another finger's (beside the line from the
+  // palm centre to that end) or that finger's front (a finger's radius nearer
+  // than the end), between that end and the thumb's, and nearer the web than
+  // that end. If there is one it becomes the index, and what the valley's end
+  // gave is returned: the middle finger's tip.
+  std::optional<PointObservation> UncoverIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                               const NearestBlob& blob, const HandFeatures& f,
+                                               cv::Point2f web, const Palm& palm,
+                                               HandObservation* obs) const;
   // Middle, ring and pinky from the candidates beyond the index, or from
   // `middle` on (the valley's end an index hidden beside it left).
   void NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
@@ -235,6 +241,8 @@ class HandDetector {
   void FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
                  const HandFeatures& f, int window, HandObservation* obs) const;
   cv::Vec3d BackProject(cv::Point2f pixel, double z) const;
+  // Half side of the depth sampling window at an image scale (pixels per metre).
+  int DepthWindow(double px_per_m) const;
   struct Buffers {
     cv::Mat1f z;  // metric depth of the raw path, valid in the hand's region only
     cv::Mat1f zh;
@@ -246,8 +254,10 @@ class HandDetector {
     cv::Mat labels, sub_labels;
     cv::Rect mask_roi;               // where `mask` may be non-zero
     std::vector<cv::Point> outline;  // the hand's contour, every pixel
-    cv::Mat1f end_on_z, end_on_min;  // EndOnTips: the mask's depth and its minimum nearby
-    std::vector<EndOnTip> end_on;    // EndOnTips' result
+    // EndOnTips, frame-sized: the mask's smoothed depth, its weight (the
+    // share of the 5x5 window in the mask) and the depth's minimum nearby.
+    cv::Mat1f end_on_z, end_on_weight, end_on_min;
+    std::vector<EndOnTip> end_on;  // EndOnTips' result
   };
   mutable Buffers buffers_;
   // CurledTip's working memory.
