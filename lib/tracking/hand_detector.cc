@@ -371,6 +371,13 @@ std::optional<cv::Point2f> FurthestVoteCluster(const std::vector<cv::Point2f>& v
 constexpr double kTipQuantile = 0.2;
 // What lies this far in front of the palm's plane is not the palm (a finger).
 constexpr double kPalmFrontTrimM = 0.012;
+// The Kinect's projector-to-camera baseline, along the image's rows.
+constexpr double kKinectBaselineM = 0.075;
+// A row's run without depth between two of the band's pixels is the hand's
+// when no wider than this many times the shadow their depths cast, plus the
+// sensor's dropouts along an edge (this many pixels).
+constexpr double kShadowSlack = 1.5;
+constexpr double kShadowEdgePx = 3.0;
 
 // The centroid of the mask's pixels within `radius` of p whose depth is in
 // [z_lo, z_hi], if there are a few.
@@ -577,12 +584,14 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
         if (m[u] && OnSupportPlane({ray[u][0] * zr[u], ray[u][1] * zr[u], zr[u]})) m[u] = 0;
     }
   }
+  // The band before the opening, kept for the palm's (PalmCentre).
+  sub.copyTo(w.band_roi);
   if (o.morphology_px > 0) {
     // The opening removes speckle and cuts thin bridges; the closing after it,
     // inside the band, restores the short necks it cut within the hand: a
     // fingertip pointing at the camera joins its finger across the sensor's
     // shadow by a neck a few pixels wide.
-    const cv::Mat1b band = sub.clone();
+    const cv::Mat1b& band = w.band_roi;
     const cv::Mat disc = cv::getStructuringElement(
         cv::MORPH_ELLIPSE, {2 * o.morphology_px + 1, 2 * o.morphology_px + 1});
     cv::morphologyEx(sub, sub, cv::MORPH_OPEN, disc);
@@ -616,6 +625,27 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
   }
   cv::morphologyEx(dst, dst, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   return true;
+}
+
+void HandDetector::FillShadows(const cv::Mat1f& z, const cv::Rect& roi, cv::Mat1b* band) const {
+  const double shadow_px_per_inverse_m = camera_.fx * kKinectBaselineM;
+  for (int v = 0; v < roi.height; ++v) {
+    const float* zr = z.ptr<float>(roi.y + v) + roi.x;
+    uchar* m = band->ptr<uchar>(v);
+    int last = -1;  // the row's last band pixel
+    for (int u = 0; u < roi.width; ++u) {
+      if (!m[u]) continue;
+      const int gap = u - last - 1;
+      if (last >= 0 && gap > 0) {
+        bool no_depth = true;
+        for (int k = last + 1; k < u && no_depth; ++k) no_depth = !std::isfinite(zr[k]);
+        const double shadow_px = shadow_px_per_inverse_m * std::abs(1.0 / zr[u] - 1.0 / zr[last]);
+        if (no_depth && gap <= kShadowSlack * shadow_px + kShadowEdgePx)
+          std::fill(m + last + 1, m + u, uchar(255));
+      }
+      last = u;
+    }
+  }
 }
 
 double HandDetector::BandCutShare(const cv::Mat1f& z, const cv::Mat1b& mask,
@@ -700,27 +730,35 @@ bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, H
   return true;
 }
 
-void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f) {
-  // The distance transform of the mask at half resolution (a palm is ~60 px
-  // across there), refined at full resolution around its maximum.
-  cv::Mat1b half;
-  cv::resize(mask(roi), half, cv::Size((roi.width + 1) / 2, (roi.height + 1) / 2), 0, 0,
-             cv::INTER_NEAREST);
+void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const cv::Rect& roi,
+                            HandFeatures* f) {
+  // The distance transform of `palm` at half resolution (a palm is ~60 px
+  // across there), refined at full resolution around its maximum, which must
+  // be in the hand's mask (`palm` may hold other surfaces of the band).
+  cv::Mat1b half, half_mask;
+  const cv::Size hs((roi.width + 1) / 2, (roi.height + 1) / 2);
+  cv::resize(palm, half, hs, 0, 0, cv::INTER_NEAREST);
+  cv::resize(mask(roi), half_mask, hs, 0, 0, cv::INTER_NEAREST);
   cv::Mat1f dist;
   cv::distanceTransform(half, dist, cv::DIST_L2, 3);  // 3x3 mask: ample for a palm centre
   double max_dist;
   cv::Point max_loc;
-  cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &max_loc);
+  cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &max_loc, half_mask);
+  if (max_loc.x < 0) {  // too small to show at half resolution: no palm
+    f->palm_pixel = cv::Point2f(roi.x + roi.width / 2.0f, roi.y + roi.height / 2.0f);
+    f->palm_radius_px = 0;
+    return;
+  }
   const cv::Rect around =
       cv::Rect(roi.x + 2 * max_loc.x - 6, roi.y + 2 * max_loc.y - 6, 13, 13) & roi;
   const int r = static_cast<int>(2 * max_dist) + 8;
   const cv::Rect support =
       cv::Rect(around.x - r, around.y - r, around.width + 2 * r, around.height + 2 * r) & roi;
   cv::Mat1f fine;
-  cv::distanceTransform(mask(support), fine, cv::DIST_L2, 3);
+  cv::distanceTransform(palm(support - roi.tl()), fine, cv::DIST_L2, 3);
   double fine_max = -1;
   cv::Point fine_loc;
-  cv::minMaxLoc(fine(around - support.tl()), nullptr, &fine_max, nullptr, &fine_loc);
+  cv::minMaxLoc(fine(around - support.tl()), nullptr, &fine_max, nullptr, &fine_loc, mask(around));
   f->palm_pixel = fine_loc + around.tl();
   f->palm_radius_px = static_cast<float>(fine_max);
 }
@@ -794,6 +832,35 @@ std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z,
   palm.window = DepthWindow(palm.px_per_m);
   palm.skin_m = BackProject(f.palm_pixel, palm_z);
   return palm;
+}
+
+PointObservation HandDetector::PalmCentre(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                          const cv::Rect& roi, const HandFeatures& f,
+                                          const Palm& palm) const {
+  const double half = options_.palm_half_thickness_m;
+  PointObservation out{f.palm_pixel, palm.skin_m + half * cv::normalize(palm.skin_m)};
+  // The band with its shadows filled holds the mask: its circle is at least
+  // the mask's. One centred outside the mask's circle is another region's
+  // (fingers and the shadows between them, a hand seen edge-on).
+  // The palm is measured on the band with its shadows filled, before the
+  // opening could widen what they cut into it: the mask, and of the filled
+  // band what lies within 3 pixels of it (the shadows in it, the strips the
+  // opening cut off), not another surface it touches.
+  Buffers& w = buffers_;
+  w.band_roi.copyTo(w.palm_band);
+  FillShadows(z, roi, &w.palm_band);
+  cv::dilate(mask(roi), w.near_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+  cv::bitwise_and(w.palm_band, w.near_mask, w.palm_band);
+  cv::bitwise_or(w.palm_band, mask(roi), w.palm_band);
+  HandFeatures filled;
+  FindPalm(mask, w.palm_band, roi, &filled);
+  if (filled.palm_radius_px <= f.palm_radius_px ||
+      Dist(filled.palm_pixel, f.palm_pixel) > f.palm_radius_px)
+    return out;
+  const double palm_z = PalmDepth(z, mask, filled);
+  if (!std::isfinite(palm_z)) return out;
+  const cv::Vec3d skin = BackProject(filled.palm_pixel, palm_z);
+  return {filled.palm_pixel, skin + half * cv::normalize(skin)};
 }
 
 HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
@@ -1563,7 +1630,7 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   if (area < o.min_hand_area_m2) return not_a_hand("smaller than a hand", true);
   if (area > o.max_hand_area_m2) return surface("larger than a hand and forearm");
   obs.hand_found = true;
-  FindPalm(mask, blob.roi, &f);
+  FindPalm(mask, mask(blob.roi), blob.roi, &f);
   bool narrow = false;
   const std::optional<Palm> palm = MeasurePalm(z, mask, f, &obs.hand_found, &narrow);
   // Fingers pointing at the camera: no valley between them, the palm behind
@@ -1584,8 +1651,7 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
     not_a_hand("palm cut by the image border");
     return BlobVerdict::kClipped;
   }
-  obs.points["palm_center"] = {
-      f.palm_pixel, palm->skin_m + o.palm_half_thickness_m * cv::normalize(palm->skin_m)};
+  obs.points["palm_center"] = PalmCentre(z, mask, blob.roi, f, *palm);
   const Fingertips tips = FingertipCandidates(z, mask, f, *palm);
   if (tips.valleys.empty())
     return end_on() ? BlobVerdict::kHand : rejected("no valley between fingers");

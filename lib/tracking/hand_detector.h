@@ -164,14 +164,31 @@ class HandDetector {
   double HandArea(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi) const;
   // The hand's full-resolution mask (buffers_.mask) inside the blob's box.
   bool ExtractHandMask(const DepthInput& in, const NearestBlob& blob) const;
+  // Fills in `band` (the band's pixels in `roi`) the runs of a row without
+  // depth that are shadows the hand casts on itself, or dropouts. The
+  // projector sits kKinectBaselineM beside the camera along a row, so a nearer
+  // surface hides the pattern from fx b |1/z_a - 1/z_b| pixels of the one
+  // behind it. A finger curled in front of the palm shadows a strip of the
+  // palm; where the strip reaches the palm's side, it and the opening after it
+  // cut a notch into the silhouette, and the palm's inscribed circle shrinks
+  // and jumps. A gap between spread fingers is no shadow: both its sides are
+  // at the fingers' depth.
+  void FillShadows(const cv::Mat1f& z, const cv::Rect& roi, cv::Mat1b* band) const;
   void HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
                HandFeatures* f) const;
   // Contour, hull, convexity defects and enclosing shapes; false for no usable contour.
   // `outline`: the largest contour, every pixel.
   static bool ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f,
                               std::vector<cv::Point>* outline);
-  // The centre and radius of the largest inscribed circle.
-  static void FindPalm(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f);
+  // The centre and radius of the largest inscribed circle of `palm` (ROI-sized:
+  // the mask in `roi`, or its band with the shadows filled) centred in `mask`.
+  static void FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const cv::Rect& roi,
+                       HandFeatures* f);
+  // The palm centre reported: the inscribed circle of the hand's band with
+  // its shadows filled (FillShadows), where the mask's circle (f, palm: what
+  // the hand's shape is judged by) was cut short by them.
+  PointObservation PalmCentre(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+                              const HandFeatures& f, const Palm& palm) const;
   // The palm's depth and scale; none without depth there, and `hand_shaped`
   // false when its size is not a palm's (`narrow`: smaller).
   std::optional<Palm> MeasurePalm(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
@@ -247,7 +264,10 @@ class HandDetector {
     cv::Mat1f z;  // metric depth of the raw path, valid in the hand's region only
     cv::Mat1f zh;
     cv::Mat1b valid, band, mask;
-    cv::Mat1b excluded;  // half resolution: blobs already found not to be a hand
+    cv::Mat1b band_roi;   // the band in the mask's ROI, before the opening (ROI-sized)
+    cv::Mat1b palm_band;  // PalmCentre's: the mask with its band's shadows near it filled
+    cv::Mat1b near_mask;  // and the mask dilated
+    cv::Mat1b excluded;   // half resolution: blobs already found not to be a hand
     // Planes set aside (n . p + d, n towards the camera): a point with
     // n . p + d < support_plane_tol_m is on or behind one.
     std::vector<cv::Vec4f> planes;

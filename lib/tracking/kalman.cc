@@ -141,6 +141,7 @@ void PointKalman::Reset(double t_s, const cv::Vec3d& p, const cv::Vec3d& v, doub
   coasting_ = false;
   t_ = last_measured_t_ = t_s;
   last_measured_ = p;
+  has_before_last_ = false;
 }
 
 void PointKalman::Mix() {
@@ -186,16 +187,8 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
   }
   const bool consecutive = !coasting_;  // the last frame was measured
   const double dt = std::max(1e-4, t_s - t_);
-  Mix();
-  std::vector<cv::Vec3d> means(models_.size());
-  std::vector<cv::Mat> covs(models_.size());
-  for (size_t j = 0; j < models_.size(); ++j) {
-    SetTransition(j, dt);
-    means[j] = Head(models_[j].predict());
-    covs[j] = models_[j].errorCovPre;
-  }
-  const Prediction predicted = Mixture(means, covs);
-  t_ = t_s;
+  SaveTo(&before_);  // to go back to if this frame's measurement proves an outlier
+  const Prediction predicted = Predict(t_s);
   if (z) {
     const double miss = cv::norm(*z - predicted.mean);
     if (miss > options_.gate_m) {  // a jump: start again from the measurement
@@ -210,6 +203,23 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     // spoilt its velocity), and the filter starts again from the two, with
     // their velocity.
     if (options_.max_accel_m_s2 > 0 && miss > AllowedMiss(dt, predicted.variance)) {
+      // The last frame's measurement, not this one, may have been the
+      // outlier: within reach, it was taken and spoilt the prediction's
+      // velocity. If this one is within reach of the state before it, and
+      // nearer that state's prediction than the last one was to its own, the
+      // last one is undone and this one taken instead.
+      if (UndoesTheLast(t_s, *z)) {
+        Restore(before_last_);
+        Predict(t_s);
+        ++undone_;
+        held_.reset();
+        ObserveNoise(*z, false);
+        Correct(*z);
+        last_measured_t_ = t_s;
+        last_measured_ = position_;
+        coasting_ = false;
+        return position_;
+      }
       const double held_dt = t_s - held_t_;
       if (held_ && held_dt > 0 &&
           cv::norm(*z - *held_) <= options_.max_speed_m_s * held_dt + kBound99Sigmas * sigma_m_) {
@@ -227,6 +237,9 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     held_.reset();
     ObserveNoise(*z, consecutive);
     Correct(*z);
+    before_.miss = miss;
+    std::swap(before_, before_last_);
+    has_before_last_ = true;
     last_measured_t_ = t_s;
     last_measured_ = position_;
     coasting_ = false;
@@ -237,16 +250,17 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
 }
 
 PointKalman::Prediction PointKalman::Mixture(const std::vector<cv::Vec3d>& means,
-                                             const std::vector<cv::Mat>& covs) const {
+                                             const std::vector<cv::Mat>& covs,
+                                             const std::vector<double>& mu) {
   // The models' mixture: the mean weighted by their probabilities; the worst
   // axis's variance, each model's plus the spread of their means.
   Prediction out;
-  for (size_t j = 0; j < means.size(); ++j) out.mean += mu_[j] * means[j];
+  for (size_t j = 0; j < means.size(); ++j) out.mean += mu[j] * means[j];
   for (int i = 0; i < 3; ++i) {
     double var = 0;
     for (size_t j = 0; j < means.size(); ++j) {
       const double d = means[j][i] - out.mean[i];
-      var += mu_[j] * ((covs.empty() ? 0.0 : covs[j].at<double>(i, i)) + d * d);
+      var += mu[j] * ((covs.empty() ? 0.0 : covs[j].at<double>(i, i)) + d * d);
     }
     out.variance = std::max(out.variance, var);
   }
@@ -262,24 +276,87 @@ double PointKalman::AllowedMiss(double dt, double predicted_variance) const {
 
 bool PointKalman::Implausible(double t_s, const cv::Vec3d& z) const {
   if (!initialised_ || options_.max_accel_m_s2 <= 0) return false;
-  const double dt = std::max(1e-4, t_s - t_);
+  State now;
+  for (const cv::KalmanFilter& kf : models_) {
+    now.x.push_back(kf.statePost);
+    now.P.push_back(kf.errorCovPost);
+  }
+  now.mu = mu_;
+  now.t = t_;
+  // Update takes z from the state before the last measurement too.
+  return !WithinReach(now, t_s, z) && !UndoesTheLast(t_s, z);
+}
+
+bool PointKalman::UndoesTheLast(double t_s, const cv::Vec3d& z) const {
+  double miss = 0;
+  return has_before_last_ && WithinReach(before_last_, t_s, z, &miss) && miss < before_last_.miss;
+}
+
+bool PointKalman::WithinReach(const State& from, double t_s, const cv::Vec3d& z,
+                              double* miss) const {
+  const double dt = std::max(1e-4, t_s - from.t);
   // Each model's own prediction; the mixing step moves the models' states
   // towards each other, not their weighted mean.
   std::vector<cv::Vec3d> means(models_.size());
   std::vector<cv::Mat> F(models_.size()), Q(models_.size());
   for (size_t j = 0; j < models_.size(); ++j) {
     Transition(j, dt, &F[j], &Q[j]);
-    means[j] = Head(cv::Mat(F[j] * models_[j].statePost));
+    means[j] = Head(cv::Mat(F[j] * from.x[j]));
   }
-  const Prediction mean_only = Mixture(means, {});
+  const Prediction mean_only = Mixture(means, {}, from.mu);
+  const double d = cv::norm(z - mean_only.mean);
+  if (miss) *miss = d;
   // The prediction's uncertainty only widens the bound: a measurement within
   // the narrowest one needs no covariances.
-  if (cv::norm(z - mean_only.mean) <= AllowedMiss(dt, 0)) return false;
+  if (d <= AllowedMiss(dt, 0)) return true;
   std::vector<cv::Mat> covs(models_.size());
-  for (size_t j = 0; j < models_.size(); ++j)
-    covs[j] = F[j] * models_[j].errorCovPost * F[j].t() + Q[j];
-  const Prediction predicted = Mixture(means, covs);
-  return cv::norm(z - predicted.mean) > AllowedMiss(dt, predicted.variance);
+  for (size_t j = 0; j < models_.size(); ++j) covs[j] = F[j] * from.P[j] * F[j].t() + Q[j];
+  const Prediction predicted = Mixture(means, covs, from.mu);
+  return d <= AllowedMiss(dt, predicted.variance);
+}
+
+void PointKalman::SaveTo(State* s) const {
+  // Into the matrices already there: nothing is allocated once they are.
+  s->x.resize(models_.size());
+  s->P.resize(models_.size());
+  for (size_t j = 0; j < models_.size(); ++j) {
+    models_[j].statePost.copyTo(s->x[j]);
+    models_[j].errorCovPost.copyTo(s->P[j]);
+  }
+  s->mu = mu_;
+  s->t = t_;
+  s->last_measured_t = last_measured_t_;
+  s->position = position_;
+  s->velocity = velocity_;
+  s->last_measured = last_measured_;
+}
+
+void PointKalman::Restore(const State& s) {
+  for (size_t j = 0; j < models_.size(); ++j) {
+    s.x[j].copyTo(models_[j].statePost);
+    s.P[j].copyTo(models_[j].errorCovPost);
+  }
+  mu_ = s.mu;
+  t_ = s.t;
+  last_measured_t_ = s.last_measured_t;
+  position_ = s.position;
+  velocity_ = s.velocity;
+  last_measured_ = s.last_measured;
+  has_before_last_ = false;
+}
+
+PointKalman::Prediction PointKalman::Predict(double t_s) {
+  const double dt = std::max(1e-4, t_s - t_);
+  Mix();
+  std::vector<cv::Vec3d> means(models_.size());
+  std::vector<cv::Mat> covs(models_.size());
+  for (size_t j = 0; j < models_.size(); ++j) {
+    SetTransition(j, dt);
+    means[j] = Head(models_[j].predict());
+    covs[j] = models_[j].errorCovPre;
+  }
+  t_ = t_s;
+  return Mixture(means, covs, mu_);
 }
 
 void PointKalman::Restart(double t_s, const cv::Vec3d& z) {
@@ -319,6 +396,7 @@ void PointKalman::Correct(const cv::Vec3d& z) {
 }
 
 std::optional<cv::Vec3d> PointKalman::Coast(double t_s, bool measured) {
+  has_before_last_ = false;
   // No measurement: the prediction is the state.
   for (auto& kf : models_) {
     kf.statePost = kf.statePre.clone();

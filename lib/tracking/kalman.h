@@ -63,6 +63,8 @@ class PointKalman {
   void Restart(double t_s, const cv::Vec3d& z);
   // Measurements held back as physically implausible so far.
   int64_t held_back() const { return held_back_; }
+  // Measurements taken and later undone: the one after was within reach only without them.
+  int64_t undone() const { return undone_; }
 
  private:
   // Starts again at p; with a velocity v measured over dt_s when given.
@@ -85,7 +87,25 @@ class PointKalman {
     cv::Vec3d mean{0, 0, 0};
     double variance = 0;
   };
-  Prediction Mixture(const std::vector<cv::Vec3d>& means, const std::vector<cv::Mat>& covs) const;
+  static Prediction Mixture(const std::vector<cv::Vec3d>& means, const std::vector<cv::Mat>& covs,
+                            const std::vector<double>& mu);
+  // IMM steps 1-2 to t_s: the models mixed and predicted; their mixture.
+  Prediction Predict(double t_s);
+  // The filter's state between frames.
+  struct State {
+    std::vector<cv::Mat> x, P;  // per model
+    std::vector<double> mu;
+    double t = 0, last_measured_t = 0;
+    cv::Vec3d position, velocity, last_measured;
+    double miss = 0;  // how far from its prediction the next measurement was (m)
+  };
+  void SaveTo(State* s) const;
+  void Restore(const State& s);
+  // Whether z at t_s undoes the last measurement (see Update).
+  bool UndoesTheLast(double t_s, const cv::Vec3d& z) const;
+  // Whether z at t_s is within a hand's reach of the prediction from `from`.
+  // `miss`: z's distance from that prediction's mean.
+  bool WithinReach(const State& from, double t_s, const cv::Vec3d& z, double* miss = nullptr) const;
   // The furthest a measurement may be from a prediction dt ahead (m).
   double AllowedMiss(double dt,
                      double predicted_variance) const;  // of the combined state, worst axis (m)
@@ -100,6 +120,12 @@ class PointKalman {
   std::optional<cv::Vec3d> held_;  // the last measurement, if it was held back
   double held_t_ = 0;              // and its time
   int64_t held_back_ = 0;
+  // While the last frame was measured (has_before_last_): the state before
+  // its measurement; before_ is this frame's, kept between frames for its
+  // matrices.
+  State before_, before_last_;
+  bool has_before_last_ = false;
+  int64_t undone_ = 0;
   bool initialised_ = false, coasting_ = false;
   double t_ = 0, last_measured_t_ = 0;
   cv::Vec3d last_measured_{0, 0, 0};  // the combined state at the last measurement

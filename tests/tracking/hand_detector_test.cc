@@ -1,5 +1,8 @@
 #include "tracking/hand_detector.h"
 
+#include <cmath>
+#include <limits>
+
 #include <opencv2/imgproc.hpp>
 
 #include "test_util.h"
@@ -291,6 +294,36 @@ TEST(HandDetector, FindsTheTipOfAFingerCurledTowardsTheCamera) {
   const cv::Point2f front = flat.points.at("index_tip").pixel;
   EXPECT_LT(cv::norm(front - cv::Point2f(tip)), cv::norm(h.index_tip - cv::Point2f(tip)) - 10);
   EXPECT_NEAR(flat.points.at("index_tip").position_m[2], 0.665 + o.finger_radius_m, 0.003);
+}
+
+// A finger curled in front of the palm, 5 cm nearer, shadows the strip of
+// the palm on its left (the projector is 7.5 cm to the camera's right): a
+// strip as wide as the disparity between the two, fx b (1/z_finger -
+// 1/z_palm) = 5 px here, with no depth. It runs from the finger's base out of
+// the palm's lower edge, and the mask's inscribed circle is cut short beside
+// it. The palm centre reported is the palm disc's. The same strip beside a
+// finger at the palm's depth is no shadow that finger casts: there the strip's
+// side is the hand's edge, and the centre is the mask's.
+TEST(HandDetector, AFingersShadowOnThePalmIsPalm) {
+  FlatHand h = MakeFlatHand();
+  const double finger_z = 0.65;
+  const int shadow_px = static_cast<int>(std::lround(580 * 0.075 * (1 / finger_z - 1 / h.depth)));
+  ASSERT_EQ(shadow_px, 5);
+  const cv::Rect finger(296, 292, 16, 46), shadow(296 - shadow_px, 292, shadow_px, 46);
+  h.z(finger).setTo(static_cast<float>(finger_z));
+  h.z(shadow).setTo(std::numeric_limits<float>::quiet_NaN());
+  const HandDetector det(Camera(), HandDetectorOptions{});
+  const HandObservation obs = det.Detect(h.z);
+  ASSERT_TRUE(obs.points.count("palm_center"));
+  const cv::Point2f centre = obs.points.at("palm_center").pixel;
+  EXPECT_LT(cv::norm(centre - h.palm), 4);  // 2 px here; 7 px on the mask alone
+  EXPECT_NEAR(obs.points.at("palm_center").position_m[2],
+              h.depth + HandDetectorOptions{}.palm_half_thickness_m, 0.002);
+  // The strip beside a finger at the palm's depth is no shadow it casts.
+  h.z(finger).setTo(static_cast<float>(h.depth));
+  const HandObservation gap = det.Detect(h.z);
+  ASSERT_TRUE(gap.points.count("palm_center"));
+  EXPECT_GT(cv::norm(gap.points.at("palm_center").pixel - h.palm), 5);
 }
 
 TEST(HandDetector, SampleDepthUsesTheMedianInsideTheMask) {

@@ -132,6 +132,39 @@ TEST(Kalman, AnImplausibleJumpWaitsForASecondMeasurement) {
   EXPECT_LT(cv::norm(*taken - away), 1e-9);
 }
 
+// A wrong measurement near enough to be taken (a palm centre 2 cm off for a
+// frame, its inscribed circle cut by a shadow) while the hand moves fast
+// turns the prediction's velocity; the right measurement after it is then
+// further from the prediction than a hand can accelerate. It is within reach
+// of the state before the wrong one, and nearer that state's prediction
+// than the wrong one was to its own: the wrong one is undone and the right
+// one taken. (Held back instead, the filter coasted 25 mm off.)
+TEST(Kalman, AWrongMeasurementTakenIsUndoneByTheNextOne) {
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0.0, 0.0015);
+  // 5 cm either way at 1.5 Hz: up to 0.47 m/s and 4.4 m/s^2.
+  const auto truth = [](int i) {
+    return cv::Vec3d(0.05 * std::sin(2 * M_PI * 1.5 * i / 30.0), 0, 0.7);
+  };
+  const auto at = [&](int i) { return truth(i) + cv::Vec3d(noise(rng), noise(rng), noise(rng)); };
+  PointKalman kf{KalmanOptions{}};
+  for (int i = 0; i < 39; ++i) kf.Update(i / 30.0, at(i));
+  ASSERT_TRUE(kf.Update(39 / 30.0, truth(39) + cv::Vec3d(0, 0.016, 0)));
+  const auto after = kf.Update(40 / 30.0, at(40));
+  ASSERT_TRUE(after);
+  EXPECT_EQ(kf.undone(), 1);
+  EXPECT_EQ(kf.held_back(), 0);
+  EXPECT_FALSE(kf.coasting());
+  EXPECT_LT(cv::norm(*after - truth(40)), 0.003);
+  // A step the next measurement confirms is no outlier: nothing is undone.
+  for (int i = 41; i < 60; ++i) kf.Update(i / 30.0, at(i));
+  for (int i = 60; i < 63; ++i) kf.Update(i / 30.0, at(i) + cv::Vec3d(0, 0.012, 0));
+  EXPECT_EQ(kf.undone(), 1);
+  EXPECT_LT(cv::norm(*kf.Update(63 / 30.0, at(63) + cv::Vec3d(0, 0.012, 0)) -
+                     (truth(63) + cv::Vec3d(0, 0.012, 0))),
+            0.004);
+}
+
 // The same 5 cm jump of every point of the hand at once is no wrong fingertip:
 // the hand was seen elsewhere (a new hand, frames missing from the recording),
 // and each point is taken where it was measured in that frame. One point of

@@ -122,11 +122,14 @@ TEST(TrackerAcceptance, Pinch) {
   // silhouette across the sensor's shadow (3 mm at the p95; 39 mm when the
   // shadow cut it off and the finger's end was taken for the tip).
   EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.p95, 5.0);
-  // The palm centre's depth from its whole inscribed disc: within 25 mm at
-  // the p95 (21 mm measured, 17 mm filtered; 44 mm when it was sampled at the
-  // disc's centre, where the curled fingers cross in front of the palm).
-  EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 25.0);
-  EXPECT_LE(ev.points.at("palm_center").error_3d_mm.p95, 25.0);
+  // The palm centre's depth from its whole inscribed disc (44 mm at the p95
+  // when it was sampled at the disc's centre, where the curled fingers cross
+  // in front of the palm), the disc where the curled fingers' shadows cut
+  // into the palm's side filled in: within 18 mm at the p95 (17 mm measured,
+  // 17 mm filtered; 20 mm measured when the shadows cut the disc short and
+  // its centre jumped by a centimetre from frame to frame).
+  EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 18.0);
+  EXPECT_LE(ev.points.at("palm_center").error_3d_mm.p95, 18.0);
   // The thumb's filtered median and p95 are within 0.05 mm of its
   // measurements' (1.5 and 3.5 mm), as on the fast pinch.
   ExpectFilterHelps(ev, "pinch", 0.3, 1.0);
