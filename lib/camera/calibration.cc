@@ -429,8 +429,7 @@ Calibration PresetCalibration(const std::string& name) {
   }
   if (name == "kinect-synth") {
     c = PresetCalibration("rgbdemo");
-    const double baseline_m = 0.075;
-    const double c1 = -1.0 / (8.0 * c.depth_camera.fx * baseline_m);
+    const double c1 = -1.0 / (8.0 * c.depth_camera.fx * kKinectBaselineM);
     const double c0 = 1.0 - c1 * 759.0;  // raw 759 at 1 m, as RGBDemo's fit of a real Kinect
     c.depth_model = std::make_shared<InverseDisparityDepthModel>(c0, c1);
     c.provenance["source"] =

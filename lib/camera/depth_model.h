@@ -19,6 +19,10 @@
 
 namespace depthgrasp {
 
+// The Kinect v1's projector-to-IR-camera baseline, along the image's rows
+// (the projector at +x): disparity and the sensor's shadows scale with it.
+constexpr double kKinectBaselineM = 0.075;
+
 class DepthModel {
  public:
   virtual ~DepthModel() = default;

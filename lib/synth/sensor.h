@@ -21,17 +21,17 @@
 namespace depthgrasp::synth {
 
 struct SensorOptions {
-  double baseline_m = 0.075;          // projector position along +x of the IR camera
-  bool noise = true;                  // axial + lateral noise and random dropouts
-  double min_range_m = 0.5;           // nothing closer is measured
-  double max_range_m = 4.0;           // dropouts ramp from here ...
-  double far_dropout_span_m = 1.0;    // ... to certain loss this much further
-  double grazing_start_deg = 75.0;    // dropout probability 0 here ...
-  double grazing_end_deg = 88.0;      // ... and 1 here (angle to the surface normal)
-  double lateral_sigma_px = 0.8;      // Nguyen's lateral noise at normal incidence
-  double edge_threshold_rel = 0.03;   // neighbour depth step that makes a pixel an edge
-  double shadow_tolerance_m = 0.002;  // occluder must be this much in front to shadow
-  int image_supersampling = 3;        // IR/RGB rays per pixel side (anti-aliased edges)
+  double baseline_m = kKinectBaselineM;  // projector position along +x of the IR camera
+  bool noise = true;                     // axial + lateral noise and random dropouts
+  double min_range_m = 0.5;              // nothing closer is measured
+  double max_range_m = 4.0;              // dropouts ramp from here ...
+  double far_dropout_span_m = 1.0;       // ... to certain loss this much further
+  double grazing_start_deg = 75.0;       // dropout probability 0 here ...
+  double grazing_end_deg = 88.0;         // ... and 1 here (angle to the surface normal)
+  double lateral_sigma_px = 0.8;         // Nguyen's lateral noise at normal incidence
+  double edge_threshold_rel = 0.03;      // neighbour depth step that makes a pixel an edge
+  double shadow_tolerance_m = 0.002;     // occluder must be this much in front to shadow
+  int image_supersampling = 3;           // IR/RGB rays per pixel side (anti-aliased edges)
 
   bool Check(std::string* error) const;
 };

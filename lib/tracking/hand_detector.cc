@@ -371,8 +371,6 @@ std::optional<cv::Point2f> FurthestVoteCluster(const std::vector<cv::Point2f>& v
 constexpr double kTipQuantile = 0.2;
 // What lies this far in front of the palm's plane is not the palm (a finger).
 constexpr double kPalmFrontTrimM = 0.012;
-// The Kinect's projector-to-camera baseline, along the image's rows.
-constexpr double kKinectBaselineM = 0.075;
 // A row's run without depth between two of the band's pixels is the hand's
 // when no wider than this many times the shadow their depths cast, plus the
 // sensor's dropouts along an edge (this many pixels).
@@ -839,9 +837,6 @@ PointObservation HandDetector::PalmCentre(const cv::Mat1f& z, const cv::Mat1b& m
                                           const Palm& palm) const {
   const double half = options_.palm_half_thickness_m;
   PointObservation out{f.palm_pixel, palm.skin_m + half * cv::normalize(palm.skin_m)};
-  // The band with its shadows filled holds the mask: its circle is at least
-  // the mask's. One centred outside the mask's circle is another region's
-  // (fingers and the shadows between them, a hand seen edge-on).
   // The palm is measured on the band with its shadows filled, before the
   // opening could widen what they cut into it: the mask, and of the filled
   // band what lies within 3 pixels of it (the shadows in it, the strips the
@@ -854,6 +849,9 @@ PointObservation HandDetector::PalmCentre(const cv::Mat1f& z, const cv::Mat1b& m
   cv::bitwise_or(w.palm_band, mask(roi), w.palm_band);
   HandFeatures filled;
   FindPalm(mask, w.palm_band, roi, &filled);
+  // That band holds the mask: its circle is at least the mask's. One centred
+  // outside the mask's circle is another region's (fingers and the shadows
+  // between them, a hand seen edge-on).
   if (filled.palm_radius_px <= f.palm_radius_px ||
       Dist(filled.palm_pixel, f.palm_pixel) > f.palm_radius_px)
     return out;
