@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/error.h"
 #include "tracking/background.h"
 
 namespace depthgrasp {
@@ -61,6 +62,7 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .Gt("curl_edge_step_m", curl_edge_step_m, 0.0)
       .Ge("max_blobs", max_blobs, 1)
       .Gt("max_band_cut_share", max_band_cut_share, 0.0)
+      .Gt("max_background_cut_share", max_background_cut_share, 0.0)
       .Gt("support_plane_tol_m", support_plane_tol_m, 0.0)
       .Gt("support_fit_tol_m", support_fit_tol_m, 0.0)
       .Gt("min_support_area_m2", min_support_area_m2, 0.0)
@@ -414,16 +416,24 @@ int OutlineIndex(const std::vector<cv::Point>& outline, cv::Point p) {
 
 // The depth image the detector reads: metric `z`, or 11-bit `raw` codes
 // converted through `table` where they are read (then `z` is the buffer they
-// are converted into).
+// are converted into). `foreground`, with a learned background: the pixels
+// that can be a hand (z holds the whole frame).
 struct HandDetector::DepthInput {
   const cv::Mat1f& z;
   const cv::Mat1w* raw;
   const DepthTable* table;
+  const cv::Mat1b* foreground = nullptr;
 };
 
 HandObservation HandDetector::Detect(const cv::Mat1f& z,
                                      const std::optional<IdentityHint>& hint) const {
   return DetectImpl({z, nullptr, nullptr}, hint);
+}
+
+HandObservation HandDetector::Detect(const cv::Mat1f& z, const cv::Mat1b& foreground,
+                                     const std::optional<IdentityHint>& hint) const {
+  DG_CHECK(foreground.size() == z.size());
+  return DetectImpl({z, nullptr, nullptr, &foreground}, hint);
 }
 
 HandObservation HandDetector::Detect(const cv::Mat1w& raw, const DepthTable& table,
@@ -457,6 +467,10 @@ void HandDetector::HalfResolutionValid(const DepthInput& in) const {
     }
     for (int u = 0; u < zh.cols; ++u)
       m[u] = (h[u] >= o.near_m && h[u] <= o.far_m) ? 255 : 0;  // NaN fails both
+    if (in.foreground) {
+      const uchar* fg = in.foreground->ptr<uchar>(2 * v);
+      for (int u = 0; u < zh.cols; ++u) m[u] &= fg[2 * u];
+    }
     if (x)
       for (int u = 0; u < zh.cols; ++u) m[u] &= static_cast<uchar>(~x[u]);
     if (!w.planes.empty()) {
@@ -576,6 +590,10 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
     uchar* m = sub.ptr<uchar>(v);
     for (int u = 0; u < roi.width; ++u)
       m[u] = (zr[u] >= o.near_m && zr[u] <= blob.back_m) ? 255 : 0;
+    if (in.foreground) {
+      const uchar* fg = in.foreground->ptr<uchar>(roi.y + v) + roi.x;
+      for (int u = 0; u < roi.width; ++u) m[u] &= fg[u];
+    }
     if (!w.planes.empty()) {
       const cv::Vec2f* ray = projector_.rays().ptr<cv::Vec2f>(roi.y + v) + roi.x;
       for (int u = 0; u < roi.width; ++u)
@@ -646,30 +664,40 @@ void HandDetector::FillShadows(const cv::Mat1f& z, const cv::Rect& roi, cv::Mat1
   }
 }
 
-double HandDetector::BandCutShare(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                  const NearestBlob& blob) const {
-  // Outline pixels at the band's far end with a neighbour outside the mask
-  // just beyond it: the surface goes on, and the blob ends because the band does.
+HandDetector::CutShares HandDetector::CutShare(const DepthInput& in, const cv::Mat1b& mask,
+                                               const NearestBlob& blob) const {
+  // Outline pixels with a neighbour outside the mask where the surface goes
+  // on: just beyond the band's far end (the blob ends because the band does),
+  // or background at the outline's own depth (because the foreground does).
+  const cv::Mat1f& z = in.z;
   const std::vector<cv::Point>& outline = buffers_.outline;
-  if (outline.empty()) return 0;
+  if (outline.empty()) return {};
   const float lo = static_cast<float>(blob.back_m - 0.01),
               hi = static_cast<float>(blob.back_m + 0.03);
+  const float step = static_cast<float>(options_.max_cut_step_m);
   const cv::Rect inside(1, 1, z.cols - 2, z.rows - 2);
-  size_t cut = 0;
+  size_t band = 0, background = 0;
   for (const cv::Point& p : outline) {
+    if (!inside.contains(p)) continue;
+    const float zp = z(p.y, p.x);
     // The blob's own surface reaches the band's end there, and goes on beyond it.
-    if (!inside.contains(p) || !(z(p.y, p.x) >= lo - 0.01f)) continue;
-    bool band_end = false;
-    for (int dv = -1; dv <= 1 && !band_end; ++dv)
-      for (int du = -1; du <= 1 && !band_end; ++du) {
+    const bool at_band_end = zp >= lo - 0.01f;
+    if (!at_band_end && !in.foreground) continue;
+    bool band_cut = false, background_cut = false;
+    for (int dv = -1; dv <= 1 && !band_cut; ++dv)
+      for (int du = -1; du <= 1 && !band_cut; ++du) {
         const int u = p.x + du, v = p.y + dv;
         if (mask(v, u) || !blob.roi.contains({u, v})) continue;
         const float d = z(v, u);
-        band_end = d >= lo && d <= hi;
+        band_cut = at_band_end && d >= lo && d <= hi;
+        background_cut =
+            background_cut || (in.foreground && !(*in.foreground)(v, u) && std::abs(d - zp) < step);
       }
-    cut += band_end;
+    band += band_cut;
+    background += !band_cut && background_cut;
   }
-  return static_cast<double>(cut) / static_cast<double>(outline.size());
+  const double n = static_cast<double>(outline.size());
+  return {static_cast<double>(band) / n, static_cast<double>(band + background) / n};
 }
 
 double HandDetector::HandArea(const cv::Mat1f& z, const cv::Mat1b& mask,
@@ -1622,8 +1650,10 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   const cv::Mat1b& mask = buffers_.mask;
   HandBox(z, mask, blob.roi, &f);
   if (!ContourFeatures(mask, blob.roi, &f, &buffers_.outline)) return not_a_hand("no outline");
-  if (BandCutShare(z, mask, blob) > o.max_band_cut_share)
-    return surface("a surface cut by the depth band");
+  const CutShares cut = CutShare(in, mask, blob);
+  if (cut.band > o.max_band_cut_share) return surface("a surface cut by the depth band");
+  if (cut.band_or_background > o.max_background_cut_share)
+    return surface("a surface the background cuts");
   const double area = HandArea(z, mask, blob.roi);
   if (area < o.min_hand_area_m2) return not_a_hand("smaller than a hand", true);
   if (area > o.max_hand_area_m2) return surface("larger than a hand and forearm");

@@ -55,6 +55,12 @@ struct HandDetectorOptions {
   // slice): a forearm leaving the band is 7 cm of a hand's 30 cm (a fist) to
   // 70 cm (fingers spread), a fifth at most.
   double max_band_cut_share = 0.25;
+  // With a learned background, the share that ends where the band does or
+  // where the foreground does on a surface the background holds at the
+  // outline's depth (a body that moved only partly). A hand that moved beside
+  // a still forearm, or whose forearm moved only partly, borders its learned
+  // self along one side of the forearm at most: 20-25 cm of 50-90 cm.
+  double max_background_cut_share = 0.4;
   int max_blobs = 3;
   // A blob too wide for a hand, or cut by the band, may be a surface a hand
   // is held over (a table, a wall): the plane that holds most of it is fitted
@@ -76,6 +82,14 @@ class HandDetector {
   // Detection reuses working images held by the detector: one detector per thread.
   // `z_m`: metric depth (NaN = none).
   HandObservation Detect(const cv::Mat1f& z_m,
+                         const std::optional<IdentityHint>& hint = std::nullopt) const;
+  // The same with a learned background: only `foreground` (255, z_m's size)
+  // can be a hand, and the whole of z_m is what lies around it. Where the
+  // hand's outline meets a surface the background holds at its own depth, the
+  // blob ends because the foreground does, not the surface (a still forearm
+  // beside a moving part, a body part that moved only partly): that is no
+  // fingertip, and counts with the band's cut towards a surface's slice.
+  HandObservation Detect(const cv::Mat1f& z_m, const cv::Mat1b& foreground,
                          const std::optional<IdentityHint>& hint = std::nullopt) const;
   // The same from 11-bit raw codes through `table`, converting only the pixels it
   // looks at (every second pixel, then the hand's region).
@@ -157,9 +171,13 @@ class HandDetector {
   bool ExcludeSupportPlane(const NearestBlob& blob) const;
   // Whether camera-frame point p lies on or behind a plane set aside.
   bool OnSupportPlane(const cv::Vec3f& p) const;
-  // The share of the hand's outline (buffers_.outline) where the surface goes
-  // on beyond the band's far end.
-  double BandCutShare(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob) const;
+  // The shares of the hand's outline (buffers_.outline) where the surface
+  // goes on: beyond the band's far end; that or (with a background) into the
+  // background at the outline's own depth.
+  struct CutShares {
+    double band = 0, band_or_background = 0;
+  };
+  CutShares CutShare(const DepthInput& in, const cv::Mat1b& mask, const NearestBlob& blob) const;
   // The mask's surface at its depth (m^2), from every second pixel.
   double HandArea(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi) const;
   // The hand's full-resolution mask (buffers_.mask) inside the blob's box.

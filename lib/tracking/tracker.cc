@@ -66,8 +66,17 @@ class HandTrackerImpl : public Tracker {
     TrackFrame out = StartFrame(frame, &clock_);
     searched_ = false;
     if (background_.options().enabled()) {
-      searched_ = ForegroundDepth(frame, table_, &background_, &z_);
-      obs_ = searched_ ? detector_.Detect(z_, hint_) : HandObservation();
+      // The whole depth is kept: what lies around the foreground tells a
+      // hand's edge from where the foreground ends on a surface.
+      BackProjector::FrameToDepth(frame, table_, &z_);
+      searched_ = !background_.learning();
+      if (searched_) {
+        foreground_ = background_.Foreground(z_);
+        obs_ = detector_.Detect(z_, foreground_, hint_);
+      } else {
+        background_.Learn(z_);
+        obs_ = HandObservation();
+      }
     } else {
       obs_ = frame.encoding == DepthEncoding::kRaw11
                  ? detector_.Detect(frame.depth, table_, hint_)
@@ -111,6 +120,7 @@ class HandTrackerImpl : public Tracker {
   KalmanSmoother smoother_;
   BackgroundModel background_;
   cv::Mat1f z_;
+  cv::Mat1b foreground_;
   bool searched_ = false;
   FrameClock clock_;
   HandObservation obs_;
@@ -260,6 +270,7 @@ nlohmann::json TrackerOptions::ToJson() const {
           {"min_tip_reach_m", d.min_tip_reach_m},
           {"max_cut_step_m", d.max_cut_step_m},
           {"max_band_cut_share", d.max_band_cut_share},
+          {"max_background_cut_share", d.max_background_cut_share},
           {"max_blobs", d.max_blobs}}},
         {"support_plane",
          {{"model",

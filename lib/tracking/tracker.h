@@ -26,8 +26,10 @@ class Tracker {
   // Features of the last frame (for overlays); may be empty.
   virtual const HandObservation& last_observation() const = 0;
   // The metric depth the last frame was searched in: with a learned background,
-  // the foreground only. Empty while the background is being learned, and where
-  // the tracker worked on the raw codes directly.
+  // the closest tracker's holds the foreground only, the hand tracker's the
+  // whole frame (its detector is given the foreground as a mask). Empty while
+  // the background is being learned, and where the tracker worked on the raw
+  // codes directly.
   virtual const cv::Mat1f& last_depth() const = 0;
 };
 

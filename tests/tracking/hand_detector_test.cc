@@ -186,6 +186,32 @@ TEST(HandDetector, ASlabTheBandCutsAlongAThirdOfItsOutlineIsASurface) {
   EXPECT_EQ(obs.rejected, "a surface cut by the depth band");
 }
 
+// With a learned background only the foreground can be a hand, and the depth
+// around it tells a hand's edge from where the foreground ends. The flat hand
+// in front of a wall is the same hand with its silhouette as the foreground.
+// A body at the hand's depth of which only a hand-shaped part is new (a
+// person who moved partly) is no hand: the foreground ends where the surface
+// goes on. With the body's other pixels cleared, as an image of the
+// foreground alone shows it, that part is taken for a hand.
+TEST(HandDetector, WhereTheForegroundEndsOnASurfaceItIsNoHand) {
+  const FlatHand h = MakeFlatHand();
+  const cv::Mat1b hand = h.z < 1.0f;
+  const HandDetector det(Camera(), {});
+  const HandObservation alone = det.Detect(h.z);
+  const HandObservation fg = det.Detect(h.z, hand);
+  ASSERT_TRUE(fg.points.count("thumb_tip") && fg.points.count("index_tip")) << fg.rejected;
+  for (const char* p : {"thumb_tip", "index_tip", "palm_center"})
+    EXPECT_LT(cv::norm(fg.points.at(p).position_m - alone.points.at(p).position_m), 1e-9) << p;
+  cv::Mat1f body(480, 640, 2.0f);
+  body(cv::Rect(180, 120, 300, 360)).setTo(static_cast<float>(h.depth));
+  const HandObservation cut = det.Detect(body, hand);
+  EXPECT_FALSE(cut.points.count("thumb_tip"));
+  EXPECT_EQ(cut.rejected, "a surface the background cuts");
+  cv::Mat1f cleared = body.clone();
+  cleared.setTo(NAN, hand == 0);
+  EXPECT_TRUE(det.Detect(cleared).points.count("thumb_tip"));
+}
+
 // A palm the image's border cuts cannot be measured (a head or a shoulder at
 // the image's edge has finger-like bumps too): no hand, the reason given. The
 // same hand, upside down (fingers pointing down), found with its palm inside

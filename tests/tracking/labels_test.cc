@@ -167,5 +167,29 @@ TEST(Labels, NoHandOnTheLabelledRealOfficeFrames) {
   }
 }
 
+// The real table recording with the background learned from its first 10
+// frames: what moves is the two people behind the table, whose hands rest on
+// it. Their heads, shoulders and arms moved only partly; each moved part is
+// a piece of a larger surface the background holds at its depth, and none
+// is a hand (a head and an arm were, before the foreground's ends were told
+// from a hand's: 2 frames with preset:paper, 9 with rgbdemo.yaml).
+TEST(Labels, NoHandAmongThePeopleMovingAtTheRealTable) {
+  DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
+  for (const std::string calibration :
+       {std::string("preset:paper"),
+        (std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "calibration" / "rgbdemo.yaml").string()}) {
+    TempDir dir;
+    TrackOptions t;
+    t.input = rec;
+    t.calibration = calibration;
+    t.output = dir / "track";
+    t.tracker.background.frames = 10;
+    const TrackSummary s = RunTrack(t);
+    EXPECT_EQ(s.frames, 96);
+    EXPECT_EQ(s.status_counts.count("tracked"), 0u) << calibration;
+    EXPECT_GT(s.rejected_counts.count("a surface the background cuts"), 0u);
+  }
+}
+
 }  // namespace
 }  // namespace depthgrasp
