@@ -41,7 +41,11 @@ void AddFilterFlags(CLI::App* app, TrackerOptions* t) {
   app->add_option(
          "--kalman-manoeuvre-q", t->kalman.manoeuvre_jerk_noise,
          "filter: white-jerk noise of the constant-acceleration manoeuvre model (m^2/s^5); "
-         "0 = the steady model alone")
+         "0 = none")
+      ->capture_default_str();
+  app->add_option("--kalman-gentle-q", t->kalman.gentle_jerk_noise,
+                  "filter: white-jerk noise of the gentle constant-acceleration model (m^2/s^5); "
+                  "0 = none")
       ->capture_default_str();
   app->add_option("--kalman-r-m", t->kalman.measurement_sigma_m,
                   "filter: measurement noise sigma (m), the start of its estimate")

@@ -81,6 +81,8 @@ Command LiveCommand() {
               o->tracker.kalman.measurement_sigma_m = pen.kalman.measurement_sigma_m;
             if (app->count("--kalman-manoeuvre-q") == 0)
               o->tracker.kalman.manoeuvre_jerk_noise = pen.kalman.manoeuvre_jerk_noise;
+            if (app->count("--kalman-gentle-q") == 0)
+              o->tracker.kalman.gentle_jerk_noise = pen.kalman.gentle_jerk_noise;
             if (app->count("--kalman-fixed-r") == 0)
               o->tracker.kalman.adaptive_noise = pen.kalman.adaptive_noise;
             o->tracker.closest_min_blob_m2 = pen.closest_min_blob_m2;

@@ -35,6 +35,7 @@ cv::Vec3d Tail(const cv::Mat& state) {
 bool KalmanOptions::Check(std::string* error) const {
   return OptionCheck("kalman", error)
       .Gt("accel_noise", accel_noise, 0.0)
+      .Ge("gentle_jerk_noise", gentle_jerk_noise, 0.0)
       .Ge("manoeuvre_jerk_noise", manoeuvre_jerk_noise, 0.0)
       .Gt("switch_probability", switch_probability, 0.0)
       .That(switch_probability < 0.5, "switch_probability", switch_probability, "must be < 0.5")
@@ -52,6 +53,7 @@ bool KalmanOptions::Check(std::string* error) const {
 
 PointKalman::PointKalman(const KalmanOptions& options) : options_(options) {
   q_ = {options.accel_noise};
+  if (options.gentle_jerk_noise > 0) q_.push_back(options.gentle_jerk_noise);
   if (options.manoeuvre_jerk_noise > 0) q_.push_back(options.manoeuvre_jerk_noise);
   for (size_t j = 0; j < q_.size(); ++j) {
     cv::KalmanFilter kf(9, 3, 0, CV_64F);

@@ -1,8 +1,9 @@
 // The tracker's filter per 3D point: an interacting-multiple-model (IMM)
-// estimator over two Kalman filters (cv::KalmanFilter) on position, velocity
+// estimator over three Kalman filters (cv::KalmanFilter) on position, velocity
 // and acceleration: a constant-velocity model with little process noise, for
-// a hand that holds still or moves steadily, and a constant-acceleration model
-// with white jerk, for a manoeuvre. They are mixed every frame by how well each
+// a hand that holds still or moves steadily, and two constant-acceleration
+// models with white jerk: a gentle one, for a hand speeding up or slowing down
+// over a reach, and a manoeuvre. They are mixed every frame by how well each
 // predicted the measurement, so the filter smooths at rest and follows without
 // lag in motion. The measurement noise is estimated from the data: the robust
 // spread of the measurements' second differences over the last second. dt
@@ -26,8 +27,11 @@ namespace depthgrasp {
 
 struct KalmanOptions {
   double accel_noise = 0.0005;         // q of the steady model: white-acceleration density, m^2/s^3
-  double manoeuvre_jerk_noise = 20.0;  // q of the manoeuvre model: white-jerk density, m^2/s^5;
-                                       // 0 = the steady model alone
+  double gentle_jerk_noise = 0.5;      // q of the gentle model: constant acceleration with
+                                       // little white jerk (m^2/s^5), for a hand speeding up
+                                       // or slowing down over a reach; 0 = none
+  double manoeuvre_jerk_noise = 5.0;   // q of the manoeuvre model: white-jerk density, m^2/s^5;
+                                       // 0 = none (both 0: the steady model alone)
   double switch_probability = 0.02;    // chance per frame that the motion changes model
   double outlier_probability = 0.05;   // chance that a measurement is an outlier (the
                                        // models' likelihoods of it are mixed with it)

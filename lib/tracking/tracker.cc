@@ -283,10 +283,12 @@ nlohmann::json TrackerOptions::ToJson() const {
           {"tol_m", d.support_plane_tol_m},
           {"min_area_m2", d.min_support_area_m2}}}}},
       {"kalman",
-       {{"model", k.manoeuvre_jerk_noise > 0 ? "IMM of a constant-velocity model (steady) and a "
-                                               "constant-acceleration model (manoeuvre)"
-                                             : "constant velocity"},
+       {{"model", k.manoeuvre_jerk_noise > 0 || k.gentle_jerk_noise > 0
+                      ? "IMM of a constant-velocity model (steady) and constant-acceleration "
+                        "models (gentle, manoeuvre; those with a jerk noise above 0)"
+                      : "constant velocity"},
         {"accel_noise", k.accel_noise},
+        {"gentle_jerk_noise", k.gentle_jerk_noise},
         {"manoeuvre_jerk_noise", k.manoeuvre_jerk_noise},
         {"switch_probability", k.switch_probability},
         {"outlier_probability", k.outlier_probability},

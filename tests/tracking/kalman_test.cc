@@ -138,7 +138,10 @@ TEST(Kalman, AnImplausibleJumpWaitsForASecondMeasurement) {
 // further from the prediction than a hand can accelerate. It is within reach
 // of the state before the wrong one, and nearer that state's prediction
 // than the wrong one was to its own: the wrong one is undone and the right
-// one taken. (Held back instead, the filter coasted 25 mm off.)
+// one taken. (Held back instead, the filter coasted 25 mm off.) The filter
+// here is the steady and a manoeuvre model (jerk 20 m^2/s^5), whose velocity
+// the wrong one turns that far; with the default models the right one is
+// within reach and both are taken (6 mm off in that frame).
 TEST(Kalman, AWrongMeasurementTakenIsUndoneByTheNextOne) {
   std::mt19937 rng(1);
   std::normal_distribution<double> noise(0.0, 0.0015);
@@ -147,7 +150,10 @@ TEST(Kalman, AWrongMeasurementTakenIsUndoneByTheNextOne) {
     return cv::Vec3d(0.05 * std::sin(2 * M_PI * 1.5 * i / 30.0), 0, 0.7);
   };
   const auto at = [&](int i) { return truth(i) + cv::Vec3d(noise(rng), noise(rng), noise(rng)); };
-  PointKalman kf{KalmanOptions{}};
+  KalmanOptions o;
+  o.gentle_jerk_noise = 0;
+  o.manoeuvre_jerk_noise = 20;
+  PointKalman kf(o);
   for (int i = 0; i < 39; ++i) kf.Update(i / 30.0, at(i));
   ASSERT_TRUE(kf.Update(39 / 30.0, truth(39) + cv::Vec3d(0, 0.016, 0)));
   const auto after = kf.Update(40 / 30.0, at(40));
@@ -215,6 +221,7 @@ TEST(Kalman, AnUncertainPredictionWidensTheGate) {
 TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {
   // One steady model: its prediction stays certain, so max_coast_s decides.
   KalmanOptions o;
+  o.gentle_jerk_noise = 0;
   o.manoeuvre_jerk_noise = 0;
   o.max_coast_s = 0.2;
   PointKalman kf(o);

@@ -67,19 +67,19 @@ void ExpectAcceptance(const Evaluation& ev, const std::string& scene, double p95
   }
 }
 
-// The filter makes no tip's median or p95 worse than its measurements' (within
-// the slacks given), on the frames that have a measurement (the frames it
-// coasts through have no raw error to compare with), and halves the jitter
-// where the hand is at rest.
+// The filter makes no tip's or palm centre's median or p95 worse than its
+// measurements' (within the slacks given), on the frames that have a
+// measurement (the frames it coasts through have no raw error to compare
+// with), and halves the tips' jitter where the hand is at rest.
 void ExpectFilterHelps(const Evaluation& ev, const std::string& scene, double median_slack_mm = 0.0,
                        double p95_slack_mm = 0.0) {
-  for (const char* tip : {"thumb_tip", "index_tip"}) {
+  for (const char* tip : {"thumb_tip", "index_tip", "palm_center"}) {
     const PointEvaluation& p = ev.points.at(tip);
     EXPECT_LE(p.measured_frames_error_3d_mm.median, p.raw_error_3d_mm.median + median_slack_mm)
         << scene << " " << tip;
     EXPECT_LE(p.measured_frames_error_3d_mm.p95, p.raw_error_3d_mm.p95 + p95_slack_mm)
         << scene << " " << tip;
-    if (p.rest_frames < 20) continue;
+    if (p.rest_frames < 20 || tip == std::string("palm_center")) continue;
     EXPECT_LE(p.jitter_rest_filtered_mm, 0.5 * p.jitter_rest_raw_mm) << scene << " " << tip;
   }
 }
@@ -107,7 +107,9 @@ TEST(TrackerAcceptance, Wave) {
   TempDir dir;
   const Evaluation ev = TrackAndScore("wave", dir);
   ExpectAcceptance(ev, "wave");
-  ExpectFilterHelps(ev, "wave");
+  // The palm centre's filtered median is 0.04 mm above its measurements'
+  // (2.0 mm); its p95 is below theirs (5.5 against 6.7 mm).
+  ExpectFilterHelps(ev, "wave", 0.05, 0.0);
   EXPECT_GE(ev.points.at("index_tip").rest_frames, 40);  // both rests are scored
 }
 
@@ -130,9 +132,11 @@ TEST(TrackerAcceptance, Pinch) {
   // its centre jumped by a centimetre from frame to frame).
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 18.0);
   EXPECT_LE(ev.points.at("palm_center").error_3d_mm.p95, 18.0);
-  // The thumb's filtered median and p95 are within 0.05 mm of its
-  // measurements' (1.5 and 3.5 mm), as on the fast pinch.
-  ExpectFilterHelps(ev, "pinch", 0.3, 1.0);
+  // The thumb's filtered p95 is within 0.01 mm of its measurements' (3.5 mm),
+  // and the fast pinch's index median within 0.04 mm (0.8 mm); with the
+  // steady and the manoeuvre model alone, without the gentle one, the palm's
+  // filtered median was 0.5 mm above its measurements' on the fast pinch.
+  ExpectFilterHelps(ev, "pinch", 0.1, 0.1);
 }
 
 // The pinch in half the time, and with the index bending towards the sensor
@@ -157,7 +161,7 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
     EXPECT_LE(ev.points.at("index_tip").error_3d_mm.p95,
               scene == std::string("pinch-fast") ? 5.0 : 8.0)
         << scene;
-    ExpectFilterHelps(ev, scene, 0.3, 1.0);
+    ExpectFilterHelps(ev, scene, 0.1, 0.1);
   }
 }
 
@@ -202,8 +206,8 @@ TEST(TrackerAcceptance, HandSizes) {
 // scene cuts from one part to the next the whole hand jumps 10 cm in a frame;
 // the filter takes it there and then (it held every point back for a frame,
 // 100 mm off, when it judged each alone). Its p95 on the measured frames
-// (thumb 12.7, index 16.6 mm) is within 0.3 mm of the measurements' (13.4 and
-// 18.1 mm here).
+// (thumb 12.4, index 16.4 mm) is below the measurements' (13.4 and 18.0 mm
+// here), and so is its palm's (43.1 and 43.2 mm).
 // The one acceptance run kept under the sanitizers (the others run in the
 // Release suite): its scene takes every path of the search, occluders,
 // surfaces, losses, the jump and coasting.
@@ -213,7 +217,7 @@ TEST(TrackerAcceptance, HardCases) {
   EXPECT_GE(ev.frames_both_tips_detected, 0.70 * ev.frames_both_tips_visible);
   EXPECT_LE(ev.tips_3d_mm.p95, 30.0);
   EXPECT_LE(ev.identity_swaps, 1);
-  ExpectFilterHelps(ev, "hard-cases", 0.0, 0.3);
+  ExpectFilterHelps(ev, "hard-cases");
   // Its first 2.5 s, the fingers pointing at the camera (75 frames): both
   // tips in 45 % of the frames (48 % here; 29 % before fingertips seen
   // end-on, the fronts of finger-sized caps in depth, were looked for where
@@ -241,7 +245,7 @@ void RoundDeviceClock(const std::filesystem::path& from, const std::filesystem::
 
 // The hard cases' p95 is not chaotic: with every frame step rounded to 1 ms
 // or to 10 ms (a device clock of coarser resolution), it moves by less than
-// 10 % (16.5, 16.5 and 16.7 mm here; 20.3, 20.3 and 20.8 mm before fingertips
+// 10 % (16.6, 16.5 and 16.6 mm here; 20.3, 20.3 and 20.8 mm before fingertips
 // seen end-on).
 TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
   DG_RELEASE_ONLY();
@@ -272,10 +276,11 @@ TEST(TrackerAcceptance, DistanceSweep) {
         << b.from_m << "-" << b.to_m << " m";
   }
   EXPECT_EQ(bins, 4);  // 0.5-0.75, ..., 1.25-1.5 m: nearer, the Kinect measures nothing
-  // The measurements' noise grows fourfold over the sweep while the filter's
-  // estimate of it looks back a second: its thumb median is up to 0.2 mm, the
-  // index p95 up to 1.5 mm above theirs.
-  ExpectFilterHelps(ev, "distance-sweep", 0.25, 2.0);
+  // The filtered thumb's median is 0.05 mm above the measurements' (1.3 mm).
+  // With the steady and the manoeuvre model alone it was 0.13 mm above: on
+  // the approach, slowing down steadily, the steady model's velocity ran
+  // ahead of the hand's.
+  ExpectFilterHelps(ev, "distance-sweep", 0.1, 0.0);
 }
 
 }  // namespace
