@@ -57,8 +57,7 @@ void BM_HandTracker(benchmark::State& state, const std::string& scene,
 // The filter as one constant-velocity model with a fixed noise, for the IMM's cost.
 TrackerOptions OneModel() {
   TrackerOptions o;
-  o.kalman.gentle_jerk_noise = 0;
-  o.kalman.manoeuvre_jerk_noise = 0;
+  o.kalman.SteadyModelOnly();
   o.kalman.adaptive_noise = false;
   return o;
 }

@@ -36,8 +36,7 @@ TrackerOptions PenTrackerDefaults() {
   t.closest_min_blob_m2 = 1.5e-4;  // a fingertip seen end-on shows about 2.4 cm2
   t.kalman.measurement_sigma_m = 0.002;
   t.kalman.accel_noise = 4.0;
-  t.kalman.gentle_jerk_noise = 0;  // one model: a pen stroke is steady motion
-  t.kalman.manoeuvre_jerk_noise = 0;
+  t.kalman.SteadyModelOnly();  // a pen stroke is steady motion
   t.kalman.adaptive_noise = false;
   return t;
 }

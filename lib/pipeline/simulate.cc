@@ -110,8 +110,7 @@ Input ReadGroundTruth(const fs::path& path) {
   KalmanOptions ko;
   ko.measurement_sigma_m = 0.001;
   ko.accel_noise = 0.5;
-  ko.gentle_jerk_noise = 0;  // one steady model and the known noise: the truth is exact
-  ko.manoeuvre_jerk_noise = 0;
+  ko.SteadyModelOnly();  // and the known noise: the truth is exact
   ko.adaptive_noise = false;
   KalmanSmoother filter(ko);
   FrameClock clock;

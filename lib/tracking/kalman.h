@@ -46,6 +46,8 @@ struct KalmanOptions {
   double max_speed_m_s = 3.0;    // a hand's top speed: a coasted point is reported only within
   double coast_slack_m = 0.015;  // max_speed_m_s * time since measured + this of the last state
 
+  // The steady model alone, without the constant-acceleration ones.
+  void SteadyModelOnly() { gentle_jerk_noise = manoeuvre_jerk_noise = 0; }
   bool Check(std::string* error) const;
 };
 

@@ -36,12 +36,17 @@ void SetFiltered(const PointState& s, TrackedPoint* p) {
 
 // Whether the frame is left for tracking: while the background is learned it is
 // not. With a learned background, `z` is the frame's depth with only the
-// foreground kept.
+// foreground kept, or, given `foreground`, the whole frame's with the
+// foreground's mask there.
 bool ForegroundDepth(const RawFrame& frame, const DepthTable& table, BackgroundModel* background,
-                     cv::Mat1f* z) {
+                     cv::Mat1f* z, cv::Mat1b* foreground = nullptr) {
   BackProjector::FrameToDepth(frame, table, z);
   if (!background->learning()) {
-    if (background->ready()) background->Apply(z);
+    if (!background->ready()) return true;
+    if (foreground)
+      *foreground = background->Foreground(*z);
+    else
+      background->Apply(z);
     return true;
   }
   background->Learn(*z);
@@ -68,15 +73,8 @@ class HandTrackerImpl : public Tracker {
     if (background_.options().enabled()) {
       // The whole depth is kept: what lies around the foreground tells a
       // hand's edge from where the foreground ends on a surface.
-      BackProjector::FrameToDepth(frame, table_, &z_);
-      searched_ = !background_.learning();
-      if (searched_) {
-        foreground_ = background_.Foreground(z_);
-        obs_ = detector_.Detect(z_, foreground_, hint_);
-      } else {
-        background_.Learn(z_);
-        obs_ = HandObservation();
-      }
+      searched_ = ForegroundDepth(frame, table_, &background_, &z_, &foreground_);
+      obs_ = searched_ ? detector_.Detect(z_, foreground_, hint_) : HandObservation();
     } else {
       obs_ = frame.encoding == DepthEncoding::kRaw11
                  ? detector_.Detect(frame.depth, table_, hint_)

@@ -221,8 +221,7 @@ TEST(Kalman, AnUncertainPredictionWidensTheGate) {
 TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {
   // One steady model: its prediction stays certain, so max_coast_s decides.
   KalmanOptions o;
-  o.gentle_jerk_noise = 0;
-  o.manoeuvre_jerk_noise = 0;
+  o.SteadyModelOnly();
   o.max_coast_s = 0.2;
   PointKalman kf(o);
   const cv::Vec3d v(0.2, 0, 0);
