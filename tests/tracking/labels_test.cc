@@ -3,8 +3,12 @@
 #include "tracking/labels.h"
 
 #include <fstream>
+#include <tuple>
 
+#include "camera/back_projector.h"
+#include "camera/calibration.h"
 #include "core/error.h"
+#include "io/open_recording.h"
 #include "pipeline/track.h"
 #include "synth/recording.h"
 #include "synth_track.h"
@@ -168,8 +172,8 @@ TEST(Labels, NoHandOnTheLabelledRealOfficeFrames) {
 }
 
 // The real table recording with the background learned from its first 10
-// frames: what moves is the two people behind the table, whose hands rest on
-// it. Their heads, shoulders and arms moved only partly; each moved part is
+// frames: what moves is the two people at the table, one of whose hands lies
+// on it. Their heads, shoulders and arms moved only partly; each moved part is
 // a piece of a larger surface the background holds at its depth, and none
 // is a hand (a head and an arm were, before the foreground's ends were told
 // from a hand's: 2 frames with preset:paper, 9 with rgbdemo.yaml).
@@ -188,6 +192,54 @@ TEST(Labels, NoHandAmongThePeopleMovingAtTheRealTable) {
     EXPECT_EQ(s.frames, 96);
     EXPECT_EQ(s.status_counts.count("tracked"), 0u) << calibration;
     EXPECT_GT(s.rejected_counts.count("a surface the background cuts"), 0u);
+  }
+}
+
+// The fist held 0.7 m from the sensor at the real table, its palm centre labelled on
+// every frame from the recording's RGB (datasets/labels/README.md): each
+// label lies on the fist's depth, and the tracker, whose search ends at the
+// thigh in front of it, reports it in none (the README's figure).
+TEST(Labels, TheFistAtTheRealTable) {
+  DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
+  const std::filesystem::path labels_csv = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) /
+                                           "datasets" / "labels" / "fakenect-table-hands-fist.csv";
+  const PixelLabels labels = PixelLabels::Read(labels_csv);
+  // The fist's front through each calibration's depth model (m).
+  for (const auto& [calibration, near_m, far_m] :
+       std::vector<std::tuple<std::string, double, double>>{
+           {"preset:paper", 0.655, 0.675},
+           {(std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "calibration" / "rgbdemo.yaml")
+                .string(),
+            0.685, 0.715}}) {
+    TempDir dir;
+    TrackOptions t;
+    t.input = rec;
+    t.calibration = calibration;
+    t.output = dir / "track";
+    RunTrack(t);
+    EvaluateOptions e;
+    e.track = t.output;
+    e.labels = labels_csv;
+    e.output = dir / "eval";
+    LabelScore score;
+    RunEvaluate(e, &score);
+    EXPECT_EQ(score.hand_frames, 96);
+    EXPECT_EQ(score.none_frames, 0);
+    const LabelPointScore& palm = score.points.at("palm_center");
+    EXPECT_EQ(palm.labelled, 96);
+    EXPECT_EQ(palm.with_depth, 96);
+    EXPECT_EQ(score.hand_frames_tracked, 0) << calibration;
+    // Each label on the fist's front.
+    const Calibration calib = ReadCalibration(t.output / "calibration.yaml");
+    const DepthTable table = MakeDepthTable(calib);
+    const std::unique_ptr<FrameSource> source = OpenRecording(rec, RecordingOptions());
+    for (const auto& [frame, points] : labels.frames) {
+      cv::Mat1f z;
+      BackProjector::FrameToDepth(source->Read(frame), table, &z);
+      const double d = DepthNearPixel(z, points.at("palm_center"));
+      EXPECT_GT(d, near_m) << calibration << " frame " << frame;
+      EXPECT_LT(d, far_m) << calibration << " frame " << frame;
+    }
   }
 }
 
