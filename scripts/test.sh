@@ -4,6 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh "$@"
+echo "test.sh: installed and built in ${SECONDS} s"
 build_dir=build
 [ "${1:-}" = "--sanitize" ] && build_dir=build-asan
 build_dir=${BUILD_DIR:-$build_dir}

@@ -86,6 +86,19 @@ bool IntersectList(const Scene& scene, const std::vector<int>& candidates, const
   return any;
 }
 
+bool AnyHit(const Scene& scene, const std::vector<int>* candidates, const cv::Vec3d& o,
+            const cv::Vec3d& d, double t_min, double t_max) {
+  Hit h;
+  if (!candidates) {
+    for (const Shape& s : scene.shapes)
+      if (Intersect(s, o, d, t_min, t_max, &h)) return true;
+    return false;
+  }
+  for (int id : *candidates)
+    if (Intersect(scene.shapes[static_cast<size_t>(id)], o, d, t_min, t_max, &h)) return true;
+  return false;
+}
+
 HitImage RenderView(const Scene& scene, const View& view, const View::Tiles& tiles) {
   HitImage out;
   RenderView(scene, view, tiles, &out);

@@ -63,5 +63,9 @@ void RenderView(const Scene& scene, const View& view, const View::Tiles& tiles, 
 // Nearest hit along origin + t dir among `candidates`, t in (t_min, t_max).
 bool IntersectList(const Scene& scene, const std::vector<int>& candidates, const cv::Vec3d& origin,
                    const cv::Vec3d& dir, double t_min, double t_max, Hit* hit);
+// Whether any of `candidates` (every shape if null) meets the ray within
+// (t_min, t_max): an occlusion test, which stops at the first hit.
+bool AnyHit(const Scene& scene, const std::vector<int>* candidates, const cv::Vec3d& origin,
+            const cv::Vec3d& dir, double t_min, double t_max);
 
 }  // namespace depthgrasp::synth

@@ -95,14 +95,11 @@ DepthRender KinectSensor::RenderDepth(const Scene& scene, uint64_t seed) const {
       }
       const int pu = static_cast<int>(std::lround(pc.fx * pp[0] / pp[2] + pc.cx));
       const int pv = static_cast<int>(std::lround(pc.fy * pp[1] / pp[2] + pc.cy));
-      Hit blocker;
       const cv::Vec3d dir = pp / pp[2];
       const double t_max = pp[2] - options_.shadow_tolerance_m;
-      const bool blocked =
-          (pu >= 0 && pv >= 0 && pu < pc.width && pv < pc.height)
-              ? IntersectList(scene, ptiles.At(pu, pv), proj, dir, 1e-6, t_max, &blocker)
-              : scene.IntersectAll(proj, dir, 1e-6, t_max, &blocker);
-      if (blocked) shadow(v, u) = 255;
+      const bool in_view = pu >= 0 && pv >= 0 && pu < pc.width && pv < pc.height;
+      if (AnyHit(scene, in_view ? &ptiles.At(pu, pv) : nullptr, proj, dir, 1e-6, t_max))
+        shadow(v, u) = 255;
     }
 
   DepthRender out;

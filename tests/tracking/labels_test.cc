@@ -179,7 +179,7 @@ TEST(Labels, NoHandOnTheLabelledRealOfficeFrames) {
 // from a hand's: 2 frames with preset:paper, 9 with rgbdemo.yaml).
 TEST(Labels, NoHandAmongThePeopleMovingAtTheRealTable) {
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
-  for (const std::string calibration :
+  for (const std::string& calibration :
        {std::string("preset:paper"),
         (std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "calibration" / "rgbdemo.yaml").string()}) {
     TempDir dir;
