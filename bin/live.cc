@@ -90,6 +90,8 @@ Command LiveCommand() {
           ApplyPenFlags(f->pen, &o->app.pen);
           ApplyArmFlags(f->arm, &o->app.arm);
           const LiveSummary s = RunLive(*o);
+          for (const std::string& w : s.track.Warnings())
+            std::fprintf(stderr, "warning: %s\n", w.c_str());
           std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), o->output.string().c_str());
           return 0;
         };

@@ -32,6 +32,8 @@ Command TrackCommand() {
         return [f] {
           f->o.recording = ToRecordingOptions(f->rec);
           const TrackSummary s = RunTrack(f->o);
+          for (const std::string& w : s.Warnings())
+            std::fprintf(stderr, "warning: %s\n", w.c_str());
           std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), f->o.output.string().c_str());
           return 0;
         };

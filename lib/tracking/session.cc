@@ -26,6 +26,20 @@ std::string TrackSummary::BriefReport() const {
   return buf;
 }
 
+std::vector<std::string> TrackSummary::Warnings() const {
+  std::vector<std::string> out;
+  const auto hand = rejected_counts.find(kHandWhileLearning);
+  if (hand == rejected_counts.end()) return out;
+  const auto quiet = rejected_counts.find(kLearning);
+  const int64_t learned = hand->second + (quiet == rejected_counts.end() ? 0 : quiet->second);
+  out.push_back("a hand was in view in " + std::to_string(hand->second) + " of the " +
+                std::to_string(learned) +
+                " frames the background was learned from: the background holds it, and the "
+                "hand is cut off wherever it stays there (--background N needs N frames without "
+                "a hand at the start)");
+  return out;
+}
+
 nlohmann::json TrackSummary::ToJson() const {
   nlohmann::json sk = nlohmann::json::array();
   for (const auto& [f, e] : skipped) sk.push_back({{"frame", f}, {"error", e}});
@@ -35,7 +49,8 @@ nlohmann::json TrackSummary::ToJson() const {
                       {"cpu_ms_median", cpu_ms_median},
                       {"cpu_ms_p99", cpu_ms_p99},
                       {"seconds", seconds},
-                      {"skipped", sk}};
+                      {"skipped", sk},
+                      {"warnings", Warnings()}};
   if (accelerometer)
     j["accelerometer"] = {
         {"x", accelerometer->x}, {"y", accelerometer->y}, {"z", accelerometer->z}};

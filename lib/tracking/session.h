@@ -39,6 +39,9 @@ struct TrackSummary {
   // frames: the gravity a grasp simulation of this run uses.
   std::optional<AccelSample> accelerometer;
   std::string BriefReport() const;
+  // What the user should know of the run: a hand in view while the background
+  // was learned. One line each, without a newline.
+  std::vector<std::string> Warnings() const;
   nlohmann::json ToJson() const;
   // The accelerometer reading of a summary.json's "summary" section, if it has one.
   static std::optional<AccelSample> AccelerometerFromJson(const nlohmann::json& summary);

@@ -74,7 +74,7 @@ class HandTrackerImpl : public Tracker {
       // The whole depth is kept: what lies around the foreground tells a
       // hand's edge from where the foreground ends on a surface.
       searched_ = ForegroundDepth(frame, table_, &background_, &z_, &foreground_);
-      obs_ = searched_ ? detector_.Detect(z_, foreground_, hint_) : HandObservation();
+      obs_ = searched_ ? detector_.Detect(z_, foreground_, hint_) : LearningFrame(z_);
     } else {
       obs_ = frame.encoding == DepthEncoding::kRaw11
                  ? detector_.Detect(frame.depth, table_, hint_)
@@ -113,6 +113,18 @@ class HandTrackerImpl : public Tracker {
   }
 
  private:
+  // A frame the background learns from: nothing is tracked. The detector looks
+  // at the whole depth only to say whether a hand is in view, which the
+  // background will then hold and cut off wherever it stays.
+  HandObservation LearningFrame(const cv::Mat1f& z) const {
+    const HandObservation seen = detector_.Detect(z);
+    HandObservation out;
+    out.rejected = seen.points.count("thumb_tip") && seen.points.count("index_tip")
+                       ? kHandWhileLearning
+                       : kLearning;
+    return out;
+  }
+
   DepthTable table_;
   HandDetector detector_;
   KalmanSmoother smoother_;

@@ -47,6 +47,11 @@ struct TrackerOptions {
   nlohmann::json ToJson() const;
 };
 
+// The reasons a frame the background learns from gives for its lack of a
+// hand: the hand tracker learns it, and says whether a hand was in view.
+inline constexpr const char* kLearning = "the background learns this frame";
+inline constexpr const char* kHandWhileLearning = "a hand in view while the background learns";
+
 std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration, const TrackerOptions& options);
 
 // Metric depth of a frame of either encoding.

@@ -192,6 +192,9 @@ TEST(Labels, NoHandAmongThePeopleMovingAtTheRealTable) {
     EXPECT_EQ(s.frames, 96);
     EXPECT_EQ(s.status_counts.count("tracked"), 0u) << calibration;
     EXPECT_GT(s.rejected_counts.count("a surface the background cuts"), 0u);
+    // Nothing the detector takes for a hand while the background learns.
+    EXPECT_EQ(s.rejected_counts.at(kLearning), 10);
+    EXPECT_TRUE(s.Warnings().empty()) << s.Warnings()[0];
   }
 }
 
