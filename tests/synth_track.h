@@ -9,16 +9,21 @@
 
 namespace depthgrasp::test {
 
-// Renders `s` (its output set to dir/rec) and tracks it into dir/track;
-// returns the track's options (input, calibration, output).
-inline TrackOptions SynthAndTrack(synth::SynthOptions s, const std::filesystem::path& dir) {
+// Renders `s` (its output set to dir/rec) and tracks it into dir/track with
+// `tracker`; returns the track's options (input, calibration, output) and,
+// given `summary`, the run's summary.
+inline TrackOptions SynthAndTrack(synth::SynthOptions s, const std::filesystem::path& dir,
+                                  const TrackerOptions& tracker = {},
+                                  TrackSummary* summary = nullptr) {
   s.output = dir / "rec";
   synth::RunSynth(s);
   TrackOptions t;
   t.input = s.output;
   t.calibration = (s.output / "calibration.yaml").string();
   t.output = dir / "track";
-  RunTrack(t);
+  t.tracker = tracker;
+  const TrackSummary r = RunTrack(t);
+  if (summary) *summary = r;
   return t;
 }
 

@@ -2,8 +2,7 @@
 #include "tracking/tracker.h"
 
 #include "camera/calibration.h"
-#include "pipeline/track.h"
-#include "synth/recording.h"
+#include "synth_track.h"
 #include "test_util.h"
 
 namespace depthgrasp {
@@ -49,14 +48,10 @@ TEST(HandTracker, AHandInViewWhileTheBackgroundLearnsIsSaid) {
   s.scene = "pinch";
   s.seed = 1;
   s.frames = 20;
-  s.output = dir / "rec";
-  synth::RunSynth(s);
-  TrackOptions t;
-  t.input = s.output;
-  t.calibration = (s.output / "calibration.yaml").string();
-  t.output = dir / "track";
-  t.tracker.background.frames = 5;
-  const TrackSummary r = RunTrack(t);
+  TrackerOptions background;
+  background.background.frames = 5;
+  TrackSummary r;
+  TrackOptions t = test::SynthAndTrack(s, dir.path(), background, &r);
   EXPECT_EQ(r.rejected_counts.at(kHandWhileLearning), 5);
   EXPECT_EQ(r.rejected_counts.count(kLearning), 0u);
   ASSERT_EQ(r.Warnings().size(), 1u);
@@ -65,7 +60,7 @@ TEST(HandTracker, AHandInViewWhileTheBackgroundLearnsIsSaid) {
   const int status = track.Column("status");
   for (size_t row = 0; row < 5; ++row) EXPECT_EQ(track.Text(row, status), "no_hand");
   // Without a background the same frames are tracked.
-  t.tracker.background.frames = 0;
+  t.tracker = TrackerOptions();
   t.output = dir / "track0";
   const TrackSummary plain = RunTrack(t);
   EXPECT_GE(plain.status_counts.at("tracked"), 18);
