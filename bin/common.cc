@@ -30,6 +30,10 @@ void AddBackgroundFlags(CLI::App* app, BackgroundOptions* o) {
   app->add_option("--background-sigmas", o->sigmas,
                   "... and this many of the pixel's spread and the sensor's noise")
       ->capture_default_str();
+  app->add_option("--background-uncover", o->uncover_frames,
+                  "a pixel read farther than its background for N frames in a row takes the new "
+                  "depth (what was learned there has left; 0 = never)")
+      ->capture_default_str();
 }
 
 void AddFilterFlags(CLI::App* app, TrackerOptions* t) {

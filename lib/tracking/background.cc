@@ -18,7 +18,8 @@ bool BackgroundOptions::Check(std::string* error) const {
       .Finite("min_margin_m", min_margin_m)
       .Ge("sigmas", sigmas, 0.0)
       .Finite("sigmas", sigmas)
-      .Ge("open_px", open_px, 0);
+      .Ge("open_px", open_px, 0)
+      .Ge("uncover_frames", uncover_frames, 0);
   return c.ok();
 }
 
@@ -27,9 +28,11 @@ nlohmann::json BackgroundOptions::ToJson() const {
           {"min_margin_m", min_margin_m},
           {"sigmas", sigmas},
           {"open_px", open_px},
+          {"uncover_frames", uncover_frames},
           {"model",
            "per-pixel median depth of the first frames; foreground is nearer by more than "
-           "max(min_margin_m, sigmas * max(spread, Kinect noise at that depth))"}};
+           "max(min_margin_m, sigmas * max(spread, Kinect noise at that depth)); a pixel read "
+           "farther than that for uncover_frames frames in a row takes the new depth"}};
 }
 
 double KinectDepthSigmaM(double z_m) { return 1.425e-3 * z_m * z_m; }
@@ -74,16 +77,50 @@ void BackgroundModel::Finish() {
       auto dmid = deviations.begin() + deviations.size() / 2;
       std::nth_element(deviations.begin(), dmid, deviations.end());
       const double spread = 1.4826 * *dmid;
-      const double margin = std::max(options_.min_margin_m,
-                                     options_.sigmas * std::max(spread, KinectDepthSigmaM(median)));
       median_(v, u) = median;
       spread_(v, u) = static_cast<float>(spread);
-      threshold_(v, u) = static_cast<float>(median - margin);
+      threshold_(v, u) = Threshold(median, spread);
     }
   }
   frames_.clear();
   frames_.shrink_to_fit();
+  behind_ = cv::Mat1w::zeros(size);
   learned_ = true;
+}
+
+float BackgroundModel::Threshold(float z, double s) const {
+  const double margin =
+      std::max(options_.min_margin_m, options_.sigmas * std::max(s, KinectDepthSigmaM(z)));
+  return static_cast<float>(z - margin);
+}
+
+void BackgroundModel::Uncover(const cv::Mat1f& z_m) {
+  DG_CHECK(learned_);
+  if (options_.uncover_frames <= 0) return;
+  if (z_m.size() != median_.size())
+    throw DataError({}, "background: frame size differs from the learned background");
+  const auto needed = static_cast<uint16_t>(std::min(options_.uncover_frames, 65535));
+  for (int v = 0; v < z_m.rows; ++v) {
+    const float* z = z_m[v];
+    float* median = median_[v];
+    float* spread = spread_[v];
+    float* threshold = threshold_[v];
+    uint16_t* behind = behind_[v];
+    for (int u = 0; u < z_m.cols; ++u) {
+      // Farther than the background by its margin (median - threshold); a
+      // pixel never learned has no background to be behind.
+      if (!(median[u] > 0 && z[u] > 2 * median[u] - threshold[u])) {
+        behind[u] = 0;
+        continue;
+      }
+      if (++behind[u] < needed) continue;
+      median[u] = z[u];
+      spread[u] = 0;
+      threshold[u] = Threshold(z[u], 0);
+      behind[u] = 0;
+      ++uncovered_;
+    }
+  }
 }
 
 cv::Mat1b BackgroundModel::Foreground(const cv::Mat1f& z_m) const {

@@ -16,6 +16,9 @@ struct BackgroundOptions {
   double min_margin_m = 0.02;  // foreground lies at least this far in front of the background
   double sigmas = 4.0;         // ... and this many of the pixel's spread and of the sensor's noise
   int open_px = 1;             // radius of the opening that removes speckle from the mask
+  int uncover_frames = 15;     // a pixel read farther than its background (beyond the margin)
+                               // in this many frames in a row takes the new depth: what was
+                               // learned there has left (0 = the background never changes)
   bool enabled() const { return frames > 0; }
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
@@ -38,6 +41,14 @@ class BackgroundModel {
   cv::Mat1b Foreground(const cv::Mat1f& z_m) const;
   // Clears (sets to 0, no depth) every pixel of z_m that is not foreground.
   void Apply(cv::Mat1f* z_m) const;
+  // After learning, with each frame: the background only moves back. Where a
+  // pixel has read farther than the background by more than its margin for
+  // uncover_frames frames in a row, what was learned there was in front of
+  // the scene and has left (a hand in view while learning); the background
+  // takes the pixel's depth now. Nothing in front of the scene is ever learned.
+  void Uncover(const cv::Mat1f& z_m);
+  // Pixels whose background Uncover has moved back so far.
+  int64_t uncovered() const { return uncovered_; }
   // Per pixel: median depth (0 = never valid), spread (1.4826 MAD), threshold.
   const cv::Mat1f& median_m() const { return median_; }
   const cv::Mat1f& spread_m() const { return spread_; }
@@ -51,7 +62,12 @@ class BackgroundModel {
 
   BackgroundOptions options_;
   std::vector<cv::Mat1f> frames_;
+  // The threshold below which a depth is foreground, at depth z with spread s.
+  float Threshold(float z, double s) const;
+
   cv::Mat1f median_, spread_, threshold_;
+  cv::Mat1w behind_;  // frames in a row each pixel has read farther than its background
+  int64_t uncovered_ = 0;
   bool learned_ = false;
   mutable cv::Mat1b mask_;
 };

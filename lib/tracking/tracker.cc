@@ -43,6 +43,7 @@ bool ForegroundDepth(const RawFrame& frame, const DepthTable& table, BackgroundM
   BackProjector::FrameToDepth(frame, table, z);
   if (!background->learning()) {
     if (!background->ready()) return true;
+    background->Uncover(*z);
     if (foreground)
       *foreground = background->Foreground(*z);
     else

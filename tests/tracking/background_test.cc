@@ -86,6 +86,50 @@ TEST(Background, OpeningRemovesSpeckle) {
   EXPECT_LE(cv::countNonZero(fg), 400);
 }
 
+// An object held in front of the wall while learning, which then leaves: its
+// place is background at the object's depth, so the object back there is not
+// foreground. Once the wall has been read there for uncover_frames frames in
+// a row the background moves back to it, and the object is foreground again.
+// A single frame of the wall (a flicker) moves nothing, and nothing nearer
+// than the background is ever learned.
+TEST(Background, WhatWasLearnedInFrontAndLeftIsUncovered) {
+  std::mt19937 rng(7);
+  BackgroundOptions o;
+  o.frames = 15;
+  o.open_px = 0;
+  BackgroundModel m(o);
+  const cv::Rect object(200, 150, 60, 40), other(400, 300, 30, 30);
+  auto with_object = [&](int i, const cv::Rect& where) {
+    cv::Mat1f z = Wall(&rng, i);
+    z(where).setTo(0.8f);
+    return z;
+  };
+  for (int i = 0; i < o.frames; ++i) m.Learn(with_object(i, object));
+  EXPECT_EQ(cv::countNonZero(m.Foreground(with_object(0, object))(object)), 0);
+  // One frame of the wall there, then the object back: nothing moved.
+  m.Uncover(Wall(&rng, 0));
+  m.Uncover(with_object(0, object));
+  EXPECT_EQ(m.uncovered(), 0);
+  // The object elsewhere for uncover_frames frames: its old place shows the
+  // wall; the other place, in front of the background, stays as it was.
+  for (int i = 0; i < o.uncover_frames - 1; ++i) m.Uncover(with_object(i, other));
+  EXPECT_EQ(m.uncovered(), 0);
+  EXPECT_EQ(cv::countNonZero(m.Foreground(with_object(0, object))(object)), 0);
+  m.Uncover(with_object(0, other));
+  EXPECT_EQ(m.uncovered(), object.area());
+  EXPECT_NEAR(m.median_m()(170, 230), 1.5, 0.01);
+  EXPECT_NEAR(m.median_m()(310, 410), 1.5, 0.01);
+  EXPECT_EQ(cv::countNonZero(m.Foreground(with_object(0, object))(object)), object.area());
+  EXPECT_EQ(cv::countNonZero(m.Foreground(Wall(&rng, 0))), 0);
+  // Off: the background never changes.
+  o.uncover_frames = 0;
+  BackgroundModel fixed(o);
+  for (int i = 0; i < o.frames; ++i) fixed.Learn(with_object(i, object));
+  for (int i = 0; i < 30; ++i) fixed.Uncover(Wall(&rng, i));
+  EXPECT_EQ(fixed.uncovered(), 0);
+  EXPECT_EQ(cv::countNonZero(fixed.Foreground(with_object(0, object))(object)), 0);
+}
+
 TEST(Background, MarginGrowsWithTheSensorNoise) {
   // At 3.5 m the Kinect's noise is 17 mm: 4 sigma is 70 mm, more than the 2 cm margin.
   EXPECT_NEAR(KinectDepthSigmaM(3.5), 0.01746, 1e-4);
