@@ -12,6 +12,7 @@
 #include "io/pgm_source.h"
 #include "synth/sensor.h"
 #include "synth/sequences.h"
+#include "tracking/background.h"
 #include "tracking/tracker.h"
 
 namespace {
@@ -78,6 +79,32 @@ BENCHMARK_CAPTURE(BM_HandTracker, open_hand_one_model, std::string("open-hand"),
 BENCHMARK_CAPTURE(BM_HandTracker, hard_cases, std::string("hard-cases"), TrackerOptions{})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
+
+// The background model's work per frame after learning (--background): the
+// foreground mask and the check for what has left its learned place, on a
+// noisy 640x480 wall at 1.5 m.
+void BM_Background(benchmark::State& state, bool uncover) {
+  cv::setNumThreads(1);
+  BackgroundOptions o;
+  o.frames = 10;
+  o.uncover_frames = uncover ? 15 : 0;
+  BackgroundModel m(o);
+  cv::RNG rng(1);
+  std::vector<cv::Mat1f> frames(16);
+  for (cv::Mat1f& z : frames) {
+    z.create(480, 640);
+    rng.fill(z, cv::RNG::NORMAL, 1.5, 0.002);
+  }
+  for (int i = 0; i < o.frames; ++i) m.Learn(frames[static_cast<size_t>(i)]);
+  size_t k = 0;
+  for (auto _ : state) {
+    const cv::Mat1f& z = frames[k++ % frames.size()];
+    m.Uncover(z);
+    benchmark::DoNotOptimize(m.Foreground(z).data);
+  }
+}
+BENCHMARK_CAPTURE(BM_Background, foreground, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Background, foreground_and_uncover, true)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

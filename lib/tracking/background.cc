@@ -55,6 +55,7 @@ void BackgroundModel::Finish() {
   median_.create(size);
   spread_.create(size);
   threshold_.create(size);
+  far_.create(size);
   std::vector<float> samples, deviations;
   samples.reserve(frames_.size());
   deviations.reserve(frames_.size());
@@ -64,9 +65,10 @@ void BackgroundModel::Finish() {
       for (const auto& f : frames_)
         if (const float z = f(v, u); z > 0 && std::isfinite(z)) samples.push_back(z);
       if (samples.empty()) {
+        // Never valid: anything seen there later is foreground, and nothing behind.
         median_(v, u) = 0;
         spread_(v, u) = 0;
-        threshold_(v, u) = std::numeric_limits<float>::infinity();
+        threshold_(v, u) = far_(v, u) = std::numeric_limits<float>::infinity();
         continue;
       }
       auto mid = samples.begin() + samples.size() / 2;
@@ -76,10 +78,7 @@ void BackgroundModel::Finish() {
       for (float z : samples) deviations.push_back(std::abs(z - median));
       auto dmid = deviations.begin() + deviations.size() / 2;
       std::nth_element(deviations.begin(), dmid, deviations.end());
-      const double spread = 1.4826 * *dmid;
-      median_(v, u) = median;
-      spread_(v, u) = static_cast<float>(spread);
-      threshold_(v, u) = Threshold(median, spread);
+      Set(v, u, median, 1.4826 * *dmid);
     }
   }
   frames_.clear();
@@ -88,10 +87,13 @@ void BackgroundModel::Finish() {
   learned_ = true;
 }
 
-float BackgroundModel::Threshold(float z, double s) const {
+void BackgroundModel::Set(int v, int u, float z, double spread) {
   const double margin =
-      std::max(options_.min_margin_m, options_.sigmas * std::max(s, KinectDepthSigmaM(z)));
-  return static_cast<float>(z - margin);
+      std::max(options_.min_margin_m, options_.sigmas * std::max(spread, KinectDepthSigmaM(z)));
+  median_(v, u) = z;
+  spread_(v, u) = static_cast<float>(spread);
+  threshold_(v, u) = static_cast<float>(z - margin);
+  far_(v, u) = static_cast<float>(z + margin);
 }
 
 void BackgroundModel::Uncover(const cv::Mat1f& z_m) {
@@ -99,24 +101,30 @@ void BackgroundModel::Uncover(const cv::Mat1f& z_m) {
   if (options_.uncover_frames <= 0) return;
   if (z_m.size() != median_.size())
     throw DataError({}, "background: frame size differs from the learned background");
-  const auto needed = static_cast<uint16_t>(std::min(options_.uncover_frames, 65535));
+  const int needed = std::min(options_.uncover_frames, 65535);
+  // Each pixel's frames in a row farther than its background's far bound
+  // (branch-free, for the compiler to vectorise); the background moves only
+  // where a count reaches `needed`.
+  int most = 0;
   for (int v = 0; v < z_m.rows; ++v) {
     const float* z = z_m[v];
-    float* median = median_[v];
-    float* spread = spread_[v];
-    float* threshold = threshold_[v];
+    const float* far = far_[v];
+    uint16_t* behind = behind_[v];
+    uint16_t row_most = 0;
+    for (int u = 0; u < z_m.cols; ++u) {
+      const auto keep = static_cast<uint16_t>(-static_cast<int>(z[u] > far[u]));
+      const auto b = static_cast<uint16_t>((behind[u] + 1) & keep);
+      behind[u] = b;
+      row_most = b > row_most ? b : row_most;
+    }
+    most = std::max<int>(most, row_most);
+  }
+  if (most < needed) return;
+  for (int v = 0; v < z_m.rows; ++v) {
     uint16_t* behind = behind_[v];
     for (int u = 0; u < z_m.cols; ++u) {
-      // Farther than the background by its margin (median - threshold); a
-      // pixel never learned has no background to be behind.
-      if (!(median[u] > 0 && z[u] > 2 * median[u] - threshold[u])) {
-        behind[u] = 0;
-        continue;
-      }
-      if (++behind[u] < needed) continue;
-      median[u] = z[u];
-      spread[u] = 0;
-      threshold[u] = Threshold(z[u], 0);
+      if (behind[u] < needed) continue;
+      Set(v, u, z_m(v, u), 0);
       behind[u] = 0;
       ++uncovered_;
     }

@@ -62,10 +62,11 @@ class BackgroundModel {
 
   BackgroundOptions options_;
   std::vector<cv::Mat1f> frames_;
-  // The threshold below which a depth is foreground, at depth z with spread s.
-  float Threshold(float z, double s) const;
+  // The pixel's background: depth z with spread s, and its bounds.
+  void Set(int v, int u, float z, double spread);
 
   cv::Mat1f median_, spread_, threshold_;
+  cv::Mat1f far_;     // a depth beyond this is behind the background (its margin past it)
   cv::Mat1w behind_;  // frames in a row each pixel has read farther than its background
   int64_t uncovered_ = 0;
   bool learned_ = false;
