@@ -59,12 +59,11 @@ class BackgroundModel {
 
  private:
   void Finish();
-
-  BackgroundOptions options_;
-  std::vector<cv::Mat1f> frames_;
   // The pixel's background: depth z with spread s, and its bounds.
   void Set(int v, int u, float z, double spread);
 
+  BackgroundOptions options_;
+  std::vector<cv::Mat1f> frames_;
   cv::Mat1f median_, spread_, threshold_;
   cv::Mat1f far_;     // a depth beyond this is behind the background (its margin past it)
   cv::Mat1w behind_;  // frames in a row each pixel has read farther than its background
