@@ -286,8 +286,8 @@ cv::Mat3b DrawErrorTraces(const std::vector<ErrorRow>& rows, int64_t frames) {
     plot.Line(x, y, {200, 100, 30}, 1);
   }
   if (names.empty())
-    cv::putText(img, "no point scored: no frame shows a hand point to score", {20, 80},
-                cv::FONT_HERSHEY_SIMPLEX, 0.6, {60, 60, 60}, 1, cv::LINE_AA);
+    cv::putText(img, "no point scored: the track reports no point where the truth shows one",
+                {20, 80}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {60, 60, 60}, 1, cv::LINE_AA);
   return img;
 }
 
