@@ -1,6 +1,7 @@
 // The static scene, learned from the first frames of a run: per pixel the
 // median metric depth and its spread. Afterwards only foreground can be a hand
 // or a pen: valid pixels nearer than the background by more than its noise.
+// The background then only moves back, where what it learned has left.
 // Shared by the trackers (`--background N`) and the applications built on them.
 #pragma once
 

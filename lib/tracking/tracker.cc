@@ -29,6 +29,12 @@ TrackFrame StartFrame(const RawFrame& frame, FrameClock* clock) {
   return out;
 }
 
+// Whether a map of points by name holds both fingertips a frame is tracked by.
+template <typename Points>
+bool HasThumbAndIndex(const Points& points) {
+  return points.count("thumb_tip") && points.count("index_tip");
+}
+
 void SetFiltered(const PointState& s, TrackedPoint* p) {
   p->filtered_m = s.position_m;
   p->velocity_m_s = s.velocity_m_s;
@@ -83,7 +89,7 @@ class HandTrackerImpl : public Tracker {
     }
     std::map<std::string, cv::Vec3d> measured;
     for (const auto& [name, p] : obs_.points) measured[name] = p.position_m;
-    const bool tips = obs_.points.count("thumb_tip") && obs_.points.count("index_tip");
+    const bool tips = HasThumbAndIndex(obs_.points);
     const auto filtered = smoother_.Update(out.t_s, measured, HandPointNames());
     for (const auto& name : HandPointNames()) {
       TrackedPoint tp;
@@ -94,7 +100,7 @@ class HandTrackerImpl : public Tracker {
       }
       out.points[name] = tp;
     }
-    const bool have_filtered = filtered.count("thumb_tip") && filtered.count("index_tip");
+    const bool have_filtered = HasThumbAndIndex(filtered);
     if (tips) {
       out.status = TrackStatus::kTracked;
       hint_ = obs_.identity;
@@ -120,9 +126,7 @@ class HandTrackerImpl : public Tracker {
   HandObservation LearningFrame(const cv::Mat1f& z) const {
     const HandObservation seen = detector_.Detect(z);
     HandObservation out;
-    out.rejected = seen.points.count("thumb_tip") && seen.points.count("index_tip")
-                       ? kHandWhileLearning
-                       : kLearning;
+    out.rejected = HasThumbAndIndex(seen.points) ? kHandWhileLearning : kLearning;
     return out;
   }
 
