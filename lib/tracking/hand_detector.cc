@@ -983,6 +983,7 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips,
         c.valley = i;
         c.hinted_a_is_thumb = keep <= swap;
         c.contradicted = hint->contradicted;
+        c.borne_out = hint->borne_out;
       }
     }
   }
@@ -1141,12 +1142,17 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
     margin_m = std::abs(da - db);
   }
   // Identities are kept from the last frame, unless the shape has clearly said
-  // the other way round for kIdentityFrames frames in a row.
+  // the other way round for kIdentityFrames frames in a row; those first taken
+  // where the shape was unclear, and never clearly said since, give way to the
+  // first frame that clearly says otherwise.
   constexpr int kIdentityFrames = 3;
+  const bool clear = margin_m > options_.identity_margin_m;
   int contradicted = 0;
+  bool borne_out = clear;
   if (web.hinted_a_is_thumb) {
-    if (*web.hinted_a_is_thumb != a_is_thumb && margin_m > options_.identity_margin_m)
-      contradicted = web.contradicted + 1;
+    if (*web.hinted_a_is_thumb != a_is_thumb && clear)
+      contradicted = web.borne_out ? web.contradicted + 1 : kIdentityFrames;
+    borne_out = web.borne_out || clear;
     if (contradicted < kIdentityFrames)
       a_is_thumb = *web.hinted_a_is_thumb;
     else
@@ -1171,8 +1177,8 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   // The thumb is thicker than the fingers: its centre lies further behind the skin.
   cv::Vec3d& thumb = obs->points["thumb_tip"].position_m;
   thumb += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(thumb);
-  obs->identity = a_is_thumb ? IdentityHint{pa, pb, contradicted, thumb[2]}
-                             : IdentityHint{pb, pa, contradicted, thumb[2]};
+  obs->identity = a_is_thumb ? IdentityHint{pa, pb, contradicted, borne_out, thumb[2]}
+                             : IdentityHint{pb, pa, contradicted, borne_out, thumb[2]};
   return true;
 }
 
@@ -1333,7 +1339,8 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
   obs->points["index_tip"] = *i3;
   cv::Vec3d& t = obs->points["thumb_tip"].position_m;
   t += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(t);
-  obs->identity = IdentityHint{tips[*thumb].p, tips[*index].p, hint.contradicted, t[2]};
+  obs->identity =
+      IdentityHint{tips[*thumb].p, tips[*index].p, hint.contradicted, hint.borne_out, t[2]};
   obs->hand_found = true;
   obs->rejected.clear();
   return true;

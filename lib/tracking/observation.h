@@ -57,6 +57,10 @@ struct IdentityHint {
   // Frames in a row that the hand's shape has clearly said the other way round
   // (a wrong start, kept since): after a few, the shape wins.
   int contradicted = 0;
+  // Whether the shape has ever clearly said these identities (by the
+  // detector's identity margin). One never borne out, taken where it was
+  // unclear, gives way to the first frame that clearly says otherwise.
+  bool borne_out = true;
   double thumb_depth_m = NAN;  // the thumb tip's depth (NaN: not known)
 };
 

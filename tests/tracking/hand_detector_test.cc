@@ -263,6 +263,25 @@ TEST(HandDetector, TheShapeOverrulesAWrongHintInTime) {
   EXPECT_LT(thumb_off[3], 15);  // and the right identities are kept
 }
 
+// Identities first taken where the shape was unclear, and never clearly said
+// since, give way to the first frame that clearly says otherwise; those the
+// shape has borne out are kept through it (above).
+TEST(HandDetector, AnIdentityNeverBorneOutGivesWayAtOnce) {
+  const FlatHand h = MakeFlatHand();
+  const HandDetector det(Camera(), {});
+  IdentityHint unclear{h.index_tip, h.thumb_tip};
+  unclear.borne_out = false;
+  const HandObservation obs = det.Detect(h.z, unclear);
+  ASSERT_TRUE(obs.points.count("thumb_tip")) << obs.rejected;
+  EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), 15);
+  ASSERT_TRUE(obs.identity);
+  EXPECT_TRUE(obs.identity->borne_out);  // this frame said it clearly
+  EXPECT_EQ(obs.identity->contradicted, 0);
+  const HandObservation kept = det.Detect(h.z, IdentityHint{h.index_tip, h.thumb_tip});
+  ASSERT_TRUE(kept.points.count("thumb_tip"));
+  EXPECT_GT(cv::norm(kept.points.at("thumb_tip").pixel - h.thumb_tip), 50);
+}
+
 // A fingertip in front of its finger joins it by a neck of 4 pixels (the
 // sensor's shadow takes the rest of the seam): the opening would cut it off,
 // and the tip would be read at the finger's cut end; it is read at the tip.

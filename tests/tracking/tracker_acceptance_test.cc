@@ -11,12 +11,14 @@ namespace {
 
 using test::TempDir;
 
-// The synthetic scene `scene` (seed 1) rendered into dir/scene, with the
-// hand at hand_scale times the default's size (0: the scene's own).
-std::filesystem::path Render(const std::string& scene, const TempDir& dir, double hand_scale = 0) {
+// The synthetic scene `scene` (seed 1 unless given) rendered into dir/scene,
+// with the hand at hand_scale times the default's size (0: the scene's own).
+std::filesystem::path Render(const std::string& scene, const TempDir& dir, double hand_scale = 0,
+                             uint32_t seed = 1) {
   synth::SynthOptions s;
   s.scene = scene;
   s.hand_scale = hand_scale;
+  s.seed = seed;
   s.output = dir / (hand_scale > 0 ? scene + "-" + std::to_string(hand_scale) : scene);
   synth::RunSynth(s);
   return s.output;
@@ -230,6 +232,21 @@ TEST(TrackerAcceptance, HardCases) {
   EXPECT_EQ(at_camera.frames_both_tips_visible, 75);
   EXPECT_GE(at_camera.frames_both_tips_detected, 0.45 * at_camera.frames_both_tips_visible);
   EXPECT_LE(at_camera.tips_3d_mm.p95, 30.0);
+}
+
+// Another seed's hard cases: another noise, and the hand first found where
+// its shape cannot tell thumb from index (the index pointing at the camera
+// beside the curled fingers). Identities taken there give way to the first
+// frame that tells them clearly: with them kept until three such frames in a
+// row, thumb and index were swapped for the 11 frames after the hand was
+// found (a p95 of 32.4 mm and 9 swaps; 17.6 mm and 1 here).
+TEST(TrackerAcceptance, HardCasesAnotherSeed) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  const Evaluation ev = TrackAndScoreRecording(Render("hard-cases", dir, 0, 4), dir, "seed4");
+  EXPECT_GE(ev.frames_both_tips_detected, 0.70 * ev.frames_both_tips_visible);
+  EXPECT_LE(ev.tips_3d_mm.p95, 30.0);
+  EXPECT_LE(ev.identity_swaps, 1);
 }
 
 // A copy of the fakenect recording `from` in `to` with every device timestamp
