@@ -757,7 +757,7 @@ bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, H
 }
 
 void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const cv::Rect& roi,
-                            HandFeatures* f) {
+                            HandFeatures* f, bool ridge) {
   // The distance transform of `palm` at half resolution (a palm is ~60 px
   // across there), refined at full resolution around its maximum, which must
   // be in the hand's mask (`palm` may hold other surfaces of the band).
@@ -781,12 +781,25 @@ void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const 
   const cv::Rect support =
       cv::Rect(around.x - r, around.y - r, around.width + 2 * r, around.height + 2 * r) & roi;
   cv::Mat1f fine;
-  cv::distanceTransform(palm(support - roi.tl()), fine, cv::DIST_L2, 3);
+  cv::distanceTransform(palm(support - roi.tl()), fine, cv::DIST_L2,
+                        ridge ? cv::DIST_MASK_PRECISE : cv::DIST_MASK_3);
   double fine_max = -1;
   cv::Point fine_loc;
   cv::minMaxLoc(fine(around - support.tl()), nullptr, &fine_max, nullptr, &fine_loc, mask(around));
   f->palm_pixel = fine_loc + around.tl();
   f->palm_radius_px = static_cast<float>(fine_max);
+  if (!ridge) return;
+  // A palm is longer than it is wide: its largest inscribed circle can slide
+  // along it, and the single largest distance lands anywhere on that ridge
+  // from frame to frame (a centimetre apart on a pinching hand). The ridge's
+  // middle does not: the centroid of the connected centres within half a
+  // pixel of the largest.
+  cv::Mat1b top = (fine >= fine_max - 0.5) & mask(support);
+  cv::Rect ridge_box;
+  cv::floodFill(top, fine_loc + around.tl() - support.tl(), 128, &ridge_box, 0, 0, 8);
+  const cv::Moments m = cv::moments(top(ridge_box) == 128, true);
+  f->palm_pixel = cv::Point2f(static_cast<float>(m.m10 / m.m00 + ridge_box.x + support.x),
+                              static_cast<float>(m.m01 / m.m00 + ridge_box.y + support.y));
 }
 
 double HandDetector::PalmDepth(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f) {
@@ -875,18 +888,27 @@ PointObservation HandDetector::PalmCentre(const cv::Mat1f& z, const cv::Mat1b& m
   cv::dilate(mask(roi), w.near_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
   cv::bitwise_and(w.palm_band, w.near_mask, w.palm_band);
   cv::bitwise_or(w.palm_band, mask(roi), w.palm_band);
+  // Its circle centred on its ridge (FindPalm).
   HandFeatures filled;
-  FindPalm(mask, w.palm_band, roi, &filled);
+  FindPalm(mask, w.palm_band, roi, &filled, true);
+  const auto at = [&](const HandFeatures& c) -> std::optional<PointObservation> {
+    const double palm_z = PalmDepth(z, mask, c);
+    if (!std::isfinite(palm_z)) return std::nullopt;
+    const cv::Vec3d skin = BackProject(c.palm_pixel, palm_z);
+    return PointObservation{c.palm_pixel, skin + half * cv::normalize(skin)};
+  };
   // That band holds the mask: its circle is at least the mask's. One centred
   // outside the mask's circle is another region's (fingers and the shadows
-  // between them, a hand seen edge-on).
-  if (filled.palm_radius_px <= f.palm_radius_px ||
-      Dist(filled.palm_pixel, f.palm_pixel) > f.palm_radius_px)
-    return out;
-  const double palm_z = PalmDepth(z, mask, filled);
-  if (!std::isfinite(palm_z)) return out;
-  const cv::Vec3d skin = BackProject(filled.palm_pixel, palm_z);
-  return {filled.palm_pixel, skin + half * cv::normalize(skin)};
+  // between them, a hand seen edge-on); then the mask's own circle, centred
+  // on its ridge alike, is the palm's.
+  if (filled.palm_radius_px > f.palm_radius_px &&
+      Dist(filled.palm_pixel, f.palm_pixel) <= f.palm_radius_px)
+    if (const auto p = at(filled)) return *p;
+  HandFeatures own;
+  FindPalm(mask, mask(roi), roi, &own, true);
+  if (own.palm_radius_px > 0)
+    if (const auto p = at(own)) return *p;
+  return out;
 }
 
 HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,

@@ -201,8 +201,10 @@ class HandDetector {
                               std::vector<cv::Point>* outline);
   // The centre and radius of the largest inscribed circle of `palm` (ROI-sized:
   // the mask in `roi`, or its band with the shadows filled) centred in `mask`.
+  // `ridge`: the exact distance, and the centre in the middle of the ridge of
+  // centres whose circles are within half a pixel as large (PalmCentre).
   static void FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const cv::Rect& roi,
-                       HandFeatures* f);
+                       HandFeatures* f, bool ridge = false);
   // The palm centre reported: the inscribed circle of the hand's band with
   // its shadows filled (FillShadows), where the mask's circle (f, palm: what
   // the hand's shape is judged by) was cut short by them.

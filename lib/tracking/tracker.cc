@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 
 #include <opencv2/imgproc.hpp>
 
@@ -40,6 +41,35 @@ void SetFiltered(const PointState& s, TrackedPoint* p) {
   p->velocity_m_s = s.velocity_m_s;
 }
 
+// The palm's size over the last frames. A palm keeps its size: an inscribed
+// circle under 0.9 of its median over the last five frames was cut short (by
+// the curled fingers' shadows, or a gap between fingers), and its centre moved
+// with it, by a centimetre on a pinching hand. Such a palm centre is reported
+// as measured but not filtered: the filter coasts through it. A palm turning
+// edge-on shrinks too, but the median follows it within three frames.
+class PalmSize {
+ public:
+  // Whether a palm of radius r_m (m) is as large as the last frames'; it is
+  // then one of them.
+  bool Plausible(double r_m) {
+    bool plausible = true;
+    if (recent_.size() >= kMinFrames) {
+      std::vector<double> r(recent_.begin(), recent_.end());
+      std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+      plausible = r_m >= kMinShare * r[r.size() / 2];
+    }
+    recent_.push_back(r_m);
+    if (recent_.size() > kFrames) recent_.pop_front();
+    return plausible;
+  }
+  void Reset() { recent_.clear(); }
+
+ private:
+  static constexpr size_t kFrames = 5, kMinFrames = 3;
+  static constexpr double kMinShare = 0.9;
+  std::deque<double> recent_;
+};
+
 // Whether the frame is left for tracking: while the background is learned it is
 // not. With a learned background, `z` is the frame's depth with only the
 // foreground kept, or, given `foreground`, the whole frame's with the
@@ -68,7 +98,8 @@ class HandTrackerImpl : public Tracker {
       : table_(MakeDepthTable(c)),
         detector_(c.depth_camera, o.detector),
         smoother_(o.kalman),
-        background_(o.background) {}
+        background_(o.background),
+        fx_(c.depth_camera.fx) {}
   std::vector<std::string> PointNames() const override { return HandPointNames(); }
   const HandObservation& last_observation() const override { return obs_; }
   const cv::Mat1f& last_depth() const override { return searched_ ? z_ : kNoDepth; }
@@ -89,6 +120,9 @@ class HandTrackerImpl : public Tracker {
     }
     std::map<std::string, cv::Vec3d> measured;
     for (const auto& [name, p] : obs_.points) measured[name] = p.position_m;
+    if (const auto palm = measured.find("palm_center"); palm != measured.end())
+      if (!palm_size_.Plausible(obs_.features.palm_radius_px * palm->second[2] / fx_))
+        measured.erase(palm);
     const bool tips = HasThumbAndIndex(obs_.points);
     const auto filtered = smoother_.Update(out.t_s, measured, HandPointNames());
     for (const auto& name : HandPointNames()) {
@@ -114,6 +148,7 @@ class HandTrackerImpl : public Tracker {
       for (auto& [name, tp] : out.points) tp.filtered_m.reset(), tp.velocity_m_s.reset();
       if (!obs_.hand_found) was_tracking_ = false;
       hint_.reset();
+      palm_size_.Reset();
     }
     out.cpu_ms = ThreadCpuMs() - t0;
     return out;
@@ -141,6 +176,8 @@ class HandTrackerImpl : public Tracker {
   HandObservation obs_;
   std::optional<IdentityHint> hint_;
   bool was_tracking_ = false;
+  double fx_;
+  PalmSize palm_size_;
 };
 
 class ClosestPointTracker : public Tracker {

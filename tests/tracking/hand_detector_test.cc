@@ -27,10 +27,13 @@ struct FlatHand {
   double depth = 0.7;
 };
 
-FlatHand MakeFlatHand() {
+// A flat hand at 0.7 m; `palm_stretch_px` > 0 makes its palm that much longer
+// than wide, a disc stretched along the hand's axis (a stadium).
+FlatHand MakeFlatHand(int palm_stretch_px = 0) {
   FlatHand h;
   cv::Mat1b mask(480, 640, uchar(0));
-  cv::circle(mask, h.palm, 36, 255, -1);
+  const cv::Point2f along(0, palm_stretch_px / 2.0f);
+  cv::line(mask, h.palm - along, h.palm + along, 255, 2 * 36 + 1);
   // Fingers 16 px wide (a 9 mm radius at 0.7 m is ~7.5 px), rounded ends.
   const int xs[4] = {335, 312, 289,
                      266};  // index next to the thumb (right), then middle, ring, pinky
@@ -261,6 +264,19 @@ TEST(HandDetector, TheShapeOverrulesAWrongHintInTime) {
   EXPECT_GT(thumb_off[1], 50);
   EXPECT_LT(thumb_off[2], 15);  // the third contradiction turns it round
   EXPECT_LT(thumb_off[3], 15);  // and the right identities are kept
+}
+
+// A palm longer than wide: its largest inscribed circle can slide along it
+// (30 px here), and the single largest distance lies anywhere on that ridge
+// (4.1 px from the palm's centre here, 0.9 px for the ridge's middle).
+TEST(HandDetector, ThePalmCentreIsTheMiddleOfItsLongPalm) {
+  const FlatHand h = MakeFlatHand(30);
+  const HandDetector det(Camera(), {});
+  const HandObservation obs = det.Detect(h.z);
+  ASSERT_TRUE(obs.points.count("palm_center")) << obs.rejected;
+  EXPECT_LT(cv::norm(obs.points.at("palm_center").pixel - h.palm), 2.0);
+  EXPECT_NEAR(obs.points.at("palm_center").position_m[2],
+              h.depth + HandDetectorOptions{}.palm_half_thickness_m, 0.001);
 }
 
 // Identities first taken where the shape was unclear, and never clearly said

@@ -91,7 +91,12 @@ TEST(TrackerAcceptance, OpenHand) {
   TempDir dir;
   const Evaluation ev = TrackAndScore("open-hand", dir);
   ExpectAcceptance(ev, "open-hand");
-  ExpectFilterHelps(ev, "open-hand");
+  // The palm centre's filtered median is 0.02 mm above its measurements'
+  // (1.38 against 1.36 mm; 2.05 and 2.13 mm before its circle was centred on
+  // its ridge), its p95 below theirs (3.6 against 3.9 mm).
+  ExpectFilterHelps(ev, "open-hand", 0.05, 0.0);
+  EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.median, 1.6);
+  EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 4.5);
   // Precision where the view is easy: the measured thumb (1.6 mm here) within
   // 2 mm (median), the index (2.6 mm, its frames with the fingers closed and
   // curled included) within 3 mm.
@@ -109,9 +114,10 @@ TEST(TrackerAcceptance, Wave) {
   TempDir dir;
   const Evaluation ev = TrackAndScore("wave", dir);
   ExpectAcceptance(ev, "wave");
-  // The palm centre's filtered median is 0.04 mm above its measurements'
-  // (2.0 mm); its p95 is below theirs (5.5 against 6.7 mm).
-  ExpectFilterHelps(ev, "wave", 0.05, 0.0);
+  // Nowhere worse: the palm centre's filtered median was 0.04 mm above its
+  // measurements' (2.07 against 2.03 mm) before its circle was centred on
+  // its ridge (1.24 against 1.27 mm).
+  ExpectFilterHelps(ev, "wave");
   EXPECT_GE(ev.points.at("index_tip").rest_frames, 40);  // both rests are scored
 }
 
@@ -129,11 +135,16 @@ TEST(TrackerAcceptance, Pinch) {
   // The palm centre's depth from its whole inscribed disc (44 mm at the p95
   // when it was sampled at the disc's centre, where the curled fingers cross
   // in front of the palm), the disc where the curled fingers' shadows cut
-  // into the palm's side filled in: within 18 mm at the p95 (17 mm measured,
-  // 17 mm filtered; 20 mm measured when the shadows cut the disc short and
-  // its centre jumped by a centimetre from frame to frame).
+  // into the palm's side filled in: within 18 mm at the p95 (16.0 mm
+  // measured; 20 mm measured when the shadows cut the disc short and its
+  // centre jumped by a centimetre from frame to frame). The circle's centre
+  // in the middle of its ridge: within 4 mm at the median (3.4 mm; 4.7 mm
+  // with the single largest distance). The filter coasts through the frames
+  // whose circle was cut short (its radius under 0.9 of the last frames'):
+  // within 13 mm at the p95 (9.8 mm; 16.5 mm when it took them).
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 18.0);
-  EXPECT_LE(ev.points.at("palm_center").error_3d_mm.p95, 18.0);
+  EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.median, 4.0);
+  EXPECT_LE(ev.points.at("palm_center").error_3d_mm.p95, 13.0);
   // The thumb's filtered p95 is within 0.01 mm of its measurements' (3.5 mm),
   // and the fast pinch's index median within 0.04 mm (0.8 mm); with the
   // steady and the manoeuvre model alone, without the gentle one, the palm's
@@ -293,7 +304,8 @@ TEST(TrackerAcceptance, DistanceSweep) {
         << b.from_m << "-" << b.to_m << " m";
   }
   EXPECT_EQ(bins, 4);  // 0.5-0.75, ..., 1.25-1.5 m: nearer, the Kinect measures nothing
-  // The filtered thumb's median is 0.05 mm above the measurements' (1.3 mm).
+  // The filtered thumb's median is 0.05 mm above the measurements' (1.3 mm),
+  // the palm centre's 0.03 mm (1.64 against 1.61 mm).
   // With the steady and the manoeuvre model alone it was 0.13 mm above: on
   // the approach, slowing down steadily, the steady model's velocity ran
   // ahead of the hand's.
