@@ -33,8 +33,13 @@ cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs,
       if (d[3] / 256.0 < 4) continue;
       cv::circle(img, f.contour[static_cast<size_t>(d[2])], 3, {0, 0, 255}, -1);
     }
+    // The mask's inscribed circle (the fingers are found around it), and the
+    // palm centre reported (the middle of the ridge of the shadow-filled
+    // band's circles, where it has one).
     cv::circle(img, f.palm_pixel, static_cast<int>(f.palm_radius_px), {255, 128, 0}, 1);
-    cv::drawMarker(img, f.palm_pixel, {255, 128, 0}, cv::MARKER_CROSS, 12, 2);
+    const auto palm = obs.points.find("palm_center");
+    cv::drawMarker(img, palm != obs.points.end() ? palm->second.pixel : f.palm_pixel, {255, 128, 0},
+                   cv::MARKER_CROSS, 12, 2);
     auto label = [&](const char* name, const char* text, cv::Scalar colour) {
       const auto it = obs.points.find(name);
       if (it == obs.points.end()) return;
