@@ -788,7 +788,7 @@ void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const 
   cv::minMaxLoc(fine(around - support.tl()), nullptr, &fine_max, nullptr, &fine_loc, mask(around));
   f->palm_pixel = fine_loc + around.tl();
   f->palm_radius_px = static_cast<float>(fine_max);
-  if (!ridge) return;
+  if (!ridge || fine_loc.x < 0) return;
   // A palm is longer than it is wide: its largest inscribed circle can slide
   // along it, and the single largest distance lands anywhere on that ridge
   // from frame to frame (a centimetre apart on a pinching hand). The ridge's
