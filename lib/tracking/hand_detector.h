@@ -207,7 +207,8 @@ class HandDetector {
                        HandFeatures* f, bool ridge = false);
   // The palm centre reported: the inscribed circle of the hand's band with
   // its shadows filled (FillShadows), where the mask's circle (f, palm: what
-  // the hand's shape is judged by) was cut short by them.
+  // the hand's shape is judged by) was cut short by them; either centred on
+  // the middle of its ridge (FindPalm).
   PointObservation PalmCentre(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
                               const HandFeatures& f, const Palm& palm) const;
   // The palm's depth and scale; none without depth there, and `hand_shaped`

@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 
@@ -54,9 +55,11 @@ class PalmSize {
   bool Plausible(double r_m) {
     bool plausible = true;
     if (recent_.size() >= kMinFrames) {
-      std::vector<double> r(recent_.begin(), recent_.end());
-      std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
-      plausible = r_m >= kMinShare * r[r.size() / 2];
+      std::array<double, kFrames> r{};
+      std::copy(recent_.begin(), recent_.end(), r.begin());
+      const auto mid = r.begin() + static_cast<long>(recent_.size() / 2);
+      std::nth_element(r.begin(), mid, r.begin() + static_cast<long>(recent_.size()));
+      plausible = r_m >= kMinShare * *mid;
     }
     recent_.push_back(r_m);
     if (recent_.size() > kFrames) recent_.pop_front();
