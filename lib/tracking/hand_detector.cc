@@ -1004,8 +1004,7 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips,
         best_cost = std::min(keep, swap);
         c.valley = i;
         c.hinted_a_is_thumb = keep <= swap;
-        c.contradicted = hint->contradicted;
-        c.borne_out = hint->borne_out;
+        c.hint = &*hint;
       }
     }
   }
@@ -1173,8 +1172,8 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   bool borne_out = clear;
   if (web.hinted_a_is_thumb) {
     if (*web.hinted_a_is_thumb != a_is_thumb && clear)
-      contradicted = web.borne_out ? web.contradicted + 1 : kIdentityFrames;
-    borne_out = web.borne_out || clear;
+      contradicted = web.hint->borne_out ? web.hint->contradicted + 1 : kIdentityFrames;
+    borne_out = web.hint->borne_out || clear;
     if (contradicted < kIdentityFrames)
       a_is_thumb = *web.hinted_a_is_thumb;
     else

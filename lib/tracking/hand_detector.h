@@ -143,8 +143,7 @@ class HandDetector {
   struct WebChoice {
     size_t valley = 0;
     std::optional<bool> hinted_a_is_thumb;
-    int contradicted = 0;   // the hint's count of frames the shape said otherwise
-    bool borne_out = true;  // the hint's IdentityHint::borne_out
+    const IdentityHint* hint = nullptr;  // the hint it follows, when hinted_a_is_thumb
   };
   HandObservation DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const;
   // The steps on one blob: a hand with thumb and index; a palm whose fingers
