@@ -1007,8 +1007,39 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips,
         c.hint = &*hint;
       }
     }
+    if (!c.hint && FollowOneEnd(tips, *hint, px_per_m, &c)) c.hint = &*hint;
   }
   return c;
+}
+
+bool HandDetector::FollowOneEnd(const Fingertips& tips, const IdentityHint& hint, double px_per_m,
+                                WebChoice* c) const {
+  const std::vector<TipCandidate>& cands = tips.candidates;
+  // An end within half the pair's reach (ChooseWeb) of last frame's thumb or
+  // index, and nearer it than half the other end's distance.
+  const double reach = 2 * options_.tip_merge_m * px_per_m;
+  const auto holds = [&](cv::Point2f e, cv::Point2f other, cv::Point2f at) {
+    return Dist(e, at) < reach && Dist(e, at) < 0.5 * Dist(other, at);
+  };
+  double best_sum = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < tips.valleys.size(); ++i) {
+    const cv::Point2f va = cands[static_cast<size_t>(tips.valleys[i].a)].p,
+                      vb = cands[static_cast<size_t>(tips.valleys[i].b)].p;
+    for (const bool a_is_thumb : {true, false}) {
+      const cv::Point2f t = a_is_thumb ? va : vb, x = a_is_thumb ? vb : va;
+      if (!holds(t, x, hint.thumb) && !holds(x, t, hint.index)) continue;
+      // Of several (the index's end also bounds the valley beside the middle
+      // finger), the one whose ends are nearer last frame's.
+      const double sum = Dist(t, hint.thumb) + Dist(x, hint.index);
+      if (sum < best_sum) {
+        best_sum = sum;
+        c->valley = i;
+        c->hinted_a_is_thumb = a_is_thumb;
+        c->one_end = true;
+      }
+    }
+  }
+  return c->one_end;
 }
 
 std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
@@ -1165,14 +1196,16 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   // Identities are kept from the last frame, unless the shape has clearly said
   // the other way round for kIdentityFrames frames in a row; those first taken
   // where the shape was unclear, and never clearly said since, give way to the
-  // first frame that clearly says otherwise.
+  // first frame that clearly says otherwise, and so do those kept by one end
+  // alone (FollowOneEnd), which says less that this is the same pair.
   constexpr int kIdentityFrames = 3;
   const bool clear = margin_m > options_.identity_margin_m;
   int contradicted = 0;
   bool borne_out = clear;
   if (web.hinted_a_is_thumb) {
     if (*web.hinted_a_is_thumb != a_is_thumb && clear)
-      contradicted = web.hint->borne_out ? web.hint->contradicted + 1 : kIdentityFrames;
+      contradicted =
+          web.hint->borne_out && !web.one_end ? web.hint->contradicted + 1 : kIdentityFrames;
     borne_out = web.hint->borne_out || clear;
     if (contradicted < kIdentityFrames)
       a_is_thumb = *web.hinted_a_is_thumb;

@@ -266,6 +266,31 @@ TEST(HandDetector, TheShapeOverrulesAWrongHintInTime) {
   EXPECT_LT(thumb_off[3], 15);  // and the right identities are kept
 }
 
+// Last frame's index end is where the thumb is named now, its thumb end 60 px
+// away: one end slipped along its finger for a frame, beyond the pair's reach.
+// The end that stayed keeps its identity where the shape does not clearly
+// say otherwise (here never: the margin it needs is 10 cm), and gives way at
+// once where it does, however long the identity was borne out.
+TEST(HandDetector, OneEndThatStayedKeepsTheIdentities) {
+  const FlatHand h = MakeFlatHand();
+  IdentityHint slipped{h.index_tip, h.thumb_tip + cv::Point2f(0, -60)};
+  ASSERT_TRUE(slipped.borne_out);
+  HandDetectorOptions unclear;
+  unclear.identity_margin_m = 0.1;
+  const HandObservation kept = HandDetector(Camera(), unclear).Detect(h.z, slipped);
+  ASSERT_TRUE(kept.points.count("thumb_tip")) << kept.rejected;
+  EXPECT_LT(cv::norm(kept.points.at("thumb_tip").pixel - h.index_tip), 15);
+  EXPECT_LT(cv::norm(kept.points.at("index_tip").pixel - h.thumb_tip), 15);
+  const HandObservation clear = HandDetector(Camera(), {}).Detect(h.z, slipped);
+  ASSERT_TRUE(clear.points.count("thumb_tip")) << clear.rejected;
+  EXPECT_LT(cv::norm(clear.points.at("thumb_tip").pixel - h.thumb_tip), 15);
+  // Both ends moved: no identity is kept, and the shape names them.
+  const IdentityHint moved{h.index_tip + cv::Point2f(0, 40), h.thumb_tip + cv::Point2f(0, -60)};
+  const HandObservation fresh = HandDetector(Camera(), unclear).Detect(h.z, moved);
+  ASSERT_TRUE(fresh.points.count("thumb_tip")) << fresh.rejected;
+  EXPECT_LT(cv::norm(fresh.points.at("thumb_tip").pixel - h.thumb_tip), 15);
+}
+
 // A palm longer than wide: its largest inscribed circle can slide along it
 // (30 px here), and the single largest distance lies anywhere on that ridge
 // (4.1 px from the palm's centre here, 0.9 px for the ridge's middle).

@@ -245,6 +245,18 @@ TEST(TrackerAcceptance, HardCases) {
   EXPECT_LE(at_camera.tips_3d_mm.p95, 30.0);
 }
 
+// `scene` rendered with `seed`, tracked and scored: both tips found in at
+// least `detection` of the frames that show them, their p95 error at most
+// `p95_mm`, and at most `swaps` identity swaps.
+void ExpectTargetsAtSeed(const std::string& scene, uint32_t seed, double detection, double p95_mm,
+                         int swaps) {
+  TempDir dir;
+  const Evaluation ev = TrackAndScoreRecording(Render(scene, dir, 0, seed), dir, "seed");
+  EXPECT_GE(ev.frames_both_tips_detected, detection * ev.frames_both_tips_visible);
+  EXPECT_LE(ev.tips_3d_mm.p95, p95_mm);
+  EXPECT_LE(ev.identity_swaps, swaps);
+}
+
 // Another seed's hard cases: another noise, and the hand first found where
 // its shape cannot tell thumb from index (the index pointing at the camera
 // beside the curled fingers). Identities taken there give way to the first
@@ -253,11 +265,18 @@ TEST(TrackerAcceptance, HardCases) {
 // found (a p95 of 32.4 mm and 9 swaps; 17.6 mm and 1 here).
 TEST(TrackerAcceptance, HardCasesAnotherSeed) {
   DG_RELEASE_ONLY();
-  TempDir dir;
-  const Evaluation ev = TrackAndScoreRecording(Render("hard-cases", dir, 0, 4), dir, "seed4");
-  EXPECT_GE(ev.frames_both_tips_detected, 0.70 * ev.frames_both_tips_visible);
-  EXPECT_LE(ev.tips_3d_mm.p95, 30.0);
-  EXPECT_LE(ev.identity_swaps, 1);
+  ExpectTargetsAtSeed("hard-cases", 4, 0.70, 30.0, 1);
+}
+
+// Seed 6's pinch: in one frame the index's candidate slips half a finger
+// down it, beyond the reach within which last frame's pair is followed. With
+// the identities then taken from the shape, which cannot tell them apart in
+// this pose (15 mm of margin, 20 needed), thumb and index stayed swapped for
+// the 54 frames after (a p95 of 82.8 mm, 58 swaps); the thumb's end, which
+// stayed, keeps them (3.2 mm, none).
+TEST(TrackerAcceptance, PinchAnotherSeed) {
+  DG_RELEASE_ONLY();
+  ExpectTargetsAtSeed("pinch", 6, 0.98, 5.0, 1);
 }
 
 // A copy of the fakenect recording `from` in `to` with every device timestamp
