@@ -220,7 +220,7 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
         last_measured_t_ = t_s;
         last_measured_ = position_;
         coasting_ = false;
-        return position_;
+        return Reported(*z);
       }
       const double held_dt = t_s - held_t_;
       if (held_ && held_dt > 0 &&
@@ -245,10 +245,19 @@ std::optional<cv::Vec3d> PointKalman::Update(double t_s, const std::optional<cv:
     last_measured_t_ = t_s;
     last_measured_ = position_;
     coasting_ = false;
-    return position_;
+    return Reported(*z);
   }
   held_.reset();
   return Coast(t_s, /*measured=*/false);
+}
+
+cv::Vec3d PointKalman::Reported(const cv::Vec3d& z) const {
+  // Until the measurements' noise is known the filter cannot tell how much to
+  // smooth them (measurement_sigma_m is only a start): it reports them as
+  // they are, while its state follows them from that start.
+  const bool noise_known =
+      !options_.adaptive_noise || second_differences_.size() >= kNoiseMinSamples;
+  return noise_known ? position_ : z;
 }
 
 PointKalman::Prediction PointKalman::Mixture(const std::vector<cv::Vec3d>& means,

@@ -6,7 +6,8 @@
 // over a reach, and a manoeuvre. They are mixed every frame by how well each
 // predicted the measurement, so the filter smooths at rest and follows without
 // lag in motion. The measurement noise is estimated from the data: the robust
-// spread of the measurements' second differences over the last second. dt
+// spread of the measurements' second differences over the last second; until
+// it has 5 of them, the measurements are reported as they are. dt
 // comes from the recording's clock; the filter coasts through short losses
 // while its prediction is physically possible, and resets after long losses or
 // after a jump beyond the gate. A measurement a hand could not reach from the
@@ -26,7 +27,7 @@
 namespace depthgrasp {
 
 struct KalmanOptions {
-  double accel_noise = 0.0005;         // q of the steady model: white-acceleration density, m^2/s^3
+  double accel_noise = 0.0001;         // q of the steady model: white-acceleration density, m^2/s^3
   double gentle_jerk_noise = 0.5;      // q of the gentle model: constant acceleration with
                                        // little white jerk (m^2/s^5), for a hand speeding up
                                        // or slowing down over a reach; 0 = none
@@ -82,6 +83,9 @@ class PointKalman {
   void SetMeasurementNoise();
   void ObserveNoise(const cv::Vec3d& z, bool consecutive);
   void Combine();  // the output: the models' states weighted by their probabilities
+  // What a measured frame reports: the combined state, or the measurement z
+  // itself while its noise is still being estimated.
+  cv::Vec3d Reported(const cv::Vec3d& z) const;
   // The prediction becomes the state; `measured`: a measurement was held back.
   std::optional<cv::Vec3d> Coast(double t_s, bool measured);
   // IMM steps 3-4: each model corrected, probabilities by likelihood, then combined.

@@ -116,6 +116,32 @@ TEST(Kalman, MeasurementNoiseIsEstimatedFromTheData) {
   EXPECT_EQ(kf.measurement_sigma_m(), fixed.measurement_sigma_m);
 }
 
+// Until the noise has its first five second differences (frame 6), the filter
+// cannot tell how much to smooth: it reports the measurements as they are.
+// A fixed noise is known from the start.
+TEST(Kalman, ReportsTheMeasurementsUntilTheirNoiseIsKnown) {
+  auto reported_as_measured = [](const KalmanOptions& o) {
+    PointKalman kf(o);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 0.0006);
+    std::vector<bool> same;
+    for (int i = 0; i < 12; ++i) {
+      const double t = i / 30.0;  // a fingertip setting off at 3 m/s^2
+      const cv::Vec3d z =
+          cv::Vec3d(1.5 * t * t, 0, 0.7) + cv::Vec3d(noise(rng), noise(rng), noise(rng));
+      const auto p = kf.Update(t, z);
+      same.push_back(p && cv::norm(*p - z) == 0.0);
+    }
+    return same;
+  };
+  const std::vector<bool> adaptive = reported_as_measured(KalmanOptions{});
+  for (int i = 0; i < 12; ++i) EXPECT_EQ(adaptive[i], i < 6) << "frame " << i;
+  KalmanOptions fixed;
+  fixed.adaptive_noise = false;
+  const std::vector<bool> known = reported_as_measured(fixed);
+  for (int i = 1; i < 12; ++i) EXPECT_FALSE(known[i]) << "frame " << i;
+}
+
 // One measurement a hand could not reach in a frame (a tip found on the wrong
 // finger) is held back; the same jump seen twice is taken.
 TEST(Kalman, AnImplausibleJumpWaitsForASecondMeasurement) {

@@ -93,7 +93,7 @@ TEST(TrackerAcceptance, OpenHand) {
   ExpectAcceptance(ev, "open-hand");
   // The palm centre's filtered median is 0.02 mm above its measurements'
   // (1.38 against 1.36 mm; 2.05 and 2.13 mm before its circle was centred on
-  // its ridge), its p95 below theirs (3.6 against 3.9 mm).
+  // its ridge), its p95 below theirs (3.7 against 3.9 mm).
   ExpectFilterHelps(ev, "open-hand", 0.05, 0.0);
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.median, 1.6);
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 4.5);
@@ -247,14 +247,20 @@ TEST(TrackerAcceptance, HardCases) {
 
 // `scene` rendered with `seed`, tracked and scored: both tips found in at
 // least `detection` of the frames that show them, their p95 error at most
-// `p95_mm`, and at most `swaps` identity swaps.
-void ExpectTargetsAtSeed(const std::string& scene, uint32_t seed, double detection, double p95_mm,
-                         int swaps) {
+// `p95_mm`, at most `swaps` identity swaps, and their jitter at rest halved.
+Evaluation ExpectTargetsAtSeed(const std::string& scene, uint32_t seed, double detection,
+                               double p95_mm, int swaps) {
   TempDir dir;
   const Evaluation ev = TrackAndScoreRecording(Render(scene, dir, 0, seed), dir, "seed");
   EXPECT_GE(ev.frames_both_tips_detected, detection * ev.frames_both_tips_visible);
   EXPECT_LE(ev.tips_3d_mm.p95, p95_mm);
   EXPECT_LE(ev.identity_swaps, swaps);
+  for (const char* tip : {"thumb_tip", "index_tip"}) {
+    const PointEvaluation& p = ev.points.at(tip);
+    if (p.rest_frames >= 20)
+      EXPECT_LE(p.jitter_rest_filtered_mm, 0.5 * p.jitter_rest_raw_mm) << scene << " " << tip;
+  }
+  return ev;
 }
 
 // Another seed's hard cases: another noise, and the hand first found where
@@ -277,6 +283,15 @@ TEST(TrackerAcceptance, HardCasesAnotherSeed) {
 TEST(TrackerAcceptance, PinchAnotherSeed) {
   DG_RELEASE_ONLY();
   ExpectTargetsAtSeed("pinch", 6, 0.98, 5.0, 1);
+}
+
+// Seed 2's hard cases hold the hand still for 55 frames: the filtered thumb's
+// jitter there was 0.51 of its measurements' with the steady model's noise
+// at 0.0005 m^2/s^3 (0.40 with 0.0001).
+TEST(TrackerAcceptance, HardCasesJitterAtRestAnotherSeed) {
+  DG_RELEASE_ONLY();
+  const Evaluation ev = ExpectTargetsAtSeed("hard-cases", 2, 0.70, 30.0, 1);
+  EXPECT_GE(ev.points.at("thumb_tip").rest_frames, 50);
 }
 
 // A copy of the fakenect recording `from` in `to` with every device timestamp
