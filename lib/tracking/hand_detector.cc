@@ -1197,9 +1197,13 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   // the other way round for kIdentityFrames frames in a row; those first taken
   // where the shape was unclear, and never clearly said since, give way to the
   // first frame that clearly says otherwise, and so do those kept by one end
-  // alone (FollowOneEnd), which says less that this is the same pair.
+  // alone (FollowOneEnd), which says less that this is the same pair. There
+  // the shape speaks clearly only when both ends are fingertips, each with a
+  // round cap: an end that slipped down its finger has none, and its distance
+  // from the web says nothing.
   constexpr int kIdentityFrames = 3;
-  const bool clear = margin_m > options_.identity_margin_m;
+  const bool clear = margin_m > options_.identity_margin_m &&
+                     (!web.one_end || (std::isfinite(wa) && std::isfinite(wb)));
   int contradicted = 0;
   bool borne_out = clear;
   if (web.hinted_a_is_thumb) {

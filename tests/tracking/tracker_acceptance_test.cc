@@ -279,10 +279,14 @@ TEST(TrackerAcceptance, HardCasesAnotherSeed) {
 // the identities then taken from the shape, which cannot tell them apart in
 // this pose (15 mm of margin, 20 needed), thumb and index stayed swapped for
 // the 54 frames after (a p95 of 82.8 mm, 58 swaps); the thumb's end, which
-// stayed, keeps them (3.2 mm, none).
+// stayed, keeps them (3.2 mm, none). On pinch-fast with seed 13 the slipped
+// end, nearer the web, made the shape say clearly the wrong way round (58 mm
+// of margin): an end without a fingertip's round cap no longer counts there
+// (34 swaps and a p95 of 88.3 mm, now none and 3.2 mm).
 TEST(TrackerAcceptance, PinchAnotherSeed) {
   DG_RELEASE_ONLY();
   ExpectTargetsAtSeed("pinch", 6, 0.98, 5.0, 1);
+  ExpectTargetsAtSeed("pinch-fast", 13, 0.98, 5.0, 1);
 }
 
 // Seed 2's hard cases hold the hand still for 55 frames: the filtered thumb's
