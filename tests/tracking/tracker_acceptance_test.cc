@@ -280,9 +280,9 @@ TEST(TrackerAcceptance, HardCasesAnotherSeed) {
 // this pose (15 mm of margin, 20 needed), thumb and index stayed swapped for
 // the 54 frames after (a p95 of 82.8 mm, 58 swaps); the thumb's end, which
 // stayed, keeps them (3.2 mm, none). On pinch-fast with seed 13 the slipped
-// end, nearer the web, made the shape say clearly the wrong way round (58 mm
-// of margin): an end without a fingertip's round cap no longer counts there
-// (34 swaps and a p95 of 88.3 mm, now none and 3.2 mm).
+// end, nearer the web, makes the shape say clearly the wrong way round (58 mm
+// of margin); believed there, it swapped them (34 swaps, a p95 of 88.3 mm).
+// An end without a fingertip's round cap does not count there (none, 3.2 mm).
 TEST(TrackerAcceptance, PinchAnotherSeed) {
   DG_RELEASE_ONLY();
   ExpectTargetsAtSeed("pinch", 6, 0.98, 5.0, 1);
