@@ -1007,12 +1007,12 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips,
         c.hint = &*hint;
       }
     }
-    if (!c.hint && FollowOneEnd(tips, *hint, px_per_m, &c)) c.hint = &*hint;
+    if (!c.hint) FollowOneEnd(tips, *hint, px_per_m, &c);
   }
   return c;
 }
 
-bool HandDetector::FollowOneEnd(const Fingertips& tips, const IdentityHint& hint, double px_per_m,
+void HandDetector::FollowOneEnd(const Fingertips& tips, const IdentityHint& hint, double px_per_m,
                                 WebChoice* c) const {
   const std::vector<TipCandidate>& cands = tips.candidates;
   // An end within half the pair's reach (ChooseWeb) of last frame's thumb or
@@ -1034,12 +1034,12 @@ bool HandDetector::FollowOneEnd(const Fingertips& tips, const IdentityHint& hint
       if (sum < best_sum) {
         best_sum = sum;
         c->valley = i;
+        c->hint = &hint;
         c->hinted_a_is_thumb = a_is_thumb;
         c->one_end = true;
       }
     }
   }
-  return c->one_end;
 }
 
 std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
@@ -1206,13 +1206,13 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
                      (!web.one_end || (std::isfinite(wa) && std::isfinite(wb)));
   int contradicted = 0;
   bool borne_out = clear;
-  if (web.hinted_a_is_thumb) {
-    if (*web.hinted_a_is_thumb != a_is_thumb && clear)
+  if (web.hint) {
+    if (web.hinted_a_is_thumb != a_is_thumb && clear)
       contradicted =
           web.hint->borne_out && !web.one_end ? web.hint->contradicted + 1 : kIdentityFrames;
     borne_out = web.hint->borne_out || clear;
     if (contradicted < kIdentityFrames)
-      a_is_thumb = *web.hinted_a_is_thumb;
+      a_is_thumb = web.hinted_a_is_thumb;
     else
       contradicted = 0;
   }

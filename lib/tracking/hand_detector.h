@@ -142,9 +142,9 @@ class HandDetector {
   // the last frame's identities say so.
   struct WebChoice {
     size_t valley = 0;
-    std::optional<bool> hinted_a_is_thumb;
-    const IdentityHint* hint = nullptr;  // the hint it follows, when hinted_a_is_thumb
-    bool one_end = false;                // by one of the valley's ends alone
+    const IdentityHint* hint = nullptr;  // last frame's identities it follows, if any
+    bool hinted_a_is_thumb = false;      // what they say, with a hint
+    bool one_end = false;                // followed by one of the valley's ends alone
   };
   HandObservation DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const;
   // The steps on one blob: a hand with thumb and index; a palm whose fingers
@@ -227,7 +227,7 @@ class HandDetector {
   // Else last frame's identities kept by one end of a valley that stayed
   // where last frame's thumb or index was, while the other moved beyond the
   // pair's reach (its candidate slipped along its finger for a frame).
-  bool FollowOneEnd(const Fingertips& tips, const IdentityHint& hint, double px_per_m,
+  void FollowOneEnd(const Fingertips& tips, const IdentityHint& hint, double px_per_m,
                     WebChoice* c) const;
   // A tip's 3D point (one finger radius behind the skin) and the pixel it is sampled at.
   // `width_m`, if given: the finger's width at its end, NaN when its outline

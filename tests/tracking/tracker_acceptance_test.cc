@@ -257,8 +257,9 @@ Evaluation ExpectTargetsAtSeed(const std::string& scene, uint32_t seed, double d
   EXPECT_LE(ev.identity_swaps, swaps);
   for (const char* tip : {"thumb_tip", "index_tip"}) {
     const PointEvaluation& p = ev.points.at(tip);
-    if (p.rest_frames >= 20)
+    if (p.rest_frames >= 20) {
       EXPECT_LE(p.jitter_rest_filtered_mm, 0.5 * p.jitter_rest_raw_mm) << scene << " " << tip;
+    }
   }
   return ev;
 }
