@@ -53,7 +53,7 @@ depthgrasp_module(calibration
   PRIVATE_DEPS Ceres::ceres opencv_calib3d opencv_imgproc)
 
 depthgrasp_module(tracking
-  SOURCES tracking/kalman.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
+  SOURCES tracking/kalman.cc tracking/circle_fit.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
           tracking/session.cc tracking/background.cc tracking/labels.cc
   PUBLIC_DEPS dg_camera dg_io opencv_video opencv_imgproc
   PRIVATE_DEPS ${PCL_SAMPLE_CONSENSUS_LIBRARIES})

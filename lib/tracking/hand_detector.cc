@@ -17,6 +17,7 @@
 #include "core/check.h"
 #include "core/error.h"
 #include "tracking/background.h"
+#include "tracking/circle_fit.h"
 
 namespace depthgrasp {
 
@@ -156,39 +157,24 @@ bool StaysFingerWide(const cv::Mat1b& mask, cv::Point2f apex, cv::Point2f centre
   return w > 0 && w <= 2.2f * diameter + 4.0f;
 }
 
-// Least-squares circle through points (Kasa's algebraic fit): centre and radius.
-std::optional<std::pair<cv::Point2f, float>> FitCircle(const std::vector<cv::Point2f>& pts) {
-  if (pts.size() < 5) return std::nullopt;
-  cv::Point2f mean(0, 0);
-  for (const auto& p : pts) mean += p;
-  mean *= 1.0f / static_cast<float>(pts.size());
-  // (x^2 + y^2) + D x + E y + F = 0 in coordinates about the mean.
-  cv::Matx33d A = cv::Matx33d::zeros();
-  cv::Vec3d b(0, 0, 0);
-  for (const auto& p : pts) {
-    const double x = p.x - mean.x, y = p.y - mean.y, r2 = x * x + y * y;
-    const cv::Vec3d row(x, y, 1.0);
-    A += row * row.t();
-    b -= r2 * row;
-  }
-  cv::Vec3d s;
-  if (!cv::solve(A, b, s, cv::DECOMP_CHOLESKY)) return std::nullopt;
-  const double cx = -s[0] / 2, cy = -s[1] / 2, r2 = cx * cx + cy * cy - s[2];
-  if (!(r2 > 0)) return std::nullopt;
-  return std::make_pair(
-      cv::Point2f(static_cast<float>(cx + mean.x), static_cast<float>(cy + mean.y)),
-      static_cast<float>(std::sqrt(r2)));
-}
+// A fingertip's round end on the hand's outline: the circle fitted to the
+// whole end, and the centre of the end sphere's image.
+struct TipCap {
+  Circle end;
+  cv::Point2f centre;
+};
 
-// The image centre of a fingertip's end sphere: the centre of the circle its
-// silhouette's cap follows. `end` indexes the finger's end on the hand's
-// outline, `r_px` is the finger's radius in pixels. The cap is the outline
-// walked both ways from the end until it is 1.4 radii away (a semicircle's
-// ends are sqrt(2) radii from its apex), so a neighbouring finger's edge never
-// enters the fit. Nothing when the outline there is no round cap of about that
-// radius.
-std::optional<std::pair<cv::Point2f, float>> TipCapCentre(const std::vector<cv::Point>& outline,
-                                                          int end, float r_px) {
+// The fingertip cap at outline index `end`, `r_px` being the finger's radius
+// in pixels. The cap is the outline walked both ways from the end until it is
+// 1.4 radii away (a semicircle's ends are sqrt(2) radii from its apex), so a
+// neighbouring finger's edge stays out where the end lies on the finger's
+// axis. Where it does not, or the cap meets a finger pressed to it, part of
+// the walk is a finger's side or a notch, which pulls the fit of the whole
+// end off the cap's circle: the sphere's centre is that of the circle most of
+// the walk lies on. The whole end's fit is what the hand check reads (its
+// width; two fingers' ends side by side are one wide end). Nothing when the
+// outline there is no round cap of about that radius.
+std::optional<TipCap> TipCapAt(const std::vector<cv::Point>& outline, int end, float r_px) {
   const int n = static_cast<int>(outline.size());
   const cv::Point2f apex = outline[static_cast<size_t>(end)];
   std::vector<cv::Point2f> cap{apex};
@@ -198,11 +184,13 @@ std::optional<std::pair<cv::Point2f, float>> TipCapCentre(const std::vector<cv::
       if (Dist(q, apex) > 1.4f * r_px) break;
       cap.push_back(q);
     }
-  const auto fit = FitCircle(cap);
-  if (!fit || fit->second < 0.5f * r_px || fit->second > 2.0f * r_px ||
-      Dist(fit->first, apex) > 2.0 * r_px)
-    return std::nullopt;
-  return fit;
+  const auto round_cap = [&](const Circle& c) {
+    return c.radius >= 0.5f * r_px && c.radius <= 2.0f * r_px && Dist(c.centre, apex) <= 2.0 * r_px;
+  };
+  const std::optional<Circle> whole = FitCircle(cap);
+  if (!whole || !round_cap(*whole)) return std::nullopt;
+  const std::optional<Circle> most = FitCircleRobust(cap, round_cap);
+  return TipCap{*whole, most ? most->centre : whole->centre};
 }
 
 // The end of the finger an outline point lies on: walking the outline both
@@ -1067,12 +1055,12 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
   };
   bool capped = false;
   if (tip.outline_index >= 0)
-    if (const auto cap = TipCapCentre(buffers_.outline, tip.outline_index, shift);
-        cap && inside(cap->first)) {
-      c = cap->first;
+    if (const auto cap = TipCapAt(buffers_.outline, tip.outline_index, shift);
+        cap && inside(cap->end.centre)) {
+      c = inside(cap->centre) ? cap->centre : cap->end.centre;
       capped = true;
-      const bool elongated = StaysFingerWide(mask, tip.p, cap->first, 2 * cap->second);
-      if (width_m && elongated) *width_m = 2.0 * cap->second * zs0 / camera_.fx;
+      const bool elongated = StaysFingerWide(mask, tip.p, cap->end.centre, 2 * cap->end.radius);
+      if (width_m && elongated) *width_m = 2.0 * cap->end.radius * zs0 / camera_.fx;
     }
   // A bent finger's end need not face the palm: the step towards the palm can
   // leave the silhouette, or land on the hand behind the finger (more than a

@@ -98,10 +98,12 @@ TEST(TrackerAcceptance, OpenHand) {
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.median, 1.6);
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 4.5);
   // Precision where the view is easy: the measured thumb (1.6 mm here) within
-  // 2 mm (median), the index (2.6 mm, its frames with the fingers closed and
-  // curled included) within 3 mm.
+  // 2 mm (median), the index (1.65 mm, its frames with the fingers closed and
+  // curled included) within 2.2 mm. Its cap's centre is that of the circle
+  // most of the cap lies on: fitted to the whole cap, as before, the notch
+  // beside the middle finger pulled it off, to 2.6 mm.
   EXPECT_LE(ev.points.at("thumb_tip").raw_error_3d_mm.median, 2.0);
-  EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.median, 3.0);
+  EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.median, 2.2);
   // Closed fingers: the index's end beside the longer middle finger's (10 mm
   // at the p95 here, 21 mm when the middle's end was taken for it).
   EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.p95, 12.0);
