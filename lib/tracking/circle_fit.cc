@@ -35,8 +35,10 @@ namespace {
 float MedianResidual(const std::vector<cv::Point2f>& points, const Circle& c,
                      std::vector<float>* residuals, std::vector<float>* sorted) {
   residuals->clear();
-  for (const cv::Point2f& p : points)
-    residuals->push_back(std::abs(std::hypot(p.x - c.centre.x, p.y - c.centre.y) - c.radius));
+  for (const cv::Point2f& p : points) {
+    const float dx = p.x - c.centre.x, dy = p.y - c.centre.y;
+    residuals->push_back(std::abs(std::sqrt(dx * dx + dy * dy) - c.radius));
+  }
   if (residuals->empty()) return 0;
   *sorted = *residuals;
   const auto mid = sorted->begin() + static_cast<std::ptrdiff_t>(sorted->size() / 2);
@@ -60,7 +62,7 @@ std::optional<Circle> Circumcircle(cv::Point2f a, cv::Point2f b, cv::Point2f c) 
 std::optional<Circle> FitCircleRobust(const std::vector<cv::Point2f>& points,
                                       const std::function<bool(const Circle&)>& accept,
                                       float min_residual_px) {
-  constexpr size_t kMaxSamples = 16;
+  constexpr size_t kMaxSamples = 12;
   const size_t n = points.size();
   if (n < 5) return std::nullopt;
   std::vector<size_t> sample;

@@ -20,7 +20,7 @@ std::optional<Circle> FitCircle(const std::vector<cv::Point2f>& points);
 
 // The circle most of the points lie on, though up to half of them may not
 // (least median of squares): of the circles through three of the points (at
-// most 16 of them, spread along the list) that pass `accept`, the one whose
+// most 12 of them, spread along the list) that pass `accept`, the one whose
 // median distance from the points is least; then, three times over, the
 // algebraic fit of the points within 3 robust sigmas of that one's distances
 // (at least `min_residual_px`) from the last fit, while it passes `accept`.
