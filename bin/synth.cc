@@ -64,6 +64,14 @@ Command SynthCommand() {
                         "the image corners at raw code 700, about 0.9 m)");
         app->add_option("--baseline-m", f->o.sensor.baseline_m, "projector baseline along +x")
             ->capture_default_str();
+        app->add_option("--noise-correlation-px", f->o.sensor.noise_correlation_px,
+                        "axial noise correlated over a Gaussian of this sigma, as the sensor's "
+                        "block matching shares a window's error (0 = independent pixels)")
+            ->capture_default_str();
+        app->add_option("--edge-dilation-px", f->o.sensor.edge_dilation_px,
+                        "nearer surfaces widen by this many pixels at depth edges, as the "
+                        "sensor's block matching widens a hand's outline (0 = none)")
+            ->capture_default_str();
         return [f] {
           f->o.sensor.noise = !f->no_noise;
           ParseBoardSize(f->board, &f->o.board.cols, &f->o.board.rows);

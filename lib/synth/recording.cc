@@ -102,6 +102,8 @@ nlohmann::json SynthOptions::ToJson() const {
                  {"grazing_start_deg", sensor.grazing_start_deg},
                  {"grazing_end_deg", sensor.grazing_end_deg},
                  {"lateral_sigma_px", sensor.lateral_sigma_px},
+                 {"noise_correlation_px", sensor.noise_correlation_px},
+                 {"edge_dilation_px", sensor.edge_dilation_px},
                  {"image_supersampling", sensor.image_supersampling}};
   if (scene == "chessboard")
     j["board"] = {{"cols", board.cols},

@@ -31,6 +31,36 @@ PinholeCamera ProjectorCamera(const PinholeCamera& depth) {
 
 double Clamp01(double x) { return std::min(1.0, std::max(0.0, x)); }
 
+// `steps` times over: each pixel whose 4-neighbour is nearer by more than
+// `edge_rel` of its depth, or that sees nothing beside a pixel that does,
+// takes the nearest such neighbour's surface (depth, shadow, normal).
+void DilateNearer(int steps, double edge_rel, cv::Mat1f* z, cv::Mat1b* shadow, cv::Mat3f* normal) {
+  const int w = z->cols, h = z->rows;
+  for (int step = 0; step < steps; ++step) {
+    const cv::Mat1f z0 = z->clone();
+    const cv::Mat1b s0 = shadow->clone();
+    const cv::Mat3f n0 = normal->clone();
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const float here = z0(v, u);
+        float best = std::isnan(here) ? std::numeric_limits<float>::infinity()
+                                      : static_cast<float>(here * (1 - edge_rel));
+        int bu = u, bv = v;
+        const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+        for (int k = 0; k < 4; ++k) {
+          const int x = u + du[k], y = v + dv[k];
+          if (x < 0 || y < 0 || x >= w || y >= h) continue;
+          const float n = z0(y, x);
+          if (!std::isnan(n) && n < best) best = n, bu = x, bv = y;
+        }
+        if (bu == u && bv == v) continue;
+        (*z)(v, u) = best;
+        (*shadow)(v, u) = s0(bv, bu);
+        (*normal)(v, u) = n0(bv, bu);
+      }
+  }
+}
+
 }  // namespace
 
 bool SensorOptions::Check(std::string* error) const {
@@ -41,6 +71,11 @@ bool SensorOptions::Check(std::string* error) const {
       .That(grazing_end_deg > grazing_start_deg, "grazing_end_deg", grazing_end_deg,
             "must be > grazing_start_deg")
       .Ge("image_supersampling", image_supersampling, 1)
+      .Ge("noise_correlation_px", noise_correlation_px, 0.0)
+      .That(noise_correlation_px <= 20, "noise_correlation_px", noise_correlation_px,
+            "must be at most 20")
+      .Ge("edge_dilation_px", edge_dilation_px, 0)
+      .That(edge_dilation_px <= 5, "edge_dilation_px", edge_dilation_px, "must be at most 5")
       .ok();
 }
 
@@ -138,6 +173,21 @@ DepthRender KinectSensor::RenderDepth(const Scene& scene, uint64_t seed) const {
       }
   }
 
+  if (options_.edge_dilation_px > 0)
+    DilateNearer(options_.edge_dilation_px, options_.edge_threshold_rel, &z, &shadow_seen, &normal);
+  // Unit Gaussian noise per pixel: independent, or white noise smoothed over
+  // noise_correlation_px and scaled back to unit variance.
+  cv::Mat1f correlated;
+  if (options_.noise && options_.noise_correlation_px > 0) {
+    correlated = cv::Mat1f(h, w);
+    for (float& x : correlated) x = static_cast<float>(gauss(rng));
+    const double sigma = options_.noise_correlation_px;
+    const int size = 2 * static_cast<int>(std::ceil(3 * sigma)) + 1;
+    const cv::Mat k = cv::getGaussianKernel(size, sigma, CV_64F);
+    cv::sepFilter2D(correlated, correlated, -1, k, k, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
+    // The smoothed noise's variance is the sum of the 2D kernel's squares.
+    correlated *= 1.0 / cv::norm(k, cv::NORM_L2SQR);
+  }
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const double zt = z(v, u);
@@ -153,7 +203,7 @@ DepthRender KinectSensor::RenderDepth(const Scene& scene, uint64_t seed) const {
       double zn = zt;
       if (options_.noise) {
         if (drop > 0 && uniform(rng) < drop) continue;
-        zn += AxialNoiseSigma(zt, theta) * gauss(rng);
+        zn += AxialNoiseSigma(zt, theta) * (correlated.empty() ? gauss(rng) : correlated(v, u));
       } else if (drop >= 1.0) {
         continue;
       }

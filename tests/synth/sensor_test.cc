@@ -159,6 +159,67 @@ TEST(Sensor, ShadowLiesAwayFromTheProjectorWithTheGeometricWidth) {
   }
 }
 
+// The correlated noise of block matching: each pixel's sigma is still
+// Nguyen's, but neighbours share most of their error (independent pixels
+// share none).
+TEST(Sensor, CorrelatedNoiseKeepsItsSigmaAndNeighboursShareIt) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const double z = 1.0;
+  for (double corr : {0.0, 3.0}) {
+    SensorOptions o;
+    o.noise_correlation_px = corr;
+    const KinectSensor sensor(calib, o);
+    const DepthRender r = sensor.RenderDepth(Wall(z), 23);
+    std::map<uint16_t, int> counts;
+    double sxy = 0, sxx = 0, syy = 0, sx = 0, sy = 0;
+    int n = 0;
+    for (int v = 180; v < 300; ++v)
+      for (int u = 260; u < 380; ++u) {
+        ASSERT_NE(r.raw(v, u), kRawNoDepth);
+        ++counts[r.raw(v, u)];
+        const double a = sensor.table()[r.raw(v, u)], b = sensor.table()[r.raw(v, u + 1)];
+        sx += a, sy += b, sxx += a * a, syy += b * b, sxy += a * b, ++n;
+      }
+    double mu, sigma;
+    FitQuantisedGaussian(counts, sensor.table(), &mu, &sigma);
+    EXPECT_NEAR(sigma, AxialNoiseSigma(z), 0.15 * AxialNoiseSigma(z)) << corr;
+    const double cov = sxy / n - sx / n * sy / n;
+    const double rho = cov / std::sqrt((sxx / n - sx / n * sx / n) * (syy / n - sy / n * sy / n));
+    if (corr > 0)
+      EXPECT_GT(rho, 0.7);
+    else
+      EXPECT_LT(std::abs(rho), 0.1);
+  }
+}
+
+// Block matching carries a nearer surface's disparity over its edge: with
+// edge_dilation_px = 2 a box is 2 px wider on either side, over the wall
+// beside it and over its shadow.
+TEST(Sensor, EdgeDilationWidensTheNearerSurface) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const double z_box = 1.0;
+  Scene s = Wall(2.0);
+  s.shapes.push_back(Shape::Box({0.0, 0.0, z_box + 0.1}, cv::Matx33d::eye(), {0.15, 0.15, 0.1}));
+  std::vector<int> widths[2];
+  for (int dilation : {0, 2}) {
+    SensorOptions o;
+    o.noise = false;
+    o.edge_dilation_px = dilation;
+    const KinectSensor sensor(calib, o);
+    const DepthRender r = sensor.RenderDepth(s, 5);
+    for (int v = 200; v < 280; v += 4) {
+      int w = 0;
+      for (int u = 0; u < 640; ++u)
+        w += r.raw(v, u) != kRawNoDepth && std::abs(sensor.table()[r.raw(v, u)] - z_box) < 0.05;
+      widths[dilation / 2].push_back(w);
+    }
+  }
+  for (size_t i = 0; i < widths[0].size(); ++i) {
+    EXPECT_GT(widths[0][i], 100);
+    EXPECT_EQ(widths[1][i], widths[0][i] + 4) << "row " << i;
+  }
+}
+
 TEST(Sensor, RangeAndGrazingDropouts) {
   const Calibration calib = PresetCalibration("kinect-synth");
   const KinectSensor sensor(calib, {});

@@ -12,13 +12,15 @@ namespace {
 using test::TempDir;
 
 // The synthetic scene `scene` (seed 1 unless given) rendered into dir/scene,
-// with the hand at hand_scale times the default's size (0: the scene's own).
+// with the hand at hand_scale times the default's size (0: the scene's own),
+// through `sensor`.
 std::filesystem::path Render(const std::string& scene, const TempDir& dir, double hand_scale = 0,
-                             uint32_t seed = 1) {
+                             uint32_t seed = 1, const synth::SensorOptions& sensor = {}) {
   synth::SynthOptions s;
   s.scene = scene;
   s.hand_scale = hand_scale;
   s.seed = seed;
+  s.sensor = sensor;
   s.output = dir / (hand_scale > 0 ? scene + "-" + std::to_string(hand_scale) : scene);
   synth::RunSynth(s);
   return s.output;
@@ -107,6 +109,23 @@ TEST(TrackerAcceptance, OpenHand) {
   // Closed fingers: the index's end beside the longer middle finger's (10 mm
   // at the p95 here, 21 mm when the middle's end was taken for it).
   EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.p95, 12.0);
+}
+
+// The precision target through a sensor closer to the real one's block
+// matching: axial noise shared by neighbouring pixels (a 2 px Gaussian) and
+// nearer surfaces 1 px wider at depth edges. Seed 2 there put the index at
+// 3.6 mm (median) while its cap was fitted whole; now 2.7 mm.
+TEST(TrackerAcceptance, OpenHandThroughAnotherSensorModel) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  synth::SensorOptions block_matching;
+  block_matching.noise_correlation_px = 2;
+  block_matching.edge_dilation_px = 1;
+  const Evaluation ev =
+      TrackAndScoreRecording(Render("open-hand", dir, 0, 2, block_matching), dir, "block-matching");
+  ExpectAcceptance(ev, "open-hand, block matching");
+  EXPECT_LE(ev.points.at("thumb_tip").raw_error_3d_mm.median, 3.0);
+  EXPECT_LE(ev.points.at("index_tip").raw_error_3d_mm.median, 3.0);
 }
 
 // Fast motion between rests: the filter must not lag, nor be worse than the
