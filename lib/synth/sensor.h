@@ -6,8 +6,8 @@
 // quantised to the calibration depth model's raw codes (1/8-pixel disparity
 // steps for the kinect-synth preset). Optionally the axial noise is spatially
 // correlated and nearer surfaces widen at depth edges (SensorOptions). IR
-// (projector blocked) and RGB images come
-// from the same scene through the calibration's cameras.
+// (projector blocked) and RGB images come from the same scene through the
+// calibration's cameras.
 #pragma once
 
 #include <cstdint>
@@ -32,15 +32,15 @@ struct SensorOptions {
   double grazing_end_deg = 88.0;         // ... and 1 here (angle to the surface normal)
   double lateral_sigma_px = 0.8;         // Nguyen's lateral noise at normal incidence
   double edge_threshold_rel = 0.03;      // neighbour depth step that makes a pixel an edge
+  double shadow_tolerance_m = 0.002;     // occluder must be this much in front to shadow
+  int image_supersampling = 3;           // IR/RGB rays per pixel side (anti-aliased edges)
   // The sensor's block matching, which these two model, shares one window's
   // error among its pixels and carries a nearer surface's disparity over the
   // edge onto the farther one. Both are off by default.
-  double noise_correlation_px = 0;    // axial noise smoothed over a Gaussian of this sigma
-                                      // (its per-pixel sigma kept); 0 = independent pixels
-  int edge_dilation_px = 0;           // nearer surfaces grow by this many pixels over
-                                      // farther ones and over pixels that see nothing
-  double shadow_tolerance_m = 0.002;  // occluder must be this much in front to shadow
-  int image_supersampling = 3;        // IR/RGB rays per pixel side (anti-aliased edges)
+  double noise_correlation_px = 0;  // axial noise smoothed over a Gaussian of this sigma
+                                    // (its per-pixel sigma kept); 0 = independent pixels
+  int edge_dilation_px = 0;         // nearer surfaces grow by this many pixels over
+                                    // farther ones and over pixels that see nothing
 
   bool Check(std::string* error) const;
 };
