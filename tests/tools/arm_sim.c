@@ -37,7 +37,9 @@ static void PinChanged(struct avr_irq_t* irq, uint32_t value, void* param) {
   if (!rise[k]) return;
   const double us = (double)(avr->cycle - rise[k]) * 1e6 / avr->frequency;
   if (us - last_us[k] > 0.2 || last_us[k] - us > 0.2) {
-    printf("pin %d %.3f %.6f\n", k == 0 ? 9 : 10, us, (double)avr->cycle / avr->frequency);
+    // Four decimals: a width is a whole number of 1/16 us cycles, which three
+    // would round (1472.3125 printed as 1472.312, 3.008 cycles off).
+    printf("pin %d %.4f %.6f\n", k == 0 ? 9 : 10, us, (double)avr->cycle / avr->frequency);
     fflush(stdout);
     last_us[k] = us;
   }
