@@ -61,6 +61,22 @@ void DilateNearer(int steps, double edge_rel, cv::Mat1f* z, cv::Mat1b* shadow, c
   }
 }
 
+// An h x w field of unit-variance Gaussian noise correlated between pixels:
+// white noise (from `gauss`, a unit normal, and `rng`) smoothed over a
+// Gaussian of `sigma_px`.
+cv::Mat1f CorrelatedUnitNoise(int h, int w, double sigma_px,
+                              std::normal_distribution<double>* gauss, std::mt19937_64* rng) {
+  cv::Mat1f noise(h, w);
+  for (float& x : noise) x = static_cast<float>((*gauss)(*rng));
+  const int size = 2 * static_cast<int>(std::ceil(3 * sigma_px)) + 1;
+  const cv::Mat k = cv::getGaussianKernel(size, sigma_px, CV_64F);
+  cv::sepFilter2D(noise, noise, -1, k, k, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
+  // Smoothed by the separable kernel k k^T, unit white noise has variance
+  // sum(k^2)^2: its sigma is the 1D kernel's sum of squares.
+  noise *= 1.0 / cv::norm(k, cv::NORM_L2SQR);
+  return noise;
+}
+
 }  // namespace
 
 bool SensorOptions::Check(std::string* error) const {
@@ -175,19 +191,12 @@ DepthRender KinectSensor::RenderDepth(const Scene& scene, uint64_t seed) const {
 
   if (options_.edge_dilation_px > 0)
     DilateNearer(options_.edge_dilation_px, options_.edge_threshold_rel, &z, &shadow_seen, &normal);
-  // Unit Gaussian noise per pixel: independent, or white noise smoothed over
-  // noise_correlation_px and scaled back to unit variance.
-  cv::Mat1f correlated;
-  if (options_.noise && options_.noise_correlation_px > 0) {
-    correlated = cv::Mat1f(h, w);
-    for (float& x : correlated) x = static_cast<float>(gauss(rng));
-    const double sigma = options_.noise_correlation_px;
-    const int size = 2 * static_cast<int>(std::ceil(3 * sigma)) + 1;
-    const cv::Mat k = cv::getGaussianKernel(size, sigma, CV_64F);
-    cv::sepFilter2D(correlated, correlated, -1, k, k, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
-    // The smoothed noise's variance is the sum of the 2D kernel's squares.
-    correlated *= 1.0 / cv::norm(k, cv::NORM_L2SQR);
-  }
+  // Unit Gaussian noise per pixel: independent (drawn as it is used), or
+  // correlated between pixels.
+  const cv::Mat1f correlated =
+      options_.noise && options_.noise_correlation_px > 0
+          ? CorrelatedUnitNoise(h, w, options_.noise_correlation_px, &gauss, &rng)
+          : cv::Mat1f();
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const double zt = z(v, u);

@@ -30,8 +30,10 @@ std::optional<Circle> FitCircle(const std::vector<cv::Point2f>& pts) {
 
 namespace {
 
-// Each point's distance from the circle, and their median (`sorted` is
-// scratch space).
+// Each point's distance from the circle, and their median (the upper one of
+// an even count). `sorted` is scratch space: this runs for each of a
+// fingertip's 220 candidate circles every frame, so it allocates nothing once
+// the buffers have grown, where Percentile (core/stats.h) copies and sorts.
 float MedianResidual(const std::vector<cv::Point2f>& points, const Circle& c,
                      std::vector<float>* residuals, std::vector<float>* sorted) {
   residuals->clear();
