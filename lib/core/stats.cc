@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
 namespace depthgrasp {
 
@@ -22,6 +23,67 @@ std::vector<double> Percentiles(std::vector<double> v, const std::vector<double>
 
 double Percentile(std::vector<double> values, double p) {
   return Percentiles(std::move(values), {p})[0];
+}
+
+namespace {
+
+// Percentile's interpolated quantile of finite values, found by partial
+// sorting (v is reordered): the bootstrap takes thousands of them.
+double QuantileInPlace(std::vector<double>& v, double p) {
+  const double idx = std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1);
+  const size_t i = static_cast<size_t>(idx);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
+  if (i + 1 >= v.size()) return v[i];
+  const double next = *std::min_element(v.begin() + static_cast<std::ptrdiff_t>(i) + 1, v.end());
+  return v[i] + (idx - static_cast<double>(i)) * (next - v[i]);
+}
+
+}  // namespace
+
+std::vector<QuantileDifference> PairedQuantileDifferences(const std::vector<double>& a,
+                                                          const std::vector<double>& b,
+                                                          const std::vector<double>& ps,
+                                                          size_t block, int resamples,
+                                                          uint32_t seed) {
+  std::vector<double> x, y;  // the finite pairs
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+    if (std::isfinite(a[i]) && std::isfinite(b[i])) x.push_back(a[i]), y.push_back(b[i]);
+  std::vector<QuantileDifference> out(ps.size());
+  if (x.empty()) {
+    for (auto& d : out) d.value = d.low = d.high = std::numeric_limits<double>::quiet_NaN();
+    return out;
+  }
+  const size_t n = x.size();
+  for (size_t k = 0; k < ps.size(); ++k) {
+    std::vector<double> xs = x, ys = y;
+    out[k].value = QuantileInPlace(xs, ps[k]) - QuantileInPlace(ys, ps[k]);
+    out[k].low = out[k].high = out[k].value;
+  }
+  if (n < 2 || resamples < 2) return out;
+  block = std::clamp<size_t>(block, 1, n);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<size_t> start(0, n - block);
+  std::vector<std::vector<double>> diffs(ps.size());
+  for (auto& d : diffs) d.reserve(static_cast<size_t>(resamples));
+  std::vector<double> xs(n), ys(n);
+  for (int r = 0; r < resamples; ++r) {
+    // n pairs from runs of `block` starting anywhere (the last run cut short).
+    for (size_t filled = 0; filled < n;) {
+      const size_t s = start(rng);
+      for (size_t j = 0; j < block && filled < n; ++j, ++filled) {
+        xs[filled] = x[s + j];
+        ys[filled] = y[s + j];
+      }
+    }
+    for (size_t k = 0; k < ps.size(); ++k)
+      diffs[k].push_back(QuantileInPlace(xs, ps[k]) - QuantileInPlace(ys, ps[k]));
+  }
+  for (size_t k = 0; k < ps.size(); ++k) {
+    const std::vector<double> q = Percentiles(std::move(diffs[k]), {0.025, 0.975});
+    out[k].low = q[0];
+    out[k].high = q[1];
+  }
+  return out;
 }
 
 int DistanceBins::Index(double z_m) const {

@@ -17,6 +17,25 @@ double Percentile(std::vector<double> values, double p);
 // Several quantiles of one sample, sorted once.
 std::vector<double> Percentiles(std::vector<double> values, const std::vector<double>& ps);
 
+// The difference of a quantile between two paired samples, a[i] - b[i] taken
+// from the same moment (one frame's filtered and raw error), with a 95 %
+// interval. The interval comes from a moving-block bootstrap: the pairs are
+// resampled in runs of `block` consecutive ones, so errors correlated over
+// time (a bias that drifts with the pose) do not narrow it as if every pair
+// were independent. Pairs with a non-finite value are left out; with one
+// pair left, the interval is the difference itself, with none all is NaN.
+struct QuantileDifference {
+  double value = 0;          // Percentile(a, p) - Percentile(b, p)
+  double low = 0, high = 0;  // its 95 % interval
+};
+// One result per p in `ps`, all from the same resamples. Deterministic: the
+// resamples are drawn from `seed`.
+std::vector<QuantileDifference> PairedQuantileDifferences(const std::vector<double>& a,
+                                                          const std::vector<double>& b,
+                                                          const std::vector<double>& ps,
+                                                          size_t block, int resamples = 2000,
+                                                          uint32_t seed = 1);
+
 // Residuals binned by distance: bins [k w, (k + 1) w), reported at their centres.
 class DistanceBins {
  public:

@@ -58,6 +58,17 @@ std::vector<bool> AtRest(const std::vector<std::optional<cv::Vec3d>>& truth,
   return rest;
 }
 
+// "worse" when the filter's 95 % interval lies above zero, "better" when
+// below, else "indistinguishable"; "unscored" without frames to compare.
+const char* Verdict(const QuantileDifference& d) {
+  if (std::isnan(d.value)) return "unscored";
+  return d.low > 0 ? "worse" : d.high < 0 ? "better" : "indistinguishable";
+}
+
+nlohmann::json EffectJson(const QuantileDifference& d) {
+  return {{"difference", d.value}, {"ci95", {d.low, d.high}}, {"verdict", Verdict(d)}};
+}
+
 }  // namespace
 
 Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const PinholeCamera& cam,
@@ -124,6 +135,10 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
     pe.error_2d_px = ErrorStats::Of(e2);
     pe.raw_error_3d_mm = ErrorStats::Of(raw3);
     pe.measured_frames_error_3d_mm = ErrorStats::Of(measured3);
+    const std::vector<QuantileDifference> effect = PairedQuantileDifferences(
+        measured3, raw3, {0.5, 0.95}, kFilterEffectBlockFrames, kFilterEffectResamples);
+    pe.filter_effect_median_mm = effect[0];
+    pe.filter_effect_p95_mm = effect[1];
     const ErrorStats jr = JitterMm(raw), jf = JitterMm(filt);
     pe.jitter_raw_mm = jr.median;
     pe.jitter_filtered_mm = jf.median;
@@ -193,6 +208,11 @@ nlohmann::json Evaluation::ToJson() const {
         {"error_3d_mm", p.error_3d_mm.ToJson()},
         {"raw_error_3d_mm", p.raw_error_3d_mm.ToJson()},
         {"measured_frames_error_3d_mm", p.measured_frames_error_3d_mm.ToJson()},
+        {"filter_effect",
+         {{"median_mm", EffectJson(p.filter_effect_median_mm)},
+          {"p95_mm", EffectJson(p.filter_effect_p95_mm)},
+          {"block_frames", kFilterEffectBlockFrames},
+          {"resamples", kFilterEffectResamples}}},
         {"error_2d_px", p.error_2d_px.ToJson()},
         {"frames_visible", p.frames_visible},
         {"frames_detected", p.frames_detected},
@@ -252,7 +272,19 @@ std::string Evaluation::BriefReport() const {
       static_cast<long long>(frames_both_tips_visible), static_cast<long long>(identity_swaps),
       t.jitter_raw_mm, t.jitter_filtered_mm, i.jitter_raw_mm, i.jitter_filtered_mm, t.lag_frames,
       i.lag_frames);
-  return buf;
+  // Where the filter is worse than its measurements beyond their scatter.
+  std::string worse;
+  for (const auto& [name, p] : points)
+    for (const auto& [stat, d] :
+         {std::pair{"median", p.filter_effect_median_mm}, std::pair{"p95", p.filter_effect_p95_mm}})
+      if (Verdict(d) == std::string("worse")) {
+        char item[120];
+        std::snprintf(item, sizeof item, "%s%s %s +%.2f mm", worse.empty() ? "" : ", ",
+                      name.c_str(), stat, d.value);
+        worse += item;
+      }
+  return std::string(buf) +
+         "; filter worse than its measurements (95 %): " + (worse.empty() ? "nowhere" : worse);
 }
 
 cv::Mat3b DrawErrorTraces(const std::vector<ErrorRow>& rows, int64_t frames) {

@@ -11,6 +11,7 @@
 
 #include "camera/pinhole.h"
 #include "core/csv.h"
+#include "core/stats.h"
 
 namespace depthgrasp {
 
@@ -26,6 +27,11 @@ struct PointEvaluation {
   // The filtered error on the frames with a measurement: like for like with
   // raw_error_3d_mm (error_3d_mm also holds the frames the filter coasts through).
   ErrorStats measured_frames_error_3d_mm;
+  // What the filter does to the error on those frames: filtered minus raw,
+  // in median and p95, each with its 95 % interval (a bootstrap over runs of
+  // kFilterEffectBlockFrames frames). An interval above zero: the filter is
+  // worse than its measurements by more than the sequence's own scatter.
+  QuantileDifference filter_effect_median_mm, filter_effect_p95_mm;
   int64_t frames_visible = 0, frames_detected = 0;
   double jitter_raw_mm = 0,
          jitter_filtered_mm = 0;  // median |p[t+1] - 2 p[t] + p[t-1]| (robust to jumps)
@@ -54,6 +60,12 @@ struct Evaluation {
   nlohmann::json ToJson() const;
   std::string BriefReport() const;
 };
+
+// Frames per bootstrap run for the filter's effect: half a second. The raw
+// errors stay correlated over about 9 frames (median over the synthetic
+// scenes, up to 30); the filtered-minus-raw differences over 1-4.
+constexpr size_t kFilterEffectBlockFrames = 15;
+constexpr int kFilterEffectResamples = 2000;
 
 // One scored point of one frame (only frames where the point is visible are scored).
 struct ErrorRow {

@@ -1,7 +1,9 @@
 #include "tracking/evaluation.h"
 
+#include <cmath>
 #include <fstream>
 #include <limits>
+#include <random>
 
 #include "core/error.h"
 #include "core/stats.h"
@@ -100,6 +102,78 @@ TEST(Evaluation, CoastedFramesAreScoredApart) {
   EXPECT_EQ(p.measured_frames_error_3d_mm.count, 30);
   EXPECT_NEAR(p.measured_frames_error_3d_mm.p95, 2.0, 1e-6);
   EXPECT_EQ(ev.frames_both_tips_detected, 30);
+  // On those frames the filter is 1 mm nearer the truth in every one.
+  for (const QuantileDifference& d : {p.filter_effect_median_mm, p.filter_effect_p95_mm}) {
+    EXPECT_NEAR(d.value, -1.0, 1e-6);
+    EXPECT_NEAR(d.low, -1.0, 1e-6);
+    EXPECT_NEAR(d.high, -1.0, 1e-6);
+  }
+}
+
+// A stationary AR(1) series of `n` values with unit variance and lag-one
+// correlation rho.
+std::vector<double> Ar1(size_t n, double rho, std::mt19937* rng) {
+  std::normal_distribution<double> g;
+  std::vector<double> x(n);
+  x[0] = g(*rng);
+  for (size_t i = 1; i < n; ++i) x[i] = rho * x[i - 1] + std::sqrt(1 - rho * rho) * g(*rng);
+  return x;
+}
+
+// Errors that drift with time (AR(1), correlation 0.8 from frame to frame:
+// a 1.5 mm bias with 0.5 mm of scatter), two independent series of 200
+// frames with one distribution, so the true difference of their medians is
+// zero. The interval from runs of 15 frames covers it in 86 % of the trials
+// (343 of 400; 95 % is the nominal rate, which a moving-block bootstrap
+// approaches from below as the series grow: 89 % in 1000 trials, 85-88 % with
+// runs of 25-40 frames). Resampling single frames, as if they were
+// independent, makes it about three times too narrow ((1 + 0.8) / (1 - 0.8) =
+// 9 times the variance): it covers zero in 57 % of them.
+TEST(FilterEffect, TheIntervalCoversTheTrueDifferenceOfDriftingErrors) {
+  std::mt19937 rng(7);
+  constexpr int kTrials = 400;
+  int covered_by_runs = 0, covered_by_frames = 0;
+  for (int t = 0; t < kTrials; ++t) {
+    std::vector<double> a = Ar1(200, 0.8, &rng), b = Ar1(200, 0.8, &rng);
+    for (auto* v : {&a, &b})
+      for (double& x : *v) x = std::abs(1.5 + 0.5 * x);
+    const QuantileDifference runs = PairedQuantileDifferences(a, b, {0.5}, 15, 500, t)[0];
+    const QuantileDifference frames = PairedQuantileDifferences(a, b, {0.5}, 1, 500, t)[0];
+    EXPECT_LE(runs.low, runs.value);
+    EXPECT_GE(runs.high, runs.value);
+    covered_by_runs += runs.low <= 0 && runs.high >= 0;
+    covered_by_frames += frames.low <= 0 && frames.high >= 0;
+  }
+  EXPECT_GE(covered_by_runs, 0.80 * kTrials);
+  EXPECT_LE(covered_by_frames, 0.70 * kTrials);
+}
+
+// A filter 0.5 mm worse in every frame is found worse; its measured
+// difference is the shift, and the verdict is in the brief report.
+TEST(FilterEffect, AShiftedErrorIsFoundWorseAndReported) {
+  std::mt19937 rng(3);
+  std::vector<double> raw = Ar1(150, 0.8, &rng), filtered(150);
+  for (size_t i = 0; i < raw.size(); ++i) {
+    raw[i] = std::abs(1.5 + 0.5 * raw[i]);
+    filtered[i] = raw[i] + 0.5;
+  }
+  const std::vector<QuantileDifference> d =
+      PairedQuantileDifferences(filtered, raw, {0.5, 0.95}, 15);
+  for (const QuantileDifference& x : d) {
+    EXPECT_NEAR(x.value, 0.5, 1e-9);
+    EXPECT_GT(x.low, 0.0);
+  }
+  // Non-finite pairs are left out; nothing left gives NaN.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(PairedQuantileDifferences({nan}, {1.0}, {0.5}, 15)[0].value));
+  EXPECT_NEAR(PairedQuantileDifferences({nan, 2.0}, {1.0, 1.5}, {0.5}, 15)[0].value, 0.5, 1e-12);
+
+  Evaluation ev;
+  ev.frames_both_tips_visible = ev.frames_both_tips_detected = 150;
+  ev.points["index_tip"].filter_effect_p95_mm = d[1];
+  EXPECT_NE(ev.BriefReport().find("filter worse than its measurements (95 %): index_tip p95 +0.50"),
+            std::string::npos)
+      << ev.BriefReport();
 }
 
 // Rest jitter counts only the frames where the truth stands still; detection

@@ -26,11 +26,13 @@ std::filesystem::path Render(const std::string& scene, const TempDir& dir, doubl
   return s.output;
 }
 
-// The recording `rec` tracked with the defaults into dir/track-`tag` and
-// scored against its ground truth into dir/eval-`tag`.
+// The recording `rec` tracked (with the defaults unless `tracker` is given)
+// into dir/track-`tag` and scored against its ground truth into dir/eval-`tag`.
 Evaluation TrackAndScoreRecording(const std::filesystem::path& rec, const TempDir& dir,
-                                  const std::string& tag, nlohmann::json* summary = nullptr) {
+                                  const std::string& tag, nlohmann::json* summary = nullptr,
+                                  const TrackerOptions& tracker = {}) {
   TrackOptions t;
+  t.tracker = tracker;
   t.input = rec;
   t.calibration = (rec / "calibration.yaml").string();
   t.output = dir / ("track-" + tag);
@@ -72,17 +74,17 @@ void ExpectAcceptance(const Evaluation& ev, const std::string& scene, double p95
 }
 
 // The filter makes no tip's or palm centre's median or p95 worse than its
-// measurements' (within the slacks given), on the frames that have a
-// measurement (the frames it coasts through have no raw error to compare
-// with), and halves the tips' jitter where the hand is at rest.
-void ExpectFilterHelps(const Evaluation& ev, const std::string& scene, double median_slack_mm = 0.0,
-                       double p95_slack_mm = 0.0) {
+// measurements' on the frames that have a measurement (the frames it coasts
+// through have no raw error to compare with): the 95 % interval of filtered
+// minus raw reaches down to zero or below. And it halves the tips' jitter
+// where the hand is at rest.
+void ExpectFilterHelps(const Evaluation& ev, const std::string& scene) {
   for (const char* tip : {"thumb_tip", "index_tip", "palm_center"}) {
     const PointEvaluation& p = ev.points.at(tip);
-    EXPECT_LE(p.measured_frames_error_3d_mm.median, p.raw_error_3d_mm.median + median_slack_mm)
-        << scene << " " << tip;
-    EXPECT_LE(p.measured_frames_error_3d_mm.p95, p.raw_error_3d_mm.p95 + p95_slack_mm)
-        << scene << " " << tip;
+    for (const auto& [stat, d] :
+         {std::pair{"median", p.filter_effect_median_mm}, std::pair{"p95", p.filter_effect_p95_mm}})
+      EXPECT_LE(d.low, 0.0) << scene << " " << tip << " " << stat << ": filtered minus raw "
+                            << d.value << " mm, 95 % interval " << d.low << ".." << d.high;
     if (p.rest_frames < 20 || tip == std::string("palm_center")) continue;
     EXPECT_LE(p.jitter_rest_filtered_mm, 0.5 * p.jitter_rest_raw_mm) << scene << " " << tip;
   }
@@ -95,8 +97,9 @@ TEST(TrackerAcceptance, OpenHand) {
   ExpectAcceptance(ev, "open-hand");
   // The palm centre's filtered median is 0.02 mm above its measurements'
   // (1.38 against 1.36 mm; 2.05 and 2.13 mm before its circle was centred on
-  // its ridge), its p95 below theirs (3.7 against 3.9 mm).
-  ExpectFilterHelps(ev, "open-hand", 0.05, 0.0);
+  // its ridge), well within its interval (-0.07..+0.16 mm); its p95 is below
+  // theirs (3.7 against 3.9 mm).
+  ExpectFilterHelps(ev, "open-hand");
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.median, 1.6);
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 4.5);
   // Precision where the view is easy: the measured thumb (1.6 mm here) within
@@ -142,6 +145,25 @@ TEST(TrackerAcceptance, Wave) {
   EXPECT_GE(ev.points.at("index_tip").rest_frames, 40);  // both rests are scored
 }
 
+// The filter check can fail: one constant-velocity filter (the steady model
+// alone, like a single cv::KalmanFilter) lags behind the wave's sweeps. It is
+// found worse than its measurements at both tips and the palm, in median and
+// p95 (thumb +2.1 and +5.5 mm, index +1.4 and +5.6 mm), where the models
+// mixed are not.
+TEST(TrackerAcceptance, TheFilterCheckFindsALaggingFilter) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  TrackerOptions steady;
+  steady.kalman.SteadyModelOnly();
+  const Evaluation ev = TrackAndScoreRecording(Render("wave", dir), dir, "steady", nullptr, steady);
+  for (const char* point : {"thumb_tip", "index_tip", "palm_center"}) {
+    const PointEvaluation& p = ev.points.at(point);
+    EXPECT_GT(p.filter_effect_median_mm.low, 0.0) << point;
+    EXPECT_GT(p.filter_effect_p95_mm.low, 0.0) << point;
+  }
+  EXPECT_GT(ev.points.at("thumb_tip").filter_effect_p95_mm.value, 2.0);
+}
+
 TEST(TrackerAcceptance, Pinch) {
   DG_RELEASE_ONLY();
   TempDir dir;
@@ -166,11 +188,11 @@ TEST(TrackerAcceptance, Pinch) {
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.p95, 18.0);
   EXPECT_LE(ev.points.at("palm_center").raw_error_3d_mm.median, 4.0);
   EXPECT_LE(ev.points.at("palm_center").error_3d_mm.p95, 13.0);
-  // The thumb's filtered p95 is within 0.01 mm of its measurements' (3.5 mm),
-  // and the fast pinch's index median within 0.04 mm (0.8 mm); with the
-  // steady and the manoeuvre model alone, without the gentle one, the palm's
-  // filtered median was 0.5 mm above its measurements' on the fast pinch.
-  ExpectFilterHelps(ev, "pinch", 0.1, 0.1);
+  // The thumb's filtered p95 is 0.08 mm above its measurements' (3.5 mm),
+  // within its interval (-0.30..+0.09 mm). With the steady and the manoeuvre
+  // model alone, without the gentle one, the palm's filtered median was
+  // 0.5 mm above its measurements' on the fast pinch.
+  ExpectFilterHelps(ev, "pinch");
 }
 
 // The pinch in half the time, and with the index bending towards the sensor
@@ -195,7 +217,7 @@ TEST(TrackerAcceptance, PinchFastAndTowardTheCamera) {
     EXPECT_LE(ev.points.at("index_tip").error_3d_mm.p95,
               scene == std::string("pinch-fast") ? 5.0 : 8.0)
         << scene;
-    ExpectFilterHelps(ev, scene, 0.1, 0.1);
+    ExpectFilterHelps(ev, scene);
   }
 }
 
@@ -268,7 +290,8 @@ TEST(TrackerAcceptance, HardCases) {
 
 // `scene` rendered with `seed`, tracked and scored: both tips found in at
 // least `detection` of the frames that show them, their p95 error at most
-// `p95_mm`, at most `swaps` identity swaps, and their jitter at rest halved.
+// `p95_mm`, at most `swaps` identity swaps, and the filter nowhere worse than
+// its measurements (ExpectFilterHelps).
 Evaluation ExpectTargetsAtSeed(const std::string& scene, uint32_t seed, double detection,
                                double p95_mm, int swaps) {
   TempDir dir;
@@ -276,12 +299,7 @@ Evaluation ExpectTargetsAtSeed(const std::string& scene, uint32_t seed, double d
   EXPECT_GE(ev.frames_both_tips_detected, detection * ev.frames_both_tips_visible);
   EXPECT_LE(ev.tips_3d_mm.p95, p95_mm);
   EXPECT_LE(ev.identity_swaps, swaps);
-  for (const char* tip : {"thumb_tip", "index_tip"}) {
-    const PointEvaluation& p = ev.points.at(tip);
-    if (p.rest_frames >= 20) {
-      EXPECT_LE(p.jitter_rest_filtered_mm, 0.5 * p.jitter_rest_raw_mm) << scene << " " << tip;
-    }
-  }
+  ExpectFilterHelps(ev, scene + " seed " + std::to_string(seed));
   return ev;
 }
 
@@ -364,12 +382,12 @@ TEST(TrackerAcceptance, DistanceSweep) {
         << b.from_m << "-" << b.to_m << " m";
   }
   EXPECT_EQ(bins, 4);  // 0.5-0.75, ..., 1.25-1.5 m: nearer, the Kinect measures nothing
-  // The filtered thumb's median is 0.05 mm above the measurements' (1.3 mm),
-  // the palm centre's 0.03 mm (1.64 against 1.61 mm).
+  // The palm centre's filtered median is 0.04 mm above the measurements'
+  // (1.65 against 1.61 mm), within its interval (-0.15..+0.26 mm).
   // With the steady and the manoeuvre model alone it was 0.13 mm above: on
   // the approach, slowing down steadily, the steady model's velocity ran
   // ahead of the hand's.
-  ExpectFilterHelps(ev, "distance-sweep", 0.1, 0.0);
+  ExpectFilterHelps(ev, "distance-sweep");
 }
 
 }  // namespace
