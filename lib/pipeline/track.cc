@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 
@@ -126,10 +127,13 @@ Evaluation RunEvaluate(const EvaluateOptions& o, LabelScore* labels_score) {
   StagedOutputDir out(o.output, o.overwrite);
   {
     std::ofstream csv(out.staging() / "errors.csv");
-    csv << "frame,point,gt_z_m,error_3d_mm,error_2d_px\n";
-    for (const auto& r : rows)
+    csv << "frame,point,gt_z_m,error_3d_mm,error_2d_px,raw_error_3d_mm\n";
+    for (const auto& r : rows) {
       csv << r.frame << "," << r.point << "," << r.gt_z_m << "," << r.error_3d_mm << ","
-          << r.error_2d_px << "\n";
+          << r.error_2d_px << ",";
+      if (std::isfinite(r.raw_error_3d_mm)) csv << r.raw_error_3d_mm;
+      csv << "\n";
+    }
     if (!csv) throw IoError("errors.csv: write failed");
   }
   if (!media::WriteImage(out.staging() / "errors.png", DrawErrorTraces(rows, ev.frames)))

@@ -123,13 +123,15 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
       const double err2 = cv::norm(pf - pg);
       e3.push_back(err);
       e2.push_back(err2);
-      if (w) raw3.push_back(cv::norm(*w - *g) * 1e3), measured3.push_back(err);
+      const double raw_err = w ? cv::norm(*w - *g) * 1e3 : NAN;
+      if (w) raw3.push_back(raw_err), measured3.push_back(err);
       if (name == "thumb_tip" || name == "index_tip") {
         tips_err.push_back(err);
         tips_by_z.emplace_back((*g)[2], err);
       }
       if (rows)
-        rows->push_back({static_cast<int64_t>(track.Number(r, tf)), name, (*g)[2], err, err2});
+        rows->push_back(
+            {static_cast<int64_t>(track.Number(r, tf)), name, (*g)[2], err, err2, raw_err});
     }
     pe.error_3d_mm = ErrorStats::Of(e3);
     pe.error_2d_px = ErrorStats::Of(e2);
@@ -296,25 +298,31 @@ cv::Mat3b DrawErrorTraces(const std::vector<ErrorRow>& rows, int64_t frames) {
   cv::Mat3b img(std::max<int>(1, static_cast<int>(names.size())) * kPanel + 25, kWidth,
                 cv::Vec3b(255, 255, 255));
   for (size_t k = 0; k < names.size(); ++k) {
-    std::vector<double> x(static_cast<size_t>(frames)), y(static_cast<size_t>(frames), NAN);
-    std::vector<double> errs;
+    const size_t n = static_cast<size_t>(frames);
+    std::vector<double> x(n), y(n, NAN), y_raw(n, NAN);
+    std::vector<double> errs, raw_errs;
     for (int64_t f = 0; f < frames; ++f) x[static_cast<size_t>(f)] = static_cast<double>(f);
     for (const ErrorRow& r : rows)
       if (r.point == names[k] && r.frame >= 0 && r.frame < frames) {
         y[static_cast<size_t>(r.frame)] = r.error_3d_mm;
+        y_raw[static_cast<size_t>(r.frame)] = r.raw_error_3d_mm;
         errs.push_back(r.error_3d_mm);
+        raw_errs.push_back(r.raw_error_3d_mm);
       }
-    const ErrorStats s = ErrorStats::Of(errs);
-    char title[160];
-    std::snprintf(title, sizeof title,
-                  "%s: filtered 3D error (mm), median %.1f, p95 %.1f, %lld frames scored",
-                  names[k].c_str(), s.median, s.p95, static_cast<long long>(s.count));
+    const ErrorStats s = ErrorStats::Of(errs), raw = ErrorStats::Of(raw_errs);
+    char title[200];
+    std::snprintf(
+        title, sizeof title,
+        "%s, %lld frames: 3D error filtered (blue) median %.1f mm, p95 %.1f; measured (grey) "
+        "%.1f, %.1f",
+        names[k].c_str(), static_cast<long long>(s.count), s.median, s.p95, raw.median, raw.p95);
     const bool last = k + 1 == names.size();
     TracePlot plot(img(cv::Rect(0, static_cast<int>(k) * kPanel, kWidth, kPanel + (last ? 25 : 0))),
                    0, static_cast<double>(std::max<int64_t>(1, frames - 1)), 0, kTopMm, title,
                    last ? "frame" : "");
     plot.YTicks(25, "%.0f");
     if (last) plot.XTicks(5, "%.0f");
+    plot.Line(x, y_raw, {170, 170, 170}, 1);
     plot.Line(x, y, {200, 100, 30}, 1);
   }
   if (names.empty())

@@ -3,6 +3,7 @@
 // filter lag and error against distance.
 #pragma once
 
+#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
@@ -71,11 +72,12 @@ constexpr int kFilterEffectResamples = 2000;
 struct ErrorRow {
   int64_t frame;
   std::string point;
-  double gt_z_m, error_3d_mm, error_2d_px;
+  double gt_z_m, error_3d_mm, error_2d_px;  // the filtered point's
+  double raw_error_3d_mm = NAN;             // the measurement's; NaN where there is none
 };
 
 // Each point's 3D error over the frames (one panel per point that was scored),
-// for the figure beside errors.csv.
+// filtered and measured, for the figure beside errors.csv.
 cv::Mat3b DrawErrorTraces(const std::vector<ErrorRow>& rows, int64_t frames);
 
 // Throws DataError if the tables do not match frame for frame.

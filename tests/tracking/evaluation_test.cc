@@ -191,11 +191,12 @@ TEST(Evaluation, RestJitterAndDetectionByDistance) {
   EXPECT_EQ(ev.detection_by_distance[0].detected, 40);
 }
 
-// The figure: a panel per scored point, its trace at the error's height.
+// The figure: a panel per scored point, its traces (filtered, and measured
+// where there is a measurement) at the errors' heights.
 TEST(Evaluation, ErrorFigureHasAPanelPerPoint) {
   std::vector<ErrorRow> rows;
   for (int f = 0; f < 50; ++f) {
-    rows.push_back({f, "thumb_tip", 0.7, 10.0, 1.0});
+    rows.push_back({f, "thumb_tip", 0.7, 10.0, 1.0, 20.0});
     rows.push_back({f, "index_tip", 0.7, 40.0, 4.0});
   }
   const cv::Mat3b img = DrawErrorTraces(rows, 50);
@@ -216,6 +217,20 @@ TEST(Evaluation, ErrorFigureHasAPanelPerPoint) {
   // 10 mm is 4/5 of the way down a frame from y 30 to y 108; 40 mm is 1/5.
   EXPECT_NEAR(thumb.front(), 30 + 0.8 * 78, 3);
   EXPECT_NEAR(index.front() - 130, 30 + 0.2 * 78, 3);
+  // The measured trace, grey: the thumb's at 20 mm (3/5 of the way down), none for the index.
+  auto grey_rows = [&](int panel) {
+    std::vector<int> ys;
+    for (int y = panel * 130 + 25; y < (panel + 1) * 130; ++y) {
+      const cv::Vec3b c = img(y, 450);
+      if (std::abs(c[0] - 170) < 20 && std::abs(c[1] - 170) < 20 && std::abs(c[2] - 170) < 20)
+        ys.push_back(y);
+    }
+    return ys;
+  };
+  const auto thumb_raw = grey_rows(0);
+  ASSERT_FALSE(thumb_raw.empty());
+  EXPECT_NEAR(thumb_raw.front(), 30 + 0.6 * 78, 3);
+  EXPECT_TRUE(grey_rows(1).empty());
 }
 
 // Nothing scored (labels of frames without a hand): the figure says so
