@@ -138,10 +138,18 @@ TEST(TrackerAcceptance, Wave) {
   TempDir dir;
   const Evaluation ev = TrackAndScore("wave", dir);
   ExpectAcceptance(ev, "wave");
-  // Nowhere worse: the palm centre's filtered median was 0.04 mm above its
-  // measurements' (2.07 against 2.03 mm) before its circle was centred on
-  // its ridge (1.24 against 1.27 mm).
   ExpectFilterHelps(ev, "wave");
+  // On the wave the filter is nearer the truth than its measurements at every
+  // point, in median and p95 (by 0.01-0.39 mm), beyond its intervals at the
+  // index's median (-0.15 mm, -0.20..-0.03). The palm centre's filtered
+  // median was 0.04 mm above its measurements' (2.07 against 2.03 mm)
+  // before its circle was centred on its ridge (1.24 against 1.27 mm).
+  for (const char* point : {"thumb_tip", "index_tip", "palm_center"}) {
+    const PointEvaluation& p = ev.points.at(point);
+    EXPECT_LE(p.measured_frames_error_3d_mm.median, p.raw_error_3d_mm.median) << point;
+    EXPECT_LE(p.measured_frames_error_3d_mm.p95, p.raw_error_3d_mm.p95) << point;
+  }
+  EXPECT_LT(ev.points.at("index_tip").filter_effect_median_mm.high, 0.0);
   EXPECT_GE(ev.points.at("index_tip").rest_frames, 40);  // both rests are scored
 }
 
