@@ -313,9 +313,10 @@ cv::Mat3b DrawErrorTraces(const std::vector<ErrorRow>& rows, int64_t frames) {
     char title[200];
     std::snprintf(
         title, sizeof title,
-        "%s, %lld frames: 3D error filtered (blue) median %.1f mm, p95 %.1f; measured (grey) "
+        "%s, %lld frame%s: 3D error filtered (blue) median %.1f mm, p95 %.1f; measured (grey) "
         "%.1f, %.1f",
-        names[k].c_str(), static_cast<long long>(s.count), s.median, s.p95, raw.median, raw.p95);
+        names[k].c_str(), static_cast<long long>(s.count), s.count == 1 ? "" : "s", s.median, s.p95,
+        raw.median, raw.p95);
     const bool last = k + 1 == names.size();
     TracePlot plot(img(cv::Rect(0, static_cast<int>(k) * kPanel, kWidth, kPanel + (last ? 25 : 0))),
                    0, static_cast<double>(std::max<int64_t>(1, frames - 1)), 0, kTopMm, title,
