@@ -60,7 +60,8 @@ std::vector<QuantileDifference> PairedQuantileDifferences(const std::vector<doub
     out[k].low = out[k].high = out[k].value;
   }
   if (n < 2 || resamples < 2) return out;
-  block = std::clamp<size_t>(block, 1, n);
+  // At least two runs fit, so that a resample is not the sample itself.
+  block = std::clamp<size_t>(block, 1, std::max<size_t>(1, n / 2));
   std::mt19937 rng(seed);
   std::uniform_int_distribution<size_t> start(0, n - block);
   std::vector<std::vector<double>> diffs(ps.size());

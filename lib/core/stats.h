@@ -20,10 +20,11 @@ std::vector<double> Percentiles(std::vector<double> values, const std::vector<do
 // The difference of a quantile between two paired samples, a[i] - b[i] taken
 // from the same moment (one frame's filtered and raw error), with a 95 %
 // interval. The interval comes from a moving-block bootstrap: the pairs are
-// resampled in runs of `block` consecutive ones, so errors correlated over
-// time (a bias that drifts with the pose) do not narrow it as if every pair
-// were independent. Pairs with a non-finite value are left out; with one
-// pair left, the interval is the difference itself, with none all is NaN.
+// resampled in runs of `block` consecutive ones (at most half of them), so
+// errors correlated over time (a bias that drifts with the pose) do not
+// narrow it as if every pair were independent. Pairs with a non-finite value
+// are left out; with one pair left, the interval is the difference itself,
+// with none all is NaN.
 struct QuantileDifference {
   double value = 0;          // Percentile(a, p) - Percentile(b, p)
   double low = 0, high = 0;  // its 95 % interval
