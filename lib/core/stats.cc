@@ -7,16 +7,26 @@
 
 namespace depthgrasp {
 
+namespace {
+
+// Where the p-quantile of n sorted values lies: the lower order statistic's
+// index and the fraction of the way to the next (numpy's linear rule).
+std::pair<size_t, double> QuantilePosition(double p, size_t n) {
+  const double idx = std::clamp(p, 0.0, 1.0) * static_cast<double>(n - 1);
+  const size_t i = static_cast<size_t>(idx);
+  return {i, idx - static_cast<double>(i)};
+}
+
+}  // namespace
+
 std::vector<double> Percentiles(std::vector<double> v, const std::vector<double>& ps) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
   std::vector<double> out;
   if (v.empty()) return std::vector<double>(ps.size(), std::numeric_limits<double>::quiet_NaN());
   std::sort(v.begin(), v.end());
   for (double p : ps) {
-    const double idx = std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1);
-    const size_t i = static_cast<size_t>(idx);
-    out.push_back(i + 1 < v.size() ? v[i] + (idx - static_cast<double>(i)) * (v[i + 1] - v[i])
-                                   : v.back());
+    const auto [i, frac] = QuantilePosition(p, v.size());
+    out.push_back(i + 1 < v.size() ? v[i] + frac * (v[i + 1] - v[i]) : v.back());
   }
   return out;
 }
@@ -30,12 +40,11 @@ namespace {
 // Percentile's interpolated quantile of finite values, found by partial
 // sorting (v is reordered): the bootstrap takes thousands of them.
 double QuantileInPlace(std::vector<double>& v, double p) {
-  const double idx = std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1);
-  const size_t i = static_cast<size_t>(idx);
+  const auto [i, frac] = QuantilePosition(p, v.size());
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
   if (i + 1 >= v.size()) return v[i];
   const double next = *std::min_element(v.begin() + static_cast<std::ptrdiff_t>(i) + 1, v.end());
-  return v[i] + (idx - static_cast<double>(i)) * (next - v[i]);
+  return v[i] + frac * (next - v[i]);
 }
 
 }  // namespace

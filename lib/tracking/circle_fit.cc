@@ -30,17 +30,23 @@ std::optional<Circle> FitCircle(const std::vector<cv::Point2f>& pts) {
 
 namespace {
 
+// Each point's distance from the circle, into `residuals`.
+void Residuals(const std::vector<cv::Point2f>& points, const Circle& c,
+               std::vector<float>* residuals) {
+  residuals->clear();
+  for (const cv::Point2f& p : points) {
+    const float dx = p.x - c.centre.x, dy = p.y - c.centre.y;
+    residuals->push_back(std::abs(std::sqrt(dx * dx + dy * dy) - c.radius));
+  }
+}
+
 // Each point's distance from the circle, and their median (the upper one of
 // an even count). `sorted` is scratch space: this runs for each of a
 // fingertip's 220 candidate circles every frame, so it allocates nothing once
 // the buffers have grown, where Percentile (core/stats.h) copies and sorts.
 float MedianResidual(const std::vector<cv::Point2f>& points, const Circle& c,
                      std::vector<float>* residuals, std::vector<float>* sorted) {
-  residuals->clear();
-  for (const cv::Point2f& p : points) {
-    const float dx = p.x - c.centre.x, dy = p.y - c.centre.y;
-    residuals->push_back(std::abs(std::sqrt(dx * dx + dy * dy) - c.radius));
-  }
+  Residuals(points, c, residuals);
   if (residuals->empty()) return 0;
   *sorted = *residuals;
   const auto mid = sorted->begin() + static_cast<std::ptrdiff_t>(sorted->size() / 2);
@@ -88,7 +94,7 @@ std::optional<Circle> FitCircleRobust(const std::vector<cv::Point2f>& points,
   Circle out = *best;
   std::vector<cv::Point2f> inliers;
   for (int round = 0; round < 3; ++round) {
-    MedianResidual(points, out, &residuals, &scratch);
+    Residuals(points, out, &residuals);
     inliers.clear();
     for (size_t i = 0; i < n; ++i)
       if (residuals[i] <= limit) inliers.push_back(points[i]);

@@ -58,6 +58,56 @@ std::vector<bool> AtRest(const std::vector<std::optional<cv::Vec3d>>& truth,
   return rest;
 }
 
+// The shift k (frames) for which filtered[t] best matches truth[t - k].
+int LagFrames(const std::vector<std::optional<cv::Vec3d>>& filt,
+              const std::vector<std::optional<cv::Vec3d>>& truth) {
+  int lag = 0;
+  double best = 1e300;
+  for (int k = -3; k <= 5; ++k) {
+    double sum = 0;
+    int n = 0;
+    for (size_t t = 0; t < filt.size(); ++t) {
+      const long s = static_cast<long>(t) - k;
+      if (s < 0 || s >= static_cast<long>(truth.size()) || !filt[t] ||
+          !truth[static_cast<size_t>(s)])
+        continue;
+      sum += cv::norm(*filt[t] - *truth[static_cast<size_t>(s)]);
+      ++n;
+    }
+    if (n > 10 && sum / n < best) best = sum / n, lag = k;
+  }
+  return lag;
+}
+
+// Detection and identity over the frames where both tips are visible, also
+// by the tips' true distance in 25 cm bins.
+void ScoreDetection(const CsvTable& track, const CsvTable& gt, Evaluation* ev) {
+  constexpr double kDetectionBinM = 0.25;
+  const DistanceBins detection_bins(kDetectionBinM);
+  const int status_col = track.Column("status");
+  std::map<int, std::pair<int64_t, int64_t>> detected_by_z;  // bin: visible, detected
+  for (size_t r = 0; r < track.rows(); ++r) {
+    const auto gt_t = gt.Point3(r, "thumb_tip"), gt_i = gt.Point3(r, "index_tip");
+    if (!gt_t || !gt_i) continue;
+    if (gt.Number(r, gt.Column("thumb_tip_visible")) != 1.0 ||
+        gt.Number(r, gt.Column("index_tip_visible")) != 1.0)
+      continue;
+    ++ev->frames_both_tips_visible;
+    auto& bin = detected_by_z[detection_bins.Index(0.5 * ((*gt_t)[2] + (*gt_i)[2]))];
+    ++bin.first;
+    const auto t = track.Point3(r, "raw_thumb_tip"), i = track.Point3(r, "raw_index_tip");
+    if (!t || !i || track.Text(r, status_col) != "tracked") continue;
+    ++ev->frames_both_tips_detected;
+    ++bin.second;
+    const double keep = cv::norm(*t - *gt_t) + cv::norm(*i - *gt_i),
+                 swap = cv::norm(*t - *gt_i) + cv::norm(*i - *gt_t);
+    if (swap < keep) ++ev->identity_swaps;
+  }
+  for (const auto& [b, n] : detected_by_z)
+    ev->detection_by_distance.push_back(
+        {b * kDetectionBinM, (b + 1) * kDetectionBinM, n.first, n.second});
+}
+
 // "worse" when the filter's 95 % interval lies above zero, "better" when
 // below, else "indistinguishable"; "unscored" without frames to compare.
 const char* Verdict(const QuantileDifference& d) {
@@ -151,55 +201,17 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
     pe.rest_frames = rr.count;
     pe.jitter_rest_raw_mm = rr.median;
     pe.jitter_rest_filtered_mm = rf.median;
-    // Lag: the shift k (frames) for which filtered[t] best matches truth[t - k].
-    double best = 1e300;
-    for (int k = -3; k <= 5; ++k) {
-      double sum = 0;
-      int n = 0;
-      for (size_t t = 0; t < filt.size(); ++t) {
-        const long s = static_cast<long>(t) - k;
-        if (s < 0 || s >= static_cast<long>(truth.size()) || !filt[t] ||
-            !truth[static_cast<size_t>(s)])
-          continue;
-        sum += cv::norm(*filt[t] - *truth[static_cast<size_t>(s)]);
-        ++n;
-      }
-      if (n > 10 && sum / n < best) best = sum / n, pe.lag_frames = k;
-    }
+    pe.lag_frames = LagFrames(filt, truth);
     ev.points[name] = pe;
   }
   ev.tips_3d_mm = ErrorStats::Of(tips_err);
-  // Detection and identity over frames where both tips are visible, also by
-  // the tips' true distance in 25 cm bins.
-  constexpr double kDetectionBinM = 0.25;
-  const DistanceBins detection_bins(kDetectionBinM);
-  std::map<int, std::pair<int64_t, int64_t>> detected_by_z;  // bin: visible, detected
-  for (size_t r = 0; r < track.rows(); ++r) {
-    const auto gt_t = gt.Point3(r, "thumb_tip"), gt_i = gt.Point3(r, "index_tip");
-    if (!gt_t || !gt_i) continue;
-    if (gt.Number(r, gt.Column("thumb_tip_visible")) != 1.0 ||
-        gt.Number(r, gt.Column("index_tip_visible")) != 1.0)
-      continue;
-    ++ev.frames_both_tips_visible;
-    auto& bin = detected_by_z[detection_bins.Index(0.5 * ((*gt_t)[2] + (*gt_i)[2]))];
-    ++bin.first;
-    const auto t = track.Point3(r, "raw_thumb_tip"), i = track.Point3(r, "raw_index_tip");
-    if (!t || !i || track.Text(r, status_col) != "tracked") continue;
-    ++ev.frames_both_tips_detected;
-    ++bin.second;
-    const double keep = cv::norm(*t - *gt_t) + cv::norm(*i - *gt_i),
-                 swap = cv::norm(*t - *gt_i) + cv::norm(*i - *gt_t);
-    if (swap < keep) ++ev.identity_swaps;
-  }
+  ScoreDetection(track, gt, &ev);
   // Error against distance, 10 cm bins.
   const DistanceBins by_z(0.1);
   std::map<int, std::vector<double>> bins;
   for (const auto& [z, e] : tips_by_z) bins[by_z.Index(z)].push_back(e);
   for (auto& [b, v] : bins)
     ev.tips_error_by_distance.emplace_back(by_z.Centre(b), ErrorStats::Of(v));
-  for (const auto& [b, n] : detected_by_z)
-    ev.detection_by_distance.push_back(
-        {b * kDetectionBinM, (b + 1) * kDetectionBinM, n.first, n.second});
   return ev;
 }
 
