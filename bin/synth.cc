@@ -31,6 +31,20 @@ Command SynthCommand() {
                         "the hand's size: every length of the default hand times this, 0.6-1.5 "
                         "(0 = the scene's own; gestures: 0.85-1.15 from the seed)")
             ->capture_default_str();
+        app->add_option("--random-hand", f->o.random_hand,
+                        "play the scene with a seeded random hand (size 0.8-1.2, fingers +-15 %, "
+                        "the thumb's base and angle); 0 = the default hand")
+            ->capture_default_str();
+        app->add_option("--hand", f->o.hand, "right or left")
+            ->check(CLI::IsMember({"right", "left"}))
+            ->capture_default_str();
+        app->add_option("--palm", f->o.palm,
+                        "toward: as the scene holds the hand; away: the back of the hand first")
+            ->check(CLI::IsMember({"toward", "away"}))
+            ->capture_default_str();
+        app->add_flag("--mirror", f->o.mirror,
+                      "write the images mirrored left to right, and the truth with them, as "
+                      "OpenNI does by default");
         app->add_option("--frames,-n", f->o.frames,
                         "depth frames at 30 fps (chessboard: views); 0 = the scene's own length")
             ->capture_default_str();

@@ -822,10 +822,12 @@ void BindSynthAndCalibrate(py::module_& m) {
   m.def(
       "synth",
       [](const std::string& scene, uint64_t seed, int64_t frames, const fs::path& out,
-         bool overwrite, bool rgb, int jobs, const std::string& calibration, double hand_scale) {
+         bool overwrite, bool rgb, int jobs, const std::string& calibration, double hand_scale,
+         uint64_t random_hand, const std::string& hand, const std::string& palm, bool mirror) {
         synth::SynthOptions o;
         o.scene = scene, o.seed = seed, o.frames = frames, o.output = out;
-        o.hand_scale = hand_scale;
+        o.hand_scale = hand_scale, o.random_hand = random_hand, o.hand = hand, o.palm = palm;
+        o.mirror = mirror;
         o.overwrite = overwrite, o.rgb = rgb, o.jobs = jobs, o.calibration = calibration;
         const synth::SynthSummary s = Interruptible([&] { return synth::RunSynth(o); });
         py::dict d;
@@ -836,6 +838,8 @@ void BindSynthAndCalibrate(py::module_& m) {
       py::arg("scene"), py::arg("seed") = 1, py::arg("frames") = 0, py::arg("out"),
       py::arg("overwrite") = false, py::arg("rgb") = false, py::arg("jobs") = 0,
       py::arg("calibration") = "preset:kinect-synth", py::arg("hand_scale") = 0.0,
+      py::arg("random_hand") = 0, py::arg("hand") = "right", py::arg("palm") = "toward",
+      py::arg("mirror") = false,
       "Renders a synthetic recording with ground truth (as `depthgrasp synth`)");
   m.def("scenes", &synth::SequenceNames, "The synthetic scenes synth renders (and 'chessboard')");
 

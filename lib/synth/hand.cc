@@ -1,6 +1,7 @@
 #include "synth/hand.h"
 
 #include <cmath>
+#include <random>
 
 namespace depthgrasp::synth {
 namespace {
@@ -9,12 +10,16 @@ const cv::Vec3b kSkin(224, 172, 150);
 
 // Frame of a finger's flexion: columns are the lateral (flexion) axis, the rest
 // direction and the direction flexion bends towards.
-cv::Matx33d FingerFrame(int finger) {
+cv::Matx33d FingerFrame(int finger, double thumb_angle) {
   if (finger == kThumb) {
     // The thumb rests pointing radially and distally, slightly volar, and
     // flexes across the palm.
-    const cv::Vec3d y = cv::normalize(cv::Vec3d(0.72, 0.62, 0.30));
-    cv::Vec3d z = cv::Vec3d(-0.55, 0.15, 0.82);
+    const double c = std::cos(thumb_angle), s = std::sin(thumb_angle);
+    const auto turn = [&](double x, double y, double z) {
+      return cv::Vec3d(c * x + s * y, -s * x + c * y, z);
+    };
+    const cv::Vec3d y = cv::normalize(turn(0.72, 0.62, 0.30));
+    cv::Vec3d z = turn(-0.55, 0.15, 0.82);
     z = cv::normalize(z - z.dot(y) * y);
     const cv::Vec3d x = y.cross(z);
     return {x[0], y[0], z[0], x[1], y[1], z[1], x[2], y[2], z[2]};
@@ -36,10 +41,10 @@ const std::vector<std::string>& HandPointNames() {
   return names;
 }
 
-cv::Vec3d FingerDirection(int finger, const FingerPose& pose, int segment) {
+cv::Vec3d FingerDirection(int finger, const FingerPose& pose, int segment, double thumb_angle_rad) {
   double flex = 0;
   for (int k = 0; k <= segment; ++k) flex += pose.flex[k];
-  const cv::Matx33d F = FingerFrame(finger);
+  const cv::Matx33d F = FingerFrame(finger, thumb_angle_rad);
   // Abduction turns the finger about the bending axis' normal (the palm normal for fingers).
   const double ca = std::cos(pose.abduction), sa = std::sin(pose.abduction);
   const cv::Vec3d local(sa * std::cos(flex), ca * std::cos(flex), std::sin(flex));
@@ -49,7 +54,9 @@ cv::Vec3d FingerDirection(int finger, const FingerPose& pose, int segment) {
 HandModel BuildHand(const HandPose& pose, const HandDimensions& d) {
   HandModel m;
   const double s = d.scale;
-  const cv::Matx33d& R = pose.camera_from_hand;
+  // A turned hand: rotated half a turn about its y.
+  const cv::Matx33d R = d.turned ? pose.camera_from_hand * cv::Matx33d::diag({-1.0, 1.0, -1.0})
+                                 : pose.camera_from_hand;
   auto to_cam = [&](const cv::Vec3d& p_hand) { return pose.wrist_m + R * (p_hand * s); };
   auto add = [&](Shape shape, int part) {
     shape.part = part;
@@ -83,7 +90,7 @@ HandModel BuildHand(const HandPose& pose, const HandDimensions& d) {
     cv::Vec3d p = d.base_m[f];
     m.joints[f][0] = to_cam(p);
     for (int seg = 0; seg < 3; ++seg) {
-      const cv::Vec3d dir = FingerDirection(f, pose.fingers[f], seg);
+      const cv::Vec3d dir = FingerDirection(f, pose.fingers[f], seg, d.thumb_angle_rad);
       const cv::Vec3d q = p + dir * d.segment_m[f][seg];
       // Segments taper slightly towards the tip.
       const double r = d.radius_m[f] * (1.0 - 0.06 * (2 - seg)) * s;
@@ -101,6 +108,30 @@ HandModel BuildHand(const HandPose& pose, const HandDimensions& d) {
   m.points["wrist_radial"] = to_cam(cv::Vec3d(d.wrist_half_width_m, 0, 0));
   m.points["wrist_ulnar"] = to_cam(cv::Vec3d(-d.wrist_half_width_m, 0, 0));
   return m;
+}
+
+HandDimensions RandomHand(uint64_t seed) {
+  HandDimensions d;
+  if (seed == 0) return d;
+  std::mt19937_64 rng(seed * 0xA24BAED4963EE407ULL + 29);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  d.scale = 1.0 + 0.2 * unit(rng);
+  const double width = 1.0 + 0.10 * unit(rng);
+  for (int f = kThumb; f <= kPinky; ++f) {
+    const double length = 1.0 + 0.15 * unit(rng);
+    for (double& seg : d.segment_m[f]) seg *= length * (1.0 + 0.03 * unit(rng));
+    d.radius_m[f] *= 1.0 + 0.15 * unit(rng);
+    if (f != kThumb) {
+      d.base_m[f][0] *= width;
+      d.base_m[f][1] *= 1.0 + 0.04 * unit(rng);
+    }
+  }
+  d.base_m[kThumb] += cv::Vec3d(0.006 * unit(rng), 0.008 * unit(rng), 0.003 * unit(rng));
+  d.base_m[kThumb][0] *= width;
+  d.thumb_angle_rad = 0.2 * unit(rng);
+  d.palm_semi_axes_m[0] *= width;
+  d.wrist_half_width_m *= width;
+  return d;
 }
 
 cv::Matx33d AlignTwoVectors(const cv::Vec3d& a, const cv::Vec3d& b, const cv::Vec3d& at,

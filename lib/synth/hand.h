@@ -1,7 +1,11 @@
-// An articulated adult right hand built from capsules and ellipsoids: palm,
-// five fingers of three segments each, wrist and forearm, posed by joint angles.
-// Hand frame: origin at the wrist centre, x radial (towards the thumb), y distal
-// (towards the middle finger), z volar (out of the palm); metres and radians.
+// An articulated adult hand built from capsules and ellipsoids: palm, five
+// fingers of three segments each, wrist and forearm, posed by joint angles. A
+// family of hands: the default right hand, seeded random proportions
+// (RandomHand), held palm first or back first. (A left hand is a scene's
+// mirror image: HandChoice in synth/sequences.h.)
+// Hand frame: origin at the
+// wrist centre, x radial (towards the thumb), y distal (towards the middle
+// finger), z volar (out of the palm); metres and radians.
 #pragma once
 
 #include <array>
@@ -51,7 +55,18 @@ struct HandDimensions {
   double wrist_half_width_m = 0.029;  // radial/ulnar half width at the crease
   double wrist_half_depth_m = 0.019;  // dorsal/volar half thickness
   double forearm_length_m = 0.24;
+  double thumb_angle_rad = 0;  // the thumb's rest direction turned about the palm normal,
+                               // positive away from the index
+  // Held the other way round about its long axis: the back of the hand where
+  // the scene holds the palm (and the thumb on the other side).
+  bool turned = false;
 };
+
+// A seeded random adult hand: size 0.8-1.2, each finger's length and width
+// within +-15 % of the default's, the palm's width within +-10 %, the thumb's
+// base within +-6 mm (along the palm +-8 mm) and its rest direction within
+// +-0.2 rad. Right-handed and palm first; seed 0 is the default hand.
+HandDimensions RandomHand(uint64_t seed);
 
 // A posed hand: its shapes (camera frame) and the ground-truth points.
 struct HandModel {
@@ -68,8 +83,10 @@ const std::vector<std::string>& HandPointNames();
 
 HandModel BuildHand(const HandPose& pose, const HandDimensions& dims = {});
 
-// Rest directions of the fingers in the hand frame (with abduction 0, no flexion).
-cv::Vec3d FingerDirection(int finger, const FingerPose& pose, int segment);
+// The direction of a finger's segment in the (right) hand's frame, posed;
+// `thumb_angle_rad` as in HandDimensions.
+cv::Vec3d FingerDirection(int finger, const FingerPose& pose, int segment,
+                          double thumb_angle_rad = 0);
 
 // Rotation whose columns are orthonormal axes: `a` maps onto `a_target` exactly
 // and `b` as close to `b_target` as the first allows.

@@ -84,6 +84,8 @@ bool SynthOptions::Check(std::string* error) const {
       .Ge("jobs", jobs, 0)
       .That(hand_scale == 0 || (hand_scale >= 0.6 && hand_scale <= 1.5), "hand_scale", hand_scale,
             "must be 0 (the scene's own) or 0.6-1.5")
+      .That(hand == "right" || hand == "left", "hand", hand, "expected right or left")
+      .That(palm == "toward" || palm == "away", "palm", palm, "expected toward or away")
       .Nested(c.ok() && sensor.Check(error))
       .Nested(c.ok() && (scene != "chessboard" || board.Check(error)));
   return c.ok();
@@ -94,6 +96,8 @@ nlohmann::json SynthOptions::ToJson() const {
   nlohmann::json j = {{"scene", scene},   {"seed", seed}, {"hand_scale", hand_scale},
                       {"frames", frames}, {"take", take}, {"calibration", calibration},
                       {"rgb", rgb}};
+  j["hand"] = {{"random_seed", random_hand}, {"chirality", hand}, {"palm", palm}};
+  j["mirror"] = mirror;
   j["sensor"] = {{"baseline_m", sensor.baseline_m},
                  {"noise", sensor.noise},
                  {"min_range_m", sensor.min_range_m},
@@ -194,6 +198,37 @@ std::string PenTruthRow(int64_t frame, uint32_t device_ts, const SequenceFrame& 
          "," + Fmt(px.x) + "," + Fmt(px.y) + "\n";
 }
 
+HandChoice HandChoiceOf(const SynthOptions& o) {
+  HandChoice h;
+  h.scale = o.hand_scale;
+  h.random_seed = o.random_hand;
+  h.left = o.hand == "left";
+  h.turned = o.palm == "away";
+  return h;
+}
+
+void MirrorFrame(const PinholeCamera& cam, SequenceFrame* f, DepthRender* r, cv::Mat3b* rgb) {
+  for (cv::Mat* m : {static_cast<cv::Mat*>(&r->raw), static_cast<cv::Mat*>(&r->ideal_z),
+                     static_cast<cv::Mat*>(&r->shadow), static_cast<cv::Mat*>(&r->shape)})
+    if (!m->empty()) cv::flip(*m, *m, 1);
+  if (rgb && !rgb->empty()) cv::flip(*rgb, *rgb, 1);
+  // The point seen at (width - 1 - u, v), at the same depth.
+  const auto mirror = [&cam](cv::Vec3d* p) {
+    const double z = (*p)[2];
+    if (!(z > 0)) return;
+    const cv::Point2d px = cam.Project({(*p)[0], (*p)[1], z});
+    const cv::Point2d ray = cam.Unproject({cam.width - 1 - px.x, px.y});
+    *p = {ray.x * z, ray.y * z, z};
+  };
+  if (f->hand) {
+    for (auto& [name, p] : f->hand->points) mirror(&p);
+    for (auto& finger : f->hand->joints)
+      for (cv::Vec3d& p : finger) mirror(&p);
+  }
+  if (f->object_centre_m) mirror(&*f->object_centre_m);
+  if (f->pen) mirror(&f->pen->point_m);
+}
+
 namespace {
 
 struct RenderedFrame {
@@ -203,7 +238,7 @@ struct RenderedFrame {
 };
 
 SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, const fs::path& dir) {
-  const auto seq = MakeSequence(o.scene, o.seed, o.hand_scale);
+  const auto seq = MakeSequence(o.scene, o.seed, HandChoiceOf(o));
   // `n` frames make the scene's timing; the first `m` of them are written.
   const int64_t n = o.frames > 0 ? o.frames : seq->NaturalFrames();
   const int64_t m = o.take > 0 ? std::min(o.take, n) : n;
@@ -229,15 +264,16 @@ SynthSummary WriteSequence(const SynthOptions& o, const Calibration& calib, cons
     ParallelFor(count, o.jobs, [&](int64_t k) {
       ThrowIfInterrupted();
       const int64_t i = start + k;
-      const SequenceFrame sf = seq->Frame(i, n);
+      SequenceFrame sf = seq->Frame(i, n);
       const uint64_t fs = FrameSeed(o.seed, i);
       DepthRender dr = sensor.RenderDepth(sf.scene, fs);
       RenderedFrame& rf = out[static_cast<size_t>(k)];
       rf.frame.index = i;
       SynthesiseTimestamps(i, 30.0, &rf.frame);
       rf.frame.host_s += kEpochS;
-      rf.frame.depth = dr.raw;
       if (o.rgb && calib.rgb_camera) rf.frame.rgb = sensor.RenderRgb(sf.scene, fs ^ 0x5bd1e995ULL);
+      if (o.mirror) MirrorFrame(calib.depth_camera, &sf, &dr, &rf.frame.rgb);
+      rf.frame.depth = dr.raw;
       AccelSample a;
       a.y = 819;  // level sensor: 1 g along +y
       a.host_s = rf.frame.host_s - 0.002;
@@ -363,7 +399,7 @@ SynthSummary RunSynth(const SynthOptions& options) {
   std::string description = "chessboard capture set";
   nlohmann::json facts = nlohmann::json::object();
   if (options.scene != "chessboard") {
-    const auto seq = MakeSequence(options.scene, options.seed, options.hand_scale);
+    const auto seq = MakeSequence(options.scene, options.seed, HandChoiceOf(options));
     description = seq->Description();
     facts = seq->Facts();
   }

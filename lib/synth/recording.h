@@ -18,9 +18,15 @@ namespace depthgrasp::synth {
 struct SynthOptions {
   std::string scene = "planes";  // a SequenceNames() entry or "chessboard"
   uint64_t seed = 1;             // same seed -> byte-identical output
-  double hand_scale = 0;  // the hand's size, 0.6-1.5 times the default's (0 = the scene's own)
-  int64_t frames = 0;     // depth frames (chessboard: views); 0 = the script's own length
-  int64_t take = 0;  // write only the first `take` of those frames, at the same timing (0 = all)
+  double hand_scale = 0;       // the hand's size, 0.6-1.5 times the default's (0 = the scene's own)
+  uint64_t random_hand = 0;    // > 0: a seeded random hand (RandomHand) in place of the default
+  std::string hand = "right";  // "right" or "left"
+  std::string palm = "toward";  // "toward": as the scene holds it; "away": the back first
+  // Write every image mirrored left to right, and the truth with it, as
+  // OpenNI writes by default.
+  bool mirror = false;
+  int64_t frames = 0;  // depth frames (chessboard: views); 0 = the script's own length
+  int64_t take = 0;    // write only the first `take` of those frames, at the same timing (0 = all)
   std::string calibration =
       "preset:kinect-synth";     // calibration YAML or preset:NAME to render through
   std::filesystem::path output;  // folder to create
@@ -59,6 +65,15 @@ std::string PenTruthRow(int64_t frame, uint32_t device_ts, const SequenceFrame& 
 // Whether a hand point is visible in the rendered frame (not occluded, not shadowed).
 bool PointVisible(const std::string& name, const HandModel& hand, const Scene& scene,
                   const DepthRender& render, const PinholeCamera& camera);
+
+// The hand a scene is played with, from the options.
+HandChoice HandChoiceOf(const SynthOptions& options);
+
+// `frame` and its rendering mirrored left to right in `camera`'s image (u ->
+// width - 1 - u): the images flipped, every truth point moved to where it
+// would be seen in the flipped image, at the same depth.
+void MirrorFrame(const PinholeCamera& camera, SequenceFrame* frame, DepthRender* render,
+                 cv::Mat3b* rgb);
 
 // The distortion of a --disparity-distortion spec; throws UsageError.
 DisparityDistortion ParseDistortionSpec(const std::string& spec, const PinholeCamera& depth);

@@ -232,6 +232,72 @@ class OpenHandSequence : public Sequence {
   }
 };
 
+// --- poses -------------------------------------------------------------------------
+
+// Hand shapes beyond the open hand, 2 s each, blended over 0.5 s and moving
+// slowly at 0.6-0.9 m in front of a body: pointing (the index alone, the
+// thumb tucked), "L" (index up, thumb out, the others curled towards the
+// camera), fingers spread but bent, and the hand hanging from the top of the
+// image (fingers down and to the image left, the forearm entering from above).
+class PosesSequence : public Sequence {
+ public:
+  explicit PosesSequence(const HandDimensions& hand) : Sequence(hand) {}
+  std::string Name() const override { return "poses"; }
+  std::string Description() const override {
+    return "a right hand, palm to the camera, pointing, making an L, spread with bent fingers, "
+           "then hanging from the top of the image, at 0.6-0.9 m in front of a body";
+  }
+  int64_t NaturalFrames() const override { return 240; }
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? 8.0 * static_cast<double>(i) / (n - 1) : 0.0;
+    SequenceFrame f;
+    AddRoom(&f.scene, 3.0, 1.1);
+    // Pose k holds over [2k, 2k + 2), blending into the next over its last 0.5 s.
+    const int k = std::min(3, static_cast<int>(t / 2.0));
+    const double blend = k < 3 ? Ramp(t - 2.0 * k, 1.5, 2.0) : 0.0;
+    const HandPose a = PoseOf(k, t), b = PoseOf(std::min(3, k + 1), t);
+    HandPose pose = a;
+    for (int fi = 0; fi < 5; ++fi) {
+      for (int j = 0; j < 3; ++j)
+        pose.fingers[fi].flex[j] += blend * (b.fingers[fi].flex[j] - a.fingers[fi].flex[j]);
+      pose.fingers[fi].abduction += blend * (b.fingers[fi].abduction - a.fingers[fi].abduction);
+    }
+    if (blend > 0) {
+      pose.wrist_m += blend * (b.wrist_m - a.wrist_m);
+      pose.camera_from_hand = b.camera_from_hand;  // turned at once: both views are hands
+      if (blend < 0.5) pose.camera_from_hand = a.camera_from_hand;
+    }
+    AddHand(&f, pose);
+    f.scene.shapes.push_back(
+        Labeled(Shape::Box({0.0, 0.35, 1.70}, cv::Matx33d::eye(), {0.22, 0.40, 0.12}), kBodyPart,
+                {70, 80, 120}, 0.5f));
+    return f;
+  }
+
+ private:
+  static HandPose PoseOf(int k, double t) {
+    const double sway = std::sin(2 * M_PI * t / 3.0), bob = std::sin(2 * M_PI * t / 4.0);
+    if (k == 3) {  // hanging from the top: fingers down and to the image left
+      HandPose p = OpenHand({0.03 + 0.02 * sway, -0.10 + 0.02 * bob, 0.75},
+                            PalmFacing(M_PI - 0.45 + 0.1 * sway, 0.1 * bob, 0.1), 0.45, 0.18);
+      return p;
+    }
+    const cv::Vec3d wrist(0.04 * sway, 0.11 + 0.02 * bob, 0.75 + 0.12 * std::sin(2 * M_PI * t / 8));
+    const cv::Matx33d R = PalmFacing(0.2 * sway, 0.15 * bob, 0.1);
+    if (k == 2) return OpenHand(wrist, R, 0.9, 0.22);  // spread, bent
+    HandPose p = OpenHand(wrist, R, 0.0, 0.1);
+    for (int fi = kMiddle; fi <= kPinky; ++fi) p.fingers[fi].flex = {1.35, 1.5, 0.9};
+    if (k == 0) {  // pointing: the thumb across the curled fingers
+      p.fingers[kThumb].flex = {0.7, 0.5, 0.4};
+      p.fingers[kThumb].abduction = -0.15;
+    } else {  // L: the thumb held out
+      p.fingers[kThumb].flex = {-0.1, 0.0, 0.05};
+      p.fingers[kThumb].abduction = 0.75;
+    }
+    return p;
+  }
+};
+
 // --- hard cases ---------------------------------------------------------------------
 
 // Four 2.5 s segments: fingers pointing at the camera, a moving occluder, the
@@ -455,12 +521,13 @@ class PenSequence : public Sequence {
 // The seed picks the order, sizes, speeds, places and the hand's size.
 class GesturesSequence : public Sequence {
  public:
-  GesturesSequence(uint64_t seed, double hand_scale) {
+  // `sized`: the hand's size is its own, not the seed's.
+  GesturesSequence(uint64_t seed, const HandDimensions& hand, bool sized) : Sequence(hand) {
     std::mt19937_64 rng(seed * 0xD1B54A32D192ED03ULL + 5);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     auto uni = [&](double a, double b) { return a + (b - a) * unit(rng); };
-    hand_.scale = uni(0.85, 1.15);  // drawn either way: the rest of the script stays the same
-    if (hand_scale > 0) hand_.scale = hand_scale;
+    const double scale = uni(0.85, 1.15);  // drawn either way: the rest of the script stays
+    if (!sized) hand_.scale = scale;
     std::vector<std::string> kinds;
     for (const char* c : {"forward", "backward", "rotate_cw", "rotate_ccw", "stop"})
       for (int k = 0; k < 2; ++k) kinds.push_back(c);
@@ -603,6 +670,82 @@ class GesturesSequence : public Sequence {
   double duration_s_ = 0;
 };
 
+// A scene reflected in the camera's y-z plane (x -> -x): the right hand
+// becomes a left one, at the mirrored place, making the mirrored motion (a
+// clockwise circle becomes a counter-clockwise one).
+class MirroredSequence : public Sequence {
+ public:
+  explicit MirroredSequence(std::unique_ptr<Sequence> inner)
+      : Sequence(inner->hand()), inner_(std::move(inner)) {}
+  std::string Name() const override { return inner_->Name(); }
+  std::string Description() const override {
+    std::string d = inner_->Description();
+    for (const auto& [from, to] :
+         {std::pair<std::string, std::string>{"right hand", "left hand"}, {"along +x", "along -x"}})
+      if (const size_t at = d.find(from); at != std::string::npos) d.replace(at, from.size(), to);
+    return d + " (the scene mirrored: a left hand)";
+  }
+  int64_t NaturalFrames() const override { return inner_->NaturalFrames(); }
+  bool HasObject() const override { return inner_->HasObject(); }
+  bool HasPen() const override { return inner_->HasPen(); }
+  nlohmann::json Facts() const override { return inner_->Facts(); }
+  std::vector<GestureLabel> GestureLabels(int64_t n) const override {
+    std::vector<GestureLabel> labels = inner_->GestureLabels(n);
+    for (GestureLabel& l : labels)
+      l.command = l.command == "rotate_cw"    ? "rotate_ccw"
+                  : l.command == "rotate_ccw" ? "rotate_cw"
+                                              : l.command;
+    return labels;
+  }
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    SequenceFrame f = inner_->Frame(i, n);
+    const cv::Matx33d S = cv::Matx33d::diag({-1.0, 1.0, 1.0});
+    for (Shape& s : f.scene.shapes) {
+      s.a = S * s.a;
+      s.b = S * s.b;  // a capsule's end, or a plane's normal
+      s.R = S * s.R;
+    }
+    if (f.hand) {
+      for (auto& [name, p] : f.hand->points) p = S * p;
+      for (auto& finger : f.hand->joints)
+        for (cv::Vec3d& p : finger) p = S * p;
+    }
+    if (f.object_centre_m) f.object_centre_m = S * *f.object_centre_m;
+    if (f.object_rotation) f.object_rotation = S * *f.object_rotation * S;
+    if (f.pen) f.pen->point_m = S * f.pen->point_m;
+    return f;
+  }
+
+ private:
+  std::unique_ptr<Sequence> inner_;
+};
+
+std::unique_ptr<Sequence> MakeRightHanded(const std::string& name, uint64_t seed,
+                                          const HandChoice& choice) {
+  HandDimensions hand = RandomHand(choice.random_seed);
+  if (choice.scale > 0) hand.scale = choice.scale;
+  hand.turned = choice.turned;
+  if (name == "pen") return std::make_unique<PenSequence>(seed, hand);
+  if (name == "gestures")
+    return std::make_unique<GesturesSequence>(seed, hand,
+                                              choice.scale > 0 || choice.random_seed > 0);
+  if (name == "planes") return std::make_unique<PlanesSequence>();
+  if (name == "pinch") return std::make_unique<PinchSequence>(PinchSequence::Variant::kPlain, hand);
+  if (name == "pinch-fast")
+    return std::make_unique<PinchSequence>(PinchSequence::Variant::kFast, hand);
+  if (name == "pinch-toward")
+    return std::make_unique<PinchSequence>(PinchSequence::Variant::kIndexToward, hand);
+  if (name == "open-hand") return std::make_unique<OpenHandSequence>(hand);
+  if (name == "hard-cases") return std::make_unique<HardCasesSequence>(hand);
+  if (name == "poses") return std::make_unique<PosesSequence>(hand);
+  if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>(hand);
+  if (name == "wave") return std::make_unique<WaveSequence>(hand);
+  throw UsageError(
+      "scene '" + name +
+      "': expected planes, pinch, pinch-fast, pinch-toward, open-hand, poses, hard-cases, "
+      "distance-sweep, wave, pen, gestures or chessboard");
+}
+
 }  // namespace
 
 void Sequence::AddHand(SequenceFrame* f, const HandPose& pose) const {
@@ -612,28 +755,15 @@ void Sequence::AddHand(SequenceFrame* f, const HandPose& pose) const {
 }
 
 std::vector<std::string> SequenceNames() {
-  return {"planes",     "pinch",          "pinch-fast", "pinch-toward", "open-hand",
+  return {"planes",     "pinch",          "pinch-fast", "pinch-toward", "open-hand", "poses",
           "hard-cases", "distance-sweep", "wave",       "pen",          "gestures"};
 }
 
-std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed, double hand_scale) {
-  HandDimensions hand;
-  if (hand_scale > 0) hand.scale = hand_scale;
-  if (name == "pen") return std::make_unique<PenSequence>(seed, hand);
-  if (name == "gestures") return std::make_unique<GesturesSequence>(seed, hand_scale);
-  if (name == "planes") return std::make_unique<PlanesSequence>();
-  if (name == "pinch") return std::make_unique<PinchSequence>(PinchSequence::Variant::kPlain, hand);
-  if (name == "pinch-fast")
-    return std::make_unique<PinchSequence>(PinchSequence::Variant::kFast, hand);
-  if (name == "pinch-toward")
-    return std::make_unique<PinchSequence>(PinchSequence::Variant::kIndexToward, hand);
-  if (name == "open-hand") return std::make_unique<OpenHandSequence>(hand);
-  if (name == "hard-cases") return std::make_unique<HardCasesSequence>(hand);
-  if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>(hand);
-  if (name == "wave") return std::make_unique<WaveSequence>(hand);
-  throw UsageError("scene '" + name +
-                   "': expected planes, pinch, pinch-fast, pinch-toward, open-hand, hard-cases, "
-                   "distance-sweep, wave, pen, gestures or chessboard");
+std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed,
+                                       const HandChoice& choice) {
+  std::unique_ptr<Sequence> s = MakeRightHanded(name, seed, choice);
+  if (choice.left) return std::make_unique<MirroredSequence>(std::move(s));
+  return s;
 }
 
 }  // namespace depthgrasp::synth

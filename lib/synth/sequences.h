@@ -55,6 +55,7 @@ class Sequence {
   virtual SequenceFrame Frame(int64_t i, int64_t n) const = 0;
   // The hand's size: every length of the default hand times this.
   double hand_scale() const { return hand_.scale; }
+  const HandDimensions& hand() const { return hand_; }
 
  protected:
   explicit Sequence(const HandDimensions& hand = {}) : hand_(hand) {}
@@ -64,15 +65,24 @@ class Sequence {
   HandDimensions hand_;
 };
 
-// "planes", "pinch", "pinch-fast", "pinch-toward", "open-hand", "hard-cases",
+// Which hand a scene is played with.
+struct HandChoice {
+  double scale = 0;          // > 0: every length times this (0: the hand's own size)
+  uint64_t random_seed = 0;  // > 0: a RandomHand of this seed (0: the default hand)
+  bool left = false;         // a left hand: the whole scene mirrored (x -> -x), motion and all
+  bool turned = false;       // the back of the hand where the scene holds the palm
+};
+
+// "planes", "pinch", "pinch-fast", "pinch-toward", "open-hand", "poses", "hard-cases",
 // "distance-sweep", "wave", "pen", "gestures".
 std::vector<std::string> SequenceNames();
 // Throws UsageError for an unknown name. The seed varies the scripts that
 // have variants (the pen's distance, size and speed); the others ignore it.
-// hand_scale > 0 scales the hand (0: the scene's own, 1 but for `gestures`,
-// where the seed picks 0.85-1.15).
+// `hand` picks the hand; its size is the scene's own unless hand.scale or
+// hand.random_seed says otherwise (1, but for `gestures`, where the seed picks
+// 0.85-1.15).
 std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed = 1,
-                                       double hand_scale = 0);
+                                       const HandChoice& hand = {});
 
 // The pinch experiment's virtual cube: 10 cm edge.
 inline constexpr double kCubeEdgeM = 0.10;

@@ -304,7 +304,7 @@ TEST(Sensor, PinchScriptLiftsAndCarriesTheCube) {
 // usage error.
 TEST(Sensor, HandScaleScalesTheHandAndKeepsTheScript) {
   for (const char* name : {"open-hand", "wave", "pinch"}) {
-    const auto unit = MakeSequence(name), big = MakeSequence(name, 1, 1.1);
+    const auto unit = MakeSequence(name), big = MakeSequence(name, 1, {1.1});
     EXPECT_DOUBLE_EQ(big->hand_scale(), 1.1);
     const int64_t n = unit->NaturalFrames();
     for (int64_t i : {int64_t{0}, n / 2}) {
@@ -319,20 +319,130 @@ TEST(Sensor, HandScaleScalesTheHandAndKeepsTheScript) {
       EXPECT_NEAR(b.tip_radius_m[kIndex] / a.tip_radius_m[kIndex], 1.1, 1e-12);
     }
   }
-  const auto pinch = MakeSequence("pinch", 1, 0.8);
+  const auto pinch = MakeSequence("pinch", 1, {0.8});
   const SequenceFrame carried =
       pinch->Frame(pinch->NaturalFrames() * 3 / 5, pinch->NaturalFrames());
   const HandModel& h = *carried.hand;
   const double gap = cv::norm(h.points.at("thumb_tip") - h.points.at("index_tip")) -
                      h.tip_radius_m[kThumb] - h.tip_radius_m[kIndex];
   EXPECT_NEAR(gap, kCubeEdgeM - 2 * kPinchSqueezeM, 1e-3);
-  EXPECT_THROW(MakeSequence("pinch", 1, 1.3), UsageError);
+  EXPECT_THROW(MakeSequence("pinch", 1, {1.3}), UsageError);
   // The gesture scene's seed picks the size unless it is given; the script stays the same.
-  const auto g = MakeSequence("gestures", 3), g9 = MakeSequence("gestures", 3, 0.9);
+  const auto g = MakeSequence("gestures", 3), g9 = MakeSequence("gestures", 3, {0.9});
   EXPECT_GE(g->hand_scale(), 0.85);
   EXPECT_LE(g->hand_scale(), 1.15);
   EXPECT_DOUBLE_EQ(g9->hand_scale(), 0.9);
   EXPECT_EQ(g->NaturalFrames(), g9->NaturalFrames());
+}
+
+// The random hands stay within their stated ranges, differ between seeds,
+// and seed 0 is the default hand.
+TEST(Sensor, RandomHandsVaryWithinTheirRanges) {
+  const HandDimensions d;
+  const HandDimensions zero = RandomHand(0);
+  EXPECT_EQ(zero.scale, d.scale);
+  EXPECT_EQ(zero.segment_m, d.segment_m);
+  double min_scale = 2, max_scale = 0;
+  for (uint64_t seed = 1; seed <= 40; ++seed) {
+    const HandDimensions r = RandomHand(seed);
+    min_scale = std::min(min_scale, r.scale), max_scale = std::max(max_scale, r.scale);
+    EXPECT_GE(r.scale, 0.8);
+    EXPECT_LE(r.scale, 1.2);
+    for (int f = kThumb; f <= kPinky; ++f) {
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_GE(r.segment_m[f][k] / d.segment_m[f][k], 0.85 * 0.97 - 1e-12);
+        EXPECT_LE(r.segment_m[f][k] / d.segment_m[f][k], 1.15 * 1.03 + 1e-12);
+      }
+      EXPECT_NEAR(r.radius_m[f] / d.radius_m[f], 1.0, 0.15 + 1e-12);
+    }
+    EXPECT_LE(std::abs(r.thumb_angle_rad), 0.2);
+    EXPECT_NE(r.segment_m, RandomHand(seed + 1).segment_m);
+  }
+  EXPECT_LT(min_scale, 0.9);  // the range is used
+  EXPECT_GT(max_scale, 1.1);
+}
+
+// A left hand is the right hand's scene mirrored: every truth point at -x,
+// the thumb on the other side of the index, a clockwise circle labelled
+// counter-clockwise.
+TEST(Sensor, LeftHandIsTheMirroredScene) {
+  for (const char* name : {"open-hand", "pinch", "poses"}) {
+    const auto right = MakeSequence(name), left = MakeSequence(name, 1, {0, 0, true});
+    const int64_t n = right->NaturalFrames();
+    for (int64_t i : {int64_t{0}, n / 3, n - 1}) {
+      const SequenceFrame r = right->Frame(i, n), l = left->Frame(i, n);
+      for (const auto& [point, p] : r.hand->points) {
+        EXPECT_NEAR(l.hand->points.at(point)[0], -p[0], 1e-12) << name << " " << point;
+        EXPECT_NEAR(l.hand->points.at(point)[1], p[1], 1e-12) << name << " " << point;
+        EXPECT_NEAR(l.hand->points.at(point)[2], p[2], 1e-12) << name << " " << point;
+      }
+      // Rendered: the left hand's depth image is the right's mirrored about the optical axis.
+      ASSERT_EQ(r.scene.shapes.size(), l.scene.shapes.size());
+      Hit hr, hl;
+      const cv::Vec3d ray = cv::normalize(r.hand->points.at("index_tip"));
+      ASSERT_TRUE(r.scene.IntersectAll({0, 0, 0}, ray, 1e-6, 10, &hr));
+      ASSERT_TRUE(
+          l.scene.IntersectAll({0, 0, 0}, cv::Vec3d(-ray[0], ray[1], ray[2]), 1e-6, 10, &hl));
+      EXPECT_NEAR(hr.t, hl.t, 1e-9) << name;
+    }
+  }
+  const auto g = MakeSequence("gestures", 3), gl = MakeSequence("gestures", 3, {0, 0, true});
+  const auto a = g->GestureLabels(g->NaturalFrames()), b = gl->GestureLabels(g->NaturalFrames());
+  ASSERT_EQ(a.size(), b.size());
+  int rotations = 0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].start_frame, b[k].start_frame);
+    const std::string& c = a[k].command;
+    if (c.rfind("rotate", 0) == 0) {
+      EXPECT_EQ(b[k].command, c == "rotate_cw" ? "rotate_ccw" : "rotate_cw");
+      ++rotations;
+    } else {
+      EXPECT_EQ(b[k].command, c);
+    }
+  }
+  EXPECT_EQ(rotations, 4);
+}
+
+// A hand held the other way round: the palm centre where it was, the thumb
+// across the hand's long axis on the other side, the palm's normal reversed.
+TEST(Sensor, TurnedHandShowsItsBack) {
+  HandPose pose;
+  pose.wrist_m = {0, 0.1, 0.7};
+  pose.camera_from_hand = cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1);  // palm to the camera
+  HandDimensions turned;
+  turned.turned = true;
+  const HandModel a = BuildHand(pose), b = BuildHand(pose, turned);
+  EXPECT_LT(cv::norm(a.points.at("palm_center") - b.points.at("palm_center")), 1e-12);
+  const cv::Vec3d w = pose.wrist_m;
+  EXPECT_GT(a.points.at("thumb_tip")[0] - w[0], 0.02);
+  EXPECT_NEAR(b.points.at("thumb_tip")[0] - w[0], -(a.points.at("thumb_tip")[0] - w[0]), 1e-12);
+  // The thumb rests out of the palm (volar): towards the camera, then away from it.
+  EXPECT_LT(a.points.at("thumb_tip")[2], w[2]);
+  EXPECT_GT(b.points.at("thumb_tip")[2], w[2]);
+}
+
+// A mirrored recording (as OpenNI writes): every image flipped left to right
+// and the truth where the flipped image shows it, at the same depth.
+TEST(Sensor, MirroredFramesMoveTheTruthWithTheImage) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const KinectSensor sensor(calib, {});
+  const auto seq = MakeSequence("open-hand");
+  SequenceFrame f = seq->Frame(10, seq->NaturalFrames());
+  DepthRender r = sensor.RenderDepth(f.scene, 3);
+  const SequenceFrame before = f;
+  const DepthRender r0{r.raw.clone(), r.ideal_z.clone(), r.shadow.clone(), r.shape.clone()};
+  MirrorFrame(calib.depth_camera, &f, &r, nullptr);
+  const PinholeCamera& cam = calib.depth_camera;
+  for (const auto& [name, p] : before.hand->points) {
+    const cv::Point2d a = cam.Project({p[0], p[1], p[2]});
+    const cv::Vec3d q = f.hand->points.at(name);
+    const cv::Point2d b = cam.Project({q[0], q[1], q[2]});
+    EXPECT_NEAR(b.x, cam.width - 1 - a.x, 1e-6) << name;
+    EXPECT_NEAR(b.y, a.y, 1e-6) << name;
+    EXPECT_DOUBLE_EQ(q[2], p[2]);
+  }
+  for (int v : {100, 240, 400})
+    for (int u : {0, 200, 639}) EXPECT_EQ(r.raw(v, cam.width - 1 - u), r0.raw(v, u));
 }
 
 TEST(Sensor, ChessboardCornersFoundWhereTheTruthProjectsThem) {
