@@ -96,32 +96,42 @@ class PinchSequence : public Sequence {
     // Thumb flexion that closes the pads to a cube edge less two squeezes: users
     // press into the virtual cube so the 60 N/m springs hold it.
     auto gap = [&](double s) {
-      const HandModel m = Hand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), s));
+      const HandModel m = Hand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), s, index_bend_));
       return cv::norm(m.points.at("thumb_tip") - m.points.at("index_tip")) -
              m.tip_radius_m[kThumb] - m.tip_radius_m[kIndex];
     };
-    // Negative scales extend the thumb beyond its rest pose to open the hand wider.
-    double lo = -2.0, hi = 1.0;
-    if (!(gap(lo) > kCubeEdgeM && gap(hi) < kCubeEdgeM - 2 * kPinchSqueezeM)) {
+    // Negative scales extend the thumb beyond its rest pose to open the hand
+    // wider; the first flexion (in steps of 0.05) that closes the pads enough,
+    // refined between it and the step before.
+    // A large hand bends its index further to meet the thumb.
+    const double target = kCubeEdgeM - 2 * kPinchSqueezeM;
+    double lo = -2.0, hi = lo;
+    for (index_bend_ = 1.0; index_bend_ <= 1.5; index_bend_ += 0.25) {
+      lo = hi = -2.0;
+      while (hi < 2.5 && gap(hi) >= target) lo = hi, hi += 0.05;
+      if (gap(hi) < target) break;
+    }
+    if (!(gap(-2.0) > kCubeEdgeM && gap(hi) < target)) {
       char buf[160];
       std::snprintf(buf, sizeof buf,
                     "hand scale %g: that hand cannot open over the 10 cm cube and close its "
-                    "thumb onto it (0.75-1.1 can)",
+                    "thumb onto it (0.75 and larger can)",
                     hand.scale);
       throw UsageError(buf);
     }
     for (int it = 0; it < 60; ++it) {
       const double mid = 0.5 * (lo + hi);
-      (gap(mid) > kCubeEdgeM - 2 * kPinchSqueezeM ? lo : hi) = mid;
+      (gap(mid) > target ? lo : hi) = mid;
     }
     grasp_scale_ = 0.5 * (lo + hi);
     open_scale_ = -1.0;  // with the thumb swung out (below): pads well over a cube edge apart
     // Pinch axis along the camera's -x (index to thumb), fingers up and leaning
     // towards the sensor, palm to the camera: the C of thumb and index faces the sensor.
-    const HandModel m0 = Hand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), grasp_scale_));
+    const HandModel m0 =
+        Hand(GraspPose(cv::Vec3d(0, 0, 0), cv::Matx33d::eye(), grasp_scale_, index_bend_));
     const cv::Vec3d axis = m0.points.at("index_tip") - m0.points.at("thumb_tip");
     R_ = AlignTwoVectors(axis, cv::Vec3d(0, 1, 0), cv::Vec3d(-1, 0, 0), cv::Vec3d(0, -1, 0));
-    const HandModel m1 = Hand(GraspPose(cv::Vec3d(0, 0, 0), R_, grasp_scale_));
+    const HandModel m1 = Hand(GraspPose(cv::Vec3d(0, 0, 0), R_, grasp_scale_, index_bend_));
     const cv::Vec3d mid = 0.5 * (m1.points.at("index_tip") + m1.points.at("thumb_tip"));
     wrist_at_grasp_ = cube_rest_ - mid;
   }
@@ -162,7 +172,7 @@ class PinchSequence : public Sequence {
                              carry * Ramp(t, 2.8, 4.3) + away * Ramp(t, 5.9, 7.0);
     const double aperture = Ramp(t, 1.0, 1.8) - Ramp(t, 5.3, 5.9);  // 0 open, 1 grasp
     HandPose pose = GraspPose(wrist_at_grasp_ + offset, R_,
-                              open_scale_ + (grasp_scale_ - open_scale_) * aperture);
+                              open_scale_ + (grasp_scale_ - open_scale_) * aperture, index_bend_);
     // Open, the thumb also swings out radially: the pads are then 13 cm apart along the pinch axis.
     pose.fingers[kThumb].abduction = 0.75 * (1.0 - aperture);
     if (variant_ == Variant::kIndexToward) {
@@ -185,17 +195,19 @@ class PinchSequence : public Sequence {
   }
 
  private:
-  static HandPose GraspPose(const cv::Vec3d& wrist, const cv::Matx33d& R, double thumb_scale) {
+  static HandPose GraspPose(const cv::Vec3d& wrist, const cv::Matx33d& R, double thumb_scale,
+                            double index_bend) {
     HandPose p;
     p.wrist_m = wrist;
     p.camera_from_hand = R;
-    p.fingers[kIndex].flex = {0.55, 0.65, 0.35};
+    p.fingers[kIndex].flex = {0.55 * index_bend, 0.65 * index_bend, 0.35 * index_bend};
     for (int f = kMiddle; f <= kPinky; ++f)
       p.fingers[f].flex = {1.2, 1.4, 0.8};  // curled out of the way
     p.fingers[kThumb].flex = {0.30 * thumb_scale, 0.25 * thumb_scale, 0.20 * thumb_scale};
     return p;
   }
   Variant variant_;
+  double index_bend_ = 1.0;  // the index's flexion, times its default's
   // Where the virtual cube rests (its centre), camera frame.
   cv::Vec3d cube_rest_{-0.08, 0.10, 0.70};
   cv::Matx33d R_;

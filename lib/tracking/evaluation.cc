@@ -79,6 +79,9 @@ int LagFrames(const std::vector<std::optional<cv::Vec3d>>& filt,
   return lag;
 }
 
+// A tip this far from its own finger's truth, and nearer another's, is on the wrong finger.
+constexpr double kWrongFingerM = 0.015;
+
 // Detection and identity over the frames where both tips are visible, also
 // by the tips' true distance in 25 cm bins.
 void ScoreDetection(const CsvTable& track, const CsvTable& gt, Evaluation* ev) {
@@ -102,6 +105,17 @@ void ScoreDetection(const CsvTable& track, const CsvTable& gt, Evaluation* ev) {
     const double keep = cv::norm(*t - *gt_t) + cv::norm(*i - *gt_i),
                  swap = cv::norm(*t - *gt_i) + cv::norm(*i - *gt_t);
     if (swap < keep) ++ev->identity_swaps;
+    // Thumb or index on another finger: nearer another fingertip's truth than
+    // its own (of those the truth has), and by more than a finger's width.
+    bool wrong = false;
+    for (const auto& [name, p] : {std::pair{"thumb_tip", *t}, std::pair{"index_tip", *i}}) {
+      const double own = cv::norm(p - *gt.Point3(r, name));
+      for (const char* other : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
+        if (std::string(other) != name)
+          if (const auto q = gt.Point3(r, other))
+            wrong |= cv::norm(p - *q) < own && own > kWrongFingerM;
+    }
+    ev->wrong_finger += wrong;
   }
   for (const auto& [b, n] : detected_by_z)
     ev->detection_by_distance.push_back(
@@ -260,6 +274,10 @@ nlohmann::json Evaluation::ToJson() const {
                                                         frames_both_tips_visible
                                                   : 0.0},
       {"identity_swaps", identity_swaps},
+      {"wrong_finger", wrong_finger},
+      {"wrong_finger_rate", frames_both_tips_detected
+                                ? static_cast<double>(wrong_finger) / frames_both_tips_detected
+                                : 0.0},
       {"identity_swap_rate", frames_both_tips_detected
                                  ? static_cast<double>(identity_swaps) / frames_both_tips_detected
                                  : 0.0},
@@ -279,13 +297,14 @@ std::string Evaluation::BriefReport() const {
       buf, sizeof buf,
       "evaluate: thumb+index 3D error median %.1f mm, p95 %.1f mm; detection %.1f %% of %lld "
       "frames with both "
-      "tips visible; identity swaps %lld; median jitter raw/filtered thumb %.2f/%.2f mm, index "
+      "tips visible; identity swaps %lld, on a wrong finger %lld; median jitter raw/filtered thumb "
+      "%.2f/%.2f mm, index "
       "%.2f/%.2f mm; lag %d/%d frames",
       tips_3d_mm.median, tips_3d_mm.p95,
       frames_both_tips_visible ? 100.0 * frames_both_tips_detected / frames_both_tips_visible : 0.0,
       static_cast<long long>(frames_both_tips_visible), static_cast<long long>(identity_swaps),
-      t.jitter_raw_mm, t.jitter_filtered_mm, i.jitter_raw_mm, i.jitter_filtered_mm, t.lag_frames,
-      i.lag_frames);
+      static_cast<long long>(wrong_finger), t.jitter_raw_mm, t.jitter_filtered_mm, i.jitter_raw_mm,
+      i.jitter_filtered_mm, t.lag_frames, i.lag_frames);
   // Where the filter is worse than its measurements beyond their scatter.
   std::string worse;
   for (const auto& [name, p] : points)

@@ -56,6 +56,10 @@ struct Evaluation {
   int64_t frames = 0;
   int64_t frames_both_tips_visible = 0, frames_both_tips_detected = 0;
   int64_t identity_swaps = 0;  // frames where thumb and index are exchanged
+  // Frames where the thumb or the index is on another finger (swapped with
+  // each other, or one taken for the middle, ring or little finger): more
+  // than 15 mm from its own finger's truth and nearer another's.
+  int64_t wrong_finger = 0;
   std::vector<std::pair<double, ErrorStats>> tips_error_by_distance;  // bin centre (m), stats
   std::vector<DetectionBin> detection_by_distance;                    // 25 cm bins, nearest first
   nlohmann::json ToJson() const;

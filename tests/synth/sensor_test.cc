@@ -326,7 +326,7 @@ TEST(Sensor, HandScaleScalesTheHandAndKeepsTheScript) {
   const double gap = cv::norm(h.points.at("thumb_tip") - h.points.at("index_tip")) -
                      h.tip_radius_m[kThumb] - h.tip_radius_m[kIndex];
   EXPECT_NEAR(gap, kCubeEdgeM - 2 * kPinchSqueezeM, 1e-3);
-  EXPECT_THROW(MakeSequence("pinch", 1, {1.3}), UsageError);
+  EXPECT_THROW(MakeSequence("pinch", 1, {0.7}), UsageError);
   // The gesture scene's seed picks the size unless it is given; the script stays the same.
   const auto g = MakeSequence("gestures", 3), g9 = MakeSequence("gestures", 3, {0.9});
   EXPECT_GE(g->hand_scale(), 0.85);

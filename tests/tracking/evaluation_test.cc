@@ -252,6 +252,43 @@ TEST(Evaluation, CountsIdentitySwaps) {
   EXPECT_NEAR(ev.tips_3d_mm.median, 50.0, 1e-6);
 }
 
+// The index reported on the middle finger is no swap but a wrong finger; a
+// swap is one too; an index 10 mm off its own finger is neither.
+TEST(Evaluation, CountsTipsOnAWrongFinger) {
+  TempDir dir;
+  std::ofstream gt(dir / "gt.csv");
+  gt << "frame,device_ts,host_s,thumb_tip_x,thumb_tip_y,thumb_tip_z,thumb_tip_visible,"
+        "index_tip_x,index_tip_y,index_tip_z,index_tip_visible,middle_tip_x,middle_tip_y,"
+        "middle_tip_z,middle_tip_visible\n";
+  std::ofstream tr(dir / "track.csv");
+  const std::vector<std::string> names = {"thumb_tip", "index_tip"};
+  tr << TrackCsvHeader(names);
+  const cv::Vec3d thumb(0.05, 0, 0.7), index(0, -0.08, 0.7), middle(-0.02, -0.09, 0.7);
+  for (int i = 0; i < 30; ++i) {
+    gt << i << ",0," << i / 30.0;
+    for (const cv::Vec3d& p : {thumb, index, middle})
+      gt << "," << p[0] << "," << p[1] << "," << p[2] << ",1";
+    gt << "\n";
+    TrackFrame f;
+    f.frame = i;
+    f.t_s = i / 30.0;
+    f.status = TrackStatus::kTracked;
+    // Frames 0-9 on the middle finger, 10-14 swapped, the rest 10 mm off.
+    const cv::Vec3d t = i >= 10 && i < 15 ? index : thumb;
+    const cv::Vec3d x = i < 10 ? middle : i < 15 ? thumb : index + cv::Vec3d(0.01, 0, 0);
+    f.points["thumb_tip"].filtered_m = f.points["thumb_tip"].raw_m = t;
+    f.points["index_tip"].filtered_m = f.points["index_tip"].raw_m = x;
+    tr << TrackCsvRow(f, names);
+  }
+  gt.close();
+  tr.close();
+  const Evaluation ev = EvaluateTrack(CsvTable::Read(dir / "track.csv"),
+                                      CsvTable::Read(dir / "gt.csv"), Cam(), nullptr);
+  EXPECT_EQ(ev.identity_swaps, 5);
+  EXPECT_EQ(ev.wrong_finger, 15);
+  EXPECT_EQ(ev.ToJson()["wrong_finger"], 15);
+}
+
 TEST(Evaluation, RefusesMismatchedFrames) {
   TempDir dir;
   WriteTables(dir, 0.0, false, 30, 29);
