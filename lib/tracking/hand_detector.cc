@@ -42,7 +42,8 @@ bool HandDetectorOptions::Check(std::string* error) const {
       .Gt("min_defect_depth_m", min_defect_depth_m, 0.0)
       .That(min_notch_depth_m > 0 && min_notch_depth_m <= min_defect_depth_m, "min_notch_depth_m",
             min_notch_depth_m, "must be > 0 and <= min_defect_depth_m")
-      .Ge("identity_margin_m", identity_margin_m, 0.0)
+      .Gt("identity_margin_m", identity_margin_m, 0.0)
+      .Gt("identity_clear_score", identity_clear_score, 0.0)
       .Ge("finger_radius_m", finger_radius_m, 0.0)
       .Ge("thumb_radius_m", thumb_radius_m, 0.0)
       .Gt("depth_window_m", depth_window_m, 0.0)
@@ -241,7 +242,7 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   const Fingertips tips = FingertipCandidates(z, mask, f, *palm);
   if (tips.valleys.empty())
     return end_on() ? BlobVerdict::kHand : rejected("no valley between fingers");
-  const WebChoice web = ChooseWeb(tips, hint, palm->px_per_m);
+  const WebChoice web = ChooseWeb(z, mask, f, tips, *palm, hint);
   std::pair<double, double> widths;
   bool index_curled = false;
   if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs, &widths, &index_curled))

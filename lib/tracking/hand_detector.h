@@ -27,8 +27,12 @@ struct HandDetectorOptions {
   double tip_merge_m = 0.015;         // candidate tips closer than this are one
   double min_notch_depth_m = 0.0045;  // a shallower valley's bottom that ends a finger's end
   double identity_margin_m = 0.02;    // the thumb this much nearer the web than the index
-                                      // (3D) overrules the last frame's identities, in time
-  double max_finger_reach_m = 0.17;   // fingertips lie within this of the palm centre (3D)
+                                      // (3D) is all one cue of the identity can say
+  // A reading of the hand this much better than the one last frame's
+  // identities follow (in units of one cue's full say; ScoreWebs) overrules
+  // them, in time.
+  double identity_clear_score = 0.6;
+  double max_finger_reach_m = 0.17;  // fingertips lie within this of the palm centre (3D)
   double max_finger_width_m =
       0.08;  // a tip candidate must be a protrusion at most four fingers wide
   double min_palm_radius_m = 0.02;       // the blob's largest inscribed circle must fit a palm:
@@ -75,6 +79,12 @@ struct HandDetectorOptions {
 
   bool Check(std::string* error) const;
 };
+
+// The side of the index the thumb lies on, seen from the palm centre in the
+// image: +1 when the thumb is clockwise of the index on the screen (a right
+// hand palm to the camera, or a left hand's back), -1 the other way, 0 on
+// the line.
+int HandSide(cv::Point2f thumb, cv::Point2f index, cv::Point2f palm);
 
 class HandDetector {
  public:
@@ -138,13 +148,25 @@ class HandDetector {
     std::vector<TipCandidate> candidates;
     std::vector<Valley> valleys;
   };
-  // The valley between thumb and index, and which of its ends is the thumb if
-  // the last frame's identities say so.
+  // One reading of the hand: valley `valley` is the web between thumb and
+  // index, its end a (else b) the thumb; `score`, the hand's shape's support
+  // for it (ScoreWebs).
+  struct WebHypothesis {
+    size_t valley = 0;
+    bool a_is_thumb = true;
+    double score = 0;
+  };
+  // The valley between thumb and index and which of its ends is the thumb:
+  // last frame's identities where they are followed, unless the shape has
+  // clearly said otherwise for a few frames.
   struct WebChoice {
     size_t valley = 0;
+    bool a_is_thumb = true;
     const IdentityHint* hint = nullptr;  // last frame's identities it follows, if any
     bool hinted_a_is_thumb = false;      // what they say, with a hint
     bool one_end = false;                // followed by one of the valley's ends alone
+    int contradicted = 0;                // as IdentityHint's, for this frame
+    bool borne_out = false;
   };
   HandObservation DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const;
   // The steps on one blob: a hand with thumb and index; a palm whose fingers
@@ -218,12 +240,23 @@ class HandDetector {
   // Fingertip candidates: the ends of the valleys between fingers.
   Fingertips FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
                                  const Palm& palm) const;
-  // Thumb and index bound the largest valley, deep and wide (the web between
-  // them; gaps between spread fingers are deep but narrow), unless last frame's
-  // thumb and index sit at the ends of another valley: when the thumb closes in
-  // a pinch, its valley shrinks below the one beside the curled fingers.
-  WebChoice ChooseWeb(const Fingertips& tips, const std::optional<IdentityHint>& hint,
-                      double px_per_m) const;
+  // Every reading of the hand, scored from its shape as a whole, by evidence
+  // that holds for a left or a right hand, palm or back to the camera, and
+  // for mirrored images: the thumb points out to the side of the hand's axis
+  // (forearm to palm centre) more than the index, and more than any other
+  // finger; the web is the largest valley (deep and wide: gaps between spread
+  // fingers are deep but narrow); and the thumb's tip is nearer the web than
+  // the index's (the index rises from a knuckle 4-5 cm beyond it).
+  std::vector<WebHypothesis> ScoreWebs(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                       const HandFeatures& f, const Fingertips& tips,
+                                       const Palm& palm) const;
+  // The best reading; with last frame's identities, theirs where the valley
+  // they followed (when a pinch closes, the web shrinks below the valley
+  // beside the curled fingers) unless the shape has clearly said otherwise for
+  // a few frames.
+  WebChoice ChooseWeb(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+                      const Fingertips& tips, const Palm& palm,
+                      const std::optional<IdentityHint>& hint) const;
   // Else last frame's identities kept by one end of a valley that stayed
   // where last frame's thumb or index was, while the other moved beyond the
   // pair's reach (its candidate slipped along its finger for a frame).

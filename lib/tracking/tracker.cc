@@ -42,6 +42,26 @@ void SetFiltered(const PointState& s, TrackedPoint* p) {
   p->velocity_m_s = s.velocity_m_s;
 }
 
+// The track's thumb side (HandSide): decided once its tracked frames agree
+// (a running mean of their sides beyond +-0.5, after five frames), and kept
+// until they clearly turn (the mean beyond 0.5 the other way: a dozen frames
+// in a row).
+class SideVote {
+ public:
+  int side() const { return side_; }
+  void Add(int s) {
+    if (s == 0) return;
+    mean_ = 0.9 * mean_ + 0.1 * s;
+    if (++frames_ >= 5 && std::abs(mean_) > 0.5) side_ = mean_ > 0 ? 1 : -1;
+  }
+  void Reset() { *this = SideVote(); }
+
+ private:
+  double mean_ = 0;
+  int frames_ = 0;
+  int side_ = 0;
+};
+
 // The palm's size over the last frames. A palm keeps its size: an inscribed
 // circle under 0.9 of its median over the last five frames was cut short (by
 // the curled fingers' shadows, or a gap between fingers), and its centre moved
@@ -142,6 +162,8 @@ class HandTrackerImpl : public Tracker {
       out.status = TrackStatus::kTracked;
       hint_ = obs_.identity;
       was_tracking_ = true;
+      side_.Add(HandSide(obs_.points.at("thumb_tip").pixel, obs_.points.at("index_tip").pixel,
+                         obs_.features.palm_pixel));
     } else if (have_filtered) {
       out.status = TrackStatus::kCoasting;
     } else {
@@ -149,7 +171,7 @@ class HandTrackerImpl : public Tracker {
       out.status = was_tracking_ && obs_.hand_found ? TrackStatus::kLost : TrackStatus::kNoHand;
       // A point still coasting on its own is no hand's: nothing is reported.
       for (auto& [name, tp] : out.points) tp.filtered_m.reset(), tp.velocity_m_s.reset();
-      if (!obs_.hand_found) was_tracking_ = false;
+      if (!obs_.hand_found) was_tracking_ = false, side_.Reset();
       hint_.reset();
       palm_size_.Reset();
     }
@@ -179,6 +201,7 @@ class HandTrackerImpl : public Tracker {
   HandObservation obs_;
   std::optional<IdentityHint> hint_;
   bool was_tracking_ = false;
+  SideVote side_;
   double fx_;
   PalmSize palm_size_;
 };
@@ -301,6 +324,7 @@ nlohmann::json TrackerOptions::ToJson() const {
         {"min_defect_depth_m", d.min_defect_depth_m},
         {"min_notch_depth_m", d.min_notch_depth_m},
         {"identity_margin_m", d.identity_margin_m},
+        {"identity_clear_score", d.identity_clear_score},
         {"finger_radius_m", d.finger_radius_m},
         {"thumb_radius_m", d.thumb_radius_m},
         {"tip",

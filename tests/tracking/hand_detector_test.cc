@@ -269,14 +269,14 @@ TEST(HandDetector, TheShapeOverrulesAWrongHintInTime) {
 // Last frame's index end is where the thumb is named now, its thumb end 60 px
 // away: one end slipped along its finger for a frame, beyond the pair's reach.
 // The end that stayed keeps its identity where the shape does not clearly
-// say otherwise (here never: the margin it needs is 10 cm), and gives way at
+// say otherwise (here never: the margin it needs is beyond any reading's), and gives way at
 // once where it does, however long the identity was borne out.
 TEST(HandDetector, OneEndThatStayedKeepsTheIdentities) {
   const FlatHand h = MakeFlatHand();
   IdentityHint slipped{h.index_tip, h.thumb_tip + cv::Point2f(0, -60)};
   ASSERT_TRUE(slipped.borne_out);
   HandDetectorOptions unclear;
-  unclear.identity_margin_m = 0.1;
+  unclear.identity_clear_score = 100;
   const HandObservation kept = HandDetector(Camera(), unclear).Detect(h.z, slipped);
   ASSERT_TRUE(kept.points.count("thumb_tip")) << kept.rejected;
   EXPECT_LT(cv::norm(kept.points.at("thumb_tip").pixel - h.index_tip), 15);

@@ -16,32 +16,179 @@ namespace depthgrasp {
 
 using hand::Dist;
 
-HandDetector::WebChoice HandDetector::ChooseWeb(const Fingertips& tips,
-                                                const std::optional<IdentityHint>& hint,
-                                                double px_per_m) const {
+namespace {
+
+// The weights of ScoreWebs' cues, each in [-1, 1] (tuned on random hands of
+// seeds 1-6, both chiralities, palm and back first; see docs/tracker.md).
+constexpr double kSidewaysWeight = 1.0, kMostSidewaysWeight = 1.0, kSizeWeight = 1.0,
+                 kNearerWeight = 1.0;
+// Cosines of the angle to the hand's axis: a thumb this much less distal than a finger is
+// clearly the more sideways.
+constexpr double kSidewaysScale = 0.3;
+// Frames in a row a clear contradiction must last to overrule last frame's identities.
+constexpr int kIdentityFrames = 3;
+
+double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
+
+}  // namespace
+
+std::vector<HandDetector::WebHypothesis> HandDetector::ScoreWebs(const cv::Mat1f& z,
+                                                                 const cv::Mat1b& mask,
+                                                                 const HandFeatures& f,
+                                                                 const Fingertips& tips,
+                                                                 const Palm& palm) const {
   const std::vector<TipCandidate>& cands = tips.candidates;
   const std::vector<Valley>& valleys = tips.valleys;
-  auto valley_size = [&](const Valley& v) {
-    return v.depth_m * Dist(cands[static_cast<size_t>(v.a)].p, cands[static_cast<size_t>(v.b)].p);
-  };
-  WebChoice c;
-  for (size_t i = 1; i < valleys.size(); ++i)
-    if (valley_size(valleys[i]) > valley_size(valleys[c.valley])) c.valley = i;
-  if (hint) {
-    double best_cost = 4 * options_.tip_merge_m * px_per_m;
-    for (size_t i = 0; i < valleys.size(); ++i) {
-      const cv::Point2f va = cands[static_cast<size_t>(valleys[i].a)].p,
-                        vb = cands[static_cast<size_t>(valleys[i].b)].p;
-      const double keep = Dist(va, hint->thumb) + Dist(vb, hint->index),
-                   swap = Dist(vb, hint->thumb) + Dist(va, hint->index);
-      if (std::min(keep, swap) < best_cost) {
-        best_cost = std::min(keep, swap);
-        c.valley = i;
-        c.hinted_a_is_thumb = keep <= swap;
-        c.hint = &*hint;
-      }
+  const size_t n = cands.size();
+  const cv::Point2f c = f.palm_pixel;
+  const float R = std::max(1.0f, f.palm_radius_px);
+  // The hand's distal axis: from the forearm (the mask's mass beyond the
+  // palm, on the side away from the fingers) through the palm centre; else
+  // towards the fingers' mean direction.
+  cv::Point2f fingers(0, 0);
+  for (const TipCandidate& t : cands) {
+    const cv::Point2f d = t.p - c;
+    fingers += d * (1.0f / std::max(1e-3f, std::hypot(d.x, d.y)));
+  }
+  const cv::Rect roi = buffers_.mask_roi;
+  cv::Point2f arm(0, 0);
+  int arm_n = 0;
+  for (int v = roi.y; v < roi.y + roi.height; v += 2) {
+    const uchar* m = mask.ptr<uchar>(v);
+    for (int u = roi.x; u < roi.x + roi.width; u += 2) {
+      if (!m[u]) continue;
+      const cv::Point2f q(static_cast<float>(u) - c.x, static_cast<float>(v) - c.y);
+      if (q.dot(q) > 2.25f * R * R && q.dot(fingers) < 0) arm += q, ++arm_n;
     }
-    if (!c.hint) FollowOneEnd(tips, *hint, px_per_m, &c);
+  }
+  cv::Point2f axis = arm_n > 0 ? -arm : fingers;
+  const float axis_len = std::hypot(axis.x, axis.y);
+  axis = axis_len > 1e-3f ? axis * (1.0f / axis_len) : cv::Point2f(0, -1);
+  // How distal each candidate's direction from the palm centre is: the
+  // fingers point along the axis, the thumb out to the side.
+  std::vector<double> distal(n);
+  for (size_t i = 0; i < n; ++i) {
+    const cv::Point2f d = cands[i].p - c;
+    distal[i] = d.dot(axis) / std::max(1e-3f, std::hypot(d.x, d.y));
+  }
+  // Each candidate's and valley bottom's camera-frame point.
+  const auto point3 = [&](cv::Point2f p) {
+    const double zp = SampleDepth(z, mask, p, palm.window);
+    return std::isfinite(zp) ? std::optional<cv::Vec3d>(BackProject(p, zp)) : std::nullopt;
+  };
+  std::vector<std::optional<cv::Vec3d>> tip3(n);
+  for (size_t i = 0; i < n; ++i) tip3[i] = point3(cands[i].p);
+  std::vector<double> size(valleys.size());
+  double largest = 0;
+  for (size_t v = 0; v < valleys.size(); ++v) {
+    size[v] = valleys[v].depth_m * Dist(cands[static_cast<size_t>(valleys[v].a)].p,
+                                        cands[static_cast<size_t>(valleys[v].b)].p);
+    largest = std::max(largest, size[v]);
+  }
+  std::vector<WebHypothesis> out;
+  for (size_t v = 0; v < valleys.size(); ++v) {
+    const Valley& valley = valleys[v];
+    const double sz = largest > 0 ? Clamp1(2 * size[v] / largest - 1) : 0;
+    const auto web3 = point3(valley.bottom);
+    for (const bool a_is_thumb : {true, false}) {
+      const int t = a_is_thumb ? valley.a : valley.b, x = a_is_thumb ? valley.b : valley.a;
+      const auto& t3 = tip3[static_cast<size_t>(t)];
+      const auto& x3 = tip3[static_cast<size_t>(x)];
+      const double nearer =
+          web3 && t3 && x3
+              ? Clamp1((cv::norm(*x3 - *web3) - cv::norm(*t3 - *web3)) / options_.identity_margin_m)
+              : 0;
+      // The thumb points out more to the side than the index, and than any other finger.
+      double rest = 1;
+      for (size_t k = 0; k < n; ++k)
+        if (static_cast<int>(k) != t) rest = std::min(rest, distal[k]);
+      const double sideways = Clamp1(
+          (distal[static_cast<size_t>(x)] - distal[static_cast<size_t>(t)]) / kSidewaysScale);
+      const double most_sideways = Clamp1((rest - distal[static_cast<size_t>(t)]) / kSidewaysScale);
+      out.push_back({v, a_is_thumb,
+                     kSidewaysWeight * sideways + kMostSidewaysWeight * most_sideways +
+                         kSizeWeight * sz + kNearerWeight * nearer});
+    }
+  }
+  return out;
+}
+
+int HandSide(cv::Point2f thumb, cv::Point2f index, cv::Point2f palm) {
+  const cv::Point2f dt = thumb - palm, dx = index - palm;
+  const double turn = dx.x * dt.y - dx.y * dt.x;
+  return turn > 0 ? 1 : turn < 0 ? -1 : 0;
+}
+
+HandDetector::WebChoice HandDetector::ChooseWeb(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                                const HandFeatures& f, const Fingertips& tips,
+                                                const Palm& palm,
+                                                const std::optional<IdentityHint>& hint) const {
+  const std::vector<TipCandidate>& cands = tips.candidates;
+  const std::vector<Valley>& valleys = tips.valleys;
+  const std::vector<WebHypothesis> readings = ScoreWebs(z, mask, f, tips, palm);
+  const auto score_of = [&](size_t valley, bool a_is_thumb) {
+    return readings[2 * valley + (a_is_thumb ? 0 : 1)].score;
+  };
+  // The best reading, and how much better than the best with another thumb or web.
+  const auto best_it = std::max_element(
+      readings.begin(), readings.end(),
+      [](const WebHypothesis& x, const WebHypothesis& y) { return x.score < y.score; });
+  const WebHypothesis best = *best_it;
+  WebChoice c;
+  c.valley = best.valley;
+  c.a_is_thumb = best.a_is_thumb;
+  const auto margin_over_rest = [&](size_t valley, bool a_is_thumb) {
+    double rest = -std::numeric_limits<double>::infinity();
+    const Valley& v = valleys[valley];
+    const int thumb = a_is_thumb ? v.a : v.b;
+    for (const WebHypothesis& r : readings) {
+      const Valley& w = valleys[r.valley];
+      if ((r.a_is_thumb ? w.a : w.b) != thumb) rest = std::max(rest, r.score);
+    }
+    return score_of(valley, a_is_thumb) - rest;
+  };
+  c.borne_out = margin_over_rest(best.valley, best.a_is_thumb) > options_.identity_clear_score;
+  if (!hint) return c;
+  const double px_per_m = palm.px_per_m;
+  double best_cost = 4 * options_.tip_merge_m * px_per_m;
+  for (size_t i = 0; i < valleys.size(); ++i) {
+    const cv::Point2f va = cands[static_cast<size_t>(valleys[i].a)].p,
+                      vb = cands[static_cast<size_t>(valleys[i].b)].p;
+    const double keep = Dist(va, hint->thumb) + Dist(vb, hint->index),
+                 swap = Dist(vb, hint->thumb) + Dist(va, hint->index);
+    if (std::min(keep, swap) < best_cost) {
+      best_cost = std::min(keep, swap);
+      c.valley = i;
+      c.hinted_a_is_thumb = keep <= swap;
+      c.hint = &*hint;
+    }
+  }
+  if (!c.hint) FollowOneEnd(tips, *hint, px_per_m, &c);
+  if (!c.hint) {
+    c.valley = best.valley;
+    return c;
+  }
+  // Last frame's identities, unless the shape clearly says otherwise: for
+  // kIdentityFrames frames in a row, or at once for identities it never bore
+  // out or that only one of the valley's ends follows (which says less that
+  // this is the same pair).
+  const Valley& followed = valleys[c.valley];
+  const int followed_thumb = c.hinted_a_is_thumb ? followed.a : followed.b;
+  const int best_thumb = best.a_is_thumb ? valleys[best.valley].a : valleys[best.valley].b;
+  const bool contradicts =
+      best_thumb != followed_thumb &&
+      best.score - score_of(c.valley, c.hinted_a_is_thumb) > options_.identity_clear_score;
+  c.borne_out = hint->borne_out ||
+                margin_over_rest(c.valley, c.hinted_a_is_thumb) > options_.identity_clear_score;
+  c.a_is_thumb = c.hinted_a_is_thumb;
+  if (contradicts) {
+    c.contradicted = hint->borne_out && !c.one_end ? hint->contradicted + 1 : kIdentityFrames;
+    if (c.contradicted >= kIdentityFrames) {
+      c.valley = best.valley;
+      c.a_is_thumb = best.a_is_thumb;
+      c.contradicted = 0;
+      c.borne_out = true;
+    }
   }
   return c;
 }
@@ -89,40 +236,9 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
       LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.b)], window, &wb);
   if (!a3 || !b3) return false;
   *widths = {wa, wb};
-  // The thumb rises from the web between thumb and index, the index from a knuckle
-  // 4-5 cm beyond it: the thumb's tip is the nearer one to the web.
-  const double zw = SampleDepth(z, mask, valley.bottom, window);
-  bool a_is_thumb = true;
-  double margin_m = 0;  // how much nearer the web the thumb is
-  if (std::isfinite(zw)) {
-    const cv::Vec3d web3 = BackProject(valley.bottom, zw);
-    const double da = cv::norm(a3->position_m - web3), db = cv::norm(b3->position_m - web3);
-    a_is_thumb = da < db;
-    margin_m = std::abs(da - db);
-  }
-  // Identities are kept from the last frame, unless the shape has clearly said
-  // the other way round for kIdentityFrames frames in a row; those first taken
-  // where the shape was unclear, and never clearly said since, give way to the
-  // first frame that clearly says otherwise, and so do those kept by one end
-  // alone (FollowOneEnd), which says less that this is the same pair. There
-  // the shape speaks clearly only when both ends are fingertips, each with a
-  // round cap: an end that slipped down its finger has none, and its distance
-  // from the web says nothing.
-  constexpr int kIdentityFrames = 3;
-  const bool clear = margin_m > options_.identity_margin_m &&
-                     (!web.one_end || (std::isfinite(wa) && std::isfinite(wb)));
-  int contradicted = 0;
-  bool borne_out = clear;
-  if (web.hint) {
-    if (web.hinted_a_is_thumb != a_is_thumb && clear)
-      contradicted =
-          web.hint->borne_out && !web.one_end ? web.hint->contradicted + 1 : kIdentityFrames;
-    borne_out = web.hint->borne_out || clear;
-    if (contradicted < kIdentityFrames)
-      a_is_thumb = web.hinted_a_is_thumb;
-    else
-      contradicted = 0;
-  }
+  const bool a_is_thumb = web.a_is_thumb;
+  const int contradicted = web.contradicted;
+  const bool borne_out = web.borne_out;
   // Named by the silhouette's ends; then a finger curled towards the camera
   // is located at its tip.
   const auto uncurled = [&](const PointObservation& p, bool* curled) {
