@@ -103,6 +103,8 @@ void AddTrackerFlags(CLI::App* app, TrackerOptions* t) {
   AddFilterFlags(app, t);
   app->add_option("--max-coast-s", t->kalman.max_coast_s, "longest gap bridged by prediction")
       ->capture_default_str();
+  app->add_flag("--mirrored", t->mirrored,
+                "the images are mirrored left to right (OpenNI's default): report the other hand");
   AddBackgroundFlags(app, &t->background);
 }
 

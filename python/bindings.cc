@@ -35,6 +35,7 @@
 #include "synth/recording.h"
 #include "synth/sequences.h"
 #include "tracking/evaluation.h"
+#include "tracking/session.h"
 #include "tracking/tracker.h"
 
 namespace py = pybind11;
@@ -707,6 +708,9 @@ void BindTracking(py::module_& m) {
       .def_property_readonly(
           "status", [](const Observation& o) { return std::string(ToString(o.frame.status)); },
           "tracked, coasting, lost or no_hand")
+      .def_property_readonly(
+          "hand", [](const Observation& o) { return std::string(HandName(o.frame.chirality)); },
+          "the track's hand as decided so far: 'right', 'left' or '' (not yet)")
       .def_property_readonly("cpu_ms", [](const Observation& o) { return o.frame.cpu_ms; })
       .def_readonly("hand_found", &Observation::hand_found)
       .def_readonly("rejected", &Observation::rejected,

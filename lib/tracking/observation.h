@@ -89,6 +89,8 @@ struct TrackFrame {
   double t_s =
       0;  // the filter's clock: device clock unwrapped, seconds since the run's first frame
   TrackStatus status = TrackStatus::kNoHand;
+  // The track's hand as decided so far (ChiralityVote): +1 right, -1 left, 0 not yet.
+  int chirality = 0;
   std::map<std::string, TrackedPoint> points;
   double cpu_ms = 0;
   std::optional<double>

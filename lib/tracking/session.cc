@@ -26,6 +26,16 @@ std::string TrackSummary::BriefReport() const {
   return buf;
 }
 
+std::string TrackSummary::Hand() const {
+  const auto count = [&](const char* h) {
+    const auto it = hand_counts.find(h);
+    return it == hand_counts.end() ? int64_t{0} : it->second;
+  };
+  const int64_t right = count("right"), left = count("left");
+  if (right != left) return right > left ? "right" : "left";
+  return last_hand.empty() ? "unknown" : last_hand;
+}
+
 std::vector<std::string> TrackSummary::Warnings() const {
   std::vector<std::string> out = source_warnings;
   const auto hand = rejected_counts.find(kHandWhileLearning);
@@ -50,6 +60,8 @@ nlohmann::json TrackSummary::ToJson() const {
                       {"cpu_ms_p99", cpu_ms_p99},
                       {"seconds", seconds},
                       {"skipped", sk},
+                      {"hand", Hand()},
+                      {"hand_frames", hand_counts},
                       {"warnings", Warnings()}};
   if (accelerometer)
     j["accelerometer"] = {
@@ -84,10 +96,14 @@ void AppendVec(const std::optional<cv::Vec3d>& p, std::string* r) {
 
 }  // namespace
 
+const char* HandName(int chirality) {
+  return chirality > 0 ? "right" : chirality < 0 ? "left" : "";
+}
+
 double AsInTrackCsv(double value) { return std::strtod(Num(value).c_str(), nullptr); }
 
 std::string TrackCsvHeader(const std::vector<std::string>& points) {
-  std::string h = "frame,device_ts,host_s,t_s,status";
+  std::string h = "frame,device_ts,host_s,t_s,status,hand";
   for (const auto& p : points)
     h += "," + p + "_x," + p + "_y," + p + "_z," + p + "_vx," + p + "_vy," + p + "_vz," + p +
          "_u," + p + "_v";
@@ -97,7 +113,8 @@ std::string TrackCsvHeader(const std::vector<std::string>& points) {
 
 std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& points) {
   std::string r = std::to_string(f.frame) + "," + std::to_string(f.device_ts) + "," +
-                  Num(f.host_s) + "," + Num(f.t_s) + "," + ToString(f.status);
+                  Num(f.host_s) + "," + Num(f.t_s) + "," + ToString(f.status) + "," +
+                  HandName(f.chirality);
   static const TrackedPoint kNone;
   auto point = [&](const std::string& name) -> const TrackedPoint& {
     const auto it = f.points.find(name);
@@ -147,6 +164,10 @@ const TrackFrame& TrackSession::Process(const RawFrame& frame, bool want_overlay
   csv_ << TrackCsvRow(last_, names_);
   cpu_.push_back(last_.cpu_ms);
   ++summary_.status_counts[ToString(last_.status)];
+  if (last_.status == TrackStatus::kTracked) {
+    ++summary_.hand_counts[HandName(last_.chirality)];
+    if (last_.chirality != 0) summary_.last_hand = HandName(last_.chirality);
+  }
   if (const std::string& why = tracker_->last_observation().rejected; !why.empty())
     ++summary_.rejected_counts[why];
   const int64_t index = summary_.frames++;

@@ -32,6 +32,13 @@ struct TrackSummary {
   std::map<std::string, int64_t> status_counts;
   // Frames without a thumb and index (no_hand, lost, coasting), by the detector's reason.
   std::map<std::string, int64_t> rejected_counts;
+  // Tracked frames by the hand the track was decided to be ("right", "left",
+  // "" while undecided).
+  std::map<std::string, int64_t> hand_counts;
+  std::string last_hand;  // the last decided hand of a tracked frame ("" for none)
+  // "right" or "left", whichever most tracked frames were (a tie: the last
+  // decided); else "unknown".
+  std::string Hand() const;
   double cpu_ms_median = 0, cpu_ms_p99 = 0;
   double seconds = 0;
   std::vector<std::pair<int64_t, std::string>> skipped;
@@ -99,6 +106,8 @@ void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& prog
 // clock), status; per point the filtered position, velocity and pixel; per point
 // the raw position; cpu_ms; haptic_s (when a haptic loop took the row up).
 std::string TrackCsvHeader(const std::vector<std::string>& points);
+// track.csv's hand: "right" (chirality > 0), "left" (< 0) or "" (not decided).
+const char* HandName(int chirality);
 std::string TrackCsvRow(const TrackFrame& frame, const std::vector<std::string>& points);
 // A number as track.csv stores it, read back: what a replay of the file sees.
 double AsInTrackCsv(double value);

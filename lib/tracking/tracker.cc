@@ -42,24 +42,36 @@ void SetFiltered(const PointState& s, TrackedPoint* p) {
   p->velocity_m_s = s.velocity_m_s;
 }
 
-// The track's thumb side (HandSide): decided once its tracked frames agree
-// (a running mean of their sides beyond +-0.5, after five frames), and kept
-// until they clearly turn (the mean beyond 0.5 the other way: a dozen frames
-// in a row).
-class SideVote {
+// Which hand the track is: decided once its tracked frames agree (a running
+// mean of their votes beyond +-0.5, after five votes), and kept until they
+// clearly turn (the mean beyond 0.5 the other way: a dozen votes in a row).
+// A frame votes with the side of the index its thumb is on (HandSide) and the
+// way the palm faces: towards the camera where the thumb's tip is in front of
+// the palm centre (the thumb rests out of the palm, and opposes it), away
+// where it is behind; a frame whose thumb is within kFacingM of the palm's
+// depth has no vote.
+class ChiralityVote {
  public:
-  int side() const { return side_; }
-  void Add(int s) {
-    if (s == 0) return;
-    mean_ = 0.9 * mean_ + 0.1 * s;
-    if (++frames_ >= 5 && std::abs(mean_) > 0.5) side_ = mean_ > 0 ? 1 : -1;
+  static constexpr double kFacingM = 0.01;
+  int chirality() const { return chirality_; }
+  void Add(const HandObservation& obs) {
+    const auto thumb = obs.points.find("thumb_tip"), index = obs.points.find("index_tip"),
+               palm = obs.points.find("palm_center");
+    if (thumb == obs.points.end() || index == obs.points.end() || palm == obs.points.end()) return;
+    const double dz = thumb->second.position_m[2] - palm->second.position_m[2];
+    const int side = HandSide(thumb->second.pixel, index->second.pixel, obs.features.palm_pixel);
+    if (std::abs(dz) < kFacingM || side == 0) return;
+    // A right hand palm to the camera has its thumb clockwise of the index.
+    const int vote = dz < 0 ? side : -side;
+    mean_ = 0.9 * mean_ + 0.1 * vote;
+    if (++votes_ >= 5 && std::abs(mean_) > 0.5) chirality_ = mean_ > 0 ? 1 : -1;
   }
-  void Reset() { *this = SideVote(); }
+  void Reset() { *this = ChiralityVote(); }
 
  private:
   double mean_ = 0;
-  int frames_ = 0;
-  int side_ = 0;
+  int votes_ = 0;
+  int chirality_ = 0;
 };
 
 // The palm's size over the last frames. A palm keeps its size: an inscribed
@@ -122,6 +134,7 @@ class HandTrackerImpl : public Tracker {
         detector_(c.depth_camera, o.detector),
         smoother_(o.kalman),
         background_(o.background),
+        mirrored_(o.mirrored),
         fx_(c.depth_camera.fx) {}
   std::vector<std::string> PointNames() const override { return HandPointNames(); }
   const HandObservation& last_observation() const override { return obs_; }
@@ -162,8 +175,7 @@ class HandTrackerImpl : public Tracker {
       out.status = TrackStatus::kTracked;
       hint_ = obs_.identity;
       was_tracking_ = true;
-      side_.Add(HandSide(obs_.points.at("thumb_tip").pixel, obs_.points.at("index_tip").pixel,
-                         obs_.features.palm_pixel));
+      chirality_.Add(obs_);
     } else if (have_filtered) {
       out.status = TrackStatus::kCoasting;
     } else {
@@ -171,10 +183,12 @@ class HandTrackerImpl : public Tracker {
       out.status = was_tracking_ && obs_.hand_found ? TrackStatus::kLost : TrackStatus::kNoHand;
       // A point still coasting on its own is no hand's: nothing is reported.
       for (auto& [name, tp] : out.points) tp.filtered_m.reset(), tp.velocity_m_s.reset();
-      if (!obs_.hand_found) was_tracking_ = false, side_.Reset();
+      if (!obs_.hand_found) was_tracking_ = false, chirality_.Reset();
       hint_.reset();
       palm_size_.Reset();
     }
+    // A mirrored image shows the other hand.
+    out.chirality = mirrored_ ? -chirality_.chirality() : chirality_.chirality();
     out.cpu_ms = ThreadCpuMs() - t0;
     return out;
   }
@@ -201,7 +215,8 @@ class HandTrackerImpl : public Tracker {
   HandObservation obs_;
   std::optional<IdentityHint> hint_;
   bool was_tracking_ = false;
-  SideVote side_;
+  ChiralityVote chirality_;
+  bool mirrored_;
   double fx_;
   PalmSize palm_size_;
 };
@@ -314,6 +329,7 @@ nlohmann::json TrackerOptions::ToJson() const {
       {"kind", kind},
       {"closest_pixels", closest_pixels},
       {"closest_min_blob_m2", closest_min_blob_m2},
+      {"mirrored", mirrored},
       {"background", background.ToJson()},
       {"detector",
        {{"near_m", d.near_m},

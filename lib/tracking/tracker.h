@@ -41,6 +41,9 @@ struct TrackerOptions {
   double closest_min_blob_m2 = 0;  // closest tracker: connected surfaces smaller than this
                                    // (metric area seen by the camera) are noise
   BackgroundOptions background;    // static scene learned first; then only foreground is tracked
+  // The images are mirrored left to right (as OpenNI records by default): the
+  // hand reported (TrackFrame::chirality) is the other one.
+  bool mirrored = false;
 
   bool Check(std::string* error) const;
   // Every setting, with the filter's clock.

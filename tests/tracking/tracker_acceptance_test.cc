@@ -2,6 +2,7 @@
 #include <fstream>
 
 #include "camera/calibration.h"
+#include "core/stats.h"
 #include "pipeline/track.h"
 #include "synth/recording.h"
 #include "test_util.h"
@@ -378,6 +379,94 @@ TEST(TrackerAcceptance, HardCasesStableUnderClockRounding) {
 
 // Both tips are found in at least 90 % of the frames that show them, in every
 // 25 cm band out to 1.5 m (the detector's far limit is 1.6 m).
+// Hands that are not ours: 20 random hands (seeds 101-120; the identity was
+// tuned on seeds 1-6 only), each as a right and as a left hand, over the
+// open-hand scene's first 3 s (0.55-0.75 m, fingers opening and closing).
+// Each track names its hand; thumb and index are swapped in at most 1 % of
+// the tracked frames over all of them (7 of 2533 here); over the hands, the
+// median hand's detection is at least 95 % (100 %), its tips' median error
+// within 3 mm (1.9) and their p95 within 15 mm (4.3). The worst hands are
+// printed, not held: a hand whose index is much shorter than its middle
+// finger, the fingers closed, has its index taken at the middle's end (the
+// worst hand's p95 is 145 mm; thumb or index on a wrong finger in 418 frames).
+TEST(TrackerAcceptance, RandomHandsOfEitherChirality) {
+  DG_RELEASE_ONLY();
+  int64_t detected = 0, swaps = 0, wrong = 0;
+  std::vector<double> detection, median, p95;
+  for (uint64_t seed = 101; seed <= 120; ++seed)
+    for (const char* hand : {"right", "left"}) {
+      TempDir dir;
+      synth::SynthOptions s;
+      s.scene = "open-hand";
+      s.seed = seed;
+      s.random_hand = seed;
+      s.hand = hand;
+      s.take = 90;
+      s.output = dir / "rec";
+      synth::RunSynth(s);
+      nlohmann::json summary;
+      const Evaluation ev = TrackAndScoreRecording(s.output, dir, hand, &summary);
+      const std::string tag = "hand " + std::to_string(seed) + " " + hand;
+      EXPECT_EQ(summary["hand"], hand) << tag;
+      detected += ev.frames_both_tips_detected;
+      swaps += ev.identity_swaps;
+      wrong += ev.wrong_finger;
+      detection.push_back(static_cast<double>(ev.frames_both_tips_detected) /
+                          std::max<int64_t>(1, ev.frames_both_tips_visible));
+      median.push_back(ev.tips_3d_mm.median);
+      p95.push_back(ev.tips_3d_mm.p95);
+    }
+  const auto mid = [](std::vector<double> v) { return Percentile(std::move(v), 0.5); };
+  std::printf(
+      "random hands: swaps %lld of %lld tracked frames, thumb or index on a wrong finger in "
+      "%lld; detection median %.3f worst %.3f; tips median %.1f mm (worst hand %.1f), p95 "
+      "%.1f mm (worst hand %.1f)\n",
+      static_cast<long long>(swaps), static_cast<long long>(detected),
+      static_cast<long long>(wrong), mid(detection),
+      *std::min_element(detection.begin(), detection.end()), mid(median),
+      *std::max_element(median.begin(), median.end()), mid(p95),
+      *std::max_element(p95.begin(), p95.end()));
+  EXPECT_LE(swaps, 0.01 * detected);
+  EXPECT_GE(mid(detection), 0.95);
+  EXPECT_LE(mid(median), 3.0);
+  EXPECT_LE(mid(p95), 15.0);
+}
+
+// The track names the hand, whichever way it is held and seen: a right hand
+// with its back to the camera is still right; a mirrored image of it (as
+// OpenNI records) shows a left hand, unless the tracker is told the images
+// are mirrored.
+TEST(TrackerAcceptance, TheTrackNamesItsHand) {
+  DG_RELEASE_ONLY();
+  struct Case {
+    const char *hand, *palm;
+    bool mirror, told;
+    const char* expected;
+  };
+  for (const Case& c :
+       {Case{"right", "away", false, false, "right"}, Case{"left", "away", false, false, "left"},
+        Case{"right", "toward", true, false, "left"},
+        Case{"right", "toward", true, true, "right"}}) {
+    TempDir dir;
+    synth::SynthOptions s;
+    s.scene = "open-hand";
+    s.random_hand = 7;
+    s.hand = c.hand;
+    s.palm = c.palm;
+    s.mirror = c.mirror;
+    s.take = 90;
+    s.output = dir / "rec";
+    synth::RunSynth(s);
+    TrackerOptions t;
+    t.mirrored = c.told;
+    nlohmann::json summary;
+    TrackAndScoreRecording(s.output, dir, "t", &summary, t);
+    EXPECT_EQ(summary["hand"], c.expected)
+        << c.hand << " hand, palm " << c.palm << (c.mirror ? ", mirrored" : "")
+        << (c.told ? " (told)" : "");
+  }
+}
+
 TEST(TrackerAcceptance, DistanceSweep) {
   DG_RELEASE_ONLY();
   TempDir dir;
