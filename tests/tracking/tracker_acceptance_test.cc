@@ -6,6 +6,7 @@
 #include "pipeline/track.h"
 #include "synth/recording.h"
 #include "test_util.h"
+#include "tracking/labels.h"
 
 namespace depthgrasp {
 namespace {
@@ -465,6 +466,40 @@ TEST(TrackerAcceptance, TheTrackNamesItsHand) {
         << c.hand << " hand, palm " << c.palm << (c.mirror ? ", mirrored" : "")
         << (c.told ? " (told)" : "");
   }
+}
+
+// Real frames of a raised right hand from another structured-light sensor
+// (RealSense SR305), labelled by eye (datasets/labels/README.md), never
+// tuned on: 8 of the 11 frames are tracked; the index lies within 8 px of its
+// label on 7 of them, the thumb within 10 px on 6 (before the identity was
+// read from the whole hand: index on 5 of 9 tracked, thumb on 3).
+TEST(TrackerAcceptance, RealOpenHandFromAnotherSensor) {
+  DG_RELEASE_ONLY();
+  DG_REQUIRE_DATASET(frames, "sr305-open-hand");
+  TempDir dir;
+  TrackOptions t;
+  t.input = frames;
+  t.calibration = "preset:sr305";
+  t.recording.depth_unit_mm = 0.125;
+  t.output = dir / "track";
+  RunTrack(t);
+  EvaluateOptions e;
+  e.track = t.output;
+  e.labels =
+      std::filesystem::path(DEPTHGRASP_SOURCE_DIR) / "datasets" / "labels" / "sr305-open-hand.csv";
+  e.output = dir / "eval";
+  LabelScore score;
+  RunEvaluate(e, &score);
+  EXPECT_GE(score.hand_frames_tracked, 8);
+  std::map<std::string, int> close;
+  const CsvTable errors = CsvTable::Read(e.output / "errors.csv");
+  for (size_t r = 0; r < errors.rows(); ++r) {
+    const std::string point = errors.Text(r, errors.Column("point"));
+    const double px = errors.Number(r, errors.Column("error_2d_px"));
+    close[point] += px <= (point == "thumb_tip" ? 10.0 : 8.0);
+  }
+  EXPECT_GE(close["index_tip"], 7);
+  EXPECT_GE(close["thumb_tip"], 6);
 }
 
 TEST(TrackerAcceptance, DistanceSweep) {
