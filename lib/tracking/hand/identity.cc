@@ -1,6 +1,7 @@
-// Which finger is which: the web between thumb and index, last frame's
-// identities where a valley's end stays, thumb and index among end-on tips,
-// an index hidden beside the middle finger, and the other fingers by order.
+// Which finger is which: the web between thumb and index read from the whole
+// hand's shape, for either hand (ScoreWebs), last frame's identities where a
+// valley's end stays, thumb and index among end-on tips, an index hidden
+// beside the middle finger, and the other fingers by order.
 #include "tracking/hand_detector.h"
 
 #include <algorithm>
@@ -18,8 +19,9 @@ using hand::Dist;
 
 namespace {
 
-// The weights of ScoreWebs' cues, each in [-1, 1] (tuned on random hands of
-// seeds 1-6, both chiralities, palm and back first; see docs/tracker.md).
+// The weights of ScoreWebs' cues, each in [-1, 1] (set on the random hands of
+// seeds 1-6, right and left, palm and back first; README, "Hands that are not
+// ours").
 constexpr double kSidewaysWeight = 1.0, kMostSidewaysWeight = 1.0, kSizeWeight = 1.0,
                  kNearerWeight = 1.0;
 // Cosines of the angle to the hand's axis: a thumb this much less distal than a finger is
@@ -53,9 +55,10 @@ std::vector<HandDetector::WebHypothesis> HandDetector::ScoreWebs(const cv::Mat1f
   const cv::Rect roi = buffers_.mask_roi;
   cv::Point2f arm(0, 0);
   int arm_n = 0;
-  for (int v = roi.y; v < roi.y + roi.height; v += 2) {
+  // Every fourth pixel each way: the arm's centroid within a few pixels.
+  for (int v = roi.y; v < roi.y + roi.height; v += 4) {
     const uchar* m = mask.ptr<uchar>(v);
-    for (int u = roi.x; u < roi.x + roi.width; u += 2) {
+    for (int u = roi.x; u < roi.x + roi.width; u += 4) {
       if (!m[u]) continue;
       const cv::Point2f q(static_cast<float>(u) - c.x, static_cast<float>(v) - c.y);
       if (q.dot(q) > 2.25f * R * R && q.dot(fingers) < 0) arm += q, ++arm_n;
