@@ -35,7 +35,20 @@ def test_tracks_as_the_command_does(pinch):
                 else:
                     assert [f"{v:.6f}" for v in value] == cells, (obs.frame, name, key)
         assert obs.cpu_ms > 0
+        assert obs.hand == row["hand"]
     assert tracked > 60
+
+
+def test_a_left_hand_is_named(tmp_path):
+    out = tmp_path / "left"
+    dg.synth("open-hand", frames=90, out=out, random_hand=3, hand="left", palm="away")
+    with open(out / "synth.json") as f:
+        assert json.load(f)["options"]["hand"] == {"chirality": "left", "palm": "away",
+                                                   "random_seed": 3}
+    tracker = dg.HandTracker(dg.load_calibration(str(out / "calibration.yaml")))
+    hands = [tracker.track(frame).hand for frame in dg.open_recording(out)]
+    assert hands[-1] == "left"
+    assert "right" not in hands
 
 
 def test_options_are_the_commands_flags(pinch):
