@@ -59,8 +59,13 @@ cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs,
     label("closest", "closest", {0, 0, 255});
   }
   char text[160];
-  std::snprintf(text, sizeof text, "frame %lld  %s  %.2f ms", static_cast<long long>(frame.frame),
-                ToString(frame.status), frame.cpu_ms);
+  std::snprintf(text, sizeof text, "frame %lld  %s%s%s  %.2f ms",
+                static_cast<long long>(frame.frame), ToString(frame.status),
+                frame.chirality ? "  " : "",
+                frame.chirality > 0   ? "right hand"
+                : frame.chirality < 0 ? "left hand"
+                                      : "",
+                frame.cpu_ms);
   cv::putText(img, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {255, 255, 255}, 1, cv::LINE_AA);
   return img;
 }
