@@ -44,7 +44,8 @@ void SetFiltered(const PointState& s, TrackedPoint* p) {
 
 // Which hand the track is: decided once its tracked frames agree (a running
 // mean of their votes beyond +-0.5, after five votes), and kept until they
-// clearly turn (the mean beyond 0.5 the other way: a dozen votes in a row).
+// clearly turn (the mean beyond 0.5 the other way: 14 votes in a row from a
+// settled one).
 // A frame votes with the side of the index its thumb is on (HandSide) and the
 // way the palm faces: towards the camera where the thumb's tip is in front of
 // the palm centre (the thumb rests out of the palm, and opposes it), away
