@@ -35,7 +35,9 @@ Command SynthCommand() {
                         "play the scene with a seeded random hand (size 0.8-1.2, fingers +-15 %, "
                         "the thumb's base and angle); 0 = the default hand")
             ->capture_default_str();
-        app->add_option("--hand", f->o.hand, "right or left")
+        app->add_option("--hand", f->o.hand,
+                        "right, or left: the scene mirrored, a left hand making the mirrored "
+                        "motion")
             ->check(CLI::IsMember({"right", "left"}))
             ->capture_default_str();
         app->add_option("--palm", f->o.palm,
