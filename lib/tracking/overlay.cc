@@ -5,6 +5,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "tracking/session.h"
+
 namespace depthgrasp {
 
 cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs,
@@ -59,13 +61,10 @@ cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs,
     label("closest", "closest", {0, 0, 255});
   }
   char text[160];
-  std::snprintf(text, sizeof text, "frame %lld  %s%s%s  %.2f ms",
+  std::snprintf(text, sizeof text, "frame %lld  %s%s%s%s  %.2f ms",
                 static_cast<long long>(frame.frame), ToString(frame.status),
-                frame.chirality ? "  " : "",
-                frame.chirality > 0   ? "right hand"
-                : frame.chirality < 0 ? "left hand"
-                                      : "",
-                frame.cpu_ms);
+                frame.chirality ? "  " : "", HandName(frame.chirality),
+                frame.chirality ? " hand" : "", frame.cpu_ms);
   cv::putText(img, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {255, 255, 255}, 1, cv::LINE_AA);
   return img;
 }
