@@ -80,7 +80,11 @@ void AddGestureFlags(CLI::App* app, GestureOptions* g, NxtOptions* motors, std::
   app->add_option("--margin", g->margin,
                   "the best command's distance times this must beat the others'")
       ->capture_default_str();
-  app->add_option("--stop-hold-s", g->stop_hold_s, "stop: open hand still this long")
+  app->add_option("--stop-hold-s", g->stop_hold_s,
+                  "stop: open hand still this long (longer than the rests around gestures)")
+      ->capture_default_str();
+  app->add_option("--stop-still-speed", g->stop_still_speed_m_s,
+                  "stop: the palm slower than this (m/s) when it fires")
       ->capture_default_str();
 }
 

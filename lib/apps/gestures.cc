@@ -69,6 +69,8 @@ GestureInput GestureInputFrom(const TrackFrame& f) {
       it != f.points.end() &&
       (f.status == TrackStatus::kTracked || f.status == TrackStatus::kCoasting))
     in.palm_m = it->second.raw_m ? it->second.raw_m : it->second.filtered_m;
+  in.measured = f.status == TrackStatus::kTracked && f.points.count("palm_center") &&
+                f.points.at("palm_center").raw_m.has_value();
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
     if (const auto it = f.points.find(tip); it != f.points.end() && it->second.raw_m) ++in.tips;
   return in;
@@ -81,6 +83,7 @@ GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
   const std::string& status = t.Text(r, t.Column("status"));
   if (status == "tracked" || status == "coasting") {
     in.palm_m = t.Has("raw_palm_center_x") ? t.Point3(r, "raw_palm_center") : std::nullopt;
+    in.measured = status == "tracked" && (in.palm_m || !t.Has("raw_palm_center_x"));
     if (!in.palm_m) in.palm_m = t.Point3(r, "palm_center");
   }
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
@@ -112,6 +115,8 @@ bool GestureOptions::Check(std::string* error) const {
       .Gt("accept", accept, 0.0)
       .Ge("margin", margin, 1.0)
       .Gt("stop_hold_s", stop_hold_s, 0.0)
+      .That(stop_still_speed_m_s > 0 && stop_still_speed_m_s <= rest_speed_m_s,
+            "stop_still_speed_m_s", stop_still_speed_m_s, "must be in (0, rest_speed_m_s]")
       .Gt("stop_box_m", stop_box_m, 0.0)
       .Gt("stop_drift_m", stop_drift_m, 0.0)
       .Ge("stop_min_tips", stop_min_tips, 0)
@@ -135,6 +140,7 @@ nlohmann::json GestureOptions::ToJson() const {
           {"accept", accept},
           {"margin", margin},
           {"stop_hold_s", stop_hold_s},
+          {"stop_still_speed_m_s", stop_still_speed_m_s},
           {"stop_box_m", stop_box_m},
           {"stop_drift_m", stop_drift_m},
           {"stop_min_tips", stop_min_tips},
@@ -232,13 +238,14 @@ std::optional<GestureEvent> GestureRecognizer::Add(const GestureInput& in) {
     for (int k = 0; k < 3; ++k)
       p[k] = std::max(std::min(a[k], b[k]), std::min(std::max(a[k], b[k]), p[k]));
   }
-  history_.push_back({in.t_s, p, in.tips, *in.palm_m});
+  history_.push_back({in.t_s, p, in.tips, in.measured, *in.palm_m});
   // Speed over the window.
   size_t k = history_.size() - 1;
   constexpr double kEps = 1e-6;  // frame times are sums of steps: compare with slack
   while (k > 0 && in.t_s - history_[k].t < options_.speed_window_s - kEps) --k;
   const double dt = in.t_s - history_[k].t;
   const double speed = dt > 0 ? cv::norm(p - history_[k].p) / dt : 0.0;
+  history_.back().speed = speed;
   std::optional<GestureEvent> event;
   if (!moving_) {
     if (speed > options_.start_speed_m_s) {
@@ -262,7 +269,7 @@ std::optional<GestureEvent> GestureRecognizer::Add(const GestureInput& in) {
       merge_start_ = pending_start_;
       pending_ = false;
     } else {
-      event = CheckStop(in);
+      event = CheckStop(in, speed);
     }
   } else if (speed < options_.rest_speed_m_s) {
     if (rest_since_ < 0) rest_since_ = in.t_s;
@@ -334,26 +341,37 @@ std::optional<GestureEvent> GestureRecognizer::EndMotion(const GestureInput& in)
                       std::clamp(1.0 - m.distance / options_.accept, 0.0, 1.0)};
 }
 
-std::optional<GestureEvent> GestureRecognizer::CheckStop(const GestureInput& in) {
+std::optional<GestureEvent> GestureRecognizer::CheckStop(const GestureInput& in, double speed) {
   // Held since the last motion ended (or the hand appeared), for the hold time.
   const double since = std::max(still_since_, history_.empty() ? in.t_s : history_.front().t);
   if (!stop_armed_ || in.t_s - since < options_.stop_hold_s - 1e-6) return std::nullopt;
+  // Still now: a gesture leaving rest on a smooth stroke moves a few
+  // millimetres in its first 0.2 s, within the box, but already faster than
+  // a hand held still.
+  if (speed > options_.stop_still_speed_m_s) return std::nullopt;
   // Still: the palm's spread (10th to 90th percentile per axis, robust to the
   // palm centre's jitter) within the box, and no drift between the first and
   // the last quarter of the hold.
   std::array<std::vector<double>, 3> axis;
+  std::vector<double> speeds;
   std::vector<size_t> window;
-  int open = 0;
+  int open = 0, measured = 0;
   double prev = in.t_s;
   for (size_t k = history_.size(); k-- > 0 && in.t_s - history_[k].t <= options_.stop_hold_s;) {
     if (prev - history_[k].t > options_.max_gap_s) return std::nullopt;  // not seen throughout
     prev = history_[k].t;
     for (int a = 0; a < 3; ++a) axis[a].push_back(history_[k].p[a]);
-    open += history_[k].tips >= options_.stop_min_tips;
+    speeds.push_back(history_[k].speed);
+    // A frame the hand was missed in says nothing of whether it is open.
+    measured += history_[k].measured;
+    open += history_[k].measured && history_[k].tips >= options_.stop_min_tips;
     window.push_back(k);
   }
   const size_t n = window.size();
   if (n < 4) return std::nullopt;
+  // Still throughout, but for the palm centre's jitter: the slow end of a
+  // stroke or start of the next is no part of a hold.
+  if (Percentile(speeds, 0.9) > options_.stop_still_speed_m_s) return std::nullopt;
   for (int a = 0; a < 3; ++a) {
     const std::vector<double> q = Percentiles(axis[a], {0.1, 0.9});
     if (q[1] - q[0] > options_.stop_box_m) return std::nullopt;
@@ -365,7 +383,9 @@ std::optional<GestureEvent> GestureRecognizer::CheckStop(const GestureInput& in)
     first += history_[window[n - 1 - k]].p / static_cast<double>(quarter);
   }
   if (cv::norm(last - first) > options_.stop_drift_m) return std::nullopt;
-  if (open < options_.stop_open_share * static_cast<double>(n)) return std::nullopt;
+  if (2 * measured < static_cast<int>(n) ||
+      open < options_.stop_open_share * static_cast<double>(measured))
+    return std::nullopt;
   stop_armed_ = false;
   return GestureEvent{in.frame, in.device_ts, in.t_s, "stop", 1.0};
 }

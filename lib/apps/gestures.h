@@ -10,7 +10,8 @@
 // do not end near where they began are no gesture. One motion gives at most
 // one command, so the return stroke of a push is never a second one. Stop is
 // a rule, not a template: the palm within a small box for the hold time with
-// most fingertips seen.
+// most fingertips seen, and the palm still when it fires: a gesture that has
+// begun to leave rest is no stop.
 #pragma once
 
 #include <array>
@@ -36,20 +37,25 @@ struct GestureOptions {
   double rest_s = 0.10;           // for this long
   double speed_window_s = 0.167;  // speed from positions this far apart (5 frames)
   double min_duration_s = 0.35, max_duration_s = 3.5;
-  double min_extent_m = 0.06;    // smaller motions are no gesture
-  double max_closure = 0.35;     // a gesture ends within this share of its extent from its start
-  int samples = 32;              // each motion and template is resampled to this many points
-  double band = 0.3;             // DTW's Sakoe-Chiba band, as a share of the samples
-  double accept = 0.15;          // the largest accepted DTW distance (normalised units)
-  double margin = 1.25;          // the best command's distance times this must beat the others'
-  double stop_hold_s = 1.0;      // stop: still for this long ...
-  double stop_box_m = 0.025;     // ... spread (10th-90th percentile) within this per axis ...
-  double stop_drift_m = 0.01;    // ... drifting less than this over the hold ...
-  int stop_min_tips = 2;         // ... with at least this many fingertips seen ...
-  double stop_open_share = 0.8;  // ... in this share of the frames
-  double max_gap_s = 0.3;        // a motion with the palm lost longer than this is dropped
-  double turn_s = 0.3;           // a pause shorter than this is a turn within one motion (a push's
-                                 // far end), not a rest between two
+  double min_extent_m = 0.06;  // smaller motions are no gesture
+  double max_closure = 0.35;   // a gesture ends within this share of its extent from its start
+  int samples = 32;            // each motion and template is resampled to this many points
+  double band = 0.3;           // DTW's Sakoe-Chiba band, as a share of the samples
+  double accept = 0.15;        // the largest accepted DTW distance (normalised units)
+  double margin = 1.25;        // the best command's distance times this must beat the others'
+  // Stop: still for this long, longer than people rest between gestures
+  // (0.3-0.6 s after one and again before the next) plus the slow end of one
+  // stroke and start of the next (up to 0.2 s each below 0.05 m/s) ...
+  double stop_hold_s = 1.6;
+  double stop_still_speed_m_s = 0.05;  // ... slower than this when it fires and in 90 % of
+                                       // the hold ...
+  double stop_box_m = 0.025;           // ... spread (10th-90th percentile) within this per axis ...
+  double stop_drift_m = 0.01;          // ... drifting less than this over the hold ...
+  int stop_min_tips = 2;               // ... with at least this many fingertips seen ...
+  double stop_open_share = 0.8;        // ... in this share of the frames the hand was measured in
+  double max_gap_s = 0.3;              // a motion with the palm lost longer than this is dropped
+  double turn_s = 0.3;  // a pause shorter than this is a turn within one motion (a push's
+                        // far end), not a rest between two
   bool Check(std::string* error) const;
   nlohmann::json ToJson() const;
 };
@@ -62,6 +68,7 @@ struct GestureInput {
   double t_s = 0;
   std::optional<cv::Vec3d> palm_m;
   int tips = 0;
+  bool measured = false;  // the palm measured, not predicted through a frame the hand was missed
 };
 
 // The palm and the measured tips of a tracked frame: the palm as measured, or
@@ -112,10 +119,12 @@ class GestureRecognizer {
     double t;
     cv::Vec3d p;  // median of three
     int tips;
-    cv::Vec3d raw;  // as given
+    bool measured;
+    cv::Vec3d raw;     // as given
+    double speed = 0;  // over the speed window, m/s
   };
   std::optional<GestureEvent> EndMotion(const GestureInput& at);
-  std::optional<GestureEvent> CheckStop(const GestureInput& at);
+  std::optional<GestureEvent> CheckStop(const GestureInput& at, double speed);
 
   GestureOptions options_;
   std::vector<std::pair<std::string, std::vector<cv::Vec3d>>> templates_;

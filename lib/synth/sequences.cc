@@ -422,6 +422,48 @@ class WaveSequence : public Sequence {
   }
 };
 
+// A hand waving hello: at rest for 1 s, then waving side to side about the
+// wrist for 3 s while the forearm sways with it, then at rest again for 1 s.
+// The seed picks the waving rate (1.0-1.6 Hz), the sway (6-12 cm), the swing
+// about the wrist (0.3-0.55 rad each way) and the distance (0.6-0.9 m), so
+// the fingertips pass at 0.8-2 m/s and turn at up to about 20 m/s^2. 5 s.
+class FastWaveSequence : public Sequence {
+ public:
+  FastWaveSequence(uint64_t seed, const HandDimensions& hand) : Sequence(hand) {
+    std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 29);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    rate_hz_ = 1.0 + 0.6 * unit(rng);
+    sway_m_ = 0.06 + 0.06 * unit(rng);
+    swing_rad_ = 0.3 + 0.25 * unit(rng);
+    depth_m_ = 0.6 + 0.3 * unit(rng);
+  }
+  std::string Name() const override { return "wave-fast"; }
+  std::string Description() const override {
+    return "an open hand at rest, then waving hello about the wrist at 1.0-1.6 Hz for 3 s, then "
+           "at rest";
+  }
+  int64_t NaturalFrames() const override { return 150; }
+  SequenceFrame Frame(int64_t i, int64_t n) const override {
+    const double t = n > 1 ? 5.0 * static_cast<double>(i) / (n - 1) : 0.0;
+    SequenceFrame f;
+    AddRoom(&f.scene, 3.0, 1.1);
+    // The waving fades in and out over a quarter of a second at each end, as
+    // a hand starts from rest and comes back to it.
+    const double envelope = Ramp(t, 1.0, 1.25) * (1.0 - Ramp(t, 3.75, 4.0));
+    const double phase = 2 * M_PI * rate_hz_ * std::max(0.0, t - 1.0);
+    const double x = sway_m_ * envelope * std::sin(phase);
+    const double roll = swing_rad_ * envelope * std::sin(phase);
+    AddHand(&f, OpenHand({x, 0.10, depth_m_}, PalmFacing(roll, 0.0, 0.0), 0.1, 0.2));
+    f.scene.shapes.push_back(
+        Labeled(Shape::Box({0.0, 0.35, depth_m_ + 0.65}, cv::Matx33d::eye(), {0.22, 0.40, 0.12}),
+                kBodyPart, {70, 80, 120}, 0.5f));
+    return f;
+  }
+
+ private:
+  double rate_hz_ = 1.3, sway_m_ = 0.09, swing_rad_ = 0.4, depth_m_ = 0.75;
+};
+
 // --- pen -----------------------------------------------------------------------------
 
 // The second source paper's invisible pen: the index finger points at the
@@ -533,8 +575,11 @@ class PenSequence : public Sequence {
 // The seed picks the order, sizes, speeds, places and the hand's size.
 class GesturesSequence : public Sequence {
  public:
-  // `sized`: the hand's size is its own, not the seed's.
-  GesturesSequence(uint64_t seed, const HandDimensions& hand, bool sized) : Sequence(hand) {
+  // `sized`: the hand's size is its own, not the seed's. `commands`: the five
+  // commands once each, in the seed's order, from one place, each from rest
+  // and back to rest for 0.3-0.6 s, with nothing else between them.
+  GesturesSequence(uint64_t seed, const HandDimensions& hand, bool sized, bool commands)
+      : Sequence(hand), commands_(commands) {
     std::mt19937_64 rng(seed * 0xD1B54A32D192ED03ULL + 5);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     auto uni = [&](double a, double b) { return a + (b - a) * unit(rng); };
@@ -542,30 +587,33 @@ class GesturesSequence : public Sequence {
     if (!sized) hand_.scale = scale;
     std::vector<std::string> kinds;
     for (const char* c : {"forward", "backward", "rotate_cw", "rotate_ccw", "stop"})
-      for (int k = 0; k < 2; ++k) kinds.push_back(c);
-    kinds.push_back("none");
-    kinds.push_back("none");
-    kinds.push_back("none");
+      for (int k = 0; k < (commands ? 1 : 2); ++k) kinds.push_back(c);
+    for (int k = 0; k < (commands ? 0 : 3); ++k) kinds.push_back("none");
     std::shuffle(kinds.begin(), kinds.end(), rng);
-    double t = 0.0;
-    cv::Vec3d at(uni(-0.1, 0.1), uni(-0.05, 0.1), uni(0.6, 1.3));
-    segments_.push_back({"rest", t, t + 0.5, at, at});
-    t += 0.5;
-    int wanders = 0;
-    for (const std::string& k : kinds) {
-      // Travel to the next place, then rest.
-      // A place from which every gesture stays in view: the palm, a circle's
-      // radius and the fingers above it inside the image at that distance.
+    // A place from which every gesture stays in view: the palm, a circle's
+    // radius and the fingers above it inside the image at that distance.
+    auto place = [&] {
       const double z = uni(0.55, 1.45);
       const double half_w = std::max(0.0, std::min(0.12, 0.55 * z - 0.21));
       const double half_h = std::max(0.0, std::min(0.10, 0.41 * z - 0.25));
-      const cv::Vec3d next(uni(-half_w, half_w), 0.03 + uni(-half_h, half_h), z);
-      segments_.push_back({"travel", t, t + 0.7, at, next});
-      t += 0.7;
-      at = next;
-      segments_.push_back({"rest", t, t + uni(0.3, 0.5), at, at});
-      t = segments_.back().t1;
+      return cv::Vec3d(uni(-half_w, half_w), 0.03 + uni(-half_h, half_h), z);
+    };
+    double t = 0.0;
+    cv::Vec3d at = commands ? place() : cv::Vec3d(uni(-0.1, 0.1), uni(-0.05, 0.1), uni(0.6, 1.3));
+    segments_.push_back({"rest", t, t + (commands ? uni(0.3, 0.6) : 0.5), at, at});
+    t = segments_.back().t1;
+    int wanders = 0;
+    for (const std::string& k : kinds) {
+      if (!commands) {  // travel to the next place, then rest
+        const cv::Vec3d next = place();
+        segments_.push_back({"travel", t, t + 0.7, at, next});
+        t += 0.7;
+        at = next;
+        segments_.push_back({"rest", t, t + uni(0.3, 0.5), at, at});
+        t = segments_.back().t1;
+      }
       Segment g{k, t, t, at, at};
+      g.minimum_jerk = commands;
       if (k == "forward" || k == "backward") {
         g.size = uni(0.10, 0.17);
         g.t1 = t + uni(0.8, 1.5);
@@ -584,13 +632,18 @@ class GesturesSequence : public Sequence {
       segments_.push_back(g);
       t = g.t1;
       at = Position(g, g.t1);  // where the hand ended
-      segments_.push_back({"rest", t, t + uni(0.3, 0.5), at, at});
+      // Commands: the rest this gesture ends with and the one the next starts from.
+      segments_.push_back(
+          {"rest", t, t + (commands ? uni(0.3, 0.6) + uni(0.3, 0.6) : uni(0.3, 0.5)), at, at});
       t = segments_.back().t1;
     }
     duration_s_ = t;
   }
-  std::string Name() const override { return "gestures"; }
+  std::string Name() const override { return commands_ ? "gesture-commands" : "gestures"; }
   std::string Description() const override {
+    if (commands_)
+      return "the five robot commands once each, from one place at 0.55-1.45 m, each from rest "
+             "and back to rest for 0.3-0.6 s, on minimum-jerk strokes";
     return "open-hand gestures of the palm for robot commands (push, pull, circles both ways, "
            "open hand held still) at 0.55-1.45 m, with travel, rests and motion that is no gesture";
   }
@@ -636,7 +689,14 @@ class GesturesSequence : public Sequence {
     cv::Vec3d from, to;  // palm centre at the start (and, travelling, the end)
     double size = 0, phase = 0;
     int variant = 0;
+    // Each stroke on a minimum-jerk profile, which leaves rest more slowly
+    // than a cosine: a push goes out, turns at rest and comes back.
+    bool minimum_jerk = false;
   };
+  static double MinimumJerk(double u) {
+    u = std::clamp(u, 0.0, 1.0);
+    return u * u * u * (10 - 15 * u + 6 * u * u);
+  }
   static double Phase(const Segment& s, double t) {
     return s.t1 > s.t0 ? std::clamp((t - s.t0) / (s.t1 - s.t0), 0.0, 1.0) : 1.0;
   }
@@ -648,8 +708,10 @@ class GesturesSequence : public Sequence {
   // The palm centre during segment s at time t.
   static cv::Vec3d Position(const Segment& s, double t) {
     const double u = Phase(s, t);
-    const double bump = 0.5 * (1 - std::cos(2 * M_PI * u));  // 0 -> 1 -> 0, at rest at both ends
-    const double sweep = 2 * M_PI * Smooth(u);               // 0 -> 2 pi, at rest at both ends
+    // 0 -> 1 -> 0 and 0 -> 2 pi, at rest at both ends.
+    const double bump = s.minimum_jerk ? MinimumJerk(2 * u) - MinimumJerk(2 * u - 1)
+                                       : 0.5 * (1 - std::cos(2 * M_PI * u));
+    const double sweep = 2 * M_PI * (s.minimum_jerk ? MinimumJerk(u) : Smooth(u));
     if (s.kind == "travel") return s.from + (s.to - s.from) * Smooth(u);
     if (s.kind == "forward") return s.from + cv::Vec3d(0, 0, -s.size * bump);
     if (s.kind == "backward") return s.from + cv::Vec3d(0, 0, s.size * bump);
@@ -678,6 +740,7 @@ class GesturesSequence : public Sequence {
     return s.from;  // rest
   }
 
+  bool commands_ = false;
   std::vector<Segment> segments_;
   double duration_s_ = 0;
 };
@@ -738,9 +801,9 @@ std::unique_ptr<Sequence> MakeRightHanded(const std::string& name, uint64_t seed
   if (choice.scale > 0) hand.scale = choice.scale;
   hand.turned = choice.turned;
   if (name == "pen") return std::make_unique<PenSequence>(seed, hand);
-  if (name == "gestures")
-    return std::make_unique<GesturesSequence>(seed, hand,
-                                              choice.scale > 0 || choice.random_seed > 0);
+  if (name == "gestures" || name == "gesture-commands")
+    return std::make_unique<GesturesSequence>(
+        seed, hand, choice.scale > 0 || choice.random_seed > 0, name == "gesture-commands");
   if (name == "planes") return std::make_unique<PlanesSequence>();
   if (name == "pinch") return std::make_unique<PinchSequence>(PinchSequence::Variant::kPlain, hand);
   if (name == "pinch-fast")
@@ -752,10 +815,11 @@ std::unique_ptr<Sequence> MakeRightHanded(const std::string& name, uint64_t seed
   if (name == "poses") return std::make_unique<PosesSequence>(hand);
   if (name == "distance-sweep") return std::make_unique<DistanceSweepSequence>(hand);
   if (name == "wave") return std::make_unique<WaveSequence>(hand);
+  if (name == "wave-fast") return std::make_unique<FastWaveSequence>(seed, hand);
   throw UsageError(
       "scene '" + name +
       "': expected planes, pinch, pinch-fast, pinch-toward, open-hand, poses, hard-cases, "
-      "distance-sweep, wave, pen, gestures or chessboard");
+      "distance-sweep, wave, wave-fast, pen, gestures, gesture-commands or chessboard");
 }
 
 }  // namespace
@@ -767,8 +831,9 @@ void Sequence::AddHand(SequenceFrame* f, const HandPose& pose) const {
 }
 
 std::vector<std::string> SequenceNames() {
-  return {"planes",     "pinch",          "pinch-fast", "pinch-toward", "open-hand", "poses",
-          "hard-cases", "distance-sweep", "wave",       "pen",          "gestures"};
+  return {"planes", "pinch",      "pinch-fast",      "pinch-toward", "open-hand",
+          "poses",  "hard-cases", "distance-sweep",  "wave",         "wave-fast",
+          "pen",    "gestures",   "gesture-commands"};
 }
 
 std::unique_ptr<Sequence> MakeSequence(const std::string& name, uint64_t seed,

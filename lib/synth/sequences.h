@@ -74,10 +74,11 @@ struct HandChoice {
 };
 
 // "planes", "pinch", "pinch-fast", "pinch-toward", "open-hand", "poses", "hard-cases",
-// "distance-sweep", "wave", "pen", "gestures".
+// "distance-sweep", "wave", "wave-fast", "pen", "gestures", "gesture-commands".
 std::vector<std::string> SequenceNames();
 // Throws UsageError for an unknown name. The seed varies the scripts that
-// have variants (the pen's distance, size and speed); the others ignore it.
+// have variants (the pen's distance, size and speed; the fast wave's rate, sway and
+// distance); the others ignore it.
 // `hand` picks the hand; its size is the scene's own unless hand.scale or
 // hand.random_seed says otherwise (1, but for `gestures`, where the seed picks
 // 0.85-1.15).

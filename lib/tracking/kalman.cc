@@ -9,12 +9,21 @@
 namespace depthgrasp {
 namespace {
 
-// Second differences the measurement noise is estimated from: the last second.
+// The measurement noise is estimated from fourth differences of consecutive
+// measurements, z[t] - 4 z[t-1] + 6 z[t-2] - 4 z[t-3] + z[t-4], over the last
+// second. Second differences hold the motion's acceleration times dt^2: on a
+// hand waving at 1.5 Hz that is 10 mm, and the noise read from them was 2 mm
+// where the sensor's is 0.5 mm; the filter then smoothed its measurements as
+// if they were that noisy, and lagged. A fourth difference holds the motion's
+// fourth derivative times dt^4 (0.6 mm there, less than the noise's share).
+constexpr int kNoiseDifferenceOrder = 4;
+constexpr double kNoiseDifferenceWeights[kNoiseDifferenceOrder + 1] = {1, -4, 6, -4, 1};
 constexpr size_t kNoiseWindow = 30;
 constexpr size_t kNoiseMinSamples = 5;
-// For white noise of sigma per axis, |z[t+1] - 2 z[t] + z[t-1]| is sqrt(6) sigma
-// times a chi variable with 3 degrees of freedom, whose median is 1.538.
-constexpr double kMedianSecondDifferencePerSigma = 3.768;
+// For white noise of sigma per axis, that difference is sqrt(1 + 16 + 36 + 16 + 1)
+// = sqrt(70) sigma per axis, and its norm that times a chi variable with 3
+// degrees of freedom, whose median is 1.538.
+constexpr double kMedianDifferencePerSigma = 8.367 * 1.538;
 constexpr double kMinSigmaM = 0.0005, kMaxSigmaM = 0.03;
 constexpr double kOutlierVolumeM3 = 0.1 * 0.1 * 0.1;  // where an outlier may fall
 // The 99 % bound of a 3D Gaussian's distance from its mean, in sigmas
@@ -55,15 +64,10 @@ PointKalman::PointKalman(const KalmanOptions& options) : options_(options) {
   q_ = {options.accel_noise};
   if (options.gentle_jerk_noise > 0) q_.push_back(options.gentle_jerk_noise);
   if (options.manoeuvre_jerk_noise > 0) q_.push_back(options.manoeuvre_jerk_noise);
-  for (size_t j = 0; j < q_.size(); ++j) {
-    cv::KalmanFilter kf(9, 3, 0, CV_64F);
-    kf.measurementMatrix = cv::Mat::zeros(3, 9, CV_64F);
-    for (int i = 0; i < 3; ++i) kf.measurementMatrix.at<double>(i, i) = 1.0;
-    models_.push_back(kf);
-  }
+  // cv::KalmanFilter predicts; Correct (below) updates.
+  for (size_t j = 0; j < q_.size(); ++j) models_.emplace_back(9, 3, 0, CV_64F);
   mu_.assign(q_.size(), 1.0 / static_cast<double>(q_.size()));
   sigma_m_ = options.measurement_sigma_m;
-  SetMeasurementNoise();
 }
 
 void PointKalman::SetTransition(size_t model, double dt) {
@@ -103,24 +107,21 @@ void PointKalman::Transition(size_t model, double dt, cv::Mat* transition, cv::M
   }
 }
 
-void PointKalman::SetMeasurementNoise() {
-  for (auto& kf : models_)
-    kf.measurementNoiseCov = cv::Mat::eye(3, 3, CV_64F) * (sigma_m_ * sigma_m_);
-}
-
 void PointKalman::ObserveNoise(const cv::Vec3d& z, bool consecutive) {
   if (!options_.adaptive_noise) return;
   if (!consecutive) recent_.clear();
   recent_.push_back(z);
-  if (recent_.size() > 3) recent_.pop_front();
-  if (recent_.size() < 3) return;
-  second_differences_.push_back(cv::norm(recent_[2] - 2.0 * recent_[1] + recent_[0]));
-  if (second_differences_.size() > kNoiseWindow) second_differences_.pop_front();
-  if (second_differences_.size() < kNoiseMinSamples) return;
-  const double sigma = Percentile({second_differences_.begin(), second_differences_.end()}, 0.5) /
-                       kMedianSecondDifferencePerSigma;
+  constexpr size_t kSpan = kNoiseDifferenceOrder + 1;
+  if (recent_.size() > kSpan) recent_.pop_front();
+  if (recent_.size() < kSpan) return;
+  cv::Vec3d d(0, 0, 0);
+  for (size_t j = 0; j < kSpan; ++j) d += kNoiseDifferenceWeights[j] * recent_[j];
+  differences_.push_back(cv::norm(d));
+  if (differences_.size() > kNoiseWindow) differences_.pop_front();
+  if (differences_.size() < kNoiseMinSamples) return;
+  const double sigma =
+      Percentile({differences_.begin(), differences_.end()}, 0.5) / kMedianDifferencePerSigma;
   sigma_m_ = std::clamp(sigma, kMinSigmaM, kMaxSigmaM);
-  SetMeasurementNoise();
 }
 
 void PointKalman::Reset(double t_s, const cv::Vec3d& p, const cv::Vec3d& v, double dt_s) {
@@ -255,8 +256,7 @@ cv::Vec3d PointKalman::Reported(const cv::Vec3d& z) const {
   // Until the measurements' noise is known the filter cannot tell how much to
   // smooth them (measurement_sigma_m is only a start): it reports them as
   // they are, while its state follows them from that start.
-  const bool noise_known =
-      !options_.adaptive_noise || second_differences_.size() >= kNoiseMinSamples;
+  const bool noise_known = !options_.adaptive_noise || differences_.size() >= kNoiseMinSamples;
   return noise_known ? position_ : z;
 }
 
@@ -377,16 +377,32 @@ void PointKalman::Restart(double t_s, const cv::Vec3d& z) {
 }
 
 void PointKalman::Correct(const cv::Vec3d& z) {
-  const cv::Mat zm = (cv::Mat_<double>(3, 1) << z[0], z[1], z[2]);
-  // Each model's log likelihood of the measurement: its innovation under its covariance.
+  // Each model's update, in fixed-size matrices: H = [I 0 0] picks the
+  // position, R = sigma^2 I. The posterior covariance is in Joseph's form,
+  // (I - K H) P (I - K H)' + K R K', which stays symmetric and positive
+  // definite: cv::KalmanFilter::correct's P - K H P did not where the
+  // prediction was far less certain than the measurement (after a manoeuvre,
+  // a 0.5 mm measurement on a prediction of 9 mm), and the steady model's
+  // covariance came out with a position-velocity correlation above 1. It then
+  // took every measurement as it was for a second after the hand came to rest.
+  using Mat9 = cv::Matx<double, 9, 9>;
+  using Mat93 = cv::Matx<double, 9, 3>;
+  const double r2 = sigma_m_ * sigma_m_;
   std::vector<double> log_l(models_.size());
   for (size_t j = 0; j < models_.size(); ++j) {
     cv::KalmanFilter& kf = models_[j];
-    const cv::Mat S =
-        kf.measurementMatrix * kf.errorCovPre * kf.measurementMatrix.t() + kf.measurementNoiseCov;
-    const cv::Mat y = zm - kf.measurementMatrix * kf.statePre;
-    const double d2 = cv::Mat(y.t() * S.inv(cv::DECOMP_CHOLESKY) * y).at<double>(0);
-    log_l[j] = -0.5 * (d2 + std::log(cv::determinant(S)));
+    const Mat9 P(kf.errorCovPre.ptr<double>());
+    const cv::Matx<double, 9, 1> x(kf.statePre.ptr<double>());
+    cv::Matx33d S;
+    Mat93 PHt;
+    for (int r = 0; r < 9; ++r)
+      for (int c = 0; c < 3; ++c) PHt(r, c) = P(r, c);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) S(r, c) = P(r, c) + (r == c ? r2 : 0.0);
+    const cv::Vec3d y(z[0] - x(0), z[1] - x(1), z[2] - x(2));
+    const cv::Matx33d S_inv = S.inv(cv::DECOMP_CHOLESKY);
+    // Its log likelihood of the measurement: the innovation under its covariance.
+    log_l[j] = -0.5 * (y.dot(S_inv * y) + std::log(cv::determinant(S)));
     // Mixed with the chance that the measurement is an outlier (uniform over
     // a 10 cm cube): a single bad measurement is then about as likely under
     // both models and does not switch the filter to the manoeuvre model.
@@ -397,7 +413,14 @@ void PointKalman::Correct(const cv::Vec3d& z) {
       const double hi = std::max(gauss, outlier);
       log_l[j] = hi + std::log(std::exp(gauss - hi) + std::exp(outlier - hi));
     }
-    kf.correct(zm);
+    const Mat93 K = PHt * S_inv;
+    const cv::Matx<double, 9, 1> x_post = x + K * cv::Matx31d(y[0], y[1], y[2]);
+    Mat9 IKH = Mat9::eye();
+    for (int r = 0; r < 9; ++r)
+      for (int c = 0; c < 3; ++c) IKH(r, c) -= K(r, c);
+    const Mat9 P_post = IKH * P * IKH.t() + r2 * (K * K.t());
+    std::copy(x_post.val, x_post.val + 9, kf.statePost.ptr<double>());
+    std::copy(P_post.val, P_post.val + 81, kf.errorCovPost.ptr<double>());
   }
   const double best = *std::max_element(log_l.begin(), log_l.end());
   double total = 0;

@@ -6,7 +6,7 @@
 // over a reach, and a manoeuvre. They are mixed every frame by how well each
 // predicted the measurement, so the filter smooths at rest and follows without
 // lag in motion. The measurement noise is estimated from the data: the robust
-// spread of the measurements' second differences over the last second; until
+// spread of the measurements' fourth differences over the last second; until
 // it has 5 of them, the measurements are reported as they are. dt
 // comes from the recording's clock; the filter coasts through short losses
 // while its prediction is physically possible, and resets after long losses or
@@ -27,21 +27,21 @@
 namespace depthgrasp {
 
 struct KalmanOptions {
-  double accel_noise = 0.0001;         // q of the steady model: white-acceleration density, m^2/s^3
-  double gentle_jerk_noise = 0.5;      // q of the gentle model: constant acceleration with
-                                       // little white jerk (m^2/s^5), for a hand speeding up
-                                       // or slowing down over a reach; 0 = none
-  double manoeuvre_jerk_noise = 5.0;   // q of the manoeuvre model: white-jerk density, m^2/s^5;
-                                       // 0 = none (both 0: the steady model alone)
-  double switch_probability = 0.02;    // chance per frame that the motion changes model
-  double outlier_probability = 0.05;   // chance that a measurement is an outlier (the
-                                       // models' likelihoods of it are mixed with it)
-  double measurement_sigma_m = 0.004;  // R = sigma^2 I per axis: the start, or fixed (below)
-  bool adaptive_noise = true;          // R from the measurements' own scatter
-  double max_accel_m_s2 = 20.0;        // a hand's peak acceleration: a measurement further from the
-                                       // prediction than this allows is held back until the next
-                                       // agrees with it (0 = every measurement is taken)
-  double max_coast_s = 0.2;            // predict without measurements up to this long,
+  double accel_noise = 0.0001;     // q of the steady model: white-acceleration density, m^2/s^3
+  double gentle_jerk_noise = 0.5;  // q of the gentle model: constant acceleration with
+                                   // little white jerk (m^2/s^5), for a hand speeding up
+                                   // or slowing down over a reach; 0 = none
+  double manoeuvre_jerk_noise = 1000.0;  // q of the manoeuvre model: white-jerk density, m^2/s^5;
+                                         // 0 = none (both 0: the steady model alone)
+  double switch_probability = 0.02;      // chance per frame that the motion changes model
+  double outlier_probability = 0.05;     // chance that a measurement is an outlier (the
+                                         // models' likelihoods of it are mixed with it)
+  double measurement_sigma_m = 0.004;    // R = sigma^2 I per axis: the start, or fixed (below)
+  bool adaptive_noise = true;            // R from the measurements' own scatter
+  double max_accel_m_s2 = 20.0;      // a hand's peak acceleration: a measurement further from the
+                                     // prediction than this allows is held back until the next
+                                     // agrees with it (0 = every measurement is taken)
+  double max_coast_s = 0.2;          // predict without measurements up to this long,
   double max_coast_sigma_m = 0.015;  // and while the prediction's sigma (worst axis) is under this
   double gate_m = 0.12;  // a measurement further than this from the prediction restarts the filter
   double max_speed_m_s = 3.0;    // a hand's top speed: a coasted point is reported only within
@@ -80,7 +80,6 @@ class PointKalman {
   void SetTransition(size_t model, double dt);
   // The model's transition and process noise over dt.
   void Transition(size_t model, double dt, cv::Mat* transition, cv::Mat* noise) const;
-  void SetMeasurementNoise();
   void ObserveNoise(const cv::Vec3d& z, bool consecutive);
   void Combine();  // the output: the models' states weighted by their probabilities
   // What a measured frame reports: the combined state, or the measurement z
@@ -120,12 +119,12 @@ class PointKalman {
   double AllowedMiss(double dt,
                      double predicted_variance) const;  // of the combined state, worst axis (m)
   KalmanOptions options_;
-  std::vector<double> q_;                  // process noise per model
-  std::vector<cv::KalmanFilter> models_;   // 9 states (p, v, a), 3 measurements
-  std::vector<double> mu_;                 // model probabilities
-  cv::Vec3d position_, velocity_;          // the combined state
-  std::deque<cv::Vec3d> recent_;           // last measurements of consecutive frames
-  std::deque<double> second_differences_;  // |z[t+1] - 2 z[t] + z[t-1]|, last second
+  std::vector<double> q_;                 // process noise per model
+  std::vector<cv::KalmanFilter> models_;  // 9 states (p, v, a), 3 measurements
+  std::vector<double> mu_;                // model probabilities
+  cv::Vec3d position_, velocity_;         // the combined state
+  std::deque<cv::Vec3d> recent_;          // last measurements of consecutive frames
+  std::deque<double> differences_;        // norms of fourth differences, last second
   double sigma_m_ = 0;
   std::optional<cv::Vec3d> held_;  // the last measurement, if it was held back
   double held_t_ = 0;              // and its time

@@ -18,9 +18,19 @@ double Smooth(double u) {
   return u * u * (3 - 2 * u);
 }
 
-// Palm positions of one gesture (relative to its start) at phase u in [0, 1].
-cv::Vec3d Gesture(const std::string& g, double u, double size, double phase) {
-  const double bump = 0.5 * (1 - std::cos(2 * M_PI * u));
+double MinimumJerk(double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return u * u * u * (10 - 15 * u + 6 * u * u);
+}
+
+// Palm positions of one gesture (relative to its start) at phase u in [0, 1];
+// `minimum_jerk`: each stroke on a minimum-jerk profile, which leaves rest more
+// slowly (a push goes out, turns at rest and comes back).
+cv::Vec3d Gesture(const std::string& g, double u, double size, double phase,
+                  bool minimum_jerk = false) {
+  const double bump = minimum_jerk ? MinimumJerk(2 * u) - MinimumJerk(2 * u - 1)
+                                   : 0.5 * (1 - std::cos(2 * M_PI * u));
+  const double sweep = minimum_jerk ? MinimumJerk(u) : Smooth(u);
   if (g == "forward") return {0, 0, -size * bump};
   if (g == "backward") return {0, 0, size * bump};
   if (g == "sideways") return {size * bump, 0, 0};
@@ -28,7 +38,7 @@ cv::Vec3d Gesture(const std::string& g, double u, double size, double phase) {
   // Clockwise for the user: top -> image left -> bottom -> image right.
   const double sign = g == "rotate_cw" ? -1 : 1;
   auto on = [&](double a) { return cv::Vec3d(sign * size * std::sin(a), -size * std::cos(a), 0); };
-  return on(phase + 2 * M_PI * Smooth(u)) - on(phase);
+  return on(phase + 2 * M_PI * sweep) - on(phase);
 }
 
 // A stream of frames at 30 fps: rests and gestures, with 2 mm noise; records the
@@ -38,6 +48,7 @@ struct Stream {
   std::vector<std::pair<std::string, int64_t>> ends;
   cv::Vec3d at{0.0, 0.0, 0.9};
   std::mt19937 rng{7};
+  bool minimum_jerk = false;
   void Rest(double s, int tips = 2) { Add("rest", s, 0, 0, tips); }
   void Add(const std::string& g, double s, double size, double phase, int tips = 2) {
     std::normal_distribution<double> noise(0, 0.002);
@@ -45,7 +56,7 @@ struct Stream {
     cv::Vec3d end = at;
     for (int64_t k = 1; k <= n; ++k) {
       const double u = static_cast<double>(k) / n;
-      const cv::Vec3d p = g == "rest" ? at : at + Gesture(g, u, size, phase);
+      const cv::Vec3d p = g == "rest" ? at : at + Gesture(g, u, size, phase, minimum_jerk);
       end = p;
       GestureInput in;
       in.frame = static_cast<int64_t>(frames.size());
@@ -53,6 +64,7 @@ struct Stream {
       in.device_ts = static_cast<uint32_t>(in.frame * 2002155);
       in.palm_m = p + cv::Vec3d(noise(rng), noise(rng), noise(rng));
       in.tips = tips;
+      in.measured = true;
       frames.push_back(in);
     }
     at = end;
@@ -140,7 +152,7 @@ TEST(Gestures, OneCommandPerGestureSoonAfterItEnds) {
   s.Add("backward", 1.2, 0.12, 0);
   s.Rest(0.4);
   s.Add("rotate_ccw", 1.8, 0.09, 4.0);
-  s.Rest(1.6);  // an open hand held still: stop, once
+  s.Rest(2.0);  // an open hand held still: stop, once
   s.Add("travel", 0.7, 0, 0);
   s.Rest(0.5);
   GestureRecognizer r({});
@@ -157,8 +169,48 @@ TEST(Gestures, OneCommandPerGestureSoonAfterItEnds) {
       EXPECT_LE((e[k].frame - ends[k]) / 30.0, 0.3) << k;  // within 300 ms of the end
     }
   }
-  // The stop comes one hold after the hand came to rest.
-  EXPECT_NEAR(e[4].t_s - s.frames[static_cast<size_t>(ends[3])].t_s, 1.0, 0.25);
+  // The stop comes one hold (1.6 s) after the hand came to rest.
+  EXPECT_NEAR(e[4].t_s - s.frames[static_cast<size_t>(ends[3])].t_s, 1.6, 0.25);
+}
+
+// People rest before and after each gesture (0.3-0.6 s each, so up to 1.2 s
+// between two) and leave rest slowly: a minimum-jerk circle moves 5 mm in its
+// first 0.2 s. Neither is a stop; a hold longer than both is, once.
+TEST(Gestures, AGestureLeavingRestIsNoStop) {
+  for (const double rest : {0.6, 0.9, 1.2}) {
+    Stream s;
+    s.minimum_jerk = true;
+    s.Rest(0.6);
+    s.Add("rotate_cw", 2.2, 0.1, 0.5);
+    s.Rest(rest);
+    s.Add("forward", 1.4, 0.14, 0);
+    s.Rest(rest);
+    s.Add("rotate_ccw", 2.2, 0.09, 2.0);
+    s.Rest(rest);
+    s.Add("backward", 1.4, 0.12, 0);
+    s.Rest(2.2);  // held still: stop
+    GestureRecognizer r({});
+    for (const GestureInput& in : s.frames) r.Add(in);
+    std::vector<std::string> got;
+    for (const GestureEvent& e : r.events()) got.push_back(e.command);
+    EXPECT_EQ(got,
+              (std::vector<std::string>{"rotate_cw", "forward", "rotate_ccw", "backward", "stop"}))
+        << "rests of " << rest << " s";
+  }
+  // With the hold at 1 s the rests and slow starts were taken for stops.
+  Stream s;
+  s.minimum_jerk = true;
+  s.Rest(0.6);
+  s.Add("forward", 1.4, 0.14, 0);
+  s.Rest(1.2);
+  s.Add("rotate_cw", 2.2, 0.1, 0.5);
+  s.Rest(0.6);
+  GestureOptions short_hold;
+  short_hold.stop_hold_s = 1.0;
+  GestureRecognizer r(short_hold);
+  for (const GestureInput& in : s.frames) r.Add(in);
+  ASSERT_GE(r.events().size(), 2u);
+  EXPECT_EQ(r.events()[1].command, "stop");
 }
 
 TEST(Gestures, StopNeedsTheHandStillAndOpen) {

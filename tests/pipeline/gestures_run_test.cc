@@ -44,7 +44,7 @@ std::filesystem::path ScriptedTrack(const TempDir& dir) {
     const double a = 2 * M_PI * (k / 45.0);
     row(at + cv::Vec3d(-0.1 * std::sin(a), 0.1 - 0.1 * std::cos(a), 0) - cv::Vec3d(0, 0, 0));
   }
-  for (int k = 0; k < 50; ++k) row(at);
+  for (int k = 0; k < 60; ++k) row(at);  // held still for 2 s: a stop after 1.6 s
   return folder;
 }
 
@@ -103,7 +103,7 @@ TEST(Gestures, TimelineDrawsEachCommandWhereItFired) {
   o.output = dir / "out";
   {
     std::ofstream labels(dir / "labels.csv");
-    labels << "start_frame,end_frame,command\n15,45,forward\n60,105,rotate_cw\n120,150,stop\n";
+    labels << "start_frame,end_frame,command\n15,45,forward\n60,105,rotate_cw\n120,160,stop\n";
   }
   o.labels = dir / "labels.csv";
   RunGestures(o);
@@ -112,7 +112,7 @@ TEST(Gestures, TimelineDrawsEachCommandWhereItFired) {
   const CsvTable events = CsvTable::Read(o.output / "events.csv");
   ASSERT_EQ(events.rows(), 3u);
   // The plot's frame spans x 60..(width - 20) for frames 0..(frames - 1) (core/plot.cc).
-  const int frames = 155;  // ScriptedTrack's
+  const int frames = 165;  // ScriptedTrack's
   auto column_has = [&](int frame, cv::Vec3b colour, int y0, int y1) {
     const double u = 60 + (img.cols - 80) * frame / double(frames - 1);
     for (int du = -2; du <= 2; ++du)
@@ -191,6 +191,45 @@ TEST(Gestures, RecognisesLabelledGesturesThroughTheTracker) {
   }
   EXPECT_GE(correct, 0.97 * gestures) << correct << " of " << gestures;
   EXPECT_LE(false_commands, minutes) << false_commands << " in " << minutes << " min";
+  EXPECT_LE(latency_max, 300.0);
+}
+
+// The five commands as people make them, each from rest and back to rest for
+// 0.3-0.6 s on minimum-jerk strokes, over random hands of either chirality:
+// no gesture's slow start, nor the rests around it, is taken for a stop.
+// Seeds 1-4 set the stop's hold; these are others.
+TEST(Gestures, CommandsFromRestThroughTheTrackerOverRandomHands) {
+  DG_RELEASE_ONLY();
+  TempDir dir;
+  int64_t gestures = 0, correct = 0, false_commands = 0, stops_in_gestures = 0;
+  double latency_max = 0;
+  for (uint64_t seed : {121, 122})
+    for (const char* hand : {"right", "left"}) {
+      synth::SynthOptions s;
+      s.scene = "gesture-commands";
+      s.seed = seed;
+      s.random_hand = seed;
+      s.hand = hand;
+      s.output = dir / ("rec" + std::to_string(seed) + hand);
+      synth::RunSynth(s);
+      GesturesRunOptions o;
+      o.input = s.output;
+      o.calibration = (s.output / "calibration.yaml").string();
+      o.labels = s.output / "gestures.csv";
+      o.output = dir / ("out" + std::to_string(seed) + hand);
+      const GesturesSummary r = RunGestures(o);
+      ASSERT_TRUE(r.score);
+      gestures += r.score->gestures;
+      correct += r.score->correct;
+      false_commands += r.score->false_commands;
+      for (const auto& [truth, row] : r.score->confusion)
+        if (truth != "stop" && row.count("stop")) stops_in_gestures += row.at("stop");
+      latency_max = std::max(latency_max, r.score->latency_max_ms);
+    }
+  EXPECT_EQ(gestures, 20);
+  EXPECT_GE(correct, 0.97 * gestures) << correct << " of " << gestures;
+  EXPECT_EQ(stops_in_gestures, 0);
+  EXPECT_LE(false_commands, 0);
   EXPECT_LE(latency_max, 300.0);
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -365,6 +366,56 @@ TEST(Sensor, RandomHandsVaryWithinTheirRanges) {
 // A left hand is the right hand's scene mirrored: every truth point at -x,
 // the thumb on the other side of the index, a clockwise circle labelled
 // counter-clockwise.
+// The fast wave is as fast as it says: at rest for the first and last second,
+// the tips passing at 0.8-2 m/s in between; the seed changes the wave.
+TEST(Sensor, TheFastWaveWavesAtItsStatedSpeeds) {
+  std::vector<double> peaks;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    const auto seq = MakeSequence("wave-fast", seed);
+    const int64_t n = seq->NaturalFrames();
+    ASSERT_EQ(n, 150);
+    double peak = 0, at_rest = 0;
+    for (int64_t i = 1; i < n; ++i) {
+      const double t = 5.0 * static_cast<double>(i) / (n - 1);
+      const cv::Vec3d a = seq->Frame(i - 1, n).hand->points.at("index_tip");
+      const cv::Vec3d b = seq->Frame(i, n).hand->points.at("index_tip");
+      const double speed = cv::norm(b - a) * (n - 1) / 5.0;
+      if (t < 1.0 || t > 4.0 + 5.0 / (n - 1)) at_rest = std::max(at_rest, speed);
+      peak = std::max(peak, speed);
+    }
+    EXPECT_LT(at_rest, 1e-9) << seed;
+    EXPECT_GT(peak, 0.8) << seed;
+    EXPECT_LT(peak, 2.2) << seed;
+    peaks.push_back(peak);
+  }
+  EXPECT_GT(
+      *std::max_element(peaks.begin(), peaks.end()) - *std::min_element(peaks.begin(), peaks.end()),
+      0.2);
+}
+
+// The commands scene: the five commands once each, every one with 0.3-0.6 s
+// of rest before it and after it (0.6-1.2 s between two).
+TEST(Sensor, GestureCommandsRestBeforeAndAfterEachCommand) {
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    const auto seq = MakeSequence("gesture-commands", seed);
+    const int64_t n = seq->NaturalFrames();
+    const auto labels = seq->GestureLabels(n);
+    ASSERT_EQ(labels.size(), 5u) << seed;
+    std::set<std::string> commands;
+    for (const auto& l : labels) commands.insert(l.command);
+    EXPECT_EQ(commands,
+              (std::set<std::string>{"forward", "backward", "rotate_cw", "rotate_ccw", "stop"}));
+    EXPECT_GE(labels.front().start_frame, 9) << seed;   // 0.3 s at 30 fps
+    EXPECT_LE(labels.front().start_frame, 19) << seed;  // 0.6 s
+    for (size_t k = 1; k < labels.size(); ++k) {
+      const int64_t gap = labels[k].start_frame - labels[k - 1].end_frame;
+      EXPECT_GE(gap, 17) << seed << " " << k;  // 0.6 s, less a frame each side for rounding
+      EXPECT_LE(gap, 38) << seed << " " << k;  // 1.2 s, plus one
+    }
+    EXPECT_GE(n - 1 - labels.back().end_frame, 8) << seed;
+  }
+}
+
 TEST(Sensor, LeftHandIsTheMirroredScene) {
   for (const char* name : {"open-hand", "pinch", "poses"}) {
     const auto right = MakeSequence(name), left = MakeSequence(name, 1, {0, 0, true});

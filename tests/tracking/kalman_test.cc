@@ -53,8 +53,19 @@ struct PathScore {
   double rest_jitter_raw, rest_jitter_filtered;  // median |p[t+1] - 2 p[t] + p[t-1]| at rest
 };
 
-// The default filter on the path with white noise of `sigma` per axis, at 30 Hz.
-PathScore ScoreOnWave(double sigma, uint32_t seed) {
+// A fingertip waving hello: 1 s at rest, 3 s of a 1.5 Hz wave (15 cm to and
+// fro, on an arc 3 cm deep), 1 s at rest; it passes at 1.4 m/s and turns at
+// 13 m/s^2. The waving fades in and out over a quarter of a second.
+cv::Vec3d HelloPath(double t) {
+  const double fade =
+      std::clamp((t - 1.0) / 0.25, 0.0, 1.0) * std::clamp((4.0 - t) / 0.25, 0.0, 1.0);
+  const double a = fade * std::sin(2 * M_PI * 1.5 * std::max(0.0, t - 1.0));
+  return {0.15 * a, -0.03 * a * a, 0.75};
+}
+
+// The default filter on `path` with white noise of `sigma` per axis, at 30 Hz.
+template <typename Path>
+PathScore ScoreOnPath(Path path, double sigma, uint32_t seed) {
   PointKalman kf{KalmanOptions{}};
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, sigma);
@@ -62,7 +73,7 @@ PathScore ScoreOnWave(double sigma, uint32_t seed) {
   std::vector<cv::Vec3d> zs, ps;
   for (int i = 0; i < 150; ++i) {
     const double t = i / 30.0;
-    const cv::Vec3d truth = WavePath(t);
+    const cv::Vec3d truth = path(t);
     const cv::Vec3d z = truth + cv::Vec3d(noise(rng), noise(rng), noise(rng));
     const cv::Vec3d p = *kf.Update(t, z);
     zs.push_back(z), ps.push_back(p);
@@ -86,13 +97,45 @@ PathScore ScoreOnWave(double sigma, uint32_t seed) {
 TEST(Kalman, FastMotionIsNoWorseThanTheMeasurementsAtTheirNoise) {
   for (const double sigma : {0.0015, 0.0025, 0.0035, 0.005}) {
     for (uint32_t seed = 1; seed <= 3; ++seed) {
-      const PathScore s = ScoreOnWave(sigma, seed);
+      const PathScore s = ScoreOnPath(WavePath, sigma, seed);
       EXPECT_LE(s.filtered_median, s.raw_median) << "sigma " << sigma << " seed " << seed;
       EXPECT_LE(s.filtered_p95, s.raw_p95) << "sigma " << sigma << " seed " << seed;
       EXPECT_LE(s.rest_jitter_filtered, 0.5 * s.rest_jitter_raw)
           << "sigma " << sigma << " seed " << seed;
     }
   }
+}
+
+// Waving hello with a precise sensor: the filter follows the turns without
+// lag and, once the hand is still, smooths again within the second.
+TEST(Kalman, AFastWaveIsNoWorseThanItsMeasurementsAndTheRestAfterIsSmoothed) {
+  for (const double sigma : {0.0006, 0.001, 0.0015}) {
+    for (uint32_t seed = 1; seed <= 3; ++seed) {
+      const PathScore s = ScoreOnPath(HelloPath, sigma, seed);
+      EXPECT_LE(s.filtered_median, s.raw_median) << "sigma " << sigma << " seed " << seed;
+      EXPECT_LE(s.filtered_p95, s.raw_p95) << "sigma " << sigma << " seed " << seed;
+      EXPECT_LE(s.rest_jitter_filtered, 0.5 * s.rest_jitter_raw)
+          << "sigma " << sigma << " seed " << seed;
+    }
+  }
+}
+
+// The noise is read from the measurements' scatter, not from the motion: on
+// the fast wave, with 1 mm of noise per axis, the estimate stays near 1 mm
+// (second differences, which hold the wave's acceleration times dt^2, read
+// about 4 mm).
+TEST(Kalman, TheNoiseEstimateIgnoresFastMotion) {
+  PointKalman kf{KalmanOptions{}};
+  std::mt19937 rng(9);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  std::vector<double> during;
+  for (int i = 0; i < 150; ++i) {
+    const double t = i / 30.0;
+    kf.Update(t, HelloPath(t) + cv::Vec3d(noise(rng), noise(rng), noise(rng)));
+    if (t > 2.0 && t < 4.0) during.push_back(kf.measurement_sigma_m());
+  }
+  EXPECT_GT(*std::min_element(during.begin(), during.end()), 0.0007);
+  EXPECT_LT(*std::max_element(during.begin(), during.end()), 0.0014);
 }
 
 // The measurement noise in use follows the data: four times the scatter gives
@@ -116,7 +159,7 @@ TEST(Kalman, MeasurementNoiseIsEstimatedFromTheData) {
   EXPECT_EQ(kf.measurement_sigma_m(), fixed.measurement_sigma_m);
 }
 
-// Until the noise has its first five second differences (frame 6), the filter
+// Until the noise has its first five fourth differences (frame 8), the filter
 // cannot tell how much to smooth: it reports the measurements as they are.
 // A fixed noise is known from the start.
 TEST(Kalman, ReportsTheMeasurementsUntilTheirNoiseIsKnown) {
@@ -135,7 +178,7 @@ TEST(Kalman, ReportsTheMeasurementsUntilTheirNoiseIsKnown) {
     return same;
   };
   const std::vector<bool> adaptive = reported_as_measured(KalmanOptions{});
-  for (int i = 0; i < 12; ++i) EXPECT_EQ(adaptive[i], i < 6) << "frame " << i;
+  for (int i = 0; i < 12; ++i) EXPECT_EQ(adaptive[i], i < 8) << "frame " << i;
   KalmanOptions fixed;
   fixed.adaptive_noise = false;
   const std::vector<bool> known = reported_as_measured(fixed);
@@ -270,8 +313,12 @@ TEST(Kalman, CoastsThroughShortGapsAndResetsAfterLongOnes) {
   EXPECT_EQ(*q, cv::Vec3d(1, 2, 3));
 }
 
-// A steady path is predicted through a gap for up to max_coast_s (0.2 s, six
-// frames), on the path; then the filter lets go.
+// A steady path is predicted through a gap, on the path, while the
+// prediction is certain; then the filter lets go. Here the prediction's
+// sigma passes max_coast_sigma_m (15 mm) after five frames, before
+// max_coast_s (0.2 s, six): the manoeuvre model, which a hand's fastest
+// turns need, keeps a share of the mixture of at least the chance of
+// switching to it, and its prediction spreads fast.
 TEST(Kalman, CoastsWhileThePredictionIsCertain) {
   PointKalman kf{KalmanOptions{}};
   const cv::Vec3d v(0.2, 0, 0);
@@ -283,7 +330,7 @@ TEST(Kalman, CoastsWhileThePredictionIsCertain) {
     EXPECT_NEAR((*p)[0], 0.2 * i / 30.0, 0.003);
     ++coasted;
   }
-  EXPECT_EQ(coasted, 6);
+  EXPECT_EQ(coasted, 5);
   EXPECT_FALSE(kf.initialised());
 }
 
