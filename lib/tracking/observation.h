@@ -97,4 +97,10 @@ struct TrackFrame {
       haptic_s;  // live: the simulation time at which the haptic loop took this frame up
 };
 
+// A chirality's name, as track.csv, summary.json and the overlay write it:
+// "right" (> 0), "left" (< 0) or "" (not decided).
+inline const char* HandName(int chirality) {
+  return chirality > 0 ? "right" : chirality < 0 ? "left" : "";
+}
+
 }  // namespace depthgrasp

@@ -5,8 +5,6 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "tracking/session.h"
-
 namespace depthgrasp {
 
 cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs,

@@ -96,10 +96,6 @@ void AppendVec(const std::optional<cv::Vec3d>& p, std::string* r) {
 
 }  // namespace
 
-const char* HandName(int chirality) {
-  return chirality > 0 ? "right" : chirality < 0 ? "left" : "";
-}
-
 double AsInTrackCsv(double value) { return std::strtod(Num(value).c_str(), nullptr); }
 
 std::string TrackCsvHeader(const std::vector<std::string>& points) {

@@ -106,8 +106,6 @@ void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& prog
 // clock), status; per point the filtered position, velocity and pixel; per point
 // the raw position; cpu_ms; haptic_s (when a haptic loop took the row up).
 std::string TrackCsvHeader(const std::vector<std::string>& points);
-// track.csv's hand: "right" (chirality > 0), "left" (< 0) or "" (not decided).
-const char* HandName(int chirality);
 std::string TrackCsvRow(const TrackFrame& frame, const std::vector<std::string>& points);
 // A number as track.csv stores it, read back: what a replay of the file sees.
 double AsInTrackCsv(double value);
