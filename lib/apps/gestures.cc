@@ -67,10 +67,10 @@ GestureInput GestureInputFrom(const TrackFrame& f) {
   GestureInput in{f.frame, f.device_ts, f.t_s, std::nullopt, 0};
   if (const auto it = f.points.find("palm_center");
       it != f.points.end() &&
-      (f.status == TrackStatus::kTracked || f.status == TrackStatus::kCoasting))
+      (f.status == TrackStatus::kTracked || f.status == TrackStatus::kCoasting)) {
     in.palm_m = it->second.raw_m ? it->second.raw_m : it->second.filtered_m;
-  in.measured = f.status == TrackStatus::kTracked && f.points.count("palm_center") &&
-                f.points.at("palm_center").raw_m.has_value();
+    in.measured = f.status == TrackStatus::kTracked && it->second.raw_m.has_value();
+  }
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
     if (const auto it = f.points.find(tip); it != f.points.end() && it->second.raw_m) ++in.tips;
   return in;

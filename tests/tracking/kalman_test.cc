@@ -91,13 +91,14 @@ PathScore ScoreOnPath(Path path, double sigma, uint32_t seed) {
           Percentile(filtered, 0.95), Percentile(jr, 0.5),   Percentile(jf, 0.5)};
 }
 
-// The filter must not add lag error in fast motion at any noise a tracked
-// point shows (1.5-5 mm per axis; the filter estimates it), and must still
-// halve the jitter at rest.
-TEST(Kalman, FastMotionIsNoWorseThanTheMeasurementsAtTheirNoise) {
-  for (const double sigma : {0.0015, 0.0025, 0.0035, 0.005}) {
+// On `path` at each noise of `sigmas` (seeds 1-3), the filtered point is no
+// further from the truth than the measurements, in median and p95, and its
+// jitter at rest is at most half theirs.
+template <typename Path>
+void ExpectNoWorseAndSmoothAtRest(Path path, const std::vector<double>& sigmas) {
+  for (const double sigma : sigmas) {
     for (uint32_t seed = 1; seed <= 3; ++seed) {
-      const PathScore s = ScoreOnPath(WavePath, sigma, seed);
+      const PathScore s = ScoreOnPath(path, sigma, seed);
       EXPECT_LE(s.filtered_median, s.raw_median) << "sigma " << sigma << " seed " << seed;
       EXPECT_LE(s.filtered_p95, s.raw_p95) << "sigma " << sigma << " seed " << seed;
       EXPECT_LE(s.rest_jitter_filtered, 0.5 * s.rest_jitter_raw)
@@ -106,18 +107,17 @@ TEST(Kalman, FastMotionIsNoWorseThanTheMeasurementsAtTheirNoise) {
   }
 }
 
+// The filter must not add lag error in fast motion at any noise a tracked
+// point shows (1.5-5 mm per axis; the filter estimates it), and must still
+// halve the jitter at rest.
+TEST(Kalman, FastMotionIsNoWorseThanTheMeasurementsAtTheirNoise) {
+  ExpectNoWorseAndSmoothAtRest(WavePath, {0.0015, 0.0025, 0.0035, 0.005});
+}
+
 // Waving hello with a precise sensor: the filter follows the turns without
 // lag and, once the hand is still, smooths again within the second.
 TEST(Kalman, AFastWaveIsNoWorseThanItsMeasurementsAndTheRestAfterIsSmoothed) {
-  for (const double sigma : {0.0006, 0.001, 0.0015}) {
-    for (uint32_t seed = 1; seed <= 3; ++seed) {
-      const PathScore s = ScoreOnPath(HelloPath, sigma, seed);
-      EXPECT_LE(s.filtered_median, s.raw_median) << "sigma " << sigma << " seed " << seed;
-      EXPECT_LE(s.filtered_p95, s.raw_p95) << "sigma " << sigma << " seed " << seed;
-      EXPECT_LE(s.rest_jitter_filtered, 0.5 * s.rest_jitter_raw)
-          << "sigma " << sigma << " seed " << seed;
-    }
-  }
+  ExpectNoWorseAndSmoothAtRest(HelloPath, {0.0006, 0.001, 0.0015});
 }
 
 // The noise is read from the measurements' scatter, not from the motion: on
