@@ -179,13 +179,13 @@ class HapticThread {
   ~HapticThread() { Stop(); }
   const haptics::Scheduling& scheduling() const { return scheduling_; }
 
-  // Takes up a tracked frame's fingertips and stamps the frame with the
-  // simulation time from which they act; rethrows a failure of the loop.
-  void Measure(TrackFrame* f) {
+  // Takes up a tracked frame's fingertips; returns the simulation time from
+  // which they act. Rethrows a failure of the loop.
+  double Measure(const TrackFrame& f) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (failure_) std::rethrow_exception(failure_);
-    driver_.Measure(Fingertip(*f, "thumb_tip", t0_s_), Fingertip(*f, "index_tip", t0_s_));
-    f->haptic_s = driver_.time_s();
+    driver_.Measure(Fingertip(f, "thumb_tip", t0_s_), Fingertip(f, "index_tip", t0_s_));
+    return driver_.time_s();
   }
   cv::Mat3b DrawScene(const PinholeCamera& camera) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -379,18 +379,19 @@ LiveSummary RunLive(const LiveOptions& options) {
       // reading (for gravity), or the last frame searched for one.
       const bool start_haptics =
           sim && !haptics && (frame.accel || summary.frames + 1 >= kGravityFrames);
-      session.Process(frame, draw, [&](TrackFrame* tf) {
+      session.Process(frame, draw, [&](const TrackFrame& tf) -> std::optional<double> {
         if (start_haptics) {
           gravity_source = haptics::SetGravityFromAccelerometer(frame.accel, &*sim);
           haptics = std::make_unique<HapticThread>(
-              *sim, haptics::HapticOutputs{outputs.out.staging(), o.decimation, o.udp}, tf->t_s,
+              *sim, haptics::HapticOutputs{outputs.out.staging(), o.decimation, o.udp}, tf.t_s,
               o.realtime);
           summary.haptic_scheduling = haptics->scheduling().description;
           if (o.realtime && !haptics->scheduling().realtime)
             std::fprintf(stderr, "live: --realtime: the haptic loop runs at %s\n",
                          summary.haptic_scheduling.c_str());
         }
-        if (haptics) haptics->Measure(tf);
+        if (!haptics) return std::nullopt;
+        return haptics->Measure(tf);
       });
       if (app) app->Add(frame, session.last(), session.tracker());
       if (outputs.recorder) outputs.recorder->AddFrame(frame);

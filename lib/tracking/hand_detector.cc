@@ -111,19 +111,19 @@ double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::
 
 HandObservation HandDetector::Detect(const cv::Mat1f& z,
                                      const std::optional<IdentityHint>& hint) const {
-  return DetectImpl({z, nullptr, nullptr}, hint);
+  return DetectImpl({z, nullptr, nullptr}, hint, work_);
 }
 
 HandObservation HandDetector::Detect(const cv::Mat1f& z, const cv::Mat1b& foreground,
                                      const std::optional<IdentityHint>& hint) const {
   DG_CHECK(foreground.size() == z.size());
-  return DetectImpl({z, nullptr, nullptr, &foreground}, hint);
+  return DetectImpl({z, nullptr, nullptr, &foreground}, hint, work_);
 }
 
 HandObservation HandDetector::Detect(const cv::Mat1w& raw, const DepthTable& table,
                                      const std::optional<IdentityHint>& hint) const {
-  buffers_.z.create(raw.size());
-  return DetectImpl({buffers_.z, &raw, &table}, hint);
+  work_.z.create(raw.size());
+  return DetectImpl({work_.z, &raw, &table}, hint, work_);
 }
 
 // The source paper's pipeline, step by step: the nearest blob and its depth
@@ -132,8 +132,7 @@ HandObservation HandDetector::Detect(const cv::Mat1w& raw, const DepthTable& tab
 // A blob that is no hand (an occluder in front, a table edge) is set aside and
 // the next nearest one tried.
 HandObservation HandDetector::DetectImpl(const DepthInput& in,
-                                         const std::optional<IdentityHint>& hint) const {
-  Buffers& w = buffers_;
+                                         const std::optional<IdentityHint>& hint, Work& w) const {
   w.excluded.release();
   w.planes.clear();
   // If no blob is a hand: the nearest one that may be (a palm without fingers
@@ -143,13 +142,13 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
   int planes = 0;
   for (int attempt = 0; attempt < options_.max_blobs;) {
     HandObservation obs;
-    const std::optional<NearestBlob> blob = FindNearestBlob(in, band_m, &obs.features);
-    if (!blob || !ExtractHandMask(in, *blob)) {
+    const std::optional<NearestBlob> blob = FindNearestBlob(in, band_m, w, &obs.features);
+    if (!blob || !ExtractHandMask(in, *blob, w)) {
       obs.rejected = "nothing in the depth range";
       if (!nearest) nearest = obs;
       break;
     }
-    const BlobVerdict verdict = DetectInBlob(in, *blob, hint, &obs);
+    const BlobVerdict verdict = DetectInBlob(in, *blob, hint, w, &obs);
     if (verdict == BlobVerdict::kHand) return obs;
     if (verdict == BlobVerdict::kMaybeHand && !maybe) maybe = obs;
     if (!nearest) nearest = obs;
@@ -162,7 +161,7 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
     if (planes < (verdict == BlobVerdict::kSurface || verdict == BlobVerdict::kClipped ? 2
                   : verdict == BlobVerdict::kMaybeHand                                 ? 1
                                                                                        : 0) &&
-        ExcludeSupportPlane(*blob)) {
+        ExcludeSupportPlane(*blob, w)) {
       ++planes;
       continue;
     }
@@ -172,7 +171,7 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
       band_m = 2 * options_.band_m;
       continue;
     }
-    ExcludeBlob(*blob);
+    ExcludeBlob(*blob, w);
     ++attempt;
   }
   return maybe ? *maybe : *nearest;
@@ -180,7 +179,7 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
 
 HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const NearestBlob& blob,
                                                      const std::optional<IdentityHint>& hint,
-                                                     HandObservation* out) const {
+                                                     Work& w, HandObservation* out) const {
   const HandDetectorOptions& o = options_;
   HandObservation& obs = *out;
   HandFeatures& f = obs.features;
@@ -206,10 +205,10 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
     return BlobVerdict::kMaybeHand;
   };
   const cv::Mat1f& z = in.z;
-  const cv::Mat1b& mask = buffers_.mask;
+  const cv::Mat1b& mask = w.mask;
   HandBox(z, mask, blob.roi, &f);
-  if (!ContourFeatures(mask, blob.roi, &f, &buffers_.outline)) return not_a_hand("no outline");
-  const CutShares cut = CutShare(in, mask, blob);
+  if (!ContourFeatures(mask, blob.roi, &f, &w.outline)) return not_a_hand("no outline");
+  const CutShares cut = CutShare(in, mask, w.outline, blob);
   if (cut.band > o.max_band_cut_share) return surface("a surface cut by the depth band");
   if (cut.band_or_background > o.max_background_cut_share)
     return surface("a surface the background cuts");
@@ -223,7 +222,8 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   // Fingers pointing at the camera: no valley between them, the palm behind
   // them edge-on.
   const auto end_on = [&]() {
-    return hint && area <= o.max_end_on_area_m2 && EndOnThumbAndIndex(z, mask, blob, *hint, &obs);
+    return hint && area <= o.max_end_on_area_m2 &&
+           EndOnThumbAndIndex(z, mask, blob, *hint, w, &obs);
   };
   if (!palm) {
     if (end_on()) return BlobVerdict::kHand;
@@ -238,14 +238,14 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
     not_a_hand("palm cut by the image border");
     return BlobVerdict::kClipped;
   }
-  obs.points["palm_center"] = PalmCentre(z, mask, blob.roi, f, *palm);
-  const Fingertips tips = FingertipCandidates(z, mask, f, *palm);
+  obs.points["palm_center"] = PalmCentre(z, mask, blob.roi, f, *palm, w);
+  const Fingertips tips = FingertipCandidates(z, mask, w.outline, f, *palm);
   if (tips.valleys.empty())
     return end_on() ? BlobVerdict::kHand : rejected("no valley between fingers");
-  const WebChoice web = ChooseWeb(z, mask, f, tips, *palm, hint);
+  const WebChoice web = ChooseWeb(z, mask, blob.roi, f, tips, *palm, hint);
   std::pair<double, double> widths;
   bool index_curled = false;
-  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, &obs, &widths, &index_curled))
+  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, w, &obs, &widths, &index_curled))
     return rejected("no depth at a fingertip");
   // Thumb and index must be fingers: at least one of their outlines ends in a
   // finger-wide round cap, and neither in one wider than two fingers (fingers
@@ -268,8 +268,9 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   // end. (An index located inside the silhouette, curled towards the camera,
   // is where CurledTip put it.)
   const std::optional<PointObservation> middle =
-      index_curled ? std::nullopt
-                   : UncoverIndex(z, mask, blob, f, tips.valleys[web.valley].bottom, *palm, &obs);
+      index_curled
+          ? std::nullopt
+          : UncoverIndex(z, mask, blob, f, tips.valleys[web.valley].bottom, *palm, w, &obs);
   NameOtherFingers(z, mask, f, tips, web, palm->window, middle, &obs);
   FindWrist(z, mask, blob.roi, f, palm->window, &obs);
   return BlobVerdict::kHand;

@@ -144,9 +144,47 @@ class HandDetector {
     int open_rays = 0;  // of 16 directions, those in which the mask ends
     cv::Vec3d p_m;      // the front in the camera frame
   };
+  // One frame's working memory. Each stage is given it in its signature:
+  // `Work&` where it writes it, `const Work&` where it reads what an earlier
+  // stage wrote. The detector holds one so that its images are allocated once
+  // (fresh 300 KB buffers every frame cost page faults).
+  struct Work {
+    cv::Mat1f z;  // metric depth of the raw path, valid in the hand's region only
+    // HalfResolutionValid: the depth at half resolution, and its pixels within
+    // near_m..far_m that are neither excluded nor on a plane set aside.
+    cv::Mat1f zh;
+    cv::Mat1b valid;
+    cv::Mat1b band;      // FindNearestBlob: the nearest blob's band, half resolution
+    cv::Mat labels;      // ... and its components (the blob's label is NearestBlob::label)
+    cv::Mat1b excluded;  // half resolution: blobs already found not to be a hand
+    // Planes set aside (n . p + d, n towards the camera): a point with
+    // n . p + d < support_plane_tol_m is on or behind one.
+    std::vector<cv::Vec4f> planes;
+    // ExtractHandMask: the hand's full-resolution mask, non-zero in mask_roi
+    // only; the band in that ROI before the opening (ROI-sized); the
+    // components the mask was chosen from.
+    cv::Mat1b mask;
+    cv::Rect mask_roi;
+    cv::Mat1b band_roi;
+    cv::Mat sub_labels;
+    std::vector<cv::Point> outline;  // the hand's contour, every pixel (ContourFeatures)
+    cv::Mat1b palm_band;  // PalmCentre's: the mask with its band's shadows near it filled
+    cv::Mat1b near_mask;  // and the mask dilated
+    // EndOnTips, frame-sized: the mask's smoothed depth, its weight (the
+    // share of the 5x5 window in the mask) and the depth's minimum nearby.
+    cv::Mat1f end_on_z, end_on_weight, end_on_min;
+    std::vector<EndOnTip> end_on;  // EndOnTips' result
+    // CurledTip's scratch.
+    std::vector<uchar> curl_region;
+    std::vector<cv::Point> curl_todo;
+    std::vector<float> curl_depths;
+    std::vector<cv::Point2f> curl_votes;
+  };
   struct Fingertips {
     std::vector<TipCandidate> candidates;
     std::vector<Valley> valleys;
+    // The outline the candidates' outline_index counts along (Work::outline).
+    const std::vector<cv::Point>* outline = nullptr;
   };
   // One reading of the hand: valley `valley` is the web between thumb and
   // index, its end a (else b) the thumb; `score`, the hand's shape's support
@@ -168,7 +206,8 @@ class HandDetector {
     int contradicted = 0;                // as IdentityHint's, for this frame
     bool borne_out = false;
   };
-  HandObservation DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint) const;
+  HandObservation DetectImpl(const DepthInput& in, const std::optional<IdentityHint>& hint,
+                             Work& w) const;
   // The steps on one blob: a hand with thumb and index; a palm whose fingers
   // were not found; something in front that may hide a hand; or no hand
   // (obs->rejected says why). The next nearest blob is tried after the middle two.
@@ -177,34 +216,36 @@ class HandDetector {
   // may be held over, or something at the image's edge in front of one).
   enum class BlobVerdict { kHand, kMaybeHand, kOccluder, kSurface, kClipped, kNotHand };
   BlobVerdict DetectInBlob(const DepthInput& in, const NearestBlob& blob,
-                           const std::optional<IdentityHint>& hint, HandObservation* obs) const;
-  // buffers_.zh, the depth at half resolution, and buffers_.valid, its pixels
-  // within near_m..far_m that are neither in buffers_.excluded nor on a plane
-  // set aside.
-  void HalfResolutionValid(const DepthInput& in) const;
+                           const std::optional<IdentityHint>& hint, Work& w,
+                           HandObservation* obs) const;
+  // w.zh, the depth at half resolution, and w.valid, its pixels within
+  // near_m..far_m that are neither in w.excluded nor on a plane set aside.
+  void HalfResolutionValid(const DepthInput& in, Work& w) const;
   // The nearest significant blob at half resolution and its depth band, among
-  // pixels not in buffers_.excluded.
-  std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, double band_m,
+  // pixels not in w.excluded (w.band, w.labels).
+  std::optional<NearestBlob> FindNearestBlob(const DepthInput& in, double band_m, Work& w,
                                              HandFeatures* f) const;
-  // Sets a blob that is no hand aside for the next search (buffers_.excluded).
-  void ExcludeBlob(const NearestBlob& blob) const;
+  // Sets a blob that is no hand aside for the next search (w.excluded).
+  static void ExcludeBlob(const NearestBlob& blob, Work& w);
   // Fits the plane holding most of a blob (its half-resolution pixels) and sets
-  // it, with what lies behind it, aside for the next search (buffers_.planes);
+  // it, with what lies behind it, aside for the next search (w.planes);
   // false when no plane holds min_support_area_m2 of the blob.
-  bool ExcludeSupportPlane(const NearestBlob& blob) const;
-  // Whether camera-frame point p lies on or behind a plane set aside.
-  bool OnSupportPlane(const cv::Vec3f& p) const;
-  // The shares of the hand's outline (buffers_.outline) where the surface
+  bool ExcludeSupportPlane(const NearestBlob& blob, Work& w) const;
+  // Whether camera-frame point p lies on or behind one of `planes` (Work::planes).
+  bool OnSupportPlane(const cv::Vec3f& p, const std::vector<cv::Vec4f>& planes) const;
+  // The shares of the hand's outline where the surface
   // goes on: beyond the band's far end; that or (with a background) into the
   // background at the outline's own depth.
   struct CutShares {
     double band = 0, band_or_background = 0;
   };
-  CutShares CutShare(const DepthInput& in, const cv::Mat1b& mask, const NearestBlob& blob) const;
+  CutShares CutShare(const DepthInput& in, const cv::Mat1b& mask,
+                     const std::vector<cv::Point>& outline, const NearestBlob& blob) const;
   // The mask's surface at its depth (m^2), from every second pixel.
   double HandArea(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi) const;
-  // The hand's full-resolution mask (buffers_.mask) inside the blob's box.
-  bool ExtractHandMask(const DepthInput& in, const NearestBlob& blob) const;
+  // The hand's full-resolution mask (w.mask, w.band_roi) inside the blob's
+  // box, from the blob's components (w.labels).
+  bool ExtractHandMask(const DepthInput& in, const NearestBlob& blob, Work& w) const;
   // Fills in `band` (the band's pixels in `roi`) the runs of a row without
   // depth that are shadows the hand casts on itself, or dropouts. The
   // projector sits kKinectBaselineM beside the camera along a row, so a nearer
@@ -231,14 +272,17 @@ class HandDetector {
   // its shadows filled (FillShadows), where the mask's circle (f, palm: what
   // the hand's shape is judged by) was cut short by them; either centred on
   // the middle of its ridge (FindPalm).
+  // Reads w.band_roi; its working images are w.palm_band and w.near_mask.
   PointObservation PalmCentre(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
-                              const HandFeatures& f, const Palm& palm) const;
+                              const HandFeatures& f, const Palm& palm, Work& w) const;
   // The palm's depth and scale; none without depth there, and `hand_shaped`
   // false when its size is not a palm's (`narrow`: smaller).
   std::optional<Palm> MeasurePalm(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
                                   bool* hand_shaped, bool* narrow) const;
-  // Fingertip candidates: the ends of the valleys between fingers.
-  Fingertips FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
+  // Fingertip candidates: the ends of the valleys between fingers, found
+  // along the hand's `outline` (every pixel; kept by reference in the result).
+  Fingertips FingertipCandidates(const cv::Mat1f& z, const cv::Mat1b& mask,
+                                 const std::vector<cv::Point>& outline, const HandFeatures& f,
                                  const Palm& palm) const;
   // Every reading of the hand, scored from its shape as a whole, by evidence
   // that holds for a left or a right hand, palm or back to the camera, and
@@ -247,15 +291,16 @@ class HandDetector {
   // finger; the web is the largest valley (deep and wide: gaps between spread
   // fingers are deep but narrow); and the thumb's tip is nearer the web than
   // the index's (the index rises from a knuckle 4-5 cm beyond it).
+  // `roi`: where the mask may be non-zero.
   std::vector<WebHypothesis> ScoreWebs(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                       const HandFeatures& f, const Fingertips& tips,
-                                       const Palm& palm) const;
+                                       const cv::Rect& roi, const HandFeatures& f,
+                                       const Fingertips& tips, const Palm& palm) const;
   // The best reading; with last frame's identities, theirs where the valley
   // they followed (when a pinch closes, the web shrinks below the valley
   // beside the curled fingers) unless the shape has clearly said otherwise for
   // a few frames.
-  WebChoice ChooseWeb(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
-                      const Fingertips& tips, const Palm& palm,
+  WebChoice ChooseWeb(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+                      const HandFeatures& f, const Fingertips& tips, const Palm& palm,
                       const std::optional<IdentityHint>& hint) const;
   // Else last frame's identities kept by one end of a valley that stayed
   // where last frame's thumb or index was, while the other moved beyond the
@@ -267,8 +312,9 @@ class HandDetector {
   // has no round cap there or no finger behind the cap (a wedge widening at
   // once, as a table's corner does).
   std::optional<PointObservation> LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                            const HandFeatures& f, const TipCandidate& tip,
-                                            int window, double* width_m) const;
+                                            const HandFeatures& f, const Fingertips& tips,
+                                            const TipCandidate& tip, int window,
+                                            double* width_m) const;
   // The tip whose end sphere's centre is seen at pixel `c`.
   std::optional<PointObservation> TipAt(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f c,
                                         int window) const;
@@ -277,10 +323,10 @@ class HandDetector {
   // in front of the hand. The tip's centre from the edge where it steps back
   // to the hand, or nothing when the finger is not curled.
   std::optional<cv::Point2f> CurledTip(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f end,
-                                       cv::Point2f palm, int window) const;
+                                       cv::Point2f palm, int window, Work& w) const;
   // `index_curled`: the index was located inside the silhouette (CurledTip).
   bool AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f,
-                           const Fingertips& tips, const WebChoice& web, int window,
+                           const Fingertips& tips, const WebChoice& web, int window, Work& w,
                            HandObservation* obs, std::pair<double, double>* widths,
                            bool* index_curled) const;
   // Fingertips seen end-on, a finger pointing at the camera, whose outline
@@ -289,8 +335,8 @@ class HandDetector {
   // finger's radius, and from it the surface steps back by half a radius, or
   // ends, within two radii in every direction. Nearest first, one per cap.
   // `search`: only caps there (empty: the blob's box), the depth read
-  // `margin_px` around it.
-  void EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
+  // `margin_px` around it. The caps land in w.end_on.
+  void EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob, Work& w,
                  const cv::Rect& search = cv::Rect(), int margin_px = 0) const;
   // Thumb and index among the end-on tips: the thumb the tip nearest last
   // frame's (within 3 cm, in the image and in depth), else the one standing
@@ -298,7 +344,7 @@ class HandDetector {
   // nearest the thumb, and within a tip's merge distance of last frame's
   // index where the thumb was last frame's.
   bool EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
-                          const IdentityHint& hint, HandObservation* obs) const;
+                          const IdentityHint& hint, Work& w, HandObservation* obs) const;
   // An index shorter than the middle finger and pressed to it, or bending
   // towards the camera: the end-on tip nearest the index's end (the valley's,
   // obs->identity->index) that is another finger's (beside the line from the
@@ -308,7 +354,7 @@ class HandDetector {
   // gave is returned: the middle finger's tip.
   std::optional<PointObservation> UncoverIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
                                                const NearestBlob& blob, const HandFeatures& f,
-                                               cv::Point2f web, const Palm& palm,
+                                               cv::Point2f web, const Palm& palm, Work& w,
                                                HandObservation* obs) const;
   // Middle, ring and pinky from the candidates beyond the index, or from
   // `middle` on (the valley's end an index hidden beside it left).
@@ -320,31 +366,7 @@ class HandDetector {
   cv::Vec3d BackProject(cv::Point2f pixel, double z) const;
   // Half side of the depth sampling window at an image scale (pixels per metre).
   int DepthWindow(double px_per_m) const;
-  struct Buffers {
-    cv::Mat1f z;  // metric depth of the raw path, valid in the hand's region only
-    cv::Mat1f zh;
-    cv::Mat1b valid, band, mask;
-    cv::Mat1b band_roi;   // the band in the mask's ROI, before the opening (ROI-sized)
-    cv::Mat1b palm_band;  // PalmCentre's: the mask with its band's shadows near it filled
-    cv::Mat1b near_mask;  // and the mask dilated
-    cv::Mat1b excluded;   // half resolution: blobs already found not to be a hand
-    // Planes set aside (n . p + d, n towards the camera): a point with
-    // n . p + d < support_plane_tol_m is on or behind one.
-    std::vector<cv::Vec4f> planes;
-    cv::Mat labels, sub_labels;
-    cv::Rect mask_roi;               // where `mask` may be non-zero
-    std::vector<cv::Point> outline;  // the hand's contour, every pixel
-    // EndOnTips, frame-sized: the mask's smoothed depth, its weight (the
-    // share of the 5x5 window in the mask) and the depth's minimum nearby.
-    cv::Mat1f end_on_z, end_on_weight, end_on_min;
-    std::vector<EndOnTip> end_on;  // EndOnTips' result
-  };
-  mutable Buffers buffers_;
-  // CurledTip's working memory.
-  mutable std::vector<uchar> curl_region_;
-  mutable std::vector<cv::Point> curl_todo_;
-  mutable std::vector<float> curl_depths_;
-  mutable std::vector<cv::Point2f> curl_votes_;
+  mutable Work work_;  // the entry points' (Detect): one detector per thread
   PinholeCamera camera_;
   BackProjector projector_;
   HandDetectorOptions options_;

@@ -93,8 +93,6 @@ struct TrackFrame {
   int chirality = 0;
   std::map<std::string, TrackedPoint> points;
   double cpu_ms = 0;
-  std::optional<double>
-      haptic_s;  // live: the simulation time at which the haptic loop took this frame up
 };
 
 // A chirality's name, as track.csv, summary.json and the overlay write it:

@@ -107,7 +107,8 @@ std::string TrackCsvHeader(const std::vector<std::string>& points) {
   return h + ",cpu_ms,haptic_s\n";
 }
 
-std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& points) {
+std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& points,
+                        std::optional<double> haptic_s) {
   std::string r = std::to_string(f.frame) + "," + std::to_string(f.device_ts) + "," +
                   Num(f.host_s) + "," + Num(f.t_s) + "," + ToString(f.status) + "," +
                   HandName(f.chirality);
@@ -129,7 +130,7 @@ std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& poi
   char cpu[32];
   std::snprintf(cpu, sizeof cpu, ",%.4f,", f.cpu_ms);
   r += cpu;
-  if (f.haptic_s) r += Num(*f.haptic_s);
+  if (haptic_s) r += Num(*haptic_s);
   return r + "\n";
 }
 
@@ -153,11 +154,11 @@ TrackSession::TrackSession(const TrackerOptions& tracker, const TrackOutputOptio
 
 TrackSession::~TrackSession() = default;
 
-const TrackFrame& TrackSession::Process(const RawFrame& frame, bool want_overlay,
-                                        const std::function<void(TrackFrame*)>& before_row) {
+const TrackFrame& TrackSession::Process(
+    const RawFrame& frame, bool want_overlay,
+    const std::function<std::optional<double>(const TrackFrame&)>& haptic_time) {
   last_ = tracker_->Process(frame);
-  if (before_row) before_row(&last_);
-  csv_ << TrackCsvRow(last_, names_);
+  csv_ << TrackCsvRow(last_, names_, haptic_time ? haptic_time(last_) : std::nullopt);
   cpu_.push_back(last_.cpu_ms);
   ++summary_.status_counts[ToString(last_.status)];
   if (last_.status == TrackStatus::kTracked) {

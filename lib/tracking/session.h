@@ -65,12 +65,14 @@ class TrackSession {
   TrackSession(const TrackerOptions& tracker, const TrackOutputOptions& outputs,
                const Calibration& calibration, const std::filesystem::path& folder);
   ~TrackSession();
-  // Tracks the frame and writes its row (and overlay). `before_row` sees the
-  // tracked frame before its row is written (live mode stamps when the haptic
-  // loop took it up). `want_overlay` draws the overlay image even when no file
-  // needs it (for a window).
-  const TrackFrame& Process(const RawFrame& frame, bool want_overlay = false,
-                            const std::function<void(TrackFrame*)>& before_row = {});
+  // Tracks the frame and writes its row (and overlay). `haptic_time` sees the
+  // tracked frame before its row is written and returns the row's haptic_s
+  // (live mode: the simulation time from which the haptic loop uses it).
+  // `want_overlay` draws the overlay image even when no file needs it (for a
+  // window).
+  const TrackFrame& Process(
+      const RawFrame& frame, bool want_overlay = false,
+      const std::function<std::optional<double>(const TrackFrame&)>& haptic_time = {});
   void Skip(int64_t index, const std::string& error);
   const cv::Mat3b& overlay() const { return overlay_; }
   const TrackFrame& last() const { return last_; }
@@ -104,9 +106,11 @@ void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& prog
 
 // Header and one row of track.csv: frame, device_ts, host_s, t_s (the filter's
 // clock), status; per point the filtered position, velocity and pixel; per point
-// the raw position; cpu_ms; haptic_s (when a haptic loop took the row up).
+// the raw position; cpu_ms; haptic_s (in a live run with a haptic loop: the
+// simulation time from which the loop used the row).
 std::string TrackCsvHeader(const std::vector<std::string>& points);
-std::string TrackCsvRow(const TrackFrame& frame, const std::vector<std::string>& points);
+std::string TrackCsvRow(const TrackFrame& frame, const std::vector<std::string>& points,
+                        std::optional<double> haptic_s = std::nullopt);
 // A number as track.csv stores it, read back: what a replay of the file sees.
 double AsInTrackCsv(double value);
 

@@ -277,14 +277,15 @@ int OutlineIndex(const std::vector<cv::Point>& outline, cv::Point p) {
 
 HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
                                                            const cv::Mat1b& mask,
+                                                           const std::vector<cv::Point>& outline,
                                                            const HandFeatures& f,
                                                            const Palm& palm) const {
   const HandDetectorOptions& o = options_;
   const double px_per_m = palm.px_per_m;
   Fingertips out;
+  out.outline = &outline;
   std::vector<TipCandidate>& cands = out.candidates;
   const float R = f.palm_radius_px;
-  const std::vector<cv::Point>& outline = buffers_.outline;
   // The bottoms of valleys too shallow to count between fingers, beyond the
   // palm: where two closed fingers' ends meet. At least 3 pixels deep, above
   // the steps of the outline's pixels (and the sensor's edge noise).
@@ -348,6 +349,7 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
 
 std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
                                                         const HandFeatures& f,
+                                                        const Fingertips& tips,
                                                         const TipCandidate& tip, int window,
                                                         double* width_m) const {
   // The end sphere's centre lies one radius inside the silhouette and one
@@ -370,8 +372,8 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
            (q - tip.p).dot(inward) > 0;
   };
   bool capped = false;
-  if (tip.outline_index >= 0)
-    if (const auto cap = TipCapAt(buffers_.outline, tip.outline_index, shift);
+  if (tip.outline_index >= 0 && tips.outline)
+    if (const auto cap = TipCapAt(*tips.outline, tip.outline_index, shift);
         cap && inside(cap->end.centre)) {
       c = inside(cap->centre) ? cap->centre : cap->end.centre;
       capped = true;
@@ -397,8 +399,8 @@ std::optional<PointObservation> HandDetector::TipAt(const cv::Mat1f& z, const cv
 }
 
 std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                                   cv::Point2f end, cv::Point2f palm,
-                                                   int window) const {
+                                                   cv::Point2f end, cv::Point2f palm, int window,
+                                                   Work& w) const {
   const HandDetectorOptions& o = options_;
   const double z_end = SampleDepth(z, mask, end, window);
   if (!std::isfinite(z_end)) return std::nullopt;
@@ -413,12 +415,12 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
   // kStep of each other), within `reach` of it: the finger, and what it
   // touches.
   constexpr float kStep = 0.006f;
-  std::vector<uchar>& in = curl_region_;
+  std::vector<uchar>& in = w.curl_region;
   in.assign(static_cast<size_t>(box.area()), 0);
-  std::vector<cv::Point>& todo = curl_todo_;
+  std::vector<cv::Point>& todo = w.curl_todo;
   todo.assign(1, c0);
   in[static_cast<size_t>((c0.y - box.y) * box.width + c0.x - box.x)] = 1;
-  std::vector<float>& depths = curl_depths_;
+  std::vector<float>& depths = w.curl_depths;
   depths.clear();
   const int reach2 = reach * reach;
   for (size_t k = 0; k < todo.size(); ++k) {
@@ -443,7 +445,7 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
   // Its tip's edge: where that surface steps back to the hand behind it, more
   // than a finger's radius from the end and towards the palm. Each edge pixel
   // votes for the tip's centre one radius inside, away from the step.
-  std::vector<cv::Point2f>& votes = curl_votes_;
+  std::vector<cv::Point2f>& votes = w.curl_votes;
   votes.clear();
   const cv::Point2f to_palm = palm - end;
   for (const cv::Point p : todo) {
@@ -474,7 +476,7 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
 }
 
 void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
-                             const cv::Rect& search, int margin_px) const {
+                             Work& w, const cv::Rect& search, int margin_px) const {
   // The depth is read `margin_px` around the search, for the rays from its caps.
   const cv::Rect roi = search.empty()
                            ? blob.roi
@@ -482,7 +484,6 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
                                       search.width + 2 * margin_px, search.height + 2 * margin_px) &
                                  blob.roi;
   const cv::Rect caps = search.empty() ? roi : search & roi;
-  Buffers& w = buffers_;
   std::vector<EndOnTip>& tips = w.end_on;
   tips.clear();
   constexpr float kNone = std::numeric_limits<float>::infinity();

@@ -34,11 +34,9 @@ double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
 
 }  // namespace
 
-std::vector<HandDetector::WebHypothesis> HandDetector::ScoreWebs(const cv::Mat1f& z,
-                                                                 const cv::Mat1b& mask,
-                                                                 const HandFeatures& f,
-                                                                 const Fingertips& tips,
-                                                                 const Palm& palm) const {
+std::vector<HandDetector::WebHypothesis> HandDetector::ScoreWebs(
+    const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, const HandFeatures& f,
+    const Fingertips& tips, const Palm& palm) const {
   const std::vector<TipCandidate>& cands = tips.candidates;
   const std::vector<Valley>& valleys = tips.valleys;
   const size_t n = cands.size();
@@ -52,7 +50,6 @@ std::vector<HandDetector::WebHypothesis> HandDetector::ScoreWebs(const cv::Mat1f
     const cv::Point2f d = t.p - c;
     fingers += d * (1.0f / std::max(1e-3f, std::hypot(d.x, d.y)));
   }
-  const cv::Rect roi = buffers_.mask_roi;
   cv::Point2f arm(0, 0);
   int arm_n = 0;
   // Every fourth pixel each way: the arm's centroid within a few pixels.
@@ -123,12 +120,12 @@ int HandSide(cv::Point2f thumb, cv::Point2f index, cv::Point2f palm) {
 }
 
 HandDetector::WebChoice HandDetector::ChooseWeb(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                                const HandFeatures& f, const Fingertips& tips,
-                                                const Palm& palm,
+                                                const cv::Rect& roi, const HandFeatures& f,
+                                                const Fingertips& tips, const Palm& palm,
                                                 const std::optional<IdentityHint>& hint) const {
   const std::vector<TipCandidate>& cands = tips.candidates;
   const std::vector<Valley>& valleys = tips.valleys;
-  const std::vector<WebHypothesis> readings = ScoreWebs(z, mask, f, tips, palm);
+  const std::vector<WebHypothesis> readings = ScoreWebs(z, mask, roi, f, tips, palm);
   const auto score_of = [&](size_t valley, bool a_is_thumb) {
     return readings[2 * valley + (a_is_thumb ? 0 : 1)].score;
   };
@@ -228,15 +225,15 @@ void HandDetector::FollowOneEnd(const Fingertips& tips, const IdentityHint& hint
 
 bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
                                        const HandFeatures& f, const Fingertips& tips,
-                                       const WebChoice& web, int window, HandObservation* obs,
-                                       std::pair<double, double>* widths,
+                                       const WebChoice& web, int window, Work& w,
+                                       HandObservation* obs, std::pair<double, double>* widths,
                                        bool* index_curled) const {
   const Valley& valley = tips.valleys[web.valley];
   double wa = NAN, wb = NAN;
   const auto a3 =
-      LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.a)], window, &wa);
+      LocateTip(z, mask, f, tips, tips.candidates[static_cast<size_t>(valley.a)], window, &wa);
   const auto b3 =
-      LocateTip(z, mask, f, tips.candidates[static_cast<size_t>(valley.b)], window, &wb);
+      LocateTip(z, mask, f, tips, tips.candidates[static_cast<size_t>(valley.b)], window, &wb);
   if (!a3 || !b3) return false;
   *widths = {wa, wb};
   const bool a_is_thumb = web.a_is_thumb;
@@ -245,7 +242,7 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   // Named by the silhouette's ends; then a finger curled towards the camera
   // is located at its tip.
   const auto uncurled = [&](const PointObservation& p, bool* curled) {
-    if (const auto c = CurledTip(z, mask, p.pixel, f.palm_pixel, window))
+    if (const auto c = CurledTip(z, mask, p.pixel, f.palm_pixel, window, w))
       if (const auto t = TipAt(z, mask, *c, window)) {
         if (curled) *curled = true;
         return *t;
@@ -267,10 +264,10 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
 }
 
 bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                      const NearestBlob& blob, const IdentityHint& hint,
+                                      const NearestBlob& blob, const IdentityHint& hint, Work& w,
                                       HandObservation* obs) const {
-  EndOnTips(z, mask, blob);
-  const std::vector<EndOnTip>& tips = buffers_.end_on;
+  EndOnTips(z, mask, blob, w);
+  const std::vector<EndOnTip>& tips = w.end_on;
   // The thumb: the tip nearest last frame's, within the reach ChooseWeb allows
   // a hinted tip, in the image and in depth.
   const double reach_m = 2 * options_.tip_merge_m;
@@ -337,7 +334,7 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
 
 std::optional<PointObservation> HandDetector::UncoverIndex(
     const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob, const HandFeatures& f,
-    cv::Point2f web, const Palm& palm, HandObservation* obs) const {
+    cv::Point2f web, const Palm& palm, Work& w, HandObservation* obs) const {
   const IdentityHint& ends = *obs->identity;
   const double px_per_m = palm.px_per_m;
   const double merge_px = options_.tip_merge_m * px_per_m;
@@ -345,7 +342,7 @@ std::optional<PointObservation> HandDetector::UncoverIndex(
   // Only within two fingers' widths of the index's end; the depth a finger's
   // width (twice that, the finger nearer than the palm) further for the rays.
   const int reach = cvCeil(2 * finger_px);
-  EndOnTips(z, mask, blob,
+  EndOnTips(z, mask, blob, w,
             cv::Rect(cvFloor(ends.index.x) - reach, cvFloor(ends.index.y) - reach, 2 * reach + 2,
                      2 * reach + 2),
             cvCeil(2 * finger_px) + 3);
@@ -355,7 +352,7 @@ std::optional<PointObservation> HandDetector::UncoverIndex(
   const double z_end = SampleDepth(z, mask, ends.index, palm.window);
   std::optional<cv::Point2f> best;
   double best_d = std::numeric_limits<double>::infinity();
-  for (const EndOnTip& t : buffers_.end_on) {
+  for (const EndOnTip& t : w.end_on) {
     const cv::Point2f p = t.p;
     const double to_index = Dist(p, ends.index);
     // Within two fingers' widths of the index's end: another finger's, a
@@ -414,7 +411,7 @@ void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask,
   size_t named = 0;
   if (middle) obs->points[others[named++]] = *middle;
   for (size_t i = 0; i < rest.size() && named < 3; ++i, ++named)
-    if (const auto p = LocateTip(z, mask, f, rest[i].second, window, nullptr))
+    if (const auto p = LocateTip(z, mask, f, tips, rest[i].second, window, nullptr))
       obs->points[others[named]] = *p;
 }
 

@@ -168,14 +168,13 @@ std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z,
 
 PointObservation HandDetector::PalmCentre(const cv::Mat1f& z, const cv::Mat1b& mask,
                                           const cv::Rect& roi, const HandFeatures& f,
-                                          const Palm& palm) const {
+                                          const Palm& palm, Work& w) const {
   const double half = options_.palm_half_thickness_m;
   PointObservation out{f.palm_pixel, palm.skin_m + half * cv::normalize(palm.skin_m)};
   // The palm is measured on the band with its shadows filled, before the
   // opening could widen what they cut into it: the mask, and of the filled
   // band what lies within 3 pixels of it (the shadows in it, the strips the
   // opening cut off), not another surface it touches.
-  Buffers& w = buffers_;
   w.band_roi.copyTo(w.palm_band);
   FillShadows(z, roi, &w.palm_band);
   cv::dilate(mask(roi), w.near_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));

@@ -26,12 +26,9 @@ constexpr double kShadowEdgePx = 3.0;
 
 }  // namespace
 
-void HandDetector::HalfResolutionValid(const DepthInput& in) const {
+void HandDetector::HalfResolutionValid(const DepthInput& in, Work& w) const {
   const HandDetectorOptions& o = options_;
   const cv::Mat1f& z = in.z;
-  // Working images live in the detector (allocated once: fresh 300 KB buffers
-  // every frame cost page faults).
-  Buffers& w = buffers_;
   w.zh.create(z.rows / 2, z.cols / 2);
   w.valid.create(w.zh.size());
   cv::Mat1f& zh = w.zh;
@@ -60,21 +57,21 @@ void HandDetector::HalfResolutionValid(const DepthInput& in) const {
     if (!w.planes.empty()) {
       const cv::Vec2f* ray = projector_.rays().ptr<cv::Vec2f>(2 * v);
       for (int u = 0; u < zh.cols; ++u)
-        if (m[u] && OnSupportPlane({ray[2 * u][0] * h[u], ray[2 * u][1] * h[u], h[u]})) m[u] = 0;
+        if (m[u] && OnSupportPlane({ray[2 * u][0] * h[u], ray[2 * u][1] * h[u], h[u]}, w.planes))
+          m[u] = 0;
     }
   }
 }
 
 std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const DepthInput& in,
-                                                                       double band_m,
+                                                                       double band_m, Work& w,
                                                                        HandFeatures* f) const {
   const HandDetectorOptions& o = options_;
   const cv::Mat1f& z = in.z;
   // Half resolution (a hand is still hundreds of pixels there): valid depth
   // within the limits, speckle removed, the front of the nearest significant
   // blob, its band and the component holding most of the nearest surface.
-  HalfResolutionValid(in);
-  Buffers& w = buffers_;
+  HalfResolutionValid(in, w);
   const cv::Mat1f& zh = w.zh;
   cv::Mat1b& valid = w.valid;
   constexpr double kBin = 0.002;  // depth histogram bin
@@ -145,11 +142,10 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
   return NearestBlob{best, back, roi};
 }
 
-bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob) const {
+bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob, Work& w) const {
   const HandDetectorOptions& o = options_;
   const cv::Mat1f& z = in.z;
   const cv::Rect& roi = blob.roi;
-  Buffers& w = buffers_;
   // Full resolution from here, inside the blob's bounding box: the band's
   // pixels connected to the half-resolution blob.
   if (in.raw) {
@@ -181,7 +177,8 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
     if (!w.planes.empty()) {
       const cv::Vec2f* ray = projector_.rays().ptr<cv::Vec2f>(roi.y + v) + roi.x;
       for (int u = 0; u < roi.width; ++u)
-        if (m[u] && OnSupportPlane({ray[u][0] * zr[u], ray[u][1] * zr[u], zr[u]})) m[u] = 0;
+        if (m[u] && OnSupportPlane({ray[u][0] * zr[u], ray[u][1] * zr[u], zr[u]}, w.planes))
+          m[u] = 0;
     }
   }
   // The band before the opening, kept for the palm's (PalmCentre).
@@ -249,12 +246,12 @@ void HandDetector::FillShadows(const cv::Mat1f& z, const cv::Rect& roi, cv::Mat1
 }
 
 HandDetector::CutShares HandDetector::CutShare(const DepthInput& in, const cv::Mat1b& mask,
+                                               const std::vector<cv::Point>& outline,
                                                const NearestBlob& blob) const {
   // Outline pixels with a neighbour outside the mask where the surface goes
   // on: just beyond the band's far end (the blob ends because the band does),
   // or background at the outline's own depth (because the foreground does).
   const cv::Mat1f& z = in.z;
-  const std::vector<cv::Point>& outline = buffers_.outline;
   if (outline.empty()) return {};
   const float lo = static_cast<float>(blob.back_m - 0.01),
               hi = static_cast<float>(blob.back_m + 0.03);
@@ -313,8 +310,7 @@ void HandDetector::HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::
   f->box_max_m = hi;
 }
 
-void HandDetector::ExcludeBlob(const NearestBlob& blob) const {
-  Buffers& w = buffers_;
+void HandDetector::ExcludeBlob(const NearestBlob& blob, Work& w) {
   if (w.excluded.empty()) w.excluded = cv::Mat1b::zeros(w.labels.size());
   for (int v = 0; v < w.labels.rows; ++v) {
     const int* l = w.labels.ptr<int>(v);

@@ -47,14 +47,13 @@ class QuietPcl {
 
 }  // namespace
 
-bool HandDetector::OnSupportPlane(const cv::Vec3f& p) const {
-  for (const cv::Vec4f& q : buffers_.planes)
+bool HandDetector::OnSupportPlane(const cv::Vec3f& p, const std::vector<cv::Vec4f>& planes) const {
+  for (const cv::Vec4f& q : planes)
     if (q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] < options_.support_plane_tol_m) return true;
   return false;
 }
 
-bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob) const {
-  Buffers& w = buffers_;
+bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob, Work& w) const {
   // The blob's half-resolution pixels as points, at most about 500 of them:
   // enough for a plane, and RANSAC's cost is linear in them.
   int count = 0;
