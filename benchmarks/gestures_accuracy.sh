@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The gesture recogniser's accuracy against its own parameters (DTW against
-# templates, the choice documented in the README): labelled synthetic gesture
+# templates, the choice documented in docs/apps.md): labelled synthetic gesture
 # scenes on seeds not used for tuning are rendered and tracked once (cached in
 # $CACHE), then `depthgrasp gestures -t` runs over them with each setting:
 # the acceptance distance, the resampling, DTW's band (0 = no warping: plain

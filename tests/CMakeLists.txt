@@ -123,9 +123,11 @@ if(DEPTHGRASP_WITH_PYTHON)
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties(python.${name} PROPERTIES
-      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;DEPTHGRASP_BIN=$<TARGET_FILE:depthgrasp>"
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;DEPTHGRASP_BIN=$<TARGET_FILE:depthgrasp>;DEPTHGRASP_SANITIZED=$<BOOL:${DEPTHGRASP_SANITIZE}>"
       TIMEOUT 300)
   endforeach()
+  # Every command line of the README and docs/, one after another (Release: 2 min).
+  set_tests_properties(python.test_docs PROPERTIES TIMEOUT 900)
 endif()
 
 # `batch slurm` on a real single-node Slurm started for the test (scripts/slurm_local.sh).

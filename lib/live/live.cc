@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <future>
 #include <mutex>
@@ -231,6 +232,18 @@ struct LiveOutputs {
 
 const char kWindow[] = "depthgrasp live";
 
+// Whether a window can open: without a display (over ssh, in a batch job)
+// GUI toolkits abort the process, so the run goes on without one and says so.
+bool DisplayForWindow() {
+  const char* x11 = std::getenv("DISPLAY");
+  const char* wayland = std::getenv("WAYLAND_DISPLAY");
+  if ((x11 && *x11) || (wayland && *wayland)) return true;
+  std::fprintf(stderr,
+               "live: no display (DISPLAY is not set): running without a window, as "
+               "--headless does\n");
+  return false;
+}
+
 // The window's image: the tracking overlay beside the simulated scene or the
 // application's view.
 cv::Mat3b WindowImage(const TrackSession& session, HapticThread* haptics, const AppRun* app,
@@ -348,7 +361,7 @@ LiveSummary RunLive(const LiveOptions& options) {
   // is an error that costs no frames.
   std::unique_ptr<AppRun> app = AppRun::Make(o.app, calib, kKinectFps);
   TrackSession session(o.tracker, {}, calib, outputs.out.staging());
-  const bool show = !o.headless, draw = show || !o.window_png.empty();
+  const bool show = !o.headless && DisplayForWindow(), draw = show || !o.window_png.empty();
   if (show) {  // opened before the stream starts, so its set-up costs no frames
     media::OpenWindow(kWindow);
     media::ShowInWindow(kWindow, cv::Mat3b(calib.depth_camera.height, 2 * calib.depth_camera.width,

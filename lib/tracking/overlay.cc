@@ -1,5 +1,6 @@
 #include "tracking/overlay.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -44,8 +45,13 @@ cv::Mat3b DrawTrackingOverlay(const cv::Mat1f& z, const HandObservation& obs,
       const auto it = obs.points.find(name);
       if (it == obs.points.end()) return;
       cv::circle(img, it->second.pixel, 6, colour, 2);
-      cv::putText(img, text, it->second.pixel + cv::Point2f(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                  colour, 1, cv::LINE_AA);
+      // Right of the point and above it, or left of it where the image ends.
+      const cv::Size size = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, nullptr);
+      cv::Point2f at = it->second.pixel + cv::Point2f(8, -8);
+      if (at.x + static_cast<float>(size.width) > static_cast<float>(img.cols))
+        at.x = it->second.pixel.x - 8 - static_cast<float>(size.width);
+      at.y = std::max(at.y, static_cast<float>(size.height));
+      cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv::LINE_AA);
     };
     label("thumb_tip", "thumb", {0, 0, 255});
     label("index_tip", "index", {255, 0, 0});

@@ -115,7 +115,7 @@ TEST(Arm, FollowsTheTrackedPalmByInverseKinematics) {
   EXPECT_TRUE(std::filesystem::exists(o.output / "summary.json"));
 }
 
-// The README's example: synth --scene open-hand, its palm through the default
+// docs/apps.md's example: synth --scene open-hand, its palm through the default
 // workspace box: every frame with a palm is met, none clamped at a servo limit.
 TEST(Arm, TheDefaultWorkspaceFitsAHandRaisedBeforeTheSensor) {
   TempDir dir;

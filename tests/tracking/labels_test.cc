@@ -201,7 +201,7 @@ TEST(Labels, NoHandAmongThePeopleMovingAtTheRealTable) {
 // The fist held 0.7 m from the sensor at the real table, its palm centre labelled on
 // every frame from the recording's RGB (datasets/labels/README.md): each
 // label lies on the fist's depth, and the tracker, whose search ends at the
-// thigh in front of it, reports it in none (the README's figure).
+// thigh in front of it, reports it in none (docs/track-and-evaluate.md's figure).
 TEST(Labels, TheFistAtTheRealTable) {
   DG_REQUIRE_DATASET(rec, "fakenect-table-hands");
   const std::filesystem::path labels_csv = std::filesystem::path(DEPTHGRASP_SOURCE_DIR) /
