@@ -131,9 +131,7 @@ DepthFit FitDepthModel(const std::vector<DepthSample>& samples, const std::strin
     // Start from the inverse-disparity fit: match its depth and slope at the median code.
     std::vector<double> raws;
     for (const auto& s : samples) raws.push_back(s.raw);
-    std::nth_element(raws.begin(), raws.begin() + static_cast<std::ptrdiff_t>(raws.size() / 2),
-                     raws.end());
-    const double r0 = raws[raws.size() / 2];
+    const double r0 = OrderStatistic(raws, 0.5);
     const double z0 = 1.0 / (c[1] * r0 + c[0]), dz = -c[1] * z0 * z0;  // dz/draw
     // With O fixed at the paper's 3.7 cm and H at its 3.5e-4, pick K and L to match z and slope.
     tan_p[1] = 3.5e-4;

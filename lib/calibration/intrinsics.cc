@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/stats.h"
 
 namespace depthgrasp::calibration {
 
@@ -258,23 +259,24 @@ nlohmann::json IntrinsicsResult::ToJson() const {
           {"views", v}};
 }
 
-IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSpec& board,
-                                     cv::Size size, const IntrinsicsOptions& o) {
-  std::string why;
-  if (!board.Check(&why)) throw UsageError(why);
-  const std::vector<cv::Point3f> obj = board.ObjectPoints();
-  IntrinsicsResult res;
+namespace {
+
+// The views whose board was found whole and covers min_board_area of the
+// image; the others get their reason in res->views.
+std::vector<size_t> UsableViews(const std::vector<View>& all, const BoardSpec& board,
+                                size_t corners, cv::Size size, const IntrinsicsOptions& o,
+                                IntrinsicsResult* res) {
   std::vector<size_t> usable;
   for (size_t i = 0; i < all.size(); ++i) {
     ViewResult vr;
     vr.name = all[i].name;
-    if (all[i].corners.size() != obj.size()) {
+    if (all[i].corners.size() != corners) {
       vr.used = false;
       vr.rejected_because = "no board found";
     } else {
       const double area = cv::contourArea(
           std::vector<cv::Point2f>{all[i].corners.front(), all[i].corners[board.cols - 1],
-                                   all[i].corners.back(), all[i].corners[obj.size() - board.cols]});
+                                   all[i].corners.back(), all[i].corners[corners - board.cols]});
       if (area < o.min_board_area * size.area()) {
         vr.used = false;
         vr.rejected_because = "board too small in the image (" +
@@ -283,7 +285,7 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
         usable.push_back(i);
       }
     }
-    res.views.push_back(vr);
+    res->views.push_back(vr);
   }
   if (usable.size() < 3)
     throw UsageError("only " + std::to_string(usable.size()) +
@@ -291,27 +293,35 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
                      std::to_string(3 - usable.size() + 5) +
                      " more, the board filling a quarter of the image and tilted 20-40 degrees in "
                      "different directions");
+  return usable;
+}
 
-  // Initial guess: OpenCV's closed form for K, poses by PnP without distortion.
+// The initial guess: OpenCV's closed form for K (into intr), each usable
+// view's pose by PnP without distortion. Throws when every view shows the
+// board at the same angle (the focal length is then not observable).
+void InitialGuess(const std::vector<View>& all, const std::vector<size_t>& usable,
+                  const std::vector<cv::Point3f>& obj, cv::Size size, double intr[9],
+                  std::vector<std::array<double, 6>>* poses) {
   std::vector<std::vector<cv::Point3f>> objs;
   std::vector<std::vector<cv::Point2f>> imgs;
   for (size_t i : usable) objs.push_back(obj), imgs.push_back(all[i].corners);
   const cv::Mat K0 = cv::initCameraMatrix2D(objs, imgs, size, 0);
-  double intr[9] = {K0.at<double>(0, 0),
-                    K0.at<double>(1, 1),
-                    K0.at<double>(0, 2),
-                    K0.at<double>(1, 2),
-                    0,
-                    0,
-                    0,
-                    0,
-                    0};
-  std::vector<std::array<double, 6>> poses(all.size());
+  const double k0[9] = {K0.at<double>(0, 0),
+                        K0.at<double>(1, 1),
+                        K0.at<double>(0, 2),
+                        K0.at<double>(1, 2),
+                        0,
+                        0,
+                        0,
+                        0,
+                        0};
+  std::copy(k0, k0 + 9, intr);
+  poses->assign(all.size(), {});
   std::vector<cv::Vec3d> normals;
   for (size_t i : usable) {
     cv::Vec3d rvec, tvec;
     cv::solvePnP(obj, all[i].corners, K0, cv::noArray(), rvec, tvec);
-    poses[i] = {rvec[0], rvec[1], rvec[2], tvec[0], tvec[1], tvec[2]};
+    (*poses)[i] = {rvec[0], rvec[1], rvec[2], tvec[0], tvec[1], tvec[2]};
     cv::Matx33d R;
     cv::Rodrigues(rvec, R);
     normals.emplace_back(R(0, 2), R(1, 2), R(2, 2));
@@ -327,6 +337,45 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
         " views show the board at the same angle (within " +
         std::to_string(max_angle * 180 / M_PI) +
         " degrees): capture views with the board tilted 20-40 degrees left, right, up and down");
+}
+
+// Of the views `used`, with reprojection RMS `rms`, those within the median
+// plus outlier_mad robust deviations (at least outlier_min_px); the others are
+// marked rejected in res->views, as long as 3 views remain.
+std::vector<size_t> InlierViews(const std::vector<size_t>& used, const std::vector<double>& rms,
+                                const IntrinsicsOptions& o, IntrinsicsResult* res) {
+  std::vector<double> sorted = rms;
+  const double median = OrderStatistic(sorted, 0.5);
+  std::vector<double> dev;
+  for (double r : rms) dev.push_back(std::abs(r - median));
+  const double mad = 1.4826 * OrderStatistic(dev, 0.5);
+  const double limit = std::max(o.outlier_min_px, median + o.outlier_mad * mad);
+  std::vector<size_t> keep;
+  for (size_t k = 0; k < used.size(); ++k) {
+    if (rms[k] > limit && used.size() - 1 >= 3) {
+      ViewResult& vr = res->views[used[k]];
+      vr.used = false;
+      vr.rejected_because = "reprojection RMS " + std::to_string(rms[k]) +
+                            " px is an outlier (limit " + std::to_string(limit) + " px)";
+    } else {
+      keep.push_back(used[k]);
+    }
+  }
+  return keep;
+}
+
+}  // namespace
+
+IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSpec& board,
+                                     cv::Size size, const IntrinsicsOptions& o) {
+  std::string why;
+  if (!board.Check(&why)) throw UsageError(why);
+  const std::vector<cv::Point3f> obj = board.ObjectPoints();
+  IntrinsicsResult res;
+  const std::vector<size_t> usable = UsableViews(all, board, obj.size(), size, o, &res);
+  double intr[9];
+  std::vector<std::array<double, 6>> poses;
+  InitialGuess(all, usable, obj, size, intr, &poses);
 
   auto solve = [&](const std::vector<size_t>& views, ceres::Problem* problem) {
     for (size_t i : views)
@@ -341,35 +390,17 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<View>& all, const BoardSp
     res.termination = summary.BriefReport();
     res.iterations += static_cast<int>(summary.iterations.size());
   };
+  // Solve, reject outlying views and solve again without them.
   std::vector<size_t> used = usable;
   std::unique_ptr<ceres::Problem> problem;
   for (int round = 0; round < 3; ++round) {
     problem = std::make_unique<ceres::Problem>();
     solve(used, problem.get());
-    // Reject outlying views and solve again without them.
     std::vector<double> rms;
     for (size_t i : used) rms.push_back(ViewRms(intr, poses[i].data(), obj, all[i].corners));
-    std::vector<double> sorted = rms;
-    std::sort(sorted.begin(), sorted.end());
-    const double median = sorted[sorted.size() / 2];
-    std::vector<double> dev;
-    for (double r : rms) dev.push_back(std::abs(r - median));
-    std::sort(dev.begin(), dev.end());
-    const double mad = 1.4826 * dev[dev.size() / 2];
-    const double limit = std::max(o.outlier_min_px, median + o.outlier_mad * mad);
-    std::vector<size_t> keep;
-    for (size_t k = 0; k < used.size(); ++k) {
-      if (rms[k] > limit && used.size() - 1 >= 3) {
-        ViewResult& vr = res.views[used[k]];
-        vr.used = false;
-        vr.rejected_because = "reprojection RMS " + std::to_string(rms[k]) +
-                              " px is an outlier (limit " + std::to_string(limit) + " px)";
-      } else {
-        keep.push_back(used[k]);
-      }
-    }
+    std::vector<size_t> keep = InlierViews(used, rms, o, &res);
     if (keep.size() == used.size()) break;
-    used = keep;
+    used = std::move(keep);
   }
   // Results and uncertainty.
   double sum = 0;

@@ -369,9 +369,7 @@ double FitWallPlane(const std::vector<Sample>& s, State* st, int plane) {
     std::vector<double> a;
     for (const Sample& x : s) a.push_back(std::abs(Residual(x, *st)));
     std::vector<double> sorted = a;
-    std::nth_element(sorted.begin(),
-                     sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-    const double limit = std::max(0.003, 3.0 * 1.4826 * sorted[sorted.size() / 2]);
+    const double limit = std::max(0.003, 3.0 * 1.4826 * OrderStatistic(sorted, 0.5));
     int kept = 0;
     for (size_t k = 0; k < s.size(); ++k) kept += (in[k] = a[k] <= limit) ? 1 : 0;
     share = static_cast<double>(kept) / s.size();
@@ -386,9 +384,7 @@ std::vector<Sample> WithoutOutliers(std::vector<Sample> s, const State& st) {
   for (const Sample& x : s) a.push_back(std::abs(Residual(x, st)));
   if (a.empty()) return s;
   std::vector<double> sorted = a;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
-                   sorted.end());
-  const double limit = std::max(0.01, 4.0 * 1.4826 * sorted[sorted.size() / 2]);
+  const double limit = std::max(0.01, 4.0 * 1.4826 * OrderStatistic(sorted, 0.5));
   std::vector<Sample> kept;
   for (size_t k = 0; k < s.size(); ++k)
     if (a[k] <= limit) kept.push_back(s[k]);
@@ -770,12 +766,10 @@ bool DecideDistortion(const std::vector<PlaneView>& views, const std::vector<cha
   return keep;
 }
 
-}  // namespace
-
-PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board,
-                            const PlaneFitOptions& o) {
-  int boards = 0;
-  for (const PlaneView& v : views) boards += v.rgb_from_board ? 1 : 0;
+// Checks the views and the options; the search's start: the initial depth
+// camera scaled to the views' image size.
+PinholeCamera StartCamera(const std::vector<PlaneView>& views, const PlaneFitOptions& o,
+                          int boards) {
   if (boards < 3)
     throw UsageError("rgb layout: " + std::to_string(boards) +
                      " views with the board seen in RGB and a depth image; capture at least 3 "
@@ -785,14 +779,12 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
       o.disparity_distortion != "off")
     throw UsageError("--disparity-distortion " + o.disparity_distortion +
                      ": expected auto, on or off");
-  const Calibration& init = o.initial;
-  const PinholeCamera& d0 = init.depth_camera;
+  const PinholeCamera& d0 = o.initial.depth_camera;
   PinholeCamera start = d0;
   start.width = views[0].raw.cols, start.height = views[0].raw.rows;
   const double sx = static_cast<double>(views[0].raw.cols) / d0.width,
                sy = static_cast<double>(views[0].raw.rows) / d0.height;
   start.fx = d0.fx * sx, start.fy = d0.fy * sy, start.cx = d0.cx * sx, start.cy = d0.cy * sy;
-  const BackProjector undistort(start);
   const cv::Size image = views[0].raw.size();
   for (const PlaneView& v : views)
     if (v.raw.size() != image)
@@ -800,6 +792,70 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
                                     std::to_string(v.raw.rows) + ", expected " +
                                     std::to_string(image.width) + "x" +
                                     std::to_string(image.height) + " as the first view's");
+  return start;
+}
+
+// A prior on the depth intrinsics: fused with the fit's own view-robust
+// estimate (information form), the rest refitted with the intrinsics held at
+// the fusion; `intr_cov`, the fusion's covariance.
+std::unique_ptr<Problem> RefitWithDepthPrior(const std::vector<PlaneView>& views,
+                                             const BoardSpec& board, const PlaneFitOptions& o,
+                                             bool keep, const BackProjector& undistort,
+                                             Problem& fitted, cv::Mat1d* intr_cov) {
+  const std::vector<char> all(views.size(), 1);
+  const cv::Size image = views[0].raw.size();
+  const cv::Mat1d C = ViewRobustCovariance(fitted, {fitted.st.intr});
+  const PinholeCamera& pc = *o.depth_prior;
+  const double sx = static_cast<double>(image.width) / pc.width,
+               sy = static_cast<double>(image.height) / pc.height;
+  const cv::Mat1d x0 = (cv::Mat1d(4, 1) << pc.fx * sx, pc.fy * sy, pc.cx * sx, pc.cy * sy);
+  const cv::Mat1d x(4, 1, fitted.st.intr);
+  const cv::Mat1d Pi = cv::Mat1d::eye(4, 4) / (o.depth_prior_sigma_px * o.depth_prior_sigma_px);
+  cv::Mat1d Ci;
+  if (C.empty() || cv::invert(C, Ci, cv::DECOMP_SVD) == 0) Ci = cv::Mat1d::zeros(4, 4);
+  cv::invert(Ci + Pi, *intr_cov, cv::DECOMP_SVD);
+  const cv::Mat1d fused = *intr_cov * (Ci * x + Pi * x0);
+  const double held[4] = {fused(0), fused(1), fused(2), fused(3)};
+  return Fit(views, all, board, o.initial, keep, o.distortion_grid, undistort, held);
+}
+
+// The fit's standard deviations: view-robust (see ViewRobustCovariance);
+// beside them, what they would be if every pixel's error were independent,
+// which the pixels of one view are not. With a prior, the intrinsics' are the
+// fusion's (`intr_cov`).
+void SetUncertainty(Problem& P, bool keep, const cv::Mat1d& intr_cov, const PlaneResiduals& sum,
+                    PlaneFit* fit) {
+  State& st = P.st;
+  std::vector<double*> wanted = {st.intr, st.pose, st.model};
+  if (keep) wanted.push_back(st.alpha);
+  const cv::Mat1d C = ViewRobustCovariance(P, wanted);
+  for (int k = 0; k < C.rows; ++k) fit->stddev.push_back(std::sqrt(std::max(0.0, C(k, k))));
+  if (!intr_cov.empty())
+    for (int k = 0; k < 4; ++k) fit->stddev[static_cast<size_t>(k)] = std::sqrt(intr_cov(k, k));
+  ceres::Covariance::Options co;
+  ceres::Covariance cov(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {{st.intr, st.intr}};
+  if (intr_cov.empty() && cov.Compute(blocks, P.problem.get())) {
+    const double params = 12.0 + (keep ? 1.0 + st.nodes.size() : 0.0) + 3.0 * st.planes.size();
+    const double s2 = sum.rms_m * sum.rms_m * P.samples.size() /
+                      std::max<double>(1.0, static_cast<double>(P.samples.size()) - params);
+    double ci[16];
+    cov.GetCovarianceBlock(st.intr, st.intr, ci);
+    for (int k = 0; k < 4; ++k)
+      fit->stddev_pixels_independent.push_back(std::sqrt(std::max(0.0, ci[k * 5] * s2)));
+  }
+  fit->intrinsics_from_prior = !intr_cov.empty();
+}
+
+}  // namespace
+
+PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec& board,
+                            const PlaneFitOptions& o) {
+  int boards = 0;
+  for (const PlaneView& v : views) boards += v.rgb_from_board ? 1 : 0;
+  const BackProjector undistort(StartCamera(views, o, boards));
+  const Calibration& init = o.initial;
+  const cv::Size image = views[0].raw.size();
 
   // Validation: every n-th view held out, both fits on the rest.
   std::vector<char> all(views.size(), 1), train(views.size(), 1), held(views.size(), 0);
@@ -812,25 +868,9 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   const bool keep = DecideDistortion(views, train, held, board, o, undistort, boards, held_boards,
                                      &validation, &notes);
   std::unique_ptr<Problem> owner = Fit(views, all, board, init, keep, o.distortion_grid, undistort);
-  // A prior on the depth intrinsics: fused with the fit's own view-robust
-  // estimate (information form), the rest refitted with the intrinsics held
-  // at the fusion.
   cv::Mat1d intr_cov;
-  if (o.depth_prior) {
-    const cv::Mat1d C = ViewRobustCovariance(*owner, {owner->st.intr});
-    const PinholeCamera& pc = *o.depth_prior;
-    const double sx = static_cast<double>(image.width) / pc.width,
-                 sy = static_cast<double>(image.height) / pc.height;
-    const cv::Mat1d x0 = (cv::Mat1d(4, 1) << pc.fx * sx, pc.fy * sy, pc.cx * sx, pc.cy * sy);
-    const cv::Mat1d x(4, 1, owner->st.intr);
-    const cv::Mat1d Pi = cv::Mat1d::eye(4, 4) / (o.depth_prior_sigma_px * o.depth_prior_sigma_px);
-    cv::Mat1d Ci;
-    if (C.empty() || cv::invert(C, Ci, cv::DECOMP_SVD) == 0) Ci = cv::Mat1d::zeros(4, 4);
-    cv::invert(Ci + Pi, intr_cov, cv::DECOMP_SVD);
-    const cv::Mat1d fused = intr_cov * (Ci * x + Pi * x0);
-    const double held[4] = {fused(0), fused(1), fused(2), fused(3)};
-    owner = Fit(views, all, board, init, keep, o.distortion_grid, undistort, held);
-  }
+  if (o.depth_prior)
+    owner = RefitWithDepthPrior(views, board, o, keep, undistort, *owner, &intr_cov);
   Problem& P = *owner;
   const State& st = P.st;
   const std::vector<Sample>& samples = P.samples;
@@ -838,7 +878,7 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   fit.notes = P.notes;
   fit.notes.insert(fit.notes.end(), notes.begin(), notes.end());
   fit.validation = validation;
-  fit.depth_camera = d0;
+  fit.depth_camera = init.depth_camera;
   fit.depth_camera.width = image.width, fit.depth_camera.height = image.height;
   fit.depth_camera.fx = st.intr[0], fit.depth_camera.fy = st.intr[1],
   fit.depth_camera.cx = st.intr[2], fit.depth_camera.cy = st.intr[3];
@@ -868,28 +908,7 @@ PlaneFit FitDepthFromPlanes(const std::vector<PlaneView>& views, const BoardSpec
   }
   for (const auto& [v, b] : per_view)
     fit.view_rms_m.emplace_back(views[v].name, std::sqrt(b.first / b.second));
-  // Standard deviations: view-robust (see ViewRobustCovariance); beside them,
-  // what they would be if every pixel's error were independent, which the
-  // pixels of one view are not.
-  std::vector<double*> wanted = {P.st.intr, P.st.pose, P.st.model};
-  if (keep) wanted.push_back(P.st.alpha);
-  const cv::Mat1d C = ViewRobustCovariance(P, wanted);
-  for (int k = 0; k < C.rows; ++k) fit.stddev.push_back(std::sqrt(std::max(0.0, C(k, k))));
-  if (!intr_cov.empty())  // the intrinsics held at the prior's fusion: its covariance
-    for (int k = 0; k < 4; ++k) fit.stddev[static_cast<size_t>(k)] = std::sqrt(intr_cov(k, k));
-  ceres::Covariance::Options co;
-  ceres::Covariance cov(co);
-  std::vector<std::pair<const double*, const double*>> blocks = {{st.intr, st.intr}};
-  if (intr_cov.empty() && cov.Compute(blocks, P.problem.get())) {
-    const double params = 12.0 + (keep ? 1.0 + st.nodes.size() : 0.0) + 3.0 * st.planes.size();
-    const double s2 = sum.rms_m * sum.rms_m * samples.size() /
-                      std::max<double>(1.0, static_cast<double>(samples.size()) - params);
-    double ci[16];
-    cov.GetCovarianceBlock(st.intr, st.intr, ci);
-    for (int k = 0; k < 4; ++k)
-      fit.stddev_pixels_independent.push_back(std::sqrt(std::max(0.0, ci[k * 5] * s2)));
-  }
-  fit.intrinsics_from_prior = !intr_cov.empty();
+  SetUncertainty(P, keep, intr_cov, sum, &fit);
   DepthFocalWarnings(fit, o, &fit.notes);
   return fit;
 }

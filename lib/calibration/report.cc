@@ -69,41 +69,48 @@ std::string CalibrateReport::BriefReport() const {
   return s;
 }
 
-cv::Mat3b DrawCalibrationReport(const CalibrateReport& r) {
-  auto text = [](cv::Mat3b& img, const std::string& s, cv::Point at, double scale = 0.45) {
-    cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, {0, 0, 0}, 1, cv::LINE_AA);
-  };
-  auto format = [](const char* f, auto... v) {
-    char line[256];
-    std::snprintf(line, sizeof line, f, v...);
-    return std::string(line);
-  };
-  auto translation_line = [&](double tx, double ty, double tz, double sx, double sy, double sz) {
-    return format("depth_from_rgb translation (%.2f, %.2f, %.2f) mm +- (%.3f, %.3f, %.3f) mm",
-                  1e3 * tx, 1e3 * ty, 1e3 * tz, 1e3 * sx, 1e3 * sy, 1e3 * sz);
-  };
-  auto camera_lines = [&](const std::string& name, const PinholeCamera& c,
-                          const std::array<double, 9>& sd, bool distortion) {
-    std::vector<std::string> out = {
-        format("%sfx %.2f +- %.2f   fy %.2f +- %.2f   cx %.2f +- %.2f   cy %.2f +- %.2f px",
-               name.c_str(), c.fx, sd[0], c.fy, sd[1], c.cx, sd[2], c.cy, sd[3])};
-    if (distortion)
-      out.push_back(
-          format("k1 %.4f +- %.4f   k2 %.4f +- %.4f   p1 %.5f   p2 %.5f   k3 %.4f +- %.4f",
-                 c.distortion[0], sd[4], c.distortion[1], sd[5], c.distortion[2], c.distortion[3],
-                 c.distortion[4], sd[8]));
-    return out;
-  };
+namespace {
+
+void ReportText(cv::Mat3b& img, const std::string& s, cv::Point at, double scale = 0.45) {
+  cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, {0, 0, 0}, 1, cv::LINE_AA);
+}
+
+template <typename... T>
+std::string Format(const char* f, T... v) {
+  char line[256];
+  std::snprintf(line, sizeof line, f, v...);
+  return std::string(line);
+}
+
+std::string TranslationLine(double tx, double ty, double tz, double sx, double sy, double sz) {
+  return Format("depth_from_rgb translation (%.2f, %.2f, %.2f) mm +- (%.3f, %.3f, %.3f) mm",
+                1e3 * tx, 1e3 * ty, 1e3 * tz, 1e3 * sx, 1e3 * sy, 1e3 * sz);
+}
+
+std::vector<std::string> CameraLines(const std::string& name, const PinholeCamera& c,
+                                     const std::array<double, 9>& sd, bool distortion) {
+  std::vector<std::string> out = {
+      Format("%sfx %.2f +- %.2f   fy %.2f +- %.2f   cx %.2f +- %.2f   cy %.2f +- %.2f px",
+             name.c_str(), c.fx, sd[0], c.fy, sd[1], c.cx, sd[2], c.cy, sd[3])};
+  if (distortion)
+    out.push_back(Format("k1 %.4f +- %.4f   k2 %.4f +- %.4f   p1 %.5f   p2 %.5f   k3 %.4f +- %.4f",
+                         c.distortion[0], sd[4], c.distortion[1], sd[5], c.distortion[2],
+                         c.distortion[3], c.distortion[4], sd[8]));
+  return out;
+}
+
+// The headline numbers, a line each, with their standard deviations.
+std::vector<std::string> HeadlineLines(const CalibrateReport& r) {
   const std::string first = r.layout == "rgb" ? "RGB camera: " : r.stereo ? "depth camera: " : "";
   std::vector<std::string> lines =
-      camera_lines(first, r.intrinsics.camera, r.intrinsics.stddev, true);
+      CameraLines(first, r.intrinsics.camera, r.intrinsics.stddev, true);
   if (r.stereo) {
     const auto more =
-        camera_lines("RGB camera: ", r.stereo->rgb.camera, r.stereo->rgb.stddev, false);
+        CameraLines("RGB camera: ", r.stereo->rgb.camera, r.stereo->rgb.stddev, false);
     lines.insert(lines.end(), more.begin(), more.end());
     const auto& es = r.stereo->extrinsic_stddev;
     const cv::Vec3d t = r.stereo->rgb_from_depth.Inverse().t;
-    lines.push_back(translation_line(t[0], t[1], t[2], es[3], es[4], es[5]));
+    lines.push_back(TranslationLine(t[0], t[1], t[2], es[3], es[4], es[5]));
   }
   if (r.layout == "rgb" && r.depth) {  // the depth camera from the panel planes
     const auto& d = (*r.depth)["depth_camera"];
@@ -111,26 +118,24 @@ cv::Mat3b DrawCalibrationReport(const CalibrateReport& r) {
     const auto& t = (*r.depth)["depth_from_rgb"]["translation_m"];
     auto v = [](const nlohmann::json& j, const char* k) { return j.value(k, 0.0); };
     lines.push_back(
-        format("depth camera (planes): fx %.2f +- %.2f   fy %.2f +- %.2f   cx %.2f +- %.2f   cy "
+        Format("depth camera (planes): fx %.2f +- %.2f   fy %.2f +- %.2f   cx %.2f +- %.2f   cy "
                "%.2f +- %.2f px",
                v(d, "fx"), v(sd, "fx"), v(d, "fy"), v(sd, "fy"), v(d, "cx"), v(sd, "cx"),
                v(d, "cy"), v(sd, "cy")));
-    lines.push_back(translation_line(t[0].get<double>(), t[1].get<double>(), t[2].get<double>(),
-                                     v(sd, "tx_m"), v(sd, "ty_m"), v(sd, "tz_m")));
+    lines.push_back(TranslationLine(t[0].get<double>(), t[1].get<double>(), t[2].get<double>(),
+                                    v(sd, "tx_m"), v(sd, "ty_m"), v(sd, "tz_m")));
   }
-  const int w = 900, y0 = 300;
-  cv::Mat3b img(y0 + 50 + 25 * static_cast<int>(lines.size()), w, cv::Vec3b(255, 255, 255));
-  const int x0 = 50;
-  for (size_t i = 0; i < lines.size(); ++i)
-    text(img, lines[i], {x0, y0 + 55 + 25 * static_cast<int>(i)});
+  return lines;
+}
 
-  // Bars: used views, views giving only their pose (boards too small), rejected
-  // views and views without a board.
+// Bars from (x0, y0) up: used views, views giving only their pose (boards too
+// small), rejected views and views without a board.
+void DrawViewBars(const CalibrateReport& r, int x0, int y0, int w, cv::Mat3b& img) {
   const auto& views = r.intrinsics.views;
   double max_rms = 0.05;
   for (const auto& v : views) max_rms = std::max(max_rms, v.rms_px);
   const int bw = std::max(4, (w / 2 - 80) / std::max<int>(1, static_cast<int>(views.size())));
-  text(img, "per-view reprojection RMS (px)", {x0, 25}, 0.5);
+  ReportText(img, "per-view reprojection RMS (px)", {x0, 25}, 0.5);
   const std::set<std::string> no_board(r.no_board.begin(), r.no_board.end());
   bool any_pose_only = false, any_rejected = false, any_missing = false;
   for (size_t i = 0; i < views.size(); ++i) {
@@ -146,42 +151,55 @@ cv::Mat3b DrawCalibrationReport(const CalibrateReport& r) {
     cv::rectangle(img, {x0 + static_cast<int>(i) * bw, y0 - bh},
                   {x0 + static_cast<int>(i + 1) * bw - 2, y0}, colour, -1);
   }
-  std::string legend = format("max %.3f px", max_rms);
+  std::string legend = Format("max %.3f px", max_rms);
   if (any_rejected) legend += "; red: rejected";
   if (any_pose_only) legend += "; orange: pose only (board too small)";
   if (any_missing) legend += "; grey: no board found";
-  text(img, legend, {x0, y0 + 25});
+  ReportText(img, legend, {x0, y0 + 25});
+}
 
-  // Depth residual against distance, on an axis from 0 to the farthest bin.
-  if (r.depth) {
-    const auto& bins = (*r.depth)["rms_by_distance"];
-    double max_res = 1e-3, max_z = 0.5;
-    for (const auto& b : bins)
-      max_res = std::max(max_res, b["rms_m"].get<double>()),
-      max_z = std::max(max_z, b["z_m"].get<double>());
-    max_z = 0.5 * std::ceil(max_z / 0.5 + 0.25);
-    const int x1 = w / 2 + 30, x2 = w - 30;
-    auto at = [&](double z, double res) {
-      return cv::Point(x1 + static_cast<int>(z / max_z * (x2 - x1)),
-                       y0 - static_cast<int>(230 * res / max_res));
-    };
-    text(img, "depth residual RMS (mm) against distance (m)", {x1, 25}, 0.5);
-    cv::line(img, {x1, y0}, {x2, y0}, {0, 0, 0});
-    for (double z = 0; z <= max_z + 1e-9; z += 0.5) {
-      const int x = at(z, 0).x;
-      cv::line(img, {x, y0}, {x, y0 + 5}, {0, 0, 0});
-      text(img, format("%.1f", z), {x - 10, y0 + 20}, 0.4);
-    }
-    std::optional<cv::Point> last;
-    for (const auto& b : bins) {
-      const double z = b["z_m"].get<double>(), res = b["rms_m"].get<double>();
-      const cv::Point p = at(z, res);
-      if (last) cv::line(img, *last, p, {40, 150, 40}, 1, cv::LINE_AA);
-      last = p;
-      cv::circle(img, p, 4, {40, 150, 40}, -1, cv::LINE_AA);
-      text(img, format("%.1f", 1e3 * res), p + cv::Point(-10, -9), 0.38);
-    }
+// The depth residual against distance, on an axis from 0 to the farthest bin,
+// in the image's right half above y0.
+void DrawDepthResiduals(const nlohmann::json& depth, int y0, int w, cv::Mat3b& img) {
+  const auto& bins = depth["rms_by_distance"];
+  double max_res = 1e-3, max_z = 0.5;
+  for (const auto& b : bins)
+    max_res = std::max(max_res, b["rms_m"].get<double>()),
+    max_z = std::max(max_z, b["z_m"].get<double>());
+  max_z = 0.5 * std::ceil(max_z / 0.5 + 0.25);
+  const int x1 = w / 2 + 30, x2 = w - 30;
+  auto at = [&](double z, double res) {
+    return cv::Point(x1 + static_cast<int>(z / max_z * (x2 - x1)),
+                     y0 - static_cast<int>(230 * res / max_res));
+  };
+  ReportText(img, "depth residual RMS (mm) against distance (m)", {x1, 25}, 0.5);
+  cv::line(img, {x1, y0}, {x2, y0}, {0, 0, 0});
+  for (double z = 0; z <= max_z + 1e-9; z += 0.5) {
+    const int x = at(z, 0).x;
+    cv::line(img, {x, y0}, {x, y0 + 5}, {0, 0, 0});
+    ReportText(img, Format("%.1f", z), {x - 10, y0 + 20}, 0.4);
   }
+  std::optional<cv::Point> last;
+  for (const auto& b : bins) {
+    const double z = b["z_m"].get<double>(), res = b["rms_m"].get<double>();
+    const cv::Point p = at(z, res);
+    if (last) cv::line(img, *last, p, {40, 150, 40}, 1, cv::LINE_AA);
+    last = p;
+    cv::circle(img, p, 4, {40, 150, 40}, -1, cv::LINE_AA);
+    ReportText(img, Format("%.1f", 1e3 * res), p + cv::Point(-10, -9), 0.38);
+  }
+}
+
+}  // namespace
+
+cv::Mat3b DrawCalibrationReport(const CalibrateReport& r) {
+  const std::vector<std::string> lines = HeadlineLines(r);
+  const int w = 900, y0 = 300, x0 = 50;
+  cv::Mat3b img(y0 + 50 + 25 * static_cast<int>(lines.size()), w, cv::Vec3b(255, 255, 255));
+  for (size_t i = 0; i < lines.size(); ++i)
+    ReportText(img, lines[i], {x0, y0 + 55 + 25 * static_cast<int>(i)});
+  DrawViewBars(r, x0, y0, w, img);
+  if (r.depth) DrawDepthResiduals(*r.depth, y0, w, img);
   return img;
 }
 

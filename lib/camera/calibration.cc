@@ -386,59 +386,38 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
   if (ec) throw IoError(path.string() + ": cannot rename into place: " + ec.message());
 }
 
-Calibration PresetCalibration(const std::string& name) {
-  Calibration c;
-  // Depth intrinsics shared by both presets: RGBDemo's, which the source paper prints.
-  c.depth_camera.fx = 594.21434211923247;
-  c.depth_camera.fy = 591.04053696870778;
-  c.depth_camera.cx = 339.30780975300314;
-  c.depth_camera.cy = 242.73913761751615;
-  if (name == "paper") {
-    c.depth_model = std::make_shared<TangentDepthModel>(0.1236, 3.5e-4, 1.18, 0.037);
-    c.provenance["source"] =
-        "source paper: depth intrinsics fx, fy, cx, cy and tangent model K = 12.36 cm, H = 3.5e-4 "
-        "rad, "
-        "L = 1.18 rad, O = 3.7 cm; no distortion, no RGB camera";
-    return c;
-  }
-  if (name == "rgbdemo") {
-    c.depth_camera.distortion = {-2.6386489753128833e-01, 9.9966832163729757e-01,
-                                 -7.6275862143610667e-04, 5.0350940090814270e-03,
-                                 -1.3053628089976321e+00};
-    PinholeCamera rgb;
-    rgb.fx = 5.2921508098293293e+02;
-    rgb.fy = 5.2556393630057437e+02;
-    rgb.cx = 3.2894272028759258e+02;
-    rgb.cy = 2.6748068171871557e+02;
-    rgb.distortion = {2.6451622333009589e-01, -8.3990749424620825e-01, -1.9922302173693159e-03,
-                      1.4371995932897616e-03, 9.1192465078713847e-01};
-    c.rgb_camera = rgb;
-    // RGBDemo publishes rgb_from_depth (P_rgb = R P_depth + T); store its inverse.
-    const cv::Matx33d R(9.9984628826577793e-01, 1.2635359098409581e-03, -1.7487233004436643e-02,
-                        -1.4779096108364480e-03, 9.9992385683542895e-01, -1.2251380107679535e-02,
-                        1.7470421412464927e-02, 1.2275341476520762e-02, 9.9977202419716948e-01);
-    const cv::Vec3d T(1.9985242312092553e-02, -7.4423738761617583e-04, -1.0916736334336222e-02);
-    // Re-orthonormalise (the published matrix is rounded) before inverting.
-    cv::SVD svd(cv::Mat(R), cv::SVD::FULL_UV);
-    const cv::Matx33d Rn(cv::Mat(svd.u * svd.vt));
-    c.depth_from_rgb = Rigid3d{Rn, T}.Inverse();
-    c.depth_model = std::make_shared<InverseDisparityDepthModel>(3.3309495161, -0.0030711016);
-    c.provenance["source"] =
-        "RGBDemo (Nicolas Burrus) Kinect v1 calibration: intrinsics, distortion, R and T, "
-        "depth = 1 / (-0.0030711016 raw + 3.3309495161)";
-    return c;
-  }
-  if (name == "kinect-synth") {
-    c = PresetCalibration("rgbdemo");
-    const double c1 = -1.0 / (8.0 * c.depth_camera.fx * kKinectBaselineM);
-    const double c0 = 1.0 - c1 * 759.0;  // raw 759 at 1 m, as RGBDemo's fit of a real Kinect
-    c.depth_model = std::make_shared<InverseDisparityDepthModel>(c0, c1);
-    c.provenance["source"] =
-        "kinect-synth: RGBDemo intrinsics, distortion and extrinsics; inverse-disparity depth "
-        "whose raw code "
-        "is 1/8 px of disparity over a 7.5 cm baseline (c1 = -1 / (8 fx b)), raw 759 at 1 m";
-    return c;
-  }
+namespace {
+
+// RGBDemo's Kinect v1 calibration on the shared depth intrinsics `c`.
+Calibration RgbdemoPreset(Calibration c) {
+  c.depth_camera.distortion = {-2.6386489753128833e-01, 9.9966832163729757e-01,
+                               -7.6275862143610667e-04, 5.0350940090814270e-03,
+                               -1.3053628089976321e+00};
+  PinholeCamera rgb;
+  rgb.fx = 5.2921508098293293e+02;
+  rgb.fy = 5.2556393630057437e+02;
+  rgb.cx = 3.2894272028759258e+02;
+  rgb.cy = 2.6748068171871557e+02;
+  rgb.distortion = {2.6451622333009589e-01, -8.3990749424620825e-01, -1.9922302173693159e-03,
+                    1.4371995932897616e-03, 9.1192465078713847e-01};
+  c.rgb_camera = rgb;
+  // RGBDemo publishes rgb_from_depth (P_rgb = R P_depth + T); store its inverse.
+  const cv::Matx33d R(9.9984628826577793e-01, 1.2635359098409581e-03, -1.7487233004436643e-02,
+                      -1.4779096108364480e-03, 9.9992385683542895e-01, -1.2251380107679535e-02,
+                      1.7470421412464927e-02, 1.2275341476520762e-02, 9.9977202419716948e-01);
+  const cv::Vec3d T(1.9985242312092553e-02, -7.4423738761617583e-04, -1.0916736334336222e-02);
+  // Re-orthonormalise (the published matrix is rounded) before inverting.
+  cv::SVD svd(cv::Mat(R), cv::SVD::FULL_UV);
+  const cv::Matx33d Rn(cv::Mat(svd.u * svd.vt));
+  c.depth_from_rgb = Rigid3d{Rn, T}.Inverse();
+  c.depth_model = std::make_shared<InverseDisparityDepthModel>(3.3309495161, -0.0030711016);
+  c.provenance["source"] =
+      "RGBDemo (Nicolas Burrus) Kinect v1 calibration: intrinsics, distortion, R and T, "
+      "depth = 1 / (-0.0030711016 raw + 3.3309495161)";
+  return c;
+}
+
+std::optional<Calibration> TumPreset(const std::string& name) {
   // TUM RGB-D "File Formats", intrinsic camera calibration of the Kinect: the
   // colour camera of each sequence group; the published depth is registered to it.
   struct Tum {
@@ -485,6 +464,39 @@ Calibration PresetCalibration(const std::string& name) {
     in.source = t.source;
     return CalibrationFromIntrinsics(in);
   }
+  return std::nullopt;
+}
+
+}  // namespace
+
+Calibration PresetCalibration(const std::string& name) {
+  Calibration c;
+  // Depth intrinsics shared by both presets: RGBDemo's, which the source paper prints.
+  c.depth_camera.fx = 594.21434211923247;
+  c.depth_camera.fy = 591.04053696870778;
+  c.depth_camera.cx = 339.30780975300314;
+  c.depth_camera.cy = 242.73913761751615;
+  if (name == "paper") {
+    c.depth_model = std::make_shared<TangentDepthModel>(0.1236, 3.5e-4, 1.18, 0.037);
+    c.provenance["source"] =
+        "source paper: depth intrinsics fx, fy, cx, cy and tangent model K = 12.36 cm, H = 3.5e-4 "
+        "rad, "
+        "L = 1.18 rad, O = 3.7 cm; no distortion, no RGB camera";
+    return c;
+  }
+  if (name == "rgbdemo") return RgbdemoPreset(c);
+  if (name == "kinect-synth") {
+    c = PresetCalibration("rgbdemo");
+    const double c1 = -1.0 / (8.0 * c.depth_camera.fx * kKinectBaselineM);
+    const double c0 = 1.0 - c1 * 759.0;  // raw 759 at 1 m, as RGBDemo's fit of a real Kinect
+    c.depth_model = std::make_shared<InverseDisparityDepthModel>(c0, c1);
+    c.provenance["source"] =
+        "kinect-synth: RGBDemo intrinsics, distortion and extrinsics; inverse-disparity depth "
+        "whose raw code "
+        "is 1/8 px of disparity over a 7.5 cm baseline (c1 = -1 / (8 fx b)), raw 759 at 1 m";
+    return c;
+  }
+  if (std::optional<Calibration> tum = TumPreset(name)) return *tum;
   if (name == "sr305") {
     SensorIntrinsics in;
     in.fx = in.fy = 476.007;

@@ -2,7 +2,9 @@
 // evaluation, the calibration fits and the benchmarks.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <iterator>
 #include <map>
 #include <utility>
 #include <vector>
@@ -16,6 +18,24 @@ namespace depthgrasp {
 double Percentile(std::vector<double> values, double p);
 // Several quantiles of one sample, sorted once.
 std::vector<double> Percentiles(std::vector<double> values, const std::vector<double>& ps);
+
+// The p-quantile as one of the values, for robust estimates inside the
+// algorithms (medians of residuals, depths in a window): the value of rank
+// round(p (n - 1)), so the median of an even count is the upper of the middle
+// two. Found by a partial sort that reorders [begin, end) in place (no copy,
+// no interpolation: the per-frame paths take thousands). The range must be
+// non-empty and hold no NaN. Percentile is for the figures reported.
+template <typename It>
+typename std::iterator_traits<It>::value_type OrderStatistic(It begin, It end, double p) {
+  const auto n = static_cast<double>(std::distance(begin, end));
+  const It k = begin + static_cast<std::ptrdiff_t>(std::clamp(p, 0.0, 1.0) * (n - 1) + 0.5);
+  std::nth_element(begin, k, end);
+  return *k;
+}
+template <typename T>
+T OrderStatistic(std::vector<T>& v, double p) {
+  return OrderStatistic(v.begin(), v.end(), p);
+}
 
 // The difference of a quantile between two paired samples, a[i] - b[i] taken
 // from the same moment (one frame's filtered and raw error), with a 95 %

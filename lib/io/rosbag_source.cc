@@ -214,6 +214,31 @@ struct RosbagSource::Impl {
   std::string Where(int64_t index) const {
     return path.string() + ": topic " + topic + ": message " + std::to_string(index);
   }
+  // The calibration from the camera_info beside the depth topic, else the one
+  // nearest it in the topic tree.
+  void ReadCameraInfoNearest(const std::vector<std::string>& infos) {
+    const std::string ns = CameraNamespace(topic);
+    size_t best = 0;
+    for (const auto& t : infos) {
+      const size_t p = t == ns + "/camera_info" ? std::string::npos : CommonPrefix(t, ns);
+      if (info_topic.empty() || p > best) info_topic = t, best = p;
+    }
+    if (info_topic.empty()) return;
+    intrinsics = ReadCameraInfo(bag, info_topic, path.string());
+    if (intrinsics)
+      intrinsics->registered_to_rgb = topic.find("depth_registered") != std::string::npos;
+  }
+  // Colour from the colour topic nearest the depth topic, each depth image
+  // paired with the colour image nearest in time.
+  void PairColour(const std::vector<std::pair<std::string, std::string>>& colour_topics) {
+    size_t best_prefix = 0;
+    for (const auto& [t, type] : colour_topics)
+      if (rgb_topic.empty() || CommonPrefix(t, topic) > best_prefix)
+        rgb_topic = t, rgb_datatype = type, best_prefix = CommonPrefix(t, topic);
+    const std::vector<double> rgb_stamps =
+        ReadImageTopic(bag, rgb_topic, rgb_datatype, path.string(), &rgb_msgs);
+    rgb_of_depth = AssociateByTime(depth_stamps, rgb_stamps, kTumMaxAssociationS);
+  }
 };
 
 RosbagSource::RosbagSource(const fs::path& bag, Options options) : impl_(std::make_unique<Impl>()) {
@@ -289,27 +314,8 @@ RosbagSource::RosbagSource(const fs::path& bag, Options options) : impl_(std::ma
         m.depth_stamps[i] = m.depth_msgs[i].getTime().toSec();
       m.stamps = "bag receive times (the header stamps are zero)";
     }
-    // camera_info beside the image, else the one nearest in the topic tree.
-    const std::string ns = CameraNamespace(m.topic);
-    size_t best = 0;
-    for (const auto& t : infos) {
-      const size_t p = t == ns + "/camera_info" ? std::string::npos : CommonPrefix(t, ns);
-      if (m.info_topic.empty() || p > best) m.info_topic = t, best = p;
-    }
-    if (!m.info_topic.empty()) {
-      m.intrinsics = ReadCameraInfo(m.bag, m.info_topic, bag.string());
-      if (m.intrinsics)
-        m.intrinsics->registered_to_rgb = m.topic.find("depth_registered") != std::string::npos;
-    }
-    if (options.load_rgb && !colour_topics.empty()) {
-      size_t best_prefix = 0;
-      for (const auto& [t, type] : colour_topics)
-        if (m.rgb_topic.empty() || CommonPrefix(t, m.topic) > best_prefix)
-          m.rgb_topic = t, m.rgb_datatype = type, best_prefix = CommonPrefix(t, m.topic);
-      const std::vector<double> rgb_stamps =
-          ReadImageTopic(m.bag, m.rgb_topic, m.rgb_datatype, bag.string(), &m.rgb_msgs);
-      m.rgb_of_depth = AssociateByTime(m.depth_stamps, rgb_stamps, kTumMaxAssociationS);
-    }
+    m.ReadCameraInfoNearest(infos);
+    if (options.load_rgb && !colour_topics.empty()) m.PairColour(colour_topics);
     m.rgb_of_depth.resize(m.depth_msgs.size(), -1);
   } catch (const rosbag::BagException& e) {
     throw DataError({bag.string()}, std::string("not a readable ROS1 bag: ") + e.what());

@@ -341,6 +341,25 @@ void RethrowFailure(const std::exception_ptr& failure, const LiveOptions& o, int
   }
 }
 
+// Opens the window before the stream starts, so that its set-up costs no frames.
+void OpenLiveWindow(const PinholeCamera& depth_camera) {
+  media::OpenWindow(kWindow);
+  media::ShowInWindow(kWindow,
+                      cv::Mat3b(depth_camera.height, 2 * depth_camera.width, cv::Vec3b(0, 0, 0)));
+  media::WaitKey(1);
+}
+
+// Shows a frame's window image (`show`) and writes it to `png` (if named);
+// true when the user closed the window (q or Esc).
+bool ShowLiveWindow(const cv::Mat3b& image, bool show, const fs::path& png) {
+  if (!png.empty() && !media::WriteImage(png, image))
+    throw IoError(png.string() + ": cannot write PNG");
+  if (!show) return false;
+  media::ShowInWindow(kWindow, image);
+  const int key = media::WaitKey(1);
+  return key == 'q' || key == 27;
+}
+
 }  // namespace
 
 LiveSummary RunLive(const LiveOptions& options) {
@@ -362,12 +381,7 @@ LiveSummary RunLive(const LiveOptions& options) {
   std::unique_ptr<AppRun> app = AppRun::Make(o.app, calib, kKinectFps);
   TrackSession session(o.tracker, {}, calib, outputs.out.staging());
   const bool show = !o.headless && DisplayForWindow(), draw = show || !o.window_png.empty();
-  if (show) {  // opened before the stream starts, so its set-up costs no frames
-    media::OpenWindow(kWindow);
-    media::ShowInWindow(kWindow, cv::Mat3b(calib.depth_camera.height, 2 * calib.depth_camera.width,
-                                           cv::Vec3b(0, 0, 0)));
-    media::WaitKey(1);
-  }
+  if (show) OpenLiveWindow(calib.depth_camera);
   // The stream starts once everything downstream is ready for its first frame.
   FreenectSource source(o.device);
   const auto wall0 = std::chrono::steady_clock::now();
@@ -411,16 +425,10 @@ LiveSummary RunLive(const LiveOptions& options) {
       ++summary.frames;
       progress.Advance();
       if (!draw) continue;
-      const cv::Mat3b image = WindowImage(session, haptics.get(), app.get(), calib.depth_camera);
-      if (!o.window_png.empty() && !media::WriteImage(o.window_png, image))
-        throw IoError(o.window_png.string() + ": cannot write PNG");
-      if (show) {
-        media::ShowInWindow(kWindow, image);
-        const int key = media::WaitKey(1);
-        if (key == 'q' || key == 27) {
-          summary.stopped_because = "window closed";
-          break;
-        }
+      if (ShowLiveWindow(WindowImage(session, haptics.get(), app.get(), calib.depth_camera), show,
+                         o.window_png)) {
+        summary.stopped_because = "window closed";
+        break;
       }
     }
   } catch (const Interrupted&) {

@@ -331,14 +331,13 @@ cv::Mat3b DrawReport(const std::vector<double>& median_mm, const std::vector<dou
 
 }  // namespace
 
-BatchManifest BatchManifest::Read(const fs::path& file_in) {
-  BatchManifest m;
-  m.file = fs::absolute(file_in).lexically_normal();
-  const std::string file = file_in.string();
-  const fs::path base = m.file.parent_path();
+namespace {
+
+// The manifest's YAML: a map of the known fields.
+YAML::Node LoadManifest(const fs::path& path, const std::string& file) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(m.file.string());
+    root = YAML::LoadFile(path.string());
   } catch (const YAML::BadFile&) {
     throw DataError({file}, "cannot read the manifest");
   } catch (const YAML::Exception& e) {
@@ -353,8 +352,13 @@ BatchManifest BatchManifest::Read(const fs::path& file_in) {
                                   ": unknown field (expected recordings, captures, steps, options, "
                                   "output)");
   }
-  // Steps, in the order they run (capture sets are calibrated whether or not
-  // the list names calibrate).
+  return root;
+}
+
+// The steps the manifest names, with calibrate (capture sets are calibrated
+// whether or not the list names it); into `steps` in the order they run.
+std::set<std::string> ReadSteps(const YAML::Node& root, const std::string& file,
+                                std::vector<std::string>* steps_in_order) {
   const YAML::Node steps = root["steps"];
   const bool has_recordings = static_cast<bool>(root["recordings"]);
   if (has_recordings && (!steps || !steps.IsSequence() || steps.size() == 0))
@@ -372,9 +376,38 @@ BatchManifest BatchManifest::Read(const fs::path& file_in) {
     named.insert(s);
   }
   for (const auto& s : BatchSteps())
-    if (named.count(s)) m.steps.push_back(s);
+    if (named.count(s)) steps_in_order->push_back(s);
   if (named.count("evaluate") && !named.count("track"))
     throw DataError({file}, "steps: evaluate scores the track step's output: add track");
+  return named;
+}
+
+// A capture set's board, layout and square size (`field`: its place in the manifest).
+BatchRecording CaptureSpec(const YAML::Node& c, const std::string& file, const std::string& field) {
+  if (!c.IsMap()) throw DataError({file}, field + ": expected {path, board, square_mm, layout}");
+  BatchRecording b;
+  b.capture = true;
+  if (c["board"]) b.board = Scalar(c["board"], file, field + ".board");
+  if (c["layout"]) b.layout = Scalar(c["layout"], file, field + ".layout");
+  if (c["square_mm"]) {
+    const std::string v = Scalar(c["square_mm"], file, field + ".square_mm");
+    char* end = nullptr;
+    b.square_mm = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || !(b.square_mm > 0))
+      throw DataError({file}, field + ".square_mm = '" + v + "': expected a size in mm > 0");
+  }
+  return b;
+}
+
+}  // namespace
+
+BatchManifest BatchManifest::Read(const fs::path& file_in) {
+  BatchManifest m;
+  m.file = fs::absolute(file_in).lexically_normal();
+  const std::string file = file_in.string();
+  const fs::path base = m.file.parent_path();
+  const YAML::Node root = LoadManifest(m.file, file);
+  const std::set<std::string> named = ReadSteps(root, file, &m.steps);
   m.options = ReadStepOptions(root["options"], named, file);
   // Recordings.
   const YAML::Node recs = root["recordings"];
@@ -415,18 +448,7 @@ BatchManifest BatchManifest::Read(const fs::path& file_in) {
   for (size_t i = 0; caps && i < caps.size(); ++i) {
     const std::string field = "captures[" + std::to_string(i) + "]";
     const YAML::Node c = caps[i];
-    if (!c.IsMap()) throw DataError({file}, field + ": expected {path, board, square_mm, layout}");
-    BatchRecording b;
-    b.capture = true;
-    if (c["board"]) b.board = Scalar(c["board"], file, field + ".board");
-    if (c["layout"]) b.layout = Scalar(c["layout"], file, field + ".layout");
-    if (c["square_mm"]) {
-      const std::string v = Scalar(c["square_mm"], file, field + ".square_mm");
-      char* end = nullptr;
-      b.square_mm = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !(b.square_mm > 0))
-        throw DataError({file}, field + ".square_mm = '" + v + "': expected a size in mm > 0");
-    }
+    BatchRecording b = CaptureSpec(c, file, field);
     for (const fs::path& p :
          Expand(base, Scalar(c["path"], file, field + ".path"), file, field + ".path")) {
       b.path = p;

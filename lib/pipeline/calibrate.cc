@@ -189,12 +189,9 @@ void WriteReportFigure(const fs::path& path, const fs::path& json, const Calibra
   fs::rename(png, path);
 }
 
-}  // namespace
-
-CalibrateReport RunCalibrate(const CalibrateOptions& o) {
-  std::string why;
-  if (!o.Check(&why)) throw UsageError(why);
-  CheckOutputFree(o.output, o.overwrite);
+// The capture images the layout calibrates from, sorted (NNNN-ir.png,
+// NNNN-c1.png|jpg, or every image).
+std::vector<fs::path> CaptureImages(const CalibrateOptions& o) {
   if (!fs::is_directory(o.captures))
     throw DataError({o.captures.string()}, "not a folder of captures");
   std::vector<fs::path> files;
@@ -211,15 +208,19 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
                                            : o.layout == "rgb"
                                                ? "no NNNN-c1.png or NNNN-c1.jpg images (layout rgb)"
                                                : "no images (layout images)");
-  CalibrateReport report;
-  report.layout = o.layout;
+  return files;
+}
+
+// The cameras from the boards' corners: the one camera of the images, or with
+// the ir layout and RGB images beside the IR ones (NNNN-c1.png|jpg), both
+// cameras and the depth-to-RGB pose as one fit.
+void FitCameras(const CalibrateOptions& o, const std::vector<fs::path>& files,
+                CalibrateReport* report) {
   cv::Size size;
   const std::vector<calibration::View> views =
       FindBoards(files, o.board, "calibrate: finding boards", &size);
   for (const auto& v : views)
-    if (v.corners.empty()) report.no_board.push_back(v.name);
-  // The ir layout with RGB images beside the IR ones (NNNN-c1.png|jpg): both
-  // cameras and the depth-to-RGB pose from the corners, as one fit.
+    if (v.corners.empty()) report->no_board.push_back(v.name);
   std::vector<fs::path> rgb_files;
   if (o.layout == "ir")
     for (const fs::path& f : files) {
@@ -233,87 +234,111 @@ CalibrateReport RunCalibrate(const CalibrateOptions& o) {
     cv::Size rgb_size;
     const std::vector<calibration::View> rgb_views =
         FindBoards(rgb_files, o.board, "calibrate: finding boards (RGB)", &rgb_size);
-    report.stereo =
+    report->stereo =
         calibration::CalibrateStereo(views, size, rgb_views, rgb_size, o.board, o.intrinsics,
                                      "IR camera (NNNN-ir.png)", "RGB camera (NNNN-c1 images)");
-    report.intrinsics = report.stereo->depth;
+    report->intrinsics = report->stereo->depth;
   } else {
-    report.intrinsics = calibration::CalibrateIntrinsics(views, o.board, size, o.intrinsics);
+    report->intrinsics = calibration::CalibrateIntrinsics(views, o.board, size, o.intrinsics);
   }
-  const PinholeCamera cam = report.intrinsics.camera;
-  report.coverage = CoverageJson(views, report.intrinsics, o.board,
-                                 o.layout == "rgb"  ? "RGB camera"
-                                 : o.layout == "ir" ? "IR camera"
-                                                    : "camera");
+  report->coverage = CoverageJson(views, report->intrinsics, o.board,
+                                  o.layout == "rgb"  ? "RGB camera"
+                                  : o.layout == "ir" ? "IR camera"
+                                                     : "camera");
+}
+
+// The ir layout's calibration: the depth model fitted to the raw depth on the
+// boards the IR camera saw (pose-only views too: far boards for the depth fit).
+Calibration IrLayoutCalibration(const CalibrateOptions& o, const std::vector<fs::path>& files,
+                                CalibrateReport* report) {
+  const PinholeCamera& cam = report->intrinsics.camera;
+  const BackProjector projector(cam);
+  std::vector<calibration::DepthSample> samples;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const auto& vr = report->intrinsics.views[i];
+    if (!vr.used && !vr.pose_only) continue;
+    const auto view = DepthBeside(files[i], static_cast<int64_t>(i));
+    if (!view) continue;
+    const auto s =
+        calibration::BoardDepthSamples(view->second, projector, o.board, vr.cam_from_board);
+    samples.insert(samples.end(), s.begin(), s.end());
+  }
+  const calibration::DepthFit fit = calibration::FitDepthModel(samples, o.depth_model);
+  report->depth = fit.ToJson();
+  Calibration c;
+  c.depth_camera = cam;
+  if (report->stereo) {
+    c.rgb_camera = report->stereo->rgb.camera;
+    c.depth_from_rgb = report->stereo->rgb_from_depth.Inverse();
+  }
+  c.depth_model = std::shared_ptr<DepthModel>(fit.model->Clone());
+  c.provenance["source"] = "depthgrasp calibrate --layout ir on " + o.captures.string();
+  c.provenance["created"] = IsoTimestampUtc();
+  return c;
+}
+
+// The rgb layout's calibration: the RGB camera's board poses, and the depth
+// camera, its pose and depth model from the panel planes (with depth-only
+// views: NNNN-d.pgm with no RGB image beside it).
+Calibration RgbLayoutCalibration(const CalibrateOptions& o, const std::vector<fs::path>& files,
+                                 CalibrateReport* report) {
+  std::vector<calibration::PlaneView> planes;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const auto& vr = report->intrinsics.views[i];
+    if (!vr.used && !vr.pose_only) continue;  // pose-only views: far boards for the depth fit
+    auto view = DepthBeside(files[i], static_cast<int64_t>(i));
+    if (!view) continue;
+    planes.push_back({view->first, std::move(view->second), vr.cam_from_board});
+  }
+  for (const fs::path& d : DepthOnlyImages(o.captures)) {
+    const std::string stem = d.filename().string().substr(0, d.filename().string().size() - 6);
+    planes.push_back(
+        {stem, ReadDepthPgm(d, ByteOrderMode::kAuto, static_cast<int64_t>(planes.size())).depth,
+         std::nullopt});
+  }
+  std::stable_sort(planes.begin(), planes.end(),
+                   [](const auto& a, const auto& b) { return a.name < b.name; });
+  calibration::PlaneFitOptions po;
+  po.initial = LoadCalibration(o.initial);
+  po.disparity_distortion = o.disparity_distortion;
+  if (!o.depth_prior.empty()) po.depth_prior = LoadCalibration(o.depth_prior).depth_camera;
+  po.depth_prior_sigma_px = o.depth_prior_sigma_px;
+  const calibration::PlaneFit fit = calibration::FitDepthFromPlanes(planes, o.board, po);
+  report->depth = fit.ToJson();
+  Calibration c;
+  c.depth_camera = fit.depth_camera;
+  c.rgb_camera = report->intrinsics.camera;
+  c.depth_from_rgb = fit.depth_from_rgb;
+  c.depth_model = std::make_shared<InverseDisparityDepthModel>(fit.c0_per_m, fit.c1_per_m);
+  if (fit.distortion)
+    c.disparity_distortion = std::make_shared<DisparityDistortion>(*fit.distortion);
+  report->notes = fit.notes;
+  c.provenance["source"] = "depthgrasp calibrate --layout rgb on " + o.captures.string();
+  c.provenance["created"] = IsoTimestampUtc();
+  return c;
+}
+
+}  // namespace
+
+CalibrateReport RunCalibrate(const CalibrateOptions& o) {
+  std::string why;
+  if (!o.Check(&why)) throw UsageError(why);
+  CheckOutputFree(o.output, o.overwrite);
+  const std::vector<fs::path> files = CaptureImages(o);
+  CalibrateReport report;
+  report.layout = o.layout;
+  FitCameras(o, files, &report);
 
   // The calibration, its report and its figure appear together or not at all.
   const fs::path out_dir = fs::absolute(o.output).parent_path();
   const std::string stem = (out_dir / o.output.stem()).string();
   StagedFiles out({o.output, stem + "_report.json", stem + "_report.png"}, o.overwrite);
-  if (o.layout == "ir") {
-    const BackProjector projector(cam);
-    std::vector<calibration::DepthSample> samples;
-    for (size_t i = 0; i < files.size(); ++i) {
-      const auto& vr = report.intrinsics.views[i];
-      if (!vr.used && !vr.pose_only) continue;  // pose-only views: far boards for the depth fit
-      const auto view = DepthBeside(files[i], static_cast<int64_t>(i));
-      if (!view) continue;
-      const auto s =
-          calibration::BoardDepthSamples(view->second, projector, o.board, vr.cam_from_board);
-      samples.insert(samples.end(), s.begin(), s.end());
-    }
-    const calibration::DepthFit fit = calibration::FitDepthModel(samples, o.depth_model);
-    report.depth = fit.ToJson();
-    Calibration c;
-    c.depth_camera = cam;
-    if (report.stereo) {
-      c.rgb_camera = report.stereo->rgb.camera;
-      c.depth_from_rgb = report.stereo->rgb_from_depth.Inverse();
-    }
-    c.depth_model = std::shared_ptr<DepthModel>(fit.model->Clone());
-    c.provenance["source"] = "depthgrasp calibrate --layout ir on " + o.captures.string();
-    c.provenance["created"] = IsoTimestampUtc();
-    WriteCalibration(out.staging(0), c);
-  } else if (o.layout == "rgb") {
-    // The RGB camera's board poses; the depth camera from the panel planes.
-    std::vector<calibration::PlaneView> planes;
-    for (size_t i = 0; i < files.size(); ++i) {
-      const auto& vr = report.intrinsics.views[i];
-      if (!vr.used && !vr.pose_only) continue;  // pose-only views: far boards for the depth fit
-      auto view = DepthBeside(files[i], static_cast<int64_t>(i));
-      if (!view) continue;
-      planes.push_back({view->first, std::move(view->second), vr.cam_from_board});
-    }
-    // Depth-only views: NNNN-d.pgm with no RGB image beside it.
-    for (const fs::path& d : DepthOnlyImages(o.captures)) {
-      const std::string stem = d.filename().string().substr(0, d.filename().string().size() - 6);
-      planes.push_back(
-          {stem, ReadDepthPgm(d, ByteOrderMode::kAuto, static_cast<int64_t>(planes.size())).depth,
-           std::nullopt});
-    }
-    std::stable_sort(planes.begin(), planes.end(),
-                     [](const auto& a, const auto& b) { return a.name < b.name; });
-    calibration::PlaneFitOptions po;
-    po.initial = LoadCalibration(o.initial);
-    po.disparity_distortion = o.disparity_distortion;
-    if (!o.depth_prior.empty()) po.depth_prior = LoadCalibration(o.depth_prior).depth_camera;
-    po.depth_prior_sigma_px = o.depth_prior_sigma_px;
-    const calibration::PlaneFit fit = calibration::FitDepthFromPlanes(planes, o.board, po);
-    report.depth = fit.ToJson();
-    Calibration c;
-    c.depth_camera = fit.depth_camera;
-    c.rgb_camera = cam;
-    c.depth_from_rgb = fit.depth_from_rgb;
-    c.depth_model = std::make_shared<InverseDisparityDepthModel>(fit.c0_per_m, fit.c1_per_m);
-    if (fit.distortion)
-      c.disparity_distortion = std::make_shared<DisparityDistortion>(*fit.distortion);
-    report.notes = fit.notes;
-    c.provenance["source"] = "depthgrasp calibrate --layout rgb on " + o.captures.string();
-    c.provenance["created"] = IsoTimestampUtc();
-    WriteCalibration(out.staging(0), c);
-  } else {
-    WriteIntrinsicsOnly(out.staging(0), cam, report.intrinsics.rms_px);
-  }
+  if (o.layout == "ir")
+    WriteCalibration(out.staging(0), IrLayoutCalibration(o, files, &report));
+  else if (o.layout == "rgb")
+    WriteCalibration(out.staging(0), RgbLayoutCalibration(o, files, &report));
+  else
+    WriteIntrinsicsOnly(out.staging(0), report.intrinsics.camera, report.intrinsics.rms_px);
   const std::vector<std::string> warnings = CaptureWarnings(report);
   report.notes.insert(report.notes.begin(), warnings.begin(), warnings.end());
   nlohmann::json j = SummaryHeader("calibrate", o.ToJson());

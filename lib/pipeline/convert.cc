@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <mutex>
 
@@ -258,6 +259,49 @@ std::unique_ptr<TumWriter> MakeTumWriter(const ConvertOptions& options, const Ca
       staging, IntrinsicsOf(*rgb ? **rgb : calib.depth_camera, rgb->has_value()));
 }
 
+// Every frame of options' range through `each`, in parallel where the source
+// reads frames at random; a bad frame goes to `bad` (called inside the catch,
+// where it may rethrow).
+void ConvertFrames(FrameSource* source, const ConvertOptions& options,
+                   const std::function<void(const RawFrame&)>& each,
+                   const std::function<void(int64_t, const DataError&)>& bad) {
+  if (source->SupportsRandomAccess()) {
+    const int64_t count = *source->FrameCount();
+    const int64_t end = options.end_frame < 0 ? count : std::min(options.end_frame, count);
+    if (options.first_frame >= count)
+      throw UsageError("frames: first frame " + std::to_string(options.first_frame) +
+                       " is past the end (" + std::to_string(count) + " frames)");
+    Progress progress("convert", end - options.first_frame);
+    ParallelFor(end - options.first_frame, options.jobs, [&](int64_t k) {
+      ThrowIfInterrupted();
+      const int64_t index = options.first_frame + k;
+      try {
+        each(source->Read(index));
+      } catch (const DataError& e) {
+        bad(index, e);
+      }
+      progress.Advance();
+    });
+    progress.Finish();
+    return;
+  }
+  Progress progress("convert", 0);
+  RawFrame frame;
+  for (int64_t index = 0;; ++index) {
+    ThrowIfInterrupted();
+    if (options.end_frame >= 0 && index >= options.end_frame) break;
+    try {
+      if (!source->Next(&frame)) break;
+      if (index < options.first_frame) continue;
+      each(frame);
+    } catch (const DataError& e) {
+      bad(index, e);
+    }
+    progress.Advance();
+  }
+  progress.Finish();
+}
+
 }  // namespace
 
 ConvertSummary RunConvert(const ConvertOptions& options) {
@@ -310,41 +354,8 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
     summary.skipped.push_back({index, e.what()});
   };
 
-  if (source->SupportsRandomAccess()) {
-    const int64_t count = *source->FrameCount();
-    const int64_t end = options.end_frame < 0 ? count : std::min(options.end_frame, count);
-    if (options.first_frame >= count)
-      throw UsageError("frames: first frame " + std::to_string(options.first_frame) +
-                       " is past the end (" + std::to_string(count) + " frames)");
-    Progress progress("convert", end - options.first_frame);
-    ParallelFor(end - options.first_frame, options.jobs, [&](int64_t k) {
-      ThrowIfInterrupted();
-      const int64_t index = options.first_frame + k;
-      try {
-        record(convert_one(source->Read(index)));
-      } catch (const DataError& e) {
-        handle_bad(index, e);
-      }
-      progress.Advance();
-    });
-    progress.Finish();
-  } else {
-    Progress progress("convert", 0);
-    RawFrame frame;
-    for (int64_t index = 0;; ++index) {
-      ThrowIfInterrupted();
-      if (options.end_frame >= 0 && index >= options.end_frame) break;
-      try {
-        if (!source->Next(&frame)) break;
-        if (index < options.first_frame) continue;
-        record(convert_one(frame));
-      } catch (const DataError& e) {
-        handle_bad(index, e);
-      }
-      progress.Advance();
-    }
-    progress.Finish();
-  }
+  ConvertFrames(
+      source.get(), options, [&](const RawFrame& f) { record(convert_one(f)); }, handle_bad);
   SortSkippedAndCheckWritten(options, &summary);
   summary.invalid_pixel_share = invalid_sum / static_cast<double>(summary.frames_written);
   summary.depth_min_m = std::isfinite(zmin) ? zmin : 0.0;

@@ -74,6 +74,78 @@ Shape Shape::Quad(const cv::Vec3d& c, const cv::Matx33d& R, double hx, double hy
   return s;
 }
 
+namespace {
+
+// A capsule: the infinite cylinder about a-b, clipped to the segment, then the end spheres.
+bool CapsuleHit(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_min, double t_max,
+                double* t, cv::Vec3d* n) {
+  const cv::Vec3d ba = s.b - s.a, oa = o - s.a;
+  const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa),
+               oaoa = oa.dot(oa), rdrd = d.dot(d);
+  const double qa = baba * rdrd - bard * bard, qb = baba * rdoa - baoa * bard,
+               qc = baba * oaoa - baoa * baoa - s.radius * s.radius * baba;
+  const double h = qb * qb - qa * qc;
+  if (h < 0) return false;
+  bool found = false;
+  if (qa > 1e-18) {
+    const double tc = (-qb - std::sqrt(h)) / qa;
+    const double y = baoa + tc * bard;
+    if (tc > t_min && tc < t_max && y > 0 && y < baba) {
+      *t = tc;
+      *n = (oa + tc * d - ba * (y / baba)) / s.radius;
+      found = true;
+    }
+  }
+  if (!found) {
+    double best = t_max;
+    for (const cv::Vec3d& c : {s.a, s.b}) {
+      double tc;
+      if (SphereRoot(o - c, d, s.radius, t_min, best, &tc)) {
+        best = tc;
+        *t = tc;
+        *n = (o + tc * d - c) / s.radius;
+        found = true;
+      }
+    }
+  }
+  return found;
+}
+
+// An oriented box: the slabs of its three axes in its own frame.
+bool BoxHit(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_min, double t_max,
+            double* t, cv::Vec3d* n) {
+  const cv::Matx33d Rt = s.R.t();
+  const cv::Vec3d ol = Rt * (o - s.a), dl = Rt * d;
+  double t0 = -std::numeric_limits<double>::infinity(),
+         t1 = std::numeric_limits<double>::infinity();
+  int axis0 = -1, axis1 = -1;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(dl[k]) < 1e-15) {
+      if (ol[k] < -s.half[k] || ol[k] > s.half[k]) return false;
+      continue;
+    }
+    double a = (-s.half[k] - ol[k]) / dl[k], b = (s.half[k] - ol[k]) / dl[k];
+    if (a > b) std::swap(a, b);
+    if (a > t0) t0 = a, axis0 = k;
+    if (b < t1) t1 = b, axis1 = k;
+    if (t0 > t1) return false;
+  }
+  int axis;
+  if (t0 > t_min)
+    *t = t0, axis = axis0;
+  else if (t1 > t_min)
+    *t = t1, axis = axis1;
+  else
+    return false;
+  if (*t >= t_max || axis < 0) return false;
+  cv::Vec3d nl(0, 0, 0);
+  nl[axis] = 1;
+  *n = s.R * nl;
+  return true;
+}
+
+}  // namespace
+
 bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_min, double t_max,
                Hit* hit) {
   double t = 0;
@@ -84,40 +156,9 @@ bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_
       n = (o + t * d - s.a) / s.radius;
       break;
     }
-    case ShapeType::kCapsule: {
-      // Infinite cylinder about a-b, clipped to the segment, then the end spheres.
-      const cv::Vec3d ba = s.b - s.a, oa = o - s.a;
-      const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa),
-                   oaoa = oa.dot(oa), rdrd = d.dot(d);
-      const double qa = baba * rdrd - bard * bard, qb = baba * rdoa - baoa * bard,
-                   qc = baba * oaoa - baoa * baoa - s.radius * s.radius * baba;
-      const double h = qb * qb - qa * qc;
-      if (h < 0) return false;
-      bool found = false;
-      if (qa > 1e-18) {
-        const double tc = (-qb - std::sqrt(h)) / qa;
-        const double y = baoa + tc * bard;
-        if (tc > t_min && tc < t_max && y > 0 && y < baba) {
-          t = tc;
-          n = (oa + tc * d - ba * (y / baba)) / s.radius;
-          found = true;
-        }
-      }
-      if (!found) {
-        double best = t_max;
-        for (const cv::Vec3d& c : {s.a, s.b}) {
-          double tc;
-          if (SphereRoot(o - c, d, s.radius, t_min, best, &tc)) {
-            best = tc;
-            t = tc;
-            n = (o + tc * d - c) / s.radius;
-            found = true;
-          }
-        }
-      }
-      if (!found) return false;
+    case ShapeType::kCapsule:
+      if (!CapsuleHit(s, o, d, t_min, t_max, &t, &n)) return false;
       break;
-    }
     case ShapeType::kEllipsoid: {
       const cv::Matx33d Rt = s.R.t();
       const cv::Vec3d ol = Rt * (o - s.a), dl = Rt * d;
@@ -130,36 +171,9 @@ bool Intersect(const Shape& s, const cv::Vec3d& o, const cv::Vec3d& d, double t_
                                         pl[2] / (s.half[2] * s.half[2])));
       break;
     }
-    case ShapeType::kBox: {
-      const cv::Matx33d Rt = s.R.t();
-      const cv::Vec3d ol = Rt * (o - s.a), dl = Rt * d;
-      double t0 = -std::numeric_limits<double>::infinity(),
-             t1 = std::numeric_limits<double>::infinity();
-      int axis0 = -1, axis1 = -1;
-      for (int k = 0; k < 3; ++k) {
-        if (std::abs(dl[k]) < 1e-15) {
-          if (ol[k] < -s.half[k] || ol[k] > s.half[k]) return false;
-          continue;
-        }
-        double a = (-s.half[k] - ol[k]) / dl[k], b = (s.half[k] - ol[k]) / dl[k];
-        if (a > b) std::swap(a, b);
-        if (a > t0) t0 = a, axis0 = k;
-        if (b < t1) t1 = b, axis1 = k;
-        if (t0 > t1) return false;
-      }
-      int axis;
-      if (t0 > t_min)
-        t = t0, axis = axis0;
-      else if (t1 > t_min)
-        t = t1, axis = axis1;
-      else
-        return false;
-      if (t >= t_max || axis < 0) return false;
-      cv::Vec3d nl(0, 0, 0);
-      nl[axis] = 1;
-      n = s.R * nl;
+    case ShapeType::kBox:
+      if (!BoxHit(s, o, d, t_min, t_max, &t, &n)) return false;
       break;
-    }
     case ShapeType::kPlane: {
       const double denom = s.b.dot(d);
       if (std::abs(denom) < 1e-15) return false;

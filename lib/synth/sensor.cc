@@ -306,6 +306,8 @@ cv::Mat1b KinectSensor::RenderIr(const Scene& scene, uint64_t seed) const {
     if (shaded(i)[0] > 0) lit.push_back(shaded(i)[0]);
   double gain = 1.0;
   if (!lit.empty()) {
+    // The rank floor(0.995 (n - 1)), not OrderStatistic's rounded one: every
+    // render's IR gain since the first seeds, which one seed must repeat.
     auto q = lit.begin() + static_cast<std::ptrdiff_t>(0.995 * (lit.size() - 1));
     std::nth_element(lit.begin(), q, lit.end());
     if (*q > 0) gain = 230.0 / *q;

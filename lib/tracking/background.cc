@@ -8,6 +8,7 @@
 
 #include "core/check.h"
 #include "core/error.h"
+#include "core/stats.h"
 
 namespace depthgrasp {
 
@@ -71,14 +72,10 @@ void BackgroundModel::Finish() {
         threshold_(v, u) = far_(v, u) = std::numeric_limits<float>::infinity();
         continue;
       }
-      auto mid = samples.begin() + samples.size() / 2;
-      std::nth_element(samples.begin(), mid, samples.end());
-      const float median = *mid;
+      const float median = OrderStatistic(samples, 0.5);
       deviations.clear();
       for (float z : samples) deviations.push_back(std::abs(z - median));
-      auto dmid = deviations.begin() + deviations.size() / 2;
-      std::nth_element(deviations.begin(), dmid, deviations.end());
-      Set(v, u, median, 1.4826 * *dmid);
+      Set(v, u, median, 1.4826 * OrderStatistic(deviations, 0.5));
     }
   }
   frames_.clear();

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/stats.h"
+
 namespace depthgrasp {
 
 std::optional<Circle> FitCircle(const std::vector<cv::Point2f>& pts) {
@@ -49,9 +51,7 @@ float MedianResidual(const std::vector<cv::Point2f>& points, const Circle& c,
   Residuals(points, c, residuals);
   if (residuals->empty()) return 0;
   *sorted = *residuals;
-  const auto mid = sorted->begin() + static_cast<std::ptrdiff_t>(sorted->size() / 2);
-  std::nth_element(sorted->begin(), mid, sorted->end());
-  return *mid;
+  return OrderStatistic(*sorted, 0.5);
 }
 
 // The circle through three points; nothing if they are (nearly) in a line.

@@ -13,6 +13,7 @@
 
 #include "core/check.h"
 #include "core/error.h"
+#include "core/stats.h"
 #include "tracking/background.h"
 #include "tracking/hand/common.h"
 
@@ -100,11 +101,7 @@ double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::
     for (int v = v0; v <= v1; ++v)
       for (int u = u0; u <= u1; ++u)
         if (mask(v, u) && std::isfinite(z(v, u))) values.push_back(z(v, u));
-    if (values.size() >= 3) {
-      auto mid = values.begin() + static_cast<std::ptrdiff_t>(quantile * (values.size() - 1) + 0.5);
-      std::nth_element(values.begin(), mid, values.end());
-      return *mid;
-    }
+    if (values.size() >= 3) return OrderStatistic(values, quantile);
   }
   return NAN;
 }

@@ -11,6 +11,7 @@
 
 #include "core/check.h"
 #include "core/error.h"
+#include "core/stats.h"
 
 namespace depthgrasp {
 namespace {
@@ -90,9 +91,9 @@ class PalmSize {
     if (recent_.size() >= kMinFrames) {
       std::array<double, kFrames> r{};
       std::copy(recent_.begin(), recent_.end(), r.begin());
-      const auto mid = r.begin() + static_cast<long>(recent_.size() / 2);
-      std::nth_element(r.begin(), mid, r.begin() + static_cast<long>(recent_.size()));
-      plausible = r_m >= kMinShare * *mid;
+      plausible =
+          r_m >=
+          kMinShare * OrderStatistic(r.begin(), r.begin() + static_cast<long>(recent_.size()), 0.5);
     }
     recent_.push_back(r_m);
     if (recent_.size() > kFrames) recent_.pop_front();

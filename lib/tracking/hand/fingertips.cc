@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/stats.h"
 #include "tracking/circle_fit.h"
 #include "tracking/hand/common.h"
 
@@ -439,9 +440,8 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
   }
   // Curled: the silhouette's end lies behind the finger's front (a bent
   // joint) by more than a finger's width.
-  const size_t k2 = depths.size() / 50;
-  std::nth_element(depths.begin(), depths.begin() + static_cast<std::ptrdiff_t>(k2), depths.end());
-  if (z_end - depths[k2] <= 2 * o.finger_radius_m) return std::nullopt;
+  const float front = OrderStatistic(depths, 0.02);
+  if (z_end - front <= 2 * o.finger_radius_m) return std::nullopt;
   // Its tip's edge: where that surface steps back to the hand behind it, more
   // than a finger's radius from the end and towards the palm. Each edge pixel
   // votes for the tip's centre one radius inside, away from the step.
@@ -470,7 +470,7 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
   const std::optional<cv::Point2f> best = FurthestVoteCluster(votes, r, palm);
   // A curled finger's tip folds back to about its joint's depth: within a
   // finger's width of its front (an edge further back is another finger's).
-  if (!best || !(SampleDepth(z, mask, *best, 2, 0.2) - depths[k2] <= 2 * o.finger_radius_m))
+  if (!best || !(SampleDepth(z, mask, *best, 2, 0.2) - front <= 2 * o.finger_radius_m))
     return std::nullopt;
   return best;
 }

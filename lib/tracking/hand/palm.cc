@@ -116,6 +116,9 @@ double HandDetector::PalmDepth(const cv::Mat1f& z, const cv::Mat1b& mask, const 
   if (samples.size() < 10) return SampleDepth(z, mask, c, 3);
   std::vector<float> depths(samples.size());
   for (size_t i = 0; i < samples.size(); ++i) depths[i] = samples[i][2];
+  // One sort for three ranks: the median, and the disc's ends trimmed by
+  // floor(n / 20) each (below), a rank rule of its own that OrderStatistic's
+  // rounded one would move by a sample on some discs.
   std::sort(depths.begin(), depths.end());
   double at_centre = depths[depths.size() / 2];
   // The first plane through the far half: the palm's own samples while the

@@ -12,6 +12,7 @@
 #include <pcl/sample_consensus/ransac.h>
 #include <pcl/sample_consensus/sac_model_plane.h>
 
+#include "core/stats.h"
 #include "tracking/background.h"
 #include "tracking/hand/common.h"
 
@@ -89,9 +90,8 @@ bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob, Work& w) const {
   // of a surface seen at a grazing angle, and into a hand held over it.
   std::vector<float> zs(cloud->size());
   for (size_t i = 0; i < zs.size(); ++i) zs[i] = (*cloud)[i].z;
-  std::nth_element(zs.begin(), zs.begin() + static_cast<std::ptrdiff_t>(zs.size() / 2), zs.end());
   const double fit_tol =
-      std::max(options_.support_fit_tol_m, 3 * KinectDepthSigmaM(zs[zs.size() / 2]));
+      std::max(options_.support_fit_tol_m, 3 * KinectDepthSigmaM(OrderStatistic(zs, 0.5)));
   // PCL's fixed seeds and one thread: the same frame gives the same plane.
   pcl::SampleConsensusModelPlane<pcl::PointXYZ>::Ptr model(
       new pcl::SampleConsensusModelPlane<pcl::PointXYZ>(cloud, false));
