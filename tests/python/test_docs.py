@@ -151,3 +151,7 @@ def test_every_command_runs_as_written(page, tmp_path):
             assert p.returncode == 0, f"{page.name}:{line}: {script}\n{p.stderr[-1500:]}"
     for path in OUTPUTS.get(page.name, []):
         assert (main / path).exists(), f"{page.name}: {path} was not written"
+    if page.name == "python.md":  # the example draws what it says: a figure, not an empty file
+        from PIL import Image
+        with Image.open(main / "aperture.png") as img:
+            assert img.size[0] > 300 and img.size[1] > 200
