@@ -707,7 +707,7 @@ void BindTracking(py::module_& m) {
           "the filter's clock: seconds since the first frame")
       .def_property_readonly(
           "status", [](const Observation& o) { return std::string(ToString(o.frame.status)); },
-          "tracked, coasting, lost or no_hand")
+          "tracked, coasting, palm, lost or no_hand")
       .def_property_readonly(
           "hand", [](const Observation& o) { return std::string(HandName(o.frame.chirality)); },
           "the track's hand as decided so far: 'right', 'left' or '' (not yet)")

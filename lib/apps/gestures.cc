@@ -65,11 +65,13 @@ std::vector<std::pair<std::string, std::vector<cv::Vec3d>>> MakeTemplates(int n)
 
 GestureInput GestureInputFrom(const TrackFrame& f) {
   GestureInput in{f.frame, f.device_ts, f.t_s, std::nullopt, 0};
+  // A hand with its fingers closed (`palm`) still moves its palm: measured,
+  // with no fingertips.
+  const bool measured = f.status == TrackStatus::kTracked || f.status == TrackStatus::kPalm;
   if (const auto it = f.points.find("palm_center");
-      it != f.points.end() &&
-      (f.status == TrackStatus::kTracked || f.status == TrackStatus::kCoasting)) {
+      it != f.points.end() && (measured || f.status == TrackStatus::kCoasting)) {
     in.palm_m = it->second.raw_m ? it->second.raw_m : it->second.filtered_m;
-    in.measured = f.status == TrackStatus::kTracked && it->second.raw_m.has_value();
+    in.measured = measured && it->second.raw_m.has_value();
   }
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})
     if (const auto it = f.points.find(tip); it != f.points.end() && it->second.raw_m) ++in.tips;
@@ -81,9 +83,10 @@ GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
                   static_cast<uint32_t>(t.Integer(r, t.Column("device_ts"), 0, UINT32_MAX)),
                   t.Finite(r, t.Column("t_s")), std::nullopt, 0};
   const std::string& status = t.Text(r, t.Column("status"));
-  if (status == "tracked" || status == "coasting") {
+  const bool measured = status == "tracked" || status == "palm";
+  if (measured || status == "coasting") {
     in.palm_m = t.Has("raw_palm_center_x") ? t.Point3(r, "raw_palm_center") : std::nullopt;
-    in.measured = status == "tracked" && (in.palm_m || !t.Has("raw_palm_center_x"));
+    in.measured = measured && (in.palm_m || !t.Has("raw_palm_center_x"));
     if (!in.palm_m) in.palm_m = t.Point3(r, "palm_center");
   }
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})

@@ -178,7 +178,10 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
       truth.push_back(g);
       if (!g || !visible) continue;
       ++pe.frames_visible;
-      const bool measured = w.has_value() && track.Text(r, status_col) == "tracked";
+      // A hand with its fingers closed (`palm`) has its palm measured.
+      const std::string& status = track.Text(r, status_col);
+      const bool measured =
+          w.has_value() && (status == "tracked" || (status == "palm" && name == "palm_center"));
       if (measured) ++pe.frames_detected;
       if (!f) continue;
       const double err = cv::norm(*f - *g) * 1e3;

@@ -25,6 +25,8 @@ const char* ToString(TrackStatus s) {
       return "tracked";
     case TrackStatus::kCoasting:
       return "coasting";
+    case TrackStatus::kPalm:
+      return "palm";
     case TrackStatus::kLost:
       return "lost";
     case TrackStatus::kNoHand:

@@ -26,6 +26,7 @@ inline const std::vector<std::string>& HandPointNames() {
 enum class TrackStatus {
   kTracked,   // measured this frame
   kCoasting,  // not measured this frame; filtered points are predictions
+  kPalm,      // a tracked hand's palm measured this frame, its fingertips not (fingers closed)
   kLost,      // a tracked hand is still in the band but its fingertips are gone for too long
   kNoHand,    // nothing hand-like (a palm with fingertips) in the depth band
 };

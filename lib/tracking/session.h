@@ -30,7 +30,7 @@ struct TrackOutputOptions {
 struct TrackSummary {
   int64_t frames = 0;
   std::map<std::string, int64_t> status_counts;
-  // Frames without a thumb and index (no_hand, lost, coasting), by the detector's reason.
+  // Frames without a thumb and index (no_hand, lost, palm, coasting), by the detector's reason.
   std::map<std::string, int64_t> rejected_counts;
   // Tracked frames by the hand the track was decided to be ("right", "left",
   // "" while undecided).

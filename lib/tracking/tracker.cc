@@ -180,6 +180,15 @@ class HandTrackerImpl : public Tracker {
       chirality_.Add(obs_);
     } else if (have_filtered) {
       out.status = TrackStatus::kCoasting;
+    } else if (was_tracking_ && obs_.hand_found && measured.count("palm_center") &&
+               filtered.count("palm_center")) {
+      // The tracked hand's fingers closed (a fist, or held together with no
+      // valley between them): its palm, measured, is still followed, and
+      // nothing else is reported.
+      out.status = TrackStatus::kPalm;
+      for (auto& [name, tp] : out.points)
+        if (name != "palm_center") tp.filtered_m.reset(), tp.velocity_m_s.reset();
+      hint_.reset();
     } else {
       // Lost: a hand was being tracked and is gone; no hand: nothing hand-like has been seen since.
       out.status = was_tracking_ && obs_.hand_found ? TrackStatus::kLost : TrackStatus::kNoHand;

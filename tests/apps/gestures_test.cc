@@ -286,6 +286,36 @@ TEST(Gestures, NxtTelegramsFollowTheDirectCommandLayout) {
 namespace depthgrasp {
 namespace {
 
+// A hand whose fingers closed (`palm`) moves its palm measured, with no
+// fingertips; a lost hand gives nothing. From track.csv as from the tracker.
+TEST(Gestures, AClosedHandsPalmIsMeasured) {
+  test::TempDir dir;
+  std::ofstream(dir / "t.csv")
+      << "frame,device_ts,t_s,status,palm_center_x,palm_center_y,palm_center_z,"
+         "raw_palm_center_x,raw_palm_center_y,raw_palm_center_z,raw_thumb_tip_x,"
+         "raw_thumb_tip_y,raw_thumb_tip_z\n"
+      << "0,0,0,palm,0.1,0.2,0.7,0.11,0.21,0.71,,,\n"
+      << "1,1,0.033,lost,,,,0.11,0.21,0.71,,,\n";
+  const CsvTable track = CsvTable::Read(dir / "t.csv");
+  const GestureInput palm = GestureInputFrom(track, 0), lost = GestureInputFrom(track, 1);
+  ASSERT_TRUE(palm.palm_m);
+  EXPECT_TRUE(palm.measured);
+  EXPECT_EQ(palm.tips, 0);
+  EXPECT_NEAR(cv::norm(*palm.palm_m - cv::Vec3d(0.11, 0.21, 0.71)), 0, 1e-12);
+  EXPECT_FALSE(lost.palm_m);
+  EXPECT_FALSE(lost.measured);
+  TrackFrame f;
+  f.status = TrackStatus::kPalm;
+  f.points["palm_center"].raw_m = cv::Vec3d(0.11, 0.21, 0.71);
+  f.points["palm_center"].filtered_m = cv::Vec3d(0.1, 0.2, 0.7);
+  const GestureInput live = GestureInputFrom(f);
+  ASSERT_TRUE(live.palm_m);
+  EXPECT_TRUE(live.measured);
+  EXPECT_NEAR(cv::norm(*live.palm_m - *palm.palm_m), 0, 1e-12);
+  f.status = TrackStatus::kLost;
+  EXPECT_FALSE(GestureInputFrom(f).palm_m);
+}
+
 // Frame numbers and device clock ticks read from tables are whole numbers in
 // range, or a located error (an infinite frame was found by the CSV fuzz target).
 TEST(Gestures, LabelFramesMustBeWholeNumbers) {

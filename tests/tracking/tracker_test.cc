@@ -2,6 +2,8 @@
 #include "tracking/tracker.h"
 
 #include "camera/calibration.h"
+#include "synth/hand.h"
+#include "synth/sensor.h"
 #include "synth_track.h"
 #include "test_util.h"
 
@@ -65,6 +67,77 @@ TEST(HandTracker, AHandInViewWhileTheBackgroundLearnsIsSaid) {
   const TrackSummary plain = RunTrack(t);
   EXPECT_GE(plain.status_counts.at("tracked"), 18);
   EXPECT_TRUE(plain.Warnings().empty());
+}
+
+// A hand tracked with its fingers spread, then closed into a fist, moving
+// 6 mm a frame to the right: no valley between fingers, so no fingertips; its
+// palm is still measured and reported (`palm`), and nothing else. The fist's
+// front, the fingers curled over the palm, is measured in place of the palm's
+// skin: the palm follows the truth across the image within 15 mm, and its
+// path's length within 10 mm. The same fist never tracked before is no track's
+// palm.
+TEST(HandTracker, AHandWhoseFingersCloseIsFollowedByItsPalm) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const synth::KinectSensor sensor(calib, {});
+  const auto pose = [](bool open, int i) {
+    synth::HandPose p;
+    p.wrist_m = {-0.05 + 0.006 * i, 0.08, 0.7};
+    p.camera_from_hand = cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1);  // palm to the camera
+    for (int f = synth::kIndex; f <= synth::kPinky; ++f)
+      p.fingers[f].abduction = open ? 0.25 * (f == synth::kIndex    ? 1.0
+                                              : f == synth::kMiddle ? 0.3
+                                              : f == synth::kRing   ? -0.4
+                                                                    : -1.0)
+                                    : 0.0;
+    p.fingers[synth::kThumb].abduction = open ? 0.4 : 0.0;
+    if (!open) {
+      for (int f = synth::kIndex; f <= synth::kPinky; ++f) p.fingers[f].flex = {1.5, 1.6, 1.1};
+      p.fingers[synth::kThumb].flex = {0.5, 0.7, 0.5};
+    }
+    return p;
+  };
+  // Fingers 15 % wider than the default hand's.
+  synth::HandDimensions wide;
+  for (double& r : wide.radius_m) r *= 1.15;
+  const auto frame = [&](bool open, int i, synth::HandModel* truth) {
+    synth::Scene scene;
+    *truth = synth::BuildHand(pose(open, i), wide);
+    scene.shapes = truth->shapes;
+    RawFrame f;
+    f.depth = sensor.RenderDepth(scene, static_cast<uint64_t>(i) + 1).raw;
+    f.index = i;
+    f.device_ts = static_cast<uint32_t>(i) * 2002155u;
+    return f;
+  };
+  std::unique_ptr<Tracker> tracker = MakeTracker(calib, TrackerOptions());
+  synth::HandModel truth;
+  int tracked = 0;
+  for (int i = 0; i < 10; ++i)
+    tracked += tracker->Process(frame(true, i, &truth)).status == TrackStatus::kTracked;
+  EXPECT_GE(tracked, 9);
+  std::vector<std::pair<cv::Vec3d, cv::Vec3d>> palm;  // reported, true
+  for (int i = 10; i < 30; ++i) {
+    const TrackFrame t = tracker->Process(frame(false, i, &truth));
+    EXPECT_NE(t.status, TrackStatus::kTracked) << "frame " << i;
+    if (t.status != TrackStatus::kPalm) continue;
+    const TrackedPoint& p = t.points.at("palm_center");
+    ASSERT_TRUE(p.filtered_m && p.raw_m);
+    palm.emplace_back(*p.filtered_m, truth.points.at("palm_center"));
+    for (const auto& [name, q] : t.points)
+      if (name != "palm_center") EXPECT_FALSE(q.filtered_m) << name << ", frame " << i;
+  }
+  // The fingertips' filters coast a few frames first.
+  ASSERT_GE(palm.size(), 14u);
+  for (size_t k = 3; k < palm.size(); ++k) {
+    const cv::Vec3d d = palm[k].first - palm[k].second;
+    EXPECT_LT(std::hypot(d[0], d[1]), 0.015) << k;
+  }
+  const cv::Vec3d moved = palm.back().first - palm[3].first,
+                  truly = palm.back().second - palm[3].second;
+  EXPECT_NEAR(cv::norm(moved), cv::norm(truly), 0.010);
+  std::unique_ptr<Tracker> fresh = MakeTracker(calib, TrackerOptions());
+  for (int i = 10; i < 20; ++i)
+    EXPECT_NE(fresh->Process(frame(false, i, &truth)).status, TrackStatus::kPalm);
 }
 
 }  // namespace
