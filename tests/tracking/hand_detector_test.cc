@@ -1,5 +1,6 @@
 #include "tracking/hand_detector.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -380,6 +381,27 @@ TEST(HandDetector, FindsTheTipOfAFingerCurledTowardsTheCamera) {
   const cv::Point2f front = flat.points.at("index_tip").pixel;
   EXPECT_LT(cv::norm(front - cv::Point2f(tip)), cv::norm(h.index_tip - cv::Point2f(tip)) - 10);
   EXPECT_NEAR(flat.points.at("index_tip").position_m[2], 0.665 + o.finger_radius_m, 0.003);
+}
+
+// The back of a hand, its fingers bent away from the camera: the index's end
+// lies 2.5 cm behind its middle joint (a finger's width is 1.8 cm), and a strip
+// of the wall 2 px wide, between index and middle finger held together, is
+// filled into the mask. The strip is a step back through the hand, not to
+// the hand behind a curled tip: the index is reported at its end.
+TEST(HandDetector, AFingerBentAwayBesideAGapIsNoCurledFinger) {
+  FlatHand h = MakeFlatHand();
+  for (int v = 170; v <= 290; ++v)
+    for (int u = 327; u <= 343; ++u)
+      if (h.z(v, u) < 1.0f)
+        h.z(v, u) = static_cast<float>(0.70 + 0.025 * std::clamp((230 - v) / 43.0, 0.0, 1.0));
+  for (int v = 200; v <= 285; ++v) h.z(v, 325) = h.z(v, 326) = 2.0f;
+  for (int v = 200; v <= 285; ++v)
+    for (int u = 318; u <= 324; ++u) h.z(v, u) = 0.70f;  // the middle finger beside it
+  HandDetectorOptions o;
+  const HandObservation obs = HandDetector(Camera(), o).Detect(h.z);
+  ASSERT_TRUE(obs.points.count("index_tip")) << obs.rejected;
+  EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - h.index_tip), 10.0)
+      << obs.points.at("index_tip").pixel;
 }
 
 // A finger curled in front of the palm, 5 cm nearer, shadows the strip of

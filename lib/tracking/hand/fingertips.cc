@@ -445,6 +445,11 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
   // Its tip's edge: where that surface steps back to the hand behind it, more
   // than a finger's radius from the end and towards the palm. Each edge pixel
   // votes for the tip's centre one radius inside, away from the step.
+  // The hand behind the tip lies within the curl's reach behind the
+  // silhouette's end (at about the palm's depth); a step to anything further
+  // is one through the hand, to what lies behind it (the gap between two
+  // fingers held side by side, which the mask's closing fills).
+  const double hand_back = z_end + o.curl_reach_m;
   std::vector<cv::Point2f>& votes = w.curl_votes;
   votes.clear();
   const cv::Point2f to_palm = palm - end;
@@ -457,7 +462,7 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
       for (int du = -1; du <= 1; ++du) {
         const cv::Point q(p.x + du, p.y + dv);
         if ((du == 0 && dv == 0) || q.x < 0 || q.y < 0 || q.x >= z.cols || q.y >= z.rows ||
-            !mask(q) || !(z(q) - z(p) > o.curl_edge_step_m))
+            !mask(q) || !(z(q) - z(p) > o.curl_edge_step_m) || !(z(q) <= hand_back))
           continue;
         n += cv::Point2f(static_cast<float>(du), static_cast<float>(dv)) /
              std::hypot(static_cast<float>(du), static_cast<float>(dv));
