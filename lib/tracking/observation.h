@@ -27,7 +27,7 @@ enum class TrackStatus {
   kTracked,   // measured this frame
   kCoasting,  // not measured this frame; filtered points are predictions
   kPalm,      // a tracked hand's palm measured this frame, its fingertips not (fingers closed)
-  kLost,      // a tracked hand is still in the band but its fingertips are gone for too long
+  kLost,      // a tracked hand is still in the band, but neither fingertips nor palm are measured
   kNoHand,    // nothing hand-like (a palm with fingertips) in the depth band
 };
 const char* ToString(TrackStatus status);
