@@ -67,7 +67,7 @@ GestureInput GestureInputFrom(const TrackFrame& f) {
   GestureInput in{f.frame, f.device_ts, f.t_s, std::nullopt, 0};
   // A hand with its fingers closed (`palm`) still moves its palm: measured,
   // with no fingertips.
-  const bool measured = f.status == TrackStatus::kTracked || f.status == TrackStatus::kPalm;
+  const bool measured = PalmMeasured(f.status);
   if (const auto it = f.points.find("palm_center");
       it != f.points.end() && (measured || f.status == TrackStatus::kCoasting)) {
     in.palm_m = it->second.raw_m ? it->second.raw_m : it->second.filtered_m;
@@ -82,9 +82,9 @@ GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
   GestureInput in{t.Integer(r, t.Column("frame"), 0, kMaxFrame),
                   static_cast<uint32_t>(t.Integer(r, t.Column("device_ts"), 0, UINT32_MAX)),
                   t.Finite(r, t.Column("t_s")), std::nullopt, 0};
-  const std::string& status = t.Text(r, t.Column("status"));
-  const bool measured = status == "tracked" || status == "palm";
-  if (measured || status == "coasting") {
+  const std::optional<TrackStatus> status = ParseTrackStatus(t.Text(r, t.Column("status")));
+  const bool measured = status && PalmMeasured(*status);
+  if (measured || status == TrackStatus::kCoasting) {
     in.palm_m = t.Has("raw_palm_center_x") ? t.Point3(r, "raw_palm_center") : std::nullopt;
     in.measured = measured && (in.palm_m || !t.Has("raw_palm_center_x"));
     if (!in.palm_m) in.palm_m = t.Point3(r, "palm_center");

@@ -35,6 +35,13 @@ const char* ToString(TrackStatus s) {
   return "?";
 }
 
+std::optional<TrackStatus> ParseTrackStatus(const std::string& text) {
+  for (const TrackStatus s : {TrackStatus::kTracked, TrackStatus::kCoasting, TrackStatus::kPalm,
+                              TrackStatus::kLost, TrackStatus::kNoHand})
+    if (text == ToString(s)) return s;
+  return std::nullopt;
+}
+
 bool HandDetectorOptions::Check(std::string* error) const {
   return OptionCheck("tracking", error)
       .Gt("near_m", near_m, 0.0)

@@ -31,6 +31,13 @@ enum class TrackStatus {
   kNoHand,    // nothing hand-like (a palm with fingertips) in the depth band
 };
 const char* ToString(TrackStatus status);
+// The status a track.csv row spells (as ToString writes it), if it is one.
+std::optional<TrackStatus> ParseTrackStatus(const std::string& text);
+// Whether the hand's palm was measured in a frame of this status: with its
+// fingertips (tracked), or alone, the fingers closed (palm).
+inline bool PalmMeasured(TrackStatus s) {
+  return s == TrackStatus::kTracked || s == TrackStatus::kPalm;
+}
 
 struct PointObservation {
   cv::Point2f pixel;     // where it was found in the depth image

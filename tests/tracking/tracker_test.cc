@@ -96,7 +96,9 @@ TEST(HandTracker, AHandWhoseFingersCloseIsFollowedByItsPalm) {
     }
     return p;
   };
-  // Fingers 15 % wider than the default hand's.
+  // Fingers 15 % wider than the default hand's, as on the random hands whose
+  // fingers the detector cannot separate. (The default hand's fist is held
+  // to 20 mm in one frame, over the 15 mm below.)
   synth::HandDimensions wide;
   for (double& r : wide.radius_m) r *= 1.15;
   const auto frame = [&](bool open, int i, synth::HandModel* truth) {
