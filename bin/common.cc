@@ -90,7 +90,7 @@ void AddFilterFlags(CLI::App* app, TrackerOptions* t) {
 }
 
 void AddTrackerFlags(CLI::App* app, TrackerOptions* t) {
-  auto& d = t->detector;
+  auto& d = t->detector.segment;
   app->add_option("--tracker", t->kind, "hand or closest")
       ->check(CLI::IsMember({"hand", "closest"}))
       ->capture_default_str();

@@ -51,7 +51,7 @@ std::string InTheUsersWords(const std::string& message, const CLI::App* sub) {
   std::string flag = depthgrasp::cli::FlagForKey(key);
   if (flag.empty() || sub->get_option_no_throw(flag) == nullptr) {
     flag.clear();
-    // "tracking.detector.far_m" -> --far-m, then --detector-far-m.
+    // "tracking.segment.far_m" -> --far-m, then --segment-far-m.
     std::vector<std::string> parts;
     for (size_t start = 0;;) {
       const size_t dot = key.find('.', start);

@@ -59,7 +59,7 @@ depthgrasp_module(calibration
 depthgrasp_module(tracking
   SOURCES tracking/kalman.cc tracking/circle_fit.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
           tracking/session.cc tracking/background.cc tracking/labels.cc
-          tracking/hand/segment.cc tracking/hand/support_plane.cc tracking/hand/palm.cc
+          tracking/hand/stage.cc tracking/hand/segment.cc tracking/hand/support_plane.cc tracking/hand/palm.cc
           tracking/hand/fingertips.cc tracking/hand/identity.cc tracking/hand/wrist.cc
   PUBLIC_DEPS dg_camera dg_io opencv_video opencv_imgproc
   PRIVATE_DEPS ${PCL_SAMPLE_CONSENSUS_LIBRARIES})

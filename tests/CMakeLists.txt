@@ -89,7 +89,7 @@ depthgrasp_add_test(calibration
   SOURCES calibration/intrinsics_test.cc calibration/plane_fit_test.cc
   LIBS dg_calibration dg_pipeline dg_synth)
 depthgrasp_add_test(tracking
-  SOURCES tracking/circle_fit_test.cc tracking/kalman_test.cc tracking/tracker_test.cc tracking/hand_detector_test.cc tracking/evaluation_test.cc tracking/tracker_acceptance_test.cc tracking/background_test.cc tracking/labels_test.cc
+  SOURCES tracking/circle_fit_test.cc tracking/kalman_test.cc tracking/tracker_test.cc tracking/hand_detector_test.cc tracking/hand_stages_test.cc tracking/evaluation_test.cc tracking/tracker_acceptance_test.cc tracking/background_test.cc tracking/labels_test.cc
   LIBS dg_tracking dg_pipeline dg_synth)
 depthgrasp_add_test(synth
   SOURCES synth/sensor_test.cc

@@ -1,8 +1,8 @@
 // The hand detector: a frame's depth in, thumb and index (and the other
-// fingertips, the palm centre and the wrist) out. The steps live in
-// tracking/hand/, one stage a file: segment, support_plane, palm, fingertips,
-// identity, wrist; this file holds the detector's options, its entry points and
-// the order in which the stages run on each blob.
+// fingertips, the palm centre and the wrist) out. The stages live in
+// tracking/hand/, one a file with its options: segment, support_plane, palm,
+// fingertips, identity, wrist; this file holds the detector's own options, its
+// entry points and the order in which the stages run on each blob.
 #include "tracking/hand_detector.h"
 
 #include <algorithm>
@@ -15,7 +15,7 @@
 #include "core/error.h"
 #include "core/stats.h"
 #include "tracking/background.h"
-#include "tracking/hand/common.h"
+#include "tracking/hand/wrist.h"
 
 namespace depthgrasp {
 
@@ -43,77 +43,38 @@ std::optional<TrackStatus> ParseTrackStatus(const std::string& text) {
 }
 
 bool HandDetectorOptions::Check(std::string* error) const {
-  return OptionCheck("tracking", error)
-      .Gt("near_m", near_m, 0.0)
-      .That(far_m > near_m, "far_m", far_m, "must be > near_m")
-      .Gt("band_m", band_m, 0.0)
-      .Ge("min_blob_px", min_blob_px, 1)
-      .Ge("morphology_px", morphology_px, 0)
-      .Gt("min_defect_depth_m", min_defect_depth_m, 0.0)
-      .That(min_notch_depth_m > 0 && min_notch_depth_m <= min_defect_depth_m, "min_notch_depth_m",
-            min_notch_depth_m, "must be > 0 and <= min_defect_depth_m")
-      .Gt("identity_margin_m", identity_margin_m, 0.0)
-      .Gt("identity_clear_score", identity_clear_score, 0.0)
-      .Ge("finger_radius_m", finger_radius_m, 0.0)
-      .Ge("thumb_radius_m", thumb_radius_m, 0.0)
+  OptionCheck c("tracking", error);
+  c.Nested(segment.Check(error))
+      .Nested(c.ok() && support_plane.Check(error))
+      .Nested(c.ok() && palm.Check(error))
+      .Nested(c.ok() && fingertips.Check(error))
+      .Nested(c.ok() && identity.Check(error))
       .Gt("depth_window_m", depth_window_m, 0.0)
       .Gt("min_hand_area_m2", min_hand_area_m2, 0.0)
       .That(max_hand_area_m2 > min_hand_area_m2, "max_hand_area_m2", max_hand_area_m2,
             "must be > min_hand_area_m2")
       .That(max_end_on_area_m2 > min_hand_area_m2, "max_end_on_area_m2", max_end_on_area_m2,
             "must be > min_hand_area_m2")
-      .Gt("min_finger_width_m", min_finger_width_m, 0.0)
-      .That(max_tip_width_m > min_finger_width_m, "max_tip_width_m", max_tip_width_m,
-            "must be > min_finger_width_m")
-      .Ge("min_tip_reach_m", min_tip_reach_m, 0.0)
-      .Gt("max_cut_step_m", max_cut_step_m, 0.0)
-      .Gt("curl_reach_m", curl_reach_m, 0.0)
-      .Gt("curl_edge_step_m", curl_edge_step_m, 0.0)
-      .Ge("max_blobs", max_blobs, 1)
-      .Gt("max_band_cut_share", max_band_cut_share, 0.0)
-      .Gt("max_background_cut_share", max_background_cut_share, 0.0)
-      .Gt("support_plane_tol_m", support_plane_tol_m, 0.0)
-      .Gt("support_fit_tol_m", support_fit_tol_m, 0.0)
-      .Gt("min_support_area_m2", min_support_area_m2, 0.0)
-      .ok();
+      .Ge("max_blobs", max_blobs, 1);
+  return c.ok();
+}
+
+nlohmann::json HandDetectorOptions::ToJson() const {
+  return {{"segment", segment.ToJson()},
+          {"support_plane", support_plane.ToJson()},
+          {"palm", palm.ToJson()},
+          {"fingertips", fingertips.ToJson()},
+          {"identity", identity.ToJson()},
+          {"depth_window_m", depth_window_m},
+          {"hand_check",
+           {{"min_hand_area_m2", min_hand_area_m2},
+            {"max_hand_area_m2", max_hand_area_m2},
+            {"max_end_on_area_m2", max_end_on_area_m2},
+            {"max_blobs", max_blobs}}}};
 }
 
 HandDetector::HandDetector(const PinholeCamera& camera, const HandDetectorOptions& options)
-    : camera_(camera), projector_(camera), options_(options) {}
-
-cv::Vec3d HandDetector::BackProject(cv::Point2f pixel, double z) const {
-  // The precomputed undistorted rays, interpolated: iterating the distortion
-  // model per point would cost more than the rest of the frame.
-  const cv::Mat2f& rays = projector_.rays();
-  const float x = std::clamp(pixel.x, 0.0f, static_cast<float>(rays.cols - 1));
-  const float y = std::clamp(pixel.y, 0.0f, static_cast<float>(rays.rows - 1));
-  const int u0 = std::min(static_cast<int>(x), rays.cols - 2),
-            v0 = std::min(static_cast<int>(y), rays.rows - 2);
-  const float a = x - u0, b = y - v0;
-  const cv::Vec2f r = (1 - a) * (1 - b) * rays(v0, u0) + a * (1 - b) * rays(v0, u0 + 1) +
-                      (1 - a) * b * rays(v0 + 1, u0) + a * b * rays(v0 + 1, u0 + 1);
-  return {r[0] * z, r[1] * z, z};
-}
-
-int HandDetector::DepthWindow(double px_per_m) const {
-  return std::max(1, static_cast<int>(0.5 * options_.depth_window_m * px_per_m));
-}
-
-double HandDetector::SampleDepth(const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f p, int half,
-                                 double quantile) {
-  for (int grow = 0; grow < 3; ++grow, half *= 2) {
-    std::vector<float> values;
-    const int u0 = std::max(0, static_cast<int>(p.x) - half),
-              u1 = std::min(z.cols - 1, static_cast<int>(p.x) + half);
-    const int v0 = std::max(0, static_cast<int>(p.y) - half),
-              v1 = std::min(z.rows - 1, static_cast<int>(p.y) + half);
-    for (int v = v0; v <= v1; ++v)
-      for (int u = u0; u <= u1; ++u)
-        if (mask(v, u) && std::isfinite(z(v, u))) values.push_back(z(v, u));
-    if (values.size() >= 3) return OrderStatistic(values, quantile);
-  }
-  return NAN;
-}
+    : sensor_(camera, options.depth_window_m), options_(options) {}
 
 HandObservation HandDetector::Detect(const cv::Mat1f& z,
                                      const std::optional<IdentityHint>& hint) const {
@@ -137,19 +98,22 @@ HandObservation HandDetector::Detect(const cv::Mat1w& raw, const DepthTable& tab
 // the valleys, thumb and index around the web, the other fingers, the wrist.
 // A blob that is no hand (an occluder in front, a table edge) is set aside and
 // the next nearest one tried.
-HandObservation HandDetector::DetectImpl(const DepthInput& in,
-                                         const std::optional<IdentityHint>& hint, Work& w) const {
+HandObservation HandDetector::DetectImpl(const hand::DepthInput& in,
+                                         const std::optional<IdentityHint>& hint,
+                                         hand::Work& w) const {
+  using namespace hand;
   w.excluded.release();
-  w.planes.clear();
+  w.planes.planes.clear();
   // If no blob is a hand: the nearest one that may be (a palm without fingers
   // this frame), else the nearest blob's result.
   std::optional<HandObservation> nearest, maybe;
-  double band_m = options_.band_m;
+  double band_m = options_.segment.band_m;
   int planes = 0;
   for (int attempt = 0; attempt < options_.max_blobs;) {
     HandObservation obs;
-    const std::optional<NearestBlob> blob = FindNearestBlob(in, band_m, w, &obs.features);
-    if (!blob || !ExtractHandMask(in, *blob, w)) {
+    const std::optional<NearestBlob> blob =
+        FindNearestBlob(options_.segment, sensor_, in, band_m, w, &obs.features);
+    if (!blob || !ExtractHandMask(options_.segment, sensor_, in, *blob, w)) {
       obs.rejected = "nothing in the depth range";
       if (!nearest) nearest = obs;
       break;
@@ -167,14 +131,14 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
     if (planes < (verdict == BlobVerdict::kSurface || verdict == BlobVerdict::kClipped ? 2
                   : verdict == BlobVerdict::kMaybeHand                                 ? 1
                                                                                        : 0) &&
-        ExcludeSupportPlane(*blob, w)) {
+        ExcludeSupportPlane(options_.support_plane, sensor_, *blob, w)) {
       ++planes;
       continue;
     }
     if (verdict == BlobVerdict::kSurface) {
       // A hand reaching away from the camera, deeper than the band.
-      if (band_m > options_.band_m) break;
-      band_m = 2 * options_.band_m;
+      if (band_m > options_.segment.band_m) break;
+      band_m = 2 * options_.segment.band_m;
       continue;
     }
     ExcludeBlob(*blob, w);
@@ -183,10 +147,14 @@ HandObservation HandDetector::DetectImpl(const DepthInput& in,
   return maybe ? *maybe : *nearest;
 }
 
-HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const NearestBlob& blob,
+HandDetector::BlobVerdict HandDetector::DetectInBlob(const hand::DepthInput& in,
+                                                     const hand::NearestBlob& blob,
                                                      const std::optional<IdentityHint>& hint,
-                                                     Work& w, HandObservation* out) const {
+                                                     hand::Work& w, HandObservation* out) const {
+  using namespace hand;
   const HandDetectorOptions& o = options_;
+  const FingertipOptions& fingers = o.fingertips;
+  const Sensor& s = sensor_;
   HandObservation& obs = *out;
   HandFeatures& f = obs.features;
   // Not a hand: the next blob may be one.
@@ -212,24 +180,24 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   };
   const cv::Mat1f& z = in.z;
   const cv::Mat1b& mask = w.mask;
-  HandBox(z, mask, blob.roi, &f);
+  HandBox(s, z, mask, blob.roi, &f);
   if (!ContourFeatures(mask, blob.roi, &f, &w.outline)) return not_a_hand("no outline");
-  const CutShares cut = CutShare(in, mask, w.outline, blob);
-  if (cut.band > o.max_band_cut_share) return surface("a surface cut by the depth band");
-  if (cut.band_or_background > o.max_background_cut_share)
+  const CutShares cut = CutShare(in, mask, w.outline, blob, fingers.max_cut_step_m);
+  if (cut.band > o.segment.max_band_cut_share) return surface("a surface cut by the depth band");
+  if (cut.band_or_background > o.segment.max_background_cut_share)
     return surface("a surface the background cuts");
-  const double area = HandArea(z, mask, blob.roi);
+  const double area = HandArea(s, z, mask, blob.roi);
   if (area < o.min_hand_area_m2) return not_a_hand("smaller than a hand", true);
   if (area > o.max_hand_area_m2) return surface("larger than a hand and forearm");
   obs.hand_found = true;
   FindPalm(mask, mask(blob.roi), blob.roi, &f);
   bool narrow = false;
-  const std::optional<Palm> palm = MeasurePalm(z, mask, f, &obs.hand_found, &narrow);
+  const std::optional<Palm> palm = MeasurePalm(o.palm, s, z, mask, f, &obs.hand_found, &narrow);
   // Fingers pointing at the camera: no valley between them, the palm behind
   // them edge-on.
   const auto end_on = [&]() {
     return hint && area <= o.max_end_on_area_m2 &&
-           EndOnThumbAndIndex(z, mask, blob, *hint, w, &obs);
+           EndOnThumbAndIndex(fingers, s, z, mask, blob, *hint, w, &obs);
   };
   if (!palm) {
     if (end_on()) return BlobVerdict::kHand;
@@ -244,14 +212,15 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
     not_a_hand("palm cut by the image border");
     return BlobVerdict::kClipped;
   }
-  obs.points["palm_center"] = PalmCentre(z, mask, blob.roi, f, *palm, w);
-  const Fingertips tips = FingertipCandidates(z, mask, w.outline, f, *palm);
+  obs.points["palm_center"] = PalmCentre(o.palm, s, z, mask, blob.roi, f, *palm, w);
+  const Fingertips tips = FingertipCandidates(fingers, s, z, mask, w.outline, f, *palm);
   if (tips.valleys.empty())
     return end_on() ? BlobVerdict::kHand : rejected("no valley between fingers");
-  const WebChoice web = ChooseWeb(z, mask, blob.roi, f, tips, *palm, hint);
+  const WebChoice web = ChooseWeb(o.identity, fingers, s, z, mask, blob.roi, f, tips, *palm, hint);
   std::pair<double, double> widths;
   bool index_curled = false;
-  if (!AssignThumbAndIndex(z, mask, f, tips, web, palm->window, w, &obs, &widths, &index_curled))
+  if (!AssignThumbAndIndex(fingers, s, z, mask, f, tips, web, palm->window, w, &obs, &widths,
+                           &index_curled))
     return rejected("no depth at a fingertip");
   // Thumb and index must be fingers: at least one of their outlines ends in a
   // finger-wide round cap, and neither in one wider than two fingers (fingers
@@ -260,13 +229,13 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   int finger_wide = 0;
   for (const double cap : {widths.first, widths.second}) {
     if (!std::isfinite(cap)) continue;
-    const double width = cap - 2.0 * palm->skin_m[2] / camera_.fx;
-    if (width > 2 * o.max_tip_width_m) return not_a_hand("no finger-wide thumb and index");
-    finger_wide += width >= o.min_finger_width_m && width <= o.max_tip_width_m;
+    const double width = cap - 2.0 * palm->skin_m[2] / s.fx();
+    if (width > 2 * fingers.max_tip_width_m) return not_a_hand("no finger-wide thumb and index");
+    finger_wide += width >= fingers.min_finger_width_m && width <= fingers.max_tip_width_m;
   }
   if (finger_wide == 0) return not_a_hand("no finger-wide thumb and index");
   for (const char* name : {"thumb_tip", "index_tip"})
-    if (cv::norm(obs.points[name].position_m - palm->skin_m) < o.min_tip_reach_m)
+    if (cv::norm(obs.points[name].position_m - palm->skin_m) < fingers.min_tip_reach_m)
       return not_a_hand("fingertips too near the palm centre");
   // The index shorter than the middle finger beside it and pressed to it,
   // its end inside the hull: the valley's side ends on the middle's. Or the
@@ -274,11 +243,11 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const DepthInput& in, const
   // end. (An index located inside the silhouette, curled towards the camera,
   // is where CurledTip put it.)
   const std::optional<PointObservation> middle =
-      index_curled
-          ? std::nullopt
-          : UncoverIndex(z, mask, blob, f, tips.valleys[web.valley].bottom, *palm, w, &obs);
-  NameOtherFingers(z, mask, f, tips, web, palm->window, middle, &obs);
-  FindWrist(z, mask, blob.roi, f, palm->window, &obs);
+      index_curled ? std::nullopt
+                   : UncoverIndex(fingers, s, z, mask, blob, f, tips.valleys[web.valley].bottom,
+                                  *palm, w, &obs);
+  NameOtherFingers(fingers, s, z, mask, f, tips, web, palm->window, middle, &obs);
+  FindWrist(s, z, mask, blob.roi, f, palm->window, &obs);
   return BlobVerdict::kHand;
 }
 

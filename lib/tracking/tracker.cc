@@ -61,7 +61,8 @@ class ChiralityVote {
                palm = obs.points.find("palm_center");
     if (thumb == obs.points.end() || index == obs.points.end() || palm == obs.points.end()) return;
     const double dz = thumb->second.position_m[2] - palm->second.position_m[2];
-    const int side = HandSide(thumb->second.pixel, index->second.pixel, obs.features.palm_pixel);
+    const int side =
+        hand::HandSide(thumb->second.pixel, index->second.pixel, obs.features.palm_pixel);
     if (std::abs(dz) < kFacingM || side == 0) return;
     // A right hand palm to the camera has its thumb clockwise of the index.
     const int vote = dz < 0 ? side : -side;
@@ -251,7 +252,7 @@ class ClosestPointTracker : public Tracker {
     TrackFrame out = StartFrame(frame, &clock_);
     searched_ = ForegroundDepth(frame, table_, &background_, &z_);
     const cv::Mat1f& z = z_;
-    const auto& d = options_.detector;
+    const auto& d = options_.detector.segment;
     cv::Mat1b valid = (z >= d.near_m) & (z <= d.far_m);
     if (!searched_) valid.setTo(0);
     if (options_.closest_min_blob_m2 > 0) {
@@ -334,85 +335,38 @@ bool TrackerOptions::Check(std::string* error) const {
 }
 
 nlohmann::json TrackerOptions::ToJson() const {
-  const auto& d = detector;
   const auto& k = kalman;
-  return {
-      {"kind", kind},
-      {"closest_pixels", closest_pixels},
-      {"closest_min_blob_m2", closest_min_blob_m2},
-      {"mirrored", mirrored},
-      {"background", background.ToJson()},
-      {"detector",
-       {{"near_m", d.near_m},
-        {"far_m", d.far_m},
-        {"band_m", d.band_m},
-        {"min_blob_px", d.min_blob_px},
-        {"morphology_px", d.morphology_px},
-        {"min_defect_depth_m", d.min_defect_depth_m},
-        {"min_notch_depth_m", d.min_notch_depth_m},
-        {"identity_margin_m", d.identity_margin_m},
-        {"identity_clear_score", d.identity_clear_score},
-        {"finger_radius_m", d.finger_radius_m},
-        {"thumb_radius_m", d.thumb_radius_m},
-        {"tip",
-         "centre of the circle fitted to the finger's round end (the outline within 1.4 radii "
-         "of the end, inside the silhouette), depth sampled there, one radius behind the skin; a "
-         "finger's end never crosses a notch between closed fingers"},
-        {"curl",
-         {{"model",
-           "a tip whose surface comes more than two finger radii nearer within reach_m of its "
-           "outline's end is located inside the silhouette, at the edge stepping back "
-           "edge_step_m to the hand"},
-          {"reach_m", d.curl_reach_m},
-          {"edge_step_m", d.curl_edge_step_m}}},
-        {"palm_half_thickness_m", d.palm_half_thickness_m},
-        {"depth_window_m", d.depth_window_m},
-        {"hand_check",
-         {{"min_hand_area_m2", d.min_hand_area_m2},
-          {"max_hand_area_m2", d.max_hand_area_m2},
-          {"max_end_on_area_m2", d.max_end_on_area_m2},
-          {"min_finger_width_m", d.min_finger_width_m},
-          {"max_tip_width_m", d.max_tip_width_m},
-          {"min_tip_reach_m", d.min_tip_reach_m},
-          {"max_cut_step_m", d.max_cut_step_m},
-          {"max_band_cut_share", d.max_band_cut_share},
-          {"max_background_cut_share", d.max_background_cut_share},
-          {"max_blobs", d.max_blobs}}},
-        {"support_plane",
-         {{"model",
-           "a blob too wide for a hand, cut by the band or by the image's border (its palm), or a "
-           "palm without fingers: the plane "
-           "holding most of it (RANSAC, inliers within max(fit_tol_m, 3 noise sigmas)) is set "
-           "aside with what lies behind it or within tol_m in front, up to two planes; else the "
-           "band is doubled once"},
-          {"fit_tol_m", d.support_fit_tol_m},
-          {"tol_m", d.support_plane_tol_m},
-          {"min_area_m2", d.min_support_area_m2}}}}},
-      {"kalman",
-       {{"model", k.manoeuvre_jerk_noise > 0 || k.gentle_jerk_noise > 0
-                      ? "IMM of a constant-velocity model (steady) and constant-acceleration "
-                        "models (gentle, manoeuvre; those with a jerk noise above 0)"
-                      : "constant velocity"},
-        {"accel_noise", k.accel_noise},
-        {"gentle_jerk_noise", k.gentle_jerk_noise},
-        {"manoeuvre_jerk_noise", k.manoeuvre_jerk_noise},
-        {"switch_probability", k.switch_probability},
-        {"outlier_probability", k.outlier_probability},
-        {"measurement_sigma_m", k.measurement_sigma_m},
-        {"measurement_noise", k.adaptive_noise
-                                  ? "estimated per point from the scatter of its last second of "
-                                    "measurements, starting at measurement_sigma_m"
-                                  : "fixed at measurement_sigma_m"},
-        {"max_accel_m_s2", k.max_accel_m_s2},
-        {"max_coast_s", k.max_coast_s},
-        {"max_coast_sigma_m", k.max_coast_sigma_m},
-        {"max_speed_m_s", k.max_speed_m_s},
-        {"coast_slack_m", k.coast_slack_m},
-        {"gate_m", k.gate_m}}},
-      {"clock",
-       "device_ts unwrapped, in seconds from the first frame (t_s); host_s where the device "
-       "clock stalls or "
-       "jumps by more than 1 s"}};
+  return {{"kind", kind},
+          {"closest_pixels", closest_pixels},
+          {"closest_min_blob_m2", closest_min_blob_m2},
+          {"mirrored", mirrored},
+          {"background", background.ToJson()},
+          {"detector", detector.ToJson()},
+          {"kalman",
+           {{"model", k.manoeuvre_jerk_noise > 0 || k.gentle_jerk_noise > 0
+                          ? "IMM of a constant-velocity model (steady) and constant-acceleration "
+                            "models (gentle, manoeuvre; those with a jerk noise above 0)"
+                          : "constant velocity"},
+            {"accel_noise", k.accel_noise},
+            {"gentle_jerk_noise", k.gentle_jerk_noise},
+            {"manoeuvre_jerk_noise", k.manoeuvre_jerk_noise},
+            {"switch_probability", k.switch_probability},
+            {"outlier_probability", k.outlier_probability},
+            {"measurement_sigma_m", k.measurement_sigma_m},
+            {"measurement_noise",
+             k.adaptive_noise ? "estimated per point from the scatter of its last second of "
+                                "measurements, starting at measurement_sigma_m"
+                              : "fixed at measurement_sigma_m"},
+            {"max_accel_m_s2", k.max_accel_m_s2},
+            {"max_coast_s", k.max_coast_s},
+            {"max_coast_sigma_m", k.max_coast_sigma_m},
+            {"max_speed_m_s", k.max_speed_m_s},
+            {"coast_slack_m", k.coast_slack_m},
+            {"gate_m", k.gate_m}}},
+          {"clock",
+           "device_ts unwrapped, in seconds from the first frame (t_s); host_s where the device "
+           "clock stalls or "
+           "jumps by more than 1 s"}};
 }
 
 std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration,

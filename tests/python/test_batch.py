@@ -63,7 +63,7 @@ def test_run_contains_failures_resumes_and_reports(recordings):
     assert (out / "seq04" / "track.log").read_text().strip().endswith(f[0]["error"])
     for i in range(4):
         assert (out / f"seq{i:02d}" / "evaluate" / "evaluation.json").is_file()
-        assert json.loads((out / f"seq{i:02d}" / "track" / "summary.json").read_text())["options"]["tracker"]["detector"]["near_m"] == 0.45
+        assert json.loads((out / f"seq{i:02d}" / "track" / "summary.json").read_text())["options"]["tracker"]["detector"]["segment"]["near_m"] == 0.45
 
     # Again: everything up to date but the bad recording.
     batch("run", m, check_rc=1)

@@ -56,7 +56,7 @@ def test_options_are_the_commands_flags(pinch):
     calib = dg.load_calibration(str(rec / "calibration.yaml"))
     t = dg.HandTracker(calib, near_m=0.45, far_m=1.2, kalman_fixed_r=True, background=5)
     o = t.options
-    assert o["detector"]["near_m"] == 0.45 and o["detector"]["far_m"] == 1.2
+    assert o["detector"]["segment"]["near_m"] == 0.45 and o["detector"]["segment"]["far_m"] == 1.2
     assert o["kalman"]["measurement_noise"] == "fixed at measurement_sigma_m"
     assert o["background"]["frames"] == 5
     closest = dg.HandTracker(calib, tracker="closest")

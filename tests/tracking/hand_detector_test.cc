@@ -7,17 +7,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include "test_util.h"
+#include "tracking/detector_test_util.h"
 
 namespace depthgrasp {
 namespace {
-
-PinholeCamera Camera() {
-  PinholeCamera c;
-  c.fx = c.fy = 580;
-  c.cx = 319.5;
-  c.cy = 239.5;
-  return c;
-}
 
 // A flat cut-out adult hand at 0.7 m in front of a wall at 2 m (1 px = 1.2 mm):
 // a palm disc, four fingers pointing up and a thumb pointing right, with known
@@ -57,20 +50,21 @@ FlatHand MakeFlatHand(int palm_stretch_px = 0) {
 TEST(HandDetector, FindsThumbIndexAndPalmOfAFlatHand) {
   const FlatHand h = MakeFlatHand();
   HandDetectorOptions o;
-  const HandDetector det(Camera(), o);
+  const HandDetector det(DetectorTestCamera(), o);
   const HandObservation obs = det.Detect(h.z);
   ASSERT_TRUE(obs.hand_found);
   ASSERT_TRUE(obs.points.count("thumb_tip"));
   ASSERT_TRUE(obs.points.count("index_tip"));
   // Tip pixels: the end sphere's centre, one finger radius inside the silhouette.
-  const double r_px = o.finger_radius_m * 580 / h.depth;
+  const double r_px = o.fingertips.finger_radius_m * 580 / h.depth;
   EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - h.index_tip), r_px + 4);
   EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), r_px + 4);
   EXPECT_LT(cv::norm(obs.features.palm_pixel - h.palm), 4);
   // Depths: the skin is at 0.7 m; tips are reported one radius behind it, the palm centre half a
   // palm behind.
-  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], h.depth + o.finger_radius_m, 0.001);
-  EXPECT_NEAR(obs.points.at("palm_center").position_m[2], h.depth + o.palm_half_thickness_m, 0.001);
+  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], h.depth + o.fingertips.finger_radius_m,
+              0.001);
+  EXPECT_NEAR(obs.points.at("palm_center").position_m[2], h.depth + o.palm.half_thickness_m, 0.001);
   // Other fingers found in order away from the index.
   ASSERT_TRUE(obs.points.count("middle_tip"));
   EXPECT_NEAR(obs.points.at("middle_tip").pixel.x, 312, 6);
@@ -85,7 +79,7 @@ TEST(HandDetector, FindsThumbIndexAndPalmOfAFlatHand) {
 
 TEST(HandDetector, IgnoresSpeckleAndReportsNoHand) {
   HandDetectorOptions o;
-  const HandDetector det(Camera(), o);
+  const HandDetector det(DetectorTestCamera(), o);
   cv::Mat1f z(480, 640, 2.0f);  // only a wall beyond the far limit
   z.setTo(NAN, z > 1.9f);
   EXPECT_FALSE(det.Detect(z).hand_found);
@@ -104,7 +98,7 @@ TEST(HandDetector, ATableEdgeIsNotAHand) {
   // The nearest thing is a 60 cm wide slab: far wider than any palm.
   cv::Mat1f z(480, 640, 2.0f);
   z(cv::Rect(100, 300, 450, 180)).setTo(0.8f);
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   const HandObservation obs = det.Detect(z);
   EXPECT_FALSE(obs.hand_found);
   EXPECT_TRUE(obs.points.empty());
@@ -116,7 +110,7 @@ TEST(HandDetector, ATableEdgeIsNotAHand) {
 TEST(HandDetector, FindsTheHandBehindAnOccluder) {
   FlatHand h = MakeFlatHand();
   h.z(cv::Rect(140, 150, 30, 120)).setTo(0.50f);  // 1.5 x 6 cm at 0.5 m, beside the hand
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   const HandObservation obs = det.Detect(h.z);
   ASSERT_TRUE(obs.hand_found) << obs.rejected;
   ASSERT_TRUE(obs.points.count("index_tip"));
@@ -132,7 +126,7 @@ TEST(HandDetector, FindsTheHandBehindAnOccluder) {
 // no fingertip.
 TEST(HandDetector, FindsTheHandHeldOverATable) {
   FlatHand h = MakeFlatHand();
-  const PinholeCamera cam = Camera();
+  const PinholeCamera cam = DetectorTestCamera();
   const double table_y = 0.25;  // the table's top, below the camera (y down)
   for (int v = 0; v < h.z.rows; ++v) {
     const double ray_y = (v - cam.cy) / cam.fy;
@@ -145,18 +139,19 @@ TEST(HandDetector, FindsTheHandHeldOverATable) {
   HandDetectorOptions o;
   const HandObservation obs = HandDetector(cam, o).Detect(h.z);
   ASSERT_TRUE(obs.points.count("thumb_tip") && obs.points.count("index_tip")) << obs.rejected;
-  const double r_px = o.finger_radius_m * 580 / h.depth;
+  const double r_px = o.fingertips.finger_radius_m * 580 / h.depth;
   EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - h.index_tip), r_px + 4);
   EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), r_px + 4);
   EXPECT_LT(cv::norm(obs.features.palm_pixel - h.palm), 6);
-  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], h.depth + o.finger_radius_m, 0.002);
+  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], h.depth + o.fingertips.finger_radius_m,
+              0.002);
   // Without setting the table aside no hand is found; without the check that
   // a fingertip's end steps back in depth, the forearm's end is taken for one.
   HandDetectorOptions no_plane = o;
-  no_plane.min_support_area_m2 = 1e3;  // no plane is that large
+  no_plane.support_plane.min_area_m2 = 1e3;  // no plane is that large
   EXPECT_FALSE(HandDetector(cam, no_plane).Detect(h.z).points.count("thumb_tip"));
   HandDetectorOptions no_step = o;
-  no_step.max_cut_step_m = 1e-6;
+  no_step.fingertips.max_cut_step_m = 1e-6;
   const HandObservation cut = HandDetector(cam, no_step).Detect(h.z);
   ASSERT_TRUE(cut.points.count("index_tip"));
   EXPECT_GT(cv::norm(cut.points.at("index_tip").pixel - h.index_tip), 100);
@@ -171,7 +166,7 @@ TEST(HandDetector, ATableCornerIsNotAHand) {
   cv::Mat1b mask(480, 640, uchar(0));
   cv::fillConvexPoly(mask, corner, 255);
   z.setTo(0.65f, mask);
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   const HandObservation obs = det.Detect(z);
   EXPECT_FALSE(obs.points.count("thumb_tip")) << obs.rejected;
   EXPECT_FALSE(obs.rejected.empty());
@@ -185,7 +180,7 @@ TEST(HandDetector, ASlabTheBandCutsAlongAThirdOfItsOutlineIsASurface) {
   cv::Mat1f z(480, 640, 2.0f);
   for (int v = 200; v < 350; ++v)
     for (int u = 100; u < 400; ++u) z(v, u) = 0.60f + 0.002f * static_cast<float>(u - 100);
-  const HandObservation obs = HandDetector(Camera(), {}).Detect(z);
+  const HandObservation obs = HandDetector(DetectorTestCamera(), {}).Detect(z);
   EXPECT_FALSE(obs.hand_found);
   EXPECT_EQ(obs.rejected, "a surface cut by the depth band");
 }
@@ -200,7 +195,7 @@ TEST(HandDetector, ASlabTheBandCutsAlongAThirdOfItsOutlineIsASurface) {
 TEST(HandDetector, WhereTheForegroundEndsOnASurfaceItIsNoHand) {
   const FlatHand h = MakeFlatHand();
   const cv::Mat1b hand = h.z < 1.0f;
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   const HandObservation alone = det.Detect(h.z);
   const HandObservation fg = det.Detect(h.z, hand);
   ASSERT_TRUE(fg.points.count("thumb_tip") && fg.points.count("index_tip")) << fg.rejected;
@@ -224,7 +219,7 @@ TEST(HandDetector, APalmCutByTheImageBorderIsNotAHand) {
   const FlatHand h = MakeFlatHand();
   cv::Mat1f flipped;
   cv::flip(h.z, flipped, 0);  // the palm at v = 479 - 300 = 179, the forearm leaving at the top
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   const auto shifted = [&](double dv) {
     cv::Mat1f out;
     const cv::Matx23d m(1, 0, 0, 0, 1, dv);
@@ -241,7 +236,7 @@ TEST(HandDetector, APalmCutByTheImageBorderIsNotAHand) {
 
 TEST(HandDetector, HintKeepsIdentities) {
   const FlatHand h = MakeFlatHand();
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   // A hint that says the thumb was at the index tip and vice versa is followed.
   const HandObservation obs = det.Detect(h.z, IdentityHint{h.index_tip, h.thumb_tip});
   ASSERT_TRUE(obs.points.count("thumb_tip"));
@@ -252,7 +247,7 @@ TEST(HandDetector, HintKeepsIdentities) {
 // shape has said the other way round for three frames in a row.
 TEST(HandDetector, TheShapeOverrulesAWrongHintInTime) {
   const FlatHand h = MakeFlatHand();
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   std::optional<IdentityHint> hint = IdentityHint{h.index_tip, h.thumb_tip};
   std::vector<double> thumb_off;
   for (int frame = 0; frame < 4; ++frame) {
@@ -277,17 +272,17 @@ TEST(HandDetector, OneEndThatStayedKeepsTheIdentities) {
   IdentityHint slipped{h.index_tip, h.thumb_tip + cv::Point2f(0, -60)};
   ASSERT_TRUE(slipped.borne_out);
   HandDetectorOptions unclear;
-  unclear.identity_clear_score = 100;
-  const HandObservation kept = HandDetector(Camera(), unclear).Detect(h.z, slipped);
+  unclear.identity.clear_score = 100;
+  const HandObservation kept = HandDetector(DetectorTestCamera(), unclear).Detect(h.z, slipped);
   ASSERT_TRUE(kept.points.count("thumb_tip")) << kept.rejected;
   EXPECT_LT(cv::norm(kept.points.at("thumb_tip").pixel - h.index_tip), 15);
   EXPECT_LT(cv::norm(kept.points.at("index_tip").pixel - h.thumb_tip), 15);
-  const HandObservation clear = HandDetector(Camera(), {}).Detect(h.z, slipped);
+  const HandObservation clear = HandDetector(DetectorTestCamera(), {}).Detect(h.z, slipped);
   ASSERT_TRUE(clear.points.count("thumb_tip")) << clear.rejected;
   EXPECT_LT(cv::norm(clear.points.at("thumb_tip").pixel - h.thumb_tip), 15);
   // Both ends moved: no identity is kept, and the shape names them.
   const IdentityHint moved{h.index_tip + cv::Point2f(0, 40), h.thumb_tip + cv::Point2f(0, -60)};
-  const HandObservation fresh = HandDetector(Camera(), unclear).Detect(h.z, moved);
+  const HandObservation fresh = HandDetector(DetectorTestCamera(), unclear).Detect(h.z, moved);
   ASSERT_TRUE(fresh.points.count("thumb_tip")) << fresh.rejected;
   EXPECT_LT(cv::norm(fresh.points.at("thumb_tip").pixel - h.thumb_tip), 15);
 }
@@ -297,12 +292,12 @@ TEST(HandDetector, OneEndThatStayedKeepsTheIdentities) {
 // (4.1 px from the palm's centre here, 0.9 px for the ridge's middle).
 TEST(HandDetector, ThePalmCentreIsTheMiddleOfItsLongPalm) {
   const FlatHand h = MakeFlatHand(30);
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   const HandObservation obs = det.Detect(h.z);
   ASSERT_TRUE(obs.points.count("palm_center")) << obs.rejected;
   EXPECT_LT(cv::norm(obs.points.at("palm_center").pixel - h.palm), 2.0);
   EXPECT_NEAR(obs.points.at("palm_center").position_m[2],
-              h.depth + HandDetectorOptions{}.palm_half_thickness_m, 0.001);
+              h.depth + HandDetectorOptions{}.palm.half_thickness_m, 0.001);
 }
 
 // Identities first taken where the shape was unclear, and never clearly said
@@ -310,7 +305,7 @@ TEST(HandDetector, ThePalmCentreIsTheMiddleOfItsLongPalm) {
 // shape has borne out are kept through it (above).
 TEST(HandDetector, AnIdentityNeverBorneOutGivesWayAtOnce) {
   const FlatHand h = MakeFlatHand();
-  const HandDetector det(Camera(), {});
+  const HandDetector det(DetectorTestCamera(), {});
   IdentityHint unclear{h.index_tip, h.thumb_tip};
   unclear.borne_out = false;
   const HandObservation obs = det.Detect(h.z, unclear);
@@ -339,11 +334,11 @@ TEST(HandDetector, AFingertipJoinsItsFingerAcrossTheShadow) {
     for (int v = 196; v <= 199; ++v)
       if (std::abs(u - centre.x) > 1) h.z(v, u) = 0.0f;  // no depth
   HandDetectorOptions o;
-  const HandDetector det(Camera(), o);
+  const HandDetector det(DetectorTestCamera(), o);
   const HandObservation obs = det.Detect(h.z);
   ASSERT_TRUE(obs.points.count("index_tip"));
   EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - cv::Point2f(centre)), 5);
-  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], 0.68 + o.finger_radius_m, 0.003);
+  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], 0.68 + o.fingertips.finger_radius_m, 0.003);
 }
 
 // The index curled towards the camera, the hand at 0.72 m: its silhouette
@@ -366,21 +361,23 @@ TEST(HandDetector, FindsTheTipOfAFingerCurledTowardsTheCamera) {
         h.z(v, u) = static_cast<float>(0.665 + 0.01 * (v - 205) / 30.0);  // the tip's segments
     }
   HandDetectorOptions o;
-  const HandObservation obs = HandDetector(Camera(), o).Detect(h.z);
+  const HandObservation obs = HandDetector(DetectorTestCamera(), o).Detect(h.z);
   ASSERT_TRUE(obs.points.count("index_tip")) << obs.rejected;
   EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - cv::Point2f(tip)), 3.0);
-  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], 0.673 + o.finger_radius_m, 0.003);
+  EXPECT_NEAR(obs.points.at("index_tip").position_m[2], 0.673 + o.fingertips.finger_radius_m,
+              0.003);
   EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - h.thumb_tip), 12.0);
   // Without the step at the tip's edge, the curled segment's front (3.5 cm
   // nearer than the silhouette's end) is taken for the tip seen end-on: nearer
   // the tip than the silhouette's end is, at the front's depth.
   HandDetectorOptions no_edge = o;
-  no_edge.curl_edge_step_m = 1.0;
-  const HandObservation flat = HandDetector(Camera(), no_edge).Detect(h.z);
+  no_edge.fingertips.curl_edge_step_m = 1.0;
+  const HandObservation flat = HandDetector(DetectorTestCamera(), no_edge).Detect(h.z);
   ASSERT_TRUE(flat.points.count("index_tip"));
   const cv::Point2f front = flat.points.at("index_tip").pixel;
   EXPECT_LT(cv::norm(front - cv::Point2f(tip)), cv::norm(h.index_tip - cv::Point2f(tip)) - 10);
-  EXPECT_NEAR(flat.points.at("index_tip").position_m[2], 0.665 + o.finger_radius_m, 0.003);
+  EXPECT_NEAR(flat.points.at("index_tip").position_m[2], 0.665 + o.fingertips.finger_radius_m,
+              0.003);
 }
 
 // The back of a hand, its fingers bent away from the camera: the index's end
@@ -398,7 +395,7 @@ TEST(HandDetector, AFingerBentAwayBesideAGapIsNoCurledFinger) {
   for (int v = 200; v <= 285; ++v)
     for (int u = 318; u <= 324; ++u) h.z(v, u) = 0.70f;  // the middle finger beside it
   HandDetectorOptions o;
-  const HandObservation obs = HandDetector(Camera(), o).Detect(h.z);
+  const HandObservation obs = HandDetector(DetectorTestCamera(), o).Detect(h.z);
   ASSERT_TRUE(obs.points.count("index_tip")) << obs.rejected;
   EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - h.index_tip), 10.0)
       << obs.points.at("index_tip").pixel;
@@ -420,60 +417,18 @@ TEST(HandDetector, AFingersShadowOnThePalmIsPalm) {
   const cv::Rect finger(296, 292, 16, 46), shadow(296 - shadow_px, 292, shadow_px, 46);
   h.z(finger).setTo(static_cast<float>(finger_z));
   h.z(shadow).setTo(std::numeric_limits<float>::quiet_NaN());
-  const HandDetector det(Camera(), HandDetectorOptions{});
+  const HandDetector det(DetectorTestCamera(), HandDetectorOptions{});
   const HandObservation obs = det.Detect(h.z);
   ASSERT_TRUE(obs.points.count("palm_center"));
   const cv::Point2f centre = obs.points.at("palm_center").pixel;
   EXPECT_LT(cv::norm(centre - h.palm), 4);  // 2 px here; 7 px on the mask alone
   EXPECT_NEAR(obs.points.at("palm_center").position_m[2],
-              h.depth + HandDetectorOptions{}.palm_half_thickness_m, 0.002);
+              h.depth + HandDetectorOptions{}.palm.half_thickness_m, 0.002);
   // The strip beside a finger at the palm's depth is no shadow it casts.
   h.z(finger).setTo(static_cast<float>(h.depth));
   const HandObservation gap = det.Detect(h.z);
   ASSERT_TRUE(gap.points.count("palm_center"));
   EXPECT_GT(cv::norm(gap.points.at("palm_center").pixel - h.palm), 5);
 }
-
-TEST(HandDetector, SampleDepthUsesTheMedianInsideTheMask) {
-  cv::Mat1f z(10, 10, 1.0f);
-  cv::Mat1b mask(10, 10, uchar(255));
-  z(5, 5) = 9.0f;  // an outlier
-  mask(4, 4) = 0;
-  z(4, 4) = 0.1f;  // outside the mask: ignored
-  EXPECT_FLOAT_EQ(static_cast<float>(HandDetector::SampleDepth(z, mask, {5, 5}, 2)), 1.0f);
-}
-
-// A fingertip's window straddling the tip (0.70 m, 10 of 25 pixels) and the palm
-// behind it (0.75 m): the median lands on the palm, the 20 % quantile on the tip.
-TEST(HandDetector, SampleDepthLowQuantileFindsTheFrontSurface) {
-  cv::Mat1f z(10, 10, 0.75f);
-  cv::Mat1b mask(10, 10, uchar(255));
-  for (int v = 3; v <= 4; ++v)
-    for (int u = 3; u <= 7; ++u) z(v, u) = 0.70f;
-  EXPECT_FLOAT_EQ(static_cast<float>(HandDetector::SampleDepth(z, mask, {5, 5}, 2)), 0.75f);
-  EXPECT_FLOAT_EQ(static_cast<float>(HandDetector::SampleDepth(z, mask, {5, 5}, 2, 0.2)), 0.70f);
-}
-
-// A palm (0.75 m, tilted 1 mm per pixel along u) with a curled finger, 20 px
-// wide and 4 cm nearer, crossing its centre, as in a pinch: the small window at
-// the centre sees only the finger; the palm's disc gives the palm's own depth
-// at its centre.
-TEST(HandDetector, PalmDepthIsThePalmsNotTheFingerCrossingIt) {
-  cv::Mat1f z(200, 200, NAN);
-  cv::Mat1b mask(200, 200, uchar(0));
-  const cv::Point c(100, 100);
-  for (int v = 0; v < 200; ++v)
-    for (int u = 0; u < 200; ++u) {
-      if (std::hypot(u - c.x, v - c.y) > 45) continue;
-      mask(v, u) = 255;
-      z(v, u) = std::abs(v - c.y) <= 10 ? 0.71f : 0.75f + 0.001f * static_cast<float>(u - c.x);
-    }
-  HandFeatures f;
-  f.palm_pixel = c;
-  f.palm_radius_px = 40;
-  EXPECT_NEAR(HandDetector::SampleDepth(z, mask, c, 3), 0.71, 1e-6);
-  EXPECT_NEAR(HandDetector::PalmDepth(z, mask, f), 0.75, 0.003);
-}
-
 }  // namespace
 }  // namespace depthgrasp

@@ -120,8 +120,8 @@ TEST(Labels, ScoreAgreesWithTheGroundTruthOnASyntheticHand) {
     // the error grows by up to that radius, and no more.
     EXPECT_EQ(p.with_depth, p.labelled) << name;
     const double radius_mm =
-        1e3 * (name == std::string("thumb_tip") ? HandDetectorOptions().thumb_radius_m
-                                                : HandDetectorOptions().finger_radius_m);
+        1e3 * (name == std::string("thumb_tip") ? HandDetectorOptions().fingertips.thumb_radius_m
+                                                : HandDetectorOptions().fingertips.finger_radius_m);
     EXPECT_GE(through_depth.points.at(name).error_3d_mm.median,
               truth.points.at(name).error_3d_mm.median - 1.0)
         << name;
@@ -155,7 +155,7 @@ TEST(Labels, NoHandOnTheLabelledRealOfficeFrames) {
       t.input = rec;
       t.calibration = "preset:paper";
       t.output = dir / "track";
-      t.tracker.detector.far_m = far_m;
+      t.tracker.detector.segment.far_m = far_m;
       RunTrack(t);
       EvaluateOptions e;
       e.track = t.output;

@@ -23,7 +23,7 @@ TEST(ClosestTracker, AveragesItsNearestPixels) {
     TrackerOptions o;
     o.kind = "closest";
     o.closest_pixels = pixels;
-    o.detector.morphology_px = 0;
+    o.detector.segment.morphology_px = 0;
     const TrackFrame t = MakeTracker(calib, o)->Process(f);
     EXPECT_EQ(t.status, TrackStatus::kTracked);
     return (*t.points.at("closest").raw_m)[2];
@@ -126,7 +126,7 @@ TEST(HandTracker, AHandWhoseFingersCloseIsFollowedByItsPalm) {
     ASSERT_TRUE(p.filtered_m && p.raw_m);
     palm.emplace_back(*p.filtered_m, truth.points.at("palm_center"));
     for (const auto& [name, q] : t.points)
-      if (name != "palm_center") EXPECT_FALSE(q.filtered_m) << name << ", frame " << i;
+      EXPECT_TRUE(name == "palm_center" || !q.filtered_m) << name << ", frame " << i;
   }
   // The fingertips' filters coast a few frames first.
   ASSERT_GE(palm.size(), 14u);

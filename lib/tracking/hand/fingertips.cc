@@ -1,7 +1,4 @@
-// Fingertip candidates and their 3D points: the ends of the valleys between
-// fingers, their round caps on the outline, fingers curled towards the camera
-// and fingertips seen end-on.
-#include "tracking/hand_detector.h"
+#include "tracking/hand/fingertips.h"
 
 #include <algorithm>
 #include <climits>
@@ -14,11 +11,8 @@
 #include "core/check.h"
 #include "core/stats.h"
 #include "tracking/circle_fit.h"
-#include "tracking/hand/common.h"
 
-namespace depthgrasp {
-
-using hand::Dist;
+namespace depthgrasp::hand {
 
 namespace {
 
@@ -276,12 +270,55 @@ int OutlineIndex(const std::vector<cv::Point>& outline, cv::Point p) {
 
 }  // namespace
 
-HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
-                                                           const cv::Mat1b& mask,
-                                                           const std::vector<cv::Point>& outline,
-                                                           const HandFeatures& f,
-                                                           const Palm& palm) const {
-  const HandDetectorOptions& o = options_;
+bool FingertipOptions::Check(std::string* error) const {
+  return OptionCheck("tracking.fingertips", error)
+      .Gt("min_defect_depth_m", min_defect_depth_m, 0.0)
+      .That(min_notch_depth_m > 0 && min_notch_depth_m <= min_defect_depth_m, "min_notch_depth_m",
+            min_notch_depth_m, "must be > 0 and <= min_defect_depth_m")
+      .Gt("tip_merge_m", tip_merge_m, 0.0)
+      .Gt("max_finger_reach_m", max_finger_reach_m, 0.0)
+      .Ge("min_tip_reach_m", min_tip_reach_m, 0.0)
+      .Gt("max_finger_width_m", max_finger_width_m, 0.0)
+      .Ge("finger_radius_m", finger_radius_m, 0.0)
+      .Ge("thumb_radius_m", thumb_radius_m, 0.0)
+      .Gt("min_finger_width_m", min_finger_width_m, 0.0)
+      .That(max_tip_width_m > min_finger_width_m, "max_tip_width_m", max_tip_width_m,
+            "must be > min_finger_width_m")
+      .Gt("max_cut_step_m", max_cut_step_m, 0.0)
+      .Gt("curl_reach_m", curl_reach_m, 0.0)
+      .Gt("curl_edge_step_m", curl_edge_step_m, 0.0)
+      .ok();
+}
+
+nlohmann::json FingertipOptions::ToJson() const {
+  return {
+      {"min_defect_depth_m", min_defect_depth_m},
+      {"min_notch_depth_m", min_notch_depth_m},
+      {"tip_merge_m", tip_merge_m},
+      {"max_finger_reach_m", max_finger_reach_m},
+      {"min_tip_reach_m", min_tip_reach_m},
+      {"max_finger_width_m", max_finger_width_m},
+      {"finger_radius_m", finger_radius_m},
+      {"thumb_radius_m", thumb_radius_m},
+      {"min_finger_width_m", min_finger_width_m},
+      {"max_tip_width_m", max_tip_width_m},
+      {"max_cut_step_m", max_cut_step_m},
+      {"tip",
+       "centre of the circle fitted to the finger's round end (the outline within 1.4 radii of "
+       "the end, inside the silhouette), depth sampled there, one radius behind the skin; a "
+       "finger's end never crosses a notch between closed fingers"},
+      {"curl",
+       {{"model",
+         "a tip whose surface comes more than two finger radii nearer within reach_m of its "
+         "outline's end is located inside the silhouette, at the edge stepping back edge_step_m "
+         "to the hand, no further than reach_m behind the end"},
+        {"reach_m", curl_reach_m},
+        {"edge_step_m", curl_edge_step_m}}}};
+}
+
+Fingertips FingertipCandidates(const FingertipOptions& o, const Sensor& s, const cv::Mat1f& z,
+                               const cv::Mat1b& mask, const std::vector<cv::Point>& outline,
+                               const HandFeatures& f, const Palm& palm) {
   const double px_per_m = palm.px_per_m;
   Fingertips out;
   out.outline = &outline;
@@ -308,7 +345,7 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
     if (p.x <= 2 || p.y <= 2 || p.x >= z.cols - 3 || p.y >= z.rows - 3) return -1;
     // Out of a finger's reach of the palm (the forearm's end, a second person's hand).
     const double zp = SampleDepth(z, mask, p, palm.window);
-    if (!std::isfinite(zp) || cv::norm(BackProject(p, zp) - palm.skin_m) > o.max_finger_reach_m)
+    if (!std::isfinite(zp) || cv::norm(s.BackProject(p, zp) - palm.skin_m) > o.max_finger_reach_m)
       return -1;
     // A finger: 2 cm in from the tip, the mask is at most a finger wide.
     if (WidthBehindTip(mask, p, f.palm_pixel, px_per_m) > o.max_finger_width_m) return -1;
@@ -348,18 +385,17 @@ HandDetector::Fingertips HandDetector::FingertipCandidates(const cv::Mat1f& z,
   return out;
 }
 
-std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                                        const HandFeatures& f,
-                                                        const Fingertips& tips,
-                                                        const TipCandidate& tip, int window,
-                                                        double* width_m) const {
+std::optional<PointObservation> LocateTip(const FingertipOptions& o, const Sensor& s,
+                                          const cv::Mat1f& z, const cv::Mat1b& mask,
+                                          const HandFeatures& f, const Fingertips& tips,
+                                          const TipCandidate& tip, int window, double* width_m) {
   // The end sphere's centre lies one radius inside the silhouette and one
   // radius behind the skin (TipAt).
   const cv::Point2f inward = f.palm_pixel - tip.p;
   const float len = std::max(1e-3f, std::hypot(inward.x, inward.y));
   const double zs0 = SampleDepth(z, mask, tip.p, window, kTipQuantile);
   if (!std::isfinite(zs0)) return std::nullopt;
-  const float shift = static_cast<float>(options_.finger_radius_m * camera_.fx / zs0);
+  const float shift = static_cast<float>(o.finger_radius_m * s.fx() / zs0);
   // The centre of the silhouette's round end where it has one; else a radius
   // in from the end, towards the palm.
   cv::Point2f c = tip.p + inward * (shift / len);
@@ -379,33 +415,33 @@ std::optional<PointObservation> HandDetector::LocateTip(const cv::Mat1f& z, cons
       c = inside(cap->centre) ? cap->centre : cap->end.centre;
       capped = true;
       const bool elongated = StaysFingerWide(mask, tip.p, cap->end.centre, 2 * cap->end.radius);
-      if (width_m && elongated) *width_m = 2.0 * cap->end.radius * zs0 / camera_.fx;
+      if (width_m && elongated) *width_m = 2.0 * cap->end.radius * zs0 / s.fx();
     }
   // A bent finger's end need not face the palm: the step towards the palm can
   // leave the silhouette, or land on the hand behind the finger (more than a
   // finger's width behind the end). Then the centre is that of the end's own
   // surface within two radii of it.
-  const double finger_m = 2 * options_.finger_radius_m;
+  const double finger_m = 2 * o.finger_radius_m;
   if ((!capped && !inside(c)) || SampleDepth(z, mask, c, window, kTipQuantile) - zs0 > finger_m)
     c = SurfaceCentre(z, mask, tip.p, 2 * shift, zs0 - finger_m / 2, zs0 + finger_m).value_or(c);
-  return TipAt(z, mask, c, window);
+  return TipAt(o, s, z, mask, c, window);
 }
 
-std::optional<PointObservation> HandDetector::TipAt(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                                    cv::Point2f c, int window) const {
+std::optional<PointObservation> TipAt(const FingertipOptions& o, const Sensor& s,
+                                      const cv::Mat1f& z, const cv::Mat1b& mask, cv::Point2f c,
+                                      int window) {
   const double zs = SampleDepth(z, mask, c, window, kTipQuantile);
   if (!std::isfinite(zs)) return std::nullopt;
-  const cv::Vec3d skin = BackProject(c, zs);
-  return PointObservation{c, skin + options_.finger_radius_m * cv::normalize(skin)};
+  const cv::Vec3d skin = s.BackProject(c, zs);
+  return PointObservation{c, skin + o.finger_radius_m * cv::normalize(skin)};
 }
 
-std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                                   cv::Point2f end, cv::Point2f palm, int window,
-                                                   Work& w) const {
-  const HandDetectorOptions& o = options_;
+std::optional<cv::Point2f> CurledTip(const FingertipOptions& o, const Sensor& s, const cv::Mat1f& z,
+                                     const cv::Mat1b& mask, cv::Point2f end, cv::Point2f palm,
+                                     int window, Work& w) {
   const double z_end = SampleDepth(z, mask, end, window);
   if (!std::isfinite(z_end)) return std::nullopt;
-  const double px_per_m = camera_.fx / z_end;
+  const double px_per_m = s.fx() / z_end;
   const double r = o.finger_radius_m * px_per_m;
   const int reach = std::max(4, cvRound(o.curl_reach_m * px_per_m));
   const cv::Point c0(cvRound(end.x), cvRound(end.y));
@@ -480,8 +516,9 @@ std::optional<cv::Point2f> HandDetector::CurledTip(const cv::Mat1f& z, const cv:
   return best;
 }
 
-void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob,
-                             Work& w, const cv::Rect& search, int margin_px) const {
+void EndOnTips(const FingertipOptions& o, const Sensor& s, const cv::Mat1f& z,
+               const cv::Mat1b& mask, const NearestBlob& blob, Work& w, const cv::Rect& search,
+               int margin_px) {
   // The depth is read `margin_px` around the search, for the rays from its caps.
   const cv::Rect roi = search.empty()
                            ? blob.roi
@@ -503,7 +540,7 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
   for (int v = 0; v < roi.height; ++v)
     for (int u = 0; u < roi.width; ++u) {
       const float d = z(v + roi.y, u + roi.x);
-      const bool in = mask(v + roi.y, u + roi.x) && d >= options_.near_m && d <= blob.back_m;
+      const bool in = mask(v + roi.y, u + roi.x) && d >= blob.near_m && d <= blob.back_m;
       zr(v, u) = in ? d : 0.f;
       weight(v, u) = in ? 1.f : 0.f;
     }
@@ -518,9 +555,9 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
       nearest = std::min(nearest, zr(v, u));
     }
   if (!std::isfinite(nearest)) return;
-  const double radius_m = options_.finger_radius_m;
+  const double radius_m = o.finger_radius_m;
   // A finger's radius at the nearest depth: the largest a cap is seen.
-  const int r = std::max(1, cvRound(radius_m * camera_.fx / nearest));
+  const int r = std::max(1, cvRound(radius_m * s.fx() / nearest));
   cv::erode(zr, zmin, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)),
             cv::Point(-1, -1), 1, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED,
             cv::morphologyDefaultBorderValue());
@@ -529,7 +566,7 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
   // directions in which the mask ends.
   const auto steps_back = [&](int u, int v, float z0, int* out) {
     *out = 0;
-    const double reach = 2 * radius_m * camera_.fx / z0;
+    const double reach = 2 * radius_m * s.fx() / z0;
     for (int k = 0; k < kRays; ++k) {
       const double a = 2 * M_PI * k / kRays, du = std::cos(a), dv = std::sin(a);
       bool back = false;
@@ -565,13 +602,13 @@ void HandDetector::EndOnTips(const cv::Mat1f& z, const cv::Mat1b& mask, const Ne
                    [](const EndOnTip& a, const EndOnTip& b) { return a.z < b.z; });
   size_t kept = 0;
   for (size_t i = 0; i < tips.size(); ++i) {
-    const double merge = 1.5 * radius_m * camera_.fx / tips[i].z;
+    const double merge = 1.5 * radius_m * s.fx() / tips[i].z;
     bool near_kept = false;
     for (size_t j = 0; j < kept && !near_kept; ++j) near_kept = Dist(tips[i].p, tips[j].p) < merge;
     if (!near_kept) tips[kept++] = tips[i];
   }
   tips.resize(kept);
-  for (EndOnTip& t : tips) t.p_m = BackProject(t.p, t.z);
+  for (EndOnTip& t : tips) t.p_m = s.BackProject(t.p, t.z);
 }
 
-}  // namespace depthgrasp
+}  // namespace depthgrasp::hand

@@ -1,8 +1,4 @@
-// Which finger is which: the web between thumb and index read from the whole
-// hand's shape, for either hand (ScoreWebs), last frame's identities where a
-// valley's end stays, thumb and index among end-on tips, an index hidden
-// beside the middle finger, and the other fingers by order.
-#include "tracking/hand_detector.h"
+#include "tracking/hand/identity.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,11 +7,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
-#include "tracking/hand/common.h"
 
-namespace depthgrasp {
-
-using hand::Dist;
+namespace depthgrasp::hand {
 
 namespace {
 
@@ -32,11 +25,35 @@ constexpr int kIdentityFrames = 3;
 
 double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
 
+// Else (ChooseWeb) last frame's identities kept by one end of a valley that
+// stayed where last frame's thumb or index was, while the other moved beyond
+// the pair's reach (its candidate slipped along its finger for a frame).
+void FollowOneEnd(const FingertipOptions& fingers, const Fingertips& tips, const IdentityHint& hint,
+                  double px_per_m, WebChoice* c);
+
 }  // namespace
 
-std::vector<HandDetector::WebHypothesis> HandDetector::ScoreWebs(
-    const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi, const HandFeatures& f,
-    const Fingertips& tips, const Palm& palm) const {
+bool IdentityOptions::Check(std::string* error) const {
+  return OptionCheck("tracking.identity", error)
+      .Gt("margin_m", margin_m, 0.0)
+      .Gt("clear_score", clear_score, 0.0)
+      .ok();
+}
+
+nlohmann::json IdentityOptions::ToJson() const {
+  return {{"model",
+           "every reading of the hand (a valley as the web, either end the thumb) scored by "
+           "four cues in [-1, 1]: the thumb the more sideways of the pair, the most sideways of "
+           "all, the web the largest valley, the thumb nearer the web (margin_m); last frame's "
+           "reading kept unless another is clear_score better for a few frames"},
+          {"margin_m", margin_m},
+          {"clear_score", clear_score}};
+}
+
+std::vector<WebHypothesis> ScoreWebs(const IdentityOptions& o, const Sensor& s, const cv::Mat1f& z,
+                                     const cv::Mat1b& mask, const cv::Rect& roi,
+                                     const HandFeatures& f, const Fingertips& tips,
+                                     const Palm& palm) {
   const std::vector<TipCandidate>& cands = tips.candidates;
   const std::vector<Valley>& valleys = tips.valleys;
   const size_t n = cands.size();
@@ -74,7 +91,7 @@ std::vector<HandDetector::WebHypothesis> HandDetector::ScoreWebs(
   // Each candidate's and valley bottom's camera-frame point.
   const auto point3 = [&](cv::Point2f p) {
     const double zp = SampleDepth(z, mask, p, palm.window);
-    return std::isfinite(zp) ? std::optional<cv::Vec3d>(BackProject(p, zp)) : std::nullopt;
+    return std::isfinite(zp) ? std::optional<cv::Vec3d>(s.BackProject(p, zp)) : std::nullopt;
   };
   std::vector<std::optional<cv::Vec3d>> tip3(n);
   for (size_t i = 0; i < n; ++i) tip3[i] = point3(cands[i].p);
@@ -95,9 +112,8 @@ std::vector<HandDetector::WebHypothesis> HandDetector::ScoreWebs(
       const auto& t3 = tip3[static_cast<size_t>(t)];
       const auto& x3 = tip3[static_cast<size_t>(x)];
       const double nearer =
-          web3 && t3 && x3
-              ? Clamp1((cv::norm(*x3 - *web3) - cv::norm(*t3 - *web3)) / options_.identity_margin_m)
-              : 0;
+          web3 && t3 && x3 ? Clamp1((cv::norm(*x3 - *web3) - cv::norm(*t3 - *web3)) / o.margin_m)
+                           : 0;
       // The thumb points out more to the side than the index, and than any other finger.
       double rest = 1;
       for (size_t k = 0; k < n; ++k)
@@ -119,13 +135,13 @@ int HandSide(cv::Point2f thumb, cv::Point2f index, cv::Point2f palm) {
   return turn > 0 ? 1 : turn < 0 ? -1 : 0;
 }
 
-HandDetector::WebChoice HandDetector::ChooseWeb(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                                const cv::Rect& roi, const HandFeatures& f,
-                                                const Fingertips& tips, const Palm& palm,
-                                                const std::optional<IdentityHint>& hint) const {
+WebChoice ChooseWeb(const IdentityOptions& o, const FingertipOptions& fingers, const Sensor& s,
+                    const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+                    const HandFeatures& f, const Fingertips& tips, const Palm& palm,
+                    const std::optional<IdentityHint>& hint) {
   const std::vector<TipCandidate>& cands = tips.candidates;
   const std::vector<Valley>& valleys = tips.valleys;
-  const std::vector<WebHypothesis> readings = ScoreWebs(z, mask, roi, f, tips, palm);
+  const std::vector<WebHypothesis> readings = ScoreWebs(o, s, z, mask, roi, f, tips, palm);
   const auto score_of = [&](size_t valley, bool a_is_thumb) {
     return readings[2 * valley + (a_is_thumb ? 0 : 1)].score;
   };
@@ -147,10 +163,10 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const cv::Mat1f& z, const cv::Ma
     }
     return score_of(valley, a_is_thumb) - rest;
   };
-  c.borne_out = margin_over_rest(best.valley, best.a_is_thumb) > options_.identity_clear_score;
+  c.borne_out = margin_over_rest(best.valley, best.a_is_thumb) > o.clear_score;
   if (!hint) return c;
   const double px_per_m = palm.px_per_m;
-  double best_cost = 4 * options_.tip_merge_m * px_per_m;
+  double best_cost = 4 * fingers.tip_merge_m * px_per_m;
   for (size_t i = 0; i < valleys.size(); ++i) {
     const cv::Point2f va = cands[static_cast<size_t>(valleys[i].a)].p,
                       vb = cands[static_cast<size_t>(valleys[i].b)].p;
@@ -163,7 +179,7 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const cv::Mat1f& z, const cv::Ma
       c.hint = &*hint;
     }
   }
-  if (!c.hint) FollowOneEnd(tips, *hint, px_per_m, &c);
+  if (!c.hint) FollowOneEnd(fingers, tips, *hint, px_per_m, &c);
   if (!c.hint) {
     c.valley = best.valley;
     return c;
@@ -175,11 +191,9 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const cv::Mat1f& z, const cv::Ma
   const Valley& followed = valleys[c.valley];
   const int followed_thumb = c.hinted_a_is_thumb ? followed.a : followed.b;
   const int best_thumb = best.a_is_thumb ? valleys[best.valley].a : valleys[best.valley].b;
-  const bool contradicts =
-      best_thumb != followed_thumb &&
-      best.score - score_of(c.valley, c.hinted_a_is_thumb) > options_.identity_clear_score;
-  c.borne_out = hint->borne_out ||
-                margin_over_rest(c.valley, c.hinted_a_is_thumb) > options_.identity_clear_score;
+  const bool contradicts = best_thumb != followed_thumb &&
+                           best.score - score_of(c.valley, c.hinted_a_is_thumb) > o.clear_score;
+  c.borne_out = hint->borne_out || margin_over_rest(c.valley, c.hinted_a_is_thumb) > o.clear_score;
   c.a_is_thumb = c.hinted_a_is_thumb;
   if (contradicts) {
     c.contradicted = hint->borne_out && !c.one_end ? hint->contradicted + 1 : kIdentityFrames;
@@ -193,12 +207,14 @@ HandDetector::WebChoice HandDetector::ChooseWeb(const cv::Mat1f& z, const cv::Ma
   return c;
 }
 
-void HandDetector::FollowOneEnd(const Fingertips& tips, const IdentityHint& hint, double px_per_m,
-                                WebChoice* c) const {
+namespace {
+
+void FollowOneEnd(const FingertipOptions& fingers, const Fingertips& tips, const IdentityHint& hint,
+                  double px_per_m, WebChoice* c) {
   const std::vector<TipCandidate>& cands = tips.candidates;
   // An end within half the pair's reach (ChooseWeb) of last frame's thumb or
   // index, and nearer it than half the other end's distance.
-  const double reach = 2 * options_.tip_merge_m * px_per_m;
+  const double reach = 2 * fingers.tip_merge_m * px_per_m;
   const auto holds = [&](cv::Point2f e, cv::Point2f other, cv::Point2f at) {
     return Dist(e, at) < reach && Dist(e, at) < 0.5 * Dist(other, at);
   };
@@ -223,17 +239,18 @@ void HandDetector::FollowOneEnd(const Fingertips& tips, const IdentityHint& hint
   }
 }
 
-bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                       const HandFeatures& f, const Fingertips& tips,
-                                       const WebChoice& web, int window, Work& w,
-                                       HandObservation* obs, std::pair<double, double>* widths,
-                                       bool* index_curled) const {
+}  // namespace
+
+bool AssignThumbAndIndex(const FingertipOptions& fingers, const Sensor& s, const cv::Mat1f& z,
+                         const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
+                         const WebChoice& web, int window, Work& w, HandObservation* obs,
+                         std::pair<double, double>* widths, bool* index_curled) {
   const Valley& valley = tips.valleys[web.valley];
   double wa = NAN, wb = NAN;
-  const auto a3 =
-      LocateTip(z, mask, f, tips, tips.candidates[static_cast<size_t>(valley.a)], window, &wa);
-  const auto b3 =
-      LocateTip(z, mask, f, tips, tips.candidates[static_cast<size_t>(valley.b)], window, &wb);
+  const auto a3 = LocateTip(fingers, s, z, mask, f, tips,
+                            tips.candidates[static_cast<size_t>(valley.a)], window, &wa);
+  const auto b3 = LocateTip(fingers, s, z, mask, f, tips,
+                            tips.candidates[static_cast<size_t>(valley.b)], window, &wb);
   if (!a3 || !b3) return false;
   *widths = {wa, wb};
   const bool a_is_thumb = web.a_is_thumb;
@@ -242,8 +259,8 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   // Named by the silhouette's ends; then a finger curled towards the camera
   // is located at its tip.
   const auto uncurled = [&](const PointObservation& p, bool* curled) {
-    if (const auto c = CurledTip(z, mask, p.pixel, f.palm_pixel, window, w))
-      if (const auto t = TipAt(z, mask, *c, window)) {
+    if (const auto c = CurledTip(fingers, s, z, mask, p.pixel, f.palm_pixel, window, w))
+      if (const auto t = TipAt(fingers, s, z, mask, *c, window)) {
         if (curled) *curled = true;
         return *t;
       }
@@ -257,25 +274,25 @@ bool HandDetector::AssignThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask
   if (!a_is_thumb) std::swap(widths->first, widths->second);
   // The thumb is thicker than the fingers: its centre lies further behind the skin.
   cv::Vec3d& thumb = obs->points["thumb_tip"].position_m;
-  thumb += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(thumb);
+  thumb += (fingers.thumb_radius_m - fingers.finger_radius_m) * cv::normalize(thumb);
   obs->identity = a_is_thumb ? IdentityHint{pa, pb, contradicted, borne_out, thumb[2]}
                              : IdentityHint{pb, pa, contradicted, borne_out, thumb[2]};
   return true;
 }
 
-bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                      const NearestBlob& blob, const IdentityHint& hint, Work& w,
-                                      HandObservation* obs) const {
-  EndOnTips(z, mask, blob, w);
+bool EndOnThumbAndIndex(const FingertipOptions& fingers, const Sensor& s, const cv::Mat1f& z,
+                        const cv::Mat1b& mask, const NearestBlob& blob, const IdentityHint& hint,
+                        Work& w, HandObservation* obs) {
+  EndOnTips(fingers, s, z, mask, blob, w);
   const std::vector<EndOnTip>& tips = w.end_on;
   // The thumb: the tip nearest last frame's, within the reach ChooseWeb allows
   // a hinted tip, in the image and in depth.
-  const double reach_m = 2 * options_.tip_merge_m;
+  const double reach_m = 2 * fingers.tip_merge_m;
   std::optional<size_t> thumb;
   double best = std::numeric_limits<double>::infinity();
   for (size_t t = 0; t < tips.size(); ++t) {
     const double d = Dist(tips[t].p, hint.thumb);
-    if (d < best && d < reach_m * camera_.fx / tips[t].z &&
+    if (d < best && d < reach_m * s.fx() / tips[t].z &&
         !(std::abs(tips[t].z - hint.thumb_depth_m) > reach_m)) {
       best = d;
       thumb = t;
@@ -286,10 +303,10 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
   // and within a finger's reach of last frame's thumb (the same hand).
   const bool hinted = thumb.has_value();
   if (!thumb && tips.size() >= 3) {
-    double apart = 2 * options_.max_tip_width_m;
-    const cv::Vec3d last = BackProject(hint.thumb, hint.thumb_depth_m);
+    double apart = 2 * fingers.max_tip_width_m;
+    const cv::Vec3d last = s.BackProject(hint.thumb, hint.thumb_depth_m);
     for (size_t t = 0; t < tips.size(); ++t) {
-      if (cv::norm(tips[t].p_m - last) > options_.max_finger_reach_m) continue;
+      if (cv::norm(tips[t].p_m - last) > fingers.max_finger_reach_m) continue;
       double nearest = std::numeric_limits<double>::infinity();
       for (size_t i = 0; i < tips.size(); ++i)
         if (i != t) nearest = std::min(nearest, cv::norm(tips[i].p_m - tips[t].p_m));
@@ -302,7 +319,7 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
   if (!thumb) return false;
   // The index: the finger beside the thumb, the tip nearest it.
   std::optional<size_t> index;
-  best = options_.max_finger_reach_m;
+  best = fingers.max_finger_reach_m;
   for (size_t i = 0; i < tips.size(); ++i) {
     const double d = cv::norm(tips[i].p_m - tips[*thumb].p_m);
     if (i != *thumb && d < best) {
@@ -314,17 +331,16 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
   // Where the thumb is last frame's, so is the index: within a tip's merge
   // distance of last frame's (an in-plane index is no end-on tip, and the
   // finger beside it is not the index).
-  if (hinted &&
-      Dist(tips[*index].p, hint.index) > options_.tip_merge_m * camera_.fx / tips[*index].z)
+  if (hinted && Dist(tips[*index].p, hint.index) > fingers.tip_merge_m * s.fx() / tips[*index].z)
     return false;
-  const int window = DepthWindow(camera_.fx / tips[*thumb].z);
-  const auto t3 = TipAt(z, mask, tips[*thumb].p, window),
-             i3 = TipAt(z, mask, tips[*index].p, window);
+  const int window = s.DepthWindow(s.fx() / tips[*thumb].z);
+  const auto t3 = TipAt(fingers, s, z, mask, tips[*thumb].p, window),
+             i3 = TipAt(fingers, s, z, mask, tips[*index].p, window);
   if (!t3 || !i3) return false;
   obs->points["thumb_tip"] = *t3;
   obs->points["index_tip"] = *i3;
   cv::Vec3d& t = obs->points["thumb_tip"].position_m;
-  t += (options_.thumb_radius_m - options_.finger_radius_m) * cv::normalize(t);
+  t += (fingers.thumb_radius_m - fingers.finger_radius_m) * cv::normalize(t);
   obs->identity =
       IdentityHint{tips[*thumb].p, tips[*index].p, hint.contradicted, hint.borne_out, t[2]};
   obs->hand_found = true;
@@ -332,17 +348,19 @@ bool HandDetector::EndOnThumbAndIndex(const cv::Mat1f& z, const cv::Mat1b& mask,
   return true;
 }
 
-std::optional<PointObservation> HandDetector::UncoverIndex(
-    const cv::Mat1f& z, const cv::Mat1b& mask, const NearestBlob& blob, const HandFeatures& f,
-    cv::Point2f web, const Palm& palm, Work& w, HandObservation* obs) const {
+std::optional<PointObservation> UncoverIndex(const FingertipOptions& fingers, const Sensor& s,
+                                             const cv::Mat1f& z, const cv::Mat1b& mask,
+                                             const NearestBlob& blob, const HandFeatures& f,
+                                             cv::Point2f web, const Palm& palm, Work& w,
+                                             HandObservation* obs) {
   const IdentityHint& ends = *obs->identity;
   const double px_per_m = palm.px_per_m;
-  const double merge_px = options_.tip_merge_m * px_per_m;
-  const double finger_px = 2 * options_.finger_radius_m * px_per_m;
+  const double merge_px = fingers.tip_merge_m * px_per_m;
+  const double finger_px = 2 * fingers.finger_radius_m * px_per_m;
   // Only within two fingers' widths of the index's end; the depth a finger's
   // width (twice that, the finger nearer than the palm) further for the rays.
   const int reach = cvCeil(2 * finger_px);
-  EndOnTips(z, mask, blob, w,
+  EndOnTips(fingers, s, z, mask, blob, w,
             cv::Rect(cvFloor(ends.index.x) - reach, cvFloor(ends.index.y) - reach, 2 * reach + 2,
                      2 * reach + 2),
             cvCeil(2 * finger_px) + 3);
@@ -364,7 +382,7 @@ std::optional<PointObservation> HandDetector::UncoverIndex(
     const cv::Point2f d = p - ends.index;
     const double aside = std::abs(d.x * along.y - d.y * along.x) / along_len;
     const double to_thumb = Dist(p, ends.thumb);
-    const bool in_front = t.z < z_end - options_.finger_radius_m;
+    const bool in_front = t.z < z_end - fingers.finger_radius_m;
     if (to_index <= merge_px || to_index > 2 * finger_px || (aside < finger_px && !in_front) ||
         to_index >= to_thumb || to_thumb <= merge_px || to_thumb >= Dist(ends.index, ends.thumb) ||
         Dist(p, web) >= Dist(ends.index, web) || t.open_rays < 3)
@@ -375,7 +393,7 @@ std::optional<PointObservation> HandDetector::UncoverIndex(
     }
   }
   if (!best) return std::nullopt;
-  const std::optional<PointObservation> tip = TipAt(z, mask, *best, palm.window);
+  const std::optional<PointObservation> tip = TipAt(fingers, s, z, mask, *best, palm.window);
   if (!tip) return std::nullopt;
   // The valley's end is the middle finger's.
   const PointObservation middle = obs->points["index_tip"];
@@ -384,11 +402,10 @@ std::optional<PointObservation> HandDetector::UncoverIndex(
   return middle;
 }
 
-void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                    const HandFeatures& f, const Fingertips& tips,
-                                    const WebChoice& web, int window,
-                                    const std::optional<PointObservation>& middle,
-                                    HandObservation* obs) const {
+void NameOtherFingers(const FingertipOptions& fingers, const Sensor& s, const cv::Mat1f& z,
+                      const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,
+                      const WebChoice& web, int window,
+                      const std::optional<PointObservation>& middle, HandObservation* obs) {
   // In order around the palm away from the index.
   const cv::Point2f thumb_px = obs->points["thumb_tip"].pixel,
                     index_px = obs->points["index_tip"].pixel;
@@ -411,8 +428,8 @@ void HandDetector::NameOtherFingers(const cv::Mat1f& z, const cv::Mat1b& mask,
   size_t named = 0;
   if (middle) obs->points[others[named++]] = *middle;
   for (size_t i = 0; i < rest.size() && named < 3; ++i, ++named)
-    if (const auto p = LocateTip(z, mask, f, tips, rest[i].second, window, nullptr))
+    if (const auto p = LocateTip(fingers, s, z, mask, f, tips, rest[i].second, window, nullptr))
       obs->points[others[named]] = *p;
 }
 
-}  // namespace depthgrasp
+}  // namespace depthgrasp::hand

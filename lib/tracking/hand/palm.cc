@@ -1,6 +1,4 @@
-// The palm: the hand's contour, hull and defects, the largest inscribed
-// circle and its depth, and the palm centre reported.
-#include "tracking/hand_detector.h"
+#include "tracking/hand/palm.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,11 +7,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
-#include "tracking/hand/common.h"
+#include "tracking/hand/segment.h"
 
-namespace depthgrasp {
-
-using hand::Dist;
+namespace depthgrasp::hand {
 
 namespace {
 
@@ -22,8 +18,22 @@ constexpr double kPalmFrontTrimM = 0.012;
 
 }  // namespace
 
-bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f,
-                                   std::vector<cv::Point>* outline) {
+bool PalmOptions::Check(std::string* error) const {
+  return OptionCheck("tracking.palm", error)
+      .Gt("min_radius_m", min_radius_m, 0.0)
+      .That(max_radius_m > min_radius_m, "max_radius_m", max_radius_m, "must be > min_radius_m")
+      .Ge("half_thickness_m", half_thickness_m, 0.0)
+      .ok();
+}
+
+nlohmann::json PalmOptions::ToJson() const {
+  return {{"min_radius_m", min_radius_m},
+          {"max_radius_m", max_radius_m},
+          {"half_thickness_m", half_thickness_m}};
+}
+
+bool ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, HandFeatures* f,
+                     std::vector<cv::Point>* outline) {
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask(roi).clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
   if (contours.empty()) return false;
@@ -49,8 +59,8 @@ bool HandDetector::ContourFeatures(const cv::Mat1b& mask, const cv::Rect& roi, H
   return true;
 }
 
-void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const cv::Rect& roi,
-                            HandFeatures* f, bool ridge) {
+void FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const cv::Rect& roi, HandFeatures* f,
+              bool ridge) {
   // The distance transform of `palm` at half resolution (a palm is ~60 px
   // across there), refined at full resolution around its maximum, which must
   // be in the hand's mask (`palm` may hold other surfaces of the band).
@@ -95,7 +105,7 @@ void HandDetector::FindPalm(const cv::Mat1b& mask, const cv::Mat1b& palm, const 
                               static_cast<float>(m.m01 / m.m00 + ridge_box.y + support.y));
 }
 
-double HandDetector::PalmDepth(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f) {
+double PalmDepth(const cv::Mat1f& z, const cv::Mat1b& mask, const HandFeatures& f) {
   // The palm's plane over its inscribed disc (0.8 of its radius, about 200
   // samples), evaluated at its centre, not a small window there: in a pinch
   // the curled fingers cross in front of the palm's centre, 4 cm nearer than
@@ -149,37 +159,35 @@ double HandDetector::PalmDepth(const cv::Mat1f& z, const cv::Mat1b& mask, const 
                     static_cast<double>(depths[depths.size() - 1 - depths.size() / 20]));
 }
 
-std::optional<HandDetector::Palm> HandDetector::MeasurePalm(const cv::Mat1f& z,
-                                                            const cv::Mat1b& mask,
-                                                            const HandFeatures& f,
-                                                            bool* hand_shaped, bool* narrow) const {
-  const HandDetectorOptions& o = options_;
+std::optional<Palm> MeasurePalm(const PalmOptions& o, const Sensor& s, const cv::Mat1f& z,
+                                const cv::Mat1b& mask, const HandFeatures& f, bool* hand_shaped,
+                                bool* narrow) {
   const double palm_z = PalmDepth(z, mask, f);
   if (!std::isfinite(palm_z)) return std::nullopt;
   Palm palm;
-  palm.px_per_m = camera_.fx / palm_z;
+  palm.px_per_m = s.fx() / palm_z;
   const double palm_radius_m = f.palm_radius_px / palm.px_per_m;
-  if (palm_radius_m < o.min_palm_radius_m || palm_radius_m > o.max_palm_radius_m) {
+  if (palm_radius_m < o.min_radius_m || palm_radius_m > o.max_radius_m) {
     *hand_shaped = false;  // something in the band, but not shaped like a hand
-    *narrow = palm_radius_m < o.min_palm_radius_m;
+    *narrow = palm_radius_m < o.min_radius_m;
     return std::nullopt;
   }
-  palm.window = DepthWindow(palm.px_per_m);
-  palm.skin_m = BackProject(f.palm_pixel, palm_z);
+  palm.window = s.DepthWindow(palm.px_per_m);
+  palm.skin_m = s.BackProject(f.palm_pixel, palm_z);
   return palm;
 }
 
-PointObservation HandDetector::PalmCentre(const cv::Mat1f& z, const cv::Mat1b& mask,
-                                          const cv::Rect& roi, const HandFeatures& f,
-                                          const Palm& palm, Work& w) const {
-  const double half = options_.palm_half_thickness_m;
+PointObservation PalmCentre(const PalmOptions& o, const Sensor& s, const cv::Mat1f& z,
+                            const cv::Mat1b& mask, const cv::Rect& roi, const HandFeatures& f,
+                            const Palm& palm, Work& w) {
+  const double half = o.half_thickness_m;
   PointObservation out{f.palm_pixel, palm.skin_m + half * cv::normalize(palm.skin_m)};
   // The palm is measured on the band with its shadows filled, before the
   // opening could widen what they cut into it: the mask, and of the filled
   // band what lies within 3 pixels of it (the shadows in it, the strips the
   // opening cut off), not another surface it touches.
   w.band_roi.copyTo(w.palm_band);
-  FillShadows(z, roi, &w.palm_band);
+  FillShadows(s, z, roi, &w.palm_band);
   cv::dilate(mask(roi), w.near_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
   cv::bitwise_and(w.palm_band, w.near_mask, w.palm_band);
   cv::bitwise_or(w.palm_band, mask(roi), w.palm_band);
@@ -189,7 +197,7 @@ PointObservation HandDetector::PalmCentre(const cv::Mat1f& z, const cv::Mat1b& m
   const auto at = [&](const HandFeatures& c) -> std::optional<PointObservation> {
     const double palm_z = PalmDepth(z, mask, c);
     if (!std::isfinite(palm_z)) return std::nullopt;
-    const cv::Vec3d skin = BackProject(c.palm_pixel, palm_z);
+    const cv::Vec3d skin = s.BackProject(c.palm_pixel, palm_z);
     return PointObservation{c.palm_pixel, skin + half * cv::normalize(skin)};
   };
   // That band holds the mask: its circle is at least the mask's. One centred
@@ -206,4 +214,4 @@ PointObservation HandDetector::PalmCentre(const cv::Mat1f& z, const cv::Mat1b& m
   return out;
 }
 
-}  // namespace depthgrasp
+}  // namespace depthgrasp::hand

@@ -1,7 +1,4 @@
-// The detector's first stage: the nearest blob in the depth band at half
-// resolution, the hand's full-resolution mask inside it with its self-shadows
-// filled, and what the mask's outline says of where the surface goes on.
-#include "tracking/hand_detector.h"
+#include "tracking/hand/segment.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,9 +9,8 @@
 
 #include "core/check.h"
 #include "tracking/background.h"
-#include "tracking/hand/common.h"
 
-namespace depthgrasp {
+namespace depthgrasp::hand {
 
 namespace {
 
@@ -24,10 +20,9 @@ namespace {
 constexpr double kShadowSlack = 1.5;
 constexpr double kShadowEdgePx = 3.0;
 
-}  // namespace
-
-void HandDetector::HalfResolutionValid(const DepthInput& in, Work& w) const {
-  const HandDetectorOptions& o = options_;
+// w.zh, the depth at half resolution, and w.valid, its pixels within
+// near_m..far_m that are neither in w.excluded nor on a plane set aside.
+void HalfResolutionValid(const SegmentOptions& o, const Sensor& s, const DepthInput& in, Work& w) {
   const cv::Mat1f& z = in.z;
   w.zh.create(z.rows / 2, z.cols / 2);
   w.valid.create(w.zh.size());
@@ -54,24 +49,46 @@ void HandDetector::HalfResolutionValid(const DepthInput& in, Work& w) const {
     }
     if (x)
       for (int u = 0; u < zh.cols; ++u) m[u] &= static_cast<uchar>(~x[u]);
-    if (!w.planes.empty()) {
-      const cv::Vec2f* ray = projector_.rays().ptr<cv::Vec2f>(2 * v);
+    if (!w.planes.planes.empty()) {
+      const cv::Vec2f* ray = s.rays().ptr<cv::Vec2f>(2 * v);
       for (int u = 0; u < zh.cols; ++u)
-        if (m[u] && OnSupportPlane({ray[2 * u][0] * h[u], ray[2 * u][1] * h[u], h[u]}, w.planes))
-          m[u] = 0;
+        if (m[u] && w.planes.Holds({ray[2 * u][0] * h[u], ray[2 * u][1] * h[u], h[u]})) m[u] = 0;
     }
   }
 }
 
-std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const DepthInput& in,
-                                                                       double band_m, Work& w,
-                                                                       HandFeatures* f) const {
-  const HandDetectorOptions& o = options_;
+}  // namespace
+
+bool SegmentOptions::Check(std::string* error) const {
+  return OptionCheck("tracking.segment", error)
+      .Gt("near_m", near_m, 0.0)
+      .That(far_m > near_m, "far_m", far_m, "must be > near_m")
+      .Gt("band_m", band_m, 0.0)
+      .Ge("min_blob_px", min_blob_px, 1)
+      .Ge("morphology_px", morphology_px, 0)
+      .Gt("max_band_cut_share", max_band_cut_share, 0.0)
+      .Gt("max_background_cut_share", max_background_cut_share, 0.0)
+      .ok();
+}
+
+nlohmann::json SegmentOptions::ToJson() const {
+  return {{"near_m", near_m},
+          {"far_m", far_m},
+          {"band_m", band_m},
+          {"min_blob_px", min_blob_px},
+          {"morphology_px", morphology_px},
+          {"max_band_cut_share", max_band_cut_share},
+          {"max_background_cut_share", max_background_cut_share}};
+}
+
+std::optional<NearestBlob> FindNearestBlob(const SegmentOptions& o, const Sensor& s,
+                                           const DepthInput& in, double band_m, Work& w,
+                                           HandFeatures* f) {
   const cv::Mat1f& z = in.z;
   // Half resolution (a hand is still hundreds of pixels there): valid depth
   // within the limits, speckle removed, the front of the nearest significant
   // blob, its band and the component holding most of the nearest surface.
-  HalfResolutionValid(in, w);
+  HalfResolutionValid(o, s, in, w);
   const cv::Mat1f& zh = w.zh;
   cv::Mat1b& valid = w.valid;
   constexpr double kBin = 0.002;  // depth histogram bin
@@ -139,11 +156,11 @@ std::optional<HandDetector::NearestBlob> HandDetector::FindNearestBlob(const Dep
   const cv::Rect roi = cv::Rect(2 * blob.u0 - 6, 2 * blob.v0 - 6, 2 * (blob.u1 - blob.u0 + 1) + 12,
                                 2 * (blob.v1 - blob.v0 + 1) + 12) &
                        cv::Rect(0, 0, z.cols, z.rows);
-  return NearestBlob{best, back, roi};
+  return NearestBlob{best, o.near_m, back, roi};
 }
 
-bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob, Work& w) const {
-  const HandDetectorOptions& o = options_;
+bool ExtractHandMask(const SegmentOptions& o, const Sensor& s, const DepthInput& in,
+                     const NearestBlob& blob, Work& w) {
   const cv::Mat1f& z = in.z;
   const cv::Rect& roi = blob.roi;
   // Full resolution from here, inside the blob's bounding box: the band's
@@ -174,11 +191,10 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
       const uchar* fg = in.foreground->ptr<uchar>(roi.y + v) + roi.x;
       for (int u = 0; u < roi.width; ++u) m[u] &= fg[u];
     }
-    if (!w.planes.empty()) {
-      const cv::Vec2f* ray = projector_.rays().ptr<cv::Vec2f>(roi.y + v) + roi.x;
+    if (!w.planes.planes.empty()) {
+      const cv::Vec2f* ray = s.rays().ptr<cv::Vec2f>(roi.y + v) + roi.x;
       for (int u = 0; u < roi.width; ++u)
-        if (m[u] && OnSupportPlane({ray[u][0] * zr[u], ray[u][1] * zr[u], zr[u]}, w.planes))
-          m[u] = 0;
+        if (m[u] && w.planes.Holds({ray[u][0] * zr[u], ray[u][1] * zr[u], zr[u]})) m[u] = 0;
     }
   }
   // The band before the opening, kept for the palm's (PalmCentre).
@@ -224,8 +240,8 @@ bool HandDetector::ExtractHandMask(const DepthInput& in, const NearestBlob& blob
   return true;
 }
 
-void HandDetector::FillShadows(const cv::Mat1f& z, const cv::Rect& roi, cv::Mat1b* band) const {
-  const double shadow_px_per_inverse_m = camera_.fx * kKinectBaselineM;
+void FillShadows(const Sensor& s, const cv::Mat1f& z, const cv::Rect& roi, cv::Mat1b* band) {
+  const double shadow_px_per_inverse_m = s.fx() * kKinectBaselineM;
   for (int v = 0; v < roi.height; ++v) {
     const float* zr = z.ptr<float>(roi.y + v) + roi.x;
     uchar* m = band->ptr<uchar>(v);
@@ -245,9 +261,8 @@ void HandDetector::FillShadows(const cv::Mat1f& z, const cv::Rect& roi, cv::Mat1
   }
 }
 
-HandDetector::CutShares HandDetector::CutShare(const DepthInput& in, const cv::Mat1b& mask,
-                                               const std::vector<cv::Point>& outline,
-                                               const NearestBlob& blob) const {
+CutShares CutShare(const DepthInput& in, const cv::Mat1b& mask,
+                   const std::vector<cv::Point>& outline, const NearestBlob& blob, double step_m) {
   // Outline pixels with a neighbour outside the mask where the surface goes
   // on: just beyond the band's far end (the blob ends because the band does),
   // or background at the outline's own depth (because the foreground does).
@@ -255,7 +270,7 @@ HandDetector::CutShares HandDetector::CutShare(const DepthInput& in, const cv::M
   if (outline.empty()) return {};
   const float lo = static_cast<float>(blob.back_m - 0.01),
               hi = static_cast<float>(blob.back_m + 0.03);
-  const float step = static_cast<float>(options_.max_cut_step_m);
+  const float step = static_cast<float>(step_m);
   const cv::Rect inside(1, 1, z.cols - 2, z.rows - 2);
   size_t band = 0, background = 0;
   for (const cv::Point& p : outline) {
@@ -281,8 +296,7 @@ HandDetector::CutShares HandDetector::CutShare(const DepthInput& in, const cv::M
   return {static_cast<double>(band) / n, static_cast<double>(band + background) / n};
 }
 
-double HandDetector::HandArea(const cv::Mat1f& z, const cv::Mat1b& mask,
-                              const cv::Rect& roi) const {
+double HandArea(const Sensor& s, const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi) {
   // Each pixel's footprint at depth z is (z / fx)(z / fy); every second pixel
   // in both directions stands for four.
   double sum = 0;
@@ -292,14 +306,14 @@ double HandDetector::HandArea(const cv::Mat1f& z, const cv::Mat1b& mask,
     for (int u = roi.x; u < roi.x + roi.width; u += 2)
       if (m[u] && std::isfinite(zr[u])) sum += static_cast<double>(zr[u]) * zr[u];
   }
-  return 4.0 * sum / (camera_.fx * camera_.fy);
+  return 4.0 * sum / (s.fx() * s.fy());
 }
 
-void HandDetector::HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
-                           HandFeatures* f) const {
+void HandBox(const Sensor& s, const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+             HandFeatures* f) {
   // Every second pixel is plenty.
   cv::Vec3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
-  const cv::Mat2f& rays = projector_.rays();
+  const cv::Mat2f& rays = s.rays();
   for (int v = roi.y; v < roi.y + roi.height; v += 2)
     for (int u = roi.x; u < roi.x + roi.width; u += 2) {
       if (!mask(v, u) || !std::isfinite(z(v, u))) continue;
@@ -310,7 +324,7 @@ void HandDetector::HandBox(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::
   f->box_max_m = hi;
 }
 
-void HandDetector::ExcludeBlob(const NearestBlob& blob, Work& w) {
+void ExcludeBlob(const NearestBlob& blob, Work& w) {
   if (w.excluded.empty()) w.excluded = cv::Mat1b::zeros(w.labels.size());
   for (int v = 0; v < w.labels.rows; ++v) {
     const int* l = w.labels.ptr<int>(v);
@@ -320,4 +334,4 @@ void HandDetector::ExcludeBlob(const NearestBlob& blob, Work& w) {
   }
 }
 
-}  // namespace depthgrasp
+}  // namespace depthgrasp::hand

@@ -1,6 +1,4 @@
-// A blob that is a surface rather than a hand: the plane holding most of it
-// (PCL's RANSAC), set aside with what lies behind it for the next search.
-#include "tracking/hand_detector.h"
+#include "tracking/hand/support_plane.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,11 +10,11 @@
 #include <pcl/sample_consensus/ransac.h>
 #include <pcl/sample_consensus/sac_model_plane.h>
 
+#include "core/check.h"
 #include "core/stats.h"
 #include "tracking/background.h"
-#include "tracking/hand/common.h"
 
-namespace depthgrasp {
+namespace depthgrasp::hand {
 
 namespace {
 
@@ -48,13 +46,27 @@ class QuietPcl {
 
 }  // namespace
 
-bool HandDetector::OnSupportPlane(const cv::Vec3f& p, const std::vector<cv::Vec4f>& planes) const {
-  for (const cv::Vec4f& q : planes)
-    if (q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] < options_.support_plane_tol_m) return true;
-  return false;
+bool SupportPlaneOptions::Check(std::string* error) const {
+  return OptionCheck("tracking.support_plane", error)
+      .Gt("tol_m", tol_m, 0.0)
+      .Gt("fit_tol_m", fit_tol_m, 0.0)
+      .Gt("min_area_m2", min_area_m2, 0.0)
+      .ok();
 }
 
-bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob, Work& w) const {
+nlohmann::json SupportPlaneOptions::ToJson() const {
+  return {{"model",
+           "a blob too wide for a hand, cut by the band or by the image's border (its palm), or a "
+           "palm without fingers: the plane holding most of it (RANSAC, inliers within "
+           "max(fit_tol_m, 3 noise sigmas)) is set aside with what lies behind it or within tol_m "
+           "in front, up to two planes; else the band is doubled once"},
+          {"fit_tol_m", fit_tol_m},
+          {"tol_m", tol_m},
+          {"min_area_m2", min_area_m2}};
+}
+
+bool ExcludeSupportPlane(const SupportPlaneOptions& o, const Sensor& s, const NearestBlob& blob,
+                         Work& w) {
   // The blob's half-resolution pixels as points, at most about 500 of them:
   // enough for a plane, and RANSAC's cost is linear in them.
   int count = 0;
@@ -66,7 +78,7 @@ bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob, Work& w) const {
   const int step = std::max(1, count / kMaxPoints);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   cloud->reserve(static_cast<size_t>(count / step + 1));
-  const cv::Mat2f& rays = projector_.rays();
+  const cv::Mat2f& rays = s.rays();
   int seen = 0;
   for (int v = 0; v < w.labels.rows; ++v) {
     const int* l = w.labels.ptr<int>(v);
@@ -82,16 +94,15 @@ bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob, Work& w) const {
   const auto area_of = [&](const auto& points) {
     double sum = 0;
     for (const auto& p : points) sum += static_cast<double>(p.z) * p.z;
-    return sum * 4.0 * step / (camera_.fx * camera_.fy);
+    return sum * 4.0 * step / (s.fx() * s.fy());
   };
-  if (area_of(*cloud) < options_.min_support_area_m2) return false;
+  if (area_of(*cloud) < o.min_area_m2) return false;
   // Fitted to the sensor's noise (three sigmas at the blob's median depth, at
   // least support_fit_tol_m): a looser fit tilts towards the noisier far part
   // of a surface seen at a grazing angle, and into a hand held over it.
   std::vector<float> zs(cloud->size());
   for (size_t i = 0; i < zs.size(); ++i) zs[i] = (*cloud)[i].z;
-  const double fit_tol =
-      std::max(options_.support_fit_tol_m, 3 * KinectDepthSigmaM(OrderStatistic(zs, 0.5)));
+  const double fit_tol = std::max(o.fit_tol_m, 3 * KinectDepthSigmaM(OrderStatistic(zs, 0.5)));
   // PCL's fixed seeds and one thread: the same frame gives the same plane.
   pcl::SampleConsensusModelPlane<pcl::PointXYZ>::Ptr model(
       new pcl::SampleConsensusModelPlane<pcl::PointXYZ>(cloud, false));
@@ -106,8 +117,7 @@ bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob, Work& w) const {
   if (!fitted) return false;
   pcl::Indices inliers;
   ransac.getInliers(inliers);
-  if (area_of(pcl::PointCloud<pcl::PointXYZ>(*cloud, inliers)) < options_.min_support_area_m2)
-    return false;
+  if (area_of(pcl::PointCloud<pcl::PointXYZ>(*cloud, inliers)) < o.min_area_m2) return false;
   // Refitted to its inliers by least squares, twice: the plane the surface's
   // points agree on, whichever sample RANSAC drew it from.
   Eigen::VectorXf c, refined;
@@ -120,8 +130,9 @@ bool HandDetector::ExcludeSupportPlane(const NearestBlob& blob, Work& w) const {
   }
   // Normal towards the camera: the origin on the positive side.
   const float sign = c[3] >= 0 ? 1.0f : -1.0f;
-  w.planes.push_back({sign * c[0], sign * c[1], sign * c[2], sign * c[3]});
+  w.planes.planes.push_back({sign * c[0], sign * c[1], sign * c[2], sign * c[3]});
+  w.planes.tol_m = o.tol_m;
   return true;
 }
 
-}  // namespace depthgrasp
+}  // namespace depthgrasp::hand

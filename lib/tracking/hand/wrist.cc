@@ -1,19 +1,14 @@
-// The wrist: the two points where the forearm leaves the hand's outline.
-#include "tracking/hand_detector.h"
+#include "tracking/hand/wrist.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
 
-#include "tracking/hand/common.h"
+namespace depthgrasp::hand {
 
-namespace depthgrasp {
-
-void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
-                             const HandFeatures& f, int window, HandObservation* obs) const {
-  // Across the arm, 1.25 palm radii from the palm centre towards the forearm
-  // (the mask's mass beyond the palm, opposite the fingers).
+void FindWrist(const Sensor& s, const cv::Mat1f& z, const cv::Mat1b& mask, const cv::Rect& roi,
+               const HandFeatures& f, int window, HandObservation* obs) {
   const float R = f.palm_radius_px;
   const cv::Point2f thumb_px = obs->points["thumb_tip"].pixel;
   cv::Point2f tips_mean(0, 0);
@@ -62,8 +57,8 @@ void HandDetector::FindWrist(const cv::Mat1f& z, const cv::Mat1b& mask, const cv
     const double ze = SampleDepth(z, mask, e, window);
     if (!std::isfinite(ze)) continue;
     const bool radial = (i == 0) == first_radial;
-    obs->points[radial ? "wrist_radial" : "wrist_ulnar"] = {e, BackProject(e, ze)};
+    obs->points[radial ? "wrist_radial" : "wrist_ulnar"] = {e, s.BackProject(e, ze)};
   }
 }
 
-}  // namespace depthgrasp
+}  // namespace depthgrasp::hand
