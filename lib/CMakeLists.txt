@@ -57,7 +57,7 @@ depthgrasp_module(calibration
   PRIVATE_DEPS Ceres::ceres opencv_calib3d opencv_imgproc)
 
 depthgrasp_module(tracking
-  SOURCES tracking/kalman.cc tracking/circle_fit.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
+  SOURCES tracking/observation.cc tracking/kalman.cc tracking/circle_fit.cc tracking/hand_detector.cc tracking/tracker.cc tracking/overlay.cc tracking/evaluation.cc
           tracking/session.cc tracking/background.cc tracking/labels.cc
           tracking/hand/stage.cc tracking/hand/segment.cc tracking/hand/support_plane.cc tracking/hand/palm.cc
           tracking/hand/fingertips.cc tracking/hand/identity.cc tracking/hand/wrist.cc

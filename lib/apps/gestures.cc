@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/plot.h"
 #include "core/stats.h"
+#include "tracking/session.h"
 
 namespace depthgrasp {
 namespace {
@@ -82,8 +83,8 @@ GestureInput GestureInputFrom(const CsvTable& t, size_t r) {
   GestureInput in{t.Integer(r, t.Column("frame"), 0, kMaxFrame),
                   static_cast<uint32_t>(t.Integer(r, t.Column("device_ts"), 0, UINT32_MAX)),
                   t.Finite(r, t.Column("t_s")), std::nullopt, 0};
-  const std::optional<TrackStatus> status = ParseTrackStatus(t.Text(r, t.Column("status")));
-  const bool measured = status && PalmMeasured(*status);
+  const TrackStatus status = TrackCsvStatus(t, r);
+  const bool measured = PalmMeasured(status);
   if (measured || status == TrackStatus::kCoasting) {
     in.palm_m = t.Has("raw_palm_center_x") ? t.Point3(r, "raw_palm_center") : std::nullopt;
     in.measured = measured && (in.palm_m || !t.Has("raw_palm_center_x"));

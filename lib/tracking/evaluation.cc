@@ -12,6 +12,7 @@
 #include "core/plot.h"
 #include "core/stats.h"
 #include "tracking/observation.h"
+#include "tracking/session.h"
 
 namespace depthgrasp {
 
@@ -87,7 +88,6 @@ constexpr double kWrongFingerM = 0.015;
 void ScoreDetection(const CsvTable& track, const CsvTable& gt, Evaluation* ev) {
   constexpr double kDetectionBinM = 0.25;
   const DistanceBins detection_bins(kDetectionBinM);
-  const int status_col = track.Column("status");
   std::map<int, std::pair<int64_t, int64_t>> detected_by_z;  // bin: visible, detected
   for (size_t r = 0; r < track.rows(); ++r) {
     const auto gt_t = gt.Point3(r, "thumb_tip"), gt_i = gt.Point3(r, "index_tip");
@@ -99,7 +99,7 @@ void ScoreDetection(const CsvTable& track, const CsvTable& gt, Evaluation* ev) {
     auto& bin = detected_by_z[detection_bins.Index(0.5 * ((*gt_t)[2] + (*gt_i)[2]))];
     ++bin.first;
     const auto t = track.Point3(r, "raw_thumb_tip"), i = track.Point3(r, "raw_index_tip");
-    if (!t || !i || track.Text(r, status_col) != "tracked") continue;
+    if (!t || !i || TrackCsvStatus(track, r) != TrackStatus::kTracked) continue;
     ++ev->frames_both_tips_detected;
     ++bin.second;
     const double keep = cv::norm(*t - *gt_t) + cv::norm(*i - *gt_i),
@@ -157,7 +157,6 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
   const std::vector<std::string>& names = HandPointNames();
   std::vector<double> tips_err;
   std::vector<std::pair<double, double>> tips_by_z;
-  const int status_col = track.Column("status");
   std::vector<double> t_s(track.rows());
   const int t_col = track.Has("t_s") ? track.Column("t_s") : -1;
   for (size_t r = 0; r < track.rows(); ++r)
@@ -179,9 +178,10 @@ Evaluation EvaluateTrack(const CsvTable& track, const CsvTable& gt, const Pinhol
       if (!g || !visible) continue;
       ++pe.frames_visible;
       // A hand with its fingers closed (`palm`) has its palm measured.
-      const std::string& status = track.Text(r, status_col);
+      const TrackStatus status = TrackCsvStatus(track, r);
       const bool measured =
-          w.has_value() && (status == "tracked" || (status == "palm" && name == "palm_center"));
+          w.has_value() && (status == TrackStatus::kTracked ||
+                            (status == TrackStatus::kPalm && name == "palm_center"));
       if (measured) ++pe.frames_detected;
       if (!f) continue;
       const double err = cv::norm(*f - *g) * 1e3;

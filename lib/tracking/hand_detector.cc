@@ -19,29 +19,6 @@
 
 namespace depthgrasp {
 
-const char* ToString(TrackStatus s) {
-  switch (s) {
-    case TrackStatus::kTracked:
-      return "tracked";
-    case TrackStatus::kCoasting:
-      return "coasting";
-    case TrackStatus::kPalm:
-      return "palm";
-    case TrackStatus::kLost:
-      return "lost";
-    case TrackStatus::kNoHand:
-      return "no_hand";
-  }
-  return "?";
-}
-
-std::optional<TrackStatus> ParseTrackStatus(const std::string& text) {
-  for (const TrackStatus s : {TrackStatus::kTracked, TrackStatus::kCoasting, TrackStatus::kPalm,
-                              TrackStatus::kLost, TrackStatus::kNoHand})
-    if (text == ToString(s)) return s;
-  return std::nullopt;
-}
-
 bool HandDetectorOptions::Check(std::string* error) const {
   OptionCheck c("tracking", error);
   c.Nested(segment.Check(error))

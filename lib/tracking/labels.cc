@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/stats.h"
 #include "tracking/observation.h"
+#include "tracking/session.h"
 
 namespace depthgrasp {
 namespace {
@@ -71,7 +72,7 @@ LabelScore ScoreLabels(const CsvTable& track, const PixelLabels& labels,
                        const PinholeCamera& camera,
                        const std::function<cv::Mat1f(int64_t frame)>& depth_at,
                        std::string* groundtruth_csv) {
-  const int fc = track.Column("frame"), sc = track.Column("status");
+  const int fc = track.Column("frame");
   std::map<int64_t, size_t> row_of;
   for (size_t r = 0; r < track.rows(); ++r) row_of[track.Integer(r, fc, 0, kMaxFrame)] = r;
   LabelScore score;
@@ -83,7 +84,7 @@ LabelScore ScoreLabels(const CsvTable& track, const PixelLabels& labels,
       throw DataError({track.path()},
                       "frame " + std::to_string(frame) + " is labelled but not in the track");
     const size_t r = it->second;
-    const bool tracked = track.Text(r, sc) == "tracked";
+    const bool tracked = TrackCsvStatus(track, r) == TrackStatus::kTracked;
     if (points.empty()) {
       ++score.none_frames;
       score.false_hands += tracked ? 1 : 0;
@@ -113,7 +114,9 @@ LabelScore ScoreLabels(const CsvTable& track, const PixelLabels& labels,
       if (p == points.end()) continue;
       const size_t r = row_of.at(frame);
       const double u = track.Number(r, uc), v = track.Number(r, vc);
-      if (track.Text(r, sc) != "tracked" || !std::isfinite(u) || !std::isfinite(v)) continue;
+      if (TrackCsvStatus(track, r) != TrackStatus::kTracked || !std::isfinite(u) ||
+          !std::isfinite(v))
+        continue;
       ++ps.reported;
       err.push_back(std::hypot(u - p->second.x, v - p->second.y));
     }

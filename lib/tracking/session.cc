@@ -98,6 +98,14 @@ void AppendVec(const std::optional<cv::Vec3d>& p, std::string* r) {
 
 double AsInTrackCsv(double value) { return std::strtod(Num(value).c_str(), nullptr); }
 
+TrackStatus TrackCsvStatus(const CsvTable& track, size_t row) {
+  const int column = track.Column("status");
+  if (const auto s = ParseTrackStatus(track.Text(row, column))) return *s;
+  throw DataError({track.path()}, "line " + std::to_string(row + 2) + ", column status: '" +
+                                      track.Text(row, column) +
+                                      "': expected tracked, coasting, palm, lost or no_hand");
+}
+
 std::string TrackCsvHeader(const std::vector<std::string>& points) {
   std::string h = "frame,device_ts,host_s,t_s,status,hand";
   for (const auto& p : points)

@@ -16,6 +16,7 @@
 
 #include "camera/calibration.h"
 #include "camera/depth_model.h"
+#include "core/csv.h"
 #include "core/frame.h"
 #include "core/media.h"
 #include "tracking/tracker.h"
@@ -111,6 +112,9 @@ void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& prog
 std::string TrackCsvHeader(const std::vector<std::string>& points);
 std::string TrackCsvRow(const TrackFrame& frame, const std::vector<std::string>& points,
                         std::optional<double> haptic_s = std::nullopt);
+// The status of track.csv's row `row` (its `status` column); DataError naming
+// the file, line and text for one that is no status.
+TrackStatus TrackCsvStatus(const CsvTable& track, size_t row);
 // A number as track.csv stores it, read back: what a replay of the file sees.
 double AsInTrackCsv(double value);
 

@@ -9,6 +9,7 @@
 #include "apps/gestures.h"
 #include "core/error.h"
 #include "test_util.h"
+#include "tracking/session.h"
 
 namespace depthgrasp {
 namespace {
@@ -330,6 +331,21 @@ TEST(Gestures, LabelFramesMustBeWholeNumbers) {
   const CsvTable track = CsvTable::Read(dir / "t.csv");
   test::ExpectThrowWith<DataError>([&] { GestureInputFrom(track, 0); },
                                    {"t.csv", "line 2, column device_ts", "4294967295"});
+}
+
+// A track.csv row's status is one of the tracker's, or a located error (a
+// misspelt one was once read as a frame without a hand).
+TEST(Gestures, ATrackRowsStatusMustBeAStatus) {
+  test::TempDir dir;
+  std::ofstream(dir / "t.csv") << "frame,device_ts,t_s,status\n0,0,0,tracked\n1,1,0.03,Tracked\n";
+  const CsvTable track = CsvTable::Read(dir / "t.csv");
+  EXPECT_EQ(TrackCsvStatus(track, 0), TrackStatus::kTracked);
+  test::ExpectThrowWith<DataError>([&] { GestureInputFrom(track, 1); },
+                                   {"t.csv", "line 3, column status: 'Tracked'",
+                                    "expected tracked, coasting, palm, lost or no_hand"});
+  for (const TrackStatus s : {TrackStatus::kTracked, TrackStatus::kCoasting, TrackStatus::kPalm,
+                              TrackStatus::kLost, TrackStatus::kNoHand})
+    EXPECT_EQ(ParseTrackStatus(ToString(s)), s);
 }
 
 }  // namespace
