@@ -60,8 +60,13 @@ struct RecordingFlags {
 void AddRecordingFlags(CLI::App* app, RecordingFlags* flags);
 // --background N and its thresholds.
 void AddBackgroundFlags(CLI::App* app, BackgroundOptions* options);
-// --closest-pixels, --kalman-q and --kalman-r-m.
+// The filter's flags: --closest-pixels, --kalman-q, --kalman-r-m and the rest.
 void AddFilterFlags(CLI::App* app, TrackerOptions* tracker);
+// `defaults` (an application's tracker), with the filter's flags the user
+// gave on `app` (AddFilterFlags) taken from `given`, and the tracker's kind,
+// background and mirroring (flags of their own) from `given` too.
+TrackerOptions WithDefaultsNotGiven(const CLI::App& app, const TrackerOptions& defaults,
+                                    TrackerOptions given);
 
 // Every tracker setting of `track`: --tracker, the depth band, the filter and the background.
 void AddTrackerFlags(CLI::App* app, TrackerOptions* tracker);

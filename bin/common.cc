@@ -1,6 +1,7 @@
 #include "bin/command.h"
 
 #include <cstdio>
+#include <vector>
 
 #include "core/error.h"
 
@@ -66,27 +67,67 @@ void AddBackgroundFlags(CLI::App* app, BackgroundOptions* o) {
       ->capture_default_str();
 }
 
+namespace {
+
+// The filter's flags and the fields they set: one table for adding them and
+// for an application's tracker defaults where they are not given.
+struct FilterFlag {
+  const char* name;
+  const char* help;
+  double& (*number)(TrackerOptions&);  // a numeric flag's field, or
+  int& (*count)(TrackerOptions&);      // a whole number's, or
+  bool& (*off)(TrackerOptions&);       // the field a switch sets to false
+};
+
+const std::vector<FilterFlag>& FilterFlags() {
+  static const std::vector<FilterFlag> flags = {
+      {"--closest-pixels", "closest tracker: nearest pixels averaged", nullptr,
+       [](TrackerOptions& t) -> int& { return t.closest_pixels; }, nullptr},
+      {"--kalman-q", "filter: process noise of the steady model (m^2/s^3)",
+       [](TrackerOptions& t) -> double& { return t.kalman.accel_noise; }, nullptr, nullptr},
+      {"--kalman-manoeuvre-q",
+       "filter: white-jerk noise of the constant-acceleration manoeuvre model (m^2/s^5); 0 = none",
+       [](TrackerOptions& t) -> double& { return t.kalman.manoeuvre_jerk_noise; }, nullptr,
+       nullptr},
+      {"--kalman-gentle-q",
+       "filter: white-jerk noise of the gentle constant-acceleration model (m^2/s^5); 0 = none",
+       [](TrackerOptions& t) -> double& { return t.kalman.gentle_jerk_noise; }, nullptr, nullptr},
+      {"--kalman-r-m", "filter: measurement noise sigma (m), the start of its estimate",
+       [](TrackerOptions& t) -> double& { return t.kalman.measurement_sigma_m; }, nullptr, nullptr},
+      {"--kalman-fixed-r",
+       "filter: keep the measurement noise at --kalman-r-m instead of estimating it", nullptr,
+       nullptr, [](TrackerOptions& t) -> bool& { return t.kalman.adaptive_noise; }},
+  };
+  return flags;
+}
+
+}  // namespace
+
 void AddFilterFlags(CLI::App* app, TrackerOptions* t) {
-  app->add_option("--closest-pixels", t->closest_pixels, "closest tracker: nearest pixels averaged")
-      ->capture_default_str();
-  app->add_option("--kalman-q", t->kalman.accel_noise,
-                  "filter: process noise of the steady model (m^2/s^3)")
-      ->capture_default_str();
-  app->add_option(
-         "--kalman-manoeuvre-q", t->kalman.manoeuvre_jerk_noise,
-         "filter: white-jerk noise of the constant-acceleration manoeuvre model (m^2/s^5); "
-         "0 = none")
-      ->capture_default_str();
-  app->add_option("--kalman-gentle-q", t->kalman.gentle_jerk_noise,
-                  "filter: white-jerk noise of the gentle constant-acceleration model (m^2/s^5); "
-                  "0 = none")
-      ->capture_default_str();
-  app->add_option("--kalman-r-m", t->kalman.measurement_sigma_m,
-                  "filter: measurement noise sigma (m), the start of its estimate")
-      ->capture_default_str();
-  app->add_flag_callback(
-      "--kalman-fixed-r", [t] { t->kalman.adaptive_noise = false; },
-      "filter: keep the measurement noise at --kalman-r-m instead of estimating it");
+  for (const FilterFlag& f : FilterFlags()) {
+    if (f.number)
+      app->add_option(f.name, f.number(*t), f.help)->capture_default_str();
+    else if (f.count)
+      app->add_option(f.name, f.count(*t), f.help)->capture_default_str();
+    else
+      app->add_flag_callback(
+          f.name, [t, off = f.off] { off(*t) = false; }, f.help);
+  }
+}
+
+TrackerOptions WithDefaultsNotGiven(const CLI::App& app, const TrackerOptions& defaults,
+                                    TrackerOptions given) {
+  TrackerOptions t = defaults;
+  t.kind = given.kind;
+  t.background = given.background;
+  t.mirrored = given.mirrored;
+  for (const FilterFlag& f : FilterFlags()) {
+    if (app.count(f.name) == 0) continue;
+    if (f.number) f.number(t) = f.number(given);
+    if (f.count) f.count(t) = f.count(given);
+    if (f.off) f.off(t) = f.off(given);
+  }
+  return t;
 }
 
 void AddTrackerFlags(CLI::App* app, TrackerOptions* t) {

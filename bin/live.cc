@@ -44,7 +44,7 @@ Command LiveCommand() {
         app->add_option("--app", o->app.name,
                         "run an application on the tracked points, with its command's flags "
                         "below (then no --scenario)")
-            ->check(CLI::IsMember({"pen", "gestures", "arm"}));
+            ->check(CLI::IsMember(AppNames()));
         CLI::Option* tracker_kind =
             app->add_option("--tracker", o->tracker.kind,
                             "hand | closest (an application chooses its own)")
@@ -68,24 +68,17 @@ Command LiveCommand() {
                         "write the window's image to this PNG at every frame");
         app->add_flag("--overwrite", o->overwrite, "replace existing output folders");
         return [f, o, app, tracker_kind] {
-          if (!o->app.name.empty() && tracker_kind->count() > 0)
-            throw UsageError(
-                "--tracker: --app " + o->app.name +
-                " chooses its tracker (pen: closest; gestures: hand; arm: by --point)");
-          if (o->app.name == "pen") {  // the pen command's filter, where not given here
-            const TrackerOptions pen = PenTrackerDefaults();
-            if (app->count("--closest-pixels") == 0) o->tracker.closest_pixels = pen.closest_pixels;
-            if (app->count("--kalman-q") == 0)
-              o->tracker.kalman.accel_noise = pen.kalman.accel_noise;
-            if (app->count("--kalman-r-m") == 0)
-              o->tracker.kalman.measurement_sigma_m = pen.kalman.measurement_sigma_m;
-            if (app->count("--kalman-manoeuvre-q") == 0)
-              o->tracker.kalman.manoeuvre_jerk_noise = pen.kalman.manoeuvre_jerk_noise;
-            if (app->count("--kalman-gentle-q") == 0)
-              o->tracker.kalman.gentle_jerk_noise = pen.kalman.gentle_jerk_noise;
-            if (app->count("--kalman-fixed-r") == 0)
-              o->tracker.kalman.adaptive_noise = pen.kalman.adaptive_noise;
-            o->tracker.closest_min_blob_m2 = pen.closest_min_blob_m2;
+          if (const AppSpec* spec = FindApp(o->app.name)) {
+            if (tracker_kind->count() > 0) {
+              std::string which;
+              for (const AppSpec& a : Apps())
+                which += (which.empty() ? "" : "; ") + a.name + ": " + a.tracker;
+              throw UsageError("--tracker: --app " + o->app.name + " chooses its tracker (" +
+                               which + ")");
+            }
+            // The application's tracker, where its flags are not given here.
+            if (spec->tracker_defaults)
+              o->tracker = WithDefaultsNotGiven(*app, *spec->tracker_defaults, o->tracker);
           }
           ApplyPenFlags(f->pen, &o->app.pen);
           ApplyArmFlags(f->arm, &o->app.arm);

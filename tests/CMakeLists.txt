@@ -98,15 +98,19 @@ depthgrasp_add_test(haptics
   SOURCES haptics/simulation_test.cc haptics/experiment_test.cc haptics/udp_test.cc
   LIBS dg_haptics dg_pipeline dg_synth)
 depthgrasp_add_test(apps
-  SOURCES apps/pen_test.cc apps/arm_test.cc apps/gestures_test.cc
+  SOURCES apps/pen_test.cc apps/arm_test.cc apps/gestures_test.cc apps/app_registry_test.cc
   LIBS dg_apps dg_tracking)
 # The gesture acceptance test renders three minute-long scenes.
 depthgrasp_add_test(pipeline TIMEOUT 900
-  SOURCES pipeline/convert_test.cc pipeline/pen_run_test.cc pipeline/arm_run_test.cc pipeline/gestures_run_test.cc cli/cli_test.cc
+  SOURCES pipeline/convert_test.cc pipeline/pen_run_test.cc pipeline/arm_run_test.cc pipeline/gestures_run_test.cc
           pipeline/formats_run_test.cc
   LIBS dg_pipeline dg_synth opencv_rgbd ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} ${DEPTHGRASP_ROSBAG_LIBRARIES})
 set_source_files_properties(pipeline/formats_run_test.cc PROPERTIES COMPILE_OPTIONS "${DEPTHGRASP_ROSBAG_COMPILE_OPTIONS}"
                             SKIP_UNITY_BUILD_INCLUSION ON)
+# The command line: its shared flags, and the depthgrasp binary run as a user runs it.
+depthgrasp_add_test(cli
+  SOURCES cli/cli_test.cc cli/flags_test.cc
+  LIBS dg_cli dg_apps)
 if(DEPTHGRASP_LIVE)
   depthgrasp_add_test(live
     SOURCES live/live_test.cc

@@ -302,48 +302,32 @@ ArmSummary ArmRun::Finish(const fs::path& dir) {
 
 bool AppOptions::Check(std::string* error) const {
   OptionCheck c("app", error);
-  c.That(name.empty() || name == "pen" || name == "gestures" || name == "arm", "name", name,
-         "expected pen, gestures or arm")
-      .Ge("baud", baud, 0);
-  if (name == "pen") c.Nested(c.ok() && pen.Check(error));
-  if (name == "gestures")
-    c.Nested(c.ok() && gestures.Check(error)).Nested(c.ok() && motors.Check(error));
-  if (name == "arm") c.Required("point", point).Nested(c.ok() && arm.Check(error));
+  const AppSpec* spec = FindApp(name);
+  std::string names;
+  for (const std::string& n : AppNames()) names += (names.empty() ? "" : ", ") + n;
+  c.That(name.empty() || spec, "name", name, "expected one of " + names).Ge("baud", baud, 0);
+  if (spec && c.ok()) spec->check(*this, c, error);
   return c.ok();
 }
 
 nlohmann::json AppOptions::ToJson() const {
-  if (name == "pen")
-    return {{"name", name}, {"pen", pen.ToJson()}, {"truth", OptionalJson(pen_truth.string())}};
-  if (name == "gestures")
-    return {{"name", name},
-            {"gestures", gestures.ToJson()},
-            {"labels", OptionalJson(labels.string())},
-            {"nxt", OptionalJson(nxt)},
-            {"baud", Baud()},
-            {"motors", motors.ToJson()}};
-  if (name == "arm")
-    return {{"name", name},
-            {"point", point},
-            {"arm", arm.ToJson()},
-            {"servo_calibration", OptionalJson(servo_calibration.string())},
-            {"serial", OptionalJson(serial)},
-            {"baud", Baud()}};
-  return nullptr;
+  const AppSpec* spec = FindApp(name);
+  if (!spec) return nullptr;
+  nlohmann::json j = {{"name", name}};
+  j.update(spec->to_json(*this));
+  return j;
 }
 
 TrackerOptions AppOptions::Tracker(const TrackerOptions& given,
                                    const Calibration& calibration) const {
-  TrackerOptions t = given;
-  if (name == "pen") t.kind = "closest";
-  if (name == "gestures") t.kind = "hand";
-  if (name == "arm") t = ArmTracker(given, point, calibration);
-  return t;
+  const AppSpec* spec = FindApp(name);
+  return spec ? spec->tracker_options(*this, given, calibration) : given;
 }
 
 int AppOptions::Baud() const {
   if (baud > 0) return baud;
-  return name == "gestures" ? 115200 : 9600;
+  const AppSpec* spec = FindApp(name);
+  return spec && spec->usual_baud > 0 ? spec->usual_baud : 9600;
 }
 
 namespace {
@@ -428,11 +412,86 @@ class ArmApp final : public AppRun {
 
 }  // namespace
 
-std::unique_ptr<AppRun> AppRun::Make(const AppOptions& o, const Calibration& calib, double fps) {
-  if (o.name == "pen") return std::make_unique<PenApp>(o, calib);
-  if (o.name == "gestures") return std::make_unique<GesturesApp>(o, fps);
-  if (o.name == "arm") return std::make_unique<ArmApp>(o);
+// ---- the registry -------------------------------------------------------------
+
+const std::vector<AppSpec>& Apps() {
+  static const std::vector<AppSpec> apps = {
+      {"pen", "closest",
+       [](const AppOptions&, const TrackerOptions& given, const Calibration&) {
+         TrackerOptions t = given;
+         t.kind = "closest";
+         return t;
+       },
+       PenTrackerDefaults(),
+       [](const AppOptions& o, OptionCheck& c, std::string* error) {
+         c.Nested(o.pen.Check(error));
+       },
+       [](const AppOptions& o) -> nlohmann::json {
+         return {{"pen", o.pen.ToJson()}, {"truth", OptionalJson(o.pen_truth.string())}};
+       },
+       0,
+       [](const AppOptions& o, const Calibration& calib, double) -> std::unique_ptr<AppRun> {
+         return std::make_unique<PenApp>(o, calib);
+       }},
+      {"gestures", "hand",
+       [](const AppOptions&, const TrackerOptions& given, const Calibration&) {
+         TrackerOptions t = given;
+         t.kind = "hand";
+         return t;
+       },
+       std::nullopt,
+       [](const AppOptions& o, OptionCheck& c, std::string* error) {
+         c.Nested(o.gestures.Check(error)).Nested(c.ok() && o.motors.Check(error));
+       },
+       [](const AppOptions& o) -> nlohmann::json {
+         return {{"gestures", o.gestures.ToJson()},
+                 {"labels", OptionalJson(o.labels.string())},
+                 {"nxt", OptionalJson(o.nxt)},
+                 {"baud", o.Baud()},
+                 {"motors", o.motors.ToJson()}};
+       },
+       115200,
+       [](const AppOptions& o, const Calibration&, double fps) -> std::unique_ptr<AppRun> {
+         return std::make_unique<GesturesApp>(o, fps);
+       }},
+      {"arm", "by --point",
+       [](const AppOptions& o, const TrackerOptions& given, const Calibration& calib) {
+         return ArmTracker(given, o.point, calib);
+       },
+       std::nullopt,
+       [](const AppOptions& o, OptionCheck& c, std::string* error) {
+         c.Required("point", o.point).Nested(c.ok() && o.arm.Check(error));
+       },
+       [](const AppOptions& o) -> nlohmann::json {
+         return {{"point", o.point},
+                 {"arm", o.arm.ToJson()},
+                 {"servo_calibration", OptionalJson(o.servo_calibration.string())},
+                 {"serial", OptionalJson(o.serial)},
+                 {"baud", o.Baud()}};
+       },
+       9600,
+       [](const AppOptions& o, const Calibration&, double) -> std::unique_ptr<AppRun> {
+         return std::make_unique<ArmApp>(o);
+       }},
+  };
+  return apps;
+}
+
+const AppSpec* FindApp(const std::string& name) {
+  for (const AppSpec& a : Apps())
+    if (a.name == name) return &a;
   return nullptr;
+}
+
+std::vector<std::string> AppNames() {
+  std::vector<std::string> names;
+  for (const AppSpec& a : Apps()) names.push_back(a.name);
+  return names;
+}
+
+std::unique_ptr<AppRun> AppRun::Make(const AppOptions& o, const Calibration& calib, double fps) {
+  const AppSpec* spec = FindApp(o.name);
+  return spec ? spec->make(o, calib, fps) : nullptr;
 }
 
 }  // namespace depthgrasp

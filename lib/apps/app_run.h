@@ -17,6 +17,7 @@
 #include "apps/gestures.h"
 #include "apps/pen.h"
 #include "camera/calibration.h"
+#include "core/check.h"
 #include "core/csv.h"
 #include "core/serial.h"
 #include "tracking/session.h"
@@ -144,7 +145,7 @@ class ArmRun {
 
 // What `live --app` runs, with the offline commands' options.
 struct AppOptions {
-  std::string name;  // "" (tracking only), "pen", "gestures" or "arm"
+  std::string name;  // "" (tracking only) or an application's (Apps())
   PenOptions pen;
   std::filesystem::path pen_truth;
   GestureOptions gestures;
@@ -162,6 +163,33 @@ struct AppOptions {
   TrackerOptions Tracker(const TrackerOptions& given, const Calibration& calibration) const;
   int Baud() const;
 };
+
+class AppRun;
+
+// An application as live mode runs it by name: its tracker, its options'
+// check and JSON (its part of AppOptions), its serial link's usual rate, and
+// the run. An application is its own files (apps/NAME, pipeline/NAME,
+// bin/NAME) and one entry of Apps() in app_run.cc.
+struct AppSpec {
+  std::string name;
+  std::string tracker;  // the tracker it runs, in words ("closest", "hand", "by --point")
+  // The tracker's options, from the user's (`given`).
+  TrackerOptions (*tracker_options)(const AppOptions& o, const TrackerOptions& given,
+                                    const Calibration& calibration);
+  // The tracker's defaults where they differ from the tracking commands'
+  // (the user's flags still win), if any.
+  std::optional<TrackerOptions> tracker_defaults;
+  // Folds the application's options' check into `c`.
+  void (*check)(const AppOptions& o, OptionCheck& c, std::string* error);
+  nlohmann::json (*to_json)(const AppOptions& o);
+  int usual_baud;  // its serial link's usual rate (0: none)
+  std::unique_ptr<AppRun> (*make)(const AppOptions& o, const Calibration& calibration, double fps);
+};
+// Every application, in the order the help lists them.
+const std::vector<AppSpec>& Apps();
+// The application named `name`; null if there is none.
+const AppSpec* FindApp(const std::string& name);
+std::vector<std::string> AppNames();
 
 class AppRun {
  public:
