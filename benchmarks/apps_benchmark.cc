@@ -49,6 +49,7 @@ void BM_Pen(benchmark::State& state) {
   cv::setNumThreads(1);
   const Calibration calib = PresetCalibration("kinect-synth");
   const std::vector<RawFrame> frames = Render("pen", calib, 150);
+  const DepthTable table = MakeDepthTable(calib);
   TrackerOptions t;
   t.kind = "closest";
   t.background.frames = 25;
@@ -62,7 +63,7 @@ void BM_Pen(benchmark::State& state) {
     PenSession pen(p, calib.depth_camera);
     for (const RawFrame& f : frames) {
       const auto t0 = Clock::now();
-      const TrackFrame tf = tracker->Process(f);
+      const TrackFrame tf = tracker->Process(DepthFrame(f, table));
       const auto t1 = Clock::now();
       pen.Add(tf, tracker->last_depth());
       const auto t2 = Clock::now();
@@ -80,13 +81,14 @@ void BM_GesturesAndArm(benchmark::State& state) {
   cv::setNumThreads(1);
   const Calibration calib = PresetCalibration("kinect-synth");
   const std::vector<RawFrame> frames = Render("open-hand", calib, 150);
+  const DepthTable table = MakeDepthTable(calib);
   double tracker_us = 0;
   std::vector<TrackFrame> tracked;
   {
     auto tracker = MakeTracker(calib, {});
     for (const RawFrame& f : frames) {
       const auto t0 = Clock::now();
-      tracked.push_back(tracker->Process(f));
+      tracked.push_back(tracker->Process(DepthFrame(f, table)));
       tracker_us += Us(Clock::now() - t0);
     }
   }

@@ -47,7 +47,7 @@ target_compile_definitions(dg_io PRIVATE DEPTHGRASP_PCL_BUILD_PATH="$<TARGET_FIL
 add_dependencies(dg_io dg_pcl)
 
 depthgrasp_module(camera
-  SOURCES camera/depth_model.cc camera/pinhole.cc camera/back_projector.cc camera/registration.cc
+  SOURCES camera/depth_model.cc camera/depth_frame.cc camera/pinhole.cc camera/back_projector.cc camera/registration.cc
           camera/calibration.cc camera/disparity_distortion.cc camera/calibration_export.cc
   PUBLIC_DEPS dg_core opencv_calib3d opencv_imgproc)
 

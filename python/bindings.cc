@@ -281,6 +281,7 @@ struct PyBackProjector {
 struct HandTracker {
   TrackerOptions options;
   Calibration calibration;
+  std::optional<DepthTable> table;  // the calibration's, every frame read through it
   std::unique_ptr<Tracker> tracker;
   std::vector<std::string> names;
 };
@@ -740,6 +741,7 @@ void BindTracking(py::module_& m) {
              if (!t->options.Check(&why)) throw UsageError(why);
              if (!calibration.Check(&why)) throw UsageError("HandTracker(calibration): " + why);
              t->calibration = calibration;
+             t->table = MakeDepthTable(calibration);
              t->tracker = MakeTracker(calibration, t->options);
              t->names = t->tracker->PointNames();
              return t;
@@ -755,7 +757,7 @@ void BindTracking(py::module_& m) {
             Observation o;
             {
               py::gil_scoped_release release;
-              o.frame = t.tracker->Process(frame);
+              o.frame = t.tracker->Process(DepthFrame(frame, *t.table));
             }
             o.rejected = t.tracker->last_observation().rejected;
             o.hand_found = t.tracker->last_observation().hand_found;

@@ -69,15 +69,14 @@ nlohmann::json PenSummary::ToJson() const {
 PenRun::PenRun(const PenOptions& options, const Calibration& calibration, const fs::path& truth)
     : options_(options),
       camera_(calibration.depth_camera),
-      table_(MakeDepthTable(calibration)),
       pen_(options, calibration.depth_camera) {
   if (!truth.empty()) truth_ = CsvTable::Read(truth);
 }
 
-void PenRun::Add(const RawFrame& raw, const TrackFrame& tracked, const cv::Mat1f& searched) {
+void PenRun::Add(const DepthFrame& frame, const TrackFrame& tracked, const cv::Mat1f& searched) {
   ++frames_;
   pen_.Add(tracked, searched);
-  if (scene_depth_.empty()) scene_depth_ = FrameDepth(raw, table_);
+  if (scene_depth_.empty()) scene_depth_ = frame.depth().clone();
 }
 
 cv::Mat3b PenRun::View() const {
@@ -335,8 +334,8 @@ namespace {
 class PenApp final : public AppRun {
  public:
   PenApp(const AppOptions& o, const Calibration& calib) : run_(o.pen, calib, o.pen_truth) {}
-  void Add(const RawFrame& raw, const TrackFrame& tracked, const Tracker& tracker) override {
-    run_.Add(raw, tracked, tracker.last_depth());
+  void Add(const DepthFrame& frame, const TrackFrame& tracked, const Tracker& tracker) override {
+    run_.Add(frame, tracked, tracker.last_depth());
   }
   cv::Mat3b View(const PinholeCamera&) const override { return run_.View(); }
   nlohmann::json Finish(const fs::path& dir, double seconds, std::string* report) override {
@@ -356,7 +355,7 @@ class GesturesApp final : public AppRun {
  public:
   GesturesApp(const AppOptions& o, double fps)
       : run_(o.gestures, o.motors, o.nxt, o.Baud(), o.labels, fps) {}
-  void Add(const RawFrame&, const TrackFrame& tracked, const Tracker&) override {
+  void Add(const DepthFrame&, const TrackFrame& tracked, const Tracker&) override {
     run_.Add(GestureInputFrom(tracked));
   }
   cv::Mat3b View(const PinholeCamera& camera) const override {
@@ -391,7 +390,7 @@ class ArmApp final : public AppRun {
         servos_(o.servo_calibration.empty() ? ArmCalibration{}
                                             : ArmCalibration::Read(o.servo_calibration)),
         run_(o.arm, servos_, o.serial, o.Baud()) {}
-  void Add(const RawFrame&, const TrackFrame& tracked, const Tracker&) override {
+  void Add(const DepthFrame&, const TrackFrame& tracked, const Tracker&) override {
     run_.Add(tracked, point_);
   }
   cv::Mat3b View(const PinholeCamera&) const override { return run_.View(); }

@@ -50,7 +50,7 @@ class PenRun {
   PenRun(const PenOptions& options, const Calibration& calibration,
          const std::filesystem::path& truth = {});
   // A frame tracked by the closest-point tracker, and the depth it searched.
-  void Add(const RawFrame& raw, const TrackFrame& tracked, const cv::Mat1f& searched_depth_m);
+  void Add(const DepthFrame& frame, const TrackFrame& tracked, const cv::Mat1f& searched_depth_m);
   // The strokes so far (the open one included) over the first frame's depth.
   cv::Mat3b View() const;
   // Writes strokes.csv, zones.csv (with zones), drawing.png, background.png
@@ -60,7 +60,6 @@ class PenRun {
  private:
   PenOptions options_;
   PinholeCamera camera_;
-  DepthTable table_;
   std::optional<CsvTable> truth_;
   PenSession pen_;
   cv::Mat1f scene_depth_;  // the first frame's, drawn faintly under the strokes
@@ -197,7 +196,7 @@ class AppRun {
   // Null for a tracking-only run (empty name).
   static std::unique_ptr<AppRun> Make(const AppOptions& options, const Calibration& calibration,
                                       double fps);
-  virtual void Add(const RawFrame& raw, const TrackFrame& tracked, const Tracker& tracker) = 0;
+  virtual void Add(const DepthFrame& frame, const TrackFrame& tracked, const Tracker& tracker) = 0;
   // The application's state for a window, depth-camera sized.
   virtual cv::Mat3b View(const PinholeCamera& camera) const = 0;
   // Writes the application's files into `dir`; its summary section and one-line report.

@@ -406,7 +406,8 @@ LiveSummary RunLive(const LiveOptions& options) {
       // reading (for gravity), or the last frame searched for one.
       const bool start_haptics =
           sim && !haptics && (frame.accel || summary.frames + 1 >= kGravityFrames);
-      session.Process(frame, draw, [&](const TrackFrame& tf) -> std::optional<double> {
+      const DepthFrame depth(frame, session.table());
+      session.Process(depth, draw, [&](const TrackFrame& tf) -> std::optional<double> {
         if (start_haptics) {
           gravity_source = haptics::SetGravityFromAccelerometer(frame.accel, &*sim);
           haptics = std::make_unique<HapticThread>(
@@ -420,7 +421,7 @@ LiveSummary RunLive(const LiveOptions& options) {
         if (!haptics) return std::nullopt;
         return haptics->Measure(tf);
       });
-      if (app) app->Add(frame, session.last(), session.tracker());
+      if (app) app->Add(depth, session.last(), session.tracker());
       if (outputs.recorder) outputs.recorder->AddFrame(frame);
       ++summary.frames;
       progress.Advance();

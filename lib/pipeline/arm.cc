@@ -62,7 +62,7 @@ void FollowRecording(const ArmRunOptions& o, const fs::path& staging, ArmRun* ar
   const Calibration calib = CalibrationForRecording(o.calibration, *source);
   TrackSession session(ArmTracker(o.tracker, o.point, calib), {}, calib, staging);
   TrackAll(source.get(), /*skip_bad_frames=*/false, "arm", &session,
-           [&](const RawFrame&, const TrackFrame& f) {
+           [&](const DepthFrame&, const TrackFrame& f) {
              pacer->Wait(f.t_s);
              arm->Add(f, o.point);
            });

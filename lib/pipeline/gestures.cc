@@ -69,7 +69,7 @@ GesturesSummary RunGestures(const GesturesRunOptions& o) {
     TrackSession session(tracker, {}, calib, out.staging());
     TrackAll(
         source.get(), o.skip_bad_frames, "gestures", &session,
-        [&](const RawFrame&, const TrackFrame& tracked) { run.Add(GestureInputFrom(tracked)); });
+        [&](const DepthFrame&, const TrackFrame& tracked) { run.Add(GestureInputFrom(tracked)); });
     session.Finish();
     WriteCalibration(out.staging() / "calibration.yaml", calib);
   }

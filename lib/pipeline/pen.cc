@@ -46,7 +46,7 @@ PenSummary RunPen(const PenRunOptions& o) {
   TrackSession session(o.tracker, {}, calib, out.staging());
   PenRun pen(o.pen, calib, o.truth);
   TrackAll(source.get(), o.skip_bad_frames, "pen", &session,
-           [&](const RawFrame& frame, const TrackFrame& tracked) {
+           [&](const DepthFrame& frame, const TrackFrame& tracked) {
              pen.Add(frame, tracked, session.tracker().last_depth());
            });
   const TrackSummary track = session.Finish();

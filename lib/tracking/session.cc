@@ -163,7 +163,7 @@ TrackSession::TrackSession(const TrackerOptions& tracker, const TrackOutputOptio
 TrackSession::~TrackSession() = default;
 
 const TrackFrame& TrackSession::Process(
-    const RawFrame& frame, bool want_overlay,
+    const DepthFrame& frame, bool want_overlay,
     const std::function<std::optional<double>(const TrackFrame&)>& haptic_time) {
   last_ = tracker_->Process(frame);
   csv_ << TrackCsvRow(last_, names_, haptic_time ? haptic_time(last_) : std::nullopt);
@@ -176,15 +176,16 @@ const TrackFrame& TrackSession::Process(
   if (const std::string& why = tracker_->last_observation().rejected; !why.empty())
     ++summary_.rejected_counts[why];
   const int64_t index = summary_.frames++;
-  if (index < kGravityFrames && frame.accel && !summary_.accelerometer)
-    summary_.accelerometer = frame.accel;
+  const RawFrame& raw = frame.raw();
+  if (index < kGravityFrames && raw.accel && !summary_.accelerometer)
+    summary_.accelerometer = raw.accel;
   const bool png = outputs_.overlay_png_every > 0 && index % outputs_.overlay_png_every == 0;
   if (outputs_.overlay || png || want_overlay) {
-    overlay_ = DrawTrackingOverlay(FrameDepth(frame, table_), tracker_->last_observation(), last_);
+    overlay_ = DrawTrackingOverlay(frame.depth(), tracker_->last_observation(), last_);
     if (outputs_.overlay) video_.Write(overlay_);
     if (png) {
       char name[48];
-      std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(frame.index));
+      std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(raw.index));
       if (!media::WriteImage(folder_ / "overlay" / name, overlay_))
         throw IoError((folder_ / "overlay" / name).string() + ": cannot write PNG");
     }
@@ -209,7 +210,7 @@ TrackSummary TrackSession::Finish() {
 
 void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& progress_name,
               TrackSession* session,
-              const std::function<void(const RawFrame&, const TrackFrame&)>& each) {
+              const std::function<void(const DepthFrame&, const TrackFrame&)>& each) {
   Progress progress(progress_name, source->FrameCount().value_or(0));
   RawFrame frame;
   for (int64_t index = 0;; ++index) {
@@ -221,8 +222,9 @@ void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& prog
       session->Skip(index, e.what());
       continue;
     }
-    const TrackFrame& tracked = session->Process(frame);
-    if (each) each(frame, tracked);
+    const DepthFrame depth(frame, session->table());
+    const TrackFrame& tracked = session->Process(depth);
+    if (each) each(depth, tracked);
     progress.Advance();
   }
   progress.Finish();

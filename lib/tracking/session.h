@@ -71,13 +71,16 @@ class TrackSession {
   // (live mode: the simulation time from which the haptic loop uses it).
   // `want_overlay` draws the overlay image even when no file needs it (for a
   // window).
+  // `frame` is read through table() (DepthFrame(raw, session.table())).
   const TrackFrame& Process(
-      const RawFrame& frame, bool want_overlay = false,
+      const DepthFrame& frame, bool want_overlay = false,
       const std::function<std::optional<double>(const TrackFrame&)>& haptic_time = {});
   void Skip(int64_t index, const std::string& error);
   const cv::Mat3b& overlay() const { return overlay_; }
   const TrackFrame& last() const { return last_; }
   const Tracker& tracker() const { return *tracker_; }
+  // The calibration's raw-to-metres table: the one every frame of the session is read through.
+  const DepthTable& table() const { return table_; }
   // Closes the files; the summary's figures (seconds are the caller's).
   TrackSummary Finish();
 
@@ -103,7 +106,7 @@ class FrameSource;
 // session and skipped.
 void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& progress_name,
               TrackSession* session,
-              const std::function<void(const RawFrame&, const TrackFrame&)>& each = {});
+              const std::function<void(const DepthFrame&, const TrackFrame&)>& each = {});
 
 // Header and one row of track.csv: frame, device_ts, host_s, t_s (the filter's
 // clock), status; per point the filtered position, velocity and pixel; per point

@@ -112,16 +112,18 @@ class PalmSize {
 // not. With a learned background, `z` is the frame's depth with only the
 // foreground kept, or, given `foreground`, the whole frame's with the
 // foreground's mask there.
-bool ForegroundDepth(const RawFrame& frame, const DepthTable& table, BackgroundModel* background,
-                     cv::Mat1f* z, cv::Mat1b* foreground = nullptr) {
-  BackProjector::FrameToDepth(frame, table, z);
+bool ForegroundDepth(const DepthFrame& frame, BackgroundModel* background, cv::Mat1f* z,
+                     cv::Mat1b* foreground = nullptr) {
+  *z = frame.depth();  // the frame's, shared: read only
   if (!background->learning()) {
     if (!background->ready()) return true;
     background->Uncover(*z);
-    if (foreground)
+    if (foreground) {
       *foreground = background->Foreground(*z);
-    else
+    } else {
+      *z = z->clone();  // the frame's depth stays whole for the overlay
       background->Apply(z);
+    }
     return true;
   }
   background->Learn(*z);
@@ -133,8 +135,7 @@ const cv::Mat1f kNoDepth;
 class HandTrackerImpl : public Tracker {
  public:
   HandTrackerImpl(const Calibration& c, const TrackerOptions& o)
-      : table_(MakeDepthTable(c)),
-        detector_(c.depth_camera, o.detector),
+      : detector_(c.depth_camera, o.detector),
         smoother_(o.kalman),
         background_(o.background),
         mirrored_(o.mirrored),
@@ -143,19 +144,21 @@ class HandTrackerImpl : public Tracker {
   const HandObservation& last_observation() const override { return obs_; }
   const cv::Mat1f& last_depth() const override { return searched_ ? z_ : kNoDepth; }
 
-  TrackFrame Process(const RawFrame& frame) override {
+  TrackFrame Process(const DepthFrame& frame) override {
     const double t0 = ThreadCpuMs();
-    TrackFrame out = StartFrame(frame, &clock_);
+    const RawFrame& raw = frame.raw();
+    TrackFrame out = StartFrame(raw, &clock_);
     searched_ = false;
     if (background_.options().enabled()) {
       // The whole depth is kept: what lies around the foreground tells a
       // hand's edge from where the foreground ends on a surface.
-      searched_ = ForegroundDepth(frame, table_, &background_, &z_, &foreground_);
+      searched_ = ForegroundDepth(frame, &background_, &z_, &foreground_);
       obs_ = searched_ ? detector_.Detect(z_, foreground_, hint_) : LearningFrame(z_);
     } else {
-      obs_ = frame.encoding == DepthEncoding::kRaw11
-                 ? detector_.Detect(frame.depth, table_, hint_)
-                 : detector_.Detect(FrameDepth(frame, table_), hint_);
+      // Raw codes are converted only where the detector looks.
+      obs_ = raw.encoding == DepthEncoding::kRaw11
+                 ? detector_.Detect(raw.depth, frame.table(), hint_)
+                 : detector_.Detect(frame.depth(), hint_);
     }
     std::map<std::string, cv::Vec3d> measured;
     for (const auto& [name, p] : obs_.points) measured[name] = p.position_m;
@@ -216,7 +219,6 @@ class HandTrackerImpl : public Tracker {
     return out;
   }
 
-  DepthTable table_;
   HandDetector detector_;
   KalmanSmoother smoother_;
   BackgroundModel background_;
@@ -236,8 +238,7 @@ class HandTrackerImpl : public Tracker {
 class ClosestPointTracker : public Tracker {
  public:
   ClosestPointTracker(const Calibration& c, const TrackerOptions& o)
-      : table_(MakeDepthTable(c)),
-        projector_(c.depth_camera),
+      : projector_(c.depth_camera),
         options_(o),
         smoother_(o.kalman),
         background_(o.background),
@@ -247,10 +248,10 @@ class ClosestPointTracker : public Tracker {
   const HandObservation& last_observation() const override { return obs_; }
   const cv::Mat1f& last_depth() const override { return searched_ ? z_ : kNoDepth; }
 
-  TrackFrame Process(const RawFrame& frame) override {
+  TrackFrame Process(const DepthFrame& frame) override {
     const double t0 = ThreadCpuMs();
-    TrackFrame out = StartFrame(frame, &clock_);
-    searched_ = ForegroundDepth(frame, table_, &background_, &z_);
+    TrackFrame out = StartFrame(frame.raw(), &clock_);
+    searched_ = ForegroundDepth(frame, &background_, &z_);
     const cv::Mat1f& z = z_;
     const auto& d = options_.detector.segment;
     cv::Mat1b valid = (z >= d.near_m) & (z <= d.far_m);
@@ -309,7 +310,6 @@ class ClosestPointTracker : public Tracker {
   }
 
  private:
-  DepthTable table_;
   BackProjector projector_;
   TrackerOptions options_;
   KalmanSmoother smoother_;
@@ -375,12 +375,6 @@ std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration,
   if (!options.Check(&why)) throw UsageError(why);
   if (options.kind == "closest") return std::make_unique<ClosestPointTracker>(calibration, options);
   return std::make_unique<HandTrackerImpl>(calibration, options);
-}
-
-cv::Mat1f FrameDepth(const RawFrame& frame, const DepthTable& table) {
-  cv::Mat1f z;
-  BackProjector::FrameToDepth(frame, table, &z);
-  return z;
 }
 
 }  // namespace depthgrasp

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "camera/calibration.h"
+#include "camera/depth_frame.h"
 #include "core/frame.h"
 #include "tracking/background.h"
 #include "tracking/hand_detector.h"
@@ -22,7 +23,9 @@ class Tracker {
   virtual ~Tracker() = default;
   // Points this tracker reports, in CSV column order.
   virtual std::vector<std::string> PointNames() const = 0;
-  virtual TrackFrame Process(const RawFrame& frame) = 0;
+  // One frame: its raw data, and its depth through the calibration's table
+  // (computed by the first step that needs all of it).
+  virtual TrackFrame Process(const DepthFrame& frame) = 0;
   // Features of the last frame (for overlays); may be empty.
   virtual const HandObservation& last_observation() const = 0;
   // The metric depth the last frame was searched in: with a learned background,
@@ -56,8 +59,5 @@ inline constexpr const char* kLearning = "the background learns this frame";
 inline constexpr const char* kHandWhileLearning = "a hand in view while the background learns";
 
 std::unique_ptr<Tracker> MakeTracker(const Calibration& calibration, const TrackerOptions& options);
-
-// Metric depth of a frame of either encoding.
-cv::Mat1f FrameDepth(const RawFrame& frame, const DepthTable& table);
 
 }  // namespace depthgrasp

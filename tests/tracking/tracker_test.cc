@@ -24,7 +24,7 @@ TEST(ClosestTracker, AveragesItsNearestPixels) {
     o.kind = "closest";
     o.closest_pixels = pixels;
     o.detector.segment.morphology_px = 0;
-    const TrackFrame t = MakeTracker(calib, o)->Process(f);
+    const TrackFrame t = MakeTracker(calib, o)->Process(DepthFrame(f, MakeDepthTable(calib)));
     EXPECT_EQ(t.status, TrackStatus::kTracked);
     return (*t.points.at("closest").raw_m)[2];
   };
@@ -112,14 +112,16 @@ TEST(HandTracker, AHandWhoseFingersCloseIsFollowedByItsPalm) {
     return f;
   };
   std::unique_ptr<Tracker> tracker = MakeTracker(calib, TrackerOptions());
+  const DepthTable table = MakeDepthTable(calib);
   synth::HandModel truth;
   int tracked = 0;
   for (int i = 0; i < 10; ++i)
-    tracked += tracker->Process(frame(true, i, &truth)).status == TrackStatus::kTracked;
+    tracked +=
+        tracker->Process(DepthFrame(frame(true, i, &truth), table)).status == TrackStatus::kTracked;
   EXPECT_GE(tracked, 9);
   std::vector<std::pair<cv::Vec3d, cv::Vec3d>> palm;  // reported, true
   for (int i = 10; i < 30; ++i) {
-    const TrackFrame t = tracker->Process(frame(false, i, &truth));
+    const TrackFrame t = tracker->Process(DepthFrame(frame(false, i, &truth), table));
     EXPECT_NE(t.status, TrackStatus::kTracked) << "frame " << i;
     if (t.status != TrackStatus::kPalm) continue;
     const TrackedPoint& p = t.points.at("palm_center");
@@ -139,7 +141,8 @@ TEST(HandTracker, AHandWhoseFingersCloseIsFollowedByItsPalm) {
   EXPECT_NEAR(cv::norm(moved), cv::norm(truly), 0.010);
   std::unique_ptr<Tracker> fresh = MakeTracker(calib, TrackerOptions());
   for (int i = 10; i < 20; ++i)
-    EXPECT_NE(fresh->Process(frame(false, i, &truth)).status, TrackStatus::kPalm);
+    EXPECT_NE(fresh->Process(DepthFrame(frame(false, i, &truth), table)).status,
+              TrackStatus::kPalm);
 }
 
 }  // namespace
