@@ -101,7 +101,7 @@ void BM_GesturesAndArm(benchmark::State& state) {
       const auto t0 = Clock::now();
       g.Add(GestureInputFrom(f));
       const auto t1 = Clock::now();
-      arm.Follow(f.frame, f.device_ts, f.t_s, f.points.at("palm_center").filtered_m);
+      arm.Follow(f.frame, f.device_ts, f.t_s, f.points.at("palm_center").FilteredPosition());
       const auto t2 = Clock::now();
       gestures_us += Us(t1 - t0), arm_us += Us(t2 - t1), ++n;
     }

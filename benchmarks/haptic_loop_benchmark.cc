@@ -23,8 +23,7 @@ std::unique_ptr<haptics::HapticDriver> HoldingDriver() {
   o.floor_point_m = {0, 1.0, 0.7};
   auto d = std::make_unique<haptics::HapticDriver>(o, haptics::HapticOutputs{});
   const double x = 0.05 + o.finger_radius_m - 0.03;
-  d->Measure(haptics::FingertipState{0.0, {x, 0, 0.7}, {0, 0, 0}},
-             haptics::FingertipState{0.0, {-x, 0, 0.7}, {0, 0, 0}});
+  d->Measure(PointState{0.0, {x, 0, 0.7}, {0, 0, 0}}, PointState{0.0, {-x, 0, 0.7}, {0, 0, 0}});
   return d;
 }
 

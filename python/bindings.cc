@@ -294,8 +294,8 @@ struct Observation {
 
 py::dict PointToPython(const TrackedPoint& p) {
   py::dict d;
-  d["filtered"] = p.filtered_m ? py::object(Vec3(*p.filtered_m)) : py::none();
-  d["velocity"] = p.velocity_m_s ? py::object(Vec3(*p.velocity_m_s)) : py::none();
+  d["filtered"] = p.filtered ? py::object(Vec3(p.filtered->position_m)) : py::none();
+  d["velocity"] = p.filtered ? py::object(Vec3(p.filtered->velocity_m_s)) : py::none();
   d["raw"] = p.raw_m ? py::object(Vec3(*p.raw_m)) : py::none();
   if (p.pixel) {
     py::array_t<double> px(2);

@@ -245,7 +245,7 @@ ArmRun::ArmRun(const ArmOptions& options, const ArmCalibration& servos, const st
 void ArmRun::Add(const TrackFrame& f, const std::string& point) {
   const auto it = f.points.find(point);
   arm_.Follow(f.frame, f.device_ts, f.t_s,
-              it != f.points.end() ? it->second.filtered_m : std::nullopt);
+              it != f.points.end() ? it->second.FilteredPosition() : std::nullopt);
 }
 
 cv::Mat3b ArmRun::View() const {

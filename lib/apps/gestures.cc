@@ -71,7 +71,7 @@ GestureInput GestureInputFrom(const TrackFrame& f) {
   const bool measured = PalmMeasured(f.status);
   if (const auto it = f.points.find("palm_center");
       it != f.points.end() && (measured || f.status == TrackStatus::kCoasting)) {
-    in.palm_m = it->second.raw_m ? it->second.raw_m : it->second.filtered_m;
+    in.palm_m = it->second.raw_m ? it->second.raw_m : it->second.FilteredPosition();
     in.measured = measured && it->second.raw_m.has_value();
   }
   for (const char* tip : {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"})

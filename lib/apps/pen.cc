@@ -112,10 +112,10 @@ PenSession::PenSession(const PenOptions& options, const PinholeCamera& camera)
 void PenSession::Add(const TrackFrame& frame, const cv::Mat1f& depth_m) {
   const auto it = frame.points.find("closest");
   const bool measured =
-      frame.status == TrackStatus::kTracked && it != frame.points.end() && it->second.filtered_m;
+      frame.status == TrackStatus::kTracked && it != frame.points.end() && it->second.filtered;
   const double gap_s = options_.gap_ms * 1e-3;
   if (measured) {
-    const cv::Vec3d p = *it->second.filtered_m;
+    const cv::Vec3d p = it->second.filtered->position_m;
     const cv::Point2d px = camera_.Project({p[0], p[1], p[2]});
     const bool down =
         p[2] >= options_.near_m && p[2] <= options_.far_m && InRegion(options_.region, px);

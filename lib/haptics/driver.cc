@@ -81,8 +81,8 @@ HapticDriver::HapticDriver(const SimulationOptions& sim, const HapticOutputs& ou
     csv_ = std::make_unique<CsvForceSink>(outputs.folder.string(), outputs.decimation);
 }
 
-void HapticDriver::Measure(const std::optional<FingertipState>& thumb,
-                           const std::optional<FingertipState>& index) {
+void HapticDriver::Measure(const std::optional<PointState>& thumb,
+                           const std::optional<PointState>& index) {
   fingers_[0] = thumb;
   fingers_[1] = index;
 }

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/frame.h"
+#include "core/point_state.h"
 #include "haptics/simulation.h"
 #include "haptics/sinks.h"
 
@@ -23,12 +24,6 @@ namespace depthgrasp::haptics {
 
 // A fingertip as a filter knows it: where it was at `t_s` (simulation time)
 // and how fast it moved, camera frame.
-struct FingertipState {
-  double t_s = 0;
-  cv::Vec3d position_m{0, 0, 0};
-  cv::Vec3d velocity_m_s{0, 0, 0};
-  cv::Vec3d PositionAt(double t) const { return position_m + (t - t_s) * velocity_m_s; }
-};
 
 struct GraspSummary {
   double simulated_s = 0, wall_s = 0;
@@ -61,8 +56,7 @@ class HapticDriver {
   HapticDriver(const SimulationOptions& sim, const HapticOutputs& outputs);
   // The fingertips' filter state from a tracked frame; none for a finger the
   // tracker has no state for (it is then out of contact).
-  void Measure(const std::optional<FingertipState>& thumb,
-               const std::optional<FingertipState>& index);
+  void Measure(const std::optional<PointState>& thumb, const std::optional<PointState>& index);
   // One step; `truth_object` (offline, from a ground truth) scores the cube's place.
   const ForceSample& Step(const std::optional<cv::Vec3d>& truth_object = std::nullopt);
   double time_s() const { return simulation_.time_s(); }
@@ -76,7 +70,7 @@ class HapticDriver {
  private:
   SimulationOptions options_;
   GraspSimulation simulation_;
-  std::optional<FingertipState> fingers_[2];
+  std::optional<PointState> fingers_[2];
   std::unique_ptr<CsvForceSink> csv_;
   std::unique_ptr<UdpForceSink> udp_;
   cv::Vec3d start_, up_;

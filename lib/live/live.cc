@@ -138,18 +138,15 @@ cv::Mat3b DrawSceneView(const PinholeCamera& cam, const haptics::BoxPose& box,
   return img;
 }
 
-// A fingertip's filter state as track.csv records it, on the simulation's
-// clock (from t0_s): the driver sees what an offline replay of the file sees.
-std::optional<haptics::FingertipState> Fingertip(const TrackFrame& f, const char* name,
-                                                 double t0_s) {
+// A fingertip's filter state on the simulation's clock (from t0_s): track.csv
+// records it exactly, so the driver sees what an offline replay of the file
+// sees.
+std::optional<PointState> Fingertip(const TrackFrame& f, const char* name, double t0_s) {
   const auto it = f.points.find(name);
-  if (it == f.points.end() || !it->second.filtered_m || !it->second.velocity_m_s)
-    return std::nullopt;
-  auto rounded = [](const cv::Vec3d& v) {
-    return cv::Vec3d(AsInTrackCsv(v[0]), AsInTrackCsv(v[1]), AsInTrackCsv(v[2]));
-  };
-  return haptics::FingertipState{AsInTrackCsv(f.t_s) - t0_s, rounded(*it->second.filtered_m),
-                                 rounded(*it->second.velocity_m_s)};
+  if (it == f.points.end() || !it->second.filtered) return std::nullopt;
+  PointState s = *it->second.filtered;
+  s.t_s -= t0_s;
+  return s;
 }
 
 // The haptic side of a live run: a HapticDriver stepped every step_s on its own
@@ -158,7 +155,7 @@ class HapticThread {
  public:
   HapticThread(const haptics::SimulationOptions& sim, const haptics::HapticOutputs& outputs,
                double t0_s, bool realtime)
-      : driver_(sim, outputs), t0_s_(AsInTrackCsv(t0_s)) {
+      : driver_(sim, outputs), t0_s_(t0_s) {
     std::promise<haptics::Scheduling> scheduled;
     auto scheduling = scheduled.get_future();
     thread_ = std::thread(

@@ -44,7 +44,7 @@ namespace {
 // One row of the input: the fingertips' filter state and when the driver takes it up.
 struct Sample {
   double take_up_s;  // simulation time
-  std::optional<haptics::FingertipState> thumb, index;
+  std::optional<PointState> thumb, index;
   std::optional<cv::Vec3d> object;  // the scripted object (ground truth only)
 };
 
@@ -54,8 +54,8 @@ struct Input {
   std::string accelerometer_origin;
 };
 
-std::optional<haptics::FingertipState> TrackState(const CsvTable& t, size_t row,
-                                                  const std::string& name, double t_s) {
+std::optional<PointState> TrackState(const CsvTable& t, size_t row, const std::string& name,
+                                     double t_s) {
   const auto p = t.Point3(row, name);
   if (!p) return std::nullopt;
   const cv::Vec3d v(t.Number(row, t.Column(name + "_vx")), t.Number(row, t.Column(name + "_vy")),
@@ -63,7 +63,7 @@ std::optional<haptics::FingertipState> TrackState(const CsvTable& t, size_t row,
   if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
     throw DataError({t.path(), static_cast<int64_t>(row)},
                     name + ": a filtered position without its velocity");
-  return haptics::FingertipState{t_s, *p, v};
+  return PointState{t_s, *p, v};
 }
 
 // The track's own filter state, row by row. A live run's rows carry haptic_s,
@@ -125,10 +125,10 @@ Input ReadGroundTruth(const fs::path& path) {
     for (const auto& n : names)
       if (const auto p = g.Point3(r, n)) z[n] = *p;
     const auto states = filter.Update(t_s, z, names);
-    auto state = [&](const std::string& name) -> std::optional<haptics::FingertipState> {
+    auto state = [&](const std::string& name) -> std::optional<PointState> {
       const auto it = states.find(name);
       if (it == states.end()) return std::nullopt;
-      return haptics::FingertipState{t_s, it->second.position_m, it->second.velocity_m_s};
+      return it->second;
     };
     in.samples.push_back({t_s, state("thumb_tip"), state("index_tip"), g.Point3(r, "object")});
   }

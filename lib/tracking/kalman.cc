@@ -501,12 +501,12 @@ std::map<std::string, PointState> KalmanSmoother::Update(double t_s,
     const auto m = z.find(name);
     if (hand_jumped && m != z.end() && it->second.initialised()) {
       it->second.Restart(t_s, m->second);
-      out[name] = {m->second, *it->second.velocity()};
+      out[name] = {t_s, m->second, *it->second.velocity()};
       continue;
     }
     const auto p =
         it->second.Update(t_s, m == z.end() ? std::nullopt : std::optional<cv::Vec3d>(m->second));
-    if (p) out[name] = {*p, *it->second.velocity()};
+    if (p) out[name] = {t_s, *p, *it->second.velocity()};
   }
   return out;
 }

@@ -24,6 +24,8 @@
 
 #include <opencv2/video/tracking.hpp>
 
+#include "core/point_state.h"
+
 namespace depthgrasp {
 
 struct KalmanOptions {
@@ -138,12 +140,6 @@ class PointKalman {
   bool initialised_ = false, coasting_ = false;
   double t_ = 0, last_measured_t_ = 0;
   cv::Vec3d last_measured_{0, 0, 0};  // the combined state at the last measurement
-};
-
-// A filter's state after a frame: position and velocity (camera frame).
-struct PointState {
-  cv::Vec3d position_m;
-  cv::Vec3d velocity_m_s;
 };
 
 // One filter per named point.

@@ -12,6 +12,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/point_state.h"
+
 namespace depthgrasp {
 
 // The hand's named points, in the order the track, the evaluation and the
@@ -84,10 +86,12 @@ struct HandObservation {
 
 // A filtered frame: status and, per point, the filtered and raw estimates.
 struct TrackedPoint {
-  std::optional<cv::Vec3d> filtered_m;
-  std::optional<cv::Vec3d> velocity_m_s;  // the filter's velocity, with filtered_m
+  std::optional<PointState> filtered;  // the filter's, at the frame's t_s
   std::optional<cv::Vec3d> raw_m;
   std::optional<cv::Point2f> pixel;
+  std::optional<cv::Vec3d> FilteredPosition() const {
+    return filtered ? std::optional(filtered->position_m) : std::nullopt;
+  }
 };
 
 struct TrackFrame {

@@ -1,7 +1,7 @@
 #include "tracking/session.h"
 
+#include <charconv>
 #include <cstdio>
-#include <cstdlib>
 
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -81,10 +81,14 @@ std::optional<AccelSample> TrackSummary::AccelerometerFromJson(const nlohmann::j
 
 namespace {
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6f", v);
-  return buf;
+// The shortest decimal that reads back as exactly `v` (strtod, Python's
+// float), without an exponent: a replay of the file sees the values the run
+// had, bit for bit.
+template <typename T>
+std::string Num(T v) {
+  char buf[400];  // room for the fixed notation of any double
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed);
+  return std::string(buf, r.ptr);
 }
 
 void AppendVec(const std::optional<cv::Vec3d>& p, std::string* r) {
@@ -95,8 +99,6 @@ void AppendVec(const std::optional<cv::Vec3d>& p, std::string* r) {
 }
 
 }  // namespace
-
-double AsInTrackCsv(double value) { return std::strtod(Num(value).c_str(), nullptr); }
 
 TrackStatus TrackCsvStatus(const CsvTable& track, size_t row) {
   const int column = track.Column("status");
@@ -127,8 +129,8 @@ std::string TrackCsvRow(const TrackFrame& f, const std::vector<std::string>& poi
   };
   for (const auto& name : points) {
     const TrackedPoint& tp = point(name);
-    AppendVec(tp.filtered_m, &r);
-    AppendVec(tp.filtered_m ? tp.velocity_m_s : std::nullopt, &r);
+    AppendVec(tp.filtered ? std::optional(tp.filtered->position_m) : std::nullopt, &r);
+    AppendVec(tp.filtered ? std::optional(tp.filtered->velocity_m_s) : std::nullopt, &r);
     if (tp.pixel)
       r += "," + Num(tp.pixel->x) + "," + Num(tp.pixel->y);
     else

@@ -111,14 +111,14 @@ void TrackAll(FrameSource* source, bool skip_bad_frames, const std::string& prog
 // Header and one row of track.csv: frame, device_ts, host_s, t_s (the filter's
 // clock), status; per point the filtered position, velocity and pixel; per point
 // the raw position; cpu_ms; haptic_s (in a live run with a haptic loop: the
-// simulation time from which the loop used the row).
+// simulation time from which the loop used the row). Every number but cpu_ms
+// is written exactly (the shortest decimal that reads back as the same value),
+// so a replay of the file sees what the run saw.
 std::string TrackCsvHeader(const std::vector<std::string>& points);
 std::string TrackCsvRow(const TrackFrame& frame, const std::vector<std::string>& points,
                         std::optional<double> haptic_s = std::nullopt);
 // The status of track.csv's row `row` (its `status` column); DataError naming
 // the file, line and text for one that is no status.
 TrackStatus TrackCsvStatus(const CsvTable& track, size_t row);
-// A number as track.csv stores it, read back: what a replay of the file sees.
-double AsInTrackCsv(double value);
 
 }  // namespace depthgrasp

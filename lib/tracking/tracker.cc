@@ -38,11 +38,6 @@ bool HasThumbAndIndex(const Points& points) {
   return points.count("thumb_tip") && points.count("index_tip");
 }
 
-void SetFiltered(const PointState& s, TrackedPoint* p) {
-  p->filtered_m = s.position_m;
-  p->velocity_m_s = s.velocity_m_s;
-}
-
 // Which hand the track is: decided once its tracked frames agree (a running
 // mean of their votes beyond +-0.5, after five votes), and kept until they
 // clearly turn (the mean beyond 0.5 the other way: 14 votes in a row from a
@@ -169,7 +164,7 @@ class HandTrackerImpl : public Tracker {
     const auto filtered = smoother_.Update(out.t_s, measured, HandPointNames());
     for (const auto& name : HandPointNames()) {
       TrackedPoint tp;
-      if (const auto it = filtered.find(name); it != filtered.end()) SetFiltered(it->second, &tp);
+      if (const auto it = filtered.find(name); it != filtered.end()) tp.filtered = it->second;
       if (const auto it = obs_.points.find(name); it != obs_.points.end()) {
         tp.raw_m = it->second.position_m;
         tp.pixel = it->second.pixel;
@@ -191,13 +186,13 @@ class HandTrackerImpl : public Tracker {
       // nothing else is reported.
       out.status = TrackStatus::kPalm;
       for (auto& [name, tp] : out.points)
-        if (name != "palm_center") tp.filtered_m.reset(), tp.velocity_m_s.reset();
+        if (name != "palm_center") tp.filtered.reset();
       hint_.reset();
     } else {
       // Lost: a hand was being tracked and is gone; no hand: nothing hand-like has been seen since.
       out.status = was_tracking_ && obs_.hand_found ? TrackStatus::kLost : TrackStatus::kNoHand;
       // A point still coasting on its own is no hand's: nothing is reported.
-      for (auto& [name, tp] : out.points) tp.filtered_m.reset(), tp.velocity_m_s.reset();
+      for (auto& [name, tp] : out.points) tp.filtered.reset();
       if (!obs_.hand_found) was_tracking_ = false, chirality_.Reset();
       hint_.reset();
       palm_size_.Reset();
@@ -296,14 +291,14 @@ class ClosestPointTracker : public Tracker {
     }
     const auto filtered = smoother_.Update(out.t_s, measured, {"closest"});
     TrackedPoint tp;
-    if (filtered.count("closest")) SetFiltered(filtered.at("closest"), &tp);
+    if (filtered.count("closest")) tp.filtered = filtered.at("closest");
     if (obs_.hand_found) {
       tp.raw_m = obs_.points["closest"].position_m;
       tp.pixel = obs_.points["closest"].pixel;
     }
     out.points["closest"] = tp;
     out.status = obs_.hand_found ? TrackStatus::kTracked
-                 : tp.filtered_m ? TrackStatus::kCoasting
+                 : tp.filtered   ? TrackStatus::kCoasting
                                  : TrackStatus::kNoHand;
     out.cpu_ms = ThreadCpuMs() - t0;
     return out;

@@ -308,7 +308,7 @@ TEST(Gestures, AClosedHandsPalmIsMeasured) {
   TrackFrame f;
   f.status = TrackStatus::kPalm;
   f.points["palm_center"].raw_m = cv::Vec3d(0.11, 0.21, 0.71);
-  f.points["palm_center"].filtered_m = cv::Vec3d(0.1, 0.2, 0.7);
+  f.points["palm_center"].filtered = PointState{0, cv::Vec3d(0.1, 0.2, 0.7), {}};
   const GestureInput live = GestureInputFrom(f);
   ASSERT_TRUE(live.palm_m);
   EXPECT_TRUE(live.measured);

@@ -28,7 +28,7 @@ TrackFrame Frame(int64_t i, std::optional<cv::Vec3d> p,
   f.t_s = i / 30.0;
   f.status = p ? status : TrackStatus::kNoHand;
   TrackedPoint tp;
-  tp.filtered_m = p;
+  if (p) tp.filtered = PointState{f.t_s, *p, {}};
   f.points["closest"] = tp;
   return f;
 }

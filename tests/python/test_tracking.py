@@ -23,7 +23,8 @@ def test_tracks_as_the_command_does(pinch):
         obs = tracker.track(frame)
         assert obs.frame == int(row["frame"])
         assert obs.status == row["status"]
-        assert f"{obs.t_s:.6f}" == row["t_s"]
+        # track.csv holds every value exactly: the same doubles, bit for bit.
+        assert obs.t_s == float(row["t_s"])
         tracked += obs.status == "tracked"
         for name in names:
             p = obs.points.get(name)
@@ -33,7 +34,7 @@ def test_tracks_as_the_command_does(pinch):
                 if value is None:
                     assert cells == ["", "", ""], (obs.frame, name, key)
                 else:
-                    assert [f"{v:.6f}" for v in value] == cells, (obs.frame, name, key)
+                    assert list(value) == [float(c) for c in cells], (obs.frame, name, key)
         assert obs.cpu_ms > 0
         assert obs.hand == row["hand"]
     assert tracked > 60

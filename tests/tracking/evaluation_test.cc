@@ -32,9 +32,9 @@ void WriteTables(const TempDir& dir, double offset_m, bool swap, int frames, int
     f.t_s = i / 30.0;
     f.status = TrackStatus::kTracked;
     const cv::Vec3d o(offset_m, 0, 0);
-    f.points["thumb_tip"].filtered_m = (swap ? x : t) + o;
+    f.points["thumb_tip"].filtered = PointState{f.t_s, (swap ? x : t) + o, {}};
     f.points["thumb_tip"].raw_m = (swap ? x : t) + o;
-    f.points["index_tip"].filtered_m = (swap ? t : x) + o;
+    f.points["index_tip"].filtered = PointState{f.t_s, (swap ? t : x) + o, {}};
     f.points["index_tip"].raw_m = (swap ? t : x) + o;
     if (i < track_frames) track.push_back(f);
   }
@@ -85,7 +85,8 @@ TEST(Evaluation, CoastedFramesAreScoredApart) {
     f.status = coasting ? TrackStatus::kCoasting : TrackStatus::kTracked;
     for (const auto& name : names) {
       const cv::Vec3d truth = *gt.Point3(static_cast<size_t>(i), name);
-      f.points[name].filtered_m = truth + cv::Vec3d(coasting ? 0.02 : 0.002, 0, 0);
+      f.points[name].filtered =
+          PointState{f.t_s, truth + cv::Vec3d(coasting ? 0.02 : 0.002, 0, 0), {}};
       if (!coasting) f.points[name].raw_m = truth + cv::Vec3d(0.003, 0, 0);
     }
     track.push_back(f);
@@ -276,8 +277,10 @@ TEST(Evaluation, CountsTipsOnAWrongFinger) {
     // Frames 0-9 on the middle finger, 10-14 swapped, the rest 10 mm off.
     const cv::Vec3d t = i >= 10 && i < 15 ? index : thumb;
     const cv::Vec3d x = i < 10 ? middle : i < 15 ? thumb : index + cv::Vec3d(0.01, 0, 0);
-    f.points["thumb_tip"].filtered_m = f.points["thumb_tip"].raw_m = t;
-    f.points["index_tip"].filtered_m = f.points["index_tip"].raw_m = x;
+    f.points["thumb_tip"].raw_m = t;
+    f.points["thumb_tip"].filtered = PointState{f.t_s, t, {}};
+    f.points["index_tip"].raw_m = x;
+    f.points["index_tip"].filtered = PointState{f.t_s, x, {}};
     tr << TrackCsvRow(f, names);
   }
   gt.close();

@@ -125,10 +125,10 @@ TEST(HandTracker, AHandWhoseFingersCloseIsFollowedByItsPalm) {
     EXPECT_NE(t.status, TrackStatus::kTracked) << "frame " << i;
     if (t.status != TrackStatus::kPalm) continue;
     const TrackedPoint& p = t.points.at("palm_center");
-    ASSERT_TRUE(p.filtered_m && p.raw_m);
-    palm.emplace_back(*p.filtered_m, truth.points.at("palm_center"));
+    ASSERT_TRUE(p.filtered && p.raw_m);
+    palm.emplace_back(p.filtered->position_m, truth.points.at("palm_center"));
     for (const auto& [name, q] : t.points)
-      EXPECT_TRUE(name == "palm_center" || !q.filtered_m) << name << ", frame " << i;
+      EXPECT_TRUE(name == "palm_center" || !q.filtered) << name << ", frame " << i;
   }
   // The fingertips' filters coast a few frames first.
   ASSERT_GE(palm.size(), 14u);
