@@ -8,9 +8,9 @@
 namespace depthgrasp {
 
 struct PointState {
-  double t_s = 0;                         // on the filter's clock (TrackFrame::t_s)
-  cv::Vec3d position_m{0, 0, 0};          // camera frame, metres
-  cv::Vec3d velocity_m_s{0, 0, 0};        // metres per second
+  double t_s = 0;                   // on the filter's clock (TrackFrame::t_s)
+  cv::Vec3d position_m{0, 0, 0};    // camera frame, metres
+  cv::Vec3d velocity_m_s{0, 0, 0};  // metres per second
   // The point carried on at its velocity to time t.
   cv::Vec3d PositionAt(double t) const { return position_m + (t - t_s) * velocity_m_s; }
 };

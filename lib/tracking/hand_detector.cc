@@ -7,13 +7,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
 #include "core/error.h"
-#include "core/stats.h"
 #include "tracking/background.h"
 #include "tracking/hand/wrist.h"
 
