@@ -23,8 +23,6 @@ class DepthFrame {
   // Metric z (NaN = no depth), computed once. The matrix's data is its own:
   // a step may keep it (cv::Mat shares it) but must not write it.
   const cv::Mat1f& depth() const;
-  // Whether a step has asked for the depth yet.
-  bool has_depth() const { return !z_.empty(); }
 
  private:
   const RawFrame& raw_;

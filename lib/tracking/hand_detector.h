@@ -14,7 +14,6 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "camera/back_projector.h"
 #include "tracking/hand/fingertips.h"
 #include "tracking/hand/identity.h"
 #include "tracking/hand/palm.h"

@@ -19,8 +19,7 @@ const char* ToString(TrackStatus s) {
 }
 
 std::optional<TrackStatus> ParseTrackStatus(const std::string& text) {
-  for (const TrackStatus s : {TrackStatus::kTracked, TrackStatus::kCoasting, TrackStatus::kPalm,
-                              TrackStatus::kLost, TrackStatus::kNoHand})
+  for (const TrackStatus s : kTrackStatuses)
     if (text == ToString(s)) return s;
   return std::nullopt;
 }

@@ -32,6 +32,10 @@ enum class TrackStatus {
   kLost,      // a tracked hand is still in the band, but neither fingertips nor palm are measured
   kNoHand,    // nothing hand-like (a palm with fingertips) in the depth band
 };
+// Every status, in the order above.
+inline constexpr TrackStatus kTrackStatuses[] = {TrackStatus::kTracked, TrackStatus::kCoasting,
+                                                 TrackStatus::kPalm, TrackStatus::kLost,
+                                                 TrackStatus::kNoHand};
 const char* ToString(TrackStatus status);
 // The status a track.csv row spells (as ToString writes it), if it is one.
 std::optional<TrackStatus> ParseTrackStatus(const std::string& text);

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cstdio>
+#include <iterator>
 
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -103,9 +104,14 @@ void AppendVec(const std::optional<cv::Vec3d>& p, std::string* r) {
 TrackStatus TrackCsvStatus(const CsvTable& track, size_t row) {
   const int column = track.Column("status");
   if (const auto s = ParseTrackStatus(track.Text(row, column))) return *s;
+  std::string expected;
+  for (size_t i = 0; i < std::size(kTrackStatuses); ++i)
+    expected += std::string(i == 0                               ? ""
+                            : i + 1 == std::size(kTrackStatuses) ? " or "
+                                                                 : ", ") +
+                ToString(kTrackStatuses[i]);
   throw DataError({track.path()}, "line " + std::to_string(row + 2) + ", column status: '" +
-                                      track.Text(row, column) +
-                                      "': expected tracked, coasting, palm, lost or no_hand");
+                                      track.Text(row, column) + "': expected " + expected);
 }
 
 std::string TrackCsvHeader(const std::vector<std::string>& points) {

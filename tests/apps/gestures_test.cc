@@ -343,9 +343,7 @@ TEST(Gestures, ATrackRowsStatusMustBeAStatus) {
   test::ExpectThrowWith<DataError>([&] { GestureInputFrom(track, 1); },
                                    {"t.csv", "line 3, column status: 'Tracked'",
                                     "expected tracked, coasting, palm, lost or no_hand"});
-  for (const TrackStatus s : {TrackStatus::kTracked, TrackStatus::kCoasting, TrackStatus::kPalm,
-                              TrackStatus::kLost, TrackStatus::kNoHand})
-    EXPECT_EQ(ParseTrackStatus(ToString(s)), s);
+  for (const TrackStatus s : kTrackStatuses) EXPECT_EQ(ParseTrackStatus(ToString(s)), s);
 }
 
 }  // namespace

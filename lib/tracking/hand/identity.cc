@@ -29,7 +29,34 @@ double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
 // stayed where last frame's thumb or index was, while the other moved beyond
 // the pair's reach (its candidate slipped along its finger for a frame).
 void FollowOneEnd(const FingertipOptions& fingers, const Fingertips& tips, const IdentityHint& hint,
-                  double px_per_m, WebChoice* c);
+                  double px_per_m, WebChoice* c) {
+  const std::vector<TipCandidate>& cands = tips.candidates;
+  // An end within half the pair's reach (ChooseWeb) of last frame's thumb or
+  // index, and nearer it than half the other end's distance.
+  const double reach = 2 * fingers.tip_merge_m * px_per_m;
+  const auto holds = [&](cv::Point2f e, cv::Point2f other, cv::Point2f at) {
+    return Dist(e, at) < reach && Dist(e, at) < 0.5 * Dist(other, at);
+  };
+  double best_sum = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < tips.valleys.size(); ++i) {
+    const cv::Point2f va = cands[static_cast<size_t>(tips.valleys[i].a)].p,
+                      vb = cands[static_cast<size_t>(tips.valleys[i].b)].p;
+    for (const bool a_is_thumb : {true, false}) {
+      const cv::Point2f t = a_is_thumb ? va : vb, x = a_is_thumb ? vb : va;
+      if (!holds(t, x, hint.thumb) && !holds(x, t, hint.index)) continue;
+      // Of several (the index's end also bounds the valley beside the middle
+      // finger), the one whose ends are nearer last frame's.
+      const double sum = Dist(t, hint.thumb) + Dist(x, hint.index);
+      if (sum < best_sum) {
+        best_sum = sum;
+        c->valley = i;
+        c->hint = &hint;
+        c->hinted_a_is_thumb = a_is_thumb;
+        c->one_end = true;
+      }
+    }
+  }
+}
 
 }  // namespace
 
@@ -206,40 +233,6 @@ WebChoice ChooseWeb(const IdentityOptions& o, const FingertipOptions& fingers, c
   }
   return c;
 }
-
-namespace {
-
-void FollowOneEnd(const FingertipOptions& fingers, const Fingertips& tips, const IdentityHint& hint,
-                  double px_per_m, WebChoice* c) {
-  const std::vector<TipCandidate>& cands = tips.candidates;
-  // An end within half the pair's reach (ChooseWeb) of last frame's thumb or
-  // index, and nearer it than half the other end's distance.
-  const double reach = 2 * fingers.tip_merge_m * px_per_m;
-  const auto holds = [&](cv::Point2f e, cv::Point2f other, cv::Point2f at) {
-    return Dist(e, at) < reach && Dist(e, at) < 0.5 * Dist(other, at);
-  };
-  double best_sum = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < tips.valleys.size(); ++i) {
-    const cv::Point2f va = cands[static_cast<size_t>(tips.valleys[i].a)].p,
-                      vb = cands[static_cast<size_t>(tips.valleys[i].b)].p;
-    for (const bool a_is_thumb : {true, false}) {
-      const cv::Point2f t = a_is_thumb ? va : vb, x = a_is_thumb ? vb : va;
-      if (!holds(t, x, hint.thumb) && !holds(x, t, hint.index)) continue;
-      // Of several (the index's end also bounds the valley beside the middle
-      // finger), the one whose ends are nearer last frame's.
-      const double sum = Dist(t, hint.thumb) + Dist(x, hint.index);
-      if (sum < best_sum) {
-        best_sum = sum;
-        c->valley = i;
-        c->hint = &hint;
-        c->hinted_a_is_thumb = a_is_thumb;
-        c->one_end = true;
-      }
-    }
-  }
-}
-
-}  // namespace
 
 bool AssignThumbAndIndex(const FingertipOptions& fingers, const Sensor& s, const cv::Mat1f& z,
                          const cv::Mat1b& mask, const HandFeatures& f, const Fingertips& tips,

@@ -24,7 +24,6 @@ class Sensor {
  public:
   Sensor(const PinholeCamera& camera, double depth_window_m)
       : camera_(camera), projector_(camera), depth_window_m_(depth_window_m) {}
-  const PinholeCamera& camera() const { return camera_; }
   double fx() const { return camera_.fx; }
   double fy() const { return camera_.fy; }
   // Each pixel's undistorted ray (x/z, y/z).
