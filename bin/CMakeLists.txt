@@ -1,25 +1,9 @@
 add_compile_options(${DEPTHGRASP_GLUE_OPTIONS})
-set(DEPTHGRASP_COMMANDS main.cc convert.cc synth.cc info.cc preset.cc track.cc simulate.cc demo.cc calibrate.cc pen.cc arm.cc gestures.cc app_flags.cc batch.cc)
-if(DEPTHGRASP_LIVE)
-  list(APPEND DEPTHGRASP_COMMANDS live.cc)
-endif()
-# Flags shared by the commands and by the Python module (the same names).
-add_library(dg_cli STATIC common.cc)
-target_include_directories(dg_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dg_cli PUBLIC dg_tracking CLI11::CLI11)
-depthgrasp_target_defaults(dg_cli)
-
-add_executable(depthgrasp ${DEPTHGRASP_COMMANDS})
+# The program: the command table of lib/commands behind one main.
+add_executable(depthgrasp main.cc)
 add_dependencies(depthgrasp dg_media dg_pcl)
-target_include_directories(depthgrasp PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(depthgrasp PRIVATE DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(depthgrasp PRIVATE dg_cli dg_pipeline dg_synth CLI11::CLI11)
-if(DEPTHGRASP_LIVE)
-  target_link_libraries(depthgrasp PRIVATE dg_live)
-  target_compile_definitions(depthgrasp PRIVATE DEPTHGRASP_LIVE=1)
-endif()
+target_link_libraries(depthgrasp PRIVATE dg_commands)
 depthgrasp_target_defaults(depthgrasp)
-set_target_properties(depthgrasp PROPERTIES ${DEPTHGRASP_GLUE_UNITY})
 
 # `cmake --install build`: the command and its plugins (../lib, where it looks).
 install(TARGETS depthgrasp RUNTIME DESTINATION bin)

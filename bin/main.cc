@@ -9,7 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "bin/command.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/interrupt.h"
@@ -41,14 +42,14 @@ std::string OneLine(std::string text) {
 }
 
 // An option check names a library field ("background.frames = -3: must be >= 0");
-// the user typed a flag. The field's flag is the registered one (cli::FlagForKey),
+// the user typed a flag. The field's flag is the registered one (commands::FlagForKey),
 // else the subcommand's option spelt like the field's last parts.
 std::string InTheUsersWords(const std::string& message, const CLI::App* sub) {
   static const std::regex kField(R"(^([a-z][a-z0-9_]*(?:\.[a-z][a-z0-9_]*)*) = (.*)$)");
   std::smatch m;
   if (!sub || !std::regex_match(message, m, kField)) return message;
   const std::string key = m[1];
-  std::string flag = depthgrasp::cli::FlagForKey(key);
+  std::string flag = depthgrasp::commands::FlagForKey(key);
   if (flag.empty() || sub->get_option_no_throw(flag) == nullptr) {
     flag.clear();
     // "tracking.segment.far_m" -> --far-m, then --segment-far-m.
@@ -80,17 +81,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("depthgrasp ") + kVersion);
   app.require_subcommand(1);
   std::function<int()> action;
-  std::vector<cli::Command> commands = {
-      cli::ConvertCommand(),     cli::SynthCommand(), cli::InfoCommand(),
-      cli::PresetCommand(),      cli::TrackCommand(), cli::EvaluateCommand(),
-      cli::PenCommand(),         cli::ArmCommand(),   cli::GesturesCommand(),
-      cli::SimulateCommand(),    cli::DemoCommand(),  cli::CalibrateCommand(),
-      cli::CalibrationCommand(), cli::BatchCommand()};
-#ifdef DEPTHGRASP_LIVE
-  commands.push_back(cli::LiveCommand());
-  commands.push_back(cli::RecordCommand());
-#endif
-  for (const cli::Command& c : commands) {
+  const std::vector<commands::Command>& all = commands::Commands();
+  for (const commands::Command& c : all) {
     CLI::App* sub = app.add_subcommand(c.name, c.help);
     auto run = c.setup(sub);
     sub->callback([&action, run] { action = run; });
@@ -104,7 +96,7 @@ int main(int argc, char** argv) {
     const std::string word = argv[1];
     std::string best;
     size_t best_d = 0;
-    for (const cli::Command& c : commands) {
+    for (const commands::Command& c : all) {
       if (c.name == word) {
         best.clear();
         best_d = 0;
@@ -115,7 +107,7 @@ int main(int argc, char** argv) {
     }
     if (!best.empty()) {
       std::string names;
-      for (const cli::Command& c : commands) names += (names.empty() ? "" : ", ") + c.name;
+      for (const commands::Command& c : all) names += (names.empty() ? "" : ", ") + c.name;
       return usage_error("unknown command '" + word + "'" +
                          (best_d <= std::max<size_t>(2, word.size() / 3)
                               ? "; did you mean '" + best + "'?"

@@ -1,4 +1,4 @@
-# One target per module; layers, lowest first: core -> io, camera -> calibration, tracking, synth -> haptics, apps -> live -> pipeline.
+# One target per module; layers, lowest first: core -> io, camera -> calibration, tracking, synth -> haptics, apps -> live, pipeline -> commands.
 function(depthgrasp_module name)
   cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(dg_${name} STATIC ${M_SOURCES})
@@ -84,7 +84,7 @@ depthgrasp_module(apps
 
 depthgrasp_module(pipeline
   SOURCES pipeline/convert.cc pipeline/track.cc pipeline/simulate.cc pipeline/calibrate.cc pipeline/demo.cc
-          pipeline/pen.cc pipeline/arm.cc pipeline/gestures.cc pipeline/batch.cc
+          pipeline/pen.cc pipeline/arm.cc pipeline/gestures.cc
           pipeline/recording_calibration.cc
   PUBLIC_DEPS dg_io dg_camera dg_tracking dg_haptics dg_calibration dg_synth dg_apps
   PRIVATE_DEPS yaml-cpp opencv_imgproc)
@@ -98,12 +98,32 @@ depthgrasp_module(synth
   PUBLIC_DEPS dg_io dg_camera)
 
 # Live mode: the offline objects fed by a Kinect through libfreenect.
-if(NOT DEPTHGRASP_LIVE)
-  return()
+if(DEPTHGRASP_LIVE)
+  pkg_check_modules(FREENECT REQUIRED libfreenect)
+  depthgrasp_module(live
+    SOURCES live/freenect_source.cc live/live.cc
+    PUBLIC_DEPS dg_tracking dg_haptics dg_apps dg_io
+    PRIVATE_DEPS ${FREENECT_LIBRARIES} opencv_imgproc)
+  target_include_directories(dg_live SYSTEM PRIVATE ${FREENECT_INCLUDE_DIRS})
 endif()
-pkg_check_modules(FREENECT REQUIRED libfreenect)
-depthgrasp_module(live
-  SOURCES live/freenect_source.cc live/live.cc
-  PUBLIC_DEPS dg_tracking dg_haptics dg_apps dg_io
-  PRIVATE_DEPS ${FREENECT_LIBRARIES} opencv_imgproc)
-target_include_directories(dg_live SYSTEM PRIVATE ${FREENECT_INCLUDE_DIRS})
+
+# The commands: each one's flags, the flags they share (one table, which batch
+# uses for its children's command lines too) and batch itself.
+set(DEPTHGRASP_COMMAND_SOURCES
+  commands/commands.cc commands/flags.cc commands/app_flags.cc commands/convert.cc commands/synth.cc
+  commands/info.cc commands/preset.cc commands/track.cc commands/simulate.cc commands/demo.cc
+  commands/calibrate.cc commands/pen.cc commands/arm.cc commands/gestures.cc commands/batch.cc
+  commands/batch_runner.cc)
+if(DEPTHGRASP_LIVE)
+  list(APPEND DEPTHGRASP_COMMAND_SOURCES commands/live.cc)
+endif()
+depthgrasp_module(commands
+  SOURCES ${DEPTHGRASP_COMMAND_SOURCES}
+  PUBLIC_DEPS dg_pipeline CLI11::CLI11
+  PRIVATE_DEPS yaml-cpp opencv_imgproc)
+if(DEPTHGRASP_LIVE)
+  target_link_libraries(dg_commands PRIVATE dg_live)
+  target_compile_definitions(dg_commands PRIVATE DEPTHGRASP_LIVE=1)
+endif()
+target_compile_options(dg_commands PRIVATE ${DEPTHGRASP_GLUE_OPTIONS})
+set_target_properties(dg_commands PROPERTIES ${DEPTHGRASP_GLUE_UNITY})

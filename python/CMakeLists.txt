@@ -6,7 +6,7 @@
 pybind11_add_module(dg_python MODULE NO_EXTRAS bindings.cc)
 set_target_properties(dg_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/depthgrasp)
-target_link_libraries(dg_python PRIVATE dg_cli dg_pipeline dg_synth)
+target_link_libraries(dg_python PRIVATE dg_commands)
 depthgrasp_target_defaults(dg_python)
 add_dependencies(dg_python dg_media dg_pcl)
 

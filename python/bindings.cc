@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
-#include "bin/command.h"
 #include "camera/back_projector.h"
 #include "camera/calibration.h"
 #include "camera/calibration_export.h"
 #include "camera/depth_model.h"
+#include "commands/flags.h"
 #include "core/csv.h"
 #include "core/error.h"
 #include "core/files.h"
@@ -735,7 +735,7 @@ void BindTracking(py::module_& m) {
       .def(py::init([](const Calibration& calibration, const py::kwargs& kwargs) {
              auto t = std::make_unique<HandTracker>();
              CLI::App app("HandTracker");
-             cli::AddTrackerFlags(&app, &t->options);
+             commands::AddTrackerFlags(&app, &t->options);
              ParseFlags(&app, "HandTracker", KwargsToArgs(app, "HandTracker", kwargs));
              std::string why;
              if (!t->options.Check(&why)) throw UsageError(why);
@@ -857,7 +857,7 @@ void BindSynthAndCalibrate(py::module_& m) {
         CalibrateOptions o;
         o.captures = captures, o.layout = layout, o.overwrite = overwrite;
         o.depth_model = depth_model;
-        cli::ParseBoardSize(board, &o.board.cols, &o.board.rows);
+        commands::ParseBoardSize(board, &o.board.cols, &o.board.rows);
         o.board.square_m = square_mm * 1e-3;
         // Without an output the calibration goes to a scratch folder and is read back.
         std::optional<fs::path> scratch;

@@ -109,8 +109,8 @@ set_source_files_properties(pipeline/formats_run_test.cc PROPERTIES COMPILE_OPTI
                             SKIP_UNITY_BUILD_INCLUSION ON)
 # The command line: its shared flags, and the depthgrasp binary run as a user runs it.
 depthgrasp_add_test(cli
-  SOURCES cli/cli_test.cc cli/flags_test.cc
-  LIBS dg_cli dg_apps)
+  SOURCES cli/cli_test.cc cli/flags_test.cc cli/batch_command_line_test.cc
+  LIBS dg_commands)
 if(DEPTHGRASP_LIVE)
   depthgrasp_add_test(live
     SOURCES live/live_test.cc

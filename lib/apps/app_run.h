@@ -168,7 +168,7 @@ class AppRun;
 // An application as live mode runs it by name: its tracker, its options'
 // check and JSON (its part of AppOptions), its serial link's usual rate, and
 // the run. An application is its own files (apps/NAME, pipeline/NAME,
-// bin/NAME) and one entry of Apps() in app_run.cc.
+// commands/NAME) and one entry of Apps() in app_run.cc.
 struct AppSpec {
   std::string name;
   std::string tracker;  // the tracker it runs, in words ("closest", "hand", "by --point")

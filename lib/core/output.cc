@@ -167,6 +167,32 @@ nlohmann::json OptionalJson(const std::string& value) {
   return value.empty() ? nlohmann::json(nullptr) : nlohmann::json(value);
 }
 
+CommandOutput::CommandOutput(std::string command, nlohmann::json options, fs::path output,
+                             bool overwrite, Summary summary)
+    : command_(std::move(command)),
+      options_(std::move(options)),
+      output_(std::move(output)),
+      overwrite_(overwrite),
+      summary_(std::move(summary)) {
+  CheckOutputFree(output_, overwrite_);
+}
+
+const fs::path& CommandOutput::dir() {
+  if (!staged_) staged_.emplace(output_, overwrite_);
+  return staged_->staging();
+}
+
+double CommandOutput::seconds() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void CommandOutput::Commit(const nlohmann::json& sections) {
+  nlohmann::json j = SummaryHeader(command_, options_, summary_.timestamped);
+  j.update(sections);
+  WriteJsonAtomic(dir() / summary_.file, j);
+  staged_->Commit();
+}
+
 nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options, bool timestamped) {
   nlohmann::json j = {{"tool", "depthgrasp " + command}, {"version", kVersion}};
   if (timestamped) j["created"] = IsoTimestampUtc();

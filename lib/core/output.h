@@ -3,11 +3,16 @@
 // existing result is replaced only with overwrite = true.
 #pragma once
 
+#include <chrono>
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "core/error.h"
 
 namespace depthgrasp {
 
@@ -68,6 +73,55 @@ void WriteJsonAtomic(const std::filesystem::path& path, const nlohmann::json& va
 // the same inputs), "options"}; callers add their own sections.
 nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options,
                              bool timestamped = true);
+// What every command that writes a folder does, in this order: its options
+// checked (a UsageError with the check's message), the folder refused while it
+// holds a result and overwrite is false, the work written under a staging
+// name, then the summary (SummaryHeader and the command's own sections)
+// written into it and the folder renamed into place. Destroyed before Commit,
+// it leaves nothing behind. `Options` has Check(std::string*), ToJson(),
+// `output` and `overwrite`.
+class CommandOutput {
+ public:
+  struct Summary {
+    std::string file = "summary.json";
+    bool timestamped = true;  // false where the same inputs must give the same bytes
+  };
+
+  template <class Options>
+  CommandOutput(std::string command, const Options& options, Summary summary = {})
+      : CommandOutput(std::move(command), Checked(options), options.output, options.overwrite,
+                      std::move(summary)) {}
+  CommandOutput(const CommandOutput&) = delete;
+  CommandOutput& operator=(const CommandOutput&) = delete;
+
+  // The folder to write into until Commit; it is staged by the first call, so
+  // that inputs can be opened (and refused) before anything is created.
+  const std::filesystem::path& dir();
+  // Seconds since the options were checked.
+  double seconds() const;
+  // Writes the summary (the header, then `sections`) and renames the folder
+  // into place.
+  void Commit(const nlohmann::json& sections);
+
+ private:
+  CommandOutput(std::string command, nlohmann::json options, std::filesystem::path output,
+                bool overwrite, Summary summary);
+  template <class Options>
+  static nlohmann::json Checked(const Options& options) {
+    std::string why;
+    if (!options.Check(&why)) throw UsageError(why);
+    return options.ToJson();
+  }
+
+  std::string command_;
+  nlohmann::json options_;
+  std::filesystem::path output_;
+  bool overwrite_;
+  Summary summary_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::optional<StagedOutputDir> staged_;
+};
+
 // An optional path or text option as a summary records it: null when not given.
 nlohmann::json OptionalJson(const std::string& value);
 // ISO 8601 UTC time stamp for summaries.

@@ -135,30 +135,22 @@ nlohmann::json ArmRunOptions::ToJson() const {
 }
 
 ArmSummary RunArm(const ArmRunOptions& o) {
-  std::string why;
-  if (!o.Check(&why)) throw UsageError(why);
-  const auto start = std::chrono::steady_clock::now();
-  CheckOutputFree(o.output, o.overwrite);
+  CommandOutput out("arm", o);
   const ArmCalibration servos =
       o.servo_calibration.empty() ? ArmCalibration{} : ArmCalibration::Read(o.servo_calibration);
-  StagedOutputDir out(o.output, o.overwrite);
   ArmRun run(o.arm, servos, o.serial, o.baud);
   Pacer pacer(o.realtime || run.has_link());
   if (!o.track.empty())
     FollowTrack(o, &run.session(), &pacer);
   else if (!o.input.empty())
-    FollowRecording(o, out.staging(), &run, &pacer);
+    FollowRecording(o, out.dir(), &run, &pacer);
   else
     MirrorJoints(o, &run.session(), &pacer);
   if (run.session().rows().empty())
     throw DataError({(o.track.empty() ? o.input : o.track).string()}, "no frames");
-  ArmSummary s = run.Finish(out.staging());
-  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  nlohmann::json j = SummaryHeader("arm", o.ToJson());
-  j["servo_calibration"] = servos.ToJson();
-  j["summary"] = s.ToJson();
-  WriteJsonAtomic(out.staging() / "summary.json", j);
-  out.Commit();
+  ArmSummary s = run.Finish(out.dir());
+  s.seconds = out.seconds();
+  out.Commit({{"servo_calibration", servos.ToJson()}, {"summary", s.ToJson()}});
   return s;
 }
 

@@ -305,11 +305,7 @@ void ConvertFrames(FrameSource* source, const ConvertOptions& options,
 }  // namespace
 
 ConvertSummary RunConvert(const ConvertOptions& options) {
-  std::string why;
-  if (!options.Check(&why)) throw UsageError(why);
-  const auto start = std::chrono::steady_clock::now();
-  CheckOutputFree(options.output, options.overwrite);
-
+  CommandOutput out("convert", options);
   std::unique_ptr<FrameSource> source = OpenForConvert(options);
   std::vector<std::string> calibration_warnings;
   const Calibration calib =
@@ -326,12 +322,12 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
 
   const BackProjector projector(calib.depth_camera);
   const DepthTable table = MakeDepthTable(calib);
-  StagedOutputDir out(options.output, options.overwrite);
+  const fs::path& dir = out.dir();  // staged here, before the workers share it
   std::optional<PinholeCamera> tum_rgb;
-  const std::unique_ptr<TumWriter> tum = MakeTumWriter(options, calib, out.staging(), &tum_rgb);
+  const std::unique_ptr<TumWriter> tum = MakeTumWriter(options, calib, dir, &tum_rgb);
   const Rigid3d rgb_from_depth = calib.depth_from_rgb.Inverse();
   auto convert_one = [&](const RawFrame& frame) {
-    if (!tum) return ConvertOne(frame, calib, projector, table, options, out.staging());
+    if (!tum) return ConvertOne(frame, calib, projector, table, options, dir);
     return ConvertTumOne(frame, projector, table, tum_rgb, rgb_from_depth, tum.get());
   };
 
@@ -360,17 +356,14 @@ ConvertSummary RunConvert(const ConvertOptions& options) {
   summary.invalid_pixel_share = invalid_sum / static_cast<double>(summary.frames_written);
   summary.depth_min_m = std::isfinite(zmin) ? zmin : 0.0;
   summary.depth_max_m = std::isfinite(zmax) ? zmax : 0.0;
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = out.seconds();
 
   if (tum) tum->Finish();
   summary.warnings = ConvertWarnings(options, summary, calibration_warnings, *source);
-  nlohmann::json j = SummaryHeader("convert", options.ToJson());
-  j["summary"] = summary.ToJson();
-  j["source_metadata"] = source->Metadata();
-  j["calibration_provenance"] = calib.provenance;
-  j["depth_model"] = calib.depth_model->Type();
-  WriteJsonAtomic(out.staging() / "summary.json", j);
-  out.Commit();
+  out.Commit({{"summary", summary.ToJson()},
+              {"source_metadata", source->Metadata()},
+              {"calibration_provenance", calib.provenance},
+              {"depth_model", calib.depth_model->Type()}});
   return summary;
 }
 

@@ -44,11 +44,7 @@ nlohmann::json GesturesRunOptions::ToJson() const {
 }
 
 GesturesSummary RunGestures(const GesturesRunOptions& o) {
-  std::string why;
-  if (!o.Check(&why)) throw UsageError(why);
-  const auto start = std::chrono::steady_clock::now();
-  CheckOutputFree(o.output, o.overwrite);
-  StagedOutputDir out(o.output, o.overwrite);
+  CommandOutput out("gestures", o);
   GesturesRun run(o.gestures, o.motors, o.nxt, o.baud, o.labels, o.recording.fps);
   if (!o.track.empty()) {
     const CsvTable t = CsvTable::Read(o.track / "track.csv");
@@ -66,20 +62,17 @@ GesturesSummary RunGestures(const GesturesRunOptions& o) {
     const Calibration calib = CalibrationForRecording(o.calibration, *source);
     TrackerOptions tracker = o.tracker;
     tracker.kind = "hand";
-    TrackSession session(tracker, {}, calib, out.staging());
+    TrackSession session(tracker, {}, calib, out.dir());
     TrackAll(
         source.get(), o.skip_bad_frames, "gestures", &session,
         [&](const DepthFrame&, const TrackFrame& tracked) { run.Add(GestureInputFrom(tracked)); });
     session.Finish();
-    WriteCalibration(out.staging() / "calibration.yaml", calib);
+    WriteCalibration(out.dir() / "calibration.yaml", calib);
   }
-  GesturesSummary s = run.Finish(out.staging());
+  GesturesSummary s = run.Finish(out.dir());
   if (s.frames == 0) throw DataError({(o.track.empty() ? o.input : o.track).string()}, "no frames");
-  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  nlohmann::json j = SummaryHeader("gestures", o.ToJson());
-  j["summary"] = s.ToJson();
-  WriteJsonAtomic(out.staging() / "summary.json", j);
-  out.Commit();
+  s.seconds = out.seconds();
+  out.Commit({{"summary", s.ToJson()}});
   return s;
 }
 

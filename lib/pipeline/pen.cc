@@ -36,14 +36,10 @@ nlohmann::json PenRunOptions::ToJson() const {
 }
 
 PenSummary RunPen(const PenRunOptions& o) {
-  std::string why;
-  if (!o.Check(&why)) throw UsageError(why);
-  const auto start = std::chrono::steady_clock::now();
-  CheckOutputFree(o.output, o.overwrite);
+  CommandOutput out("pen", o);
   auto source = OpenRecording(o.input, o.recording);
   const Calibration calib = CalibrationForRecording(o.calibration, *source);
-  StagedOutputDir out(o.output, o.overwrite);
-  TrackSession session(o.tracker, {}, calib, out.staging());
+  TrackSession session(o.tracker, {}, calib, out.dir());
   PenRun pen(o.pen, calib, o.truth);
   TrackAll(source.get(), o.skip_bad_frames, "pen", &session,
            [&](const DepthFrame& frame, const TrackFrame& tracked) {
@@ -51,16 +47,12 @@ PenSummary RunPen(const PenRunOptions& o) {
            });
   const TrackSummary track = session.Finish();
   if (track.frames == 0) throw DataError({o.input.string()}, "no frame could be read");
-  PenSummary summary = pen.Finish(out.staging());
+  PenSummary summary = pen.Finish(out.dir());
   summary.track = track;
-  WriteCalibration(out.staging() / "calibration.yaml", calib);
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  WriteCalibration(out.dir() / "calibration.yaml", calib);
+  summary.seconds = out.seconds();
   summary.track.seconds = summary.seconds;
-  nlohmann::json j = SummaryHeader("pen", o.ToJson());
-  j["source"] = source->Describe();
-  j["summary"] = summary.ToJson();
-  WriteJsonAtomic(out.staging() / "summary.json", j);
-  out.Commit();
+  out.Commit({{"source", source->Describe()}, {"summary", summary.ToJson()}});
   return summary;
 }
 

@@ -164,9 +164,7 @@ std::optional<cv::Vec3d> ObjectAt(const std::vector<Sample>& samples, size_t nex
 }  // namespace
 
 haptics::GraspSummary RunSimulate(const SimulateOptions& o) {
-  std::string why;
-  if (!o.Check(&why)) throw UsageError(why);
-  CheckOutputFree(o.output, o.overwrite);
+  CommandOutput out("simulate", o);
   haptics::SimulationOptions sim = haptics::ReadScenario(o.scenario.string());
   if (o.stiffness_n_per_m > 0) sim.stiffness_n_per_m = o.stiffness_n_per_m;
   if (o.friction >= 0) sim.friction = o.friction;
@@ -179,8 +177,7 @@ haptics::GraspSummary RunSimulate(const SimulateOptions& o) {
   std::string gravity_source = haptics::SetGravityFromAccelerometer(in.accelerometer, &sim);
   if (gravity_source == "accelerometer") gravity_source += " of " + in.accelerometer_origin;
 
-  StagedOutputDir out(o.output, o.overwrite);
-  haptics::HapticDriver driver(sim, {out.staging(), o.decimation, o.udp});
+  haptics::HapticDriver driver(sim, {out.dir(), o.decimation, o.udp});
   const double t_end = samples.back().take_up_s;
   size_t next = 0;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -194,11 +191,7 @@ haptics::GraspSummary RunSimulate(const SimulateOptions& o) {
   haptics::GraspSummary summary = driver.Finish();
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   summary.gravity_source = gravity_source;
-  nlohmann::json j = SummaryHeader("simulate", o.ToJson());
-  j["simulation"] = sim.ToJson();
-  j["summary"] = summary.ToJson();
-  WriteJsonAtomic(out.staging() / "summary.json", j);
-  out.Commit();
+  out.Commit({{"simulation", sim.ToJson()}, {"summary", summary.ToJson()}});
   return summary;
 }
 

@@ -41,27 +41,19 @@ nlohmann::json TrackOptions::ToJson() const {
 }
 
 TrackSummary RunTrack(const TrackOptions& o) {
-  std::string why;
-  if (!o.Check(&why)) throw UsageError(why);
-  const auto start = std::chrono::steady_clock::now();
-  CheckOutputFree(o.output, o.overwrite);
+  CommandOutput out("track", o);
   auto source = OpenRecording(o.input, o.recording);
   std::vector<std::string> calibration_warnings;
   const Calibration calib = CalibrationForRecording(o.calibration, *source, &calibration_warnings);
-  StagedOutputDir out(o.output, o.overwrite);
-  TrackSession session(o.tracker, o.outputs, calib, out.staging());
+  TrackSession session(o.tracker, o.outputs, calib, out.dir());
   TrackAll(source.get(), o.skip_bad_frames, "track", &session);
   TrackSummary summary = session.Finish();
   if (summary.frames == 0) throw DataError({o.input.string()}, "no frame could be read");
   summary.source_warnings = calibration_warnings;
   for (const std::string& w : source->Warnings()) summary.source_warnings.push_back(w);
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  WriteCalibration(out.staging() / "calibration.yaml", calib);
-  nlohmann::json j = SummaryHeader("track", o.ToJson());
-  j["source"] = source->Describe();
-  j["summary"] = summary.ToJson();
-  WriteJsonAtomic(out.staging() / "summary.json", j);
-  out.Commit();
+  summary.seconds = out.seconds();
+  WriteCalibration(out.dir() / "calibration.yaml", calib);
+  out.Commit({{"source", source->Describe()}, {"summary", summary.ToJson()}});
   return summary;
 }
 
@@ -77,6 +69,13 @@ bool EvaluateOptions::Check(std::string* error) const {
       .That(fs::absolute(output) != fs::absolute(track), "output", output.string(),
             "must differ from the track folder")
       .ok();
+}
+
+nlohmann::json EvaluateOptions::ToJson() const {
+  return {{"track", track.string()},
+          {"groundtruth", groundtruth.string()},
+          {"labels", labels.string()},
+          {"input", input.string()}};
 }
 
 namespace {
@@ -122,9 +121,7 @@ CsvTable LabelsAsGroundTruth(const EvaluateOptions& o, const CsvTable& track,
 }  // namespace
 
 Evaluation RunEvaluate(const EvaluateOptions& o, LabelScore* labels_score) {
-  std::string why;
-  if (!o.Check(&why)) throw UsageError(why);
-  CheckOutputFree(o.output, o.overwrite);
+  CommandOutput out("evaluate", o, {"evaluation.json"});
   const CsvTable track = CsvTable::Read(o.track / "track.csv");
   const Calibration calib = ReadCalibration(o.track / "calibration.yaml");
   LabelScore label_score;
@@ -132,9 +129,8 @@ Evaluation RunEvaluate(const EvaluateOptions& o, LabelScore* labels_score) {
                                        : LabelsAsGroundTruth(o, track, calib, &label_score);
   std::vector<ErrorRow> rows;
   const Evaluation ev = EvaluateTrack(track, gt, calib.depth_camera, &rows);
-  StagedOutputDir out(o.output, o.overwrite);
   {
-    std::ofstream csv(out.staging() / "errors.csv");
+    std::ofstream csv(out.dir() / "errors.csv");
     csv << "frame,point,gt_z_m,error_3d_mm,error_2d_px,raw_error_3d_mm\n";
     for (const auto& r : rows) {
       csv << r.frame << "," << r.point << "," << r.gt_z_m << "," << r.error_3d_mm << ","
@@ -144,19 +140,14 @@ Evaluation RunEvaluate(const EvaluateOptions& o, LabelScore* labels_score) {
     }
     if (!csv) throw IoError("errors.csv: write failed");
   }
-  if (!media::WriteImage(out.staging() / "errors.png", DrawErrorTraces(rows, ev.frames)))
+  if (!media::WriteImage(out.dir() / "errors.png", DrawErrorTraces(rows, ev.frames)))
     throw IoError((o.output / "errors.png").string() + ": cannot write PNG");
-  nlohmann::json j = SummaryHeader("evaluate", {{"track", o.track.string()},
-                                                {"groundtruth", o.groundtruth.string()},
-                                                {"labels", o.labels.string()},
-                                                {"input", o.input.string()}});
-  j["evaluation"] = ev.ToJson();
+  nlohmann::json sections = {{"evaluation", ev.ToJson()}};
   if (!o.labels.empty()) {
-    j["labels"] = label_score.ToJson();
+    sections["labels"] = label_score.ToJson();
     if (labels_score) *labels_score = label_score;
   }
-  WriteJsonAtomic(out.staging() / "evaluation.json", j);
-  out.Commit();
+  out.Commit(sections);
   return ev;
 }
 

@@ -42,6 +42,8 @@ struct EvaluateOptions {
   std::filesystem::path output;       // evaluation.json, errors.csv
   bool overwrite = false;
   bool Check(std::string* error) const;
+  // The inputs (evaluation.json's "options").
+  nlohmann::json ToJson() const;
 };
 
 // With labels, their score goes to *labels_score (if given) and evaluation.json

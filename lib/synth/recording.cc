@@ -383,19 +383,16 @@ SynthSummary WriteChessboards(const SynthOptions& o, const Calibration& calib,
 }  // namespace
 
 SynthSummary RunSynth(const SynthOptions& options) {
-  std::string why;
-  if (!options.Check(&why)) throw UsageError(why);
-  const auto start = std::chrono::steady_clock::now();
+  // No wall-clock fields: the same seed must give byte-identical folders.
+  CommandOutput out("synth", options, {"synth.json", /*timestamped=*/false});
   Calibration calib = LoadCalibration(options.calibration);
   if (!options.disparity_distortion.empty())
     calib.disparity_distortion = std::make_shared<DisparityDistortion>(
         ParseDistortionSpec(options.disparity_distortion, calib.depth_camera));
-  StagedOutputDir out(options.output, options.overwrite);
-  SynthSummary summary = options.scene == "chessboard"
-                             ? WriteChessboards(options, calib, out.staging())
-                             : WriteSequence(options, calib, out.staging());
-  WriteCalibration(out.staging() / "calibration.yaml", calib);
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  SynthSummary summary = options.scene == "chessboard" ? WriteChessboards(options, calib, out.dir())
+                                                       : WriteSequence(options, calib, out.dir());
+  WriteCalibration(out.dir() / "calibration.yaml", calib);
+  summary.seconds = out.seconds();
   std::string description = "chessboard capture set";
   nlohmann::json facts = nlohmann::json::object();
   if (options.scene != "chessboard") {
@@ -403,14 +400,11 @@ SynthSummary RunSynth(const SynthOptions& options) {
     description = seq->Description();
     facts = seq->Facts();
   }
-  // No wall-clock fields: the same seed must give byte-identical folders.
-  nlohmann::json j = SummaryHeader("synth", options.ToJson(), /*timestamped=*/false);
-  j["description"] = description;
-  if (!facts.empty()) j["scene_facts"] = facts;
-  j["frames"] = summary.frames;
-  j["invalid_pixel_share"] = summary.invalid_pixel_share;
-  WriteJsonAtomic(out.staging() / "synth.json", j);
-  out.Commit();
+  nlohmann::json sections = {{"description", description},
+                             {"frames", summary.frames},
+                             {"invalid_pixel_share", summary.invalid_pixel_share}};
+  if (!facts.empty()) sections["scene_facts"] = facts;
+  out.Commit(sections);
   return summary;
 }
 

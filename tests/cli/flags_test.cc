@@ -1,4 +1,4 @@
-// The command line's shared flags (bin/common.cc), parsed as the commands parse them.
+// The command line's shared flags (lib/commands/flags.cc), parsed as the commands parse them.
 #include <gtest/gtest.h>
 
 #include <vector>
@@ -6,9 +6,9 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/app_run.h"
-#include "bin/command.h"
+#include "commands/flags.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 namespace {
 
 // `args` parsed by an app with the filter's and the background's flags, as
@@ -52,4 +52,4 @@ TEST(Flags, AnApplicationsTrackerDefaultsYieldToTheFlagsGiven) {
 }
 
 }  // namespace
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

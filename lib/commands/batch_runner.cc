@@ -1,4 +1,4 @@
-#include "pipeline/batch.h"
+#include "commands/batch_runner.h"
 
 #include <fcntl.h>
 #include <glob.h>
@@ -24,6 +24,7 @@
 #include <yaml-cpp/yaml.h>
 #include <opencv2/imgproc.hpp>
 
+#include "commands/flag_names.h"
 #include "core/check.h"
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -48,9 +49,14 @@ const std::vector<std::string>& BatchSteps() {
 namespace {
 
 // Flags batch sets itself for every step.
-const std::set<std::string> kReserved = {
-    "input",       "i", "calibration", "c",        "output", "o",         "track", "t",
-    "groundtruth", "g", "overwrite",   "captures", "board",  "square-mm", "layout"};
+namespace flag = commands::flag;
+
+// A flag batch sets itself, by either of its names ("input", "i").
+bool SetByBatch(const std::string& name) {
+  for (const commands::Flag& f : commands::BatchSetFlags())
+    if (name == f.name || (f.alias && name == std::string(1, f.alias))) return true;
+  return false;
+}
 
 std::string Scalar(const YAML::Node& n, const std::string& file, const std::string& field) {
   if (!n || !n.IsScalar()) throw DataError({file}, field + ": expected a text value");
@@ -172,33 +178,6 @@ fs::path StepOutput(const BatchManifest& m, const BatchRecording& r, const std::
   return step == "calibrate" ? dir / "calibration.yaml" : dir;
 }
 
-// The command line of one step of one item (without --overwrite).
-std::vector<std::string> StepArguments(const BatchManifest& m, const BatchRecording& r,
-                                       const std::string& step, bool with_track) {
-  std::vector<std::string> args = {step};
-  const fs::path track = m.StepDir(r, "track");
-  if (step == "calibrate") {
-    char square[32];
-    std::snprintf(square, sizeof square, "%.17g", r.square_mm);
-    args.insert(args.end(), {"--captures", r.path.string(), "--board", r.board, "--square-mm",
-                             square, "--layout", r.layout});
-  } else if (step == "evaluate") {
-    args.insert(args.end(), {"-t", track.string(), "-g", r.groundtruth.string()});
-  } else if (step == "simulate") {
-    if (with_track) {
-      args.insert(args.end(), {"-t", track.string()});
-    } else {
-      args.insert(args.end(), {"-g", r.groundtruth.string()});
-    }
-  } else {
-    args.insert(args.end(), {"-i", r.path.string(), "-c", r.calibration});
-  }
-  args.insert(args.end(), {"-o", StepOutput(m, r, step).string()});
-  const auto opt = m.options.find(step);
-  if (opt != m.options.end()) args.insert(args.end(), opt->second.begin(), opt->second.end());
-  return args;
-}
-
 // The content key of a step: the software version, its arguments and the
 // fingerprints of what it reads (for evaluate and simulate, the track's key).
 std::string StepKey(const fs::path& cwd, const BatchRecording& r, const std::string& step,
@@ -213,7 +192,7 @@ std::string StepKey(const fs::path& cwd, const BatchRecording& r, const std::str
     AddFingerprint(r.path, &h);
     if (!r.capture && r.calibration.rfind("preset:", 0) != 0) AddFingerprint(r.calibration, &h);
   }
-  if (const auto sc = std::find(args.begin(), args.end(), "--scenario");
+  if (const auto sc = std::find(args.begin(), args.end(), flag::kScenario.Long());
       sc != args.end() && sc + 1 != args.end())
     AddFingerprint(Resolve(cwd, *(sc + 1)), &h);
   return h.Hex();
@@ -285,7 +264,7 @@ std::map<std::string, std::vector<std::string>> ReadStepOptions(const YAML::Node
         std::string flag = f.first.as<std::string>();
         std::replace(flag.begin(), flag.end(), '_', '-');
         const std::string field = "options." + step + "." + flag;
-        if (kReserved.count(flag)) throw DataError({file}, field + ": set by batch for every item");
+        if (SetByBatch(flag)) throw DataError({file}, field + ": set by batch for every item");
         const std::string value = Scalar(f.second, file, field);
         if (value == "true") {
           args.push_back("--" + flag);
@@ -501,6 +480,34 @@ std::string BatchRunSummary::BriefReport() const {
   return buf;
 }
 
+std::vector<std::string> BatchStepArguments(const BatchManifest& m, const BatchRecording& r,
+                                            const std::string& step, bool with_track) {
+  std::vector<std::string> args = {step};
+  const fs::path track = m.StepDir(r, "track");
+  if (step == "calibrate") {
+    char square[32];
+    std::snprintf(square, sizeof square, "%.17g", r.square_mm);
+    args.insert(args.end(), {flag::kCaptures.Long(), r.path.string(), flag::kBoard.Long(), r.board,
+                             flag::kSquareMm.Long(), square, flag::kLayout.Long(), r.layout});
+  } else if (step == "evaluate") {
+    args.insert(args.end(), {flag::kTrack.Long(), track.string(), flag::kGroundtruth.Long(),
+                             r.groundtruth.string()});
+  } else if (step == "simulate") {
+    if (with_track) {
+      args.insert(args.end(), {flag::kTrack.Long(), track.string()});
+    } else {
+      args.insert(args.end(), {flag::kGroundtruth.Long(), r.groundtruth.string()});
+    }
+  } else {
+    args.insert(args.end(),
+                {flag::kInput.Long(), r.path.string(), flag::kCalibration.Long(), r.calibration});
+  }
+  args.insert(args.end(), {flag::kOutput.Long(), StepOutput(m, r, step).string()});
+  const auto opt = m.options.find(step);
+  if (opt != m.options.end()) args.insert(args.end(), opt->second.begin(), opt->second.end());
+  return args;
+}
+
 BatchRunSummary RunBatch(const BatchRunOptions& o) {
   std::string why;
   if (!o.Check(&why)) throw UsageError(why);
@@ -532,7 +539,7 @@ BatchRunSummary RunBatch(const BatchRunOptions& o) {
         continue;
       }
       const fs::path written = StepOutput(m, r, step);
-      std::vector<std::string> args = StepArguments(m, r, step, keys.count("track") > 0);
+      std::vector<std::string> args = BatchStepArguments(m, r, step, keys.count("track") > 0);
       const std::string key = StepKey(cwd, r, step, args, keys.count("track") ? keys["track"] : "");
       keys[step] = key;
       const nlohmann::json done = ReadJsonOr(dir / "batch.json");
@@ -542,7 +549,7 @@ BatchRunSummary RunBatch(const BatchRunOptions& o) {
         continue;
       }
       if (InterruptRequested()) return;
-      if (fs::exists(written)) args.push_back("--overwrite");
+      if (fs::exists(written)) args.push_back(flag::kOverwrite.Long());
       fs::create_directories(step == "calibrate" ? dir : m.output / r.name);
       const fs::path log = m.output / r.name / (step + ".log");
       const StepResult result = Spawn(o.program, args, cwd, log);
@@ -725,8 +732,8 @@ std::vector<std::string> WriteSlurmScripts(const BatchSlurmOptions& o) {
   array += "#SBATCH --array=0-" + std::to_string(tasks - 1) + "\n";
   array += "# One shard of " + m.file.string() + " per array task (depthgrasp " + kVersion +
            ").\nset -euo pipefail\nexec " + q(o.program.string()) + " batch run " +
-           q(m.file.string()) + " --jobs " + std::to_string(o.cpus_per_task) +
-           " --shard \"${SLURM_ARRAY_TASK_ID}/${SLURM_ARRAY_TASK_COUNT}\"\n";
+           q(m.file.string()) + " " + flag::kJobs.Long() + " " + std::to_string(o.cpus_per_task) +
+           " " + flag::kShard.Long() + " \"${SLURM_ARRAY_TASK_ID}/${SLURM_ARRAY_TASK_COUNT}\"\n";
   std::string report = head("depthgrasp-report", "report.log");
   report += "# The report of " + m.file.string() + ", after every array task.\nset -euo " +
             "pipefail\nexec " + q(o.program.string()) + " batch report " + q(m.file.string()) +

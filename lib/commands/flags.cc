@@ -1,11 +1,11 @@
-#include "bin/command.h"
+#include "commands/flags.h"
 
 #include <cstdio>
 #include <vector>
 
 #include "core/error.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 void AddRecordingFlags(CLI::App* app, RecordingFlags* f) {
   app->add_option("--byte-order", f->byte_order,
@@ -155,4 +155,4 @@ void ParseBoardSize(const std::string& text, int* cols, int* rows) {
     throw UsageError("board = '" + text + "': expected COLSxROWS inner corners, e.g. 8x6");
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -10,7 +10,7 @@
 
 #include "apps/app_run.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 // The pen's band, region, strokes and zones; --truth.
 struct PenFlags {
@@ -34,4 +34,4 @@ void AddArmFlags(CLI::App* app, ArmOptions* arm, std::string* point,
                  std::filesystem::path* servo_calibration, std::string* serial, ArmFlags* flags);
 void ApplyArmFlags(const ArmFlags& flags, ArmOptions* arm);
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -1,11 +1,11 @@
-#include "bin/app_flags.h"
+#include "commands/app_flags.h"
 
 #include <cmath>
 #include <cstdio>
 
 #include "core/error.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 namespace {
 
 cv::Rect ParseRegion(const std::string& text) {
@@ -113,4 +113,4 @@ void ApplyArmFlags(const ArmFlags& f, ArmOptions* arm) {
   if (!f.ws_max.empty()) arm->workspace_max_m = ParseVec3("--workspace-max", f.ws_max);
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -1,11 +1,12 @@
 #include <cstdio>
 #include <memory>
 
-#include "bin/command.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "core/error.h"
 #include "synth/recording.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 Command SynthCommand() {
   return {
@@ -53,18 +54,18 @@ Command SynthCommand() {
         app->add_option("--take", f->o.take,
                         "write only the first N of those frames, at the same timing (0 = all)")
             ->capture_default_str();
-        app->add_option("--calibration,-c", f->o.calibration,
+        app->add_option(flag::kCalibration.Spec(), f->o.calibration,
                         "calibration YAML or preset:NAME to render through")
             ->capture_default_str();
-        app->add_option("--output,-o", f->o.output, "folder to write")->required();
-        app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
+        app->add_option(flag::kOutput.Spec(), f->o.output, "folder to write")->required();
+        app->add_flag(flag::kOverwrite.Long(), f->o.overwrite, "replace an existing output folder");
         app->add_flag("--rgb", f->o.rgb, "also render RGB frames (sequences)");
         app->add_flag("--no-noise", f->no_noise, "render without sensor noise and random dropouts");
-        app->add_option("--jobs,-j", f->o.jobs, "rendering threads (0 = all cores)")
+        app->add_option(flag::kJobs.Spec(), f->o.jobs, "rendering threads (0 = all cores)")
             ->capture_default_str();
-        app->add_option("--board", f->board, "chessboard inner corners COLSxROWS")
+        app->add_option(flag::kBoard.Long(), f->board, "chessboard inner corners COLSxROWS")
             ->capture_default_str();
-        app->add_option("--square-mm", f->square_mm, "chessboard square size")
+        app->add_option(flag::kSquareMm.Long(), f->square_mm, "chessboard square size")
             ->capture_default_str();
         app->add_option("--distance-m", f->distance_m,
                         "chessboard: board distances MIN MAX (default 0.5 2.0)")
@@ -103,4 +104,4 @@ Command SynthCommand() {
       }};
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -1,12 +1,13 @@
 #include <cstdio>
 #include <memory>
 
-#include "bin/command.h"
+#include "commands/batch_runner.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "core/error.h"
 #include "core/files.h"
-#include "pipeline/batch.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 namespace {
 // This program, which runs the steps (and the array's tasks).
@@ -35,8 +36,8 @@ Command BatchCommand() {
         CLI::App* run = app->add_subcommand(
             "run", "run the manifest's steps for the items whose index is I modulo N");
         run->add_option("manifest", f->run.manifest, "batch.yaml")->required();
-        run->add_option("--jobs,-j", f->run.jobs, "items at a time")->capture_default_str();
-        run->add_option("--shard", f->shard, "I/N: this run's share of the items")
+        run->add_option(flag::kJobs.Spec(), f->run.jobs, "items at a time")->capture_default_str();
+        run->add_option(flag::kShard.Long(), f->shard, "I/N: this run's share of the items")
             ->capture_default_str();
         run->callback([f] { f->which = "run"; });
         CLI::App* report = app->add_subcommand(
@@ -83,4 +84,4 @@ Command BatchCommand() {
       }};
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -4,12 +4,12 @@
 #include <limits>
 #include <memory>
 
-#include "bin/command.h"
-#include "bin/recording_flags.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "core/error.h"
 #include "io/open_recording.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 Command InfoCommand() {
   return {
@@ -21,7 +21,8 @@ Command InfoCommand() {
           bool json = false;
         };
         auto f = std::make_shared<Flags>();
-        app->add_option("--input,-i", f->input, "recording (any supported format)")->required();
+        app->add_option(flag::kInput.Spec(), f->input, "recording (any supported format)")
+            ->required();
         app->add_flag("--json", f->json, "print the facts as JSON");
         AddRecordingFlags(app, &f->rec);
         return [f] {
@@ -111,4 +112,4 @@ Command InfoCommand() {
       }};
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

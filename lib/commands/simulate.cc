@@ -1,10 +1,11 @@
 #include <cstdio>
 #include <memory>
 
-#include "bin/command.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "pipeline/simulate.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 Command SimulateCommand() {
   return {
@@ -13,19 +14,20 @@ Command SimulateCommand() {
       [](CLI::App* app) -> std::function<int()> {
         auto o = std::make_shared<SimulateOptions>();
         auto* src = app->add_option_group("source", "fingertip trajectories");
-        src->add_option("--track,-t", o->track, "folder written by depthgrasp track");
-        src->add_option("--groundtruth,-g", o->groundtruth,
+        src->add_option(flag::kTrack.Spec(), o->track, "folder written by depthgrasp track");
+        src->add_option(flag::kGroundtruth.Spec(), o->groundtruth,
                         "groundtruth.csv of a synthetic recording");
         src->require_option(1);
-        app->add_option("--scenario,-s", o->scenario, "scenario JSON (scenarios/paper-pinch.json)")
+        app->add_option(flag::kScenario.Spec(), o->scenario,
+                        "scenario JSON (scenarios/paper-pinch.json)")
             ->required();
-        app->add_option("--output,-o", o->output, "output folder")->required();
+        app->add_option(flag::kOutput.Spec(), o->output, "output folder")->required();
         app->add_option("--decimation", o->decimation, "object.csv/forces.csv row every N-th step")
             ->capture_default_str();
         app->add_option("--udp", o->udp, "also stream datagrams to HOST:PORT (IPv4)");
         app->add_option("--stiffness", o->stiffness_n_per_m, "override K (N/m)");
         app->add_option("--friction", o->friction, "override mu");
-        app->add_flag("--overwrite", o->overwrite, "replace an existing output folder");
+        app->add_flag(flag::kOverwrite.Long(), o->overwrite, "replace an existing output folder");
         return [o] {
           const haptics::GraspSummary s = RunSimulate(*o);
           std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), o->output.string().c_str());
@@ -34,4 +36,4 @@ Command SimulateCommand() {
       }};
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -2,12 +2,13 @@
 #include <cstdio>
 #include <memory>
 
-#include "bin/app_flags.h"
-#include "bin/command.h"
+#include "commands/app_flags.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "core/error.h"
 #include "live/live.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 Command LiveCommand() {
   return {
@@ -22,12 +23,13 @@ Command LiveCommand() {
         };
         auto f = std::make_shared<Flags>();
         LiveOptions* o = &f->o;
-        app->add_option("--calibration,-c", o->calibration, "calibration YAML or preset:NAME")
+        app->add_option(flag::kCalibration.Spec(), o->calibration,
+                        "calibration YAML or preset:NAME")
             ->required();
-        app->add_option("--output,-o", o->output,
+        app->add_option(flag::kOutput.Spec(), o->output,
                         "output folder (track.csv, forces, timing, summary.json)")
             ->required();
-        app->add_option("--scenario,-s", o->scenario,
+        app->add_option(flag::kScenario.Spec(), o->scenario,
                         "grasp scenario JSON; without it, tracking only");
         app->add_option("--record", o->record,
                         "also write a fakenect recording of the session to this folder");
@@ -66,7 +68,7 @@ Command LiveCommand() {
             ->capture_default_str();
         app->add_option("--window-png", o->window_png,
                         "write the window's image to this PNG at every frame");
-        app->add_flag("--overwrite", o->overwrite, "replace existing output folders");
+        app->add_flag(flag::kOverwrite.Long(), o->overwrite, "replace existing output folders");
         return [f, o, app, tracker_kind] {
           if (const AppSpec* spec = FindApp(o->app.name)) {
             if (tracker_kind->count() > 0) {
@@ -97,8 +99,8 @@ Command RecordCommand() {
       "Write a fakenect recording (depth, RGB, accelerometer) from a Kinect through libfreenect",
       [](CLI::App* app) -> std::function<int()> {
         auto o = std::make_shared<RecordOptions>();
-        app->add_option("--output,-o", o->output, "fakenect folder to write")->required();
-        app->add_option("--calibration,-c", o->calibration,
+        app->add_option(flag::kOutput.Spec(), o->output, "fakenect folder to write")->required();
+        app->add_option(flag::kCalibration.Spec(), o->calibration,
                         "calibration YAML or preset:NAME to store beside the frames");
         app->add_option("--frames,-n", o->frames, "stop after N depth frames");
         app->add_option("--duration", o->duration_s, "stop after S seconds");
@@ -107,7 +109,7 @@ Command RecordCommand() {
         app->add_option("--stall-timeout", o->device.stall_timeout_s,
                         "seconds without a depth frame before the device counts as stopped")
             ->capture_default_str();
-        app->add_flag("--overwrite", o->overwrite, "replace an existing folder");
+        app->add_flag(flag::kOverwrite.Long(), o->overwrite, "replace an existing folder");
         return [o] {
           const int64_t n = RunRecord(*o);
           std::printf("record: %lld depth frames\nwrote %s\n", static_cast<long long>(n),
@@ -117,4 +119,4 @@ Command RecordCommand() {
       }};
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -1,12 +1,12 @@
 #include <cstdio>
 #include <memory>
 
-#include "bin/app_flags.h"
-#include "bin/command.h"
-#include "bin/recording_flags.h"
+#include "commands/app_flags.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "pipeline/gestures.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 Command GesturesCommand() {
   return {"gestures",
@@ -18,13 +18,14 @@ Command GesturesCommand() {
               RecordingFlags rec;
             };
             auto f = std::make_shared<Flags>();
-            app->add_option("--input,-i", f->o.input, "recording to track");
-            app->add_option("--track,-t", f->o.track, "folder written by depthgrasp track");
-            app->add_option("--calibration,-c", f->o.calibration, kRecordingCalibrationHelp);
-            app->add_option("--output,-o", f->o.output, "output folder")->required();
+            app->add_option(flag::kInput.Spec(), f->o.input, "recording to track");
+            app->add_option(flag::kTrack.Spec(), f->o.track, "folder written by depthgrasp track");
+            app->add_option(flag::kCalibration.Spec(), f->o.calibration, kRecordingCalibrationHelp);
+            app->add_option(flag::kOutput.Spec(), f->o.output, "output folder")->required();
             AddGestureFlags(app, &f->o.gestures, &f->o.motors, &f->o.nxt, &f->o.labels);
             app->add_option("--baud", f->o.baud, "serial baud rate")->capture_default_str();
-            app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
+            app->add_flag(flag::kOverwrite.Long(), f->o.overwrite,
+                          "replace an existing output folder");
             app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
                           "record bad frames in the summary and go on");
             AddRecordingFlags(app, &f->rec);
@@ -37,4 +38,4 @@ Command GesturesCommand() {
           }};
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

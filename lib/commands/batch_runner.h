@@ -65,6 +65,13 @@ struct BatchRunSummary {
   std::string BriefReport() const;
 };
 
+// The command line of one step of one item, without the program and without
+// --overwrite (given when the step's output exists): the step's inputs and
+// output, then the manifest's options for it. `with_track`: simulate reads the
+// item's track, not its ground truth.
+std::vector<std::string> BatchStepArguments(const BatchManifest& m, const BatchRecording& r,
+                                            const std::string& step, bool with_track);
+
 // "I/N" -> shard I of N; throws UsageError otherwise.
 void ParseShard(const std::string& text, int* shard, int* shards);
 
@@ -93,7 +100,8 @@ struct BatchSlurmOptions {
 
 // Writes <output>/slurm/batch.sbatch (the job array, a shard per task) and
 // report.sbatch (the report, after the array); with `submit`, submits both
-// (the report with --dependency=afterok on the array) and returns the job ids.
+// (the report with --dependency=afterany on the array: it runs whatever the tasks' exit codes) and
+// returns the job ids.
 std::vector<std::string> WriteSlurmScripts(const BatchSlurmOptions& options);
 
 }  // namespace depthgrasp

@@ -1,11 +1,11 @@
 #include <cstdio>
 #include <memory>
 
-#include "bin/command.h"
-#include "bin/recording_flags.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "pipeline/track.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 Command TrackCommand() {
   return {
@@ -16,15 +16,16 @@ Command TrackCommand() {
           RecordingFlags rec;
         };
         auto f = std::make_shared<Flags>();
-        app->add_option("--input,-i", f->o.input, "recording (any supported format)")->required();
-        app->add_option("--calibration,-c", f->o.calibration, kRecordingCalibrationHelp);
-        app->add_option("--output,-o", f->o.output, "output folder")->required();
+        app->add_option(flag::kInput.Spec(), f->o.input, "recording (any supported format)")
+            ->required();
+        app->add_option(flag::kCalibration.Spec(), f->o.calibration, kRecordingCalibrationHelp);
+        app->add_option(flag::kOutput.Spec(), f->o.output, "output folder")->required();
         app->add_flag("--overlay", f->o.outputs.overlay,
                       "write overlay.avi with the tracking window");
         app->add_option("--overlay-png-every", f->o.outputs.overlay_png_every,
                         "also write every N-th overlay frame as PNG");
         AddTrackerFlags(app, &f->o.tracker);
-        app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
+        app->add_flag(flag::kOverwrite.Long(), f->o.overwrite, "replace an existing output folder");
         app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
                       "record bad frames in the summary and go on");
         AddRecordingFlags(app, &f->rec);
@@ -46,19 +47,21 @@ Command EvaluateCommand() {
       "jitter, lag",
       [](CLI::App* app) -> std::function<int()> {
         auto o = std::make_shared<EvaluateOptions>();
-        app->add_option("--track,-t", o->track, "folder written by depthgrasp track")->required();
-        auto* gt = app->add_option("--groundtruth,-g", o->groundtruth,
+        app->add_option(flag::kTrack.Spec(), o->track, "folder written by depthgrasp track")
+            ->required();
+        auto* gt = app->add_option(flag::kGroundtruth.Spec(), o->groundtruth,
                                    "groundtruth.csv of the recording (3D truth)");
         auto* labels = app->add_option(
             "--labels,-l", o->labels,
             "labels.csv: 2D pixel labels (frame,point,u,v; point 'none': no hand), scored in "
             "pixels and in 3D through the depth at the labelled pixel");
         gt->excludes(labels);
-        app->add_option("--input,-i", o->input,
+        app->add_option(flag::kInput.Spec(), o->input,
                         "with --labels: the recording (default: the one the track was made from)");
-        app->add_option("--output,-o", o->output, "output folder (evaluation.json, errors.csv)")
+        app->add_option(flag::kOutput.Spec(), o->output,
+                        "output folder (evaluation.json, errors.csv)")
             ->required();
-        app->add_flag("--overwrite", o->overwrite, "replace an existing output folder");
+        app->add_flag(flag::kOverwrite.Long(), o->overwrite, "replace an existing output folder");
         return [o] {
           LabelScore labels;
           const Evaluation ev = RunEvaluate(*o, &labels);
@@ -70,4 +73,4 @@ Command EvaluateCommand() {
       }};
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -1,11 +1,11 @@
 #include <cstdio>
 #include <memory>
 
-#include "bin/command.h"
-#include "bin/recording_flags.h"
+#include "commands/command.h"
+#include "commands/flags.h"
 #include "pipeline/convert.h"
 
-namespace depthgrasp::cli {
+namespace depthgrasp::commands {
 
 Command ConvertCommand() {
   return {"convert", "Convert a recording to calibrated point clouds (PCD/PLY) or depth maps (EXR)",
@@ -17,13 +17,13 @@ Command ConvertCommand() {
               RecordingFlags rec;
             };
             auto f = std::make_shared<Flags>();
-            app->add_option("--input,-i", f->o.input,
+            app->add_option(flag::kInput.Spec(), f->o.input,
                             "recording: fakenect folder, TUM RGB-D folder, ROS .bag, .pgm "
                             "file/folder, 16-bit PNG "
                             "folder or raw stream")
                 ->required();
-            app->add_option("--calibration,-c", f->o.calibration, kRecordingCalibrationHelp);
-            app->add_option("--output,-o", f->o.output,
+            app->add_option(flag::kCalibration.Spec(), f->o.calibration, kRecordingCalibrationHelp);
+            app->add_option(flag::kOutput.Spec(), f->o.output,
                             "output folder (must not hold results unless --overwrite)")
                 ->required();
             app->add_option("--format", f->format,
@@ -45,9 +45,10 @@ Command ConvertCommand() {
                             "bytes, 16x the time)")
                 ->check(CLI::IsMember({"none", "zip"}))
                 ->capture_default_str();
-            app->add_option("--jobs,-j", f->o.jobs, "worker threads (0 = all cores)")
+            app->add_option(flag::kJobs.Spec(), f->o.jobs, "worker threads (0 = all cores)")
                 ->capture_default_str();
-            app->add_flag("--overwrite", f->o.overwrite, "replace an existing output folder");
+            app->add_flag(flag::kOverwrite.Long(), f->o.overwrite,
+                          "replace an existing output folder");
             app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
                           "record bad frames in the summary and go on");
             AddRecordingFlags(app, &f->rec);
@@ -71,4 +72,4 @@ Command ConvertCommand() {
           }};
 }
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands

@@ -1,42 +1,17 @@
-// The `depthgrasp` command table: each subcommand parses flags into an Options
-// struct and calls one library function.
+// The flags several commands share, and the names of their fields in messages.
 #pragma once
 
-#include <functional>
 #include <optional>
 #include <string>
-#include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "commands/flag_names.h"
+#include "io/open_recording.h"
 #include "tracking/background.h"
 #include "tracking/tracker.h"
 
-namespace depthgrasp::cli {
-
-struct Command {
-  std::string name;
-  std::string help;
-  // Adds the subcommand's flags to `app` and returns the action to run after parsing.
-  std::function<std::function<int()>(CLI::App* app)> setup;
-};
-
-Command ConvertCommand();
-Command SynthCommand();
-Command InfoCommand();
-Command PresetCommand();
-Command TrackCommand();
-Command EvaluateCommand();
-Command PenCommand();
-Command ArmCommand();
-Command GesturesCommand();
-Command SimulateCommand();
-Command DemoCommand();
-Command CalibrateCommand();
-Command CalibrationCommand();
-Command LiveCommand();
-Command RecordCommand();
-Command BatchCommand();
+namespace depthgrasp::commands {
 
 // The flag that sets an options field whose name differs from the flag's
 // ("background.frames" -> "--background"), for messages in the user's words; "" if
@@ -58,6 +33,18 @@ struct RecordingFlags {
   std::string topic;
 };
 void AddRecordingFlags(CLI::App* app, RecordingFlags* flags);
+// The flags as the readers' options.
+inline RecordingOptions ToRecordingOptions(const RecordingFlags& f) {
+  RecordingOptions o;
+  o.byte_order = ParseByteOrderMode(f.byte_order);
+  if (f.raw_layout != "auto") o.raw_layout = ParseRawLayout(f.raw_layout);
+  o.fps = f.fps;
+  o.fps_given = f.fps_given;
+  o.depth_unit_mm = f.depth_unit_mm;
+  o.topic = f.topic;
+  return o;
+}
+
 // --background N and its thresholds.
 void AddBackgroundFlags(CLI::App* app, BackgroundOptions* options);
 // The filter's flags: --closest-pixels, --kalman-q, --kalman-r-m and the rest.
@@ -74,4 +61,4 @@ void AddTrackerFlags(CLI::App* app, TrackerOptions* tracker);
 // "8x6" -> cols 8, rows 6; throws UsageError naming the flag otherwise.
 void ParseBoardSize(const std::string& text, int* cols, int* rows);
 
-}  // namespace depthgrasp::cli
+}  // namespace depthgrasp::commands
