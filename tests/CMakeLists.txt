@@ -41,7 +41,10 @@ endif()
 # a failure names its module ("tracking.Kalman.CoastsThroughShortLosses") and a
 # change to one library relinks only the suites that use it.
 function(depthgrasp_add_test module)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  # RUNS_PROGRAM: the tests run the depthgrasp program (DEPTHGRASP_BIN), which
+  # is then built first; RUNS_ARM_SIM: the arm firmware in simavr. The others
+  # need only the libraries they link.
+  cmake_parse_arguments(T "RUNS_PROGRAM;RUNS_ARM_SIM" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
@@ -51,7 +54,6 @@ function(depthgrasp_add_test module)
   target_include_directories(${target} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_compile_definitions(${target} PRIVATE
     DEPTHGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    DEPTHGRASP_BIN="$<TARGET_FILE:depthgrasp>"
     FAKENECT_DUMP_TOOL="${DEPTHGRASP_FAKENECT_DUMP}"
     ARM_SIM_TOOL="${DEPTHGRASP_ARM_SIM}"
     ARM_FIRMWARE="${DEPTHGRASP_ARM_FIRMWARE}")
@@ -63,8 +65,12 @@ function(depthgrasp_add_test module)
     target_compile_definitions(${target} PRIVATE DEPTHGRASP_SANITIZED=1)
   endif()
   target_link_libraries(${target} PRIVATE ${T_LIBS} opencv_imgcodecs GTest::gtest_main)
-  add_dependencies(${target} depthgrasp dg_media dg_pcl)
-  if(TARGET arm_sim)
+  add_dependencies(${target} dg_media dg_pcl)
+  if(T_RUNS_PROGRAM)
+    target_compile_definitions(${target} PRIVATE DEPTHGRASP_BIN="$<TARGET_FILE:depthgrasp>")
+    add_dependencies(${target} depthgrasp)
+  endif()
+  if(T_RUNS_ARM_SIM AND TARGET arm_sim)
     add_dependencies(${target} arm_sim)
   endif()
   depthgrasp_target_defaults(${target})
@@ -78,7 +84,7 @@ depthgrasp_add_test(core
 depthgrasp_add_test(io
   SOURCES io/pnm_test.cc io/fakenect_test.cc io/raw_stream_test.cc io/cloud_writers_test.cc io/fakenect_playback_test.cc
           io/formats_test.cc
-  LIBS dg_io dg_synth ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} ${DEPTHGRASP_ROSBAG_LIBRARIES})
+  LIBS dg_io dg_synth OpenEXR::OpenEXR ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} ${DEPTHGRASP_ROSBAG_LIBRARIES})
 # The format tests write bags with rosbag itself.
 set_source_files_properties(io/formats_test.cc PROPERTIES COMPILE_OPTIONS "${DEPTHGRASP_ROSBAG_COMPILE_OPTIONS}"
                             SKIP_UNITY_BUILD_INCLUSION ON)
@@ -86,33 +92,38 @@ depthgrasp_add_test(camera
   SOURCES camera/depth_model_test.cc camera/back_projector_test.cc camera/registration_test.cc camera/calibration_test.cc
   LIBS dg_camera opencv_rgbd yaml-cpp)
 depthgrasp_add_test(calibration
-  SOURCES calibration/intrinsics_test.cc calibration/plane_fit_test.cc
-  LIBS dg_calibration dg_pipeline dg_synth)
+  SOURCES calibration/intrinsics_test.cc
+  LIBS dg_calibration dg_synth)
 depthgrasp_add_test(tracking
-  SOURCES tracking/circle_fit_test.cc tracking/kalman_test.cc tracking/tracker_test.cc tracking/hand_detector_test.cc tracking/hand_stages_test.cc tracking/evaluation_test.cc tracking/tracker_acceptance_test.cc tracking/background_test.cc tracking/labels_test.cc
-  LIBS dg_tracking dg_pipeline dg_synth)
+  SOURCES tracking/circle_fit_test.cc tracking/kalman_test.cc tracking/tracker_test.cc tracking/hand_detector_test.cc tracking/hand_stages_test.cc tracking/evaluation_test.cc tracking/background_test.cc
+  LIBS dg_tracking dg_synth)
 depthgrasp_add_test(synth
   SOURCES synth/sensor_test.cc
   LIBS dg_synth)
 depthgrasp_add_test(haptics
-  SOURCES haptics/simulation_test.cc haptics/experiment_test.cc haptics/udp_test.cc
-  LIBS dg_haptics dg_pipeline dg_synth)
+  SOURCES haptics/simulation_test.cc haptics/udp_test.cc
+  LIBS dg_haptics)
 depthgrasp_add_test(apps
   SOURCES apps/pen_test.cc apps/arm_test.cc apps/gestures_test.cc apps/app_registry_test.cc
   LIBS dg_apps dg_tracking)
-# The gesture acceptance test renders three minute-long scenes.
-depthgrasp_add_test(pipeline TIMEOUT 900
+# The commands' library functions end to end: calibrate, track (the tracker's
+# acceptance over the synthetic scenes and real frames), evaluate, simulate (the
+# paper's experiment), convert and the applications. The gesture acceptance test
+# renders three minute-long scenes.
+depthgrasp_add_test(pipeline RUNS_ARM_SIM TIMEOUT 900
   SOURCES pipeline/convert_test.cc pipeline/pen_run_test.cc pipeline/arm_run_test.cc pipeline/gestures_run_test.cc
-          pipeline/formats_run_test.cc
-  LIBS dg_pipeline dg_synth opencv_rgbd ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} ${DEPTHGRASP_ROSBAG_LIBRARIES})
+          pipeline/formats_run_test.cc pipeline/calibrate_test.cc pipeline/plane_fit_test.cc
+          pipeline/track_run_test.cc pipeline/tracker_acceptance_test.cc pipeline/labels_test.cc
+          pipeline/experiment_test.cc
+  LIBS dg_pipeline dg_synth opencv_rgbd OpenEXR::OpenEXR ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES} ${DEPTHGRASP_ROSBAG_LIBRARIES})
 set_source_files_properties(pipeline/formats_run_test.cc PROPERTIES COMPILE_OPTIONS "${DEPTHGRASP_ROSBAG_COMPILE_OPTIONS}"
                             SKIP_UNITY_BUILD_INCLUSION ON)
 # The command line: its shared flags, and the depthgrasp binary run as a user runs it.
-depthgrasp_add_test(cli
+depthgrasp_add_test(cli RUNS_PROGRAM
   SOURCES cli/cli_test.cc cli/flags_test.cc cli/batch_command_line_test.cc
   LIBS dg_commands)
 if(DEPTHGRASP_LIVE)
-  depthgrasp_add_test(live
+  depthgrasp_add_test(live RUNS_PROGRAM
     SOURCES live/live_test.cc
     LIBS dg_live dg_pipeline)
 endif()

@@ -19,7 +19,6 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfIO.h>
-#include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
 
 #include "core/error.h"
@@ -401,29 +400,6 @@ CloudStats WriteCloud(const std::filesystem::path& path, CloudFormat format, con
     DG_CHECK(valid == stats.valid);
   }
   return stats;
-}
-
-cv::Mat1f ReadExrChannel(const std::filesystem::path& path, const std::string& name) {
-  try {
-    Imf::InputFile file(path.string().c_str());
-    const Imath::Box2i dw = file.header().dataWindow();
-    const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
-    if (file.header().channels().findChannel(name) == nullptr)
-      throw DataError({path.string()}, "no channel '" + name + "'");
-    cv::Mat1f out(h, w);
-    Imf::FrameBuffer fb;
-    char* base =
-        reinterpret_cast<char*>(out.ptr<float>(0)) -
-        (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * w) * sizeof(float);
-    fb.insert(name, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * w));
-    file.setFrameBuffer(fb);
-    file.readPixels(dw.min.y, dw.max.y);
-    return out;
-  } catch (const DataError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw DataError({path.string()}, std::string("OpenEXR could not read: ") + e.what());
-  }
 }
 
 }  // namespace depthgrasp

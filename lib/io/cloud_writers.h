@@ -43,7 +43,4 @@ CloudStats WriteCloud(const std::filesystem::path& path, CloudFormat format, con
                       const cv::Mat3b& rgb, const CloudWriteOptions& options,
                       const cv::Mat1b& has_color = cv::Mat1b());
 
-// EXR reader for tests and tools: channels named `name` as a float image.
-cv::Mat1f ReadExrChannel(const std::filesystem::path& path, const std::string& name);
-
 }  // namespace depthgrasp

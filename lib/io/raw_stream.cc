@@ -74,30 +74,6 @@ void UnpackPacked10(const uint8_t* src, uint16_t* dest, int64_t n) {
   }
 }
 
-namespace {
-void PackBits(const uint16_t* values, uint8_t* packed, int64_t n, int bits) {
-  uint32_t buffer = 0;
-  int bits_in = 0;
-  const uint32_t mask = (1u << bits) - 1;
-  for (int64_t i = 0; i < n; ++i) {
-    buffer = (buffer << bits) | (values[i] & mask);
-    bits_in += bits;
-    while (bits_in >= 8) {
-      bits_in -= 8;
-      *(packed++) = static_cast<uint8_t>(buffer >> bits_in);
-    }
-  }
-  if (bits_in > 0) *packed = static_cast<uint8_t>(buffer << (8 - bits_in));
-}
-}  // namespace
-
-void PackPacked11(const uint16_t* values, uint8_t* packed, int64_t n) {
-  PackBits(values, packed, n, 11);
-}
-void PackPacked10(const uint16_t* values, uint8_t* packed, int64_t n) {
-  PackBits(values, packed, n, 10);
-}
-
 RawStreamSource::RawStreamSource(fs::path path, Options options)
     : path_(std::move(path)), options_(options) {
   std::error_code ec;
@@ -184,30 +160,6 @@ RawFrame RawStreamSource::ReadChecked(int64_t index) const {
   }
   SynthesiseTimestamps(index, options_.fps, &f);
   return f;
-}
-
-void AppendRawFrame(const fs::path& path, const cv::Mat1w& raw, RawLayout layout) {
-  DG_CHECK(raw.rows == kDepthHeight && raw.cols == kDepthWidth && raw.isContinuous());
-  std::vector<uint8_t> bytes(static_cast<size_t>(FrameBytes(layout)));
-  const uint16_t* v = raw.ptr<uint16_t>();
-  switch (layout) {
-    case RawLayout::kUnpacked11:
-      for (int64_t i = 0; i < kPixels; ++i) {
-        bytes[2 * i] = static_cast<uint8_t>(v[i] & 0xff);
-        bytes[2 * i + 1] = static_cast<uint8_t>(v[i] >> 8);
-      }
-      break;
-    case RawLayout::kPacked11:
-      PackPacked11(v, bytes.data(), kPixels);
-      break;
-    case RawLayout::kPacked10:
-      PackPacked10(v, bytes.data(), kPixels);
-      break;
-  }
-  std::ofstream out(path, std::ios::binary | std::ios::app);
-  out.write(reinterpret_cast<const char*>(bytes.data()),
-            static_cast<std::streamsize>(bytes.size()));
-  if (!out) throw IoError(path.string() + ": write failed");
 }
 
 }  // namespace depthgrasp

@@ -25,9 +25,6 @@ int64_t FrameBytes(RawLayout layout);
 void UnpackPacked11(const uint8_t* packed, uint16_t* out, int64_t n);
 // libfreenect's convert_packed_to_16bit with vw = 10.
 void UnpackPacked10(const uint8_t* packed, uint16_t* out, int64_t n);
-// The inverse packers (for writing streams and tests). Values are masked to 11/10 bits.
-void PackPacked11(const uint16_t* values, uint8_t* packed, int64_t n);
-void PackPacked10(const uint16_t* values, uint8_t* packed, int64_t n);
 
 class RawStreamSource : public IndexedFrameSource {
  public:
@@ -54,8 +51,5 @@ class RawStreamSource : public IndexedFrameSource {
   RawLayout layout_;
   int64_t frames_ = 0;
 };
-
-// Appends frames to a raw stream file in `layout`.
-void AppendRawFrame(const std::filesystem::path& path, const cv::Mat1w& raw, RawLayout layout);
 
 }  // namespace depthgrasp

@@ -104,8 +104,9 @@ void SimulateGrasps(const DemoOptions& o, DemoSummary* d) {
 
 // The notebooks of notebooks-export/, each in a fresh interpreter, on the demo's
 // outputs: the paper's Figures 8-11, the tracker's error figures, the
-// calibration report and the clouds' overview. They import the Python module:
-// the build tree's (beside the program, ../python) or the installed one.
+// calibration report and the clouds' overview. They read the files the steps
+// wrote through the Python package's readers (the build tree's, beside the
+// program in ../python, or the installed one), which never load the library.
 std::string DrawFigures(const DemoOptions& o, const DemoSummary& d) {
   if (!o.figures) return "skipped";
   const fs::path scripts = fs::path(DEPTHGRASP_SOURCE_DIR) / "notebooks-export";

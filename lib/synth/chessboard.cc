@@ -22,14 +22,6 @@ bool ChessboardOptions::Check(std::string* error) const {
       .ok();
 }
 
-std::vector<cv::Point3f> BoardCorners(const ChessboardOptions& o) {
-  std::vector<cv::Point3f> pts;
-  for (int r = 0; r < o.rows; ++r)
-    for (int c = 0; c < o.cols; ++c)
-      pts.emplace_back(static_cast<float>(c * o.square_m), static_cast<float>(r * o.square_m), 0.f);
-  return pts;
-}
-
 Scene ChessboardScene(const ChessboardOptions& o, const BoardPose& pose) {
   Scene scene;
   BoardTexture board;

@@ -44,7 +44,5 @@ Scene WallScene(double distance_m, const cv::Vec3d& normal);
 // Seeded wall normals and distances for `options.wall_views` views.
 std::vector<std::pair<double, cv::Vec3d>> WallPoses(const ChessboardOptions& options,
                                                     uint64_t seed);
-// Board corner positions (board frame, z = 0), row-major, as cv::findChessboardCorners orders them.
-std::vector<cv::Point3f> BoardCorners(const ChessboardOptions& options);
 
 }  // namespace depthgrasp::synth

@@ -114,13 +114,6 @@ KinectSensor::KinectSensor(const Calibration& calibration, const SensorOptions& 
   if (!options.Check(&why)) throw UsageError(why);
 }
 
-double KinectSensor::QuantisationStep(double z) const {
-  const uint16_t code = table_.MetresToRaw(z);
-  if (code == kRawNoDepth || code + 1 > table_.last_valid() || code - 1 < table_.first_valid())
-    return NAN;
-  return 0.5 * (table_[static_cast<uint16_t>(code + 1)] - table_[static_cast<uint16_t>(code - 1)]);
-}
-
 DepthRender KinectSensor::RenderDepth(const Scene& scene, uint64_t seed) const {
   const View::Tiles tiles = depth_view_.BuildTiles(scene);
   const HitImage hits = RenderView(scene, depth_view_, tiles);

@@ -74,8 +74,6 @@ class KinectSensor {
   // The raw code the sensor reports for depth z at pixel (u, v), through the
   // calibration's disparity distortion when it has one (2047 out of range).
   uint16_t RawCode(double z_m, int u, int v) const;
-  // z step of one raw code at depth z (the depth model's quantisation).
-  double QuantisationStep(double z_m) const;
 
  private:
   cv::Mat3f RenderShaded(const Scene& scene, const View& fine_view, const PinholeCamera& camera,

@@ -24,28 +24,47 @@ for _var, _file in (("DEPTHGRASP_MEDIA_LIBRARY", "libdepthgrasp_media.so"),
     if _var not in _os.environ and _os.path.exists(_os.path.join(_here, _file)):
         _os.environ[_var] = _os.path.join(_here, _file)
 
-from ._core import (  # noqa: E402
-    __version__,
-    BackProjector,
-    Calibration,
-    Camera,
-    DataError,
-    DepthModel,
-    Frame,
-    GraspSimulation,
-    HandTracker,
-    IoError,
-    NotFoundError,
-    Observation,
-    Recording,
-    UsageError,
-    calibrate,
-    evaluate,
-    load_calibration,
-    open_recording,
-    scenes,
-    synth,
+# The extension (the C++ library) is loaded on first use of one of its names:
+# the readers and the notebooks' arguments are plain Python over the files the
+# commands write, so the figures the commands draw with them never load the
+# library that is running them.
+_CORE = (
+    "__version__",
+    "BackProjector",
+    "Calibration",
+    "Camera",
+    "DataError",
+    "DepthModel",
+    "Frame",
+    "GraspSimulation",
+    "HandTracker",
+    "IoError",
+    "NotFoundError",
+    "Observation",
+    "Recording",
+    "UsageError",
+    "calibrate",
+    "evaluate",
+    "load_calibration",
+    "open_recording",
+    "scenes",
+    "synth",
 )
+
+
+def __getattr__(name):
+    if name in _CORE:
+        from . import _core
+        value = getattr(_core, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'depthgrasp' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_CORE))
+
+
 from .readers import read_csv, read_errors, read_forces, read_object, read_summary, read_track  # noqa: E402
 
 __all__ = [

@@ -61,7 +61,7 @@ TEST(BatchCommandLines, EveryStepsArgumentsParseWithItsCommandsFlags) {
   const BatchRecording& cap = m.recordings[1];
   ASSERT_TRUE(cap.capture);
 
-  for (const std::string& step : {"convert", "track", "pen", "gestures"}) {
+  for (const char* step : {"convert", "track", "pen", "gestures"}) {
     const auto v = ParseAs(BatchStepArguments(m, rec, step, true),
                            {flag::kInput, flag::kCalibration, flag::kOutput});
     EXPECT_EQ(v.at("input"), rec.path.string()) << step;

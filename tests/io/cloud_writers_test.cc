@@ -10,11 +10,13 @@
 #include "io/png_source.h"
 
 #include <opencv2/imgcodecs.hpp>
+#include "exr_util.h"
 #include "test_util.h"
 
 namespace depthgrasp {
 namespace {
 
+using test::ReadExrChannel;
 using test::TempDir;
 
 cv::Mat3f RandomCloud(uint32_t seed) {

@@ -24,6 +24,38 @@ std::vector<uint16_t> ReferenceUnpack(const std::vector<uint8_t>& bytes, int w, 
   return out;
 }
 
+// Bit-by-bit reference packer, ReferenceUnpack's inverse: the low w bits of each value.
+std::vector<uint8_t> ReferencePack(const uint16_t* v, size_t n, int w) {
+  std::vector<uint8_t> bytes((n * w + 7) / 8, 0);
+  for (size_t i = 0; i < n; ++i)
+    for (int b = 0; b < w; ++b) {
+      const size_t bit = i * w + b;
+      if ((v[i] >> (w - 1 - b)) & 1) bytes[bit / 8] |= static_cast<uint8_t>(0x80 >> (bit % 8));
+    }
+  return bytes;
+}
+
+// A frame appended to a raw stream file in `layout`, as the Kinect tools write
+// it (unpacked: little-endian 16-bit words).
+void AppendRawFrame(const std::filesystem::path& path, const cv::Mat1w& raw, RawLayout layout) {
+  ASSERT_TRUE(raw.isContinuous());
+  const uint16_t* v = raw.ptr<uint16_t>();
+  const size_t n = raw.total();
+  std::vector<uint8_t> bytes;
+  if (layout == RawLayout::kUnpacked11) {
+    for (size_t i = 0; i < n; ++i) {
+      bytes.push_back(static_cast<uint8_t>(v[i] & 0xff));
+      bytes.push_back(static_cast<uint8_t>(v[i] >> 8));
+    }
+  } else {
+    bytes = ReferencePack(v, n, layout == RawLayout::kPacked11 ? 11 : 10);
+  }
+  std::ofstream out(path, std::ios::binary | std::ios::app);
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
+  ASSERT_TRUE(out.good()) << path;
+}
+
 std::vector<uint8_t> RandomBytes(size_t n, uint32_t seed) {
   std::mt19937 rng(seed);
   std::vector<uint8_t> b(n);
@@ -50,12 +82,12 @@ TEST(RawStream, Packed10MatchesBitReference) {
 TEST(RawStream, KnownPacked11Pattern) {
   // Eight pixels 0x7ff, 0, 0x7ff, 0, ...: bits 11111111111 00000000000 ...
   const uint16_t px[8] = {0x7ff, 0, 0x7ff, 0, 0x7ff, 0, 0x7ff, 0};
-  uint8_t packed[11];
-  PackPacked11(px, packed, 8);
+  const std::vector<uint8_t> packed = ReferencePack(px, 8, 11);
+  ASSERT_EQ(packed.size(), 11u);
   EXPECT_EQ(packed[0], 0xff);
   EXPECT_EQ(packed[1], 0xe0);
   uint16_t back[8];
-  UnpackPacked11(packed, back, 8);
+  UnpackPacked11(packed.data(), back, 8);
   for (int i = 0; i < 8; ++i) EXPECT_EQ(back[i], px[i]);
 }
 

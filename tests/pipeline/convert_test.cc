@@ -11,6 +11,7 @@
 #include "camera/calibration.h"
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "exr_util.h"
 #include "io/fakenect.h"
 #include "pipeline/track.h"
 #include "synth/recording.h"
@@ -20,6 +21,7 @@ namespace depthgrasp {
 namespace {
 
 using test::ExpectThrowWith;
+using test::ReadExrChannel;
 using test::TempDir;
 
 std::string Slurp(const std::filesystem::path& p) {

@@ -10,6 +10,7 @@
 #include "camera/back_projector.h"
 #include "camera/calibration.h"
 #include "core/error.h"
+#include "exr_util.h"
 #include "io/cloud_writers.h"
 #include "io/fakenect.h"
 #include "io/open_recording.h"
@@ -21,6 +22,7 @@ namespace depthgrasp {
 namespace {
 
 namespace fs = std::filesystem;
+using test::ReadExrChannel;
 using test::TempDir;
 
 ConvertOptions Exr(const fs::path& in, const std::string& calibration, const fs::path& out) {

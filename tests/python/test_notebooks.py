@@ -1,6 +1,9 @@
 """The notebooks of notebooks-export/ on the demo's outputs: `depthgrasp demo`
 runs each in a fresh interpreter; here each runs again, as a script, and every
-figure it promises is a real PNG."""
+figure it promises is a real PNG. They read the files the commands wrote and
+nothing else: here they run on the package's sources alone, without the
+extension (the library), and never load it."""
+import os
 import subprocess
 import sys
 
@@ -40,8 +43,14 @@ def test_notebook_runs_on_the_demos_outputs(demo, notebook, tmp_path):
         assert w > 300 and h > 200
     out = tmp_path / "figures"
     output = out / figures[0] if notebook == "convert_overview.py" else out
-    p = subprocess.run([sys.executable, str(ROOT / "notebooks-export" / notebook), str(demo / source),
-                        "--output", str(output)], capture_output=True, text=True)
+    # The package's sources: readers and arguments, no _core.
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
+    assert not list((ROOT / "python" / "depthgrasp").glob("_core*"))
+    script = ("import runpy, sys; sys.argv = sys.argv[1:]; runpy.run_path(sys.argv[0], run_name='__main__'); "
+              "assert 'depthgrasp._core' not in sys.modules, 'the notebook loaded the library'")
+    p = subprocess.run([sys.executable, "-c", script, str(ROOT / "notebooks-export" / notebook),
+                        str(demo / source), "--output", str(output)],
+                       capture_output=True, text=True, env=env)
     assert p.returncode == 0, p.stderr
     for name in figures:
         assert png_size(out / name)[0] > 300

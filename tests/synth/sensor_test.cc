@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "io/fakenect.h"
 #include "io/pnm.h"
+#include "quantisation_util.h"
 #include "synth/recording.h"
 #include "test_util.h"
 
@@ -85,7 +86,7 @@ TEST(Sensor, FlatWallNoiseQuantisationAndMeanMatchTheModel) {
       }
     // Quantisation: one raw code is 1/8 px of disparity, dz = z^2 / (8 f b).
     const double step_model = z * z / (8 * fb);
-    EXPECT_NEAR(sensor.QuantisationStep(z), step_model, 0.10 * step_model) << z;
+    EXPECT_NEAR(test::QuantisationStep(sensor.table(), z), step_model, 0.10 * step_model) << z;
     // The steps between the depth levels actually seen.
     std::vector<double> levels;
     for (const auto& [code, count] : counts)
@@ -114,7 +115,7 @@ TEST(Sensor, DisparityDistortionIsRenderedAndUndoneByTheCalibration) {
   const DepthTable corrected = MakeDepthTable(calib);
   for (double z : {0.8, 1.5}) {
     const DepthRender r = sensor.RenderDepth(Wall(z), 3);
-    const double step = sensor.QuantisationStep(z);
+    const double step = test::QuantisationStep(sensor.table(), z);
     for (const cv::Point p : {cv::Point(20, 20), cv::Point(320, 240), cv::Point(600, 450)}) {
       const uint16_t code = r.raw(p.y, p.x);
       ASSERT_NE(code, kRawNoDepth);
@@ -269,8 +270,9 @@ TEST(Sensor, GroundTruthFingertipsSitOnTheRenderedHand) {
         EXPECT_EQ(part, FingerPart(finger, 2)) << name << " frame " << i << " " << tip;
         const double z_raw = sensor.table()[r.raw(v, u)];
         const double z_surface = r.ideal_z(v, u);
-        EXPECT_NEAR(z_raw, z_surface,
-                    4 * AxialNoiseSigma(z_surface, 1.2) + sensor.QuantisationStep(z_surface))
+        EXPECT_NEAR(
+            z_raw, z_surface,
+            4 * AxialNoiseSigma(z_surface, 1.2) + test::QuantisationStep(sensor.table(), z_surface))
             << name << " frame " << i << " " << tip;
         EXPECT_NEAR(z_surface, p[2], radius + 0.004) << name << " frame " << i << " " << tip;
       }
@@ -504,7 +506,12 @@ TEST(Sensor, ChessboardCornersFoundWhereTheTruthProjectsThem) {
   ASSERT_EQ(poses.size(), 4u);
   SensorOptions so;
   const KinectSensor sensor(calib, so);
-  const auto object = BoardCorners(o);
+  // The inner corners on the board's plane, row by row from its origin.
+  std::vector<cv::Point3f> object;
+  for (int r = 0; r < o.rows; ++r)
+    for (int c = 0; c < o.cols; ++c)
+      object.emplace_back(static_cast<float>(c * o.square_m), static_cast<float>(r * o.square_m),
+                          0.f);
   for (size_t i = 0; i < poses.size(); ++i) {
     const Scene scene = ChessboardScene(o, poses[i]);
     const cv::Mat1b ir = sensor.RenderIr(scene, i);

@@ -7,8 +7,8 @@
 
 #include "core/error.h"
 #include "core/stats.h"
-#include "pipeline/track.h"
 #include "test_util.h"
+#include "tracking/session.h"
 
 namespace depthgrasp {
 namespace {

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "io/pnm.h"
 #include "pipeline/calibrate.h"
+#include "quantisation_util.h"
 #include "synth/recording.h"
 #include "synth/sensor.h"
 #include "test_util.h"
@@ -212,7 +213,7 @@ TEST(PlaneFit, RgbLayoutRecoversARenderedDisparityDistortion) {
   const synth::KinectSensor sensor(truth, {});
   for (const auto& b : (*r.depth)["rms_by_distance"]) {
     const double z = b["z_m"].get<double>();
-    const double q = sensor.QuantisationStep(z) / std::sqrt(12.0);
+    const double q = test::QuantisationStep(sensor.table(), z) / std::sqrt(12.0);
     EXPECT_LT(b["rms_m"].get<double>(), 1.25 * std::hypot(synth::AxialNoiseSigma(z), q))
         << "at " << z << " m";
   }
