@@ -113,7 +113,8 @@ set(DEPTHGRASP_COMMAND_SOURCES
   commands/commands.cc commands/flags.cc commands/app_flags.cc commands/convert.cc commands/synth.cc
   commands/info.cc commands/preset.cc commands/track.cc commands/simulate.cc commands/demo.cc
   commands/calibrate.cc commands/pen.cc commands/arm.cc commands/gestures.cc commands/batch.cc
-  commands/batch_runner.cc)
+  commands/batch_manifest.cc commands/batch_runner.cc commands/batch_report.cc commands/batch_slurm.cc
+  commands/batch_files.cc)
 if(DEPTHGRASP_LIVE)
   list(APPEND DEPTHGRASP_COMMAND_SOURCES commands/live.cc)
 endif()

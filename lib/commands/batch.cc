@@ -1,7 +1,9 @@
 #include <cstdio>
 #include <memory>
 
+#include "commands/batch_report.h"
 #include "commands/batch_runner.h"
+#include "commands/batch_slurm.h"
 #include "commands/command.h"
 #include "commands/flags.h"
 #include "core/error.h"

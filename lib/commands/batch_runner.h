@@ -1,5 +1,5 @@
-// `depthgrasp batch`: the commands over every recording of a manifest
-// (batch.yaml, see README "Batch runs"), on one machine or as a Slurm job array.
+// `depthgrasp batch run`: the commands over every recording of a manifest
+// (batch_manifest.h), the items of one shard at a time.
 // Each step of each recording runs as its own `depthgrasp` process, so a bad
 // recording fails only its own item, and its output folder is staged and
 // renamed by the command as always. A step whose output holds a batch.json with
@@ -9,44 +9,14 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <map>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "commands/batch_manifest.h"
+
 namespace depthgrasp {
-
-struct BatchRecording {
-  std::filesystem::path path;         // absolute
-  std::string calibration;            // absolute file or preset:NAME
-  std::filesystem::path groundtruth;  // absolute; may be empty
-  std::string name;                   // its folder below the output (unique)
-  // A calibration capture set (`captures:`): its one step is calibrate.
-  bool capture = false;
-  std::string board = "8x6", layout = "ir";
-  double square_mm = 40;
-};
-
-struct BatchManifest {
-  std::filesystem::path file;              // absolute
-  std::vector<BatchRecording> recordings;  // the recordings, then the capture sets
-  std::vector<std::string> steps;          // the recordings' steps, in the order they run
-  // Per step, the command's long flags and values from `options:`.
-  std::map<std::string, std::vector<std::string>> options;
-  std::filesystem::path output;  // absolute
-
-  // Relative paths are taken from the manifest's folder; `path` may be a glob.
-  // Throws DataError naming the file and the field.
-  static BatchManifest Read(const std::filesystem::path& file);
-  // The folder of one recording's step.
-  std::filesystem::path StepDir(const BatchRecording& r, const std::string& step) const {
-    return output / r.name / step;
-  }
-};
-
-// The steps a manifest may name, in the order they run.
-const std::vector<std::string>& BatchSteps();
 
 struct BatchRunOptions {
   std::filesystem::path manifest;
@@ -78,30 +48,5 @@ void ParseShard(const std::string& text, int* shard, int* shards);
 // Runs this shard's items; writes failures.csv (failures-IofN.csv for a shard)
 // and batch_run.json (batch_run-IofN.json) in the output folder.
 BatchRunSummary RunBatch(const BatchRunOptions& options);
-
-struct BatchReportOptions {
-  std::filesystem::path manifest;  // the report is derived: it is always rewritten
-};
-
-// Merges every item's summaries into <output>/report/: report.csv (one row per
-// recording; a step that did not complete is "missing" or "failed", never
-// averaged in), report.png and summary.json. Returns the rows written.
-int64_t WriteBatchReport(const BatchReportOptions& options);
-
-struct BatchSlurmOptions {
-  std::filesystem::path manifest;
-  std::filesystem::path program;
-  int array_size = 4;
-  std::string partition, time = "01:00:00", mem = "4G";
-  int cpus_per_task = 1;
-  bool submit = false;
-  bool Check(std::string* error) const;
-};
-
-// Writes <output>/slurm/batch.sbatch (the job array, a shard per task) and
-// report.sbatch (the report, after the array); with `submit`, submits both
-// (the report with --dependency=afterany on the array: it runs whatever the tasks' exit codes) and
-// returns the job ids.
-std::vector<std::string> WriteSlurmScripts(const BatchSlurmOptions& options);
 
 }  // namespace depthgrasp

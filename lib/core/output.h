@@ -82,13 +82,16 @@ nlohmann::json SummaryHeader(const std::string& command, nlohmann::json options,
 // `output` and `overwrite`.
 class CommandOutput {
  public:
+  // Where the summary goes in the folder, and whether it says when it was
+  // written (not where the same inputs must give the same bytes).
   struct Summary {
-    std::string file = "summary.json";
-    bool timestamped = true;  // false where the same inputs must give the same bytes
+    std::string file;
+    bool timestamped;
   };
 
   template <class Options>
-  CommandOutput(std::string command, const Options& options, Summary summary = {})
+  CommandOutput(std::string command, const Options& options,
+                Summary summary = {"summary.json", true})
       : CommandOutput(std::move(command), Checked(options), options.output, options.overwrite,
                       std::move(summary)) {}
   CommandOutput(const CommandOutput&) = delete;

@@ -121,7 +121,7 @@ CsvTable LabelsAsGroundTruth(const EvaluateOptions& o, const CsvTable& track,
 }  // namespace
 
 Evaluation RunEvaluate(const EvaluateOptions& o, LabelScore* labels_score) {
-  CommandOutput out("evaluate", o, {"evaluation.json"});
+  CommandOutput out("evaluate", o, {"evaluation.json", true});
   const CsvTable track = CsvTable::Read(o.track / "track.csv");
   const Calibration calib = ReadCalibration(o.track / "calibration.yaml");
   LabelScore label_score;
