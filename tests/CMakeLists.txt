@@ -79,7 +79,7 @@ function(depthgrasp_add_test module)
 endfunction()
 
 depthgrasp_add_test(core
-  SOURCES core/plot_test.cc core/stats_test.cc
+  SOURCES core/plot_test.cc core/stats_test.cc core/output_test.cc
   LIBS dg_core)
 depthgrasp_add_test(io
   SOURCES io/pnm_test.cc io/fakenect_test.cc io/raw_stream_test.cc io/cloud_writers_test.cc io/fakenect_playback_test.cc

@@ -188,7 +188,7 @@ double CommandOutput::seconds() const {
 
 void CommandOutput::Commit(const nlohmann::json& sections) {
   nlohmann::json j = SummaryHeader(command_, options_, summary_.timestamped);
-  j.update(sections);
+  if (!sections.is_null()) j.update(sections);  // {} is null: no sections
   WriteJsonAtomic(dir() / summary_.file, j);
   staged_->Commit();
 }

@@ -102,8 +102,8 @@ class CommandOutput {
   const std::filesystem::path& dir();
   // Seconds since the options were checked.
   double seconds() const;
-  // Writes the summary (the header, then `sections`) and renames the folder
-  // into place.
+  // Writes the summary (the header, then `sections`: an object, or null for
+  // none) and renames the folder into place.
   void Commit(const nlohmann::json& sections);
 
  private:
