@@ -47,11 +47,7 @@ Command ConvertCommand() {
                 ->capture_default_str();
             app->add_option(flag::kJobs.Spec(), f->o.jobs, "worker threads (0 = all cores)")
                 ->capture_default_str();
-            app->add_flag(flag::kOverwrite.Long(), f->o.overwrite,
-                          "replace an existing output folder");
-            app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
-                          "record bad frames in the summary and go on");
-            AddRecordingFlags(app, &f->rec);
+            AddRecordingRunFlags(app, &f->o.overwrite, &f->o.skip_bad_frames, &f->rec);
             return [f] {
               f->o.tum = f->format == "tum";
               if (!f->o.tum) f->o.format = ParseCloudFormat(f->format);

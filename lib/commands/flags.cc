@@ -26,6 +26,14 @@ void AddRecordingFlags(CLI::App* app, RecordingFlags* f) {
                   "ROS bags: the depth image topic (default: the first depth image topic)");
 }
 
+void AddRecordingRunFlags(CLI::App* app, bool* overwrite, bool* skip_bad_frames,
+                          RecordingFlags* flags) {
+  app->add_flag(flag::kOverwrite.Long(), *overwrite, "replace an existing output folder");
+  app->add_flag("--skip-bad-frames", *skip_bad_frames,
+                "record bad frames in the summary and go on");
+  AddRecordingFlags(app, flags);
+}
+
 std::string FlagForKey(const std::string& key) {
   // Matched on the key's end: the scope before it depends on the command
   // ("background.frames", "tracking.background.frames").

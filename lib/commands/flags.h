@@ -33,6 +33,10 @@ struct RecordingFlags {
   std::string topic;
 };
 void AddRecordingFlags(CLI::App* app, RecordingFlags* flags);
+// What every command that reads a recording into an output folder adds:
+// --overwrite, --skip-bad-frames and the recording flags.
+void AddRecordingRunFlags(CLI::App* app, bool* overwrite, bool* skip_bad_frames,
+                          RecordingFlags* flags);
 // The flags as the readers' options.
 inline RecordingOptions ToRecordingOptions(const RecordingFlags& f) {
   RecordingOptions o;

@@ -24,11 +24,7 @@ Command GesturesCommand() {
             app->add_option(flag::kOutput.Spec(), f->o.output, "output folder")->required();
             AddGestureFlags(app, &f->o.gestures, &f->o.motors, &f->o.nxt, &f->o.labels);
             app->add_option("--baud", f->o.baud, "serial baud rate")->capture_default_str();
-            app->add_flag(flag::kOverwrite.Long(), f->o.overwrite,
-                          "replace an existing output folder");
-            app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
-                          "record bad frames in the summary and go on");
-            AddRecordingFlags(app, &f->rec);
+            AddRecordingRunFlags(app, &f->o.overwrite, &f->o.skip_bad_frames, &f->rec);
             return [f] {
               f->o.recording = ToRecordingOptions(f->rec);
               const GesturesSummary s = RunGestures(f->o);

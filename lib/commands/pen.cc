@@ -26,11 +26,7 @@ Command PenCommand() {
             AddPenFlags(app, &f->o.pen, &f->o.truth, &f->pen);
             AddFilterFlags(app, &f->o.tracker);
             AddBackgroundFlags(app, &f->o.tracker.background);
-            app->add_flag(flag::kOverwrite.Long(), f->o.overwrite,
-                          "replace an existing output folder");
-            app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
-                          "record bad frames in the summary and go on");
-            AddRecordingFlags(app, &f->rec);
+            AddRecordingRunFlags(app, &f->o.overwrite, &f->o.skip_bad_frames, &f->rec);
             return [f] {
               f->o.recording = ToRecordingOptions(f->rec);
               ApplyPenFlags(f->pen, &f->o.pen);

@@ -8,36 +8,33 @@
 namespace depthgrasp::commands {
 
 Command TrackCommand() {
-  return {
-      "track", "Track the hand (thumb, index, palm, wrist) or the closest point over a recording",
-      [](CLI::App* app) -> std::function<int()> {
-        struct Flags {
-          TrackOptions o;
-          RecordingFlags rec;
-        };
-        auto f = std::make_shared<Flags>();
-        app->add_option(flag::kInput.Spec(), f->o.input, "recording (any supported format)")
-            ->required();
-        app->add_option(flag::kCalibration.Spec(), f->o.calibration, kRecordingCalibrationHelp);
-        app->add_option(flag::kOutput.Spec(), f->o.output, "output folder")->required();
-        app->add_flag("--overlay", f->o.outputs.overlay,
-                      "write overlay.avi with the tracking window");
-        app->add_option("--overlay-png-every", f->o.outputs.overlay_png_every,
-                        "also write every N-th overlay frame as PNG");
-        AddTrackerFlags(app, &f->o.tracker);
-        app->add_flag(flag::kOverwrite.Long(), f->o.overwrite, "replace an existing output folder");
-        app->add_flag("--skip-bad-frames", f->o.skip_bad_frames,
-                      "record bad frames in the summary and go on");
-        AddRecordingFlags(app, &f->rec);
-        return [f] {
-          f->o.recording = ToRecordingOptions(f->rec);
-          const TrackSummary s = RunTrack(f->o);
-          for (const std::string& w : s.Warnings())
-            std::fprintf(stderr, "warning: %s\n", w.c_str());
-          std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), f->o.output.string().c_str());
-          return 0;
-        };
-      }};
+  return {"track",
+          "Track the hand (thumb, index, palm, wrist) or the closest point over a recording",
+          [](CLI::App* app) -> std::function<int()> {
+            struct Flags {
+              TrackOptions o;
+              RecordingFlags rec;
+            };
+            auto f = std::make_shared<Flags>();
+            app->add_option(flag::kInput.Spec(), f->o.input, "recording (any supported format)")
+                ->required();
+            app->add_option(flag::kCalibration.Spec(), f->o.calibration, kRecordingCalibrationHelp);
+            app->add_option(flag::kOutput.Spec(), f->o.output, "output folder")->required();
+            app->add_flag("--overlay", f->o.outputs.overlay,
+                          "write overlay.avi with the tracking window");
+            app->add_option("--overlay-png-every", f->o.outputs.overlay_png_every,
+                            "also write every N-th overlay frame as PNG");
+            AddTrackerFlags(app, &f->o.tracker);
+            AddRecordingRunFlags(app, &f->o.overwrite, &f->o.skip_bad_frames, &f->rec);
+            return [f] {
+              f->o.recording = ToRecordingOptions(f->rec);
+              const TrackSummary s = RunTrack(f->o);
+              for (const std::string& w : s.Warnings())
+                std::fprintf(stderr, "warning: %s\n", w.c_str());
+              std::printf("%s\nwrote %s\n", s.BriefReport().c_str(), f->o.output.string().c_str());
+              return 0;
+            };
+          }};
 }
 
 Command EvaluateCommand() {

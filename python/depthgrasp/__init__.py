@@ -67,9 +67,5 @@ def __dir__():
 
 from .readers import read_csv, read_errors, read_forces, read_object, read_summary, read_track  # noqa: E402
 
-__all__ = [
-    "BackProjector", "Calibration", "Camera", "DataError", "DepthModel", "Frame", "GraspSimulation",
-    "HandTracker", "IoError", "NotFoundError", "Observation", "Recording", "UsageError", "calibrate", "evaluate",
-    "load_calibration", "open_recording", "read_csv", "read_errors", "read_forces", "read_object",
-    "read_summary", "read_track", "scenes", "synth",
-]
+__all__ = sorted([n for n in _CORE if n != "__version__"] +
+                 ["read_csv", "read_errors", "read_forces", "read_object", "read_summary", "read_track"])
