@@ -134,7 +134,8 @@ class HandTrackerImpl : public Tracker {
         smoother_(o.kalman),
         background_(o.background),
         mirrored_(o.mirrored),
-        fx_(c.depth_camera.fx) {}
+        fx_(c.depth_camera.fx),
+        hint_life_s_(o.kalman.max_coast_s) {}
   std::vector<std::string> PointNames() const override { return HandPointNames(); }
   const HandObservation& last_observation() const override { return obs_; }
   const cv::Mat1f& last_depth() const override { return searched_ ? z_ : kNoDepth; }
@@ -144,6 +145,10 @@ class HandTrackerImpl : public Tracker {
     const RawFrame& raw = frame.raw();
     TrackFrame out = StartFrame(raw, &clock_);
     searched_ = false;
+    // Last frame's identities say where thumb and index are only while the
+    // hand cannot have moved far: no longer than the filter coasts (frames
+    // far apart in time, a recording's gap).
+    if (hint_ && out.t_s - hint_t_s_ > hint_life_s_) hint_.reset();
     if (background_.options().enabled()) {
       // The whole depth is kept: what lies around the foreground tells a
       // hand's edge from where the foreground ends on a surface.
@@ -175,6 +180,7 @@ class HandTrackerImpl : public Tracker {
     if (tips) {
       out.status = TrackStatus::kTracked;
       hint_ = obs_.identity;
+      hint_t_s_ = out.t_s;
       was_tracking_ = true;
       chirality_.Add(obs_);
     } else if (have_filtered) {
@@ -223,10 +229,12 @@ class HandTrackerImpl : public Tracker {
   FrameClock clock_;
   HandObservation obs_;
   std::optional<IdentityHint> hint_;
+  double hint_t_s_ = 0;
   bool was_tracking_ = false;
   ChiralityVote chirality_;
   bool mirrored_;
   double fx_;
+  double hint_life_s_;
   PalmSize palm_size_;
 };
 

@@ -504,8 +504,8 @@ TEST(TrackerAcceptance, TheTrackNamesItsHand) {
 
 // Real frames of a raised right hand from another structured-light sensor
 // (RealSense SR305), labelled by eye (datasets/labels/README.md), never
-// tuned on: 8 of the 11 frames are tracked; the index lies within 8 px of its
-// label on 7 of them, the thumb within 10 px on 6 (before the identity was
+// tuned on: 10 of the 11 frames are tracked; the index lies within 8 px of its
+// label on 8 of them, the thumb within 10 px on 8 (before the identity was
 // read from the whole hand: index on 5 of 9 tracked, thumb on 3).
 TEST(TrackerAcceptance, RealOpenHandFromAnotherSensor) {
   DG_RELEASE_ONLY();
@@ -524,7 +524,7 @@ TEST(TrackerAcceptance, RealOpenHandFromAnotherSensor) {
   e.output = dir / "eval";
   LabelScore score;
   RunEvaluate(e, &score);
-  EXPECT_GE(score.hand_frames_tracked, 8);
+  EXPECT_GE(score.hand_frames_tracked, 10);
   std::map<std::string, int> close;
   const CsvTable errors = CsvTable::Read(e.output / "errors.csv");
   for (size_t r = 0; r < errors.rows(); ++r) {
@@ -532,8 +532,8 @@ TEST(TrackerAcceptance, RealOpenHandFromAnotherSensor) {
     const double px = errors.Number(r, errors.Column("error_2d_px"));
     close[point] += px <= (point == "thumb_tip" ? 10.0 : 8.0);
   }
-  EXPECT_GE(close["index_tip"], 7);
-  EXPECT_GE(close["thumb_tip"], 6);
+  EXPECT_GE(close["index_tip"], 8);
+  EXPECT_GE(close["thumb_tip"], 8);
 }
 
 TEST(TrackerAcceptance, DistanceSweep) {

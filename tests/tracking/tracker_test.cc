@@ -5,6 +5,7 @@
 #include "synth/hand.h"
 #include "synth/sensor.h"
 #include "test_util.h"
+#include "tracking/detector_test_util.h"
 #include "tracking/session.h"
 
 namespace depthgrasp {
@@ -38,6 +39,49 @@ TEST(ClosestTracker, AveragesItsNearestPixels) {
   std::string why;
   EXPECT_FALSE(bad.Check(&why));
   EXPECT_EQ(why, "tracker.closest_pixels = 0: must be >= 1");
+}
+
+// Last frame's identities say where thumb and index are only while the hand
+// cannot have moved far: no longer than the filter coasts. The flat right
+// hand upside down, its thumb tip where the upright hand's index tip will be
+// and its index tip where that thumb's will be, then the upright hand: one
+// frame later the identities follow last frame's (the thumb on the index;
+// the shape must say otherwise for a few frames to overrule them); 0.67 s
+// later (frames that far apart, as a recording of every 20th frame holds
+// them), the hand's own shape names them.
+TEST(HandTracker, LastFramesIdentitiesHoldOnlyWhileTheFilterCoasts) {
+  const Calibration calib = PresetCalibration("kinect-synth");
+  const DepthTable table = MakeDepthTable(calib);
+  const FlatHand right = MakeFlatHand();
+  const cv::Mat1b right_mask = right.z < 1.0f;
+  cv::Mat1b turned;
+  cv::flip(right_mask, turned, -1);
+  const cv::Point2f far_corner(static_cast<float>(right_mask.cols - 1),
+                               static_cast<float>(right_mask.rows - 1));
+  const cv::Point2f shift = right.index_tip - (far_corner - right.thumb_tip);
+  const cv::Matx23f move(1, 0, shift.x, 0, 1, shift.y);
+  cv::warpAffine(turned, turned, move, turned.size(), cv::INTER_NEAREST);
+  const auto frame = [&](const cv::Mat1b& mask, int i) {
+    RawFrame f;
+    f.depth = cv::Mat1w(mask.size(), table.MetresToRaw(2.0));
+    f.depth.setTo(table.MetresToRaw(right.depth), mask);
+    f.index = i;
+    f.device_ts = static_cast<uint32_t>(i) * 2002155u;  // 30 Hz
+    return f;
+  };
+  for (const int later : {1, 20}) {
+    std::unique_ptr<Tracker> tracker = MakeTracker(calib, TrackerOptions());
+    const TrackFrame first = tracker->Process(DepthFrame(frame(turned, 0), table));
+    ASSERT_EQ(first.status, TrackStatus::kTracked);
+    ASSERT_LT(cv::norm(*first.points.at("thumb_tip").pixel - right.index_tip), 12.0);
+    const TrackFrame next = tracker->Process(DepthFrame(frame(right_mask, later), table));
+    ASSERT_EQ(next.status, TrackStatus::kTracked) << later;
+    const cv::Point2f thumb = *next.points.at("thumb_tip").pixel;
+    if (later == 1)
+      EXPECT_LT(cv::norm(thumb - right.index_tip), 12.0);
+    else
+      EXPECT_LT(cv::norm(thumb - right.thumb_tip), 12.0);
+  }
 }
 
 // A hand tracked with its fingers spread, then closed into a fist, moving

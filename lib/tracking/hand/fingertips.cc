@@ -33,12 +33,18 @@ float WidthAcross(const cv::Mat1b& mask, cv::Point2f q, cv::Point2f axis, double
   return width;
 }
 
-// The mask's width (m) 2 cm in from a tip, across the direction to the palm;
+// The mask's width (m) 2 cm in from a tip (less, to stay outside the palm's
+// circle), across the direction to the palm;
 // at most 10 cm is measured (the pixel on the line counted on both sides).
-double WidthBehindTip(const cv::Mat1b& mask, cv::Point2f tip, cv::Point2f palm, double px_per_m) {
+double WidthBehindTip(const cv::Mat1b& mask, cv::Point2f tip, cv::Point2f palm, float palm_radius,
+                      double px_per_m) {
   cv::Point2f in = palm - tip;
-  in *= 1.0f / std::max(1e-3f, std::hypot(in.x, in.y));
-  const cv::Point2f q = tip + in * static_cast<float>(0.02 * px_per_m);
+  const float len = std::max(1e-3f, std::hypot(in.x, in.y));
+  in *= 1.0f / len;
+  // 2 cm in, or less for a short finger (a thumb held in): not inside the
+  // palm, whose width that would be.
+  const float behind = std::min(static_cast<float>(0.02 * px_per_m), len - palm_radius);
+  const cv::Point2f q = tip + in * std::max(0.0f, behind);
   const int u = static_cast<int>(std::lround(q.x)), v = static_cast<int>(std::lround(q.y));
   if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !mask(v, u)) return 0;
   return (WidthAcross(mask, q, in, 0.1 * px_per_m) + 1.0f) / px_per_m;
@@ -347,8 +353,9 @@ Fingertips FingertipCandidates(const FingertipOptions& o, const Sensor& s, const
     const double zp = SampleDepth(z, mask, p, palm.window);
     if (!std::isfinite(zp) || cv::norm(s.BackProject(p, zp) - palm.skin_m) > o.max_finger_reach_m)
       return -1;
-    // A finger: 2 cm in from the tip, the mask is at most a finger wide.
-    if (WidthBehindTip(mask, p, f.palm_pixel, px_per_m) > o.max_finger_width_m) return -1;
+    // A finger: 2 cm in from the tip (or where the palm's circle begins, for a
+    // thumb held in), the mask is at most four fingers wide.
+    if (WidthBehindTip(mask, p, f.palm_pixel, R, px_per_m) > o.max_finger_width_m) return -1;
     // Where the mask ends but the surface goes on (cut by the band, or where it
     // meets a surface set aside: a forearm on a table) it is not a fingertip.
     if (SurfaceGoesOn(z, mask, p, f.palm_pixel, zp, o.max_cut_step_m,

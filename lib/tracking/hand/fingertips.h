@@ -26,7 +26,7 @@ struct FingertipOptions {
   double finger_radius_m = 0.009;     // skin to the finger's axis (tips are reported there)
   double thumb_radius_m = 0.010;      // the same for the thumb (an adult's is ~2 cm wide)
   double min_finger_width_m = 0.010;  // thumb or index at its end (the cap's width) ...
-  double max_tip_width_m = 0.025;     // ... up to this
+  double max_tip_width_m = 0.03;      // ... up to this (synth's widest random thumb: 2.9 cm)
   double max_cut_step_m = 0.025;    // a fingertip's end steps back more than this to what is beyond
   double curl_reach_m = 0.05;       // a curled finger's tip within this of its silhouette's end
   double curl_edge_step_m = 0.025;  // ... where its surface steps back this much to the hand
