@@ -199,14 +199,17 @@ HandDetector::BlobVerdict HandDetector::DetectInBlob(const hand::DepthInput& in,
     return rejected("no depth at a fingertip");
   // Thumb and index must be fingers: at least one of their outlines ends in a
   // finger-wide round cap, and neither in one wider than two fingers (fingers
-  // touching at their tips read as one). The sensor widens an outline by about
-  // a pixel on either side.
+  // touching at their tips read as one). A sensor widens an outline by up to
+  // a pixel on either side (a Kinect's block matching by about that, one
+  // without edge widening not at all): the finger is as wide as its cap, or
+  // up to two pixels narrower.
   int finger_wide = 0;
+  const double widening_m = 2.0 * palm->skin_m[2] / s.fx();
   for (const double cap : {widths.first, widths.second}) {
     if (!std::isfinite(cap)) continue;
-    const double width = cap - 2.0 * palm->skin_m[2] / s.fx();
-    if (width > 2 * fingers.max_tip_width_m) return not_a_hand("no finger-wide thumb and index");
-    finger_wide += width >= fingers.min_finger_width_m && width <= fingers.max_tip_width_m;
+    if (cap - widening_m > 2 * fingers.max_tip_width_m)
+      return not_a_hand("no finger-wide thumb and index");
+    finger_wide += cap >= fingers.min_finger_width_m && cap - widening_m <= fingers.max_tip_width_m;
   }
   if (finger_wide == 0) return not_a_hand("no finger-wide thumb and index");
   for (const char* name : {"thumb_tip", "index_tip"})

@@ -28,8 +28,10 @@ struct FlatHand {
 };
 
 // A flat hand at 0.7 m; `palm_stretch_px` > 0 makes its palm that much longer
-// than wide, a disc stretched along the hand's axis (a stadium).
-inline FlatHand MakeFlatHand(int palm_stretch_px = 0) {
+// than wide, a disc stretched along the hand's axis (a stadium). Its fingers'
+// and thumb's radii in pixels: 8 and 9 (1 and 1.1 cm).
+inline FlatHand MakeFlatHand(int palm_stretch_px = 0, int finger_radius_px = 8,
+                             int thumb_radius_px = 9) {
   FlatHand h;
   cv::Mat1b mask(480, 640, uchar(0));
   const cv::Point2f along(0, palm_stretch_px / 2.0f);
@@ -38,18 +40,19 @@ inline FlatHand MakeFlatHand(int palm_stretch_px = 0) {
   const int xs[4] = {335, 312, 289,
                      266};  // index next to the thumb (right), then middle, ring, pinky
   const int tops[4] = {195, 182, 190, 210};
+  const int r = finger_radius_px, rt = thumb_radius_px;
   for (int k = 0; k < 4; ++k) {
-    cv::line(mask, {xs[k], 290}, {xs[k], tops[k]}, 255, 16);
-    cv::circle(mask, {xs[k], tops[k]}, 8, 255, -1);
+    cv::line(mask, {xs[k], 290}, {xs[k], tops[k]}, 255, 2 * r);
+    cv::circle(mask, {xs[k], tops[k]}, r, 255, -1);
   }
-  cv::line(mask, {335, 315}, {415, 285}, 255, 18);
-  cv::circle(mask, {415, 285}, 9, 255, -1);
+  cv::line(mask, {335, 315}, {415, 285}, 255, 2 * rt);
+  cv::circle(mask, {415, 285}, rt, 255, -1);
   // The forearm leaves through the bottom of the image.
   cv::rectangle(mask, {298, 325}, {342, 479}, 255, -1);
   h.z = cv::Mat1f(480, 640, 2.0f);
   h.z.setTo(static_cast<float>(h.depth), mask);
-  h.index_tip = {335, 195 - 8};
-  h.thumb_tip = {415 + 8.5f, 285 - 3};
+  h.index_tip = {335, static_cast<float>(195 - r)};
+  h.thumb_tip = {415 + rt - 0.5f, 285 - 3};
   return h;
 }
 

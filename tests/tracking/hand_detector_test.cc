@@ -42,6 +42,21 @@ TEST(HandDetector, FindsThumbIndexAndPalmOfAFlatHand) {
   EXPECT_NEAR(obs.features.box_min_m[2], h.depth, 1e-6);
 }
 
+// A small hand's fingertips, 9 px (1.1 cm) across at 0.7 m, as a sensor
+// without edge widening shows them: the caps are finger-wide (a Kinect's would
+// read a pixel wider on either side). Fingers 5 px across (6 mm) are none.
+TEST(HandDetector, ASmallHandsFingersAreFingerWideThroughASensorThatDoesNotWiden) {
+  const HandDetector det(DetectorTestCamera(), {});
+  const FlatHand small = MakeFlatHand(0, 4, 4);
+  const HandObservation obs = det.Detect(small.z);
+  ASSERT_TRUE(obs.points.count("thumb_tip")) << obs.rejected;
+  EXPECT_LT(cv::norm(obs.points.at("index_tip").pixel - small.index_tip), 6.0);
+  EXPECT_LT(cv::norm(obs.points.at("thumb_tip").pixel - small.thumb_tip), 6.0);
+  const HandObservation thin = det.Detect(MakeFlatHand(0, 2, 2).z);
+  EXPECT_FALSE(thin.points.count("thumb_tip"));
+  EXPECT_EQ(thin.rejected, "no finger-wide thumb and index");
+}
+
 TEST(HandDetector, IgnoresSpeckleAndReportsNoHand) {
   HandDetectorOptions o;
   const HandDetector det(DetectorTestCamera(), o);
