@@ -36,7 +36,8 @@ inline FlatHand MakeFlatHand(int palm_stretch_px = 0, int finger_radius_px = 8,
   cv::Mat1b mask(480, 640, uchar(0));
   const cv::Point2f along(0, palm_stretch_px / 2.0f);
   cv::line(mask, h.palm - along, h.palm + along, 255, 2 * 36 + 1);
-  // Fingers 16 px wide (a 9 mm radius at 0.7 m is ~7.5 px), rounded ends.
+  // Fingers 2r px wide (by default 16: a 9 mm radius at 0.7 m is ~7.5 px),
+  // rounded ends.
   const int xs[4] = {335, 312, 289,
                      266};  // index next to the thumb (right), then middle, ring, pinky
   const int tops[4] = {195, 182, 190, 210};
